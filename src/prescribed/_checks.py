@@ -1,0 +1,52 @@
+"""Validation helpers shared by the parameter objects; messages name the field and the fix."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def finite_vector(value, name: str, size: int = 3) -> np.ndarray:
+    """Return ``value`` as a read-only float array of shape ``(size,)``, all finite."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a list of {size} numbers, got {value!r}") from exc
+    if arr.shape != (size,):
+        raise ValueError(f"{name} must have {size} entries, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    arr.setflags(write=False)
+    return arr
+
+
+def positive_scalar(value, name: str, allow_zero: bool = False) -> float:
+    """Return ``value`` as a finite float that is > 0 (or ≥ 0 with ``allow_zero``)."""
+    x = float(value)
+    if not np.isfinite(x) or x < 0.0 or (x == 0.0 and not allow_zero):
+        rule = "≥ 0" if allow_zero else "> 0"
+        raise ValueError(f"{name} must be finite and {rule}, got {value!r}")
+    return x
+
+
+def inertia_matrix(value, name: str = "inertia") -> np.ndarray:
+    """Return a symmetric positive-definite 3×3 inertia (kg·m²) from a diagonal or a 3×3 list."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be 3 numbers or a 3x3 nested list, got {value!r}") from exc
+    if arr.shape == (3,):
+        arr = np.diag(arr)
+    if arr.shape != (3, 3):
+        raise ValueError(f"{name} must be 3 numbers or a 3x3 nested list, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-15):
+        raise ValueError(f"{name} must be symmetric, got {arr.tolist()}")
+    eig = np.linalg.eigvalsh(arr)
+    if eig.min() <= 0.0:
+        raise ValueError(
+            f"{name} must be positive definite, got eigenvalues {np.round(eig, 6).tolist()}"
+        )
+    arr = 0.5 * (arr + arr.T)
+    arr.setflags(write=False)
+    return arr
