@@ -11,6 +11,7 @@ trajectory, e.g. the adaptive solver's). With e_k = max_i |z1_i(t_k)|:
 - ``peak_torque_i``: max |τ_i| over all instants; ``peak_torque`` their max (N·m).
 - ``torque_energy``: Σ_k ‖τ_k‖² dt over k < N, exact for the held torque (N²·m²·s).
 - ``iae``: Σ_k Σ_i |z1_i(t_k)| dt over k < N (rad·s).
+- ``end_time``: the last instant the run reached (s); below T when it stopped early.
 """
 
 from __future__ import annotations
@@ -23,13 +24,13 @@ from numba import njit
 
 METRIC_NAMES = (
     "settling_time", "error_at_ts", "steady_error", "peak_torque",
-    "peak_torque_1", "peak_torque_2", "peak_torque_3", "torque_energy", "iae",
+    "peak_torque_1", "peak_torque_2", "peak_torque_3", "torque_energy", "iae", "end_time",
 )  # fmt: skip
 M_SETTLING, M_AT_TS, M_STEADY, M_PEAK = 0, 1, 2, 3
 M_PEAK_AXIS = 4
-M_ENERGY, M_IAE = 7, 8
-ACC_LAST_ABOVE = 9  # accumulator only: last k with e_k ≥ tol
-ACC_SIZE = 10
+M_ENERGY, M_IAE, M_END = 7, 8, 9
+ACC_LAST_ABOVE = 10  # accumulator only: last k with e_k ≥ tol
+ACC_SIZE = 11
 
 # Layout of the packed metric settings.
 S_TOL, S_DEADLINE, S_STEADY_START = 0, 1, 2
@@ -88,6 +89,7 @@ def metrics_update(acc, k, t, z0, z1, z2, tau, dt, last, spec):
         acc[M_STEADY] = e if np.isnan(acc[M_STEADY]) else max(acc[M_STEADY], e)
     for i in range(3):
         acc[M_PEAK_AXIS + i] = max(acc[M_PEAK_AXIS + i], abs(tau[i]))
+    acc[M_END] = t
     if k < last:
         acc[M_ENERGY] += (tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]) * dt
         acc[M_IAE] += (abs(z0) + abs(z1) + abs(z2)) * dt

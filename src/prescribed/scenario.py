@@ -1,0 +1,305 @@
+"""Scenario files: TOML → validated schema → parameter objects. Strings end here.
+
+The schema is public (see the README). Unknown keys are errors, every number
+must be finite, and each error names its field, e.g.
+``controller.ts: must be ≤ duration (30.0), got 40.0``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from ._checks import inertia_matrix
+from .controllers import AfterTs, PaperPPT, ZeroTorque
+from .disturbances import Disturbance, DisturbanceInput
+from .integrators import TABLEAUS
+from .plant import Plant
+from .signals import Constant, Sinusoid
+from .simulate import Adaptive, FixedStep, simulate, step_count
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario: ``field`` is the dotted key, ``message`` the rule broken."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(f"{field}: {message}" if field else message)
+        self.field = field
+        self.message = message
+
+
+Finite = Annotated[float, Field(allow_inf_nan=False, strict=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Vec3 = tuple[Finite, Finite, Finite]
+Inertia = Vec3 | tuple[Vec3, Vec3, Vec3]
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PlantTable(_Table):
+    inertia: Inertia
+    gimbal_margin: Annotated[float, Field(gt=0, lt=math.pi / 2, allow_inf_nan=False)] = 0.01
+
+    @field_validator("inertia")
+    @classmethod
+    def _positive_definite(cls, v):
+        inertia_matrix(v, "inertia")
+        return v
+
+
+class InitialTable(_Table):
+    attitude: Vec3
+    rate: Vec3
+
+
+class SinusoidTable(_Table):
+    kind: Literal["sinusoid"]
+    amplitude: Vec3
+    frequency: Vec3
+    phase: Vec3 = (0.0, 0.0, 0.0)
+    offset: Vec3 = (0.0, 0.0, 0.0)
+
+    def build(self):
+        return Sinusoid(self.amplitude, self.frequency, self.phase, self.offset)
+
+
+class ConstantTable(_Table):
+    kind: Literal["constant"]
+    value: Vec3
+
+    def build(self):
+        return Constant(self.value)
+
+
+class SinusoidDisturbanceTable(SinusoidTable):
+    enters: Literal["torque", "acceleration"] = "torque"
+
+
+class ConstantDisturbanceTable(ConstantTable):
+    enters: Literal["torque", "acceleration"] = "torque"
+
+
+class NoDisturbanceTable(_Table):
+    kind: Literal["none"]
+    enters: Literal["torque", "acceleration"] = "torque"
+
+    def build(self):
+        return Constant((0.0, 0.0, 0.0))
+
+
+class PaperPPTTable(_Table):
+    kind: Literal["paper-ppt"]
+    ts: Positive
+    eta1: Positive = 1.76
+    eta2: Positive = 2.32
+    c1: Positive = 5.0
+    c2: Positive = 5.0
+    after_ts: Literal["as-printed", "corrected"] = "as-printed"
+    inertia: Inertia | None = None
+
+    @field_validator("inertia")
+    @classmethod
+    def _positive_definite(cls, v):
+        if v is not None:
+            inertia_matrix(v, "inertia")
+        return v
+
+    def build(self, plant: Plant):
+        inertia = plant.inertia if self.inertia is None else self.inertia
+        return PaperPPT(self.ts, self.eta1, self.eta2, self.c1, self.c2,
+                        AfterTs(self.after_ts), inertia)  # fmt: skip
+
+
+class ZeroTorqueTable(_Table):
+    kind: Literal["none"]
+
+    def build(self, plant: Plant):
+        return ZeroTorque()
+
+
+class SimulationTable(_Table):
+    method: Literal["rk4", "rk3", "midpoint", "euler", "adaptive"] = "rk4"
+    dt: Positive = 1e-3
+    rtol: Positive | None = None
+    atol: Positive | None = None
+    solver: Literal["RK45", "DOP853", "Radau", "BDF", "LSODA"] | None = None
+
+    @model_validator(mode="after")
+    def _adaptive_only(self):
+        if self.method != "adaptive":
+            for name in ("rtol", "atol", "solver"):
+                if getattr(self, name) is not None:
+                    raise ScenarioError(name, 'is only used with method = "adaptive"')
+        return self
+
+    def build(self):
+        if self.method == "adaptive":
+            defaults = Adaptive()
+            return Adaptive(
+                dt=self.dt,
+                rtol=self.rtol or defaults.rtol,
+                atol=self.atol or defaults.atol,
+                solver=self.solver or defaults.solver,
+            )
+        return FixedStep(dt=self.dt, tableau=TABLEAUS[self.method])
+
+
+class MetricsTable(_Table):
+    tol: Positive = 0.01
+
+
+class ScenarioFile(_Table):
+    title: str | None = None
+    duration: Annotated[float, Field(ge=0, allow_inf_nan=False)]
+    plant: PlantTable
+    initial: InitialTable
+    reference: Annotated[SinusoidTable | ConstantTable, Field(discriminator="kind")]
+    disturbance: Annotated[
+        SinusoidDisturbanceTable | ConstantDisturbanceTable | NoDisturbanceTable,
+        Field(discriminator="kind"),
+    ] = NoDisturbanceTable(kind="none")
+    controller: Annotated[PaperPPTTable | ZeroTorqueTable, Field(discriminator="kind")]
+    simulation: SimulationTable = SimulationTable()
+    metrics: MetricsTable = MetricsTable()
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        try:
+            step_count(self.duration, self.simulation.dt)
+        except ValueError as exc:
+            raise ScenarioError("simulation.dt", str(exc).removeprefix("dt ")) from None
+        ts = getattr(self.controller, "ts", None)
+        if ts is not None and ts > self.duration:
+            raise ScenarioError("controller.ts", f"must be ≤ duration ({self.duration}), got {ts}")
+        return self
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario as parameter objects, ready to simulate."""
+
+    duration: float
+    plant: Plant
+    initial: np.ndarray
+    reference: Sinusoid | Constant
+    disturbance: Disturbance
+    controller: PaperPPT | ZeroTorque
+    method: FixedStep | Adaptive
+    tol: float = 0.01
+    title: str | None = None
+
+    def simulate(self, initial=None, method=None):
+        """Simulate this scenario; ``initial`` (shape (6,) or (N, 6)) overrides the file's state."""
+        return simulate(
+            plant=self.plant,
+            controller=self.controller,
+            reference=self.reference,
+            initial=self.initial if initial is None else initial,
+            duration=self.duration,
+            disturbance=self.disturbance,
+            method=self.method if method is None else method,
+            tol=self.tol,
+        )
+
+
+def _field_path(loc) -> str:
+    parts = []
+    for i, part in enumerate(loc):
+        # Pydantic puts the union tag (e.g. "paper-ppt") into the location; drop it.
+        if i == 1 and loc[0] in ("reference", "disturbance", "controller") and isinstance(part, str):
+            if part in _TAGS:
+                continue
+        if isinstance(part, int):
+            parts[-1] = f"{parts[-1]}[{part}]" if parts else f"[{part}]"
+            continue
+        parts.append(str(part))
+    return ".".join(parts)
+
+
+_TAGS = {"sinusoid", "constant", "none", "paper-ppt"}
+
+
+def _describe(error: dict) -> tuple[str, str]:
+    field = _field_path(error["loc"])
+    ctx = error.get("ctx") or {}
+    inner = ctx.get("error")
+    if isinstance(inner, ScenarioError):
+        prefix = f"{field}." if field else ""
+        return prefix + inner.field, inner.message
+    msg = error["msg"].removeprefix("Value error, ")
+    if error["type"] == "extra_forbidden":
+        return field, "unknown key"
+    if error["type"] == "missing":
+        return field, "required key is missing"
+    if error["type"] == "union_tag_invalid":
+        return f"{field}.kind", msg
+    if error["type"] == "union_tag_not_found":
+        return f"{field}.kind", "required key is missing"
+    if "input" in error and error["type"] not in ("model_type", "dict_type"):
+        shown = repr(error["input"])
+        if len(shown) > 60:
+            shown = shown[:57] + "..."
+        msg = f"{msg} (got {shown})"
+    return field, msg
+
+
+def parse_scenario(document: dict) -> Scenario:
+    """Validate a parsed TOML document and build the :class:`Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the first offending field.
+    """
+    try:
+        spec = ScenarioFile.model_validate(document)
+    except ValidationError as exc:
+        field, message = _describe(exc.errors()[0])
+        raise ScenarioError(field, message) from None
+    except ScenarioError:
+        raise
+    plant = Plant(spec.plant.inertia, spec.plant.gimbal_margin)
+    dist = spec.disturbance
+    return Scenario(
+        duration=spec.duration,
+        plant=plant,
+        initial=np.array([*spec.initial.attitude, *spec.initial.rate]),
+        reference=spec.reference.build(),
+        disturbance=Disturbance(dist.build(), DisturbanceInput(dist.enters)),
+        controller=spec.controller.build(plant),
+        method=spec.simulation.build(),
+        tol=spec.metrics.tol,
+        title=spec.title,
+    )
+
+
+def read_document(path) -> dict:
+    """Read a TOML file; raises :class:`ScenarioError` for unreadable or malformed files."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError("", f"no such file: {path}") from None
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError("", f"not valid UTF-8 at byte {exc.start}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("", f"TOML syntax error: {exc}") from None
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file."""
+    return parse_scenario(read_document(path))
