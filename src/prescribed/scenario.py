@@ -214,9 +214,10 @@ def _field_path(loc) -> str:
     parts = []
     for i, part in enumerate(loc):
         # Pydantic puts the union tag (e.g. "paper-ppt") into the location; drop it.
-        if i == 1 and loc[0] in ("reference", "disturbance", "controller") and isinstance(part, str):
-            if part in _TAGS:
-                continue
+        if i == 1 and loc[0] in _UNION_TABLES and part in _TAGS:
+            continue
+        if isinstance(part, str) and ("[" in part or part in ("float", "str")):
+            continue  # a union member's type name, e.g. "tuple[float, float, float]"
         if isinstance(part, int):
             parts[-1] = f"{parts[-1]}[{part}]" if parts else f"[{part}]"
             continue
@@ -225,10 +226,16 @@ def _field_path(loc) -> str:
 
 
 _TAGS = {"sinusoid", "constant", "none", "paper-ppt"}
+_UNION_TABLES = ("reference", "disturbance", "controller")
 
 
 def _describe(error: dict) -> tuple[str, str]:
-    field = _field_path(error["loc"])
+    loc = error["loc"]
+    if error["type"] in ("missing", "too_long", "too_short") and loc and isinstance(loc[-1], int):
+        return _field_path(loc[:-1]), "must be a list of 3 numbers (or 3 lists of 3 for inertia)"
+    if error["type"] == "too_long" or error["type"] == "too_short":
+        return _field_path(loc), "must be a list of 3 numbers (or 3 lists of 3 for inertia)"
+    field = _field_path(loc)
     ctx = error.get("ctx") or {}
     inner = ctx.get("error")
     if isinstance(inner, ScenarioError):
@@ -262,7 +269,10 @@ def parse_scenario(document: dict) -> Scenario:
     try:
         spec = ScenarioFile.model_validate(document)
     except ValidationError as exc:
-        field, message = _describe(exc.errors()[0])
+        errors = exc.errors()
+        # A misspelt key also makes its intended key "missing": report the typo first.
+        errors.sort(key=lambda e: e["type"] != "extra_forbidden")
+        field, message = _describe(errors[0])
         raise ScenarioError(field, message) from None
     except ScenarioError:
         raise

@@ -1,0 +1,152 @@
+"""The command line: files written, exit codes, and errors that name the field."""
+
+import json
+import math
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from prescribed.cli import main
+from prescribed.result import TRAJECTORY_COLUMNS
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
+
+
+def _write(tmp_path, text, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _paper_text(**replace):
+    text = (SCENARIOS / "paper-ts6-accel.toml").read_text(encoding="utf-8")
+    for old, new in replace.items():
+        assert old in text, old
+        text = text.replace(old, new)
+    return text
+
+
+def test_run_writes_trajectory_and_metrics(tmp_path):
+    out = tmp_path / "out"
+    assert main(["run", str(SCENARIOS / "paper-ts6-accel.toml"), "--out", str(out)]) == 0
+    table = pd.read_csv(out / "trajectory.csv")
+    assert tuple(table.columns) == TRAJECTORY_COLUMNS
+    assert len(table) == 30001
+    assert np.array_equal(table["t"].to_numpy(), np.arange(30001) * 0.001)
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("status", "settling_time", "error_at_ts", "steady_error", "peak_torque",
+                "torque_energy", "iae"):
+        assert key in metrics
+    assert metrics["status"] == "ok"
+    assert metrics["peak_torque"] == pytest.approx(
+        np.abs(table[["tau_1", "tau_2", "tau_3"]].to_numpy()).max(), rel=0, abs=0)
+
+
+def test_csv_numbers_round_trip_at_full_precision(tmp_path):
+    from prescribed.result import SimResult
+
+    out = tmp_path / "out"
+    main(["run", str(SCENARIOS / "paper-ts6-accel.toml"), "--out", str(out)])
+    table = pd.read_csv(out / "trajectory.csv")
+    res = SimResult.load(out)
+    assert np.array_equal(table[["phi", "theta", "psi", "p", "q", "r"]].to_numpy(), res.state[0])
+    assert np.array_equal(table[["tau_1", "tau_2", "tau_3"]].to_numpy(), res.torque[0])
+
+
+def test_strict_exits_1_on_a_failed_run(tmp_path, capsys):
+    path = SCENARIOS / "paper-ts6.toml"  # d as a torque: the run ends in gimbal lock
+    assert main(["run", str(path), "--out", str(tmp_path / "a")]) == 0
+    assert main(["run", str(path), "--out", str(tmp_path / "b"), "--strict"]) == 1
+    assert json.loads((tmp_path / "b" / "metrics.json").read_text())["status"] == "gimbal_lock"
+
+
+def test_every_shipped_scenario_validates():
+    for path in sorted(SCENARIOS.glob("*.toml")):
+        assert main(["validate", str(path)]) == 0
+
+
+BAD = [
+    ({"ts = 6.0": "ts = -1.0"}, "controller.ts"),
+    ({"ts = 6.0": "ts = 40.0"}, "controller.ts"),
+    ({"ts = 6.0": "ts = nan"}, "controller.ts"),
+    ({"dt = 0.001": "dt = 0.0007"}, "simulation.dt"),
+    ({"dt = 0.001": "dt = 0.0"}, "simulation.dt"),
+    ({"inertia = [0.039, 0.039, 0.071]": "inertia = [0.039, -0.039, 0.071]"}, "plant.inertia"),
+    ({"inertia = [0.039, 0.039, 0.071]": "inertia = [[1, 2, 0], [0, 1, 0], [0, 0, 1]]"},
+     "plant.inertia"),
+    ({"eta1 = 1.76": "eta1 = \"big\""}, "controller.eta1"),
+    ({"eta1 = 1.76": "eta1 = 1.76\nkp = 3"}, "controller.kp"),
+    ({'kind = "paper-ppt"': 'kind = "pid"'}, "controller.kind"),
+    ({'enters = "acceleration"': 'enters = "force"'}, "disturbance.enters"),
+    ({"attitude = [0.3, 0.2, -0.4]": "attitude = [0.3, 0.2]"}, "initial.attitude"),
+    ({"duration = 30.0": "duration = inf"}, "duration"),
+    ({"duration = 30.0\n": ""}, "duration"),
+    ({'method = "rk4"': 'method = "rk4"\nrtol = 1e-6'}, "simulation.rtol"),
+    ({"[plant]": "[plnt]"}, "plnt"),
+    ({"inertia = [0.039, 0.039, 0.071]": 'inertia = ["a", 0.039, 0.071]'}, "plant.inertia"),
+    ({"inertia = [0.039, 0.039, 0.071]": "inertia = [0.039, 0.039, 0.071, 1.0]"},
+     "plant.inertia"),
+]
+
+
+@pytest.mark.parametrize(("edits", "field"), BAD, ids=[f for _, f in BAD])
+def test_bad_scenarios_exit_2_naming_the_field(tmp_path, capsys, edits, field):
+    path = _write(tmp_path, _paper_text(**edits))
+    assert main(["validate", str(path)]) == 2
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    named = [f"{field}:" in line or f"{field}[" in line for line in err]
+    assert len(err) == 2 and all(named), err
+    assert not (tmp_path / "o").exists()
+
+
+def test_unreadable_files_exit_2(tmp_path, capsys):
+    cases = {
+        "missing.toml": None,
+        "syntax.toml": b"duration = = 3\n",
+        "binary.toml": b"duration = 3\n\xff\xfe\n",
+    }
+    for name, data in cases.items():
+        path = tmp_path / name
+        if data is not None:
+            path.write_bytes(data)
+        assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "no such file" in err and "TOML syntax error" in err and "UTF-8" in err
+
+
+def test_console_script_never_prints_a_traceback(tmp_path):
+    path = _write(tmp_path, _paper_text(**{"ts = 6.0": "ts = -1.0"}))
+    proc = subprocess.run([sys.executable, "-m", "prescribed.cli", "run", str(path), "--out",
+                           str(tmp_path / "o")], capture_output=True, text=True)  # fmt: skip
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and "controller.ts" in proc.stderr
+
+
+def test_reproduce_writes_figures_and_a_consistent_summary(tmp_path):
+    out = tmp_path / "paper"
+    assert main(["reproduce", "--out", str(out), "--no-adaptive"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert [rec["case"] for rec in summary["main"]] == [
+        "paper-ts6", "paper-ts12", "paper-ts6-accel", "paper-ts12-accel"]
+    for reading in ("torque", "acceleration"):
+        for n, stem in zip(range(2, 8), ["attitude", "errors", "torque"] * 2, strict=True):
+            ts = 6 if n < 5 else 12
+            for suffix in ("png", "pdf"):
+                figure = out / f"{reading}-reading" / f"fig{n}_{stem}_ts{ts}.{suffix}"
+                assert figure.stat().st_size > 1000
+    # The summary's numbers are those of `prescribed run` on the same file.
+    for rec in summary["main"]:
+        run_metrics = json.loads((out / "runs" / rec["case"] / "metrics.json").read_text())
+        for key, value in run_metrics.items():
+            if isinstance(value, float) and math.isfinite(value):
+                assert rec[key] == value
+        text = (out / "runs" / rec["case"] / "scenario.toml").read_text()
+        assert tomllib.loads(text)["controller"]["ts"] == rec["ts"]
+    md = (out / "summary.md").read_text()
+    assert "What holds and what does not" in md and len(summary["sentences"]) == 4
