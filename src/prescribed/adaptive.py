@@ -8,8 +8,8 @@ switch of eqs. (17) and (21) and the pre-ts branch is never asked for t ≥ ts.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .controllers.dispatch import control_torque
 from .metrics import METRIC_NAMES, compute_metrics
 from .plant import P_GIMBAL_LIMIT
@@ -18,7 +18,7 @@ from .signals import signal_at
 from .simulate import _stage_rhs, pack, step_count
 
 
-@njit(cache=True)
+@jit
 def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, law_id, law_p, memory, out):
     """Continuous-time closed-loop right-hand side ẋ = f(t, x) written into ``out`` (6,)."""
     ref = np.empty(9)
@@ -28,7 +28,7 @@ def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, law_id, law_p, memory, out):
     _stage_rhs(t, x, tau, plant_p, dist_p, out)
 
 
-@njit(cache=True)
+@jit
 def _torques_on_grid(time, states, ref_p, law_id, law_p, memory, refs, taus):
     ref = np.empty(9)
     for k in range(time.shape[0]):

@@ -11,10 +11,11 @@ allocation), and the array forms wrap them for users and tests.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ._jit import jit
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def rate_matrix_entries(phi, theta):
     """Entries of S(Θ), eq. (2): Θ̇ = S(Θ) ω, row-major 9-tuple."""
     s_phi, c_phi = np.sin(phi), np.cos(phi)
@@ -27,7 +28,7 @@ def rate_matrix_entries(phi, theta):
     )  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def rate_matrix_inverse_entries(phi, theta):
     """Entries of S⁻¹(Θ) in closed form, row-major 9-tuple."""
     s_phi, c_phi = np.sin(phi), np.cos(phi)
@@ -39,7 +40,7 @@ def rate_matrix_inverse_entries(phi, theta):
     )  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def rate_matrix_inverse_dot_entries(phi, theta, phi_dot, theta_dot):
     """Entries of d/dt S⁻¹(Θ) along Θ̇ = (φ̇, θ̇, ψ̇), row-major 9-tuple (1/s)."""
     s_phi, c_phi = np.sin(phi), np.cos(phi)
@@ -51,7 +52,7 @@ def rate_matrix_inverse_dot_entries(phi, theta, phi_dot, theta_dot):
     )  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def matvec3(m, v0, v1, v2):
     """Product of a row-major 9-tuple matrix with the vector (v0, v1, v2)."""
     return (
@@ -61,7 +62,7 @@ def matvec3(m, v0, v1, v2):
     )
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def mat_t_vec3(m, v0, v1, v2):
     """Product of the transpose of a row-major 9-tuple matrix with (v0, v1, v2)."""
     return (
@@ -71,7 +72,7 @@ def mat_t_vec3(m, v0, v1, v2):
     )
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def gyroscopic_torque(J, p, q, r):
     """ω × Jω in N·m for a row-major inertia array ``J`` of 9 entries (kg·m²)."""
     h0 = J[0] * p + J[1] * q + J[2] * r
@@ -80,7 +81,7 @@ def gyroscopic_torque(J, p, q, r):
     return (q * h2 - r * h1, r * h0 - p * h2, p * h1 - q * h0)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def rigid_body_rhs(x, tau0, tau1, tau2, a0, a1, a2, J, J_inv, out):
     """Right-hand side of eq. (1) written into ``out`` (shape (6,)).
 

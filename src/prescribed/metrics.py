@@ -20,7 +20,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from ._jit import jit
 
 METRIC_NAMES = (
     "settling_time", "error_at_ts", "steady_error", "peak_torque",
@@ -68,7 +69,7 @@ class MetricSpec:
         return np.array([self.tol, deadline, start])
 
 
-@njit(cache=True)
+@jit
 def metrics_start(acc):
     """Reset an accumulator (shape (ACC_SIZE,))."""
     acc[:] = 0.0
@@ -77,7 +78,7 @@ def metrics_start(acc):
     acc[ACC_LAST_ABOVE] = -1.0
 
 
-@njit(cache=True)
+@jit
 def metrics_update(acc, k, t, z0, z1, z2, tau, dt, last, spec):
     """Add instant ``k`` (time ``t``, error z1, torque ``tau``) of a run of ``last`` steps."""
     e = max(abs(z0), abs(z1), abs(z2))
@@ -95,7 +96,7 @@ def metrics_update(acc, k, t, z0, z1, z2, tau, dt, last, spec):
         acc[M_IAE] += (abs(z0) + abs(z1) + abs(z2)) * dt
 
 
-@njit(cache=True)
+@jit
 def metrics_finish(acc, completed, dt, last, out):
     """Write the final metrics (shape (len(METRIC_NAMES),)) from an accumulator."""
     for i in range(ACC_LAST_ABOVE):
@@ -110,7 +111,7 @@ def metrics_finish(acc, completed, dt, last, out):
         out[M_SETTLING] = (k_above + 1.0) * dt
 
 
-@njit(cache=True)
+@jit
 def _metrics_of_rows(time, error, torque, rows, dt, last, completed, spec):
     acc = np.empty(ACC_SIZE)
     metrics_start(acc)

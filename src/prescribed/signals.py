@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from ._checks import finite_vector
+from ._jit import jit
 
 OFFSET, AMPLITUDE, FREQUENCY, PHASE = 0, 1, 2, 3
 
@@ -80,7 +80,7 @@ class Constant:
 ZERO_SIGNAL = Constant(np.zeros(3))
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def signal_at(t, packed, out):
     """Evaluate a packed signal at time ``t`` (s).
 
@@ -97,13 +97,16 @@ def signal_at(t, packed, out):
         out[6 + i] = -a * w * w * s
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _axis_value(t, packed, i):
+    amplitude = packed[3 * AMPLITUDE + i]
+    if amplitude == 0.0:  # constants and idle axes cost no sine
+        return packed[3 * OFFSET + i]
     arg = packed[3 * FREQUENCY + i] * t + packed[3 * PHASE + i]
-    return packed[3 * OFFSET + i] + packed[3 * AMPLITUDE + i] * np.sin(arg)
+    return packed[3 * OFFSET + i] + amplitude * np.sin(arg)
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def signal_value(t, packed):
     """Value of a packed signal at time ``t`` as a 3-tuple."""
     return _axis_value(t, packed, 0), _axis_value(t, packed, 1), _axis_value(t, packed, 2)

@@ -19,9 +19,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
-from .attitude import rigid_body_rhs
+from ._jit import jit
+from .attitude import matvec3, rigid_body_rhs
 from .controllers.dispatch import control_torque
 from .disturbances import D_INPUT_MATRIX, D_SIGNAL, NO_DISTURBANCE, Disturbance
 from .integrators import RK4, Tableau
@@ -125,30 +126,37 @@ def step_count(duration: float, dt: float) -> int:
 # --------------------------------------------------------------------------- compiled kernel
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
+def _disturbance_acceleration(t, dist_p):
+    """B d(t): the disturbance as an angular acceleration (rad/s²), a 3-tuple."""
+    d0, d1, d2 = signal_value(t, dist_p[D_SIGNAL])
+    return matvec3(dist_p[D_INPUT_MATRIX], d0, d1, d2)
+
+
+@jit(inline="always")
 def _stage_rhs(t, y, tau, plant_p, dist_p, out):
     """Plant right-hand side at a stage: held torque, disturbance at time t."""
-    d0, d1, d2 = signal_value(t, dist_p[D_SIGNAL])
-    b = dist_p[D_INPUT_MATRIX]
-    a0 = b[0] * d0 + b[1] * d1 + b[2] * d2
-    a1 = b[3] * d0 + b[4] * d1 + b[5] * d2
-    a2 = b[6] * d0 + b[7] * d1 + b[8] * d2
+    a0, a1, a2 = _disturbance_acceleration(t, dist_p)
     rigid_body_rhs(
         y, tau[0], tau[1], tau[2], a0, a1, a2, plant_p[P_INERTIA], plant_p[P_INERTIA_INV], out
     )
 
 
-@njit(cache=True)
+@jit
 def _rk_step(t, y, h, tau, plant_p, dist_p, a, b, c, k, y_stage):
     """One explicit Runge-Kutta step of size h from (t, y), in place; ``k`` is (s, 6) work."""
     stages = b.shape[0]
+    a0 = a1 = a2 = 0.0
     for s in range(stages):
         for j in range(6):
             acc = y[j]
             for m in range(s):
                 acc += h * a[s, m] * k[m, j]
             y_stage[j] = acc
-        _stage_rhs(t + c[s] * h, y_stage, tau, plant_p, dist_p, k[s])
+        if s == 0 or c[s] != c[s - 1]:  # RK4's two midpoint stages share one d(t)
+            a0, a1, a2 = _disturbance_acceleration(t + c[s] * h, dist_p)
+        rigid_body_rhs(y_stage, tau[0], tau[1], tau[2], a0, a1, a2, plant_p[P_INERTIA],
+                       plant_p[P_INERTIA_INV], k[s])  # fmt: skip
     for j in range(6):
         acc = 0.0
         for s in range(stages):
@@ -156,7 +164,7 @@ def _rk_step(t, y, h, tau, plant_p, dist_p, a, b, c, k, y_stage):
         y[j] += h * acc
 
 
-@njit(cache=True)
+@jit
 def _run_one(
     x0, plant_p, dist_p, ref_p, law_id, law_p, memory, a, b, c, dt, substeps, steps,
     record_every, spec, states, refs, taus, metrics,
@@ -204,7 +212,7 @@ def _run_one(
     return status, rows
 
 
-@njit(cache=True, parallel=True)
+@jit(parallel=True)
 def _run_batch(
     x0, plant_p, dist_p, ref_p, law_id, law_p, memory, a, b, c, dt, substeps, steps,
     record_every, spec, states, refs, taus, metrics, status, rows,

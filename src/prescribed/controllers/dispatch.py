@@ -8,12 +8,11 @@ maps names to controller objects, and objects carry their id.
 
 from __future__ import annotations
 
-from numba import njit
-
+from .._jit import jit
 from . import open_loop, paper_ppt
 
 
-@njit(cache=True)
+@jit
 def control_torque(law_id, t, x, ref, p, memory, tau):
     """Evaluate law ``law_id`` at time ``t`` and state ``x``; writes ``tau`` (N·m).
 

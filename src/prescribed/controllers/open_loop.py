@@ -6,7 +6,8 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
+
+from .._jit import jit
 
 ZERO_TORQUE_ID = 0
 
@@ -24,7 +25,7 @@ class ZeroTorque:
         return np.zeros(1)
 
 
-@njit(cache=True)
+@jit
 def torque(t, x, ref, p, memory, tau):
     """Write τ = 0 into ``tau``."""
     tau[0] = 0.0

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
 from .._checks import inertia_matrix, positive_scalar
+from .._jit import jit
 from ..attitude import (
     gyroscopic_torque,
     mat_t_vec3,
@@ -114,7 +114,7 @@ class PaperPPT:
         return out
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _axis_terms(t, z, z_dot, ref_rate, ref_accel, p):
     """One axis of eq. (17) written as α = S⁻¹ v + w: returns (v, v̇, w, ẇ)."""
     ts = p[K_TS]
@@ -131,7 +131,7 @@ def _axis_terms(t, z, z_dot, ref_rate, ref_accel, p):
     return ref_rate, ref_accel, -c1 * z, -c1 * z_dot
 
 
-@njit(cache=True)
+@jit(inline="always")
 def virtual_control(t, x, ref, p):
     """Virtual law α of eq. (17) and its exact time derivative α̇.
 
@@ -171,7 +171,7 @@ def virtual_control(t, x, ref, p):
     )  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@jit(inline="always")
 def _damping(t, z2, p):
     """The z2 feedback term of eq. (21) for one axis (rad/s²)."""
     ts = p[K_TS]
@@ -180,7 +180,7 @@ def _damping(t, z2, p):
     return (p[K_C2] + 1.0) * z2
 
 
-@njit(cache=True)
+@jit
 def torque(t, x, ref, p, memory, tau):
     """Torque law of eq. (21), written into ``tau`` (shape (3,), N·m).
 

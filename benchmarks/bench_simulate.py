@@ -1,0 +1,140 @@
+"""Speed of the compiled simulator, as ratios against the same code run as plain Python.
+
+The baseline is the very same loop and law executed by the interpreter
+(``NUMBA_DISABLE_JIT=1`` in a subprocess, so NumPy scalar code line by line),
+timed in this same run on a shorter horizon and scaled per step.
+
+Run: ``python benchmarks/bench_simulate.py`` (``--json FILE`` to save the figures).
+
+Targets (issue "The spine"): one 30 s, 1 kHz RK4 paper run in ≤ 15 ms after
+compilation and ≥ 300× the plain loop; a batch of 1,000 at ≥ 5 M drone-steps/s;
+first result in a fresh process ≤ 3 s (compiled code cached on disk).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+SETUP = """
+import numpy as np
+import prescribed as ps
+from prescribed.report import packaged_scenario
+from prescribed.scenario import load_scenario
+sc = load_scenario(packaged_scenario("paper-ts6-accel"))
+"""
+
+BASELINE = SETUP + """
+import time
+t0 = time.perf_counter()
+r = ps.simulate(plant=sc.plant, controller=sc.controller, reference=sc.reference,
+                initial=sc.initial, duration={duration}, disturbance=sc.disturbance)
+elapsed = time.perf_counter() - t0
+assert r.statuses() == [ps.Status.OK]
+print(elapsed / {steps})
+"""
+
+FIRST_RESULT = """
+import time
+t0 = time.perf_counter()
+import prescribed as ps
+from prescribed.report import packaged_scenario
+from prescribed.scenario import load_scenario
+r = load_scenario(packaged_scenario("paper-ts6-accel")).simulate()
+assert r.statuses() == [ps.Status.OK]
+print(time.perf_counter() - t0)
+"""
+
+
+def _python(code, **env):
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, **env})  # fmt: skip
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def _best(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), statistics.median(times)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batch", type=int, default=1000, help="runs in the batch")
+    parser.add_argument("--baseline-seconds", type=float, default=1.0,
+                        help="simulated seconds for the interpreted baseline")  # fmt: skip
+    parser.add_argument("--json", help="write the figures to this file")
+    args = parser.parse_args(argv)
+
+    import numpy as np
+
+    import prescribed as ps
+
+    ns = {}
+    exec(SETUP, ns)  # the same scenario as the subprocesses
+    sc = ns["sc"]
+    steps = 30_000
+
+    def single(record_every=1):
+        return sc.simulate(method=ps.FixedStep(dt=1e-3, record_every=record_every))
+
+    single()  # compile, or load from the cache
+    best_full, med_full = _best(single, 15)
+    best_bare, _ = _best(lambda: single(0), 15)
+
+    rng = np.random.default_rng(0)
+    x0 = np.column_stack([rng.uniform(-1, 1, (args.batch, 3)), rng.uniform(-2, 2, (args.batch, 3))])
+    x0[:, 1] *= 1.2
+
+    def batch():
+        return sc.simulate(initial=x0, method=ps.FixedStep(dt=1e-3, record_every=0))
+
+    batch_result = batch()
+    best_batch, _ = _best(batch, 3)
+
+    base_steps = round(args.baseline_seconds / 1e-3)
+    per_step = _python(BASELINE.format(duration=args.baseline_seconds, steps=base_steps),
+                       NUMBA_DISABLE_JIT="1")  # fmt: skip
+    first = _python(FIRST_RESULT)
+
+    figures = {
+        "single_run_s": best_full,
+        "single_run_median_s": med_full,
+        "single_run_no_record_s": best_bare,
+        "plain_python_step_s": per_step,
+        "plain_python_run_s_extrapolated": per_step * steps,
+        "single_speedup": per_step * steps / best_full,
+        "single_drone_steps_per_s": steps / best_full,
+        "batch_runs": args.batch,
+        "batch_s": best_batch,
+        "batch_drone_steps_per_s": args.batch * steps / best_batch,
+        "batch_speedup": per_step * steps * args.batch / best_batch,
+        "batch_statuses": {s.label: int(np.sum(batch_result.status == s)) for s in ps.Status},
+        "first_result_fresh_process_s": first,
+        "cores": os.cpu_count(),
+    }
+    print(f"single 30 s run, 1 kHz RK4, full trajectory : {best_full * 1e3:7.2f} ms "
+          f"(median {med_full * 1e3:.2f} ms; metrics only {best_bare * 1e3:.2f} ms)")
+    print(f"same loop as plain Python (per step {per_step * 1e6:.1f} µs) : "
+          f"{per_step * steps:7.2f} s  → ratio {figures['single_speedup']:,.0f}×")
+    print(f"batch of {args.batch} (metrics only)               : {best_batch:7.3f} s  → "
+          f"{figures['batch_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s on "
+          f"{os.cpu_count()} cores, ratio {figures['batch_speedup']:,.0f}×")
+    print(f"first result in a fresh process               : {first:7.2f} s")
+    print(f"batch statuses: {figures['batch_statuses']}")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as handle:
+            json.dump(figures, handle, indent=2)
+    return figures
+
+
+if __name__ == "__main__":
+    main()
