@@ -115,3 +115,27 @@ def test_zero_length_run_has_one_row():
                       reference=ps.PAPER_REFERENCE, initial=PAPER_X0, duration=0.0)
     assert res.statuses() == [ps.Status.OK] and res.rows[0] == 1
     assert np.array_equal(res.state[0, 0], PAPER_X0)
+
+
+def test_adaptive_solver_never_asks_the_pre_ts_law_for_t_at_or_after_ts(monkeypatch):
+    """Instrument the right-hand side: each segment's solver stays on its side of ts."""
+    import prescribed.adaptive as adaptive
+
+    calls = []
+    original = adaptive.closed_loop_rhs
+
+    def recording(t, *args):
+        calls.append(t)
+        return original(t, *args)
+
+    monkeypatch.setattr(adaptive, "closed_loop_rhs", recording)
+    ts = 6.0
+    res = ps.simulate(plant=ps.Plant(), controller=ps.PaperPPT(ts=ts), reference=ps.PAPER_REFERENCE,
+                      initial=PAPER_X0, duration=8.0, method=ps.Adaptive(dt=1e-3),
+                      disturbance=paper_disturbance(ps.DisturbanceInput.ACCELERATION))
+    assert res.statuses() == [ps.Status.OK]
+    calls = np.array(calls)
+    first = calls[: np.argmax(calls >= ts)]  # the calls before the solver first reaches ts
+    assert first.size > 100 and first.max() <= ts - ps.Adaptive().switch_guard
+    # the second segment starts exactly at ts and never goes back before it
+    assert calls[first.size] == ts and calls[first.size:].min() >= ts
