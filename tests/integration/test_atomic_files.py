@@ -1,0 +1,44 @@
+"""An interrupted `prescribed run` leaves the old file or the new one, never a partial file."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+SCENARIO = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
+OLD = "old content\n"
+
+
+def _check(out: Path):
+    text = (out / "trajectory.csv").read_text()
+    if text != OLD:
+        table = pd.read_csv(out / "trajectory.csv")
+        assert len(table) == 30001 and table.notna().all().all()
+    meta = (out / "metrics.json").read_text()
+    if meta != OLD:
+        assert json.loads(meta)["status"] == "ok"
+    return text != OLD
+
+
+def test_killed_run_leaves_old_or_complete_files(tmp_path):
+    for i, delay in enumerate([0.4, 0.8, 1.2, 1.6, 2.4]):
+        out = tmp_path / f"o{i}"
+        out.mkdir()
+        for name in ("trajectory.csv", "metrics.json"):
+            (out / name).write_text(OLD)
+        proc = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "run",
+                                 str(SCENARIO / "paper-ts6-accel.toml"), "--out", str(out)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        time.sleep(delay)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        _check(out)
+    final = tmp_path / "complete"
+    subprocess.run([sys.executable, "-m", "prescribed.cli", "run",
+                    str(SCENARIO / "paper-ts6-accel.toml"), "--out", str(final)], check=True)
+    assert _check(final)
+    assert not list(final.glob(".*.tmp"))
