@@ -1,0 +1,199 @@
+"""Scenario fuzzing: valid documents are accepted; each broken one exits 2 naming its field.
+
+The default run tries a few hundred documents; ``pytest -m campaign`` runs the
+full campaign (10,000 documents) and prints its count.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from prescribed.cli import main
+
+finite = st.floats(-5, 5, allow_nan=False, allow_infinity=False)
+vec3 = st.lists(finite, min_size=3, max_size=3)
+
+
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+
+
+def to_toml(doc: dict) -> str:
+    """A tiny TOML writer for scenario documents (top-level keys, then tables)."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in doc.items() if not isinstance(v, dict)]
+    for name, table in doc.items():
+        if isinstance(table, dict):
+            lines.append(f"[{name}]")
+            lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
+    return "\n".join(lines) + "\n"
+
+
+@st.composite
+def inertias(draw):
+    if draw(st.booleans()):
+        return draw(st.lists(st.floats(0.001, 1.0), min_size=3, max_size=3))
+    a = np.array(draw(st.lists(st.floats(-0.1, 0.1), min_size=9, max_size=9))).reshape(3, 3)
+    j = a @ a.T + np.eye(3) * draw(st.floats(0.01, 0.2))
+    return j.tolist()
+
+
+@st.composite
+def valid_documents(draw):
+    dt = draw(st.sampled_from([1e-3, 2e-3, 5e-3, 0.01]))
+    steps = draw(st.integers(0, 2000))
+    duration = steps * dt
+    doc = {
+        "duration": duration,
+        "plant": {"inertia": draw(inertias())},
+        "initial": {"attitude": draw(vec3), "rate": draw(vec3)},
+    }
+    if draw(st.booleans()):
+        doc["reference"] = {"kind": "constant", "value": draw(vec3)}
+    else:
+        doc["reference"] = {"kind": "sinusoid", "amplitude": draw(vec3),
+                            "frequency": draw(vec3), "phase": draw(vec3)}  # fmt: skip
+    kind = draw(st.sampled_from(["none", "constant", "sinusoid"]))
+    dist = {"kind": kind, "enters": draw(st.sampled_from(["torque", "acceleration"]))}
+    if kind == "constant":
+        dist["value"] = draw(vec3)
+    elif kind == "sinusoid":
+        dist.update(amplitude=draw(vec3), frequency=draw(vec3), offset=draw(vec3))
+    doc["disturbance"] = dist
+    if duration > 0 and draw(st.booleans()):
+        doc["controller"] = {
+            "kind": "paper-ppt",
+            "ts": draw(st.floats(min(1e-3, duration), duration)),
+            "eta1": draw(st.floats(0.1, 10)),
+            "after_ts": draw(st.sampled_from(["as-printed", "corrected"])),
+        }
+    else:
+        doc["controller"] = {"kind": "none"}
+    doc["simulation"] = {"method": draw(st.sampled_from(["rk4", "euler", "adaptive"])), "dt": dt}
+    return doc
+
+
+# Each mutation breaks one rule and names the field the message must contain.
+def _set(table, key, value):
+    def apply(doc):
+        (doc if table is None else doc[table])[key] = value
+        return f"{table}.{key}" if table else key
+
+    return apply
+
+
+def _delete(table, key):
+    def apply(doc):
+        del (doc if table is None else doc[table])[key]
+        return f"{table}.{key}" if table else key
+
+    return apply
+
+
+MUTATIONS = {
+    "nan duration": _set(None, "duration", math.nan),
+    "inf rate": _set("initial", "rate", [0.0, math.inf, 0.0]),
+    "-inf attitude": _set("initial", "attitude", [-math.inf, 0.0, 0.0]),
+    "negative inertia": _set("plant", "inertia", [0.039, -0.039, 0.071]),
+    "non-symmetric inertia": _set("plant", "inertia", [[1, 0.5, 0], [0, 1, 0], [0, 0, 1]]),
+    "indefinite inertia": _set("plant", "inertia", [[1, 2, 0], [2, 1, 0], [0, 0, 1]]),
+    "zero dt": _set("simulation", "dt", 0.0),
+    "negative dt": _set("simulation", "dt", -1e-3),
+    "string dt": _set("simulation", "dt", "fast"),
+    "string gain": _set("controller", "kind", "pid"),
+    "unknown key": _set("plant", "mass", 1.5),
+    "unknown table": _set(None, "actuator", {"model": "rotors"}),
+    "missing initial": _delete(None, "initial"),
+    "missing attitude": _delete("initial", "attitude"),
+    "huge array": _set("initial", "rate", [0.0] * 1000),
+    "short array": _set("initial", "attitude", [0.1]),
+    "bad enters": _set("disturbance", "enters", "force"),
+    "bad method": _set("simulation", "method", "rk45"),
+}
+
+
+def _ppt_mutations(doc):
+    out = {}
+    if doc["controller"]["kind"] == "paper-ppt":
+        out["ts zero"] = _set("controller", "ts", 0.0)
+        out["ts negative"] = _set("controller", "ts", -1.0)
+        out["ts beyond duration"] = _set("controller", "ts", doc["duration"] + 1.0)
+        out["nan gain"] = _set("controller", "eta2", math.nan)
+    if doc["duration"] > 0:
+        out["dt beyond duration"] = _set("simulation", "dt", doc["duration"] * 1.5)
+    return out
+
+
+def _validate(tmp_path_factory, data: bytes):
+    path = tmp_path_factory.mktemp("fuzz") / "s.toml"
+    path.write_bytes(data)
+    return main(["validate", str(path)])
+
+
+COUNT = {"valid": 0, "invalid": 0, "bytes": 0}
+
+
+def _one_document(tmp_path_factory, capsys, doc, data):
+    assert _validate(tmp_path_factory, to_toml(doc).encode()) == 0, capsys.readouterr().err
+    COUNT["valid"] += 1
+    capsys.readouterr()
+    mutations = {**MUTATIONS, **_ppt_mutations(doc)}
+    name = data.draw(st.sampled_from(sorted(mutations)))
+    field = mutations[name](doc)
+    assert _validate(tmp_path_factory, to_toml(doc).encode()) == 2, name
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and field in err[0], (name, err)
+    COUNT["invalid"] += 1
+    # Raw-byte damage: non-UTF-8 bytes or a TOML syntax error, both file-level.
+    text = to_toml(doc).encode()
+    cut = data.draw(st.integers(0, len(text)))
+    damage = data.draw(st.sampled_from([b"\xff\xfe", b"[[", b"= =", b'"unterminated']))
+    assert _validate(tmp_path_factory, text[:cut] + damage + text[cut:]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0]
+    COUNT["bytes"] += 1
+
+
+FAST = settings(max_examples=150, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+FULL = settings(max_examples=3400, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+
+
+@FAST
+@given(doc=valid_documents(), data=st.data())
+def test_scenario_fuzz_fast(tmp_path_factory, capsys, doc, data):
+    _one_document(tmp_path_factory, capsys, doc, data)
+
+
+@pytest.mark.campaign
+@FULL
+@given(doc=valid_documents(), data=st.data())
+def test_scenario_fuzz_campaign(tmp_path_factory, capsys, doc, data):
+    _one_document(tmp_path_factory, capsys, doc, data)
+
+
+@pytest.mark.campaign
+def test_campaign_count(capsys):
+    """Runs after the campaign in file order and prints what it tried."""
+    total = sum(COUNT.values())
+    with capsys.disabled():
+        print(f"\nscenario fuzz campaign: {COUNT['valid']} valid, {COUNT['invalid']} invalid, "
+              f"{COUNT['bytes']} damaged files; {total} documents, 0 tracebacks")  # fmt: skip
+    assert total >= 10_000
