@@ -42,3 +42,29 @@ def test_killed_run_leaves_old_or_complete_files(tmp_path):
                     str(SCENARIO / "paper-ts6-accel.toml"), "--out", str(final)], check=True)
     assert _check(final)
     assert not list(final.glob(".*.tmp"))
+
+
+def test_killed_reproduce_leaves_no_partial_figure_or_summary(tmp_path):
+    out = tmp_path / "paper"
+    out.mkdir()
+    (out / "summary.json").write_text(OLD)
+    proc = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "reproduce", "--out",
+                             str(out), "--no-adaptive"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    summary = (out / "summary.json").read_text()
+    assert summary == OLD or "main" in json.loads(summary)
+    for png in out.rglob("*.png"):
+        data = png.read_bytes()
+        assert data.startswith(b"\x89PNG") and data.endswith(b"IEND\xaeB`\x82"), png
+    for pdf in out.rglob("*.pdf"):
+        assert pdf.read_bytes().rstrip().endswith(b"%%EOF"), pdf
+    for csv in out.rglob("trajectory.csv"):
+        assert csv.read_text().endswith("\n")
+        table = pd.read_csv(csv)
+        assert table.shape[1] == 13 and table.notna().all().all()
+        metrics = csv.parent / "metrics.json"  # written after the CSV: may not exist yet
+        if metrics.exists():
+            assert table["t"].iloc[-1] == json.loads(metrics.read_text())["end_time"]
