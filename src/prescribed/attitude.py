@@ -19,12 +19,12 @@ from ._jit import jit
 def rate_matrix_entries(phi, theta):
     """Entries of S(Θ), eq. (2): Θ̇ = S(Θ) ω, row-major 9-tuple."""
     s_phi, c_phi = np.sin(phi), np.cos(phi)
-    c_theta = np.cos(theta)
-    t_theta = np.sin(theta) / c_theta
+    sec_theta = 1.0 / np.cos(theta)
+    t_theta = np.sin(theta) * sec_theta
     return (
         1.0, s_phi * t_theta, c_phi * t_theta,
         0.0, c_phi, -s_phi,
-        0.0, s_phi / c_theta, c_phi / c_theta,
+        0.0, s_phi * sec_theta, c_phi * sec_theta,
     )  # fmt: skip
 
 

@@ -89,6 +89,11 @@ def signal_at(t, packed, out):
     """
     for i in range(3):
         a = packed[3 * AMPLITUDE + i]
+        if a == 0.0:  # constants and idle axes cost no sine
+            out[i] = packed[3 * OFFSET + i]
+            out[3 + i] = 0.0
+            out[6 + i] = 0.0
+            continue
         w = packed[3 * FREQUENCY + i]
         arg = w * t + packed[3 * PHASE + i]
         s = np.sin(arg)

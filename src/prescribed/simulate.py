@@ -143,20 +143,26 @@ def _stage_rhs(t, y, tau, plant_p, dist_p, out):
 
 
 @jit
-def _rk_step(t, y, h, tau, plant_p, dist_p, a, b, c, k, y_stage):
-    """One explicit Runge-Kutta step of size h from (t, y), in place; ``k`` is (s, 6) work."""
+def _rk_step(t, y, h, tau, plant_p, dist_p, a, b, c, k, y_stage, d_cache):
+    """One explicit Runge-Kutta step of size h from (t, y), in place.
+
+    ``k`` is (s, 6) work space. ``d_cache`` holds (time, B d) of the last
+    disturbance evaluation: equal nodes (RK4's midpoints) and the end of one
+    step and the start of the next share one evaluation.
+    """
     stages = b.shape[0]
-    a0 = a1 = a2 = 0.0
     for s in range(stages):
         for j in range(6):
             acc = y[j]
             for m in range(s):
                 acc += h * a[s, m] * k[m, j]
             y_stage[j] = acc
-        if s == 0 or c[s] != c[s - 1]:  # RK4's two midpoint stages share one d(t)
-            a0, a1, a2 = _disturbance_acceleration(t + c[s] * h, dist_p)
-        rigid_body_rhs(y_stage, tau[0], tau[1], tau[2], a0, a1, a2, plant_p[P_INERTIA],
-                       plant_p[P_INERTIA_INV], k[s])  # fmt: skip
+        t_stage = t + c[s] * h
+        if t_stage != d_cache[0]:
+            d_cache[0] = t_stage
+            d_cache[1], d_cache[2], d_cache[3] = _disturbance_acceleration(t_stage, dist_p)
+        rigid_body_rhs(y_stage, tau[0], tau[1], tau[2], d_cache[1], d_cache[2], d_cache[3],
+                       plant_p[P_INERTIA], plant_p[P_INERTIA_INV], k[s])  # fmt: skip
     for j in range(6):
         acc = 0.0
         for s in range(stages):
@@ -175,6 +181,7 @@ def _run_one(
     tau = np.empty(3)
     k_work = np.empty((b.shape[0], 6))
     y_stage = np.empty(6)
+    d_cache = np.full(4, np.nan)
     acc = np.empty(ACC_SIZE)
     metrics_start(acc)
     h = dt / substeps
@@ -207,7 +214,7 @@ def _run_one(
         if k == steps:
             break
         for m in range(substeps):
-            _rk_step(t + m * h, y, h, tau, plant_p, dist_p, a, b, c, k_work, y_stage)
+            _rk_step(t + m * h, y, h, tau, plant_p, dist_p, a, b, c, k_work, y_stage, d_cache)
     metrics_finish(acc, status == _OK, dt, steps, metrics)
     return status, rows
 
