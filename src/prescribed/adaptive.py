@@ -11,11 +11,12 @@ import numpy as np
 
 from ._jit import jit
 from .controllers.dispatch import control_torque
+from .kernel import plant_rhs
 from .metrics import METRIC_NAMES, compute_metrics
 from .plant import P_GIMBAL_LIMIT
 from .result import SimResult, Status
 from .signals import signal_at
-from .simulate import _stage_rhs, pack, step_count
+from .simulate import pack, step_count
 
 
 @jit
@@ -25,7 +26,7 @@ def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, law_id, law_p, memory, out):
     tau = np.empty(3)
     signal_at(t, ref_p, ref)
     control_torque(law_id, t, x, ref, law_p, memory, tau)
-    _stage_rhs(t, x, tau, plant_p, dist_p, out)
+    plant_rhs(t, x, tau, plant_p, dist_p, out)
 
 
 @jit
@@ -118,4 +119,5 @@ def simulate_adaptive(plant, controller, reference, disturbance, initial, durati
         metrics[i] = compute_metrics(
             time[:r], error, taus[i, :r], method.dt, spec, steps=steps, completed=st is Status.OK
         )
-    return SimResult(time, states, refs, taus, status, rows, metrics)
+    return SimResult(time, states, refs, taus, status, rows, metrics, taus.copy(),
+                     np.full((n, time.size, 4), np.nan))  # fmt: skip

@@ -12,6 +12,10 @@ trajectory, e.g. the adaptive solver's). With e_k = max_i |z1_i(t_k)|:
 - ``torque_energy``: Σ_k ‖τ_k‖² dt over k < N, exact for the held torque (N²·m²·s).
 - ``iae``: Σ_k Σ_i |z1_i(t_k)| dt over k < N (rad·s).
 - ``end_time``: the last instant the run reached (s); below T when it stopped early.
+- ``saturation_time``: Σ_k dt over k < N where the actuator could not meet the
+  command (motor-speed limits or yaw given up), s; 0 for an ideal actuator.
+- ``chattering``: total variation of the commanded torque per second,
+  Σ_k ‖τ_k − τ_{k−1}‖₁ / T (N·m/s).
 """
 
 from __future__ import annotations
@@ -26,12 +30,14 @@ from ._jit import jit
 METRIC_NAMES = (
     "settling_time", "error_at_ts", "steady_error", "peak_torque",
     "peak_torque_1", "peak_torque_2", "peak_torque_3", "torque_energy", "iae", "end_time",
+    "saturation_time", "chattering",
 )  # fmt: skip
 M_SETTLING, M_AT_TS, M_STEADY, M_PEAK = 0, 1, 2, 3
 M_PEAK_AXIS = 4
-M_ENERGY, M_IAE, M_END = 7, 8, 9
-ACC_LAST_ABOVE = 10  # accumulator only: last k with e_k ≥ tol
-ACC_SIZE = 11
+M_ENERGY, M_IAE, M_END, M_SATURATION, M_CHATTER = 7, 8, 9, 10, 11
+ACC_LAST_ABOVE = 12  # accumulator only: last k with e_k ≥ tol
+ACC_PREV_TAU = 13  # accumulator only: τ at the previous instant (3 entries)
+ACC_SIZE = 16
 
 # Layout of the packed metric settings.
 S_TOL, S_DEADLINE, S_STEADY_START = 0, 1, 2
@@ -79,7 +85,7 @@ def metrics_start(acc):
 
 
 @jit
-def metrics_update(acc, k, t, z0, z1, z2, tau, dt, last, spec):
+def metrics_update(acc, k, t, z0, z1, z2, tau, saturated, dt, last, spec):
     """Add instant ``k`` (time ``t``, error z1, torque ``tau``) of a run of ``last`` steps."""
     e = max(abs(z0), abs(z1), abs(z2))
     if e >= spec[S_TOL]:
@@ -91,6 +97,13 @@ def metrics_update(acc, k, t, z0, z1, z2, tau, dt, last, spec):
     for i in range(3):
         acc[M_PEAK_AXIS + i] = max(acc[M_PEAK_AXIS + i], abs(tau[i]))
     acc[M_END] = t
+    if k > 0:
+        for i in range(3):
+            acc[M_CHATTER] += abs(tau[i] - acc[ACC_PREV_TAU + i])
+    for i in range(3):
+        acc[ACC_PREV_TAU + i] = tau[i]
+    if k < last and saturated:
+        acc[M_SATURATION] += dt
     if k < last:
         acc[M_ENERGY] += (tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]) * dt
         acc[M_IAE] += (abs(z0) + abs(z1) + abs(z2)) * dt
@@ -102,6 +115,7 @@ def metrics_finish(acc, completed, dt, last, out):
     for i in range(ACC_LAST_ABOVE):
         out[i] = acc[i]
     out[M_PEAK] = max(acc[M_PEAK_AXIS], acc[M_PEAK_AXIS + 1], acc[M_PEAK_AXIS + 2])
+    out[M_CHATTER] = acc[M_CHATTER] / (acc[M_END] if acc[M_END] > 0.0 else 1.0)
     k_above = acc[ACC_LAST_ABOVE]
     if not completed or k_above >= last:
         out[M_SETTLING] = np.nan
@@ -117,7 +131,8 @@ def _metrics_of_rows(time, error, torque, rows, dt, last, completed, spec):
     metrics_start(acc)
     for k in range(rows):
         metrics_update(
-            acc, k, time[k], error[k, 0], error[k, 1], error[k, 2], torque[k], dt, last, spec
+            acc, k, time[k], error[k, 0], error[k, 1], error[k, 2], torque[k], False, dt, last,
+            spec,
         )
     out = np.empty(len(METRIC_NAMES))
     metrics_finish(acc, completed, dt, last, out)

@@ -15,6 +15,8 @@ TRAJECTORY_COLUMNS = (
     "t", "phi", "theta", "psi", "p", "q", "r",
     "phi_d", "theta_d", "psi_d", "tau_1", "tau_2", "tau_3",
 )  # fmt: skip
+#: Columns added after :data:`TRAJECTORY_COLUMNS` when rotors are in the loop.
+ROTOR_COLUMNS = ("tau_applied_1", "tau_applied_2", "tau_applied_3", "w_1", "w_2", "w_3", "w_4")
 
 
 class Status(enum.IntEnum):
@@ -50,6 +52,12 @@ class SimResult:
         Number of valid recorded rows of each run.
     metrics : ndarray, shape (N, len(METRIC_NAMES))
         See :mod:`prescribed.metrics`.
+    applied_torque : ndarray, shape (N, R, 3)
+        Torque the plant received at t_k, N·m (the commanded one for an ideal actuator).
+    motor_speed : ndarray, shape (N, R, 4)
+        Rotor speeds at t_k in rad/s (NaN without rotors).
+    has_rotors : bool
+        Whether rotors were in the loop (then files gain :data:`ROTOR_COLUMNS`).
     """
 
     time: np.ndarray
@@ -59,6 +67,9 @@ class SimResult:
     status: np.ndarray
     rows: np.ndarray
     metrics: np.ndarray
+    applied_torque: np.ndarray
+    motor_speed: np.ndarray
+    has_rotors: bool = False
 
     def __post_init__(self):
         n = self.status.shape[0]
@@ -66,10 +77,11 @@ class SimResult:
         for name, shape in (
             ("state", (n, r, 6)), ("reference", (n, r, 3)), ("torque", (n, r, 3)),
             ("rows", (n,)), ("metrics", (n, len(METRIC_NAMES))),
+            ("applied_torque", (n, r, 3)), ("motor_speed", (n, r, 4)),
         ):  # fmt: skip
             if getattr(self, name).shape != shape:
                 raise ValueError(f"{name} must have shape {shape}, got {getattr(self, name).shape}")
-        for name in ("time", "state", "reference", "torque", "status", "rows", "metrics"):
+        for name in _ARRAYS:
             getattr(self, name).setflags(write=False)
 
     @property
@@ -91,7 +103,8 @@ class SimResult:
         sl = slice(i, i + 1) if i >= 0 else slice(i, (i + 1) or None)
         return SimResult(
             self.time, self.state[sl], self.reference[sl], self.torque[sl],
-            self.status[sl], self.rows[sl], self.metrics[sl],
+            self.status[sl], self.rows[sl], self.metrics[sl], self.applied_torque[sl],
+            self.motor_speed[sl], self.has_rotors,
         )  # fmt: skip
 
     def metrics_of(self, i: int = 0) -> dict:
@@ -101,16 +114,18 @@ class SimResult:
         return out
 
     def to_pandas(self):
-        """Long table: a ``run`` column, then :data:`TRAJECTORY_COLUMNS`; valid rows only."""
+        """Long table: a ``run`` column, then :data:`TRAJECTORY_COLUMNS` (and, with rotors,
+        :data:`ROTOR_COLUMNS`); valid rows only."""
         import pandas as pd
 
         frames = []
+        columns = TRAJECTORY_COLUMNS + (ROTOR_COLUMNS if self.has_rotors else ())
         for i in range(self.runs):
             n = int(self.rows[i])
-            block = np.column_stack(
-                [self.time[:n], self.state[i, :n], self.reference[i, :n], self.torque[i, :n]]
-            )
-            frame = pd.DataFrame(block, columns=list(TRAJECTORY_COLUMNS))
+            parts = [self.time[:n], self.state[i, :n], self.reference[i, :n], self.torque[i, :n]]
+            if self.has_rotors:
+                parts += [self.applied_torque[i, :n], self.motor_speed[i, :n]]
+            frame = pd.DataFrame(np.column_stack(parts), columns=list(columns))
             frame.insert(0, "run", i)
             frames.append(frame)
         return pd.concat(frames, ignore_index=True)
@@ -141,14 +156,17 @@ class SimResult:
         import io
 
         buffer = io.BytesIO()
-        np.savez(buffer, **{name: getattr(self, name) for name in _FIELDS})
+        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        np.savez(buffer, has_rotors=self.has_rotors, **arrays)
         return buffer.getvalue()
 
     @classmethod
     def load(cls, directory) -> SimResult:
         """Read a result written by :meth:`save`."""
         with np.load(Path(directory) / "result.npz") as data:
-            return cls(**{name: np.array(data[name]) for name in _FIELDS})
+            fields = {name: np.array(data[name]) for name in _ARRAYS}
+            return cls(**fields, has_rotors=bool(data["has_rotors"]))
 
 
-_FIELDS = ("time", "state", "reference", "torque", "status", "rows", "metrics")
+_ARRAYS = ("time", "state", "reference", "torque", "status", "rows", "metrics",
+           "applied_torque", "motor_speed")  # fmt: skip

@@ -19,31 +19,18 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import prange
 
-from ._jit import jit
-from .attitude import matvec3, rigid_body_rhs
-from .controllers.dispatch import control_torque
-from .disturbances import D_INPUT_MATRIX, D_SIGNAL, NO_DISTURBANCE, Disturbance
+from .actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
+from .disturbances import NO_DISTURBANCE, Disturbance
 from .integrators import RK4, Tableau
-from .metrics import (
-    ACC_SIZE,
-    METRIC_NAMES,
-    MetricSpec,
-    compute_metrics,
-    metrics_finish,
-    metrics_start,
-    metrics_update,
-)
-from .plant import P_GIMBAL_LIMIT, P_INERTIA, P_INERTIA_INV, Plant
-from .result import SimResult, Status
-from .signals import signal_at, signal_value
+from .kernel import run_batch
+from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
+from .plant import Plant
+from .result import SimResult
+from .sensors import PERFECT_SENSORS, Sensors, run_seeds
 
 #: Refuse to allocate recorded trajectories larger than this (bytes) unless told otherwise.
 TRAJECTORY_LIMIT_BYTES = 4 * 1024**3
-
-_OK, _DIVERGED, _GIMBAL = int(Status.OK), int(Status.DIVERGED), int(Status.GIMBAL_LOCK)
-
 
 @dataclass(frozen=True)
 class FixedStep:
@@ -123,115 +110,6 @@ def step_count(duration: float, dt: float) -> int:
     return steps
 
 
-# --------------------------------------------------------------------------- compiled kernel
-
-
-@jit(inline="always")
-def _disturbance_acceleration(t, dist_p):
-    """B d(t): the disturbance as an angular acceleration (rad/s²), a 3-tuple."""
-    d0, d1, d2 = signal_value(t, dist_p[D_SIGNAL])
-    return matvec3(dist_p[D_INPUT_MATRIX], d0, d1, d2)
-
-
-@jit(inline="always")
-def _stage_rhs(t, y, tau, plant_p, dist_p, out):
-    """Plant right-hand side at a stage: held torque, disturbance at time t."""
-    a0, a1, a2 = _disturbance_acceleration(t, dist_p)
-    rigid_body_rhs(
-        y, tau[0], tau[1], tau[2], a0, a1, a2, plant_p[P_INERTIA], plant_p[P_INERTIA_INV], out
-    )
-
-
-@jit
-def _rk_step(t, y, h, tau, plant_p, dist_p, a, b, c, k, y_stage, d_cache):
-    """One explicit Runge-Kutta step of size h from (t, y), in place.
-
-    ``k`` is (s, 6) work space. ``d_cache`` holds (time, B d) of the last
-    disturbance evaluation: equal nodes (RK4's midpoints) and the end of one
-    step and the start of the next share one evaluation.
-    """
-    stages = b.shape[0]
-    for s in range(stages):
-        for j in range(6):
-            acc = y[j]
-            for m in range(s):
-                acc += h * a[s, m] * k[m, j]
-            y_stage[j] = acc
-        t_stage = t + c[s] * h
-        if t_stage != d_cache[0]:
-            d_cache[0] = t_stage
-            d_cache[1], d_cache[2], d_cache[3] = _disturbance_acceleration(t_stage, dist_p)
-        rigid_body_rhs(y_stage, tau[0], tau[1], tau[2], d_cache[1], d_cache[2], d_cache[3],
-                       plant_p[P_INERTIA], plant_p[P_INERTIA_INV], k[s])  # fmt: skip
-    for j in range(6):
-        acc = 0.0
-        for s in range(stages):
-            acc += b[s] * k[s, j]
-        y[j] += h * acc
-
-
-@jit
-def _run_one(
-    x0, plant_p, dist_p, ref_p, law_id, law_p, memory, a, b, c, dt, substeps, steps,
-    record_every, spec, states, refs, taus, metrics,
-):  # fmt: skip
-    """Simulate one run; returns (status, recorded rows). Arrays are this run's slices."""
-    y = x0.copy()
-    ref = np.empty(9)
-    tau = np.empty(3)
-    k_work = np.empty((b.shape[0], 6))
-    y_stage = np.empty(6)
-    d_cache = np.full(4, np.nan)
-    acc = np.empty(ACC_SIZE)
-    metrics_start(acc)
-    h = dt / substeps
-    limit = plant_p[P_GIMBAL_LIMIT]
-    status = _OK
-    rows = 0
-    for k in range(steps + 1):
-        t = k * dt
-        finite = True
-        for j in range(6):
-            if not np.isfinite(y[j]):
-                finite = False
-        if not finite:
-            status = _DIVERGED
-            break
-        signal_at(t, ref_p, ref)
-        control_torque(law_id, t, y, ref, law_p, memory, tau)
-        if not (np.isfinite(tau[0]) and np.isfinite(tau[1]) and np.isfinite(tau[2])):
-            status = _DIVERGED
-            break
-        if record_every > 0 and k % record_every == 0:
-            states[rows, :] = y
-            refs[rows, :] = ref[:3]
-            taus[rows, :] = tau
-            rows += 1
-        metrics_update(acc, k, t, y[0] - ref[0], y[1] - ref[1], y[2] - ref[2], tau, dt, steps, spec)
-        if abs(y[1]) > limit:
-            status = _GIMBAL
-            break
-        if k == steps:
-            break
-        for m in range(substeps):
-            _rk_step(t + m * h, y, h, tau, plant_p, dist_p, a, b, c, k_work, y_stage, d_cache)
-    metrics_finish(acc, status == _OK, dt, steps, metrics)
-    return status, rows
-
-
-@jit(parallel=True)
-def _run_batch(
-    x0, plant_p, dist_p, ref_p, law_id, law_p, memory, a, b, c, dt, substeps, steps,
-    record_every, spec, states, refs, taus, metrics, status, rows,
-):  # fmt: skip
-    """Run every row of the batch (leading axis N) in parallel; see :func:`_run_one`."""
-    for i in prange(x0.shape[0]):
-        status[i], rows[i] = _run_one(
-            x0[i], plant_p[i], dist_p[i], ref_p[i], law_id, law_p[i], memory[i], a, b, c, dt,
-            substeps, steps, record_every, spec[i], states[i], refs[i], taus[i], metrics[i],
-        )  # fmt: skip
-
-
 # --------------------------------------------------------------------------- packed batch API
 
 
@@ -250,6 +128,10 @@ class PackedBatch:
     law: np.ndarray  # (N, law size)
     memory: np.ndarray  # (N, memory size)
     spec: np.ndarray  # (N, SPEC_SIZE)
+    actuator: np.ndarray  # (N, ACTUATOR_SIZE)
+    sensors: np.ndarray  # (N, SENSOR_SIZE)
+    seeds: np.ndarray  # (N,) uint64
+    has_rotors: bool = False
 
     @property
     def runs(self) -> int:
@@ -269,8 +151,12 @@ def as_initial_batch(initial) -> np.ndarray:
     return x0
 
 
-def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial, spec: MetricSpec):
-    """Pack parameter objects into a :class:`PackedBatch` sharing them across all runs."""
+def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial, spec: MetricSpec,
+         actuator=IDEAL_ACTUATOR, sensors: Sensors = PERFECT_SENSORS, first_run=0):  # fmt: skip
+    """Pack parameter objects into a :class:`PackedBatch` sharing them across all runs.
+
+    Run i of the batch gets the sensor-noise seed of run index ``first_run + i``.
+    """
     x0 = as_initial_batch(initial)
     n = x0.shape[0]
 
@@ -286,6 +172,10 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
         law=rows(controller.packed()),
         memory=np.zeros((n, controller.memory_size)),
         spec=rows(spec.packed()),
+        actuator=rows(actuator.packed()),
+        sensors=rows(sensors.packed()),
+        seeds=run_seeds(sensors.seed, n, first_run),
+        has_rotors=actuator.has_rotors,
     )
 
 
@@ -297,28 +187,29 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
         recorded = steps // method.record_every + 1
     else:
         recorded = 0
-    need = n * recorded * 12 * 8
+    need = n * recorded * 19 * 8
     if need > method.max_trajectory_bytes:
         raise ValueError(
             f"recorded trajectories would take {need / 1e9:.2f} GB "
             f"(> {method.max_trajectory_bytes / 1e9:.2f} GB): raise record_every or record none"
         )
-    states = np.full((n, recorded, 6), np.nan)
-    refs = np.full((n, recorded, 3), np.nan)
-    taus = np.full((n, recorded, 3), np.nan)
+    out = tuple(np.full((n, recorded, m), np.nan) for m in (6, 3, 3, 3, 4))
     metrics = np.empty((n, len(METRIC_NAMES)))
     status = np.empty(n, dtype=np.int64)
     rows = np.empty(n, dtype=np.int64)
     tab = method.tableau
-    _run_batch(
+    run_batch(
         batch.initial, batch.plant, batch.disturbance, batch.reference, batch.law_id, batch.law,
-        batch.memory.copy(), np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b),
-        np.ascontiguousarray(tab.c), float(method.dt), int(method.substeps), steps,
-        int(method.record_every), batch.spec, states, refs, taus, metrics, status, rows,
+        batch.memory.copy(), batch.actuator, batch.sensors, batch.seeds,
+        np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b), np.ascontiguousarray(tab.c),
+        float(method.dt), int(method.substeps), steps, int(method.record_every), batch.spec,
+        out, metrics, status, rows,
     )  # fmt: skip
     stride = max(method.record_every, 1)
     time = np.arange(recorded) * stride * method.dt
-    return SimResult(time, states, refs, taus, status, rows, metrics)
+    states, refs, taus, applied, speeds = out
+    return SimResult(time, states, refs, taus, status, rows, metrics, applied, speeds,
+                     batch.has_rotors)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- public entry point
@@ -334,6 +225,8 @@ def simulate(
     disturbance: Disturbance = NO_DISTURBANCE,
     method: FixedStep | Adaptive = FixedStep(),
     tol: float = 0.01,
+    actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR,
+    sensors: Sensors = PERFECT_SENSORS,
 ) -> SimResult:
     """Simulate the closed loop of eq. (1) with ``controller`` tracking ``reference``.
 
@@ -351,6 +244,9 @@ def simulate(
     method : FixedStep or Adaptive
     tol : float
         Settling tolerance on max|z1| in rad.
+    actuator : IdealActuator or RotorActuator
+    sensors : Sensors
+        Measurement delay and noise seen by the law.
 
     Returns
     -------
@@ -361,9 +257,11 @@ def simulate(
     if isinstance(method, Adaptive):
         from .adaptive import simulate_adaptive
 
+        if actuator.has_rotors or sensors != PERFECT_SENSORS:
+            raise ValueError("the adaptive method needs an ideal actuator and perfect sensors")
         return simulate_adaptive(plant, controller, reference, disturbance, initial, duration,
                                  method, spec)  # fmt: skip
-    batch = pack(plant, controller, reference, disturbance, initial, spec)
+    batch = pack(plant, controller, reference, disturbance, initial, spec, actuator, sensors)
     return run_packed(batch, duration, method)
 
 
