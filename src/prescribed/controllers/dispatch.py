@@ -9,7 +9,16 @@ maps names to controller objects, and objects carry their id.
 from __future__ import annotations
 
 from .._jit import jit
-from . import open_loop, paper_ppt
+from . import (
+    finite_time,
+    fixed_time,
+    open_loop,
+    paper_ppt,
+    predefined_time,
+    pt_scaling,
+    px4_cascade,
+    sliding_mode,
+)
 
 
 @jit
@@ -22,6 +31,7 @@ def control_torque(law_id, t, x, ref, p, memory, tau):
     t : float
         Time in s.
     x : ndarray, shape (6,)
+        The measured state.
     ref : ndarray, shape (9,)
         Θd, Θ̇d, Θ̈d.
     p : ndarray
@@ -33,5 +43,17 @@ def control_torque(law_id, t, x, ref, p, memory, tau):
     """
     if law_id == paper_ppt.PAPER_PPT_ID:
         paper_ppt.torque(t, x, ref, p, memory, tau)
+    elif law_id == px4_cascade.PX4_CASCADE_ID:
+        px4_cascade.torque(t, x, ref, p, memory, tau)
+    elif law_id == sliding_mode.SMC_ID:
+        sliding_mode.torque(t, x, ref, p, memory, tau)
+    elif law_id == finite_time.FINITE_TIME_ID:
+        finite_time.torque(t, x, ref, p, memory, tau)
+    elif law_id == fixed_time.FIXED_TIME_ID:
+        fixed_time.torque(t, x, ref, p, memory, tau)
+    elif law_id == pt_scaling.PT_SCALING_ID:
+        pt_scaling.torque(t, x, ref, p, memory, tau)
+    elif law_id == predefined_time.PREDEFINED_TIME_ID:
+        predefined_time.torque(t, x, ref, p, memory, tau)
     else:
         open_loop.torque(t, x, ref, p, memory, tau)
