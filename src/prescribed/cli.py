@@ -55,6 +55,63 @@ def _cmd_run(args) -> int:
     return EXIT_OK
 
 
+def _names(text: str, option: str):
+    from .controllers import CONTROLLERS
+
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in CONTROLLERS]
+    if not names or unknown:
+        bad = unknown[0] if unknown else text
+        return None, _fail(f"{option}: unknown controller {bad!r}; choose from "
+                           f"{', '.join(CONTROLLERS)}")  # fmt: skip
+    return names, None
+
+
+def _rates(text: str, duration: float):
+    try:
+        rates = [float(r) for r in text.split(",") if r.strip()]
+    except ValueError:
+        return None, _fail(f"--rates: must be numbers in Hz separated by commas, got {text!r}")
+    if not rates or any(not (r > 0 and r < 1e6) for r in rates):
+        return None, _fail(f"--rates: each rate must be in (0, 1e6) Hz, got {text!r}")
+    from .simulate import step_count
+
+    for r in rates:
+        try:
+            step_count(duration, 1.0 / r)
+        except ValueError:
+            return None, _fail(f"--rates: a period of 1/{r:g} s must divide the duration "
+                               f"({duration:g} s)")  # fmt: skip
+    return rates, None
+
+
+def _cmd_compare(args) -> int:
+    from .compare import compare, compare_rates
+
+    scenario, code = _load(args.scenario)
+    if scenario is None:
+        return code
+    names, code = _names(args.controllers, "--controllers")
+    if names is None:
+        return code
+    try:
+        if args.rates:
+            rates, code = _rates(args.rates, scenario.duration)
+            if rates is None:
+                return code
+            for name in names:
+                compare_rates(scenario, name, rates, Path(args.out))
+            print(f"wrote {Path(args.out) / 'rates.md'}")
+        else:
+            compare(scenario, names, Path(args.out))
+            print(f"wrote {Path(args.out) / 'comparison.md'}")
+    except ValueError as exc:  # e.g. a duration that the control period does not divide
+        return _fail(f"{args.scenario}: {exc}")
+    except OSError as exc:
+        return _fail(f"--out {args.out}: {exc.strerror or exc}")
+    return EXIT_OK
+
+
 def _cmd_reproduce(args) -> int:
     from .report import reproduce
 
@@ -83,6 +140,14 @@ def build_parser() -> argparse.ArgumentParser:
     validate = sub.add_parser("validate", help="check a scenario file")
     validate.add_argument("scenario", help="scenario TOML file")
     validate.set_defaults(func=_cmd_validate)
+
+    comp = sub.add_parser("compare", help="run one scenario with several controllers")
+    comp.add_argument("scenario", help="scenario TOML file")
+    comp.add_argument("--controllers", required=True,
+                      help="comma-separated kinds, e.g. paper-ppt,backstepping,px4-cascade")
+    comp.add_argument("--out", required=True, help="output folder")
+    comp.add_argument("--rates", help="comma-separated control rates in Hz: sweep them instead")
+    comp.set_defaults(func=_cmd_compare)
 
     reproduce = sub.add_parser("reproduce", help="reproduce the seed paper's Section IV")
     reproduce.add_argument("--out", default="paper-results", help="output folder")

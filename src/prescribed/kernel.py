@@ -131,6 +131,7 @@ def run_one(
         if rotors:
             saturated = allocate(act_p, tau, speed_cmd)
             speed0[:] = speed
+            speeds_at(act_p, speed_cmd, speed0, 0.0, speed)  # at t_k⁺: a lag-free motor jumps
             tau_applied[0], tau_applied[1], tau_applied[2] = rotor_torque(act_p, speed)
         else:
             tau_applied[:] = tau

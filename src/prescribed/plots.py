@@ -101,8 +101,8 @@ def plot_error_norms(results, deadlines, tol, ax=None, title=None):
         fig, ax = plt.subplots(figsize=(7.0, 4.0), constrained_layout=True)
     else:
         fig = ax.figure
-    for (label, result), color in zip(results.items(), ("C0", "C1", "C2", "C3", "C4", "C5"),
-                                      strict=False):  # fmt: skip
+    for i, (label, result) in enumerate(results.items()):
+        color = f"C{i % 10}"
         t, n = _valid(result, 0)
         e = np.max(np.abs(result.error[0, :n]), axis=1)
         ax.semilogy(t, np.maximum(e, 1e-16), color=color, label=label)

@@ -14,34 +14,30 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ._checks import inertia_matrix
-from .controllers import AfterTs, PaperPPT, ZeroTorque
+from .actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
+from .controllers import Controller
 from .disturbances import Disturbance, DisturbanceInput
+from .errors import ScenarioError
 from .integrators import TABLEAUS
 from .plant import Plant
+from .sensors import PERFECT_SENSORS, Sensors
 from .signals import Constant, Sinusoid
 from .simulate import Adaptive, FixedStep, simulate, step_count
+from .tables import (
+    CONTROLLER_TAGS,
+    ActuatorTable,
+    ControllerTable,
+    Inertia,
+    Positive,
+    SensorsTable,
+    Table,
+    Vec3,
+)
 
-
-class ScenarioError(ValueError):
-    """An invalid scenario: ``field`` is the dotted key, ``message`` the rule broken."""
-
-    def __init__(self, field: str, message: str):
-        super().__init__(f"{field}: {message}" if field else message)
-        self.field = field
-        self.message = message
-
-
-Finite = Annotated[float, Field(allow_inf_nan=False, strict=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-Vec3 = tuple[Finite, Finite, Finite]
-Inertia = Vec3 | tuple[Vec3, Vec3, Vec3]
-
-
-class _Table(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+_Table = Table
 
 
 class PlantTable(_Table):
@@ -95,39 +91,10 @@ class NoDisturbanceTable(_Table):
         return Constant((0.0, 0.0, 0.0))
 
 
-class PaperPPTTable(_Table):
-    kind: Literal["paper-ppt"]
-    ts: Positive
-    eta1: Positive = 1.76
-    eta2: Positive = 2.32
-    c1: Positive = 5.0
-    c2: Positive = 5.0
-    after_ts: Literal["as-printed", "corrected"] = "as-printed"
-    inertia: Inertia | None = None
-
-    @field_validator("inertia")
-    @classmethod
-    def _positive_definite(cls, v):
-        if v is not None:
-            inertia_matrix(v, "inertia")
-        return v
-
-    def build(self, plant: Plant):
-        inertia = plant.inertia if self.inertia is None else self.inertia
-        return PaperPPT(self.ts, self.eta1, self.eta2, self.c1, self.c2,
-                        AfterTs(self.after_ts), inertia)  # fmt: skip
-
-
-class ZeroTorqueTable(_Table):
-    kind: Literal["none"]
-
-    def build(self, plant: Plant):
-        return ZeroTorque()
-
-
 class SimulationTable(_Table):
     method: Literal["rk4", "rk3", "midpoint", "euler", "adaptive"] = "rk4"
     dt: Positive = 1e-3
+    control_dt: Positive | None = None
     rtol: Positive | None = None
     atol: Positive | None = None
     solver: Literal["RK45", "DOP853", "Radau", "BDF", "LSODA"] | None = None
@@ -138,7 +105,19 @@ class SimulationTable(_Table):
             for name in ("rtol", "atol", "solver"):
                 if getattr(self, name) is not None:
                     raise ScenarioError(name, 'is only used with method = "adaptive"')
+        elif self.control_dt is not None:
+            raise ScenarioError("control_dt", 'is not used with method = "adaptive"')
+        if self.control_dt is not None:
+            ratio = self.control_dt / self.dt
+            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+                rule = f"must be a whole multiple of dt ({self.dt}), got {self.control_dt}"
+                raise ScenarioError("control_dt", rule)
         return self
+
+    @property
+    def period(self) -> float:
+        """The control period and output grid spacing, s."""
+        return self.dt if self.control_dt is None else self.control_dt
 
     def build(self):
         if self.method == "adaptive":
@@ -149,7 +128,8 @@ class SimulationTable(_Table):
                 atol=self.atol or defaults.atol,
                 solver=self.solver or defaults.solver,
             )
-        return FixedStep(dt=self.dt, tableau=TABLEAUS[self.method])
+        substeps = round(self.period / self.dt)
+        return FixedStep(dt=self.period, tableau=TABLEAUS[self.method], substeps=substeps)
 
 
 class MetricsTable(_Table):
@@ -166,19 +146,26 @@ class ScenarioFile(_Table):
         SinusoidDisturbanceTable | ConstantDisturbanceTable | NoDisturbanceTable,
         Field(discriminator="kind"),
     ] = NoDisturbanceTable(kind="none")
-    controller: Annotated[PaperPPTTable | ZeroTorqueTable, Field(discriminator="kind")]
+    controller: ControllerTable
+    actuator: ActuatorTable = ActuatorTable()
+    sensors: SensorsTable = SensorsTable()
     simulation: SimulationTable = SimulationTable()
     metrics: MetricsTable = MetricsTable()
 
     @model_validator(mode="after")
     def _consistent(self):
         try:
-            step_count(self.duration, self.simulation.dt)
+            step_count(self.duration, self.simulation.period)
         except ValueError as exc:
-            raise ScenarioError("simulation.dt", str(exc).removeprefix("dt ")) from None
+            key = "control_dt" if self.simulation.control_dt is not None else "dt"
+            raise ScenarioError(f"simulation.{key}", str(exc).removeprefix("dt ")) from None
         ts = getattr(self.controller, "ts", None)
         if ts is not None and ts > self.duration:
             raise ScenarioError("controller.ts", f"must be ≤ duration ({self.duration}), got {ts}")
+        adaptive = self.simulation.method == "adaptive"
+        if adaptive and (self.actuator.model != "ideal" or self.sensors != SensorsTable()):
+            raise ScenarioError("simulation.method", '"adaptive" needs an ideal actuator and '
+                                "perfect sensors")  # fmt: skip
         return self
 
 
@@ -191,13 +178,24 @@ class Scenario:
     initial: np.ndarray
     reference: Sinusoid | Constant
     disturbance: Disturbance
-    controller: PaperPPT | ZeroTorque
+    controller: Controller
     method: FixedStep | Adaptive
     tol: float = 0.01
     title: str | None = None
+    actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR
+    sensors: Sensors = PERFECT_SENSORS
 
-    def simulate(self, initial=None, method=None):
-        """Simulate this scenario; ``initial`` (shape (6,) or (N, 6)) overrides the file's state."""
+    @property
+    def deadline(self):
+        """The scenario's prescribed time ts (s) if its controller has one, else None."""
+        return getattr(self.controller, "deadline", None)
+
+    def simulate(self, initial=None, method=None, deadline=None):
+        """Simulate this scenario; ``initial`` (shape (6,) or (N, 6)) overrides the file's state.
+
+        ``deadline`` sets the time at which ``error_at_ts`` is read (default the
+        controller's ts).
+        """
         return simulate(
             plant=self.plant,
             controller=self.controller,
@@ -207,6 +205,9 @@ class Scenario:
             disturbance=self.disturbance,
             method=self.method if method is None else method,
             tol=self.tol,
+            actuator=self.actuator,
+            sensors=self.sensors,
+            deadline=deadline,
         )
 
 
@@ -225,7 +226,7 @@ def _field_path(loc) -> str:
     return ".".join(parts)
 
 
-_TAGS = {"sinusoid", "constant", "none", "paper-ppt"}
+_TAGS = {"sinusoid", "constant", "none", *CONTROLLER_TAGS}
 _UNION_TABLES = ("reference", "disturbance", "controller")
 
 
@@ -284,11 +285,24 @@ def parse_scenario(document: dict) -> Scenario:
         initial=np.array([*spec.initial.attitude, *spec.initial.rate]),
         reference=spec.reference.build(),
         disturbance=Disturbance(dist.build(), DisturbanceInput(dist.enters)),
-        controller=spec.controller.build(plant),
+        controller=_build("controller", spec.controller.build, plant),
         method=spec.simulation.build(),
         tol=spec.metrics.tol,
         title=spec.title,
+        actuator=_build("actuator", spec.actuator.build),
+        sensors=spec.sensors.build(),
     )
+
+
+def _build(table: str, build, *args):
+    """Build a parameter object; its ValueError ("<key> must …") names the key."""
+    try:
+        return build(*args)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{table}.{exc.field}", exc.message) from None
+    except ValueError as exc:
+        key, _, rule = str(exc).partition(" ")
+        raise ScenarioError(f"{table}.{key}", rule) from None
 
 
 def read_document(path) -> dict:

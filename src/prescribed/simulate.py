@@ -227,6 +227,7 @@ def simulate(
     tol: float = 0.01,
     actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR,
     sensors: Sensors = PERFECT_SENSORS,
+    deadline: float | None = None,
 ) -> SimResult:
     """Simulate the closed loop of eq. (1) with ``controller`` tracking ``reference``.
 
@@ -247,13 +248,18 @@ def simulate(
     actuator : IdealActuator or RotorActuator
     sensors : Sensors
         Measurement delay and noise seen by the law.
+    deadline : float, optional
+        When ``error_at_ts`` is read, s (default: the controller's ts, if any);
+        lets laws without a ts be compared at another law's ts.
 
     Returns
     -------
     SimResult
         Batch-first, N runs.
     """
-    spec = MetricSpec(tol=tol, deadline=getattr(controller, "deadline", None))
+    if deadline is None:
+        deadline = getattr(controller, "deadline", None)
+    spec = MetricSpec(tol=tol, deadline=deadline)
     if isinstance(method, Adaptive):
         from .adaptive import simulate_adaptive
 

@@ -23,8 +23,20 @@ def _write(tmp_path, text, name="s.toml"):
     return path
 
 
+CONTROLLER_BLOCK = """kind = "paper-ppt"
+ts = 6.0
+eta1 = 1.76
+eta2 = 2.32
+c1 = 5.0
+c2 = 5.0
+after_ts = "as-printed"
+"""
+
+
 def _paper_text(**replace):
     text = (SCENARIOS / "paper-ts6-accel.toml").read_text(encoding="utf-8")
+    if "controller" in replace:  # a whole new [controller] table
+        replace[CONTROLLER_BLOCK] = replace.pop("controller")
     for old, new in replace.items():
         assert old in text, old
         text = text.replace(old, new)
@@ -88,6 +100,21 @@ BAD = [
     ({"duration = 30.0\n": ""}, "duration"),
     ({'method = "rk4"': 'method = "rk4"\nrtol = 1e-6'}, "simulation.rtol"),
     ({"[plant]": "[plnt]"}, "plnt"),
+    ({"controller": 'kind = "smc"\nboundary = "sign"\n'}, "controller.boundary"),
+    ({"controller": 'kind = "px4-cascade"\nrate_p = [1, 2]\n'}, "controller.rate_p"),
+    ({"controller": 'kind = "px4-cascade"\nkp = 1.0\n'}, "controller.kp"),
+    ({"controller": 'kind = "fixed-time"\np = 1.5\n'}, "controller.p"),
+    ({"controller": 'kind = "pt-scaling"\nts = 31.0\n'}, "controller.ts"),
+    ({"controller": 'kind = "predefined-time"\nt1 = 0.0\n'}, "controller.t1"),
+    ({"controller": 'kind = "finite-time"\na2 = 1.2\n'}, "controller.a2"),
+    ({"[simulation]": '[actuator]\nmodel = "ideal"\ntime_constant = 0.02\n[simulation]'},
+     "actuator.time_constant"),
+    ({"[simulation]": '[actuator]\nmodel = "rotors"\nspeed_min = 900.0\n[simulation]'},
+     "actuator.speed_min"),
+    ({"[simulation]": "[sensors]\ndelay = -1\n[simulation]"}, "sensors.delay"),
+    ({"[simulation]": "[sensors]\ndelay = 1.5\n[simulation]"}, "sensors.delay"),
+    ({"dt = 0.001": "dt = 0.001\ncontrol_dt = 0.0015"}, "simulation.control_dt"),
+    ({"dt = 0.001": "dt = 0.001\ncontrol_dt = 0.007"}, "simulation.control_dt"),
     ({"inertia = [0.039, 0.039, 0.071]": 'inertia = ["a", 0.039, 0.071]'}, "plant.inertia"),
     ({"inertia = [0.039, 0.039, 0.071]": "inertia = [0.039, 0.039, 0.071, 1.0]"},
      "plant.inertia"),
@@ -150,3 +177,57 @@ def test_reproduce_writes_figures_and_a_consistent_summary(tmp_path):
         assert tomllib.loads(text)["controller"]["ts"] == rec["ts"]
     md = (out / "summary.md").read_text()
     assert "What holds and what does not" in md and len(summary["sentences"]) == 4
+
+
+def _short(tmp_path, name="short.toml", **edits):
+    return _write(tmp_path, _paper_text(**{"duration = 30.0": "duration = 7.0", **edits}), name)
+
+
+def test_compare_writes_runs_tables_and_figures(tmp_path):
+    out = tmp_path / "cmp"
+    path = _short(tmp_path)
+    assert main(["compare", str(path), "--controllers", "paper-ppt,smc,fixed-time",
+                 "--out", str(out)]) == 0  # fmt: skip
+    table = pd.read_csv(out / "comparison.csv")
+    assert list(table["controller"]) == ["paper-ppt", "smc", "fixed-time"]
+    for name in table["controller"]:
+        run = json.loads((out / name / "metrics.json").read_text())
+        row = table[table["controller"] == name].iloc[0]
+        assert row["iae"] == run["iae"] and row["status"] == run["status"]
+    assert np.isfinite(table.loc[2, "settling_bound"]) and np.isnan(table.loc[0, "settling_bound"])
+    for stem in ("errors", "torques", "error_norms"):
+        assert (out / f"{stem}.png").stat().st_size > 1000
+    assert "| fixed-time |" in (out / "comparison.md").read_text()
+
+
+def test_compare_with_rotors_adds_columns_and_saturation(tmp_path):
+    out = tmp_path / "cmp"
+    path = _short(tmp_path, **{"[simulation]": '[actuator]\nmodel = "rotors"\n[simulation]'})
+    assert main(["compare", str(path), "--controllers", "paper-ppt", "--out", str(out)]) == 0
+    traj = pd.read_csv(out / "paper-ppt" / "trajectory.csv")
+    assert list(traj.columns[13:]) == ["tau_applied_1", "tau_applied_2", "tau_applied_3",
+                                       "w_1", "w_2", "w_3", "w_4"]  # fmt: skip
+    assert pd.read_csv(out / "comparison.csv")["saturation_time"].iloc[0] >= 0
+
+
+def test_compare_rates(tmp_path):
+    out = tmp_path / "rates"
+    path = _short(tmp_path)
+    assert main(["compare", str(path), "--controllers", "paper-ppt", "--rates", "100,500",
+                 "--out", str(out)]) == 0  # fmt: skip
+    table = pd.read_csv(out / "rates.csv")
+    assert list(table["rate_hz"]) == [100.0, 500.0]
+    assert len(pd.read_csv(out / "paper-ppt-100Hz" / "trajectory.csv")) == 701
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["--controllers", "paper-ppt,lqr"], "--controllers: unknown controller 'lqr'"),
+    (["--controllers", "paper-ppt", "--rates", "100,fast"], "--rates"),
+    (["--controllers", "paper-ppt", "--rates", "-5"], "--rates"),
+    (["--controllers", "paper-ppt", "--rates", "0.3"], "divide"),
+])
+def test_compare_bad_options_exit_2(tmp_path, capsys, args, needle):
+    path = _short(tmp_path)
+    assert main(["compare", str(path), *args, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], err
