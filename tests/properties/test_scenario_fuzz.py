@@ -76,17 +76,43 @@ def valid_documents(draw):
     elif kind == "sinusoid":
         dist.update(amplitude=draw(vec3), frequency=draw(vec3), offset=draw(vec3))
     doc["disturbance"] = dist
-    if duration > 0 and draw(st.booleans()):
-        doc["controller"] = {
-            "kind": "paper-ppt",
-            "ts": draw(st.floats(min(1e-3, duration), duration)),
-            "eta1": draw(st.floats(0.1, 10)),
-            "after_ts": draw(st.sampled_from(["as-printed", "corrected"])),
-        }
-    else:
-        doc["controller"] = {"kind": "none"}
-    doc["simulation"] = {"method": draw(st.sampled_from(["rk4", "euler", "adaptive"])), "dt": dt}
+    kind = draw(st.sampled_from(["paper-ppt", "pt-scaling", "backstepping", "px4-cascade", "smc",
+                                 "finite-time", "fixed-time", "predefined-time", "none"]))
+    if kind in ("paper-ppt", "pt-scaling") and duration == 0:
+        kind = "none"
+    doc["controller"] = {"kind": kind, **draw(_controller_keys(kind, duration))}
+    method = draw(st.sampled_from(["rk4", "euler", "adaptive"]))
+    doc["simulation"] = {"method": method, "dt": dt}
+    if method != "adaptive":
+        if draw(st.booleans()):
+            doc["actuator"] = {"model": "rotors", "time_constant": draw(st.floats(0, 0.1))}
+        if draw(st.booleans()):
+            doc["sensors"] = {"delay": draw(st.integers(0, 5)), "seed": draw(st.integers(0, 99)),
+                              "rate_noise": draw(st.floats(0, 0.1))}  # fmt: skip
+    doc.setdefault("actuator", {"model": "ideal"})
+    doc.setdefault("sensors", {"delay": 0})
     return doc
+
+
+@st.composite
+def _controller_keys(draw, kind, duration):
+    gain = st.floats(0.1, 10)
+    if kind == "paper-ppt":
+        return {"ts": draw(st.floats(min(1e-3, duration), duration)), "eta1": draw(gain),
+                "after_ts": draw(st.sampled_from(["as-printed", "corrected"]))}  # fmt: skip
+    if kind == "pt-scaling":
+        return {"ts": draw(st.floats(min(1e-3, duration), duration)), "h": draw(gain)}
+    if kind == "px4-cascade":
+        return {"rate_p": draw(st.lists(gain, min_size=3, max_size=3))}
+    if kind == "smc":
+        return {"lam": draw(gain), "boundary": draw(st.sampled_from(["sat", "tanh"]))}
+    if kind == "finite-time":
+        return {"a2": draw(st.floats(0.1, 0.9))}
+    if kind == "fixed-time":
+        return {"p": draw(st.floats(0.1, 0.9)), "q": draw(st.floats(1.1, 3))}
+    if kind == "predefined-time":
+        return {"t1": draw(gain)}
+    return {}
 
 
 # Each mutation breaks one rule and names the field the message must contain.
@@ -118,7 +144,11 @@ MUTATIONS = {
     "string dt": _set("simulation", "dt", "fast"),
     "string gain": _set("controller", "kind", "pid"),
     "unknown key": _set("plant", "mass", 1.5),
-    "unknown table": _set(None, "actuator", {"model": "rotors"}),
+    "unknown table": _set(None, "wind", {"speed": 3.0}),
+    "bad actuator model": _set("actuator", "model", "servo"),
+    "negative delay": _set("sensors", "delay", -2),
+    "fractional delay": _set("sensors", "delay", 1.5),
+    "negative noise": _set("sensors", "rate_noise", -0.1),
     "missing initial": _delete(None, "initial"),
     "missing attitude": _delete("initial", "attitude"),
     "huge array": _set("initial", "rate", [0.0] * 1000),
@@ -130,13 +160,19 @@ MUTATIONS = {
 
 def _ppt_mutations(doc):
     out = {}
-    if doc["controller"]["kind"] == "paper-ppt":
+    if doc["controller"]["kind"] in ("paper-ppt", "pt-scaling"):
         out["ts zero"] = _set("controller", "ts", 0.0)
         out["ts negative"] = _set("controller", "ts", -1.0)
         out["ts beyond duration"] = _set("controller", "ts", doc["duration"] + 1.0)
-        out["nan gain"] = _set("controller", "eta2", math.nan)
+        gain = "eta2" if doc["controller"]["kind"] == "paper-ppt" else "k1"
+        out["nan gain"] = _set("controller", gain, math.nan)
+    if doc["controller"]["kind"] != "none":
+        out["controller unknown key"] = _set("controller", "gain", 1.0)
     if doc["duration"] > 0:
         out["dt beyond duration"] = _set("simulation", "dt", doc["duration"] * 1.5)
+    if doc["simulation"]["method"] != "adaptive":
+        out["control_dt not a multiple"] = _set("simulation", "control_dt",
+                                                doc["simulation"]["dt"] * 1.5)  # fmt: skip
     return out
 
 
