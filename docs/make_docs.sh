@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Regenerate the tables and figures under docs/ with the tool itself.
+# Keeps the Markdown, CSV and PNG files; per-run trajectories stay in a temporary folder.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+all="paper-ppt,backstepping,px4-cascade,smc,finite-time,fixed-time,pt-scaling,predefined-time"
+tmp=$(mktemp -d)
+keep() {  # keep SRC DEST: copy the summary files of one output folder
+  mkdir -p "$2"
+  cp "$1"/*.md "$1"/*.csv "$1"/*.png "$2"/
+}
+prescribed compare scenarios/paper-ts6-accel.toml --controllers "$all" --out "$tmp/ideal"
+keep "$tmp/ideal" docs/comparison/ideal
+prescribed compare scenarios/paper-ts6-accel-rotors.toml --controllers "$all" --out "$tmp/rotors"
+keep "$tmp/rotors" docs/comparison/rotors
+for case in paper-ts6-accel paper-ts6; do
+  prescribed compare "scenarios/$case.toml" --controllers paper-ppt \
+    --rates 100,250,500,1000,2000 --out "$tmp/rates-$case"
+  keep "$tmp/rates-$case" "docs/rate-sweep/$case"
+done
+rm -rf "$tmp"
