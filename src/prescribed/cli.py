@@ -112,6 +112,54 @@ def _cmd_compare(args) -> int:
     return EXIT_OK
 
 
+def _cmd_sweep(args) -> int:
+    from .certificate import write_certificate
+    from .scenario import ScenarioError
+    from .sweep import load_sweep
+    from .sweep_exec import SweepError, run_sweep
+
+    try:
+        sweep = load_sweep(args.sweep)
+    except ScenarioError as exc:
+        return _fail(f"{args.sweep}: {exc}")
+    if args.workers is not None and args.workers < 1:
+        return _fail(f"--workers: must be ≥ 1, got {args.workers}")
+    if args.dask:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            return _fail('--dask: needs the optional extra: pip install -e ".[dask]"')
+    out = Path(args.out)
+    try:
+        table = run_sweep(sweep, out, resume=args.resume, workers=args.workers, dask=args.dask)
+        write_certificate(table, sweep, out)
+        _keep_trajectories(sweep, out)
+    except SweepError as exc:
+        return _fail(str(exc))
+    except OSError as exc:
+        return _fail(f"--out {args.out}: {exc.strerror or exc}")
+    print(f"wrote {out / 'runs.parquet'} ({len(table)} runs) and {out / 'certificate.md'}")
+    return EXIT_OK
+
+
+def _keep_trajectories(sweep, out: Path):
+    """Re-run the first ``sweep.trajectories`` runs with full recording (deterministic)."""
+    from .scenario import ScenarioError, parse_scenario
+    from .simulate import pack, run_packed
+
+    for index in range(min(sweep.trajectories, sweep.total)):
+        try:
+            sc = parse_scenario(sweep.document(index)[0])
+        except ScenarioError:
+            continue
+        from .metrics import MetricSpec
+
+        spec = MetricSpec(tol=sc.tol, deadline=sc.deadline)
+        batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
+                     sc.actuator, sc.sensors, first_run=index)  # fmt: skip
+        run_packed(batch, sc.duration, sc.method).save(out / "trajectories" / f"run-{index:06d}")
+
+
 def _cmd_reproduce(args) -> int:
     from .report import reproduce
 
@@ -148,6 +196,14 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--out", required=True, help="output folder")
     comp.add_argument("--rates", help="comma-separated control rates in Hz: sweep them instead")
     comp.set_defaults(func=_cmd_compare)
+
+    sw = sub.add_parser("sweep", help="Monte-Carlo sweep or grid, with a certificate")
+    sw.add_argument("sweep", help="sweep TOML file")
+    sw.add_argument("--out", required=True, help="output folder")
+    sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
+    sw.add_argument("--workers", type=int, help="threads (local) or worker processes (Dask)")
+    sw.add_argument("--dask", help='"local" for a LocalCluster, or a scheduler address')
+    sw.set_defaults(func=_cmd_sweep)
 
     reproduce = sub.add_parser("reproduce", help="reproduce the seed paper's Section IV")
     reproduce.add_argument("--out", default="paper-results", help="output folder")

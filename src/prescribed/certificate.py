@@ -1,0 +1,178 @@
+"""The certificate of a sweep: how often a claim held, with a confidence bound, and figures.
+
+The claim tested is "max|z1| ≤ tol at ts from any sampled initial state". A
+run counts as a success when it ends ``ok`` with ``error_at_ts ≤ tol``. With
+k failures in n runs the report gives the Clopper-Pearson 95 % upper bound
+on the failure probability (3/n, the rule of three, when k = 0).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .io import atomic_savefig, atomic_write_text
+
+
+def failure_upper_bound(failures: int, runs: int, confidence: float = 0.95) -> float:
+    """One-sided Clopper-Pearson upper bound on the failure probability."""
+    from scipy.stats import beta
+
+    if runs == 0:
+        return float("nan")
+    if failures >= runs:
+        return 1.0
+    return float(beta.ppf(confidence, failures + 1, runs - failures))
+
+
+def _percentiles(values, qs=(50, 95, 99)):
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return {f"p{q}": None for q in qs} | {"max": None}
+    out = {f"p{q}": float(np.percentile(v, q)) for q in qs}
+    out["max"] = float(v.max())
+    return out
+
+
+def _cell_label(sweep, cell: int) -> str:
+    values = sweep.cells[cell]
+    return ", ".join(f"{k} = {v}" for k, v in values.items()) or "all runs"
+
+
+def summarise(table, sweep, tol: float, deadline) -> list[dict]:
+    """One record per grid cell: statuses, success fraction and bound, percentiles."""
+    records = []
+    for cell, group in table.groupby("cell", sort=True):
+        n = len(group)
+        ok = group["status"] == "ok"
+        success = ok & (group["error_at_ts"] <= tol)
+        failures = int(n - success.sum())
+        settled = group["settling_time"][ok]
+        ts = deadline if deadline is not None else np.nan
+        rec = {
+            "cell": int(cell),
+            "label": _cell_label(sweep, int(cell)),
+            "runs": n,
+            "statuses": {str(k): int(v) for k, v in group["status"].value_counts().items()},
+            "success": int(success.sum()),
+            "success_fraction": float(success.mean()),
+            "failure_upper_bound_95": failure_upper_bound(failures, n),
+            "never_settled": int(ok.sum() - np.isfinite(settled).sum()),
+            "settled_by_ts": int((settled <= ts).sum()) if np.isfinite(ts) else None,
+            "settling_time": _percentiles(settled),
+            "error_at_ts": _percentiles(group["error_at_ts"][ok]),
+            "steady_error": _percentiles(group["steady_error"][ok]),
+            "peak_torque": _percentiles(group["peak_torque"][ok]),
+        }
+        records.append(rec)
+    return records
+
+
+def _fmt(v, spec=".3g"):
+    return "—" if v is None else format(v, spec)
+
+
+def render(records, sweep, tol, deadline) -> str:
+    """certificate.md."""
+    lines = [
+        f"# Certificate: {sweep.title or 'sweep'}",
+        "",
+        f"{sweep.total} runs ({sweep.runs} per cell, seed {sweep.seed}). Claim: max|z1| ≤ "
+        f"{tol} rad at ts = {deadline} s from every sampled initial state. A run succeeds when "
+        "its status is `ok` and its error at ts is within the tolerance. The bound is the "
+        "Clopper-Pearson 95 % upper bound on the failure probability.",
+        "",
+        "| cell | runs | statuses | success | failure bound (95 %) | settled by ts | "
+        "never settled | settling p50 / p95 / max (s) | max\\|z1\\| at ts p95 / max (rad) | "
+        "steady error p95 (rad) | peak \\|τ\\| p50 / p95 / max (N·m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in records:
+        st, at, ss, pk = r["settling_time"], r["error_at_ts"], r["steady_error"], r["peak_torque"]
+        statuses = ", ".join(f"{k} {v}" for k, v in sorted(r["statuses"].items()))
+        lines.append(
+            f"| {r['label']} | {r['runs']} | {statuses} | {r['success']} "
+            f"({100 * r['success_fraction']:.1f} %) | {_fmt(r['failure_upper_bound_95'], '.2g')} | "
+            f"{_fmt(r['settled_by_ts'], 'd')} | {r['never_settled']} | "
+            f"{_fmt(st['p50'])} / {_fmt(st['p95'])} / {_fmt(st['max'])} | "
+            f"{_fmt(at['p95'], '.2e')} / {_fmt(at['max'], '.2e')} | {_fmt(ss['p95'])} | "
+            f"{_fmt(pk['p50'])} / {_fmt(pk['p95'])} / {_fmt(pk['max'])} |"
+        )
+    lines += ["", "## What this says", ""]
+    for r in records:
+        failures = r["runs"] - r["success"]
+        verdict = "holds in every run" if failures == 0 else f"fails in {failures} runs"
+        lines.append(
+            f"- {r['label']}: the claim {verdict} ({r['success']} of {r['runs']} succeed); the "
+            f"failure probability is at most {_fmt(r['failure_upper_bound_95'], '.2g')} "
+            "at 95 % confidence."
+        )
+    lines += ["", "Figures: [settling.png](settling.png), [error_at_ts.png](error_at_ts.png), "
+              "[peak_torque.png](peak_torque.png), "
+              "[settling_vs_initial_error.png](settling_vs_initial_error.png).", ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def _figures(table, sweep, tol, deadline, out: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = sorted(table["cell"].unique())
+
+    def hist(column, xlabel, name, log=False, line=None):
+        fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+        for cell in cells:
+            v = table.loc[(table["cell"] == cell) & (table["status"] == "ok"), column]
+            v = v[np.isfinite(v)]
+            if log:
+                v = np.log10(np.maximum(v, 1e-300))
+            if len(v):
+                ax.hist(v, bins=40, alpha=0.6, label=_cell_label(sweep, int(cell)))
+        if line is not None:
+            ax.axvline(np.log10(line) if log else line, color="k", ls="--", lw=1)
+        ax.set_xlabel(f"log10 {xlabel}" if log else xlabel)
+        ax.set_ylabel("runs")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+        ax.grid(True, alpha=0.3)
+        for suffix in (".png", ".pdf"):
+            atomic_savefig(fig, out / f"{name}{suffix}")
+        plt.close(fig)
+
+    hist("settling_time", "settling time (s)", "settling", line=deadline)
+    hist("error_at_ts", "max|z1| at ts (rad)", "error_at_ts", log=True, line=tol)
+    hist("peak_torque", "peak |τ| (N·m)", "peak_torque", log=True)
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    for cell in cells:
+        g = table[(table["cell"] == cell) & (table["status"] == "ok")]
+        ax.scatter(g["initial_error_norm"], g["settling_time"], s=6, alpha=0.6,
+                   label=_cell_label(sweep, int(cell)))  # fmt: skip
+    if deadline is not None:
+        ax.axhline(deadline, color="k", ls="--", lw=1, label="ts")
+    ax.set_xlabel("‖z1(0)‖ (rad)")
+    ax.set_ylabel("settling time (s)")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    for suffix in (".png", ".pdf"):
+        atomic_savefig(fig, out / f"settling_vs_initial_error{suffix}")
+    plt.close(fig)
+
+
+def write_certificate(table, sweep, out) -> list[dict]:
+    """Write certificate.md, certificate.json and the figures; returns the records."""
+    from .scenario import parse_scenario
+
+    out = Path(out)
+    base = parse_scenario(sweep.base)
+    deadline = base.deadline
+    records = summarise(table, sweep, base.tol, deadline)
+    atomic_write_text(out / "certificate.json", json.dumps(records, indent=2) + "\n")
+    atomic_write_text(out / "certificate.md", render(records, sweep, base.tol, deadline))
+    _figures(table, sweep, base.tol, deadline, out)
+    return records
