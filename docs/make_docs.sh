@@ -18,4 +18,8 @@ for case in paper-ts6-accel paper-ts6; do
     --rates 100,250,500,1000,2000 --out "$tmp/rates-$case"
   keep "$tmp/rates-$case" "docs/rate-sweep/$case"
 done
+prescribed sweep sweeps/paper-claim-ts6.toml --out "$tmp/claim"
+mkdir -p docs/certificate/paper-claim-ts6
+cp "$tmp/claim"/certificate.md "$tmp/claim"/certificate.json "$tmp/claim"/*.png \
+  docs/certificate/paper-claim-ts6/
 rm -rf "$tmp"

@@ -51,6 +51,7 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
         success = ok & (group["error_at_ts"] <= tol)
         failures = int(n - success.sum())
         settled = group["settling_time"][ok]
+        reached = group["reach_time"][ok]
         ts = deadline if deadline is not None else np.nan
         rec = {
             "cell": int(cell),
@@ -62,7 +63,9 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
             "failure_upper_bound_95": failure_upper_bound(failures, n),
             "never_settled": int(ok.sum() - np.isfinite(settled).sum()),
             "settled_by_ts": int((settled <= ts).sum()) if np.isfinite(ts) else None,
+            "reached_by_ts": int((reached <= ts).sum()) if np.isfinite(ts) else None,
             "settling_time": _percentiles(settled),
+            "reach_time": _percentiles(reached),
             "error_at_ts": _percentiles(group["error_at_ts"][ok]),
             "steady_error": _percentiles(group["steady_error"][ok]),
             "peak_torque": _percentiles(group["peak_torque"][ok]),
@@ -83,21 +86,25 @@ def render(records, sweep, tol, deadline) -> str:
         f"{sweep.total} runs ({sweep.runs} per cell, seed {sweep.seed}). Claim: max|z1| ≤ "
         f"{tol} rad at ts = {deadline} s from every sampled initial state. A run succeeds when "
         "its status is `ok` and its error at ts is within the tolerance. The bound is the "
-        "Clopper-Pearson 95 % upper bound on the failure probability.",
+        "Clopper-Pearson 95 % upper bound on the failure probability. The reach time is "
+        "the first instant with max|z1| < tol; the settling time also asks the error to "
+        "stay below tol to the end of the run.",
         "",
-        "| cell | runs | statuses | success | failure bound (95 %) | settled by ts | "
-        "never settled | settling p50 / p95 / max (s) | max\\|z1\\| at ts p95 / max (rad) | "
-        "steady error p95 (rad) | peak \\|τ\\| p50 / p95 / max (N·m) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| cell | runs | statuses | success | failure bound (95 %) | reached tol by ts | "
+        "reach time p50 / p95 / max (s) | settled by ts | never settled | "
+        "max\\|z1\\| at ts p95 / max (rad) | steady error p95 (rad) | "
+        "peak \\|τ\\| p50 / p95 / max (N·m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in records:
-        st, at, ss, pk = r["settling_time"], r["error_at_ts"], r["steady_error"], r["peak_torque"]
+        rt, at, ss, pk = r["reach_time"], r["error_at_ts"], r["steady_error"], r["peak_torque"]
         statuses = ", ".join(f"{k} {v}" for k, v in sorted(r["statuses"].items()))
         lines.append(
             f"| {r['label']} | {r['runs']} | {statuses} | {r['success']} "
             f"({100 * r['success_fraction']:.1f} %) | {_fmt(r['failure_upper_bound_95'], '.2g')} | "
+            f"{_fmt(r['reached_by_ts'], 'd')} | "
+            f"{_fmt(rt['p50'])} / {_fmt(rt['p95'])} / {_fmt(rt['max'])} | "
             f"{_fmt(r['settled_by_ts'], 'd')} | {r['never_settled']} | "
-            f"{_fmt(st['p50'])} / {_fmt(st['p95'])} / {_fmt(st['max'])} | "
             f"{_fmt(at['p95'], '.2e')} / {_fmt(at['max'], '.2e')} | {_fmt(ss['p95'])} | "
             f"{_fmt(pk['p50'])} / {_fmt(pk['p95'])} / {_fmt(pk['max'])} |"
         )
@@ -110,7 +117,8 @@ def render(records, sweep, tol, deadline) -> str:
             f"failure probability is at most {_fmt(r['failure_upper_bound_95'], '.2g')} "
             "at 95 % confidence."
         )
-    lines += ["", "Figures: [settling.png](settling.png), [error_at_ts.png](error_at_ts.png), "
+    lines += ["", "Figures: [reach_time.png](reach_time.png), [settling.png](settling.png), "
+              "[error_at_ts.png](error_at_ts.png), "
               "[peak_torque.png](peak_torque.png), "
               "[settling_vs_initial_error.png](settling_vs_initial_error.png).", ""]  # fmt: skip
     return "\n".join(lines)
@@ -144,18 +152,23 @@ def _figures(table, sweep, tol, deadline, out: Path):
             atomic_savefig(fig, out / f"{name}{suffix}")
         plt.close(fig)
 
+    hist("reach_time", "reach time: first max|z1| < tol (s)", "reach_time", line=deadline)
     hist("settling_time", "settling time (s)", "settling", line=deadline)
     hist("error_at_ts", "max|z1| at ts (rad)", "error_at_ts", log=True, line=tol)
     hist("peak_torque", "peak |τ| (N·m)", "peak_torque", log=True)
-    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     for cell in cells:
         g = table[(table["cell"] == cell) & (table["status"] == "ok")]
-        ax.scatter(g["initial_error_norm"], g["settling_time"], s=6, alpha=0.6,
-                   label=_cell_label(sweep, int(cell)))  # fmt: skip
-    if deadline is not None:
-        ax.axhline(deadline, color="k", ls="--", lw=1, label="ts")
-    ax.set_xlabel("‖z1(0)‖ (rad)")
-    ax.set_ylabel("settling time (s)")
+        label = _cell_label(sweep, int(cell))
+        axes[0].scatter(g["initial_error_norm"], g["reach_time"], s=6, alpha=0.6, label=label)
+        axes[1].scatter(g["initial_error_norm"], g["settling_time"], s=6, alpha=0.6, label=label)
+    for ax, what in zip(axes, ("reach time (s)", "settling time (s)"), strict=True):
+        if deadline is not None:
+            ax.axhline(deadline, color="k", ls="--", lw=1, label="ts")
+        ax.set_xlabel("‖z1(0)‖ (rad)")
+        ax.set_ylabel(what)
+        ax.grid(True, alpha=0.3)
+    ax = axes[0]
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)

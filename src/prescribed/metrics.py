@@ -16,6 +16,8 @@ trajectory, e.g. the adaptive solver's). With e_k = max_i |z1_i(t_k)|:
   command (motor-speed limits or yaw given up), s; 0 for an ideal actuator.
 - ``chattering``: total variation of the commanded torque per second,
   Σ_k ‖τ_k − τ_{k−1}‖₁ / T (N·m/s).
+- ``reach_time``: first t_k with e_k < ``tol`` (NaN if never), s. Unlike the
+  settling time it does not ask the error to stay there.
 """
 
 from __future__ import annotations
@@ -30,14 +32,14 @@ from ._jit import jit
 METRIC_NAMES = (
     "settling_time", "error_at_ts", "steady_error", "peak_torque",
     "peak_torque_1", "peak_torque_2", "peak_torque_3", "torque_energy", "iae", "end_time",
-    "saturation_time", "chattering",
+    "saturation_time", "chattering", "reach_time",
 )  # fmt: skip
 M_SETTLING, M_AT_TS, M_STEADY, M_PEAK = 0, 1, 2, 3
 M_PEAK_AXIS = 4
-M_ENERGY, M_IAE, M_END, M_SATURATION, M_CHATTER = 7, 8, 9, 10, 11
-ACC_LAST_ABOVE = 12  # accumulator only: last k with e_k ≥ tol
-ACC_PREV_TAU = 13  # accumulator only: τ at the previous instant (3 entries)
-ACC_SIZE = 16
+M_ENERGY, M_IAE, M_END, M_SATURATION, M_CHATTER, M_REACH = 7, 8, 9, 10, 11, 12
+ACC_LAST_ABOVE = 13  # accumulator only: last k with e_k ≥ tol
+ACC_PREV_TAU = 14  # accumulator only: τ at the previous instant (3 entries)
+ACC_SIZE = 17
 
 # Layout of the packed metric settings.
 S_TOL, S_DEADLINE, S_STEADY_START = 0, 1, 2
@@ -81,6 +83,7 @@ def metrics_start(acc):
     acc[:] = 0.0
     acc[M_AT_TS] = np.nan
     acc[M_STEADY] = np.nan
+    acc[M_REACH] = np.nan
     acc[ACC_LAST_ABOVE] = -1.0
 
 
@@ -90,6 +93,8 @@ def metrics_update(acc, k, t, z0, z1, z2, tau, saturated, dt, last, spec):
     e = max(abs(z0), abs(z1), abs(z2))
     if e >= spec[S_TOL]:
         acc[ACC_LAST_ABOVE] = k
+    elif np.isnan(acc[M_REACH]):
+        acc[M_REACH] = t
     if np.isnan(acc[M_AT_TS]) and t >= spec[S_DEADLINE]:
         acc[M_AT_TS] = e
     if t >= spec[S_STEADY_START]:

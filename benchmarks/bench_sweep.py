@@ -1,0 +1,100 @@
+"""Throughput and memory of `prescribed sweep`, against the bare batch kernel in the same run.
+
+A sweep of the paper scenario (30 s, 1 kHz, RK4, d as an acceleration) with
+random initial states runs through the CLI in a subprocess; its wall time,
+runs/s, drone-steps/s and peak resident memory are reported. The baseline is
+one call of the compiled batch path on the same number of runs (metrics
+only), so the ratio is the cost of sampling, validation, chunked parquet
+output and the certificate.
+
+Run: ``python benchmarks/bench_sweep.py [--runs 10000]``.
+Targets (issue "Monte-Carlo certification"): ≥ 5 M drone-steps/s on 2 cores,
+peak memory under 1 GB.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+SWEEP = """
+title = "benchmark: paper scenario, random initial states"
+runs = {runs}
+seed = 1
+chunk = 1000
+scenario = "{scenario}"
+[vary]
+"initial.attitude" = {{ uniform = [[-1.0, -1.2, -1.0], [1.0, 1.2, 1.0]] }}
+"initial.rate" = {{ uniform = [[-2.0, -2.0, -2.0], [2.0, 2.0, 2.0]] }}
+"""
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=10_000)
+    parser.add_argument("--json", help="write the figures to this file")
+    args = parser.parse_args(argv)
+
+    import numpy as np
+
+    import prescribed as ps
+    from prescribed.report import packaged_scenario
+    from prescribed.scenario import load_scenario
+
+    scenario_path = packaged_scenario("paper-ts6-accel")
+    sc = load_scenario(scenario_path)
+    steps = 30_000
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = Path(tmp) / "bench.toml"
+        sweep.write_text(SWEEP.format(runs=args.runs, scenario=scenario_path.as_posix()))
+        # compile (or load from the cache) outside the timing
+        sc.simulate(initial=np.tile(sc.initial, (2, 1)), method=ps.FixedStep(record_every=0))
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "prescribed.cli", "sweep", str(sweep), "--out",
+                        str(Path(tmp) / "out")], check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)  # fmt: skip
+        wall = time.perf_counter() - t0
+        peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        import pandas as pd
+
+        table = pd.read_parquet(Path(tmp) / "out" / "runs.parquet")
+    rng = np.random.default_rng(1)
+    x0 = np.column_stack([rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
+                          rng.uniform(-2, 2, (args.runs, 3))])  # fmt: skip
+    t0 = time.perf_counter()
+    sc.simulate(initial=x0, method=ps.FixedStep(record_every=0))
+    bare = time.perf_counter() - t0
+    figures = {
+        "runs": args.runs,
+        "sweep_wall_s": wall,
+        "sweep_runs_per_s": args.runs / wall,
+        "sweep_drone_steps_per_s": args.runs * steps / wall,
+        "sweep_peak_rss_mb": peak_mb,
+        "bare_batch_s": bare,
+        "bare_drone_steps_per_s": args.runs * steps / bare,
+        "sweep_over_bare": wall / bare,
+        "statuses": table["status"].value_counts().to_dict(),
+        "cores": os.cpu_count(),
+    }
+    print(f"sweep of {args.runs} runs (CLI, fresh process): {wall:7.1f} s → "
+          f"{figures['sweep_runs_per_s']:.0f} runs/s, "
+          f"{figures['sweep_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s, "
+          f"peak memory {peak_mb:.0f} MB")
+    print(f"bare batch kernel, same runs                 : {bare:7.1f} s → "
+          f"{figures['bare_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
+          f"(sweep/bare = {figures['sweep_over_bare']:.2f})")
+    print(f"statuses: {figures['statuses']}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=2))
+    return figures
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,147 @@
+"""Sweeps: determinism across workers and chunking, resume after a kill, Dask, statuses."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from prescribed.cli import main
+from prescribed.sweep import load_sweep
+from prescribed.sweep_exec import run_sweep
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
+
+
+def _sweep_file(tmp_path, runs=6, chunk=4, duration=2.0, extra="", name="s.toml"):
+    scenario = (SCENARIOS / "paper-ts6-accel.toml").read_text()
+    scenario = scenario.replace("duration = 30.0", f"duration = {duration}")
+    scenario = scenario.replace("ts = 6.0", "ts = 1.5")
+    (tmp_path / "base.toml").write_text(scenario)
+    text = f"""
+runs = {runs}
+seed = 11
+chunk = {chunk}
+scenario = "base.toml"
+[vary]
+"initial.attitude" = {{ uniform = [[-1.0, -1.2, -1.0], [1.0, 1.2, 1.0]] }}
+"initial.rate" = {{ uniform = [[-2.0, -2.0, -2.0], [2.0, 2.0, 2.0]] }}
+"sensors.rate_noise" = {{ choice = [0.0, 0.01] }}
+[grid]
+"disturbance.enters" = ["torque", "acceleration"]
+{extra}"""
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_same_seed_same_rows_whatever_the_workers_and_chunks(tmp_path):
+    tables = []
+    for i, (chunk, workers) in enumerate([(4, 1), (4, 2), (5, 2), (12, None)]):
+        path = _sweep_file(tmp_path, chunk=chunk, name=f"s{i}.toml")
+        tables.append(run_sweep(load_sweep(path), tmp_path / f"o{i}", workers=workers,
+                                progress=False))  # fmt: skip
+    for t in tables[1:]:
+        pd.testing.assert_frame_equal(tables[0], t)
+    first = (tmp_path / "o0" / "runs.parquet").read_bytes()
+    assert all((tmp_path / f"o{i}" / "runs.parquet").read_bytes() == first for i in (1, 2, 3))
+    t = tables[0]
+    assert list(t["run"]) == list(range(12)) and set(t["cell"]) == {0, 1}
+    # common random numbers: both cells see the same sampled initial states
+    cols = [f"initial.attitude[{i}]" for i in range(3)]
+    assert np.array_equal(t.loc[t.cell == 0, cols].to_numpy(), t.loc[t.cell == 1, cols].to_numpy())
+    assert t["initial.attitude[1]"].abs().max() <= 1.2
+
+
+def test_resume_after_a_killed_sweep_gives_the_uninterrupted_rows(tmp_path):
+    path = _sweep_file(tmp_path, runs=40, chunk=4, duration=3.0)
+    reference = run_sweep(load_sweep(path), tmp_path / "full", progress=False)
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "sweep", str(path),
+                             "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)  # fmt: skip
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "chunks").glob("*.parquet"))) < 3:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    written = len(list((out / "chunks").glob("*.parquet")))
+    assert 0 < written < 20, written  # killed mid-sweep
+    assert not (out / "runs.parquet").exists()
+    assert main(["sweep", str(path), "--out", str(out)]) == 2  # refuses without --resume
+    assert main(["sweep", str(path), "--out", str(out), "--resume"]) == 0
+    resumed = pd.read_parquet(out / "runs.parquet")
+    pd.testing.assert_frame_equal(reference, resumed)
+    assert resumed["run"].is_unique and len(resumed) == 80
+
+
+def test_dask_local_cluster_equals_local(tmp_path):
+    pytest.importorskip("distributed")
+    path = _sweep_file(tmp_path, runs=4, chunk=3)
+    local = run_sweep(load_sweep(path), tmp_path / "local", progress=False)
+    dask = run_sweep(load_sweep(path), tmp_path / "dask", dask="local", workers=2,
+                     progress=False)  # fmt: skip
+    pd.testing.assert_frame_equal(local, dask)
+
+
+def test_diverging_and_invalid_runs_are_recorded_and_the_sweep_goes_on(tmp_path):
+    extra = '"controller.eta2" = [2.32, 1e4]\n'
+    path = _sweep_file(tmp_path, runs=3, chunk=5, extra=extra)
+    text = path.read_text().replace('"sensors.rate_noise" = { choice = [0.0, 0.01] }',
+                                    '"sensors.rate_noise" = { choice = [0.0, 0.01] }\n'
+                                    '"simulation.dt" = { choice = [0.001, 0.01] }\n'
+                                    '"plant.inertia" = { normal = [[0.039, 0.039, 0.071], '
+                                    '[0.05, 0.05, 0.05]] }')  # fmt: skip
+    path.write_text(text)
+    table = run_sweep(load_sweep(path), tmp_path / "o", progress=False)
+    assert len(table) == 12
+    assert "diverged" in set(table["status"])
+    invalid = table[table["status"] == "invalid"]
+    assert len(invalid) > 0 and invalid["message"].str.contains("plant.inertia").all()
+    assert (table["status"] == "ok").any()
+
+
+def test_cli_sweep_writes_parquet_certificate_and_trajectories(tmp_path):
+    path = _sweep_file(tmp_path, runs=5, chunk=3, extra="")
+    path.write_text("trajectories = 2\n" + path.read_text())
+    out = tmp_path / "o"
+    assert main(["sweep", str(path), "--out", str(out)]) == 0
+    table = pd.read_parquet(out / "runs.parquet")
+    records = json.loads((out / "certificate.json").read_text())
+    for rec in records:
+        cell = table[table["cell"] == rec["cell"]]
+        ok = (cell["status"] == "ok") & (cell["error_at_ts"] <= 0.01)
+        assert rec["success"] == int(ok.sum()) and rec["runs"] == len(cell)
+    assert (out / "certificate.md").read_text().count("| disturbance.enters") == 2
+    for stem in ("settling", "error_at_ts", "peak_torque", "settling_vs_initial_error"):
+        assert (out / f"{stem}.png").stat().st_size > 1000
+    kept = pd.read_csv(out / "trajectories" / "run-000001" / "trajectory.csv")
+    assert len(kept) == 2001
+    m = json.loads((out / "trajectories" / "run-000001" / "metrics.json").read_text())
+    assert m["iae"] == table.loc[1, "iae"]  # the kept run is the sweep's run, exactly
+
+
+@pytest.mark.parametrize(("text", "field"), [
+    ("runs = 0\nscenario = 'base.toml'\n", "runs"),
+    ("runs = 2\nscenario = 'missing.toml'\n", "scenario"),
+    ("runs = 2\nscenario = 'base.toml'\nspeed = 1\n", "speed"),
+    ("runs = 2\nscenario = 'base.toml'\n[vary]\n'initial.attitude' = { uniform = [1, 0] }\n",
+     "vary.initial.attitude"),
+    ("runs = 2\nscenario = 'base.toml'\n[vary]\n'controller.ts' = { beta = [1, 2] }\n",
+     "vary.controller.ts"),
+    ("runs = 2\nscenario = 'base.toml'\n[vary]\n'controller.gain' = { choice = [1, 2] }\n",
+     "controller.gain"),
+    ("runs = 2\nscenario = 'base.toml'\n[grid]\n'controller.ts' = []\n", "grid.controller.ts"),
+])
+def test_bad_sweep_files_exit_2_naming_the_field(tmp_path, capsys, text, field):
+    _sweep_file(tmp_path)  # writes base.toml
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and field in err[0], err
