@@ -50,3 +50,17 @@ def inertia_matrix(value, name: str = "inertia") -> np.ndarray:
     arr = 0.5 * (arr + arr.T)
     arr.setflags(write=False)
     return arr
+
+
+def freeze_fields(obj, positive=(), non_negative=(), inertia=True) -> None:
+    """Validate and normalise fields of a frozen dataclass in place (for ``__post_init__``).
+
+    ``positive`` and ``non_negative`` name scalar fields; ``inertia`` also
+    checks and freezes ``obj.inertia``.
+    """
+    for name in positive:
+        object.__setattr__(obj, name, positive_scalar(getattr(obj, name), name))
+    for name in non_negative:
+        object.__setattr__(obj, name, positive_scalar(getattr(obj, name), name, allow_zero=True))
+    if inertia:
+        object.__setattr__(obj, "inertia", inertia_matrix(obj.inertia, "inertia"))

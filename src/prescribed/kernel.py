@@ -21,7 +21,7 @@ from .disturbances import D_INPUT_MATRIX, D_SIGNAL
 from .metrics import ACC_SIZE, metrics_finish, metrics_start, metrics_update
 from .plant import P_GIMBAL_LIMIT, P_INERTIA, P_INERTIA_INV
 from .result import Status
-from .sensors import S_DELAY, measure
+from .sensors import S_ATTITUDE_STD, S_DELAY, S_RATE_STD, measure
 from .signals import signal_at, signal_value
 
 _OK, _DIVERGED, _GIMBAL = int(Status.OK), int(Status.DIVERGED), int(Status.GIMBAL_LOCK)
@@ -98,6 +98,10 @@ def run_one(
     acc = np.empty(ACC_SIZE)
     metrics_start(acc)
     history = np.empty((int(sensor_p[S_DELAY]) + 1, 6))
+    perfect = sensor_p[S_DELAY] == 0.0 and sensor_p[S_ATTITUDE_STD] == 0.0 and (
+        sensor_p[S_RATE_STD] == 0.0
+    )
+    next_record = 0
     rng_state = np.empty(1, dtype=np.uint64)
     rng_state[0] = seed
     rotors = act_p[A_ROTORS] != 0.0
@@ -120,8 +124,11 @@ def run_one(
         if not finite:
             status = _DIVERGED
             break
-        history[k % history.shape[0]] = y
-        measure(sensor_p, history, k, rng_state, y_meas)
+        if perfect:
+            y_meas[:] = y
+        else:
+            history[k % history.shape[0]] = y
+            measure(sensor_p, history, k, rng_state, y_meas)
         signal_at(t, ref_p, ref)
         control_torque(law_id, t, y_meas, ref, law_p, memory, tau)
         if not (np.isfinite(tau[0]) and np.isfinite(tau[1]) and np.isfinite(tau[2])):
@@ -135,7 +142,8 @@ def run_one(
             tau_applied[0], tau_applied[1], tau_applied[2] = rotor_torque(act_p, speed)
         else:
             tau_applied[:] = tau
-        if record_every > 0 and k % record_every == 0:
+        if record_every > 0 and k == next_record:
+            next_record += record_every
             states[rows] = y
             refs[rows] = ref[:3]
             taus[rows] = tau

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .compare import markdown_table
 from .controllers import AfterTs
 from .disturbances import NO_DISTURBANCE
 from .io import atomic_savefig, atomic_write_text
@@ -222,13 +223,7 @@ _COLUMNS = (
 
 
 def _table(records):
-    head = "| " + " | ".join(title for _, title, _ in _COLUMNS) + " |"
-    rule = "|" + "---|" * len(_COLUMNS)
-    lines = [head, rule]
-    for rec in records:
-        cells = [rec[key] if spec is None else _fmt(rec[key], spec) for key, _, spec in _COLUMNS]
-        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
-    return "\n".join(lines)
+    return markdown_table(records, _COLUMNS)
 
 
 def render_markdown(summary: dict) -> str:

@@ -37,10 +37,8 @@ from .tables import (
     Vec3,
 )
 
-_Table = Table
 
-
-class PlantTable(_Table):
+class PlantTable(Table):
     inertia: Inertia
     gimbal_margin: Annotated[float, Field(gt=0, lt=math.pi / 2, allow_inf_nan=False)] = 0.01
 
@@ -51,12 +49,12 @@ class PlantTable(_Table):
         return v
 
 
-class InitialTable(_Table):
+class InitialTable(Table):
     attitude: Vec3
     rate: Vec3
 
 
-class SinusoidTable(_Table):
+class SinusoidTable(Table):
     kind: Literal["sinusoid"]
     amplitude: Vec3
     frequency: Vec3
@@ -67,7 +65,7 @@ class SinusoidTable(_Table):
         return Sinusoid(self.amplitude, self.frequency, self.phase, self.offset)
 
 
-class ConstantTable(_Table):
+class ConstantTable(Table):
     kind: Literal["constant"]
     value: Vec3
 
@@ -83,7 +81,7 @@ class ConstantDisturbanceTable(ConstantTable):
     enters: Literal["torque", "acceleration"] = "torque"
 
 
-class NoDisturbanceTable(_Table):
+class NoDisturbanceTable(Table):
     kind: Literal["none"]
     enters: Literal["torque", "acceleration"] = "torque"
 
@@ -91,7 +89,7 @@ class NoDisturbanceTable(_Table):
         return Constant((0.0, 0.0, 0.0))
 
 
-class SimulationTable(_Table):
+class SimulationTable(Table):
     method: Literal["rk4", "rk3", "midpoint", "euler", "adaptive"] = "rk4"
     dt: Positive = 1e-3
     control_dt: Positive | None = None
@@ -132,11 +130,11 @@ class SimulationTable(_Table):
         return FixedStep(dt=self.period, tableau=TABLEAUS[self.method], substeps=substeps)
 
 
-class MetricsTable(_Table):
+class MetricsTable(Table):
     tol: Positive = 0.01
 
 
-class ScenarioFile(_Table):
+class ScenarioFile(Table):
     title: str | None = None
     duration: Annotated[float, Field(ge=0, allow_inf_nan=False)]
     plant: PlantTable

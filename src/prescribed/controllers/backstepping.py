@@ -13,7 +13,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._checks import inertia_matrix, positive_scalar
+from .._checks import freeze_fields
 from ..plant import PAPER_INERTIA
 from .paper_ppt import PAPER_PPT_ID, AfterTs, PaperPPT
 
@@ -42,9 +42,7 @@ class Backstepping:
     deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
-        for name in ("c1", "c2"):
-            object.__setattr__(self, name, positive_scalar(getattr(self, name), name))
-        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
+        freeze_fields(self, positive=("c1", "c2"))
 
     def packed(self) -> np.ndarray:
         """The paper law's parameters with ts = −∞, so that t ≥ ts always."""

@@ -6,6 +6,11 @@ With Θ̈ = Ṡω + S ω̇ and ω̇ = J⁻¹(−ω×Jω + τ), the torque
 
 gives Θ̈ = v exactly for the controller's model J (the disturbance aside).
 Laws then choose the Euler-angle acceleration v per axis.
+
+Each such law keeps its own five-line ``torque`` wrapper around
+:func:`computed_torque` with its own ``_axis``. Passing ``_axis`` as an
+argument would be shorter, but Numba cannot cache a function that calls a
+function argument, and the cache is what keeps start-up fast.
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._checks import inertia_matrix, positive_scalar
+from .._checks import freeze_fields
 from .._jit import jit
 from ..plant import PAPER_INERTIA
 from .common import computed_torque, euler_errors, sig
@@ -55,11 +55,9 @@ class FiniteTime:
     deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
-        for name in ("k1", "k2", "a2"):
-            object.__setattr__(self, name, positive_scalar(getattr(self, name), name))
+        freeze_fields(self, positive=("k1", "k2", "a2"))
         if not self.a2 < 1.0:
             raise ValueError(f"a2 must be in (0, 1), got {self.a2}")
-        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
 
     @property
     def a1(self) -> float:

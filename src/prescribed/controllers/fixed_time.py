@@ -26,7 +26,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._checks import inertia_matrix, positive_scalar
+from .._checks import freeze_fields
 from .._jit import jit
 from ..plant import PAPER_INERTIA
 from .common import cascade_acceleration, computed_torque, euler_errors, sig
@@ -67,11 +67,9 @@ class FixedTime:
     deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
-        for name in ("alpha1", "beta1", "alpha2", "beta2", "p", "q", "epsilon"):
-            object.__setattr__(self, name, positive_scalar(getattr(self, name), name))
+        freeze_fields(self, positive=("alpha1", "beta1", "alpha2", "beta2", "p", "q", "epsilon"))
         if not (self.p < 1.0 < self.q):
-            raise ValueError(f"exponents must satisfy 0 < p < 1 < q, got p={self.p}, q={self.q}")
-        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
+            raise ValueError(f"p must satisfy 0 < p < 1 < q, got p={self.p}, q={self.q}")
 
     @property
     def settling_bound(self) -> float:

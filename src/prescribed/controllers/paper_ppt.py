@@ -31,7 +31,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._checks import inertia_matrix, positive_scalar
+from .._checks import freeze_fields
 from .._jit import jit
 from ..attitude import (
     gyroscopic_torque,
@@ -93,11 +93,9 @@ class PaperPPT:
     memory_size: ClassVar[int] = 0
 
     def __post_init__(self):
-        for name in ("ts", "eta1", "eta2", "c1", "c2"):
-            object.__setattr__(self, name, positive_scalar(getattr(self, name), name))
+        freeze_fields(self, positive=("ts", "eta1", "eta2", "c1", "c2"))
         if not isinstance(self.after_ts, AfterTs):
             raise TypeError(f"after_ts must be an AfterTs, got {self.after_ts!r}")
-        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
 
     @property
     def deadline(self) -> float:

@@ -27,7 +27,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._checks import inertia_matrix, positive_scalar
+from .._checks import freeze_fields
 from .._jit import jit
 from ..plant import PAPER_INERTIA
 from .common import cascade_acceleration, computed_torque, euler_errors, sig
@@ -63,11 +63,9 @@ class PredefinedTime:
     deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
-        for name in ("t1", "t2", "p", "epsilon"):
-            object.__setattr__(self, name, positive_scalar(getattr(self, name), name))
+        freeze_fields(self, positive=("t1", "t2", "p", "epsilon"))
         if self.p > 1.0:
             raise ValueError(f"p must be in (0, 1], got {self.p}")
-        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
 
     @property
     def settling_bound(self) -> float:

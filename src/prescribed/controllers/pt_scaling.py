@@ -25,7 +25,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._checks import inertia_matrix, positive_scalar
+from .._checks import freeze_fields
 from .._jit import jit
 from ..plant import PAPER_INERTIA
 from .common import computed_torque, euler_errors
@@ -60,9 +60,7 @@ class PTScaling:
     memory_size: ClassVar[int] = 0
 
     def __post_init__(self):
-        for name in ("ts", "h", "k1", "k2"):
-            object.__setattr__(self, name, positive_scalar(getattr(self, name), name))
-        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
+        freeze_fields(self, positive=("ts", "h", "k1", "k2"))
 
     @property
     def deadline(self) -> float:

@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._checks import inertia_matrix, positive_scalar
+from .._checks import freeze_fields
 from .._jit import jit
 from ..plant import PAPER_INERTIA
 from .common import computed_torque, euler_errors
@@ -63,12 +63,9 @@ class SlidingMode:
     deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
-        for name in ("lam", "eta", "width"):
-            object.__setattr__(self, name, positive_scalar(getattr(self, name), name))
-        object.__setattr__(self, "delta", positive_scalar(self.delta, "delta", allow_zero=True))
+        freeze_fields(self, positive=("lam", "eta", "width"), non_negative=("delta",))
         if self.boundary not in ("sat", "tanh"):
             raise ValueError(f'boundary must be "sat" or "tanh", got {self.boundary!r}')
-        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
 
     @property
     def switching_gain(self) -> float:
