@@ -193,7 +193,7 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
             f"recorded trajectories would take {need / 1e9:.2f} GB "
             f"(> {method.max_trajectory_bytes / 1e9:.2f} GB): raise record_every or record none"
         )
-    out = tuple(np.full((n, recorded, m), np.nan) for m in (6, 3, 3, 3, 4))
+    out = tuple(np.empty((n, recorded, m)) for m in (6, 3, 3, 3, 4))
     metrics = np.empty((n, len(METRIC_NAMES)))
     status = np.empty(n, dtype=np.int64)
     rows = np.empty(n, dtype=np.int64)
@@ -205,6 +205,9 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
         float(method.dt), int(method.substeps), steps, int(method.record_every), batch.spec,
         out, metrics, status, rows,
     )  # fmt: skip
+    for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
+        for array in out:
+            array[i, rows[i] :] = np.nan
     stride = max(method.record_every, 1)
     time = np.arange(recorded) * stride * method.dt
     states, refs, taus, applied, speeds = out
