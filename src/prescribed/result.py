@@ -113,6 +113,20 @@ class SimResult:
         out.update(metrics_dict(self.metrics[i]))
         return out
 
+    def plot(self, what: str = "errors", run: int = 0, **kwargs):
+        """Draw run ``run`` with :mod:`prescribed.plots`; returns the figure.
+
+        ``what`` is ``"attitude"`` (Θ and Θd), ``"errors"`` (z1) or ``"torque"``;
+        keyword arguments go to the plotting function (``deadline``, ``axes``, ``title``).
+        """
+        from . import plots
+
+        drawers = {"attitude": plots.plot_attitude, "errors": plots.plot_errors,
+                   "torque": plots.plot_torque}  # fmt: skip
+        if what not in drawers:
+            raise ValueError(f"what must be one of {sorted(drawers)}, got {what!r}")
+        return drawers[what](self, run=run, **kwargs)
+
     def to_pandas(self):
         """Long table: a ``run`` column, then :data:`TRAJECTORY_COLUMNS` (and, with rotors,
         :data:`ROTOR_COLUMNS`); valid rows only."""

@@ -139,3 +139,18 @@ def test_adaptive_solver_never_asks_the_pre_ts_law_for_t_at_or_after_ts(monkeypa
     assert first.size > 100 and first.max() <= ts - ps.Adaptive().switch_guard
     # the second segment starts exactly at ts and never goes back before it
     assert calls[first.size] == ts and calls[first.size:].min() >= ts
+
+
+def test_result_plot_delegates_to_the_plotting_functions():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    res = ps.simulate(plant=ps.Plant(), controller=ps.PaperPPT(ts=1.0),
+                      reference=ps.PAPER_REFERENCE, initial=PAPER_X0, duration=2.0)
+    fig = res.plot("torque", deadline=1.0)
+    axes = fig.get_axes()
+    assert len(axes) == 3
+    line = axes[0].get_lines()[0]
+    assert np.array_equal(line.get_ydata(), res.torque[0, :, 0])
+    with pytest.raises(ValueError, match="what must be one of"):
+        res.plot("bode")
