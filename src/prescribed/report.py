@@ -58,6 +58,7 @@ def _case_record(label, scenario, result, method_name):
         "enters": scenario.disturbance.enters.value,
         "disturbance": "none" if np.all(scenario.disturbance.signal.packed() == 0) else "paper",
         "after_ts": scenario.controller.after_ts.value,
+        "eta1": scenario.controller.eta1,
         "method": method_name,
         "dt": scenario.method.dt,
     }
@@ -294,7 +295,7 @@ def render_markdown(summary: dict) -> str:
         "- With η1 < 2 the disturbance-free error behaves like (ts − t)^η1 near ts, so "
         "α̇ ∝ (ts − t)^(η1 − 2) is unbounded as t → ts: the law needs unbounded torque "
         "in continuous time; a sampled controller sees a finite but large peak that grows "
-        "as dt shrinks.",
+        f"as dt shrinks{_peak_scaling(summary['sampling'])}.",
         "",
         "## Figures",
         "",
@@ -306,6 +307,19 @@ def render_markdown(summary: dict) -> str:
         parts.append(f"- d as {reading}: " + ", ".join(f"[{Path(n).name}]({n})" for n in names))
     parts += ["- all cases, log scale: [error_norms.png](error_norms.png)", ""]
     return "\n".join(parts)
+
+
+def _peak_scaling(records) -> str:
+    """Fit peak |τ| ∝ dt^p over the acceleration-reading control-period cases."""
+    pts = [(r["dt"], r["peak_torque"]) for r in records
+           if r["enters"] == "acceleration" and r["status"] == "ok"]  # fmt: skip
+    if len(pts) < 2:
+        return ""
+    dt, peak = np.log(np.array(pts)).T
+    slope = np.polyfit(dt, peak, 1)[0]
+    return (f" (d as acceleration: a least-squares fit of peak |τ| ∝ dt^p over dt = "
+            f"{', '.join(f'{np.exp(v) * 1e3:g}' for v in dt)} ms gives p = {slope:.2f}, "
+            f"against η1 − 2 = {records[0]['eta1'] - 2:.2f} from the asymptotics)")
 
 
 def _at_ts(rec):
