@@ -130,15 +130,21 @@ def _cmd_sweep(args) -> int:
         except ImportError:
             return _fail('--dask: needs the optional extra: pip install -e ".[dask]"')
     out = Path(args.out)
+    import time
+
+    started = time.perf_counter()
     try:
         table = run_sweep(sweep, out, resume=args.resume, workers=args.workers, dask=args.dask)
+        elapsed = time.perf_counter() - started
         write_certificate(table, sweep, out)
         _keep_trajectories(sweep, out)
     except SweepError as exc:
         return _fail(str(exc))
     except OSError as exc:
         return _fail(f"--out {args.out}: {exc.strerror or exc}")
-    print(f"wrote {out / 'runs.parquet'} ({len(table)} runs) and {out / 'certificate.md'}")
+    print(f"simulated in {elapsed:.1f} s ({len(table) / max(elapsed, 1e-9):.0f} runs/s, this "
+          f"session); wrote {out / 'runs.parquet'} ({len(table)} runs) and "
+          f"{out / 'certificate.md'}")  # fmt: skip
     return EXIT_OK
 
 
