@@ -57,10 +57,12 @@ def main(argv=None):
         # compile (or load from the cache) outside the timing
         sc.simulate(initial=np.tile(sc.initial, (2, 1)), method=ps.FixedStep(record_every=0))
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "prescribed.cli", "sweep", str(sweep), "--out",
-                        str(Path(tmp) / "out")], check=True, stdout=subprocess.DEVNULL,
-                       stderr=subprocess.DEVNULL)  # fmt: skip
+        proc = subprocess.run([sys.executable, "-m", "prescribed.cli", "sweep", str(sweep),
+                               "--out", str(Path(tmp) / "out")], check=True, text=True,
+                              capture_output=True)  # fmt: skip
         wall = time.perf_counter() - t0
+        # "simulated in X s (...)": sampling, validation, simulation and chunk files only
+        phase = float(proc.stdout.split("simulated in ")[1].split(" s")[0])
         peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         import pandas as pd
 
@@ -77,6 +79,8 @@ def main(argv=None):
         "sweep_runs_per_s": args.runs / wall,
         "sweep_drone_steps_per_s": args.runs * steps / wall,
         "sweep_peak_rss_mb": peak_mb,
+        "sweep_phase_s": phase,
+        "sweep_phase_drone_steps_per_s": args.runs * steps / phase,
         "bare_batch_s": bare,
         "bare_drone_steps_per_s": args.runs * steps / bare,
         "sweep_over_bare": wall / bare,
@@ -87,6 +91,9 @@ def main(argv=None):
           f"{figures['sweep_runs_per_s']:.0f} runs/s, "
           f"{figures['sweep_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s, "
           f"peak memory {peak_mb:.0f} MB")
+    print(f"  of which sampling + simulation + chunks    : {phase:7.1f} s → "
+          f"{figures['sweep_phase_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
+          "(the rest: start-up, runs.parquet, certificate and figures)")
     print(f"bare batch kernel, same runs                 : {bare:7.1f} s → "
           f"{figures['bare_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
           f"(sweep/bare = {figures['sweep_over_bare']:.2f})")

@@ -166,7 +166,7 @@ def run_one(
     return status, rows
 
 
-@jit(parallel=True)
+@jit(parallel=True, nogil=True)
 def run_batch(
     x0, plant_p, dist_p, ref_p, law_id, law_p, memory, act_p, sensor_p, seeds,
     a, b, c, dt, substeps, steps, record_every, spec, out, metrics, status, rows,

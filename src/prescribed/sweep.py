@@ -228,8 +228,11 @@ def run_chunk(sweep: Sweep, start: int, stop: int):
     Runs whose scenario is invalid get status ``invalid`` and the message.
     Runs sharing a law, step, duration and tableau go through one batch call.
     """
-    import pandas as pd
+    return simulate_chunk(prepare_chunk(sweep, start, stop))
 
+
+def prepare_chunk(sweep: Sweep, start: int, stop: int):
+    """The Python half of :func:`run_chunk`: sample, validate and pack (no simulation)."""
     rows: dict[int, dict] = {}
     groups: dict[tuple, list] = {}
     for index in range(start, stop):
@@ -248,8 +251,16 @@ def run_chunk(sweep: Sweep, start: int, stop: int):
         key = (sc.controller.law_id, sc.method.dt, sc.method.substeps, sc.duration,
                sc.method.tableau.name)  # fmt: skip
         groups.setdefault(key, []).append((index, sc))
-    for members in groups.values():
-        batch = _pack_group(members)
+    packed = [(members, _pack_group(members)) for members in groups.values()]
+    return start, stop, rows, packed
+
+
+def simulate_chunk(prepared):
+    """The compiled half of :func:`run_chunk`: run the packed groups, return the rows."""
+    import pandas as pd
+
+    start, stop, rows, packed = prepared
+    for members, batch in packed:
         method = members[0][1].method
         res = run_packed(batch, members[0][1].duration,
                          FixedStep(dt=method.dt, tableau=method.tableau, substeps=method.substeps,

@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 
 from .io import atomic_write_bytes, atomic_write_text
-from .sweep import Sweep, chunk_bounds, run_chunk
+from .sweep import Sweep, chunk_bounds, prepare_chunk, run_chunk, simulate_chunk
 
 
 class SweepError(RuntimeError):
@@ -89,6 +89,22 @@ def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress
     return table
 
 
+def _pipelined(sweep, pending):
+    """Local chunks, preparing chunk n + 1 in a thread while chunk n simulates.
+
+    The batch kernel releases the GIL, so sampling and validation overlap it.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        upcoming = pool.submit(prepare_chunk, sweep, *pending[0]) if pending else None
+        for i, bounds in enumerate(pending):
+            prepared = upcoming.result()
+            if i + 1 < len(pending):
+                upcoming = pool.submit(prepare_chunk, sweep, *pending[i + 1])
+            yield bounds, simulate_chunk(prepared)
+
+
 def _execute(sweep, pending, workers, dask):
     """Yield ((start, stop), frame) for each pending chunk, in completion order."""
     if dask is None:
@@ -96,8 +112,7 @@ def _execute(sweep, pending, workers, dask):
             import numba
 
             numba.set_num_threads(max(1, min(int(workers), numba.config.NUMBA_NUM_THREADS)))
-        for start, stop in pending:
-            yield (start, stop), run_chunk(sweep, start, stop)
+        yield from _pipelined(sweep, pending)
         return
     from distributed import Client, LocalCluster, as_completed
 
