@@ -146,10 +146,12 @@ class Sweep:
         values = {key: self.vary[key].draw(rng) for key in sorted(self.vary)}
         values.update(self.cells[cell_index])
         doc = copy.deepcopy(self.base)
-        if "plant.inertia" in values and "controller.inertia" not in values:
-            doc.setdefault("controller", {}).setdefault("inertia", self.base["plant"]["inertia"])
         for key, value in values.items():
             _set_path(doc, key, value)
+        controller = doc.get("controller", {})
+        mismatch = "plant.inertia" in values and "controller.inertia" not in values
+        if mismatch and controller.get("kind") != "none":  # the model stays nominal
+            controller.setdefault("inertia", self.base["plant"]["inertia"])
         return doc, values
 
 

@@ -145,3 +145,23 @@ def test_bad_sweep_files_exit_2_naming_the_field(tmp_path, capsys, text, field):
     assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and field in err[0], err
+
+
+def test_varying_the_plant_inertia_keeps_the_controller_model_nominal(tmp_path):
+    path = _sweep_file(tmp_path, runs=2, chunk=4)
+    path.write_text(path.read_text() + '"plant.inertia" = [[0.05, 0.05, 0.09]]\n')
+    sweep = load_sweep(path)
+    from prescribed.scenario import parse_scenario
+
+    sc = parse_scenario(sweep.document(0)[0])
+    assert np.allclose(np.diag(sc.plant.inertia), [0.05, 0.05, 0.09])
+    assert np.allclose(np.diag(sc.controller.inertia), [0.039, 0.039, 0.071])
+
+
+def test_shipped_sweeps_load():
+    root = SCENARIOS.parent / "sweeps"
+    files = sorted(root.glob("*.toml"))
+    assert files
+    for path in files:
+        sweep = load_sweep(path)
+        assert sweep.total == sweep.runs * len(sweep.cells) >= 1000
