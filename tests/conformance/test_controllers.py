@@ -10,6 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+import prescribed as ps
 from prescribed.actuators import RotorActuator
 from prescribed.compare import controller_for
 from prescribed.controllers import CONTROLLERS
@@ -112,3 +113,17 @@ def test_runs_with_rotors_in_the_loop(scenario, name):
     m_mix = sc.actuator.rotors.mixer_matrix()
     applied = (res.motor_speed[0] ** 2) @ m_mix[1:].T
     assert np.allclose(applied, res.applied_torque[0], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("law", [ps.FixedTime(), ps.PredefinedTime(), ps.PTScaling(ts=6.0),
+                                 ps.PaperPPT(ts=6.0)], ids=lambda c: type(c).__name__)
+def test_time_bounded_laws_settle_before_their_bound_without_disturbance(rng, law):
+    """The designer's claim: from any state, settled (here within 1e-3 rad) by the bound."""
+    bound = getattr(law, "settling_bound", None) or law.deadline
+    x0 = _states(rng, 100)
+    res = ps.simulate(plant=ps.Plant(), controller=law, reference=ps.PAPER_REFERENCE, initial=x0,
+                      duration=float(np.ceil(2 * bound)), method=ps.FixedStep(record_every=0),
+                      tol=1e-3)
+    settling = res.metrics[:, ps.METRIC_NAMES.index("settling_time")]
+    assert np.all(res.status == 0)
+    assert np.all(settling <= bound), settling.max()
