@@ -228,7 +228,8 @@ _TAGS = {"sinusoid", "constant", "none", *CONTROLLER_TAGS}
 _UNION_TABLES = ("reference", "disturbance", "controller")
 
 
-def _describe(error: dict) -> tuple[str, str]:
+def describe_error(error: dict) -> tuple[str, str]:
+    """(dotted field, rule) for one pydantic error, as the CLI prints it."""
     loc = error["loc"]
     if error["type"] in ("missing", "too_long", "too_short") and loc and isinstance(loc[-1], int):
         return _field_path(loc[:-1]), "must be a list of 3 numbers (or 3 lists of 3 for inertia)"
@@ -271,7 +272,7 @@ def parse_scenario(document: dict) -> Scenario:
         errors = exc.errors()
         # A misspelt key also makes its intended key "missing": report the typo first.
         errors.sort(key=lambda e: e["type"] != "extra_forbidden")
-        field, message = _describe(errors[0])
+        field, message = describe_error(errors[0])
         raise ScenarioError(field, message) from None
     except ScenarioError:
         raise

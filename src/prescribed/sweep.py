@@ -37,7 +37,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .errors import ScenarioError
 from .metrics import METRIC_NAMES, MetricSpec
-from .scenario import parse_scenario, read_document
+from .scenario import describe_error, parse_scenario, read_document
 from .simulate import Adaptive, FixedStep, pack, run_packed
 
 MAX_RUNS = 100_000_000
@@ -178,9 +178,7 @@ def load_sweep(path) -> Sweep:
     try:
         spec = SweepFile.model_validate(document)
     except ValidationError as exc:
-        from .scenario import _describe
-
-        field, message = _describe(exc.errors()[0])
+        field, message = describe_error(exc.errors()[0])
         raise ScenarioError(field, message) from None
     if isinstance(spec.scenario, str):
         base_path = (path.parent / spec.scenario).resolve()
