@@ -25,6 +25,8 @@ from .sensors import S_ATTITUDE_STD, S_DELAY, S_RATE_STD, measure
 from .signals import signal_at, signal_value
 
 _OK, _DIVERGED, _GIMBAL = int(Status.OK), int(Status.DIVERGED), int(Status.GIMBAL_LOCK)
+#: Width of one recorded row: state 6, Θd 3, commanded τ 3, applied τ 3, motor speeds 4.
+RECORD_WIDTH = 19
 
 
 @jit(inline="always")
@@ -43,7 +45,7 @@ def plant_rhs(t, y, tau, plant_p, dist_p, out):
     )
 
 
-@jit
+@jit(inline="always")
 def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist_p, a, b, c, work):
     """One explicit Runge-Kutta step of size h from (t, y), in place.
 
@@ -86,10 +88,10 @@ def run_one(
 ):  # fmt: skip
     """Simulate one run; returns (status, recorded rows).
 
-    ``out`` = (states (R, 6), refs (R, 3), commanded (R, 3), applied (R, 3),
-    speeds (R, 4)) are this run's slices of the recorded trajectories.
+    ``out`` (R, 19) is this run's slice of the recorded trajectories: state (6),
+    Θd (3), commanded torque (3), applied torque (3), motor speeds (4), see
+    ``RECORD_COLUMNS``.
     """
-    states, refs, taus, applied, speeds = out
     y = x0.copy()
     y_meas = np.empty(6)
     ref = np.empty(9)
@@ -144,11 +146,14 @@ def run_one(
             tau_applied[:] = tau
         if record_every > 0 and k == next_record:
             next_record += record_every
-            states[rows] = y
-            refs[rows] = ref[:3]
-            taus[rows] = tau
-            applied[rows] = tau_applied
-            speeds[rows] = speed
+            for j in range(6):
+                out[rows, j] = y[j]
+            for j in range(3):
+                out[rows, 6 + j] = ref[j]
+                out[rows, 9 + j] = tau[j]
+                out[rows, 12 + j] = tau_applied[j]
+            for j in range(4):
+                out[rows, 15 + j] = speed[j]
             rows += 1
         metrics_update(acc, k, t, y[0] - ref[0], y[1] - ref[1], y[2] - ref[2], tau, saturated,
                        dt, steps, spec)  # fmt: skip
@@ -172,10 +177,9 @@ def run_batch(
     a, b, c, dt, substeps, steps, record_every, spec, out, metrics, status, rows,
 ):  # fmt: skip
     """Run every row of the batch (leading axis N) in parallel; see :func:`run_one`."""
-    states, refs, taus, applied, speeds = out
     for i in prange(x0.shape[0]):
         status[i], rows[i] = run_one(
             x0[i], plant_p[i], dist_p[i], ref_p[i], law_id, law_p[i], memory[i], act_p[i],
             sensor_p[i], seeds[i], a, b, c, dt, substeps, steps, record_every, spec[i],
-            (states[i], refs[i], taus[i], applied[i], speeds[i]), metrics[i],
+            out[i], metrics[i],
         )  # fmt: skip

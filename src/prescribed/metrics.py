@@ -87,7 +87,7 @@ def metrics_start(acc):
     acc[ACC_LAST_ABOVE] = -1.0
 
 
-@jit
+@jit(inline="always")
 def metrics_update(acc, k, t, z0, z1, z2, tau, saturated, dt, last, spec):
     """Add instant ``k`` (time ``t``, error z1, torque ``tau``) of a run of ``last`` steps."""
     e = max(abs(z0), abs(z1), abs(z2))

@@ -94,7 +94,7 @@ def gaussian(state):
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
 
 
-@jit
+@jit(inline="always")
 def measure(sensor_p, history, k, rng_state, out):
     """The measured state at control instant k, written into ``out`` (shape (6,)).
 

@@ -23,7 +23,7 @@ import numpy as np
 from .actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
 from .disturbances import NO_DISTURBANCE, Disturbance
 from .integrators import RK4, Tableau
-from .kernel import run_batch
+from .kernel import RECORD_WIDTH, run_batch
 from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .plant import Plant
 from .result import SimResult
@@ -193,7 +193,7 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
             f"recorded trajectories would take {need / 1e9:.2f} GB "
             f"(> {method.max_trajectory_bytes / 1e9:.2f} GB): raise record_every or record none"
         )
-    out = tuple(np.empty((n, recorded, m)) for m in (6, 3, 3, 3, 4))
+    out = np.empty((n, recorded, RECORD_WIDTH))
     metrics = np.empty((n, len(METRIC_NAMES)))
     status = np.empty(n, dtype=np.int64)
     rows = np.empty(n, dtype=np.int64)
@@ -206,11 +206,10 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
         out, metrics, status, rows,
     )  # fmt: skip
     for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
-        for array in out:
-            array[i, rows[i] :] = np.nan
+        out[i, rows[i] :] = np.nan
     stride = max(method.record_every, 1)
     time = np.arange(recorded) * stride * method.dt
-    states, refs, taus, applied, speeds = out
+    states, refs, taus, applied, speeds = np.split(out, [6, 9, 12, 15], axis=2)
     return SimResult(time, states, refs, taus, status, rows, metrics, applied, speeds,
                      batch.has_rotors)  # fmt: skip
 

@@ -21,7 +21,7 @@ from . import (
 )
 
 
-@jit
+@jit(inline="always")
 def control_torque(law_id, t, x, ref, p, memory, tau):
     """Evaluate law ``law_id`` at time ``t`` and state ``x``; writes ``tau`` (N·m).
 

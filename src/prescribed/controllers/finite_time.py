@@ -74,7 +74,7 @@ def _axis(e, e_dot, accel_ref, p):
     return accel_ref - p[K_K1] * sig(e, p[K_A1]) - p[K_K2] * sig(e_dot, p[K_A2])
 
 
-@jit
+@jit(inline="always")
 def torque(t, x, ref, p, memory, tau):
     """Finite-time torque (N·m) into ``tau``."""
     e, e_dot = euler_errors(x, ref)

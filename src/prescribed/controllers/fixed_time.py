@@ -95,7 +95,7 @@ def _axis(e, e_dot, accel_ref, p):
                                 p[K_A2] * sig(z, pw) + p[K_B2] * sig(z, qw))  # fmt: skip
 
 
-@jit
+@jit(inline="always")
 def torque(t, x, ref, p, memory, tau):
     """Fixed-time torque (N·m) into ``tau``."""
     e, e_dot = euler_errors(x, ref)

@@ -25,7 +25,7 @@ class ZeroTorque:
         return np.zeros(1)
 
 
-@jit
+@jit(inline="always")
 def torque(t, x, ref, p, memory, tau):
     """Write τ = 0 into ``tau``."""
     tau[0] = 0.0

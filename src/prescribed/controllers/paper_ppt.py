@@ -178,7 +178,7 @@ def _damping(t, z2, p):
     return (p[K_C2] + 1.0) * z2
 
 
-@jit
+@jit(inline="always")
 def torque(t, x, ref, p, memory, tau):
     """Torque law of eq. (21), written into ``tau`` (shape (3,), N·m).
 

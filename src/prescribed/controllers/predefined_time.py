@@ -92,7 +92,7 @@ def _axis(e, e_dot, accel_ref, p):
     return cascade_acceleration(accel_ref, e_dot, slope, _block(z, p[K_T2], pw))
 
 
-@jit
+@jit(inline="always")
 def torque(t, x, ref, p, memory, tau):
     """Predefined-time torque (N·m) into ``tau``."""
     e, e_dot = euler_errors(x, ref)

@@ -83,7 +83,7 @@ def _axis(t, e, e_dot, accel_ref, p):
     return accel_ref + alpha_dot - (p[K_K2] + rate) * z - e
 
 
-@jit
+@jit(inline="always")
 def torque(t, x, ref, p, memory, tau):
     """Prescribed-time scaling torque (N·m) into ``tau``."""
     e, e_dot = euler_errors(x, ref)

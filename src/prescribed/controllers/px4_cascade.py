@@ -86,7 +86,7 @@ class PX4Cascade:
                                self.torque_limit, self.inertia.ravel()])  # fmt: skip
 
 
-@jit
+@jit(inline="always")
 def torque(t, x, ref, p, memory, tau):
     """The cascade at time t; ``memory`` = (integral (3), previous rate (3), previous t)."""
     s_inv = rate_matrix_inverse_entries(x[0], x[1])

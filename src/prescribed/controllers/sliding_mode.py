@@ -86,7 +86,7 @@ def _axis(e, e_dot, accel_ref, p):
     return accel_ref - p[K_LAMBDA] * e_dot - p[K_GAIN] * switch
 
 
-@jit
+@jit(inline="always")
 def torque(t, x, ref, p, memory, tau):
     """Sliding-mode torque (N·m) into ``tau``."""
     e, e_dot = euler_errors(x, ref)
