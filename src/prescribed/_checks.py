@@ -40,7 +40,7 @@ def inertia_matrix(value, name: str = "inertia") -> np.ndarray:
         raise ValueError(f"{name} must be 3 numbers or a 3x3 nested list, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {arr.tolist()}")
-    if not np.allclose(arr, arr.T, rtol=1e-12, atol=1e-15):
+    if np.abs(arr - arr.T).max() > 1e-12 * np.abs(arr).max() + 1e-15:
         raise ValueError(f"{name} must be symmetric, got {arr.tolist()}")
     eig = np.linalg.eigvalsh(arr)
     if eig.min() <= 0.0:

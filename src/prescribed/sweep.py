@@ -145,7 +145,7 @@ class Sweep:
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(sample,)))
         values = {key: self.vary[key].draw(rng) for key in sorted(self.vary)}
         values.update(self.cells[cell_index])
-        doc = copy.deepcopy(self.base)
+        doc = _copy_document(self.base)
         for key, value in values.items():
             _set_path(doc, key, value)
         controller = doc.get("controller", {})
@@ -153,6 +153,15 @@ class Sweep:
         if mismatch and controller.get("kind") != "none":  # the model stays nominal
             controller.setdefault("inertia", self.base["plant"]["inertia"])
         return doc, values
+
+
+def _copy_document(node):
+    """Deep copy of a TOML document (dicts, lists and scalars), much faster than deepcopy."""
+    if isinstance(node, dict):
+        return {k: _copy_document(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_copy_document(v) for v in node]
+    return node
 
 
 def _set_path(doc: dict, key: str, value):
