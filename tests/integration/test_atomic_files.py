@@ -68,3 +68,13 @@ def test_killed_reproduce_leaves_no_partial_figure_or_summary(tmp_path):
         metrics = csv.parent / "metrics.json"  # written after the CSV: may not exist yet
         if metrics.exists():
             assert table["t"].iloc[-1] == json.loads(metrics.read_text())["end_time"]
+
+
+def test_atomic_files_get_the_ordinary_permissions(tmp_path):
+    import os
+
+    from prescribed.io import atomic_write_text
+
+    atomic_write_text(tmp_path / "a.txt", "x")
+    (tmp_path / "b.txt").write_text("x")
+    assert os.stat(tmp_path / "a.txt").st_mode == os.stat(tmp_path / "b.txt").st_mode
