@@ -105,3 +105,19 @@ def test_parameter_validation_names_the_field():
         ps.PaperPPT(ts=0.0)
     with pytest.raises(ValueError, match="inertia must be positive definite"):
         ps.PaperPPT(inertia=[0.039, -0.039, 0.071])
+
+
+def test_every_controller_names_its_bad_parameter():
+    cases = [
+        (lambda: ps.FixedTime(p=1.5), "p must satisfy 0 < p < 1 < q"),
+        (lambda: ps.FixedTime(q=0.9), "p must satisfy 0 < p < 1 < q"),
+        (lambda: ps.FiniteTime(a2=1.0), "a2 must be in"),
+        (lambda: ps.PredefinedTime(p=2.0), "p must be in"),
+        (lambda: ps.SlidingMode(boundary="sign"), "boundary must be"),
+        (lambda: ps.PTScaling(h=-1.0), "h must be finite and > 0"),
+        (lambda: ps.Backstepping(c1=0.0), "c1 must be finite and > 0"),
+        (lambda: ps.PX4Cascade(rate_p=(1.0, -1.0, 1.0)), "rate_p must be finite and ≥ 0"),
+    ]
+    for make, message in cases:
+        with pytest.raises(ValueError, match=message):
+            make()
