@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import atomic_savefig, atomic_write_text
+from .io import atomic_write_text, save_figure
 
 
 def failure_upper_bound(failures: int, runs: int, confidence: float = 0.95) -> float:
@@ -148,9 +148,7 @@ def _figures(table, sweep, tol, deadline, out: Path):
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
         ax.grid(True, alpha=0.3)
-        for suffix in (".png", ".pdf"):
-            atomic_savefig(fig, out / f"{name}{suffix}")
-        plt.close(fig)
+        save_figure(fig, out / name)
 
     hist("reach_time", "reach time: first max|z1| < tol (s)", "reach_time", line=deadline)
     hist("settling_time", "settling time (s)", "settling", line=deadline)
@@ -172,9 +170,7 @@ def _figures(table, sweep, tol, deadline, out: Path):
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
-    for suffix in (".png", ".pdf"):
-        atomic_savefig(fig, out / f"settling_vs_initial_error{suffix}")
-    plt.close(fig)
+    save_figure(fig, out / "settling_vs_initial_error")
 
 
 def write_certificate(table, sweep, out) -> list[dict]:

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from .controllers import CONTROLLERS
-from .io import atomic_savefig, atomic_write_text
+from .io import atomic_write_text, save_figure
 from .simulate import FixedStep
 
 COLUMNS = (
@@ -113,25 +113,17 @@ def _overlay(results, deadline, what, ylabel, title):
     return fig
 
 
-def _save(fig, base: Path):
-    import matplotlib.pyplot as plt
-
-    for suffix in (".png", ".pdf"):
-        atomic_savefig(fig, base.with_suffix(suffix))
-    plt.close(fig)
-
-
 def _figures(out, results, scenario, subtitle):
     from .plots import plot_error_norms
 
     deadline = scenario.deadline
-    _save(_overlay(results, deadline, "error", ("z1,φ (rad)", "z1,θ (rad)", "z1,ψ (rad)"),
+    save_figure(_overlay(results, deadline, "error", ("z1,φ (rad)", "z1,θ (rad)", "z1,ψ (rad)"),
                    f"tracking errors — {subtitle}"), out / "errors")  # fmt: skip
-    _save(_overlay(results, deadline, "torque", ("τ1 (N·m)", "τ2 (N·m)", "τ3 (N·m)"),
+    save_figure(_overlay(results, deadline, "torque", ("τ1 (N·m)", "τ2 (N·m)", "τ3 (N·m)"),
                    f"commanded torque — {subtitle}"), out / "torques")  # fmt: skip
     norms = plot_error_norms(results, [deadline] if deadline else [], scenario.tol,
                              title=f"max |z1|, log scale — {subtitle}")  # fmt: skip
-    _save(norms, out / "error_norms")
+    save_figure(norms, out / "error_norms")
 
 
 def _progress(i, total, label):
@@ -206,7 +198,7 @@ def compare_rates(scenario, name: str, rates, out: Path, max_step=5e-4) -> list[
     from .plots import plot_error_norms
 
     deadline = scenario.deadline
-    _save(plot_error_norms(results, [deadline] if deadline else [], scenario.tol,
+    save_figure(plot_error_norms(results, [deadline] if deadline else [], scenario.tol,
                            title=f"{name}: max |z1| against control rate"),
           out / "rate_error_norms")  # fmt: skip
     keys = [k for k, _, _ in RATE_COLUMNS]

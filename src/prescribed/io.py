@@ -38,6 +38,16 @@ def atomic_write_text(path, text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def save_figure(fig, base) -> None:
+    """Save ``fig`` as ``base``.png and ``base``.pdf (atomically), then close it."""
+    import matplotlib.pyplot as plt
+
+    base = Path(base)
+    for suffix in (".png", ".pdf"):
+        atomic_savefig(fig, base.with_name(base.name + suffix))
+    plt.close(fig)
+
+
 def atomic_savefig(fig, path) -> None:
     """Save a Matplotlib figure atomically; the format follows the file suffix."""
     import io

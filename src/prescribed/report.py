@@ -20,7 +20,7 @@ import numpy as np
 from .compare import markdown_table
 from .controllers import AfterTs
 from .disturbances import NO_DISTURBANCE
-from .io import atomic_savefig, atomic_write_text
+from .io import atomic_write_text, save_figure
 from .rotors import RotorParams
 from .scenario import load_scenario
 from .simulate import Adaptive, FixedStep
@@ -96,7 +96,6 @@ def _figures(out, label, scenario, result, first_fig):
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from . import plots
 
@@ -108,9 +107,7 @@ def _figures(out, label, scenario, result, first_fig):
         title = f"Fig. {number}: {what}, ts = {ts:g} s ({scenario.title})"
         fig = draw(result, deadline=ts, title=title)
         base = out / f"fig{number}_{stem}_ts{ts:g}"
-        for suffix in (".png", ".pdf"):
-            atomic_savefig(fig, base.with_suffix(suffix))
-        plt.close(fig)
+        save_figure(fig, base)
         names.append(f"{base.relative_to(out.parent)}.png")
     return names
 
@@ -181,7 +178,6 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from .plots import plot_error_norms
 
@@ -190,9 +186,7 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
         {f"{n} (d as {r})": results[n] for n, r in MAIN_CASES}, [6.0, 12.0], tol,
         title="max |z1| on a log scale, all four cases (RK4, 1 kHz)",
     )  # fmt: skip
-    for suffix in (".png", ".pdf"):
-        atomic_savefig(fig, out / f"error_norms{suffix}")
-    plt.close(fig)
+    save_figure(fig, out / "error_norms")
 
     summary = {
         "tolerance": tol,
