@@ -206,9 +206,9 @@ def _one_document(tmp_path_factory, capsys, doc, data):
     COUNT["bytes"] += 1
 
 
-FAST = settings(max_examples=150, deadline=None,
+FAST = settings(max_examples=150, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
-FULL = settings(max_examples=3400, deadline=None,
+FULL = settings(max_examples=3400, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
 
 
