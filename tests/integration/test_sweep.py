@@ -59,7 +59,7 @@ def test_same_seed_same_rows_whatever_the_workers_and_chunks(tmp_path):
 
 
 def test_resume_after_a_killed_sweep_gives_the_uninterrupted_rows(tmp_path):
-    path = _sweep_file(tmp_path, runs=40, chunk=4, duration=3.0)
+    path = _sweep_file(tmp_path, runs=100, chunk=4, duration=3.0)  # 50 chunks
     reference = run_sweep(load_sweep(path), tmp_path / "full", progress=False)
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "sweep", str(path),
@@ -71,13 +71,13 @@ def test_resume_after_a_killed_sweep_gives_the_uninterrupted_rows(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     written = len(list((out / "chunks").glob("*.parquet")))
-    assert 0 < written < 20, written  # killed mid-sweep
+    assert 0 < written < 50, written  # killed mid-sweep
     assert not (out / "runs.parquet").exists()
     assert main(["sweep", str(path), "--out", str(out)]) == 2  # refuses without --resume
     assert main(["sweep", str(path), "--out", str(out), "--resume"]) == 0
     resumed = pd.read_parquet(out / "runs.parquet")
     pd.testing.assert_frame_equal(reference, resumed)
-    assert resumed["run"].is_unique and len(resumed) == 80
+    assert resumed["run"].is_unique and len(resumed) == 200
 
 
 def test_dask_local_cluster_equals_local(tmp_path):
