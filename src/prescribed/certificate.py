@@ -52,7 +52,10 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
         failures = int(n - success.sum())
         settled = group["settling_time"][ok]
         reached = group["reach_time"][ok]
-        ts = deadline if deadline is not None else np.nan
+        # a varied ts is a column of its own; otherwise every run has the base one
+        ts = group["controller.ts"][ok] if "controller.ts" in group else (
+            deadline if deadline is not None else np.nan
+        )
         rec = {
             "cell": int(cell),
             "label": _cell_label(sweep, int(cell)),
@@ -62,8 +65,8 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
             "success_fraction": float(success.mean()),
             "failure_upper_bound_95": failure_upper_bound(failures, n),
             "never_settled": int(ok.sum() - np.isfinite(settled).sum()),
-            "settled_by_ts": int((settled <= ts).sum()) if np.isfinite(ts) else None,
-            "reached_by_ts": int((reached <= ts).sum()) if np.isfinite(ts) else None,
+            "settled_by_ts": int((settled <= ts).sum()) if np.all(np.isfinite(ts)) else None,
+            "reached_by_ts": int((reached <= ts).sum()) if np.all(np.isfinite(ts)) else None,
             "settling_time": _percentiles(settled),
             "reach_time": _percentiles(reached),
             "error_at_ts": _percentiles(group["error_at_ts"][ok]),

@@ -165,3 +165,18 @@ def test_shipped_sweeps_load():
     for path in files:
         sweep = load_sweep(path)
         assert sweep.total == sweep.runs * len(sweep.cells) >= 1000
+
+
+def test_certificate_reads_each_runs_own_ts_when_ts_varies(tmp_path):
+    from prescribed.certificate import summarise
+
+    path = _sweep_file(tmp_path, runs=6, chunk=6)
+    path.write_text(path.read_text().replace(
+        "[grid]", '"controller.ts" = { choice = [0.5, 1.5] }\n[grid]'))  # fmt: skip
+    sweep = load_sweep(path)
+    table = run_sweep(sweep, tmp_path / "o", progress=False)
+    records = summarise(table, sweep, 0.01, 1.5)
+    for rec in records:
+        cell = table[(table["cell"] == rec["cell"]) & (table["status"] == "ok")]
+        expected = int((cell["reach_time"] <= cell["controller.ts"]).sum())
+        assert rec["reached_by_ts"] == expected
