@@ -22,4 +22,10 @@ prescribed sweep sweeps/paper-claim-ts6.toml --out "$tmp/claim"
 mkdir -p docs/certificate/paper-claim-ts6
 cp "$tmp/claim"/certificate.md "$tmp/claim"/certificate.json "$tmp/claim"/*.png \
   docs/certificate/paper-claim-ts6/
+prescribed reproduce --out "$tmp/paper"
+for reading in torque acceleration; do
+  mkdir -p "docs/reproduction/$reading-reading"
+  cp "$tmp/paper/$reading-reading"/*.png "docs/reproduction/$reading-reading/"
+done
+cp "$tmp/paper"/summary.md "$tmp/paper"/summary.json "$tmp/paper"/error_norms.png docs/reproduction/
 rm -rf "$tmp"
