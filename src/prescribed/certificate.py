@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .io import atomic_write_text, save_figure
+from .text import format_value as _fmt
 
 
 def failure_upper_bound(failures: int, runs: int, confidence: float = 0.95) -> float:
@@ -75,10 +76,6 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
         }
         records.append(rec)
     return records
-
-
-def _fmt(v, spec=".3g"):
-    return "—" if v is None else format(v, spec)
 
 
 def render(records, sweep, tol, deadline) -> str:

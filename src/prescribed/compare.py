@@ -14,12 +14,12 @@ import dataclasses
 import io
 import json
 import math
-import sys
 from pathlib import Path
 
 from .controllers import CONTROLLERS
 from .io import atomic_write_text, save_figure
 from .simulate import FixedStep
+from .text import format_value, progress
 
 COLUMNS = (
     ("controller", "controller", None), ("status", "status", None),
@@ -64,20 +64,13 @@ def _record(name, controller, result):
     return rec
 
 
-def _fmt(v, spec):
-    if spec is None:
-        return str(v)
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "—"
-    return format(v, spec)
-
-
 def markdown_table(records, columns=COLUMNS) -> str:
     """A Markdown table of ``records`` (dicts) with the given (key, title, format) columns."""
     lines = ["| " + " | ".join(title for _, title, _ in columns) + " |",
              "|" + "---|" * len(columns)]  # fmt: skip
     for rec in records:
-        lines.append("| " + " | ".join(_fmt(rec.get(k), spec) for k, _, spec in columns) + " |")
+        cells = (format_value(rec.get(k), spec) for k, _, spec in columns)
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -126,10 +119,6 @@ def _figures(out, results, scenario, subtitle):
     save_figure(norms, out / "error_norms")
 
 
-def _progress(i, total, label):
-    print(f"[{i:2d}/{total}] {label}", file=sys.stderr, flush=True)
-
-
 def compare(scenario, names, out: Path) -> list[dict]:
     """Run ``scenario`` with each controller in ``names``; write runs, figures and tables."""
     out = Path(out)
@@ -137,7 +126,7 @@ def compare(scenario, names, out: Path) -> list[dict]:
     controllers = {name: controller_for(name, scenario) for name in names}
     results, records = {}, []
     for i, (name, controller) in enumerate(controllers.items(), 1):
-        _progress(i, len(controllers), name)
+        progress(i, len(controllers), name)
         res = dataclasses.replace(scenario, controller=controller).simulate(
             deadline=scenario.deadline
         )
@@ -186,7 +175,7 @@ def compare_rates(scenario, name: str, rates, out: Path, max_step=5e-4) -> list[
     results, records = {}, []
     for i, rate in enumerate(rates, 1):
         period = 1.0 / rate
-        _progress(i, len(rates), f"{name} at {rate:g} Hz")
+        progress(i, len(rates), f"{name} at {rate:g} Hz")
         substeps = max(1, math.ceil(period / max_step - 1e-9))
         method = FixedStep(dt=period, substeps=substeps, tableau=scenario.method.tableau)
         res = dataclasses.replace(base, method=method).simulate(deadline=scenario.deadline)

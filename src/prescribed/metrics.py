@@ -37,9 +37,10 @@ METRIC_NAMES = (
 M_SETTLING, M_AT_TS, M_STEADY, M_PEAK = 0, 1, 2, 3
 M_PEAK_AXIS = 4
 M_ENERGY, M_IAE, M_END, M_SATURATION, M_CHATTER, M_REACH = 7, 8, 9, 10, 11, 12
-ACC_LAST_ABOVE = 13  # accumulator only: last k with e_k ≥ tol
-ACC_PREV_TAU = 14  # accumulator only: τ at the previous instant (3 entries)
-ACC_SIZE = 17
+N_METRICS = len(METRIC_NAMES)
+ACC_LAST_ABOVE = N_METRICS  # accumulator only: last k with e_k ≥ tol
+ACC_PREV_TAU = N_METRICS + 1  # accumulator only: τ at the previous instant (3 entries)
+ACC_SIZE = N_METRICS + 4
 
 # Layout of the packed metric settings.
 S_TOL, S_DEADLINE, S_STEADY_START = 0, 1, 2
@@ -117,7 +118,7 @@ def metrics_update(acc, k, t, z0, z1, z2, tau, saturated, dt, last, spec):
 @jit
 def metrics_finish(acc, completed, dt, last, out):
     """Write the final metrics (shape (len(METRIC_NAMES),)) from an accumulator."""
-    for i in range(ACC_LAST_ABOVE):
+    for i in range(N_METRICS):
         out[i] = acc[i]
     out[M_PEAK] = max(acc[M_PEAK_AXIS], acc[M_PEAK_AXIS + 1], acc[M_PEAK_AXIS + 2])
     out[M_CHATTER] = acc[M_CHATTER] / (acc[M_END] if acc[M_END] > 0.0 else 1.0)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import sys
 from importlib import resources
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from .io import atomic_write_text, save_figure
 from .rotors import RotorParams
 from .scenario import load_scenario
 from .simulate import Adaptive, FixedStep
+from .text import format_value, progress
 
 MAIN_CASES = (
     ("paper-ts6", "torque"),
@@ -38,10 +38,6 @@ FIGURES = (("attitude", "Θ and Θd"), ("errors", "tracking errors z1"), ("torqu
 def packaged_scenario(name: str) -> Path:
     """Path of a scenario shipped with the package, e.g. ``"paper-ts6"``."""
     return Path(str(resources.files("prescribed") / "scenarios" / f"{name}.toml"))
-
-
-def _progress(i, total, label):
-    print(f"[{i:2d}/{total}] {label}", file=sys.stderr, flush=True)
 
 
 def _case_record(label, scenario, result, method_name):
@@ -133,15 +129,15 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
     total = len(MAIN_CASES) * (2 + int(adaptive)) + 2 * len(SAMPLING_PERIODS) + 2
     counter = iter(range(1, total + 1))
 
-    def progress(label):
-        _progress(next(counter), total, label)
+    def announce(label):
+        progress(next(counter), total, label)
 
     main, variants, nominal, cross, sampling = [], [], [], [], []
     figures = {}
     results = {}
     for name, reading in MAIN_CASES:
         sc = scenarios[name]
-        progress(f"{name} (as printed, RK4 at {1 / sc.method.dt:g} Hz)")
+        announce(f"{name} (as printed, RK4 at {1 / sc.method.dt:g} Hz)")
         res = sc.simulate()
         results[name] = res
         main.append(_case_record(name, sc, res, "rk4"))
@@ -153,25 +149,25 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
         first = 2 if sc.controller.ts == 6.0 else 5
         figures.setdefault(reading, []).extend(_figures(folder, name, sc, res, first))
 
-        progress(f"{name} (corrected after-ts law)")
+        announce(f"{name} (corrected after-ts law)")
         corrected = dataclasses.replace(
             sc, controller=dataclasses.replace(sc.controller, after_ts=AfterTs.CORRECTED)
         )
         variants.append(_case_record(f"{name} corrected", corrected, corrected.simulate(), "rk4"))
 
         if adaptive:
-            progress(f"{name} (adaptive continuous-time solve)")
+            announce(f"{name} (adaptive continuous-time solve)")
             ad = Adaptive(dt=sc.method.dt)
             rec = _case_record(f"{name} adaptive", sc, sc.simulate(method=ad), "adaptive")
             rec["solver"] = f"{ad.solver} rtol={ad.rtol:g} atol={ad.atol:g}"
             cross.append(rec)
         if sc.controller.ts == 6.0:
             for dt in SAMPLING_PERIODS:
-                progress(f"{name} at dt = {dt:g} s")
+                announce(f"{name} at dt = {dt:g} s")
                 fine = dataclasses.replace(sc, method=FixedStep(dt=dt))
                 sampling.append(_case_record(f"{name} dt={dt:g}", fine, fine.simulate(), "rk4"))
     for name in ("paper-ts6", "paper-ts12"):
-        progress(f"{name} without disturbance")
+        announce(f"{name} without disturbance")
         sc = dataclasses.replace(scenarios[name], disturbance=NO_DISTURBANCE)
         nominal.append(_case_record(f"{name} no disturbance", sc, sc.simulate(), "rk4"))
 
@@ -201,10 +197,6 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     atomic_write_text(out / "summary.md", render_markdown(summary))
     return summary
-
-
-def _fmt(v, spec=".3g"):
-    return "—" if v is None else format(v, spec)
 
 
 _COLUMNS = (
@@ -336,12 +328,12 @@ def _verdicts(summary, by_case, tol, roll_max, yaw_max):
             steady_ok = rec["steady_error"] is not None and rec["steady_error"] <= tol
             out.append(
                 f"  - Staying near zero after ts: {'holds' if steady_ok else 'does not hold'} "
-                f"(max|z1| over t ≥ ts + 5 s = {_fmt(rec['steady_error'])} rad)."
+                f"(max|z1| over t ≥ ts + 5 s = {format_value(rec['steady_error'])} rad)."
             )
     for rec in summary["adaptive"]:
         out.append(
             f"- Continuous time, {rec['case']}: status `{rec['status']}`, max|z1| at ts "
-            f"{_at_ts(rec)}, peak |τ| {_fmt(rec['peak_torque'])} N·m."
+            f"{_at_ts(rec)}, peak |τ| {format_value(rec['peak_torque'])} N·m."
         )
     peaks = [rec["peak_torque"] for rec in summary["main"] if rec["status"] == "ok"]
     if peaks:
