@@ -24,7 +24,7 @@ import time
 SETUP = """
 import numpy as np
 import prescribed as ps
-from prescribed.report import packaged_scenario
+from prescribed.study.report import packaged_scenario
 from prescribed.scenario import load_scenario
 sc = load_scenario(packaged_scenario("paper-ts6-accel"))
 """
@@ -43,7 +43,7 @@ FIRST_RESULT = """
 import time
 t0 = time.perf_counter()
 import prescribed as ps
-from prescribed.report import packaged_scenario
+from prescribed.study.report import packaged_scenario
 from prescribed.scenario import load_scenario
 r = load_scenario(packaged_scenario("paper-ts6-accel")).simulate()
 assert r.statuses() == [ps.Status.OK]

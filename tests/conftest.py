@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.signals import Sinusoid
+from prescribed.model.signals import Sinusoid
 
 PAPER_X0 = np.array([0.3, 0.2, -0.4, 0.0, 0.0, 0.0])
 

@@ -5,8 +5,7 @@ prescribed-time backstepping law (eqs. 17, 21), a fast compiled simulator, and
 tools to reproduce and test the paper's Section IV claims.
 """
 
-from .actuators import IdealActuator, RotorActuator
-from .controllers import (
+from .control import (
     CONTROLLERS,
     AfterTs,
     Backstepping,
@@ -19,16 +18,17 @@ from .controllers import (
     SlidingMode,
     ZeroTorque,
 )
-from .disturbances import NO_DISTURBANCE, Disturbance, DisturbanceInput
-from .integrators import RK4, TABLEAUS, Tableau
-from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
-from .plant import PAPER_INERTIA, Plant
-from .references import PAPER_REFERENCE
-from .result import TRAJECTORY_COLUMNS, SimResult, Status
-from .rotors import RotorParams
-from .sensors import Sensors
-from .signals import Constant, Sinusoid
-from .simulate import Adaptive, FixedStep, simulate
+from .model.actuators import IdealActuator, RotorActuator
+from .model.disturbances import NO_DISTURBANCE, Disturbance, DisturbanceInput
+from .model.plant import PAPER_INERTIA, Plant
+from .model.references import PAPER_REFERENCE
+from .model.rotors import RotorParams
+from .model.sensors import Sensors
+from .model.signals import Constant, Sinusoid
+from .sim.integrators import RK4, TABLEAUS, Tableau
+from .sim.metrics import METRIC_NAMES, MetricSpec, compute_metrics
+from .sim.result import TRAJECTORY_COLUMNS, SimResult, Status
+from .sim.simulate import Adaptive, FixedStep, simulate
 
 __version__ = "0.1.0"
 

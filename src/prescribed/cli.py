@@ -20,7 +20,7 @@ def _fail(message: str) -> int:
 
 
 def _load(path):
-    from .scenario import ScenarioError, load_scenario
+    from .scenario.schema import ScenarioError, load_scenario
 
     try:
         return load_scenario(path), None
@@ -56,7 +56,7 @@ def _cmd_run(args) -> int:
 
 
 def _names(text: str, option: str):
-    from .controllers import CONTROLLERS
+    from .control import CONTROLLERS
 
     names = [n.strip() for n in text.split(",") if n.strip()]
     unknown = [n for n in names if n not in CONTROLLERS]
@@ -74,7 +74,7 @@ def _rates(text: str, duration: float):
         return None, _fail(f"--rates: must be numbers in Hz separated by commas, got {text!r}")
     if not rates or any(not (r > 0 and r < 1e6) for r in rates):
         return None, _fail(f"--rates: each rate must be in (0, 1e6) Hz, got {text!r}")
-    from .simulate import step_count
+    from .sim.simulate import step_count
 
     for r in rates:
         try:
@@ -86,7 +86,7 @@ def _rates(text: str, duration: float):
 
 
 def _cmd_compare(args) -> int:
-    from .compare import compare, compare_rates
+    from .study.compare import compare, compare_rates
 
     scenario, code = _load(args.scenario)
     if scenario is None:
@@ -113,10 +113,10 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .certificate import write_certificate
-    from .scenario import ScenarioError
-    from .sweep import load_sweep
-    from .sweep_exec import SweepError, run_sweep
+    from .scenario.schema import ScenarioError
+    from .study.certificate import write_certificate
+    from .study.sweep import load_sweep
+    from .study.sweep_exec import SweepError, run_sweep
 
     try:
         sweep = load_sweep(args.sweep)
@@ -150,15 +150,15 @@ def _cmd_sweep(args) -> int:
 
 def _keep_trajectories(sweep, out: Path):
     """Re-run the first ``sweep.trajectories`` runs with full recording (deterministic)."""
-    from .scenario import ScenarioError, parse_scenario
-    from .simulate import pack, run_packed
+    from .scenario.schema import ScenarioError, parse_scenario
+    from .sim.simulate import pack, run_packed
 
     for index in range(min(sweep.trajectories, sweep.total)):
         try:
             sc = parse_scenario(sweep.document(index)[0])
         except ScenarioError:
             continue
-        from .metrics import MetricSpec
+        from .sim.metrics import MetricSpec
 
         spec = MetricSpec(tol=sc.tol, deadline=sc.deadline)
         batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
@@ -167,7 +167,7 @@ def _keep_trajectories(sweep, out: Path):
 
 
 def _cmd_reproduce(args) -> int:
-    from .report import reproduce
+    from .study.report import reproduce
 
     try:
         reproduce(Path(args.out), adaptive=not args.no_adaptive)

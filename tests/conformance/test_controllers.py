@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.actuators import RotorActuator
-from prescribed.compare import controller_for
-from prescribed.controllers import CONTROLLERS
-from prescribed.controllers.dispatch import control_torque
-from prescribed.report import packaged_scenario
+from prescribed.control import CONTROLLERS
+from prescribed.control.dispatch import control_torque
+from prescribed.model.actuators import RotorActuator
 from prescribed.scenario import load_scenario
+from prescribed.study.compare import controller_for
+from prescribed.study.report import packaged_scenario
 
 NAMES = [n for n in CONTROLLERS if n != "none"]
 # Steady max|z1| (rad, t ≥ 11 s) each default law reaches on paper-ts6-accel, ideal actuator,

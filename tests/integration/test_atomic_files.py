@@ -73,7 +73,7 @@ def test_killed_reproduce_leaves_no_partial_figure_or_summary(tmp_path):
 def test_atomic_files_get_the_ordinary_permissions(tmp_path):
     import os
 
-    from prescribed.io import atomic_write_text
+    from prescribed.output.files import atomic_write_text
 
     atomic_write_text(tmp_path / "a.txt", "x")
     (tmp_path / "b.txt").write_text("x")

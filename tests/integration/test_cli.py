@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from prescribed.cli import main
-from prescribed.result import TRAJECTORY_COLUMNS
+from prescribed.sim.result import TRAJECTORY_COLUMNS
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
 
@@ -60,7 +60,7 @@ def test_run_writes_trajectory_and_metrics(tmp_path):
 
 
 def test_csv_numbers_round_trip_at_full_precision(tmp_path):
-    from prescribed.result import SimResult
+    from prescribed.sim.result import SimResult
 
     out = tmp_path / "out"
     main(["run", str(SCENARIOS / "paper-ts6-accel.toml"), "--out", str(out)])

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.metrics import METRIC_NAMES, MetricSpec, compute_metrics
+from prescribed.sim.metrics import METRIC_NAMES, MetricSpec, compute_metrics
 
 from ..conftest import PAPER_X0, paper_disturbance
 
@@ -119,7 +119,7 @@ def test_zero_length_run_has_one_row():
 
 def test_adaptive_solver_never_asks_the_pre_ts_law_for_t_at_or_after_ts(monkeypatch):
     """Instrument the right-hand side: each segment's solver stays on its side of ts."""
-    import prescribed.adaptive as adaptive
+    import prescribed.sim.adaptive as adaptive
 
     calls = []
     original = adaptive.closed_loop_rhs

@@ -12,8 +12,8 @@ import pandas as pd
 import pytest
 
 from prescribed.cli import main
-from prescribed.sweep import load_sweep
-from prescribed.sweep_exec import run_sweep
+from prescribed.study.sweep import load_sweep
+from prescribed.study.sweep_exec import run_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
 
@@ -168,7 +168,7 @@ def test_shipped_sweeps_load():
 
 
 def test_certificate_reads_each_runs_own_ts_when_ts_varies(tmp_path):
-    from prescribed.certificate import summarise
+    from prescribed.study.certificate import summarise
 
     path = _sweep_file(tmp_path, runs=6, chunk=6)
     path.write_text(path.read_text().replace(

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.controllers.paper_ppt import torque
+from prescribed.control.paper_ppt import torque
 
 from ..conftest import PAPER_X0
 

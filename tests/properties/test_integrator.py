@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.attitude import rotation_matrix
-from prescribed.integrators import TABLEAUS
+from prescribed.model.attitude import rotation_matrix
+from prescribed.sim.integrators import TABLEAUS
 
 AXIAL, SPIN = 0.039, 0.071  # diag(a, a, c): an axisymmetric body, the paper's J
 P0, Q0, R0 = 0.2, -0.1, 5.0

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.actuators import RotorActuator, allocate, rotor_torque, speeds_at
-from prescribed.report import packaged_scenario
-from prescribed.rotors import RotorParams
+from prescribed.model.actuators import RotorActuator, allocate, rotor_torque, speeds_at
+from prescribed.model.rotors import RotorParams
+from prescribed.model.sensors import Sensors, gaussian, run_seeds
 from prescribed.scenario import load_scenario
-from prescribed.sensors import Sensors, gaussian, run_seeds
-from prescribed.simulate import FixedStep, pack, run_packed
+from prescribed.sim.simulate import FixedStep, pack, run_packed
+from prescribed.study.report import packaged_scenario
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,7 @@ def test_motor_lag_is_the_exact_first_order_response():
 
 
 def test_delay_feeds_the_law_the_state_of_k_minus_d(scenario):
-    from prescribed.controllers.dispatch import control_torque
+    from prescribed.control.dispatch import control_torque
 
     sc = dataclasses.replace(scenario, sensors=Sensors(delay=3), duration=0.5)
     res = sc.simulate()

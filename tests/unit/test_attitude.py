@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from prescribed.attitude import (
+from prescribed.model.attitude import (
     rate_matrix,
     rate_matrix_inverse,
     rate_matrix_inverse_dot,

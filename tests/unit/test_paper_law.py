@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.attitude import rate_matrix, rate_matrix_inverse
-from prescribed.controllers.paper_ppt import torque, virtual_control
-from prescribed.references import PAPER_REFERENCE
+from prescribed.control.paper_ppt import torque, virtual_control
+from prescribed.model.attitude import rate_matrix, rate_matrix_inverse
+from prescribed.model.references import PAPER_REFERENCE
 
 from ..conftest import PAPER_X0, paper_disturbance
 

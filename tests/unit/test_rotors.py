@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from prescribed.rotors import RotorParams
+from prescribed.model.rotors import RotorParams
 
 
 def test_mixer_matches_eq3_by_hand():

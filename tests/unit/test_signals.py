@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from prescribed.references import PAPER_REFERENCE
-from prescribed.signals import Constant, Sinusoid, signal_at
+from prescribed.model.references import PAPER_REFERENCE
+from prescribed.model.signals import Constant, Sinusoid, signal_at
 
 
 def test_paper_reference_is_0p3_sin_and_cos():

@@ -1,0 +1,83 @@
+"""Homogeneous finite-time control of the Euler-angle error (Bhat & Bernstein).
+
+Per axis (S. P. Bhat and D. S. Bernstein, "Continuous finite-time
+stabilization of the translational and rotational double integrators",
+IEEE TAC 43(5), 1998; "Geometric homogeneity with applications to
+finite-time stability", MCSS 17, 2005)::
+
+    v = Θ̈d − k1 sig(e)^a1 − k2 sig(ė)^a2,   0 < a2 < 1,  a1 = a2 / (2 − a2)
+    τ = ω×Jω + J S⁻¹(Θ)(v − Ṡω)
+
+The disturbance-free error dynamics ë = −k1 sig(e)^a1 − k2 sig(ė)^a2 are
+homogeneous of negative degree and globally finite-time stable for all
+k1, k2 > 0. The settling time depends on the initial state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .._checks import freeze_fields
+from .._jit import jit
+from ..model.plant import PAPER_INERTIA
+from .common import computed_torque, euler_errors, sig
+
+FINITE_TIME_ID = 4
+K_K1, K_K2, K_A1, K_A2, K_INERTIA = 0, 1, 2, 3, 4
+FINITE_TIME_SIZE = 13
+
+
+@dataclass(frozen=True, eq=False)
+class FiniteTime:
+    """Bhat-Bernstein homogeneous finite-time law.
+
+    Parameters
+    ----------
+    k1 : float
+        Gain on sig(e)^a1, rad^(1−a1)/s².
+    k2 : float
+        Gain on sig(ė)^a2, (rad/s)^(1−a2)/s.
+    a2 : float
+        Rate exponent in (0, 1); a1 = a2 / (2 − a2).
+    inertia : the controller's model of J, kg·m².
+    """
+
+    k1: float = 25.0
+    k2: float = 10.0
+    a2: float = 0.7
+    inertia: np.ndarray = PAPER_INERTIA
+
+    law_id: ClassVar[int] = FINITE_TIME_ID
+    memory_size: ClassVar[int] = 0
+    deadline: ClassVar[float | None] = None
+
+    def __post_init__(self):
+        freeze_fields(self, positive=("k1", "k2", "a2"))
+        if not self.a2 < 1.0:
+            raise ValueError(f"a2 must be in (0, 1), got {self.a2}")
+
+    @property
+    def a1(self) -> float:
+        """Position exponent a2 / (2 − a2)."""
+        return self.a2 / (2.0 - self.a2)
+
+    def packed(self) -> np.ndarray:
+        """Flat parameters, shape (FINITE_TIME_SIZE,)."""
+        return np.concatenate([[self.k1, self.k2, self.a1, self.a2], self.inertia.ravel()])
+
+
+@jit(inline="always")
+def _axis(e, e_dot, accel_ref, p):
+    return accel_ref - p[K_K1] * sig(e, p[K_A1]) - p[K_K2] * sig(e_dot, p[K_A2])
+
+
+@jit(inline="always")
+def torque(t, x, ref, p, memory, tau):
+    """Finite-time torque (N·m) into ``tau``."""
+    e, e_dot = euler_errors(x, ref)
+    computed_torque(x, p[K_INERTIA : K_INERTIA + 9], _axis(e[0], e_dot[0], ref[6], p),
+                    _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
+                    tau)  # fmt: skip

@@ -1,0 +1,104 @@
+"""Fixed-time cascade with two power terms (Polyakov 2012; Zuo 2015 form).
+
+First-order building block (A. Polyakov, "Nonlinear feedback design for
+fixed-time stabilization of linear control systems", IEEE TAC 57(8), 2012):
+ẋ = −α sig(x)^p − β sig(x)^q with 0 < p < 1 < q reaches 0 from any x(0)
+within T ≤ 1/(α(1 − p)) + 1/(β(q − 1)).
+
+Per axis the law cascades two such blocks (see
+``controllers.common.cascade_acceleration``)::
+
+    φ(e) = α1 sig(e)^p + β1 sig(e)^q            ė is asked to be −φ(e)
+    z    = ė + φ(e),   ż = −α2 sig(z)^p − β2 sig(z)^q
+    v    = Θ̈d − φ′(e) ė − α2 sig(z)^p − β2 sig(z)^q
+
+The disturbance-free settling time is then bounded by T1 + T2, with
+T_i = 1/(α_i(1 − p)) + 1/(β_i(q − 1)), independent of the initial state
+(:attr:`FixedTime.settling_bound`). φ′(e) = α1 p |e|^(p−1) + β1 q |e|^(q−1)
+is singular at e = 0. The law evaluates |e|^(p−1) as (|e| + ε)^(p−1), with a
+documented regulariser ε, so the bound holds exactly only for ε → 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .._checks import freeze_fields
+from .._jit import jit
+from ..model.plant import PAPER_INERTIA
+from .common import cascade_acceleration, computed_torque, euler_errors, sig
+
+FIXED_TIME_ID = 5
+K_A1, K_B1, K_A2, K_B2, K_P, K_Q, K_EPS, K_INERTIA = 0, 1, 2, 3, 4, 5, 6, 7
+FIXED_TIME_SIZE = 16
+
+
+@dataclass(frozen=True, eq=False)
+class FixedTime:
+    """Fixed-time cascade law.
+
+    Parameters
+    ----------
+    alpha1, beta1 : float
+        Gains of the attitude stage (1/s · rad^(1−p) and rad^(1−q)).
+    alpha2, beta2 : float
+        Gains of the rate stage.
+    p, q : float
+        Exponents, 0 < p < 1 < q.
+    epsilon : float
+        Regulariser of |e|^(p−1) in φ′, rad.
+    inertia : the controller's model of J, kg·m².
+    """
+
+    alpha1: float = 2.0
+    beta1: float = 1.0
+    alpha2: float = 8.0
+    beta2: float = 4.0
+    p: float = 0.7
+    q: float = 1.5
+    epsilon: float = 1e-3
+    inertia: np.ndarray = PAPER_INERTIA
+
+    law_id: ClassVar[int] = FIXED_TIME_ID
+    memory_size: ClassVar[int] = 0
+    deadline: ClassVar[float | None] = None
+
+    def __post_init__(self):
+        freeze_fields(self, positive=("alpha1", "beta1", "alpha2", "beta2", "p", "q", "epsilon"))
+        if not (self.p < 1.0 < self.q):
+            raise ValueError(f"p must satisfy 0 < p < 1 < q, got p={self.p}, q={self.q}")
+
+    @property
+    def settling_bound(self) -> float:
+        """T1 + T2 in s: the disturbance-free settling-time bound (for ε → 0)."""
+        t1 = 1.0 / (self.alpha1 * (1.0 - self.p)) + 1.0 / (self.beta1 * (self.q - 1.0))
+        t2 = 1.0 / (self.alpha2 * (1.0 - self.p)) + 1.0 / (self.beta2 * (self.q - 1.0))
+        return t1 + t2
+
+    def packed(self) -> np.ndarray:
+        """Flat parameters, shape (FIXED_TIME_SIZE,)."""
+        head = [self.alpha1, self.beta1, self.alpha2, self.beta2, self.p, self.q, self.epsilon]
+        return np.concatenate([head, self.inertia.ravel()])
+
+
+@jit(inline="always")
+def _axis(e, e_dot, accel_ref, p):
+    pw, qw = p[K_P], p[K_Q]
+    a = np.abs(e)
+    shaping = p[K_A1] * sig(e, pw) + p[K_B1] * sig(e, qw)
+    slope = p[K_A1] * pw * (a + p[K_EPS]) ** (pw - 1.0) + p[K_B1] * qw * a ** (qw - 1.0)
+    z = e_dot + shaping
+    return cascade_acceleration(accel_ref, e_dot, slope,
+                                p[K_A2] * sig(z, pw) + p[K_B2] * sig(z, qw))  # fmt: skip
+
+
+@jit(inline="always")
+def torque(t, x, ref, p, memory, tau):
+    """Fixed-time torque (N·m) into ``tau``."""
+    e, e_dot = euler_errors(x, ref)
+    computed_torque(x, p[K_INERTIA : K_INERTIA + 9], _axis(e[0], e_dot[0], ref[6], p),
+                    _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
+                    tau)  # fmt: skip

@@ -1,0 +1,92 @@
+"""Prescribed-time control by time-varying scaling (Song, Wang, Holloway, Krstic 2017).
+
+Y. Song, Y. Wang, J. Holloway, M. Krstic, "Time-varying feedback for
+regulation of normal-form nonlinear systems in prescribed finite time",
+Automatica 83, 2017, scale the error by μ(t) = (ts / (ts − t))^h, which grows
+without bound as t → ts; μ̇/μ = h / (ts − t). Per axis, with e = Θ − Θd::
+
+    α  = −(k1 + h/(ts − t)) e                 (asks ė = α)
+    z  = ė − α
+    v  = Θ̈d + α̇ − (k2 + h/(ts − t)) z − e
+    α̇ = −h e/(ts − t)² − (k1 + h/(ts − t)) ė
+
+With w1 = μ e and w2 = μ z this gives ẇ1 = −k1 w1 + w2 and
+ẇ2 = −k2 w2 − w1, so V = (w1² + w2²)/2 decays and e = w1/μ → 0 as t → ts.
+
+After ts (explicit choice): the h/(ts − t) terms are dropped, leaving
+backstepping with constant gains k1, k2. This is the same switch the seed
+paper makes, and it keeps the gains finite for t ≥ ts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .._checks import freeze_fields
+from .._jit import jit
+from ..model.plant import PAPER_INERTIA
+from .common import computed_torque, euler_errors
+
+PT_SCALING_ID = 6
+K_TS, K_H, K_K1, K_K2, K_INERTIA = 0, 1, 2, 3, 4
+PT_SCALING_SIZE = 13
+
+
+@dataclass(frozen=True, eq=False)
+class PTScaling:
+    """Prescribed-time law with time-varying scaling μ(t) = (ts/(ts − t))^h.
+
+    Parameters
+    ----------
+    ts : float
+        Prescribed time, s.
+    h : float
+        Scaling exponent (dimensionless), > 0.
+    k1, k2 : float
+        Constant gains, 1/s (default 5, the paper's c1 = c2).
+    inertia : the controller's model of J, kg·m².
+    """
+
+    ts: float = 6.0
+    h: float = 2.0
+    k1: float = 5.0
+    k2: float = 5.0
+    inertia: np.ndarray = PAPER_INERTIA
+
+    law_id: ClassVar[int] = PT_SCALING_ID
+    memory_size: ClassVar[int] = 0
+
+    def __post_init__(self):
+        freeze_fields(self, positive=("ts", "h", "k1", "k2"))
+
+    @property
+    def deadline(self) -> float:
+        """ts in s, used by the metrics."""
+        return self.ts
+
+    def packed(self) -> np.ndarray:
+        """Flat parameters, shape (PT_SCALING_SIZE,)."""
+        return np.concatenate([[self.ts, self.h, self.k1, self.k2], self.inertia.ravel()])
+
+
+@jit(inline="always")
+def _axis(t, e, e_dot, accel_ref, p):
+    ts = p[K_TS]
+    rate = p[K_H] / (ts - t) if t < ts else 0.0  # μ̇/μ before ts, 0 after
+    g1 = p[K_K1] + rate
+    alpha = -g1 * e
+    alpha_dot = -(rate * rate / p[K_H]) * e - g1 * e_dot if t < ts else -g1 * e_dot
+    z = e_dot - alpha
+    return accel_ref + alpha_dot - (p[K_K2] + rate) * z - e
+
+
+@jit(inline="always")
+def torque(t, x, ref, p, memory, tau):
+    """Prescribed-time scaling torque (N·m) into ``tau``."""
+    e, e_dot = euler_errors(x, ref)
+    computed_torque(x, p[K_INERTIA : K_INERTIA + 9], _axis(t, e[0], e_dot[0], ref[6], p),
+                    _axis(t, e[1], e_dot[1], ref[7], p), _axis(t, e[2], e_dot[2], ref[8], p),
+                    tau)  # fmt: skip

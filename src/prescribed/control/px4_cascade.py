@@ -1,0 +1,125 @@
+"""PX4-style cascade: attitude P → body-rate PID with feed-forward and anti-windup.
+
+Structure of PX4's mc_att_control (AttitudeControl) and mc_rate_control
+(RateControl), on Euler angles instead of quaternions:
+
+    ω_sp = clip(S⁻¹(Θ) (Θ̇d + K_att ⊙ (Θd − Θ)), ±rate_max)
+    e_ω  = ω_sp − ω
+    u    = K_p e_ω + I − K_d ω̇_meas + K_ff ω_sp            (rad/s²)
+    τ    = clip(J u, ±torque_limit)
+    I   ← clip(I + i_factor K_i e_ω Δt, ±integrator_limit), i_factor = max(0, 1 − (e_ω/400°/s)²),
+          frozen on an axis while τ is clipped in the direction of e_ω (anti-windup).
+
+ω̇_meas is the backward difference of the measured rate (D on measurement).
+
+Default gains are PX4's defaults (MC_ROLL_P = MC_PITCH_P = 6.5, MC_YAW_P = 2.8;
+MC_ROLLRATE_P/I/D = 0.15/0.2/0.003, MC_YAWRATE_P/I = 0.2/0.1, rate integrator
+limits 0.3, rate limits 220 °/s roll/pitch and 200 °/s yaw) converted from
+PX4's normalised torque to rad/s² with this project's default rotors and the
+paper's inertia: one unit of normalised torque is 4.19 N·m / 0.039 kg·m² =
+107 rad/s² in roll and pitch and 1.28 N·m / 0.071 kg·m² = 18 rad/s² in yaw.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .._checks import finite_vector, inertia_matrix, positive_scalar
+from .._jit import jit
+from ..model.attitude import matvec3, rate_matrix_inverse_entries
+from ..model.plant import PAPER_INERTIA
+
+PX4_CASCADE_ID = 2
+_RP, _YAW = 4.19 / 0.039, 1.28 / 0.071  # rad/s² per unit of normalised torque
+
+K_ATT, K_P, K_I, K_D, K_FF, K_ILIM, K_RATE_MAX, K_TAU_MAX = 0, 3, 6, 9, 12, 15, 18, 21
+K_INERTIA = 24
+PX4_SIZE = 33
+M_INTEGRAL, M_PREV_RATE, M_PREV_T = 0, 3, 6
+
+
+@dataclass(frozen=True, eq=False)
+class PX4Cascade:
+    """Attitude P and rate PID in PX4's structure; all gains per axis (roll, pitch, yaw).
+
+    Parameters
+    ----------
+    attitude_p : (3,) 1/s
+    rate_p : (3,) 1/s;  rate_i : (3,) 1/s²;  rate_d : (3,) dimensionless (s·1/s)
+    rate_ff : (3,) 1/s, feed-forward on the rate set-point.
+    integrator_limit : (3,) rad/s²
+    rate_max : (3,) rad/s
+    torque_limit : (3,) N·m, assumed actuator limit used for clipping and anti-windup.
+    inertia : the controller's model of J, kg·m².
+    """
+
+    attitude_p: np.ndarray = (6.5, 6.5, 2.8)
+    rate_p: np.ndarray = (0.15 * _RP, 0.15 * _RP, 0.2 * _YAW)
+    rate_i: np.ndarray = (0.2 * _RP, 0.2 * _RP, 0.1 * _YAW)
+    rate_d: np.ndarray = (0.003 * _RP, 0.003 * _RP, 0.0)
+    rate_ff: np.ndarray = (0.0, 0.0, 0.0)
+    integrator_limit: np.ndarray = (0.3 * _RP, 0.3 * _RP, 0.3 * _YAW)
+    rate_max: np.ndarray = (np.radians(220.0), np.radians(220.0), np.radians(200.0))
+    torque_limit: np.ndarray = (4.19, 4.19, 1.28)
+    inertia: np.ndarray = PAPER_INERTIA
+
+    law_id: ClassVar[int] = PX4_CASCADE_ID
+    memory_size: ClassVar[int] = 7
+    deadline: ClassVar[float | None] = None
+
+    def __post_init__(self):
+        for name in ("attitude_p", "rate_p", "rate_i", "rate_d", "rate_ff", "integrator_limit",
+                     "rate_max", "torque_limit"):  # fmt: skip
+            v = finite_vector(getattr(self, name), name)
+            for x in v:
+                positive_scalar(x, name, allow_zero=name not in ("rate_max", "torque_limit"))
+            object.__setattr__(self, name, v)
+        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
+
+    def packed(self) -> np.ndarray:
+        """Flat parameters, shape (PX4_SIZE,)."""
+        return np.concatenate([self.attitude_p, self.rate_p, self.rate_i, self.rate_d,
+                               self.rate_ff, self.integrator_limit, self.rate_max,
+                               self.torque_limit, self.inertia.ravel()])  # fmt: skip
+
+
+@jit(inline="always")
+def torque(t, x, ref, p, memory, tau):
+    """The cascade at time t; ``memory`` = (integral (3), previous rate (3), previous t)."""
+    s_inv = rate_matrix_inverse_entries(x[0], x[1])
+    c0 = ref[3] + p[K_ATT] * (ref[0] - x[0])
+    c1 = ref[4] + p[K_ATT + 1] * (ref[1] - x[1])
+    c2 = ref[5] + p[K_ATT + 2] * (ref[2] - x[2])
+    sp = matvec3(s_inv, c0, c1, c2)
+    dt = t - memory[M_PREV_T] if t > 0.0 else 0.0  # runs start at t = 0 with zero memory
+    u0 = u1 = u2 = 0.0
+    for i in range(3):
+        rate_sp = min(max(sp[i], -p[K_RATE_MAX + i]), p[K_RATE_MAX + i])
+        err = rate_sp - x[3 + i]
+        accel = 0.0 if dt <= 0.0 else (x[3 + i] - memory[M_PREV_RATE + i]) / dt
+        u = (p[K_P + i] * err + memory[M_INTEGRAL + i] - p[K_D + i] * accel
+             + p[K_FF + i] * rate_sp)  # fmt: skip
+        if i == 0:
+            u0 = u
+        elif i == 1:
+            u1 = u
+        else:
+            u2 = u
+    J = p[K_INERTIA : K_INERTIA + 9]
+    raw = matvec3(J, u0, u1, u2)
+    for i in range(3):
+        lim = p[K_TAU_MAX + i]
+        tau[i] = min(max(raw[i], -lim), lim)
+        rate_sp = min(max(sp[i], -p[K_RATE_MAX + i]), p[K_RATE_MAX + i])
+        err = rate_sp - x[3 + i]
+        pushing = (raw[i] > lim and err > 0.0) or (raw[i] < -lim and err < 0.0)
+        if dt > 0.0 and not pushing:
+            i_factor = max(0.0, 1.0 - (err / np.radians(400.0)) ** 2)
+            integral = memory[M_INTEGRAL + i] + i_factor * p[K_I + i] * err * dt
+            lim_i = p[K_ILIM + i]
+            memory[M_INTEGRAL + i] = min(max(integral, -lim_i), lim_i)
+        memory[M_PREV_RATE + i] = x[3 + i]
+    memory[M_PREV_T] = t

@@ -1,0 +1,1 @@
+"""The vehicle and its surroundings: kinematics, plant, rotors, actuators, sensors, signals."""

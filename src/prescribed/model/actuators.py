@@ -1,0 +1,151 @@
+"""Actuators between the law and the plant: ideal torque, or rotors with limits and lag.
+
+``IdealActuator``: the commanded torque reaches the plant exactly, as in the
+seed paper.
+
+``RotorActuator``: at each control instant the commanded torque τ_c and the
+hover thrust m·g go through the inverse of eq. (3). The squared speeds are
+clipped to [W_min², W_max²]; with ``yaw_priority="low"`` the yaw torque is
+scaled down first, as far as needed, before anything is clipped. Each motor
+then follows W_c with a first-order lag of time constant T_m,
+W(t) = W_c + (W(t_k) − W_c) e^{−(t − t_k)/T_m}, solved exactly between
+control instants. The plant receives the torque of eq. (3) at the actual
+speeds, evaluated at every integration stage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from .._checks import positive_scalar
+from .._jit import jit
+from .rotors import RotorParams
+
+# Layout of the packed actuator parameters.
+A_ROTORS, A_YAW_LOW, A_TIME_CONSTANT, A_THRUST = 0, 1, 2, 3
+A_MIXER = slice(4, 20)  # M of eq. (3), row-major 4×4
+A_MIXER_INV = slice(20, 36)
+A_W2_MIN, A_W2_MAX = 36, 37
+ACTUATOR_SIZE = 38
+
+
+@dataclass(frozen=True)
+class IdealActuator:
+    """τ applied = τ commanded (the paper's assumption)."""
+
+    has_rotors: ClassVar[bool] = False
+
+    def packed(self) -> np.ndarray:
+        """Flat parameters, shape (ACTUATOR_SIZE,); all zero marks the ideal actuator."""
+        return np.zeros(ACTUATOR_SIZE)
+
+
+@dataclass(frozen=True)
+class RotorActuator:
+    """Rotors of eq. (3) in the loop: allocation, speed limits, first-order motor lag.
+
+    Parameters
+    ----------
+    rotors : RotorParams
+    time_constant : float
+        Motor time constant T_m in s (0: speeds follow the command at once).
+    yaw_priority : str
+        ``"normal"`` (clip all axes alike) or ``"low"`` (give up yaw torque first).
+    """
+
+    rotors: RotorParams = field(default_factory=RotorParams)
+    time_constant: float = 0.02
+    yaw_priority: str = "normal"
+
+    has_rotors: ClassVar[bool] = True
+
+    def __post_init__(self):
+        positive_scalar(self.time_constant, "time_constant", allow_zero=True)
+        if self.yaw_priority not in ("normal", "low"):
+            raise ValueError(f'yaw_priority must be "normal" or "low", got {self.yaw_priority!r}')
+
+    def packed(self) -> np.ndarray:
+        """Flat parameters for the compiled loop, shape (ACTUATOR_SIZE,)."""
+        out = np.zeros(ACTUATOR_SIZE)
+        m = self.rotors.mixer_matrix()
+        out[A_ROTORS] = 1.0
+        out[A_YAW_LOW] = 1.0 if self.yaw_priority == "low" else 0.0
+        out[A_TIME_CONSTANT] = self.time_constant
+        out[A_THRUST] = self.rotors.hover_thrust
+        out[A_MIXER] = m.ravel()
+        out[A_MIXER_INV] = np.linalg.inv(m).ravel()
+        out[A_W2_MIN] = self.rotors.speed_min**2
+        out[A_W2_MAX] = self.rotors.speed_max**2
+        return out
+
+    def hover_speed(self) -> float:
+        """Motor speed at hover with zero torque, rad/s (the initial speed of a run)."""
+        return float(np.sqrt(self.rotors.hover_thrust / (4 * self.rotors.lift_coefficient)))
+
+
+Actuator = IdealActuator | RotorActuator
+IDEAL_ACTUATOR = IdealActuator()
+
+
+@jit(inline="always")
+def _wrench_to_w2(act_p, f, t0, t1, t2, i):
+    m = act_p[A_MIXER_INV]
+    return m[4 * i] * f + m[4 * i + 1] * t0 + m[4 * i + 2] * t1 + m[4 * i + 3] * t2
+
+
+@jit
+def allocate(act_p, tau, speed_cmd):
+    """Inverse allocation with limits; writes commanded speeds W_c (rad/s, shape (4,)).
+
+    Returns True when the command had to be changed to respect the limits
+    (yaw reduced or speeds clipped).
+    """
+    lo, hi = act_p[A_W2_MIN], act_p[A_W2_MAX]
+    f = act_p[A_THRUST]
+    yaw = tau[2]
+    saturated = False
+    if act_p[A_YAW_LOW] != 0.0:
+        # W² = base + s·yaw_part; the largest s in [0, 1] keeping every motor in range.
+        scale = 1.0
+        for i in range(4):
+            base = _wrench_to_w2(act_p, f, tau[0], tau[1], 0.0, i)
+            part = _wrench_to_w2(act_p, 0.0, 0.0, 0.0, yaw, i)
+            if base + part > hi and part > 0.0:
+                scale = min(scale, max(hi - base, 0.0) / part)
+            elif base + part < lo and part < 0.0:
+                scale = min(scale, max(base - lo, 0.0) / -part)
+        if scale < 1.0:
+            saturated = True
+            yaw *= scale
+    for i in range(4):
+        w2 = _wrench_to_w2(act_p, f, tau[0], tau[1], yaw, i)
+        if w2 > hi:
+            w2, saturated = hi, True
+        elif w2 < lo:
+            w2, saturated = lo, True
+        speed_cmd[i] = np.sqrt(w2)
+    return saturated
+
+
+@jit(inline="always")
+def speeds_at(act_p, speed_cmd, speed0, elapsed, out):
+    """Motor speeds ``elapsed`` s after a command, from speeds ``speed0`` (first-order lag)."""
+    tc = act_p[A_TIME_CONSTANT]
+    decay = np.exp(-elapsed / tc) if tc > 0.0 else 0.0
+    for i in range(4):
+        out[i] = speed_cmd[i] + (speed0[i] - speed_cmd[i]) * decay
+
+
+@jit(inline="always")
+def rotor_torque(act_p, speed):
+    """Body torque of eq. (3) at motor speeds ``speed`` (rad/s), a 3-tuple in N·m."""
+    m = act_p[A_MIXER]
+    w0, w1, w2, w3 = speed[0] ** 2, speed[1] ** 2, speed[2] ** 2, speed[3] ** 2
+    return (
+        m[4] * w0 + m[5] * w1 + m[6] * w2 + m[7] * w3,
+        m[8] * w0 + m[9] * w1 + m[10] * w2 + m[11] * w3,
+        m[12] * w0 + m[13] * w1 + m[14] * w2 + m[15] * w3,
+    )

@@ -1,0 +1,1 @@
+"""Files, figures and text: atomic writes, plots and number formatting."""

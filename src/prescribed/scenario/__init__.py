@@ -1,0 +1,7 @@
+"""Scenario files: TOML → validated schema → parameter objects. Strings end here."""
+
+from ..errors import ScenarioError
+from .schema import Scenario, describe_error, load_scenario, parse_scenario, read_document
+
+__all__ = ["Scenario", "ScenarioError", "describe_error", "load_scenario", "parse_scenario",
+           "read_document"]

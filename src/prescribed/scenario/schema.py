@@ -1,0 +1,328 @@
+"""Scenario files: TOML → validated schema → parameter objects. Strings end here.
+
+The schema is public (see the README). Unknown keys are errors, every number
+must be finite, and each error names its field, e.g.
+``controller.ts: must be ≤ duration (30.0), got 40.0``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import Field, ValidationError, field_validator, model_validator
+
+from .._checks import inertia_matrix
+from ..control import Controller
+from ..errors import ScenarioError
+from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
+from ..model.disturbances import Disturbance, DisturbanceInput
+from ..model.plant import Plant
+from ..model.sensors import PERFECT_SENSORS, Sensors
+from ..model.signals import Constant, Sinusoid
+from ..sim.integrators import TABLEAUS
+from ..sim.simulate import Adaptive, FixedStep, simulate, step_count
+from .tables import (
+    CONTROLLER_TAGS,
+    ActuatorTable,
+    ControllerTable,
+    Inertia,
+    Positive,
+    SensorsTable,
+    Table,
+    Vec3,
+)
+
+
+class PlantTable(Table):
+    inertia: Inertia
+    gimbal_margin: Annotated[float, Field(gt=0, lt=math.pi / 2, allow_inf_nan=False)] = 0.01
+
+    @field_validator("inertia")
+    @classmethod
+    def _positive_definite(cls, v):
+        inertia_matrix(v, "inertia")
+        return v
+
+
+class InitialTable(Table):
+    attitude: Vec3
+    rate: Vec3
+
+
+class SinusoidTable(Table):
+    kind: Literal["sinusoid"]
+    amplitude: Vec3
+    frequency: Vec3
+    phase: Vec3 = (0.0, 0.0, 0.0)
+    offset: Vec3 = (0.0, 0.0, 0.0)
+
+    def build(self):
+        return Sinusoid(self.amplitude, self.frequency, self.phase, self.offset)
+
+
+class ConstantTable(Table):
+    kind: Literal["constant"]
+    value: Vec3
+
+    def build(self):
+        return Constant(self.value)
+
+
+class SinusoidDisturbanceTable(SinusoidTable):
+    enters: Literal["torque", "acceleration"] = "torque"
+
+
+class ConstantDisturbanceTable(ConstantTable):
+    enters: Literal["torque", "acceleration"] = "torque"
+
+
+class NoDisturbanceTable(Table):
+    kind: Literal["none"]
+    enters: Literal["torque", "acceleration"] = "torque"
+
+    def build(self):
+        return Constant((0.0, 0.0, 0.0))
+
+
+class SimulationTable(Table):
+    method: Literal["rk4", "rk3", "midpoint", "euler", "adaptive"] = "rk4"
+    dt: Positive = 1e-3
+    control_dt: Positive | None = None
+    rtol: Positive | None = None
+    atol: Positive | None = None
+    solver: Literal["RK45", "DOP853", "Radau", "BDF", "LSODA"] | None = None
+
+    @model_validator(mode="after")
+    def _adaptive_only(self):
+        if self.method != "adaptive":
+            for name in ("rtol", "atol", "solver"):
+                if getattr(self, name) is not None:
+                    raise ScenarioError(name, 'is only used with method = "adaptive"')
+        elif self.control_dt is not None:
+            raise ScenarioError("control_dt", 'is not used with method = "adaptive"')
+        if self.control_dt is not None:
+            ratio = self.control_dt / self.dt
+            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+                rule = f"must be a whole multiple of dt ({self.dt}), got {self.control_dt}"
+                raise ScenarioError("control_dt", rule)
+        return self
+
+    @property
+    def period(self) -> float:
+        """The control period and output grid spacing, s."""
+        return self.dt if self.control_dt is None else self.control_dt
+
+    def build(self):
+        if self.method == "adaptive":
+            defaults = Adaptive()
+            return Adaptive(
+                dt=self.dt,
+                rtol=self.rtol or defaults.rtol,
+                atol=self.atol or defaults.atol,
+                solver=self.solver or defaults.solver,
+            )
+        substeps = round(self.period / self.dt)
+        return FixedStep(dt=self.period, tableau=TABLEAUS[self.method], substeps=substeps)
+
+
+class MetricsTable(Table):
+    tol: Positive = 0.01
+
+
+class ScenarioFile(Table):
+    title: str | None = None
+    duration: Annotated[float, Field(ge=0, allow_inf_nan=False)]
+    plant: PlantTable
+    initial: InitialTable
+    reference: Annotated[SinusoidTable | ConstantTable, Field(discriminator="kind")]
+    disturbance: Annotated[
+        SinusoidDisturbanceTable | ConstantDisturbanceTable | NoDisturbanceTable,
+        Field(discriminator="kind"),
+    ] = NoDisturbanceTable(kind="none")
+    controller: ControllerTable
+    actuator: ActuatorTable = ActuatorTable()
+    sensors: SensorsTable = SensorsTable()
+    simulation: SimulationTable = SimulationTable()
+    metrics: MetricsTable = MetricsTable()
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        try:
+            step_count(self.duration, self.simulation.period)
+        except ValueError as exc:
+            key = "control_dt" if self.simulation.control_dt is not None else "dt"
+            raise ScenarioError(f"simulation.{key}", str(exc).removeprefix("dt ")) from None
+        ts = getattr(self.controller, "ts", None)
+        if ts is not None and ts > self.duration:
+            raise ScenarioError("controller.ts", f"must be ≤ duration ({self.duration}), got {ts}")
+        adaptive = self.simulation.method == "adaptive"
+        if adaptive and (self.actuator.model != "ideal" or self.sensors != SensorsTable()):
+            raise ScenarioError("simulation.method", '"adaptive" needs an ideal actuator and '
+                                "perfect sensors")  # fmt: skip
+        return self
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario as parameter objects, ready to simulate."""
+
+    duration: float
+    plant: Plant
+    initial: np.ndarray
+    reference: Sinusoid | Constant
+    disturbance: Disturbance
+    controller: Controller
+    method: FixedStep | Adaptive
+    tol: float = 0.01
+    title: str | None = None
+    actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR
+    sensors: Sensors = PERFECT_SENSORS
+
+    @property
+    def deadline(self):
+        """The scenario's prescribed time ts (s) if its controller has one, else None."""
+        return getattr(self.controller, "deadline", None)
+
+    def simulate(self, initial=None, method=None, deadline=None):
+        """Simulate this scenario; ``initial`` (shape (6,) or (N, 6)) overrides the file's state.
+
+        ``deadline`` sets the time at which ``error_at_ts`` is read (default the
+        controller's ts).
+        """
+        return simulate(
+            plant=self.plant,
+            controller=self.controller,
+            reference=self.reference,
+            initial=self.initial if initial is None else initial,
+            duration=self.duration,
+            disturbance=self.disturbance,
+            method=self.method if method is None else method,
+            tol=self.tol,
+            actuator=self.actuator,
+            sensors=self.sensors,
+            deadline=deadline,
+        )
+
+
+def _field_path(loc) -> str:
+    parts = []
+    for i, part in enumerate(loc):
+        # Pydantic puts the union tag (e.g. "paper-ppt") into the location; drop it.
+        if i == 1 and loc[0] in _UNION_TABLES and part in _TAGS:
+            continue
+        if isinstance(part, str) and ("[" in part or part in ("float", "str")):
+            continue  # a union member's type name, e.g. "tuple[float, float, float]"
+        if isinstance(part, int):
+            parts[-1] = f"{parts[-1]}[{part}]" if parts else f"[{part}]"
+            continue
+        parts.append(str(part))
+    return ".".join(parts)
+
+
+_TAGS = {"sinusoid", "constant", "none", *CONTROLLER_TAGS}
+_UNION_TABLES = ("reference", "disturbance", "controller")
+
+
+def describe_error(error: dict) -> tuple[str, str]:
+    """(dotted field, rule) for one pydantic error, as the CLI prints it."""
+    loc = error["loc"]
+    if error["type"] in ("missing", "too_long", "too_short") and loc and isinstance(loc[-1], int):
+        return _field_path(loc[:-1]), "must be a list of 3 numbers (or 3 lists of 3 for inertia)"
+    if error["type"] == "too_long" or error["type"] == "too_short":
+        return _field_path(loc), "must be a list of 3 numbers (or 3 lists of 3 for inertia)"
+    field = _field_path(loc)
+    ctx = error.get("ctx") or {}
+    inner = ctx.get("error")
+    if isinstance(inner, ScenarioError):
+        prefix = f"{field}." if field else ""
+        return prefix + inner.field, inner.message
+    msg = error["msg"].removeprefix("Value error, ")
+    if error["type"] == "extra_forbidden":
+        return field, "unknown key"
+    if error["type"] == "missing":
+        return field, "required key is missing"
+    if error["type"] == "union_tag_invalid":
+        return f"{field}.kind", msg
+    if error["type"] == "union_tag_not_found":
+        return f"{field}.kind", "required key is missing"
+    if "input" in error and error["type"] not in ("model_type", "dict_type"):
+        shown = repr(error["input"])
+        if len(shown) > 60:
+            shown = shown[:57] + "..."
+        msg = f"{msg} (got {shown})"
+    return field, msg
+
+
+def parse_scenario(document: dict) -> Scenario:
+    """Validate a parsed TOML document and build the :class:`Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the first offending field.
+    """
+    try:
+        spec = ScenarioFile.model_validate(document)
+    except ValidationError as exc:
+        errors = exc.errors()
+        # A misspelt key also makes its intended key "missing": report the typo first.
+        errors.sort(key=lambda e: e["type"] != "extra_forbidden")
+        field, message = describe_error(errors[0])
+        raise ScenarioError(field, message) from None
+    except ScenarioError:
+        raise
+    plant = Plant(spec.plant.inertia, spec.plant.gimbal_margin)
+    dist = spec.disturbance
+    return Scenario(
+        duration=spec.duration,
+        plant=plant,
+        initial=np.array([*spec.initial.attitude, *spec.initial.rate]),
+        reference=spec.reference.build(),
+        disturbance=Disturbance(dist.build(), DisturbanceInput(dist.enters)),
+        controller=_build("controller", spec.controller.build, plant),
+        method=spec.simulation.build(),
+        tol=spec.metrics.tol,
+        title=spec.title,
+        actuator=_build("actuator", spec.actuator.build),
+        sensors=spec.sensors.build(),
+    )
+
+
+def _build(table: str, build, *args):
+    """Build a parameter object; its ValueError ("<key> must …") names the key."""
+    try:
+        return build(*args)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{table}.{exc.field}", exc.message) from None
+    except ValueError as exc:
+        key, _, rule = str(exc).partition(" ")
+        raise ScenarioError(f"{table}.{key}", rule) from None
+
+
+def read_document(path) -> dict:
+    """Read a TOML file; raises :class:`ScenarioError` for unreadable or malformed files."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError("", f"no such file: {path}") from None
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError("", f"not valid UTF-8 at byte {exc.start}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("", f"TOML syntax error: {exc}") from None
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file."""
+    return parse_scenario(read_document(path))

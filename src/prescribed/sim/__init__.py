@@ -1,0 +1,1 @@
+"""The one simulation loop, its integrators, metrics and result objects."""

@@ -1,0 +1,123 @@
+"""Adaptive continuous-time reference solution with SciPy, split at the prescribed time.
+
+The law is evaluated continuously (no hold). The first segment ends at
+ts − guard and the second starts at ts, so that no solver step straddles the
+switch of eqs. (17) and (21) and the pre-ts branch is never asked for t ≥ ts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import jit
+from ..control.dispatch import control_torque
+from ..model.plant import P_GIMBAL_LIMIT
+from ..model.signals import signal_at
+from .kernel import plant_rhs
+from .metrics import METRIC_NAMES, compute_metrics
+from .result import SimResult, Status
+from .simulate import pack, step_count
+
+
+@jit
+def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, law_id, law_p, memory, out):
+    """Continuous-time closed-loop right-hand side ẋ = f(t, x) written into ``out`` (6,)."""
+    ref = np.empty(9)
+    tau = np.empty(3)
+    signal_at(t, ref_p, ref)
+    control_torque(law_id, t, x, ref, law_p, memory, tau)
+    plant_rhs(t, x, tau, plant_p, dist_p, out)
+
+
+@jit
+def _torques_on_grid(time, states, ref_p, law_id, law_p, memory, refs, taus):
+    ref = np.empty(9)
+    for k in range(time.shape[0]):
+        signal_at(time[k], ref_p, ref)
+        refs[k] = ref[:3]
+        control_torque(law_id, time[k], states[k], ref, law_p, memory, taus[k])
+
+
+def _segments(duration, deadline, guard):
+    if deadline is not None and 0.0 < deadline < duration:
+        return [(0.0, max(deadline - guard, 0.0), deadline), (deadline, duration, np.inf)]
+    return [(0.0, duration, np.inf)]
+
+
+def _solve_one(batch, i, duration, method, time):
+    from scipy.integrate import solve_ivp
+
+    args = (batch.plant[i], batch.disturbance[i], batch.reference[i], batch.law_id,
+            batch.law[i], batch.memory[i].copy())  # fmt: skip
+    out = np.empty(6)
+
+    def rhs(t, x):
+        closed_loop_rhs(t, x, *args, out)
+        return out.copy()
+
+    limit = batch.plant[i][P_GIMBAL_LIMIT]
+
+    def gimbal(t, x):
+        return limit - abs(x[1])
+
+    gimbal.terminal = True
+    deadline = batch.spec[i][1]
+    deadline = None if np.isnan(deadline) else float(deadline)
+    states = np.full((time.size, 6), np.nan)
+    x = batch.initial[i].copy()
+    status = Status.OK
+    for t0, t1, t_next in _segments(duration, deadline, method.switch_guard):
+        mask = (time >= t0) & (time < t_next) if np.isfinite(t_next) else (time >= t0)
+        if t1 > t0:
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(rhs, (t0, t1), x, method=method.solver, rtol=method.rtol,
+                                atol=method.atol, dense_output=True, events=gimbal)  # fmt: skip
+            if sol.status == -1:
+                status = Status.STEP_FAILED
+            elif sol.status == 1:
+                status = Status.GIMBAL_LOCK
+            t_end = sol.t[-1]
+            pts = np.clip(time[mask], t0, t_end)
+            keep = np.ones(pts.shape, bool) if status is Status.OK else time[mask] <= t_end
+            idx = np.flatnonzero(mask)[keep]
+            states[idx] = sol.sol(pts[keep]).T
+            x = sol.y[:, -1].copy()
+        else:
+            states[mask] = x
+        if not np.all(np.isfinite(x)):
+            status = Status.DIVERGED
+        if status is not Status.OK:
+            break
+    finite_rows = np.all(np.isfinite(states), axis=1)
+    rows = int(np.argmin(finite_rows)) if not finite_rows.all() else time.size
+    if rows < time.size and status is Status.OK:
+        status = Status.DIVERGED
+    return status, rows, states
+
+
+def simulate_adaptive(plant, controller, reference, disturbance, initial, duration, method, spec):
+    """Adaptive counterpart of :func:`prescribed.sim.simulate.simulate`; output on the dt grid."""
+    if controller.memory_size:
+        raise ValueError("the adaptive method supports static laws only")
+    steps = step_count(duration, method.dt)
+    time = np.arange(steps + 1) * method.dt
+    batch = pack(plant, controller, reference, disturbance, initial, spec)
+    n = batch.runs
+    states = np.full((n, time.size, 6), np.nan)
+    refs = np.full((n, time.size, 3), np.nan)
+    taus = np.full((n, time.size, 3), np.nan)
+    metrics = np.empty((n, len(METRIC_NAMES)))
+    status = np.empty(n, dtype=np.int64)
+    rows = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        st, r, xs = _solve_one(batch, i, duration, method, time)
+        states[i, :r] = xs[:r]
+        _torques_on_grid(time[:r], states[i, :r], batch.reference[i], batch.law_id, batch.law[i],
+                         batch.memory[i].copy(), refs[i, :r], taus[i, :r])  # fmt: skip
+        status[i], rows[i] = int(st), r
+        error = states[i, :r, :3] - refs[i, :r]
+        metrics[i] = compute_metrics(
+            time[:r], error, taus[i, :r], method.dt, spec, steps=steps, completed=st is Status.OK
+        )
+    return SimResult(time, states, refs, taus, status, rows, metrics, taus.copy(),
+                     np.full((n, time.size, 4), np.nan))  # fmt: skip

@@ -1,0 +1,185 @@
+"""The compiled sampled-data loop behind :func:`prescribed.sim.simulate.simulate`.
+
+Per control instant t_k = k·dt: check the state, let the sensors measure it,
+evaluate the reference and the law, pass the command through the actuator,
+record, update the metrics, then integrate the plant to t_{k+1} with the
+command held (the rotors' speeds follow their first-order lag exactly within
+the period). A batch runs its rows in parallel; each row is independent and
+deterministic.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import prange
+
+from .._jit import jit
+from ..control.dispatch import control_torque
+from ..model.actuators import A_ROTORS, allocate, rotor_torque, speeds_at
+from ..model.attitude import matvec3, rigid_body_rhs
+from ..model.disturbances import D_INPUT_MATRIX, D_SIGNAL
+from ..model.plant import P_GIMBAL_LIMIT, P_INERTIA, P_INERTIA_INV
+from ..model.sensors import S_ATTITUDE_STD, S_DELAY, S_RATE_STD, measure
+from ..model.signals import signal_at, signal_value
+from .metrics import ACC_SIZE, metrics_finish, metrics_start, metrics_update
+from .result import Status
+
+_OK, _DIVERGED, _GIMBAL = int(Status.OK), int(Status.DIVERGED), int(Status.GIMBAL_LOCK)
+#: Width of one recorded row: state 6, Θd 3, commanded τ 3, applied τ 3, motor speeds 4.
+RECORD_WIDTH = 19
+
+
+@jit(inline="always")
+def disturbance_acceleration(t, dist_p):
+    """B d(t): the disturbance as an angular acceleration (rad/s²), a 3-tuple."""
+    d0, d1, d2 = signal_value(t, dist_p[D_SIGNAL])
+    return matvec3(dist_p[D_INPUT_MATRIX], d0, d1, d2)
+
+
+@jit(inline="always")
+def plant_rhs(t, y, tau, plant_p, dist_p, out):
+    """Plant right-hand side with torque ``tau`` and the disturbance at time t."""
+    a0, a1, a2 = disturbance_acceleration(t, dist_p)
+    rigid_body_rhs(
+        y, tau[0], tau[1], tau[2], a0, a1, a2, plant_p[P_INERTIA], plant_p[P_INERTIA_INV], out
+    )
+
+
+@jit(inline="always")
+def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist_p, a, b, c, work):
+    """One explicit Runge-Kutta step of size h from (t, y), in place.
+
+    The torque is ``tau`` held, or, with rotors, eq. (3) at the motor speeds
+    reached ``t_stage − t_cmd`` s after the command. ``work`` bundles the stage
+    derivatives (s, 6), the stage state, a cache of (time, B d) shared by equal
+    stage times, and rotor scratch.
+    """
+    k, y_stage, d_cache, speed, tau_stage = work
+    rotors = act_p[A_ROTORS] != 0.0
+    for s in range(b.shape[0]):
+        for j in range(6):
+            acc = y[j]
+            for m in range(s):
+                acc += h * a[s, m] * k[m, j]
+            y_stage[j] = acc
+        t_stage = t + c[s] * h
+        if t_stage != d_cache[0]:
+            d_cache[0] = t_stage
+            d_cache[1], d_cache[2], d_cache[3] = disturbance_acceleration(t_stage, dist_p)
+        if rotors:
+            speeds_at(act_p, speed_cmd, speed0, t_stage - t_cmd, speed)
+            tau_stage[0], tau_stage[1], tau_stage[2] = rotor_torque(act_p, speed)
+        else:
+            tau_stage[0], tau_stage[1], tau_stage[2] = tau[0], tau[1], tau[2]
+        rigid_body_rhs(y_stage, tau_stage[0], tau_stage[1], tau_stage[2], d_cache[1],
+                       d_cache[2], d_cache[3], plant_p[P_INERTIA], plant_p[P_INERTIA_INV],
+                       k[s])  # fmt: skip
+    for j in range(6):
+        acc = 0.0
+        for s in range(b.shape[0]):
+            acc += b[s] * k[s, j]
+        y[j] += h * acc
+
+
+@jit
+def run_one(
+    x0, plant_p, dist_p, ref_p, law_id, law_p, memory, act_p, sensor_p, seed,
+    a, b, c, dt, substeps, steps, record_every, spec, out, metrics,
+):  # fmt: skip
+    """Simulate one run; returns (status, recorded rows).
+
+    ``out`` (R, 19) is this run's slice of the recorded trajectories: state (6),
+    Θd (3), commanded torque (3), applied torque (3), motor speeds (4), see
+    ``RECORD_COLUMNS``.
+    """
+    y = x0.copy()
+    y_meas = np.empty(6)
+    ref = np.empty(9)
+    tau = np.empty(3)
+    work = (np.empty((b.shape[0], 6)), np.empty(6), np.full(4, np.nan), np.empty(4), np.empty(3))
+    acc = np.empty(ACC_SIZE)
+    metrics_start(acc)
+    history = np.empty((int(sensor_p[S_DELAY]) + 1, 6))
+    perfect = sensor_p[S_DELAY] == 0.0 and sensor_p[S_ATTITUDE_STD] == 0.0 and (
+        sensor_p[S_RATE_STD] == 0.0
+    )
+    next_record = 0
+    rng_state = np.empty(1, dtype=np.uint64)
+    rng_state[0] = seed
+    rotors = act_p[A_ROTORS] != 0.0
+    speed = np.full(4, np.nan)
+    speed0 = np.empty(4)
+    speed_cmd = np.empty(4)
+    if rotors:  # start at hover: the speeds that give m·g and no torque
+        allocate(act_p, np.zeros(3), speed)
+    tau_applied = np.empty(3)
+    h = dt / substeps
+    limit = plant_p[P_GIMBAL_LIMIT]
+    status = _OK
+    rows = 0
+    for k in range(steps + 1):
+        t = k * dt
+        finite = True
+        for j in range(6):
+            if not np.isfinite(y[j]):
+                finite = False
+        if not finite:
+            status = _DIVERGED
+            break
+        if perfect:
+            y_meas[:] = y
+        else:
+            history[k % history.shape[0]] = y
+            measure(sensor_p, history, k, rng_state, y_meas)
+        signal_at(t, ref_p, ref)
+        control_torque(law_id, t, y_meas, ref, law_p, memory, tau)
+        if not (np.isfinite(tau[0]) and np.isfinite(tau[1]) and np.isfinite(tau[2])):
+            status = _DIVERGED
+            break
+        saturated = False
+        if rotors:
+            saturated = allocate(act_p, tau, speed_cmd)
+            speed0[:] = speed
+            speeds_at(act_p, speed_cmd, speed0, 0.0, speed)  # at t_k⁺: a lag-free motor jumps
+            tau_applied[0], tau_applied[1], tau_applied[2] = rotor_torque(act_p, speed)
+        else:
+            tau_applied[:] = tau
+        if record_every > 0 and k == next_record:
+            next_record += record_every
+            for j in range(6):
+                out[rows, j] = y[j]
+            for j in range(3):
+                out[rows, 6 + j] = ref[j]
+                out[rows, 9 + j] = tau[j]
+                out[rows, 12 + j] = tau_applied[j]
+            for j in range(4):
+                out[rows, 15 + j] = speed[j]
+            rows += 1
+        metrics_update(acc, k, t, y[0] - ref[0], y[1] - ref[1], y[2] - ref[2], tau, saturated,
+                       dt, steps, spec)  # fmt: skip
+        if abs(y[1]) > limit:
+            status = _GIMBAL
+            break
+        if k == steps:
+            break
+        for m in range(substeps):
+            _rk_step(t + m * h, y, h, t, tau, act_p, speed_cmd, speed0, plant_p, dist_p,
+                     a, b, c, work)  # fmt: skip
+        if rotors:
+            speeds_at(act_p, speed_cmd, speed0, dt, speed)
+    metrics_finish(acc, status == _OK, dt, steps, metrics)
+    return status, rows
+
+
+@jit(parallel=True, nogil=True)
+def run_batch(
+    x0, plant_p, dist_p, ref_p, law_id, law_p, memory, act_p, sensor_p, seeds,
+    a, b, c, dt, substeps, steps, record_every, spec, out, metrics, status, rows,
+):  # fmt: skip
+    """Run every row of the batch (leading axis N) in parallel; see :func:`run_one`."""
+    for i in prange(x0.shape[0]):
+        status[i], rows[i] = run_one(
+            x0[i], plant_p[i], dist_p[i], ref_p[i], law_id, law_p[i], memory[i], act_p[i],
+            sensor_p[i], seeds[i], a, b, c, dt, substeps, steps, record_every, spec[i],
+            out[i], metrics[i],
+        )  # fmt: skip

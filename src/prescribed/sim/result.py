@@ -1,0 +1,186 @@
+"""Simulation results: a frozen, batch-first :class:`SimResult` and its :class:`Status`."""
+
+from __future__ import annotations
+
+import enum
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .metrics import METRIC_NAMES, metrics_dict
+
+TRAJECTORY_COLUMNS = (
+    "t", "phi", "theta", "psi", "p", "q", "r",
+    "phi_d", "theta_d", "psi_d", "tau_1", "tau_2", "tau_3",
+)  # fmt: skip
+#: Columns added after :data:`TRAJECTORY_COLUMNS` when rotors are in the loop.
+ROTOR_COLUMNS = ("tau_applied_1", "tau_applied_2", "tau_applied_3", "w_1", "w_2", "w_3", "w_4")
+
+
+class Status(enum.IntEnum):
+    """How a run ended. Every run ends with one of these."""
+
+    OK = 0  #: reached the end time
+    DIVERGED = 1  #: a state or torque became non-finite
+    GIMBAL_LOCK = 2  #: |θ| came within the plant's gimbal margin of π/2
+    STEP_FAILED = 3  #: the adaptive solver failed to take a step
+
+    @property
+    def label(self) -> str:
+        """Lower-case name used in files, e.g. ``"gimbal_lock"``."""
+        return self.name.lower()
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """Trajectories and metrics of a batch of N runs on a common time grid.
+
+    Attributes
+    ----------
+    time : ndarray, shape (R,)
+        Recorded control instants t_k = k·dt in s.
+    state : ndarray, shape (N, R, 6)
+        (φ, θ, ψ, p, q, r) in rad and rad/s; NaN after a run stopped.
+    reference : ndarray, shape (N, R, 3)
+        Θd in rad.
+    torque : ndarray, shape (N, R, 3)
+        Commanded torque at t_k in N·m (held until t_{k+1}).
+    status : ndarray of Status, shape (N,)
+    rows : ndarray of int, shape (N,)
+        Number of valid recorded rows of each run.
+    metrics : ndarray, shape (N, len(METRIC_NAMES))
+        See :mod:`prescribed.sim.metrics`.
+    applied_torque : ndarray, shape (N, R, 3)
+        Torque the plant received at t_k, N·m (the commanded one for an ideal actuator).
+    motor_speed : ndarray, shape (N, R, 4)
+        Rotor speeds at t_k in rad/s (NaN without rotors).
+    has_rotors : bool
+        Whether rotors were in the loop (then files gain :data:`ROTOR_COLUMNS`).
+    """
+
+    time: np.ndarray
+    state: np.ndarray
+    reference: np.ndarray
+    torque: np.ndarray
+    status: np.ndarray
+    rows: np.ndarray
+    metrics: np.ndarray
+    applied_torque: np.ndarray
+    motor_speed: np.ndarray
+    has_rotors: bool = False
+
+    def __post_init__(self):
+        n = self.status.shape[0]
+        r = self.time.shape[0]
+        for name, shape in (
+            ("state", (n, r, 6)), ("reference", (n, r, 3)), ("torque", (n, r, 3)),
+            ("rows", (n,)), ("metrics", (n, len(METRIC_NAMES))),
+            ("applied_torque", (n, r, 3)), ("motor_speed", (n, r, 4)),
+        ):  # fmt: skip
+            if getattr(self, name).shape != shape:
+                raise ValueError(f"{name} must have shape {shape}, got {getattr(self, name).shape}")
+        for name in _ARRAYS:
+            getattr(self, name).setflags(write=False)
+
+    @property
+    def runs(self) -> int:
+        """Number of runs N."""
+        return self.status.shape[0]
+
+    @property
+    def error(self) -> np.ndarray:
+        """Tracking error z1 = Θ − Θd (eq. 12), shape (N, R, 3), rad."""
+        return self.state[..., :3] - self.reference
+
+    def statuses(self) -> list[Status]:
+        """Status of each run."""
+        return [Status(int(s)) for s in self.status]
+
+    def __getitem__(self, i: int) -> SimResult:
+        """Run ``i`` as a batch of one."""
+        sl = slice(i, i + 1) if i >= 0 else slice(i, (i + 1) or None)
+        return SimResult(
+            self.time, self.state[sl], self.reference[sl], self.torque[sl],
+            self.status[sl], self.rows[sl], self.metrics[sl], self.applied_torque[sl],
+            self.motor_speed[sl], self.has_rotors,
+        )  # fmt: skip
+
+    def metrics_of(self, i: int = 0) -> dict:
+        """Metrics of run ``i`` as a JSON-ready dict (``status`` included; NaN → None)."""
+        out = {"status": Status(int(self.status[i])).label}
+        out.update(metrics_dict(self.metrics[i]))
+        return out
+
+    def plot(self, what: str = "errors", run: int = 0, **kwargs):
+        """Draw run ``run`` with :mod:`prescribed.output.plots`; returns the figure.
+
+        ``what`` is ``"attitude"`` (Θ and Θd), ``"errors"`` (z1) or ``"torque"``;
+        keyword arguments go to the plotting function (``deadline``, ``axes``, ``title``).
+        """
+        from ..output import plots
+
+        drawers = {"attitude": plots.plot_attitude, "errors": plots.plot_errors,
+                   "torque": plots.plot_torque}  # fmt: skip
+        if what not in drawers:
+            raise ValueError(f"what must be one of {sorted(drawers)}, got {what!r}")
+        return drawers[what](self, run=run, **kwargs)
+
+    def to_pandas(self):
+        """Long table: a ``run`` column, then :data:`TRAJECTORY_COLUMNS` (and, with rotors,
+        :data:`ROTOR_COLUMNS`); valid rows only."""
+        import pandas as pd
+
+        frames = []
+        columns = TRAJECTORY_COLUMNS + (ROTOR_COLUMNS if self.has_rotors else ())
+        for i in range(self.runs):
+            n = int(self.rows[i])
+            parts = [self.time[:n], self.state[i, :n], self.reference[i, :n], self.torque[i, :n]]
+            if self.has_rotors:
+                parts += [self.applied_torque[i, :n], self.motor_speed[i, :n]]
+            frame = pd.DataFrame(np.column_stack(parts), columns=list(columns))
+            frame.insert(0, "run", i)
+            frames.append(frame)
+        return pd.concat(frames, ignore_index=True)
+
+    def save(self, directory) -> None:
+        """Write ``trajectory.csv``, ``metrics.json`` and ``result.npz`` into ``directory``.
+
+        For a single run the CSV has exactly :data:`TRAJECTORY_COLUMNS` and
+        ``metrics.json`` is one object; for a batch the CSV gains a leading
+        ``run`` column and ``metrics.json`` holds ``{"runs": [...]}``. Every
+        file is written atomically.
+        """
+        from ..output.files import atomic_write_bytes, atomic_write_text
+
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        table = self.to_pandas()
+        if self.runs == 1:
+            table = table.drop(columns="run")
+            metrics = self.metrics_of(0)
+        else:
+            metrics = {"runs": [self.metrics_of(i) for i in range(self.runs)]}
+        atomic_write_text(directory / "trajectory.csv", table.to_csv(index=False))
+        atomic_write_text(directory / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+        atomic_write_bytes(directory / "result.npz", self._npz_bytes())
+
+    def _npz_bytes(self) -> bytes:
+        import io
+
+        buffer = io.BytesIO()
+        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        np.savez(buffer, has_rotors=self.has_rotors, **arrays)
+        return buffer.getvalue()
+
+    @classmethod
+    def load(cls, directory) -> SimResult:
+        """Read a result written by :meth:`save`."""
+        with np.load(Path(directory) / "result.npz") as data:
+            fields = {name: np.array(data[name]) for name in _ARRAYS}
+            return cls(**fields, has_rotors=bool(data["has_rotors"]))
+
+
+_ARRAYS = ("time", "state", "reference", "torque", "status", "rows", "metrics",
+           "applied_torque", "motor_speed")  # fmt: skip

@@ -1,0 +1,285 @@
+"""The one simulation loop: sampled-data control on a fixed grid, or an adaptive reference solve.
+
+Fixed step (:class:`FixedStep`): at each control instant t_k = k·dt the law is
+evaluated once and its torque held (zero-order hold) while an explicit
+Runge-Kutta method integrates the plant over ``substeps`` sub-steps to
+t_{k+1}; the disturbance is evaluated at every stage time. A batch of initial
+states (and, on the packed path, of parameters) runs in one compiled call with
+runs spread over all cores; a single run is a batch of one.
+
+Adaptive (:class:`Adaptive`): SciPy's ``solve_ivp`` integrates the
+continuous-time closed loop on [0, ts − guard], then restarts at ts on
+[ts, T], so that no step straddles the switch of the law; output is sampled on
+the same dt grid.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
+from ..model.disturbances import NO_DISTURBANCE, Disturbance
+from ..model.plant import Plant
+from ..model.sensors import PERFECT_SENSORS, Sensors, run_seeds
+from .integrators import RK4, Tableau
+from .kernel import RECORD_WIDTH, run_batch
+from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
+from .result import SimResult
+
+#: Refuse to allocate recorded trajectories larger than this (bytes) unless told otherwise.
+TRAJECTORY_LIMIT_BYTES = 4 * 1024**3
+
+@dataclass(frozen=True)
+class FixedStep:
+    """Fixed-step sampled-data simulation.
+
+    Parameters
+    ----------
+    dt : float
+        Control period and output grid spacing in s.
+    tableau : Tableau
+        Explicit Runge-Kutta method (default classical RK4).
+    substeps : int
+        Plant integration steps per control period.
+    record_every : int
+        Keep every ``record_every``-th control instant; 0 keeps none (metrics only).
+    max_trajectory_bytes : int
+        Refuse larger recorded trajectories with a clear error.
+    """
+
+    dt: float = 1e-3
+    tableau: Tableau = field(default=RK4)
+    substeps: int = 1
+    record_every: int = 1
+    max_trajectory_bytes: int = TRAJECTORY_LIMIT_BYTES
+
+    def __post_init__(self):
+        _check_dt(self.dt)
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise ValueError(f"substeps must be an integer ≥ 1, got {self.substeps!r}")
+        if int(self.record_every) != self.record_every or self.record_every < 0:
+            raise ValueError(f"record_every must be an integer ≥ 0, got {self.record_every!r}")
+
+
+@dataclass(frozen=True)
+class Adaptive:
+    """Adaptive continuous-time reference solution with SciPy's ``solve_ivp``.
+
+    Parameters
+    ----------
+    dt : float
+        Output grid spacing in s.
+    rtol, atol : float
+        Solver tolerances.
+    solver : str
+        A ``solve_ivp`` method name (``"RK45"``, ``"DOP853"``, ``"Radau"``, …).
+    switch_guard : float
+        The first segment ends at ts − switch_guard (s); the state is carried
+        across the gap, an error of order switch_guard·|ẋ|.
+    """
+
+    dt: float = 1e-3
+    rtol: float = 1e-9
+    atol: float = 1e-11
+    solver: str = "DOP853"
+    switch_guard: float = 1e-9
+
+    def __post_init__(self):
+        _check_dt(self.dt)
+        for name in ("rtol", "atol", "switch_guard"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {v!r}")
+
+
+def _check_dt(dt):
+    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+
+
+def step_count(duration: float, dt: float) -> int:
+    """Number of control periods N with N·dt = duration; raises if dt does not divide it."""
+    if not (math.isfinite(duration) and duration >= 0):
+        raise ValueError(f"duration must be finite and ≥ 0, got {duration!r}")
+    steps = round(duration / dt)
+    if abs(steps * dt - duration) > 1e-9 * max(1.0, duration):
+        raise ValueError(f"dt must divide duration: {duration} / {dt} is not an integer")
+    return steps
+
+
+# --------------------------------------------------------------------------- packed batch API
+
+
+@dataclass(frozen=True, eq=False)
+class PackedBatch:
+    """Everything the kernel needs, one row per run (leading axis N).
+
+    Built by :func:`pack`; sweeps fill the rows with per-run parameters.
+    """
+
+    initial: np.ndarray  # (N, 6)
+    plant: np.ndarray  # (N, PLANT_SIZE)
+    disturbance: np.ndarray  # (N, DISTURBANCE_SIZE)
+    reference: np.ndarray  # (N, 12)
+    law_id: int
+    law: np.ndarray  # (N, law size)
+    memory: np.ndarray  # (N, memory size)
+    spec: np.ndarray  # (N, SPEC_SIZE)
+    actuator: np.ndarray  # (N, ACTUATOR_SIZE)
+    sensors: np.ndarray  # (N, SENSOR_SIZE)
+    seeds: np.ndarray  # (N,) uint64
+    has_rotors: bool = False
+
+    @property
+    def runs(self) -> int:
+        """Number of runs N."""
+        return self.initial.shape[0]
+
+
+def as_initial_batch(initial) -> np.ndarray:
+    """Initial states as a float array of shape (N, 6); a single (6,) state becomes N = 1."""
+    x0 = np.array(initial, dtype=float)
+    if x0.ndim == 1:
+        x0 = x0[None, :]
+    if x0.ndim != 2 or x0.shape[1] != 6:
+        raise ValueError(f"initial states must have shape (6,) or (N, 6), got {x0.shape}")
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("initial states must be finite")
+    return x0
+
+
+def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial, spec: MetricSpec,
+         actuator=IDEAL_ACTUATOR, sensors: Sensors = PERFECT_SENSORS, first_run=0):  # fmt: skip
+    """Pack parameter objects into a :class:`PackedBatch` sharing them across all runs.
+
+    Run i of the batch gets the sensor-noise seed of run index ``first_run + i``.
+    """
+    x0 = as_initial_batch(initial)
+    n = x0.shape[0]
+
+    def rows(v):
+        return np.ascontiguousarray(np.broadcast_to(v, (n, *np.shape(v))), dtype=float)
+
+    return PackedBatch(
+        initial=x0,
+        plant=rows(plant.packed()),
+        disturbance=rows(disturbance.packed(plant.inertia)),
+        reference=rows(reference.packed()),
+        law_id=int(controller.law_id),
+        law=rows(controller.packed()),
+        memory=np.zeros((n, controller.memory_size)),
+        spec=rows(spec.packed()),
+        actuator=rows(actuator.packed()),
+        sensors=rows(sensors.packed()),
+        seeds=run_seeds(sensors.seed, n, first_run),
+        has_rotors=actuator.has_rotors,
+    )
+
+
+def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimResult:
+    """Run a packed batch on the compiled fixed-step path."""
+    steps = step_count(duration, method.dt)
+    n = batch.runs
+    if method.record_every:
+        recorded = steps // method.record_every + 1
+    else:
+        recorded = 0
+    need = n * recorded * 19 * 8
+    if need > method.max_trajectory_bytes:
+        raise ValueError(
+            f"recorded trajectories would take {need / 1e9:.2f} GB "
+            f"(> {method.max_trajectory_bytes / 1e9:.2f} GB): raise record_every or record none"
+        )
+    out = np.empty((n, recorded, RECORD_WIDTH))
+    metrics = np.empty((n, len(METRIC_NAMES)))
+    status = np.empty(n, dtype=np.int64)
+    rows = np.empty(n, dtype=np.int64)
+    tab = method.tableau
+    run_batch(
+        batch.initial, batch.plant, batch.disturbance, batch.reference, batch.law_id, batch.law,
+        batch.memory.copy(), batch.actuator, batch.sensors, batch.seeds,
+        np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b), np.ascontiguousarray(tab.c),
+        float(method.dt), int(method.substeps), steps, int(method.record_every), batch.spec,
+        out, metrics, status, rows,
+    )  # fmt: skip
+    for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
+        out[i, rows[i] :] = np.nan
+    stride = max(method.record_every, 1)
+    time = np.arange(recorded) * stride * method.dt
+    states, refs, taus, applied, speeds = np.split(out, [6, 9, 12, 15], axis=2)
+    return SimResult(time, states, refs, taus, status, rows, metrics, applied, speeds,
+                     batch.has_rotors)  # fmt: skip
+
+
+# --------------------------------------------------------------------------- public entry point
+
+
+def simulate(
+    *,
+    plant: Plant,
+    controller,
+    reference,
+    initial,
+    duration: float,
+    disturbance: Disturbance = NO_DISTURBANCE,
+    method: FixedStep | Adaptive = FixedStep(),
+    tol: float = 0.01,
+    actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR,
+    sensors: Sensors = PERFECT_SENSORS,
+    deadline: float | None = None,
+) -> SimResult:
+    """Simulate the closed loop of eq. (1) with ``controller`` tracking ``reference``.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : a controller from :mod:`prescribed.control`
+    reference : Sinusoid or Constant
+        Θd(t) in rad.
+    initial : array_like, shape (6,) or (N, 6)
+        Initial (Θ, ω) in rad and rad/s; one run per row.
+    duration : float
+        End time T in s (a multiple of ``method.dt``).
+    disturbance : Disturbance
+    method : FixedStep or Adaptive
+    tol : float
+        Settling tolerance on max|z1| in rad.
+    actuator : IdealActuator or RotorActuator
+    sensors : Sensors
+        Measurement delay and noise seen by the law.
+    deadline : float, optional
+        When ``error_at_ts`` is read, s (default: the controller's ts, if any);
+        lets laws without a ts be compared at another law's ts.
+
+    Returns
+    -------
+    SimResult
+        Batch-first, N runs.
+    """
+    if deadline is None:
+        deadline = getattr(controller, "deadline", None)
+    spec = MetricSpec(tol=tol, deadline=deadline)
+    if isinstance(method, Adaptive):
+        from .adaptive import simulate_adaptive
+
+        if actuator.has_rotors or sensors != PERFECT_SENSORS:
+            raise ValueError("the adaptive method needs an ideal actuator and perfect sensors")
+        return simulate_adaptive(plant, controller, reference, disturbance, initial, duration,
+                                 method, spec)  # fmt: skip
+    batch = pack(plant, controller, reference, disturbance, initial, spec, actuator, sensors)
+    return run_packed(batch, duration, method)
+
+
+__all__ = [
+    "Adaptive",
+    "FixedStep",
+    "PackedBatch",
+    "compute_metrics",
+    "pack",
+    "run_packed",
+    "simulate",
+    "step_count",
+]

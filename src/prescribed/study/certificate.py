@@ -1,0 +1,187 @@
+"""The certificate of a sweep: how often a claim held, with a confidence bound, and figures.
+
+The claim tested is "max|z1| ≤ tol at ts from any sampled initial state". A
+run counts as a success when it ends ``ok`` with ``error_at_ts ≤ tol``. With
+k failures in n runs the report gives the Clopper-Pearson 95 % upper bound
+on the failure probability (3/n, the rule of three, when k = 0).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..output.files import atomic_write_text, save_figure
+from ..output.text import format_value as _fmt
+
+
+def failure_upper_bound(failures: int, runs: int, confidence: float = 0.95) -> float:
+    """One-sided Clopper-Pearson upper bound on the failure probability."""
+    from scipy.stats import beta
+
+    if runs == 0:
+        return float("nan")
+    if failures >= runs:
+        return 1.0
+    return float(beta.ppf(confidence, failures + 1, runs - failures))
+
+
+def _percentiles(values, qs=(50, 95, 99)):
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return {f"p{q}": None for q in qs} | {"max": None}
+    out = {f"p{q}": float(np.percentile(v, q)) for q in qs}
+    out["max"] = float(v.max())
+    return out
+
+
+def _cell_label(sweep, cell: int) -> str:
+    values = sweep.cells[cell]
+    return ", ".join(f"{k} = {v}" for k, v in values.items()) or "all runs"
+
+
+def summarise(table, sweep, tol: float, deadline) -> list[dict]:
+    """One record per grid cell: statuses, success fraction and bound, percentiles."""
+    records = []
+    for cell, group in table.groupby("cell", sort=True):
+        n = len(group)
+        ok = group["status"] == "ok"
+        success = ok & (group["error_at_ts"] <= tol)
+        failures = int(n - success.sum())
+        settled = group["settling_time"][ok]
+        reached = group["reach_time"][ok]
+        # a varied ts is a column of its own; otherwise every run has the base one
+        ts = group["controller.ts"][ok] if "controller.ts" in group else (
+            deadline if deadline is not None else np.nan
+        )
+        rec = {
+            "cell": int(cell),
+            "label": _cell_label(sweep, int(cell)),
+            "runs": n,
+            "statuses": {str(k): int(v) for k, v in group["status"].value_counts().items()},
+            "success": int(success.sum()),
+            "success_fraction": float(success.mean()),
+            "failure_upper_bound_95": failure_upper_bound(failures, n),
+            "never_settled": int(ok.sum() - np.isfinite(settled).sum()),
+            "settled_by_ts": int((settled <= ts).sum()) if np.all(np.isfinite(ts)) else None,
+            "reached_by_ts": int((reached <= ts).sum()) if np.all(np.isfinite(ts)) else None,
+            "settling_time": _percentiles(settled),
+            "reach_time": _percentiles(reached),
+            "error_at_ts": _percentiles(group["error_at_ts"][ok]),
+            "steady_error": _percentiles(group["steady_error"][ok]),
+            "peak_torque": _percentiles(group["peak_torque"][ok]),
+        }
+        records.append(rec)
+    return records
+
+
+def render(records, sweep, tol, deadline) -> str:
+    """certificate.md."""
+    lines = [
+        f"# Certificate: {sweep.title or 'sweep'}",
+        "",
+        f"{sweep.total} runs ({sweep.runs} per cell, seed {sweep.seed}). Claim: max|z1| ≤ "
+        f"{tol} rad at ts = {deadline} s from every sampled initial state. A run succeeds when "
+        "its status is `ok` and its error at ts is within the tolerance. The bound is the "
+        "Clopper-Pearson 95 % upper bound on the failure probability. The reach time is "
+        "the first instant with max|z1| < tol; the settling time also asks the error to "
+        "stay below tol to the end of the run.",
+        "",
+        "| cell | runs | statuses | success | failure bound (95 %) | reached tol by ts | "
+        "reach time p50 / p95 / max (s) | settled by ts | never settled | "
+        "max\\|z1\\| at ts p95 / max (rad) | steady error p95 (rad) | "
+        "peak \\|τ\\| p50 / p95 / max (N·m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in records:
+        rt, at, ss, pk = r["reach_time"], r["error_at_ts"], r["steady_error"], r["peak_torque"]
+        statuses = ", ".join(f"{k} {v}" for k, v in sorted(r["statuses"].items()))
+        lines.append(
+            f"| {r['label']} | {r['runs']} | {statuses} | {r['success']} "
+            f"({100 * r['success_fraction']:.1f} %) | {_fmt(r['failure_upper_bound_95'], '.2g')} | "
+            f"{_fmt(r['reached_by_ts'], 'd')} | "
+            f"{_fmt(rt['p50'])} / {_fmt(rt['p95'])} / {_fmt(rt['max'])} | "
+            f"{_fmt(r['settled_by_ts'], 'd')} | {r['never_settled']} | "
+            f"{_fmt(at['p95'], '.2e')} / {_fmt(at['max'], '.2e')} | {_fmt(ss['p95'])} | "
+            f"{_fmt(pk['p50'])} / {_fmt(pk['p95'])} / {_fmt(pk['max'])} |"
+        )
+    lines += ["", "## What this says", ""]
+    for r in records:
+        failures = r["runs"] - r["success"]
+        verdict = "holds in every run" if failures == 0 else f"fails in {failures} runs"
+        lines.append(
+            f"- {r['label']}: the claim {verdict} ({r['success']} of {r['runs']} succeed); the "
+            f"failure probability is at most {_fmt(r['failure_upper_bound_95'], '.2g')} "
+            "at 95 % confidence."
+        )
+    lines += ["", "Figures: [reach_time.png](reach_time.png), [settling.png](settling.png), "
+              "[error_at_ts.png](error_at_ts.png), "
+              "[peak_torque.png](peak_torque.png), "
+              "[settling_vs_initial_error.png](settling_vs_initial_error.png).", ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def _figures(table, sweep, tol, deadline, out: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = sorted(table["cell"].unique())
+
+    def hist(column, xlabel, name, log=False, line=None):
+        fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+        for cell in cells:
+            v = table.loc[(table["cell"] == cell) & (table["status"] == "ok"), column]
+            v = v[np.isfinite(v)]
+            if log:
+                v = np.log10(np.maximum(v, 1e-300))
+            if len(v):
+                ax.hist(v, bins=40, alpha=0.6, label=_cell_label(sweep, int(cell)))
+        if line is not None:
+            ax.axvline(np.log10(line) if log else line, color="k", ls="--", lw=1)
+        ax.set_xlabel(f"log10 {xlabel}" if log else xlabel)
+        ax.set_ylabel("runs")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+        ax.grid(True, alpha=0.3)
+        save_figure(fig, out / name)
+
+    hist("reach_time", "reach time: first max|z1| < tol (s)", "reach_time", line=deadline)
+    hist("settling_time", "settling time (s)", "settling", line=deadline)
+    hist("error_at_ts", "max|z1| at ts (rad)", "error_at_ts", log=True, line=tol)
+    hist("peak_torque", "peak |τ| (N·m)", "peak_torque", log=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    for cell in cells:
+        g = table[(table["cell"] == cell) & (table["status"] == "ok")]
+        label = _cell_label(sweep, int(cell))
+        axes[0].scatter(g["initial_error_norm"], g["reach_time"], s=6, alpha=0.6, label=label)
+        axes[1].scatter(g["initial_error_norm"], g["settling_time"], s=6, alpha=0.6, label=label)
+    for ax, what in zip(axes, ("reach time (s)", "settling time (s)"), strict=True):
+        if deadline is not None:
+            ax.axhline(deadline, color="k", ls="--", lw=1, label="ts")
+        ax.set_xlabel("‖z1(0)‖ (rad)")
+        ax.set_ylabel(what)
+        ax.grid(True, alpha=0.3)
+    ax = axes[0]
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    save_figure(fig, out / "settling_vs_initial_error")
+
+
+def write_certificate(table, sweep, out) -> list[dict]:
+    """Write certificate.md, certificate.json and the figures; returns the records."""
+    from ..scenario.schema import parse_scenario
+
+    out = Path(out)
+    base = parse_scenario(sweep.base)
+    deadline = base.deadline
+    records = summarise(table, sweep, base.tol, deadline)
+    atomic_write_text(out / "certificate.json", json.dumps(records, indent=2) + "\n")
+    atomic_write_text(out / "certificate.md", render(records, sweep, base.tol, deadline))
+    _figures(table, sweep, base.tol, deadline, out)
+    return records

@@ -1,0 +1,203 @@
+"""``prescribed compare``: one scenario, several controllers (or control rates), side by side.
+
+Every controller sees the same plant, reference, disturbance, actuator and
+sensors. The scenario's own controller keeps its gains; the others take their
+documented defaults with the plant's inertia as their model (and the
+scenario's ts where they have one). ``error_at_ts`` is read at the scenario
+controller's ts for every law, so the columns compare like with like.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import math
+from pathlib import Path
+
+from ..control import CONTROLLERS
+from ..output.files import atomic_write_text, save_figure
+from ..output.text import format_value, progress
+from ..sim.simulate import FixedStep
+
+COLUMNS = (
+    ("controller", "controller", None), ("status", "status", None),
+    ("settling_time", "settling (s)", ".3g"), ("settling_bound", "bound (s)", ".3g"),
+    ("error_at_ts", "max\\|z1\\| at ts (rad)", ".2e"),
+    ("steady_error", "steady max\\|z1\\| (rad)", ".3g"),
+    ("peak_torque", "peak \\|τ\\| (N·m)", ".3g"), ("torque_energy", "∫‖τ‖² dt", ".3g"),
+    ("iae", "IAE (rad·s)", ".3g"), ("saturation_time", "saturated (s)", ".3g"),
+    ("chattering", "chattering (N·m/s)", ".3g"),
+)  # fmt: skip
+
+
+def kind_of(controller) -> str:
+    """The scenario name of a controller object (``"paper-ppt"``, …)."""
+    for name, cls in CONTROLLERS.items():
+        if type(controller) is cls:
+            return name
+    raise ValueError(f"unknown controller {controller!r}")
+
+
+def controller_for(name: str, scenario):
+    """The controller ``name`` for this scenario (see the module docstring)."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}; choose from {', '.join(CONTROLLERS)}")
+    if name == kind_of(scenario.controller):
+        return scenario.controller
+    cls = CONTROLLERS[name]
+    fields = {f.name for f in dataclasses.fields(cls)}
+    kwargs = {}
+    if "inertia" in fields:
+        kwargs["inertia"] = scenario.plant.inertia
+    if "ts" in fields and scenario.deadline is not None:
+        kwargs["ts"] = scenario.deadline
+    return cls(**kwargs)
+
+
+def _record(name, controller, result):
+    rec = {"controller": name}
+    rec.update(result.metrics_of(0))
+    bound = getattr(controller, "settling_bound", None)
+    rec["settling_bound"] = bound if bound is None else float(bound)
+    return rec
+
+
+def markdown_table(records, columns=COLUMNS) -> str:
+    """A Markdown table of ``records`` (dicts) with the given (key, title, format) columns."""
+    lines = ["| " + " | ".join(title for _, title, _ in columns) + " |",
+             "|" + "---|" * len(columns)]  # fmt: skip
+    for rec in records:
+        cells = (format_value(rec.get(k), spec) for k, _, spec in columns)
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _csv_text(records, keys) -> str:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(keys), extrasaction="ignore")
+    writer.writeheader()
+    for rec in records:
+        writer.writerow({k: ("" if rec.get(k) is None else rec.get(k)) for k in keys})
+    return buffer.getvalue()
+
+
+def _overlay(results, deadline, what, ylabel, title):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8.0, 6.5), constrained_layout=True)
+    for label, res in results.items():
+        n = int(res.rows[0])
+        values = res.error[0, :n] if what == "error" else res.torque[0, :n]
+        for i, ax in enumerate(axes):
+            ax.plot(res.time[:n], values[:, i], lw=1.0, label=label)
+    for i, ax in enumerate(axes):
+        ax.set_ylabel(ylabel[i])
+        ax.grid(True, alpha=0.3)
+        if deadline is not None:
+            ax.axvline(deadline, color="0.4", ls="--", lw=0.9)
+    axes[0].legend(fontsize=7, ncol=3)
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t (s)")
+    return fig
+
+
+def _figures(out, results, scenario, subtitle):
+    from ..output.plots import plot_error_norms
+
+    deadline = scenario.deadline
+    save_figure(_overlay(results, deadline, "error", ("z1,φ (rad)", "z1,θ (rad)", "z1,ψ (rad)"),
+                   f"tracking errors — {subtitle}"), out / "errors")  # fmt: skip
+    save_figure(_overlay(results, deadline, "torque", ("τ1 (N·m)", "τ2 (N·m)", "τ3 (N·m)"),
+                   f"commanded torque — {subtitle}"), out / "torques")  # fmt: skip
+    norms = plot_error_norms(results, [deadline] if deadline else [], scenario.tol,
+                             title=f"max |z1|, log scale — {subtitle}")  # fmt: skip
+    save_figure(norms, out / "error_norms")
+
+
+def compare(scenario, names, out: Path) -> list[dict]:
+    """Run ``scenario`` with each controller in ``names``; write runs, figures and tables."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    controllers = {name: controller_for(name, scenario) for name in names}
+    results, records = {}, []
+    for i, (name, controller) in enumerate(controllers.items(), 1):
+        progress(i, len(controllers), name)
+        res = dataclasses.replace(scenario, controller=controller).simulate(
+            deadline=scenario.deadline
+        )
+        res.save(out / name)
+        results[name] = res
+        records.append(_record(name, controller, res))
+    subtitle = scenario.title or "comparison"
+    _figures(out, results, scenario, subtitle)
+    keys = [k for k, _, _ in COLUMNS]
+    atomic_write_text(out / "comparison.csv", _csv_text(records, keys))
+    atomic_write_text(out / "comparison.json", json.dumps(records, indent=2) + "\n")
+    atomic_write_text(out / "comparison.md", render(records, scenario))
+    return records
+
+
+def render(records, scenario) -> str:
+    """comparison.md: the table and what each column means."""
+    actuator = "rotors (eq. 3, limits, lag)" if scenario.actuator.has_rotors else "ideal"
+    dt = scenario.method.dt
+    return "\n".join([
+        f"# Controller comparison: {scenario.title or 'scenario'}",
+        "",
+        f"Actuator: {actuator}. Control period {dt * 1e3:g} ms, {scenario.duration:g} s. "
+        f"Tolerance {scenario.tol} rad. `max|z1| at ts` is read at "
+        f"t = {scenario.deadline} s for every law; `bound` is a law's own settling-time "
+        "bound where it has one (disturbance-free); `saturated` is the time the rotors "
+        "could not meet the command; `chattering` is the total variation of τ per second.",
+        "",
+        markdown_table(records),
+        "",
+        "Figures: [errors.png](errors.png), [torques.png](torques.png), "
+        "[error_norms.png](error_norms.png).",
+        "",
+    ])  # fmt: skip
+
+
+RATE_COLUMNS = (("rate_hz", "rate (Hz)", "g"), *COLUMNS[1:])
+
+
+def compare_rates(scenario, name: str, rates, out: Path, max_step=5e-4) -> list[dict]:
+    """Run controller ``name`` at each control rate (Hz); the plant step stays ≤ ``max_step``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    controller = controller_for(name, scenario)
+    base = dataclasses.replace(scenario, controller=controller)
+    results, records = {}, []
+    for i, rate in enumerate(rates, 1):
+        period = 1.0 / rate
+        progress(i, len(rates), f"{name} at {rate:g} Hz")
+        substeps = max(1, math.ceil(period / max_step - 1e-9))
+        method = FixedStep(dt=period, substeps=substeps, tableau=scenario.method.tableau)
+        res = dataclasses.replace(base, method=method).simulate(deadline=scenario.deadline)
+        res.save(out / f"{name}-{rate:g}Hz")
+        results[f"{rate:g} Hz"] = res
+        rec = _record(name, controller, res)
+        rec["rate_hz"] = float(rate)
+        records.append(rec)
+    from ..output.plots import plot_error_norms
+
+    deadline = scenario.deadline
+    save_figure(plot_error_norms(results, [deadline] if deadline else [], scenario.tol,
+                           title=f"{name}: max |z1| against control rate"),
+          out / "rate_error_norms")  # fmt: skip
+    keys = [k for k, _, _ in RATE_COLUMNS]
+    atomic_write_text(out / "rates.csv", _csv_text(records, keys))
+    atomic_write_text(out / "rates.md", "\n".join([
+        f"# Control-rate sweep: {name}, {scenario.title or 'scenario'}", "",
+        f"Plant integration step at most {max_step * 1e3:g} ms; torque held over each "
+        "control period.", "",
+        markdown_table(records, RATE_COLUMNS), "",
+        "Figure: [rate_error_norms.png](rate_error_norms.png)", "",
+    ]))  # fmt: skip
+    return records
+

@@ -1,0 +1,306 @@
+"""Monte-Carlo sweeps and grids over scenarios: resumable, chunked, reproducible.
+
+A sweep file names a base scenario and what varies::
+
+    runs = 1000                 # random samples per grid cell
+    seed = 20261213
+    chunk = 500                 # runs per chunk file (does not change the results)
+    scenario = "../scenarios/paper-ts6.toml"   # or an inline [scenario] table
+    [vary]                      # distributions, drawn per run
+    "initial.attitude" = { uniform = [[-1, -1.2, -1], [1, 1.2, 1]] }
+    "plant.inertia" = { normal = [[0.039, 0.039, 0.071], [0.002, 0.002, 0.004]] }
+    "controller.ts" = { choice = [6.0, 12.0] }
+    [grid]                      # every combination is a cell of `runs` runs
+    "disturbance.enters" = ["torque", "acceleration"]
+
+Run i belongs to cell i // runs and is sample j = i % runs of it. Its random
+draws come from ``numpy.random.SeedSequence(seed, spawn_key=(j,))``, so every
+cell sees the same sampled states (common random numbers), and no result
+depends on chunking, workers or executor. Sensor noise uses the stream of the
+global run index i. Varying ``plant.inertia`` models a mismatch: the
+controller keeps the base scenario's inertia unless ``controller.inertia``
+is varied as well.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from ..errors import ScenarioError
+from ..scenario.schema import describe_error, parse_scenario, read_document
+from ..sim.metrics import METRIC_NAMES, MetricSpec
+from ..sim.simulate import Adaptive, FixedStep, pack, run_packed
+
+MAX_RUNS = 100_000_000
+
+
+class Distribution(BaseModel):
+    """One of ``uniform = [lo, hi]``, ``normal = [mean, std]``, ``choice = [a, b, …]``."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    uniform: tuple[Any, Any] | None = None
+    normal: tuple[Any, Any] | None = None
+    choice: list[Any] | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        kinds = [k for k in ("uniform", "normal", "choice") if getattr(self, k) is not None]
+        if len(kinds) != 1:
+            raise ValueError("give exactly one of uniform, normal, choice")
+        for kind in ("uniform", "normal"):
+            pair = getattr(self, kind)
+            if pair is not None:
+                try:
+                    a, b = (np.asarray(v, dtype=float) for v in pair)
+                    np.broadcast(a, b)
+                except (TypeError, ValueError):
+                    rule = f"{kind} needs two numbers or two equal-length lists"
+                    raise ValueError(rule) from None
+                if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+                    raise ValueError(f"{kind} bounds must be finite")
+                if kind == "uniform" and np.any(b < a):
+                    raise ValueError("uniform needs lo ≤ hi")
+                if kind == "normal" and np.any(b < 0):
+                    raise ValueError("normal needs std ≥ 0")
+        if self.choice is not None and not self.choice:
+            raise ValueError("choice needs at least one value")
+        return self
+
+    def draw(self, rng: np.random.Generator):
+        """One sample, as a plain Python value (float, list or the chosen item)."""
+        if self.choice is not None:
+            return copy.deepcopy(self.choice[int(rng.integers(len(self.choice)))])
+        lo, hi = (np.asarray(v, dtype=float) for v in (self.uniform or self.normal))
+        shape = np.broadcast(lo, hi).shape
+        if self.uniform is not None:
+            return rng.uniform(lo, hi, shape).tolist()
+        return rng.normal(lo, hi, shape).tolist()
+
+
+class SweepFile(BaseModel):
+    """The validated sweep file (see the module docstring)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    title: str | None = None
+    runs: Annotated[int, Field(ge=1, le=MAX_RUNS, strict=True)]
+    seed: Annotated[int, Field(ge=0, lt=2**63, strict=True)] = 0
+    chunk: Annotated[int, Field(ge=1, le=1_000_000, strict=True)] = 500
+    scenario: str | dict
+    vary: dict[str, Distribution] = {}
+    grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = {}
+    trajectories: Annotated[int, Field(ge=0, le=1000, strict=True)] = 0
+
+    @model_validator(mode="after")
+    def _disjoint(self):
+        both = set(self.vary) & set(self.grid)
+        if both:
+            raise ScenarioError(f"grid.{sorted(both)[0]}", "is also in [vary]")
+        return self
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A sweep ready to run: the base scenario document and what varies."""
+
+    base: dict
+    runs: int
+    seed: int
+    chunk: int
+    vary: dict
+    grid: dict
+    trajectories: int = 0
+    title: str | None = None
+
+    @property
+    def cells(self) -> list[dict]:
+        """Grid cells in order: dicts of field → value (one empty cell without a grid)."""
+        keys = sorted(self.grid)
+        return [dict(zip(keys, combo, strict=True))
+                for combo in itertools.product(*(self.grid[k] for k in keys))]  # fmt: skip
+
+    @property
+    def total(self) -> int:
+        """Total number of runs (runs × cells)."""
+        return self.runs * len(self.cells)
+
+    def fingerprint(self) -> str:
+        """Hash of everything that determines the rows (not the chunk size)."""
+        payload = {"base": self.base, "runs": self.runs, "seed": self.seed,
+                   "vary": {k: v.model_dump() for k, v in sorted(self.vary.items())},
+                   "grid": self.grid}  # fmt: skip
+        return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+    def document(self, index: int) -> tuple[dict, dict]:
+        """The scenario document of run ``index`` and the values it was given."""
+        cell_index, sample = divmod(index, self.runs)
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(sample,)))
+        values = {key: self.vary[key].draw(rng) for key in sorted(self.vary)}
+        values.update(self.cells[cell_index])
+        doc = _copy_document(self.base)
+        for key, value in values.items():
+            _set_path(doc, key, value)
+        controller = doc.get("controller", {})
+        mismatch = "plant.inertia" in values and "controller.inertia" not in values
+        if mismatch and controller.get("kind") != "none":  # the model stays nominal
+            controller.setdefault("inertia", self.base["plant"]["inertia"])
+        return doc, values
+
+
+def _copy_document(node):
+    """Deep copy of a TOML document (dicts, lists and scalars), much faster than deepcopy."""
+    if isinstance(node, dict):
+        return {k: _copy_document(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_copy_document(v) for v in node]
+    return node
+
+
+def _set_path(doc: dict, key: str, value):
+    parts = key.split(".")
+    node = doc
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ScenarioError(f"vary.{key}", f"{part} is not a table")
+    node[parts[-1]] = value
+
+
+def load_sweep(path) -> Sweep:
+    """Read and validate a sweep file; the base scenario is checked too.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the offending key of the sweep file (or of its scenario).
+    """
+    path = Path(path)
+    document = read_document(path)
+    try:
+        spec = SweepFile.model_validate(document)
+    except ValidationError as exc:
+        field, message = describe_error(exc.errors()[0])
+        raise ScenarioError(field, message) from None
+    if isinstance(spec.scenario, str):
+        base_path = (path.parent / spec.scenario).resolve()
+        try:
+            base = read_document(base_path)
+        except ScenarioError as exc:
+            raise ScenarioError("scenario", exc.message) from None
+    else:
+        base = copy.deepcopy(spec.scenario)
+    sweep = Sweep(base=base, runs=spec.runs, seed=spec.seed, chunk=spec.chunk, vary=spec.vary,
+                  grid=spec.grid, trajectories=spec.trajectories, title=spec.title)  # fmt: skip
+    try:
+        parse_scenario(base)
+    except ScenarioError as exc:
+        raise ScenarioError(f"scenario.{exc.field}", exc.message) from None
+    for index in (0, sweep.total - 1):  # the fields exist and are accepted where they land
+        doc, values = sweep.document(index)
+        try:
+            scenario = parse_scenario(doc)
+        except ScenarioError as exc:
+            key = exc.field if exc.field in values else f"scenario.{exc.field}"
+            raise ScenarioError(key, exc.message) from None
+        if isinstance(scenario.method, Adaptive):
+            raise ScenarioError("scenario.simulation.method", "sweeps need a fixed-step method")
+    return sweep
+
+
+# --------------------------------------------------------------------------- running chunks
+
+
+def _columns(values: dict) -> dict:
+    """Flatten sampled values into parquet columns: vectors become key[0], key[1], …"""
+    out = {}
+    for key, value in values.items():
+        if isinstance(value, list):
+            flat = np.asarray(value, dtype=float).ravel()
+            for i, v in enumerate(flat):
+                out[f"{key}[{i}]"] = float(v)
+        else:
+            out[key] = value
+    return out
+
+
+def run_chunk(sweep: Sweep, start: int, stop: int):
+    """Simulate runs [start, stop) and return their rows as a pandas DataFrame.
+
+    Runs whose scenario is invalid get status ``invalid`` and the message.
+    Runs sharing a law, step, duration and tableau go through one batch call.
+    """
+    return simulate_chunk(prepare_chunk(sweep, start, stop))
+
+
+def prepare_chunk(sweep: Sweep, start: int, stop: int):
+    """The Python half of :func:`run_chunk`: sample, validate and pack (no simulation)."""
+    rows: dict[int, dict] = {}
+    groups: dict[tuple, list] = {}
+    for index in range(start, stop):
+        doc, values = sweep.document(index)
+        cell, sample = divmod(index, sweep.runs)
+        row = {"run": index, "cell": cell, "sample": sample, **_columns(values)}
+        try:
+            sc = parse_scenario(doc)
+        except ScenarioError as exc:
+            row.update(status="invalid", message=str(exc))
+            rows[index] = row
+            continue
+        row["message"] = ""
+        row["initial_error_norm"] = float(np.linalg.norm(sc.initial[:3] - sc.reference(0.0)[0]))
+        rows[index] = row
+        key = (sc.controller.law_id, sc.method.dt, sc.method.substeps, sc.duration,
+               sc.method.tableau.name)  # fmt: skip
+        groups.setdefault(key, []).append((index, sc))
+    packed = [(members, _pack_group(members)) for members in groups.values()]
+    return start, stop, rows, packed
+
+
+def simulate_chunk(prepared):
+    """The compiled half of :func:`run_chunk`: run the packed groups, return the rows."""
+    import pandas as pd
+
+    start, stop, rows, packed = prepared
+    for members, batch in packed:
+        method = members[0][1].method
+        res = run_packed(batch, members[0][1].duration,
+                         FixedStep(dt=method.dt, tableau=method.tableau, substeps=method.substeps,
+                                   record_every=0))  # fmt: skip
+        for k, (index, _) in enumerate(members):
+            rows[index].update(res.metrics_of(k))
+    frame = pd.DataFrame([rows[i] for i in range(start, stop)])
+    for name in METRIC_NAMES:
+        if name not in frame:
+            frame[name] = np.nan
+        frame[name] = frame[name].astype(float)
+    return frame
+
+
+def _pack_group(members):
+    """One PackedBatch whose rows are the members' own (per-run) parameters."""
+    parts = []
+    for index, sc in members:
+        spec = MetricSpec(tol=sc.tol, deadline=sc.deadline)
+        parts.append(pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
+                          sc.actuator, sc.sensors, first_run=index))  # fmt: skip
+    first = parts[0]
+    stacked = {}
+    for name in ("initial", "plant", "disturbance", "reference", "law", "memory", "spec",
+                 "actuator", "sensors", "seeds"):  # fmt: skip
+        stacked[name] = np.concatenate([getattr(p, name) for p in parts])
+    return type(first)(law_id=first.law_id, has_rotors=any(p.has_rotors for p in parts),
+                       **stacked)  # fmt: skip
+
+
+def chunk_bounds(total: int, chunk: int) -> list[tuple[int, int]]:
+    """[(start, stop), …] covering range(total) in pieces of ``chunk`` runs."""
+    return [(a, min(a + chunk, total)) for a in range(0, total, chunk)]
+

@@ -1,0 +1,129 @@
+"""Running a sweep: chunk files written atomically, resume, local or Dask executors.
+
+Each chunk of runs is computed by :func:`prescribed.study.sweep.run_chunk`, a pure
+function of the sweep and the run range, and written to
+``DIR/chunks/chunk-<start>-<stop>.parquet`` by a rename. A killed sweep
+leaves only complete chunks, and ``--resume`` computes the missing ones.
+``DIR/runs.parquet`` is assembled from the chunks in run order, so it is
+the same whatever the chunking, the workers or the executor.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+from ..output.files import atomic_write_bytes, atomic_write_text
+from .sweep import Sweep, chunk_bounds, prepare_chunk, run_chunk, simulate_chunk
+
+
+class SweepError(RuntimeError):
+    """A sweep folder that cannot be used as asked (names the option to use)."""
+
+
+def _chunk_path(out: Path, start: int, stop: int) -> Path:
+    return out / "chunks" / f"chunk-{start:09d}-{stop:09d}.parquet"
+
+
+def _parquet_bytes(frame) -> bytes:
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer, index=False)
+    return buffer.getvalue()
+
+
+def _manifest(out: Path, sweep: Sweep, resume: bool) -> int:
+    """Check or write ``sweep.json``; returns the chunk size to use."""
+    path = out / "sweep.json"
+    mine = {"fingerprint": sweep.fingerprint(), "runs": sweep.total, "chunk": sweep.chunk}
+    if path.exists():
+        theirs = json.loads(path.read_text(encoding="utf-8"))
+        if not resume:
+            raise SweepError(f"{out} already holds a sweep: pass --resume to continue it, "
+                             "or choose another --out")  # fmt: skip
+        if theirs.get("fingerprint") != mine["fingerprint"] or theirs.get("runs") != sweep.total:
+            raise SweepError(f"{out} holds a different sweep: --resume needs the same sweep file")
+        return int(theirs["chunk"])
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, json.dumps(mine, indent=2) + "\n")
+    return sweep.chunk
+
+
+def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress=True):
+    """Run every missing chunk, then write ``runs.parquet``; returns the table.
+
+    Parameters
+    ----------
+    sweep : Sweep
+    out : path
+        Output folder.
+    resume : bool
+        Continue a sweep already in ``out``.
+    workers : int, optional
+        Threads for the local executor (default: all cores).
+    dask : str, optional
+        ``"local"`` for a ``distributed.LocalCluster`` or a scheduler address.
+    progress : bool
+        Show a progress bar (runs/s, ETA) on a terminal.
+    """
+    import pandas as pd
+    from tqdm import tqdm
+
+    out = Path(out)
+    chunk = _manifest(out, sweep, resume)
+    (out / "chunks").mkdir(exist_ok=True)
+    bounds = chunk_bounds(sweep.total, chunk)
+    pending = [b for b in bounds if not _chunk_path(out, *b).exists()]
+    done = sweep.total - sum(b - a for a, b in pending)
+    bar = tqdm(total=sweep.total, initial=done, unit="run", desc="sweep", smoothing=0.1,
+               disable=None if progress else True)  # fmt: skip
+    try:
+        for (start, stop), frame in _execute(sweep, pending, workers, dask):
+            atomic_write_bytes(_chunk_path(out, start, stop), _parquet_bytes(frame))
+            bar.update(stop - start)
+    finally:
+        bar.close()
+    frames = [pd.read_parquet(_chunk_path(out, *b)) for b in bounds]
+    table = pd.concat(frames, ignore_index=True)
+    atomic_write_bytes(out / "runs.parquet", _parquet_bytes(table))
+    return table
+
+
+def _pipelined(sweep, pending):
+    """Local chunks, preparing chunk n + 1 in a thread while chunk n simulates.
+
+    The batch kernel releases the GIL, so sampling and validation overlap it.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        upcoming = pool.submit(prepare_chunk, sweep, *pending[0]) if pending else None
+        for i, bounds in enumerate(pending):
+            prepared = upcoming.result()
+            if i + 1 < len(pending):
+                upcoming = pool.submit(prepare_chunk, sweep, *pending[i + 1])
+            yield bounds, simulate_chunk(prepared)
+
+
+def _execute(sweep, pending, workers, dask):
+    """Yield ((start, stop), frame) for each pending chunk, in completion order."""
+    if dask is None:
+        if workers:
+            import numba
+
+            numba.set_num_threads(max(1, min(int(workers), numba.config.NUMBA_NUM_THREADS)))
+        yield from _pipelined(sweep, pending)
+        return
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
+                           dashboard_address=None) if dask == "local" else None  # fmt: skip
+    client = Client(cluster if cluster is not None else dask)
+    try:
+        futures = {client.submit(run_chunk, sweep, a, b, pure=False): (a, b) for a, b in pending}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
