@@ -8,9 +8,7 @@ must be finite, and each error names its field, e.g.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
@@ -26,6 +24,7 @@ from ..model.sensors import PERFECT_SENSORS, Sensors
 from ..model.signals import Constant, Sinusoid
 from ..sim.integrators import TABLEAUS
 from ..sim.simulate import Adaptive, FixedStep, simulate, step_count
+from .document import read_document
 from .tables import (
     CONTROLLER_TAGS,
     ActuatorTable,
@@ -302,25 +301,6 @@ def _build(table: str, build, *args):
     except ValueError as exc:
         key, _, rule = str(exc).partition(" ")
         raise ScenarioError(f"{table}.{key}", rule) from None
-
-
-def read_document(path) -> dict:
-    """Read a TOML file; raises :class:`ScenarioError` for unreadable or malformed files."""
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError("", f"no such file: {path}") from None
-    except OSError as exc:
-        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError("", f"not valid UTF-8 at byte {exc.start}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError("", f"TOML syntax error: {exc}") from None
 
 
 def load_scenario(path) -> Scenario:
