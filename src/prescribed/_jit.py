@@ -15,6 +15,7 @@ starts a fresh cache. A ``NUMBA_CACHE_DIR`` set by the user takes precedence.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -23,7 +24,9 @@ import numba
 from numba import njit
 
 
-def _source_digest() -> str:
+@functools.cache
+def source_digest() -> str:
+    """Hash of this package's sources and Numba's version (16 hex digits)."""
     root = Path(__file__).resolve().parent
     digest = hashlib.sha256(numba.__version__.encode())
     for path in sorted(root.rglob("*.py")):
@@ -32,11 +35,18 @@ def _source_digest() -> str:
     return digest.hexdigest()[:16]
 
 
+def cache_folder() -> Path:
+    """Where compiled code and generated entry points live."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return Path(os.environ["NUMBA_CACHE_DIR"])
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "prescribed" / f"numba-{source_digest()}"
+
+
 def _configure_cache() -> None:
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    folder = base / "prescribed" / f"numba-{_source_digest()}"
+    folder = cache_folder()
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError:
@@ -47,9 +57,13 @@ def _configure_cache() -> None:
 _configure_cache()
 
 
+#: Options of every compiled function of the project.
+JIT_OPTIONS = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
+
+
 def jit(*args, **kwargs):
     """``numba.njit`` with on-disk caching and NumPy's floating-point error model."""
-    options = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}, **kwargs}
+    options = {**JIT_OPTIONS, **kwargs}
     if args and callable(args[0]):
         return njit(**options)(args[0])
     return njit(**options)

@@ -55,15 +55,18 @@ def _cmd_run(args) -> int:
     return EXIT_OK
 
 
-def _names(text: str, option: str):
-    from .control import CONTROLLERS
+def _names(text: str, option: str, scenario):
+    from .control.registry import UnknownLawError, known_kinds, law_class
 
     names = [n.strip() for n in text.split(",") if n.strip()]
-    unknown = [n for n in names if n not in CONTROLLERS]
-    if not names or unknown:
-        bad = unknown[0] if unknown else text
-        return None, _fail(f"{option}: unknown controller {bad!r}; choose from "
-                           f"{', '.join(CONTROLLERS)}")  # fmt: skip
+    if not names:
+        return None, _fail(f"{option}: name at least one controller; choose from "
+                           f"{', '.join(known_kinds())} or module:Class")  # fmt: skip
+    for name in names:
+        try:
+            law_class(name, [scenario.folder] if scenario.folder else [])
+        except UnknownLawError as exc:
+            return None, _fail(f"{option}: {name!r}: {exc}")
     return names, None
 
 
@@ -91,7 +94,7 @@ def _cmd_compare(args) -> int:
     scenario, code = _load(args.scenario)
     if scenario is None:
         return code
-    names, code = _names(args.controllers, "--controllers")
+    names, code = _names(args.controllers, "--controllers", scenario)
     if names is None:
         return code
     try:
@@ -150,12 +153,12 @@ def _cmd_sweep(args) -> int:
 
 def _keep_trajectories(sweep, out: Path):
     """Re-run the first ``sweep.trajectories`` runs with full recording (deterministic)."""
-    from .scenario.schema import ScenarioError, parse_scenario
+    from .scenario.schema import ScenarioError
     from .sim.simulate import pack, run_packed
 
     for index in range(min(sweep.trajectories, sweep.total)):
         try:
-            sc = parse_scenario(sweep.document(index)[0])
+            sc = sweep.parse(sweep.document(index)[0])
         except ScenarioError:
             continue
         from .sim.metrics import MetricSpec
@@ -183,6 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="prescribed",
         description="Prescribed-time attitude control of quadrotors: simulate and reproduce.",
     )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"prescribed {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="simulate one scenario file")

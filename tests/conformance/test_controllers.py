@@ -12,11 +12,11 @@ import pytest
 
 import prescribed as ps
 from prescribed.control import CONTROLLERS
-from prescribed.control.dispatch import control_torque
 from prescribed.model.actuators import RotorActuator
 from prescribed.scenario import load_scenario
 from prescribed.study.compare import controller_for
 from prescribed.study.report import packaged_scenario
+from prescribed.testing import check_law, evaluate
 
 NAMES = [n for n in CONTROLLERS if n != "none"]
 # Steady max|z1| (rad, t ≥ 11 s) each default law reaches on paper-ts6-accel, ideal actuator,
@@ -72,8 +72,7 @@ def test_finite_torque_on_finite_states(scenario, rng, name):
         t = rng.uniform(0, 30)
         t = t if abs(t - 6.0) > 1e-6 else 7.0
         ref = np.concatenate(scenario.reference(t))
-        memory = np.zeros(law.memory_size)
-        control_torque(law.law_id, t, x, ref, law.packed(), memory, tau)
+        tau[:] = evaluate(law, t, x, ref)
         assert np.all(np.isfinite(tau)), (name, x, t)
 
 
@@ -87,8 +86,13 @@ def test_zero_error_at_rest_gives_zero_feedback(scenario, rng, name):
         ref = np.concatenate([attitude, np.zeros(6)])
         x = np.concatenate([attitude, np.zeros(3)])
         for t in (0.0, 2.0, 20.0):
-            control_torque(law.law_id, t, x, ref, law.packed(), np.zeros(law.memory_size), tau)
+            tau[:] = evaluate(law, t, x, ref)
             assert np.abs(tau).max() < 1e-15, (name, tau)
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+def test_check_law_passes_for_every_builtin_law(scenario, name):
+    check_law(controller_for(name, scenario))
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -119,7 +123,7 @@ def test_runs_with_rotors_in_the_loop(scenario, name):
                                  ps.PaperPPT(ts=6.0)], ids=lambda c: type(c).__name__)
 def test_time_bounded_laws_settle_before_their_bound_without_disturbance(rng, law):
     """The designer's claim: from any state, settled (here within 1e-3 rad) by the bound."""
-    bound = getattr(law, "settling_bound", None) or law.deadline
+    bound = getattr(law, "settling_bound", None) or ps.deadline_of(law)
     x0 = _states(rng, 100)
     res = ps.simulate(plant=ps.Plant(), controller=law, reference=ps.PAPER_REFERENCE, initial=x0,
                       duration=float(np.ceil(2 * bound)), method=ps.FixedStep(record_every=0),

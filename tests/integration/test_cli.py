@@ -221,7 +221,7 @@ def test_compare_rates(tmp_path):
 
 
 @pytest.mark.parametrize(("args", "needle"), [
-    (["--controllers", "paper-ppt,lqr"], "--controllers: unknown controller 'lqr'"),
+    (["--controllers", "paper-ppt,lqr"], "--controllers: 'lqr': unknown kind 'lqr'"),
     (["--controllers", "paper-ppt", "--rates", "100,fast"], "--rates"),
     (["--controllers", "paper-ppt", "--rates", "-5"], "--rates"),
     (["--controllers", "paper-ppt", "--rates", "0.3"], "divide"),

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.control.paper_ppt import torque
+from prescribed.testing import evaluate
 
 from ..conftest import PAPER_X0
 
@@ -20,7 +20,7 @@ def test_zero_error_at_a_reference_at_rest_gives_zero_torque(rng, after_ts):
         x = np.concatenate([attitude, np.zeros(3)])
         tau = np.empty(3)
         for t in (0.0, 3.0, 5.999, 6.0, 20.0):
-            torque(t, x, ref, law.packed(), np.zeros(0), tau)
+            tau[:] = evaluate(law, t, x, ref)
             assert np.all(tau == 0.0)
 
 
@@ -37,7 +37,7 @@ def test_ts_on_a_control_instant_switches_at_that_instant():
     assert res.time[k] == 6.0
     tau = np.empty(3)
     ref = np.concatenate(ps.PAPER_REFERENCE(6.0))
-    torque(6.0, res.state[0, k], ref, ps.PaperPPT(ts=6.0).packed(), np.zeros(0), tau)
+    tau[:] = evaluate(ps.PaperPPT(ts=6.0), 6.0, res.state[0, k], ref)
     assert np.array_equal(tau, res.torque[0, k])
     assert res.metrics_of(0)["error_at_ts"] == np.abs(res.error[0, k]).max()
 

@@ -71,7 +71,7 @@ def test_motor_lag_is_the_exact_first_order_response():
 
 
 def test_delay_feeds_the_law_the_state_of_k_minus_d(scenario):
-    from prescribed.control.dispatch import control_torque
+    from prescribed.testing import evaluate
 
     sc = dataclasses.replace(scenario, sensors=Sensors(delay=3), duration=0.5)
     res = sc.simulate()
@@ -80,8 +80,7 @@ def test_delay_feeds_the_law_the_state_of_k_minus_d(scenario):
     for k in (0, 2, 3, 50, 400):
         t = k * 1e-3
         ref = np.concatenate(sc.reference(t))
-        control_torque(law.law_id, t, res.state[0, max(k - 3, 0)], ref, law.packed(),
-                       np.zeros(0), tau)  # fmt: skip
+        tau[:] = evaluate(law, t, res.state[0, max(k - 3, 0)], ref)
         assert np.array_equal(tau, res.torque[0, k])
 
 

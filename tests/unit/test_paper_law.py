@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 import prescribed as ps
-from prescribed.control.paper_ppt import torque, virtual_control
+from prescribed.control.paper_ppt import virtual_control
 from prescribed.model.attitude import rate_matrix, rate_matrix_inverse
 from prescribed.model.references import PAPER_REFERENCE
+from prescribed.testing import evaluate
 
 from ..conftest import PAPER_X0, paper_disturbance
 
@@ -17,7 +18,8 @@ def _ref(t):
 
 
 def _alpha(law, t, x):
-    return np.array(virtual_control(t, x, _ref(t), law.packed()))
+    return np.array(virtual_control(t, x, _ref(t), law.ts, law.eta1, law.c1,
+                                    law.after_ts is ps.AfterTs.CORRECTED))
 
 
 def _fd_alpha_dot(law, t, x, h=1e-6):
@@ -82,7 +84,7 @@ def test_torque_law_eq21_closes_the_loop_exactly(rng):
         x = np.concatenate([rng.uniform(-0.5, 0.5, 3), rng.normal(size=3)])
         t = rng.uniform(0, 5.5)
         tau = np.empty(3)
-        torque(t, x, _ref(t), law.packed(), np.zeros(0), tau)
+        tau[:] = evaluate(law, t, x, _ref(t))
         w = x[3:]
         w_dot = np.linalg.solve(J, -np.cross(w, J @ w) + tau)
         alpha = _alpha(law, t, x)
@@ -96,7 +98,7 @@ def test_law_never_divides_by_zero_at_ts():
     tau = np.empty(3)
     with np.errstate(all="raise"):
         for t in (6.0, np.nextafter(6.0, 7.0), 7.0):
-            torque(t, PAPER_X0, _ref(t), law.packed(), np.zeros(0), tau)
+            tau[:] = evaluate(law, t, PAPER_X0, _ref(t))
             assert np.all(np.isfinite(tau))
 
 

@@ -1,46 +1,44 @@
-"""Attitude control laws. Each law is a pure compiled function plus a frozen parameter object.
+"""Attitude control laws, each a frozen dataclass registered with :func:`law`.
 
-``CONTROLLERS`` maps the scenario names (``[controller] kind``) to classes.
+:mod:`.law` is the protocol every law follows (the package's and a user's),
+:mod:`.registry` maps scenario names (``[controller] kind``) to classes.
 """
 
 from .backstepping import Backstepping
 from .finite_time import FiniteTime
 from .fixed_time import FixedTime
+from .law import LawError, deadline_of, is_law, law, require_law
 from .open_loop import ZeroTorque
 from .paper_ppt import AfterTs, PaperPPT
 from .predefined_time import PredefinedTime
 from .pt_scaling import PTScaling
 from .px4_cascade import PX4Cascade
-from .sliding_mode import SlidingMode
+from .registry import BUILTIN, controller, kind_of, law_class
+from .sliding_mode import Boundary, SlidingMode
 
-Controller = (
-    PaperPPT | Backstepping | PX4Cascade | SlidingMode | FiniteTime | FixedTime | PTScaling
-    | PredefinedTime | ZeroTorque
-)  # fmt: skip
-
-CONTROLLERS = {
-    "paper-ppt": PaperPPT,
-    "backstepping": Backstepping,
-    "px4-cascade": PX4Cascade,
-    "smc": SlidingMode,
-    "finite-time": FiniteTime,
-    "fixed-time": FixedTime,
-    "pt-scaling": PTScaling,
-    "predefined-time": PredefinedTime,
-    "none": ZeroTorque,
-}
+#: The built-in kinds (``[controller] kind``) and their classes.
+CONTROLLERS = BUILTIN
 
 __all__ = [
+    "BUILTIN",
     "CONTROLLERS",
     "AfterTs",
     "Backstepping",
-    "Controller",
+    "Boundary",
     "FiniteTime",
     "FixedTime",
+    "LawError",
     "PTScaling",
     "PX4Cascade",
     "PaperPPT",
     "PredefinedTime",
     "SlidingMode",
     "ZeroTorque",
+    "controller",
+    "deadline_of",
+    "is_law",
+    "kind_of",
+    "law",
+    "law_class",
+    "require_law",
 ]

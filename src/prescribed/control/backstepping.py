@@ -2,22 +2,26 @@
 
 This is eqs. (17) and (21) with their t ≥ ts branches at all times (constant
 gains c1, c2): α = S⁻¹Θ̇d − c1 z1 (as printed) or S⁻¹(Θ̇d − c1 z1)
-(corrected), τ = ω×Jω + J(α̇ − Sᵀz1 − c2 z2 − z2). It shares the compiled
+(corrected), τ = ω×Jω + J(α̇ − Sᵀz1 − c2 z2 − z2). It calls the compiled
 law of :mod:`prescribed.control.paper_ppt` with ts = −∞.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
 from .._checks import freeze_fields
 from ..model.plant import PAPER_INERTIA
-from .paper_ppt import PAPER_PPT_ID, AfterTs, PaperPPT
+from .law import law
+from .layout import enum_code
+from .paper_ppt import AfterTs, _after_ts, backstepping_torque
+
+_CORRECTED = enum_code(AfterTs.CORRECTED)
 
 
+@law
 @dataclass(frozen=True, eq=False)
 class Backstepping:
     """Backstepping with constant gains, the paper's after-ts law (eqs. 17, 21, t ≥ ts).
@@ -26,7 +30,7 @@ class Backstepping:
     ----------
     c1, c2 : float
         Gains in 1/s; defaults are the paper's c1 = c2 = 5.
-    after_ts : AfterTs
+    after_ts : AfterTs or str
         The virtual law as printed or corrected.
     inertia : array_like
         The controller's model of J, kg·m².
@@ -37,16 +41,12 @@ class Backstepping:
     after_ts: AfterTs = AfterTs.AS_PRINTED
     inertia: np.ndarray = PAPER_INERTIA
 
-    law_id: ClassVar[int] = PAPER_PPT_ID
-    memory_size: ClassVar[int] = 0
-    deadline: ClassVar[float | None] = None
-
     def __post_init__(self):
         freeze_fields(self, positive=("c1", "c2"))
+        object.__setattr__(self, "after_ts", _after_ts(self.after_ts))
 
-    def packed(self) -> np.ndarray:
-        """The paper law's parameters with ts = −∞, so that t ≥ ts always."""
-        p = PaperPPT(ts=1.0, c1=self.c1, c2=self.c2, after_ts=self.after_ts,
-                     inertia=self.inertia).packed()  # fmt: skip
-        p[0] = -np.inf
-        return p
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        """Eq. (21) with its after-ts branches at all times, into ``tau`` (N·m)."""
+        backstepping_torque(t, x, ref, -np.inf, 1.0, 1.0, p.c1, p.c2,
+                            p.after_ts == _CORRECTED, p.inertia, tau)  # fmt: skip

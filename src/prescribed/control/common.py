@@ -19,6 +19,7 @@ import numpy as np
 
 from .._jit import jit
 from ..model.attitude import (
+    entries,
     gyroscopic_torque,
     matvec3,
     rate_matrix_entries,
@@ -44,8 +45,9 @@ def euler_errors(x, ref):
 
 
 @jit(inline="always")
-def computed_torque(x, J, v0, v1, v2, tau):
-    """τ giving Euler-angle acceleration Θ̈ = v for inertia J (9 row-major entries), N·m."""
+def computed_torque(x, inertia, v0, v1, v2, tau):
+    """τ giving Euler-angle acceleration Θ̈ = v for the 3×3 inertia J (kg·m²), N·m."""
+    J = entries(inertia)
     phi, theta = x[0], x[1]
     s = rate_matrix_entries(phi, theta)
     att_dot = matvec3(s, x[3], x[4], x[5])

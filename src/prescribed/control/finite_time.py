@@ -16,7 +16,6 @@ k1, k2 > 0. The settling time depends on the initial state.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
@@ -24,12 +23,10 @@ from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
 from .common import computed_torque, euler_errors, sig
-
-FINITE_TIME_ID = 4
-K_K1, K_K2, K_A1, K_A2, K_INERTIA = 0, 1, 2, 3, 4
-FINITE_TIME_SIZE = 13
+from .law import law
 
 
+@law
 @dataclass(frozen=True, eq=False)
 class FiniteTime:
     """Bhat-Bernstein homogeneous finite-time law.
@@ -50,9 +47,6 @@ class FiniteTime:
     a2: float = 0.7
     inertia: np.ndarray = PAPER_INERTIA
 
-    law_id: ClassVar[int] = FINITE_TIME_ID
-    memory_size: ClassVar[int] = 0
-    deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
         freeze_fields(self, positive=("k1", "k2", "a2"))
@@ -64,20 +58,16 @@ class FiniteTime:
         """Position exponent a2 / (2 − a2)."""
         return self.a2 / (2.0 - self.a2)
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters, shape (FINITE_TIME_SIZE,)."""
-        return np.concatenate([[self.k1, self.k2, self.a1, self.a2], self.inertia.ravel()])
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        """Finite-time torque (N·m) into ``tau``."""
+        e, e_dot = euler_errors(x, ref)
+        computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
+                        _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
+                        tau)  # fmt: skip
+
 
 
 @jit(inline="always")
 def _axis(e, e_dot, accel_ref, p):
-    return accel_ref - p[K_K1] * sig(e, p[K_A1]) - p[K_K2] * sig(e_dot, p[K_A2])
-
-
-@jit(inline="always")
-def torque(t, x, ref, p, memory, tau):
-    """Finite-time torque (N·m) into ``tau``."""
-    e, e_dot = euler_errors(x, ref)
-    computed_torque(x, p[K_INERTIA : K_INERTIA + 9], _axis(e[0], e_dot[0], ref[6], p),
-                    _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
-                    tau)  # fmt: skip
+    return accel_ref - p.k1 * sig(e, (p.a2 / (2.0 - p.a2))) - p.k2 * sig(e_dot, p.a2)

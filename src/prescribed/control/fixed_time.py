@@ -22,7 +22,6 @@ documented regulariser ε, so the bound holds exactly only for ε → 0.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
@@ -30,12 +29,10 @@ from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
 from .common import cascade_acceleration, computed_torque, euler_errors, sig
-
-FIXED_TIME_ID = 5
-K_A1, K_B1, K_A2, K_B2, K_P, K_Q, K_EPS, K_INERTIA = 0, 1, 2, 3, 4, 5, 6, 7
-FIXED_TIME_SIZE = 16
+from .law import law
 
 
+@law
 @dataclass(frozen=True, eq=False)
 class FixedTime:
     """Fixed-time cascade law.
@@ -62,9 +59,6 @@ class FixedTime:
     epsilon: float = 1e-3
     inertia: np.ndarray = PAPER_INERTIA
 
-    law_id: ClassVar[int] = FIXED_TIME_ID
-    memory_size: ClassVar[int] = 0
-    deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
         freeze_fields(self, positive=("alpha1", "beta1", "alpha2", "beta2", "p", "q", "epsilon"))
@@ -78,27 +72,22 @@ class FixedTime:
         t2 = 1.0 / (self.alpha2 * (1.0 - self.p)) + 1.0 / (self.beta2 * (self.q - 1.0))
         return t1 + t2
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters, shape (FIXED_TIME_SIZE,)."""
-        head = [self.alpha1, self.beta1, self.alpha2, self.beta2, self.p, self.q, self.epsilon]
-        return np.concatenate([head, self.inertia.ravel()])
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        """Fixed-time torque (N·m) into ``tau``."""
+        e, e_dot = euler_errors(x, ref)
+        computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
+                        _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
+                        tau)  # fmt: skip
+
 
 
 @jit(inline="always")
 def _axis(e, e_dot, accel_ref, p):
-    pw, qw = p[K_P], p[K_Q]
+    pw, qw = p.p, p.q
     a = np.abs(e)
-    shaping = p[K_A1] * sig(e, pw) + p[K_B1] * sig(e, qw)
-    slope = p[K_A1] * pw * (a + p[K_EPS]) ** (pw - 1.0) + p[K_B1] * qw * a ** (qw - 1.0)
+    shaping = p.alpha1 * sig(e, pw) + p.beta1 * sig(e, qw)
+    slope = p.alpha1 * pw * (a + p.epsilon) ** (pw - 1.0) + p.beta1 * qw * a ** (qw - 1.0)
     z = e_dot + shaping
     return cascade_acceleration(accel_ref, e_dot, slope,
-                                p[K_A2] * sig(z, pw) + p[K_B2] * sig(z, qw))  # fmt: skip
-
-
-@jit(inline="always")
-def torque(t, x, ref, p, memory, tau):
-    """Fixed-time torque (N·m) into ``tau``."""
-    e, e_dot = euler_errors(x, ref)
-    computed_torque(x, p[K_INERTIA : K_INERTIA + 9], _axis(e[0], e_dot[0], ref[6], p),
-                    _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
-                    tau)  # fmt: skip
+                                p.alpha2 * sig(z, pw) + p.beta2 * sig(z, qw))  # fmt: skip

@@ -27,13 +27,13 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
 from .._checks import freeze_fields
 from .._jit import jit
 from ..model.attitude import (
+    entries,
     gyroscopic_torque,
     mat_t_vec3,
     matvec3,
@@ -42,13 +42,8 @@ from ..model.attitude import (
     rate_matrix_inverse_entries,
 )
 from ..model.plant import PAPER_INERTIA
-
-PAPER_PPT_ID = 1
-
-# Layout of the packed parameters.
-K_TS, K_ETA1, K_ETA2, K_C1, K_C2, K_CORRECTED = 0, 1, 2, 3, 4, 5
-K_INERTIA = 6  # 9 row-major entries of the controller's model of J
-PAPER_PPT_SIZE = 15
+from .law import law
+from .layout import enum_code
 
 
 class AfterTs(enum.Enum):
@@ -58,6 +53,18 @@ class AfterTs(enum.Enum):
     CORRECTED = "corrected"  #: α = S⁻¹(Θ) (Θ̇d − c1 z1)
 
 
+_CORRECTED = enum_code(AfterTs.CORRECTED)
+
+
+def _after_ts(value) -> AfterTs:
+    try:
+        return AfterTs(value)
+    except ValueError:
+        choices = ", ".join(repr(m.value) for m in AfterTs)
+        raise ValueError(f"after_ts must be one of {choices}, got {value!r}") from None
+
+
+@law
 @dataclass(frozen=True, eq=False)
 class PaperPPT:
     """Prescribed-time backstepping attitude law of the seed paper, eqs. (17) and (21).
@@ -70,7 +77,7 @@ class PaperPPT:
         Prescribed-time gains of the virtual and torque laws (dimensionless).
     c1, c2 : float
         Backstepping gains used after ts (1/s).
-    after_ts : AfterTs
+    after_ts : AfterTs or str
         The after-ts virtual law: as printed in eq. (17), or corrected.
     inertia : array_like, shape (3,) or (3, 3)
         The controller's model of J in kg·m² (may differ from the plant's).
@@ -89,48 +96,33 @@ class PaperPPT:
     after_ts: AfterTs = AfterTs.AS_PRINTED
     inertia: np.ndarray = PAPER_INERTIA
 
-    law_id: ClassVar[int] = PAPER_PPT_ID
-    memory_size: ClassVar[int] = 0
-
     def __post_init__(self):
         freeze_fields(self, positive=("ts", "eta1", "eta2", "c1", "c2"))
-        if not isinstance(self.after_ts, AfterTs):
-            raise TypeError(f"after_ts must be an AfterTs, got {self.after_ts!r}")
+        object.__setattr__(self, "after_ts", _after_ts(self.after_ts))
 
-    @property
-    def deadline(self) -> float:
-        """The prescribed time ts in s, used by the metrics."""
-        return self.ts
-
-    def packed(self) -> np.ndarray:
-        """Flat parameter vector for the compiled law, shape (PAPER_PPT_SIZE,)."""
-        out = np.empty(PAPER_PPT_SIZE)
-        out[K_TS], out[K_ETA1], out[K_ETA2] = self.ts, self.eta1, self.eta2
-        out[K_C1], out[K_C2] = self.c1, self.c2
-        out[K_CORRECTED] = 1.0 if self.after_ts is AfterTs.CORRECTED else 0.0
-        out[K_INERTIA : K_INERTIA + 9] = self.inertia.ravel()
-        return out
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        """Eqs. (17) and (21), written into ``tau`` (N·m)."""
+        backstepping_torque(t, x, ref, p.ts, p.eta1, p.eta2, p.c1, p.c2,
+                            p.after_ts == _CORRECTED, p.inertia, tau)  # fmt: skip
 
 
 @jit(inline="always")
-def _axis_terms(t, z, z_dot, ref_rate, ref_accel, p):
+def _axis_terms(t, z, z_dot, ref_rate, ref_accel, ts, eta1, c1, corrected):
     """One axis of eq. (17) written as α = S⁻¹ v + w: returns (v, v̇, w, ẇ)."""
-    ts = p[K_TS]
     if t < ts:
         gain = 1.0 / (ts - t)
-        eta1 = p[K_ETA1]
         e = np.exp(-z)
         v = -eta1 * (1.0 - e) * gain + ref_rate
         v_dot = -eta1 * e * z_dot * gain - eta1 * (1.0 - e) * gain * gain + ref_accel
         return v, v_dot, 0.0, 0.0
-    c1 = p[K_C1]
-    if p[K_CORRECTED] != 0.0:
+    if corrected:
         return ref_rate - c1 * z, ref_accel - c1 * z_dot, 0.0, 0.0
     return ref_rate, ref_accel, -c1 * z, -c1 * z_dot
 
 
 @jit(inline="always")
-def virtual_control(t, x, ref, p):
+def virtual_control(t, x, ref, ts, eta1, c1, corrected):
     """Virtual law α of eq. (17) and its exact time derivative α̇.
 
     Parameters
@@ -141,8 +133,10 @@ def virtual_control(t, x, ref, p):
         State (φ, θ, ψ, p, q, r) in rad and rad/s.
     ref : ndarray, shape (9,)
         Θd, Θ̇d, Θ̈d (rad, rad/s, rad/s²).
-    p : ndarray, shape (PAPER_PPT_SIZE,)
-        Packed parameters, see :meth:`PaperPPT.packed`.
+    ts, eta1, c1 : float
+        Prescribed time (s), η1, c1 (1/s).
+    corrected : bool
+        The corrected after-ts branch (else as printed).
 
     Returns
     -------
@@ -154,9 +148,9 @@ def virtual_control(t, x, ref, p):
     att_dot = matvec3(s, x[3], x[4], x[5])  # Θ̇ = S(Θ) ω, eq. (1)
     z = (x[0] - ref[0], x[1] - ref[1], x[2] - ref[2])
     z_dot = (att_dot[0] - ref[3], att_dot[1] - ref[4], att_dot[2] - ref[5])
-    v0, vd0, w0, wd0 = _axis_terms(t, z[0], z_dot[0], ref[3], ref[6], p)
-    v1, vd1, w1, wd1 = _axis_terms(t, z[1], z_dot[1], ref[4], ref[7], p)
-    v2, vd2, w2, wd2 = _axis_terms(t, z[2], z_dot[2], ref[5], ref[8], p)
+    v0, vd0, w0, wd0 = _axis_terms(t, z[0], z_dot[0], ref[3], ref[6], ts, eta1, c1, corrected)
+    v1, vd1, w1, wd1 = _axis_terms(t, z[1], z_dot[1], ref[4], ref[7], ts, eta1, c1, corrected)
+    v2, vd2, w2, wd2 = _axis_terms(t, z[2], z_dot[2], ref[5], ref[8], ts, eta1, c1, corrected)
     v, v_dot, w, w_dot = (v0, v1, v2), (vd0, vd1, vd2), (w0, w1, w2), (wd0, wd1, wd2)
     s_inv = rate_matrix_inverse_entries(phi, theta)
     s_inv_dot = rate_matrix_inverse_dot_entries(phi, theta, att_dot[0], att_dot[1])
@@ -170,30 +164,26 @@ def virtual_control(t, x, ref, p):
 
 
 @jit(inline="always")
-def _damping(t, z2, p):
+def _damping(t, z2, ts, eta2, c2):
     """The z2 feedback term of eq. (21) for one axis (rad/s²)."""
-    ts = p[K_TS]
     if t < ts:
-        return p[K_ETA2] * (1.0 - np.exp(-z2)) / (ts - t)
-    return (p[K_C2] + 1.0) * z2
+        return eta2 * (1.0 - np.exp(-z2)) / (ts - t)
+    return (c2 + 1.0) * z2
 
 
 @jit(inline="always")
-def torque(t, x, ref, p, memory, tau):
-    """Torque law of eq. (21), written into ``tau`` (shape (3,), N·m).
+def backstepping_torque(t, x, ref, ts, eta1, eta2, c1, c2, corrected, inertia, tau):
+    """Torque law of eq. (21) into ``tau`` (shape (3,), N·m); ``inertia`` is 3×3 (kg·m²).
 
-    Arguments as in :func:`virtual_control`; ``memory`` is unused (the law is
-    static).
+    With ts = −∞ this is the constant-gain after-ts law at all times.
     """
-    a0, a1, a2, ad0, ad1, ad2 = virtual_control(t, x, ref, p)
-    alpha = (a0, a1, a2)
-    alpha_dot = (ad0, ad1, ad2)
+    a0, a1, a2, ad0, ad1, ad2 = virtual_control(t, x, ref, ts, eta1, c1, corrected)
     s = rate_matrix_entries(x[0], x[1])
     st_z1 = mat_t_vec3(s, x[0] - ref[0], x[1] - ref[1], x[2] - ref[2])
-    u0 = alpha_dot[0] - st_z1[0] - _damping(t, x[3] - alpha[0], p)
-    u1 = alpha_dot[1] - st_z1[1] - _damping(t, x[4] - alpha[1], p)
-    u2 = alpha_dot[2] - st_z1[2] - _damping(t, x[5] - alpha[2], p)
-    J = p[K_INERTIA : K_INERTIA + 9]
+    u0 = ad0 - st_z1[0] - _damping(t, x[3] - a0, ts, eta2, c2)
+    u1 = ad1 - st_z1[1] - _damping(t, x[4] - a1, ts, eta2, c2)
+    u2 = ad2 - st_z1[2] - _damping(t, x[5] - a2, ts, eta2, c2)
+    J = entries(inertia)
     g = gyroscopic_torque(J, x[3], x[4], x[5])
     ju = matvec3(J, u0, u1, u2)
     for i in range(3):

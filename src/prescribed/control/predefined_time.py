@@ -23,7 +23,6 @@ exactly only for ε → 0.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
@@ -31,12 +30,10 @@ from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
 from .common import cascade_acceleration, computed_torque, euler_errors, sig
-
-PREDEFINED_TIME_ID = 7
-K_T1, K_T2, K_P, K_EPS, K_INERTIA = 0, 1, 2, 3, 4
-PREDEFINED_TIME_SIZE = 13
+from .law import law
 
 
+@law
 @dataclass(frozen=True, eq=False)
 class PredefinedTime:
     """Predefined-time cascade law.
@@ -58,9 +55,6 @@ class PredefinedTime:
     epsilon: float = 1e-3
     inertia: np.ndarray = PAPER_INERTIA
 
-    law_id: ClassVar[int] = PREDEFINED_TIME_ID
-    memory_size: ClassVar[int] = 0
-    deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
         freeze_fields(self, positive=("t1", "t2", "p", "epsilon"))
@@ -72,9 +66,14 @@ class PredefinedTime:
         """T1 + T2 in s, the designer's upper bound on the settling time (for ε → 0)."""
         return self.t1 + self.t2
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters, shape (PREDEFINED_TIME_SIZE,)."""
-        return np.concatenate([[self.t1, self.t2, self.p, self.epsilon], self.inertia.ravel()])
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        """Predefined-time torque (N·m) into ``tau``."""
+        e, e_dot = euler_errors(x, ref)
+        computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
+                        _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
+                        tau)  # fmt: skip
+
 
 
 @jit(inline="always")
@@ -84,18 +83,9 @@ def _block(x, t_c, pw):
 
 @jit(inline="always")
 def _axis(e, e_dot, accel_ref, p):
-    pw = p[K_P]
+    pw = p.p
     a = np.abs(e)
-    shaping = _block(e, p[K_T1], pw)
-    slope = np.exp(a**pw) * (pw + (1.0 - pw) * (a + p[K_EPS]) ** (-pw)) / (p[K_T1] * pw)
+    shaping = _block(e, p.t1, pw)
+    slope = np.exp(a**pw) * (pw + (1.0 - pw) * (a + p.epsilon) ** (-pw)) / (p.t1 * pw)
     z = e_dot + shaping
-    return cascade_acceleration(accel_ref, e_dot, slope, _block(z, p[K_T2], pw))
-
-
-@jit(inline="always")
-def torque(t, x, ref, p, memory, tau):
-    """Predefined-time torque (N·m) into ``tau``."""
-    e, e_dot = euler_errors(x, ref)
-    computed_torque(x, p[K_INERTIA : K_INERTIA + 9], _axis(e[0], e_dot[0], ref[6], p),
-                    _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
-                    tau)  # fmt: skip
+    return cascade_acceleration(accel_ref, e_dot, slope, _block(z, p.t2, pw))

@@ -21,7 +21,6 @@ paper makes, and it keeps the gains finite for t ≥ ts.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
@@ -29,12 +28,10 @@ from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
 from .common import computed_torque, euler_errors
-
-PT_SCALING_ID = 6
-K_TS, K_H, K_K1, K_K2, K_INERTIA = 0, 1, 2, 3, 4
-PT_SCALING_SIZE = 13
+from .law import law
 
 
+@law
 @dataclass(frozen=True, eq=False)
 class PTScaling:
     """Prescribed-time law with time-varying scaling μ(t) = (ts/(ts − t))^h.
@@ -56,8 +53,6 @@ class PTScaling:
     k2: float = 5.0
     inertia: np.ndarray = PAPER_INERTIA
 
-    law_id: ClassVar[int] = PT_SCALING_ID
-    memory_size: ClassVar[int] = 0
 
     def __post_init__(self):
         freeze_fields(self, positive=("ts", "h", "k1", "k2"))
@@ -67,26 +62,22 @@ class PTScaling:
         """ts in s, used by the metrics."""
         return self.ts
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters, shape (PT_SCALING_SIZE,)."""
-        return np.concatenate([[self.ts, self.h, self.k1, self.k2], self.inertia.ravel()])
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        """Prescribed-time scaling torque (N·m) into ``tau``."""
+        e, e_dot = euler_errors(x, ref)
+        computed_torque(x, p.inertia, _axis(t, e[0], e_dot[0], ref[6], p),
+                        _axis(t, e[1], e_dot[1], ref[7], p), _axis(t, e[2], e_dot[2], ref[8], p),
+                        tau)  # fmt: skip
+
 
 
 @jit(inline="always")
 def _axis(t, e, e_dot, accel_ref, p):
-    ts = p[K_TS]
-    rate = p[K_H] / (ts - t) if t < ts else 0.0  # μ̇/μ before ts, 0 after
-    g1 = p[K_K1] + rate
+    ts = p.ts
+    rate = p.h / (ts - t) if t < ts else 0.0  # μ̇/μ before ts, 0 after
+    g1 = p.k1 + rate
     alpha = -g1 * e
-    alpha_dot = -(rate * rate / p[K_H]) * e - g1 * e_dot if t < ts else -g1 * e_dot
+    alpha_dot = -(rate * rate / p.h) * e - g1 * e_dot if t < ts else -g1 * e_dot
     z = e_dot - alpha
-    return accel_ref + alpha_dot - (p[K_K2] + rate) * z - e
-
-
-@jit(inline="always")
-def torque(t, x, ref, p, memory, tau):
-    """Prescribed-time scaling torque (N·m) into ``tau``."""
-    e, e_dot = euler_errors(x, ref)
-    computed_torque(x, p[K_INERTIA : K_INERTIA + 9], _axis(t, e[0], e_dot[0], ref[6], p),
-                    _axis(t, e[1], e_dot[1], ref[7], p), _axis(t, e[2], e_dot[2], ref[8], p),
-                    tau)  # fmt: skip
+    return accel_ref + alpha_dot - (p.k2 + rate) * z - e

@@ -23,24 +23,21 @@ paper's inertia: one unit of normalised torque is 4.19 N·m / 0.039 kg·m² =
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
 from .._checks import finite_vector, inertia_matrix, positive_scalar
-from .._jit import jit
-from ..model.attitude import matvec3, rate_matrix_inverse_entries
+from ..model.attitude import entries, matvec3, rate_matrix_inverse_entries
 from ..model.plant import PAPER_INERTIA
+from .law import law
 
-PX4_CASCADE_ID = 2
 _RP, _YAW = 4.19 / 0.039, 1.28 / 0.071  # rad/s² per unit of normalised torque
 
-K_ATT, K_P, K_I, K_D, K_FF, K_ILIM, K_RATE_MAX, K_TAU_MAX = 0, 3, 6, 9, 12, 15, 18, 21
-K_INERTIA = 24
-PX4_SIZE = 33
+# Memory: the rate integral (3), the previous measured rate (3), the previous time.
 M_INTEGRAL, M_PREV_RATE, M_PREV_T = 0, 3, 6
 
 
+@law(memory_size=7)
 @dataclass(frozen=True, eq=False)
 class PX4Cascade:
     """Attitude P and rate PID in PX4's structure; all gains per axis (roll, pitch, yaw).
@@ -66,10 +63,6 @@ class PX4Cascade:
     torque_limit: np.ndarray = (4.19, 4.19, 1.28)
     inertia: np.ndarray = PAPER_INERTIA
 
-    law_id: ClassVar[int] = PX4_CASCADE_ID
-    memory_size: ClassVar[int] = 7
-    deadline: ClassVar[float | None] = None
-
     def __post_init__(self):
         for name in ("attitude_p", "rate_p", "rate_i", "rate_d", "rate_ff", "integrator_limit",
                      "rate_max", "torque_limit"):  # fmt: skip
@@ -79,47 +72,38 @@ class PX4Cascade:
             object.__setattr__(self, name, v)
         object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters, shape (PX4_SIZE,)."""
-        return np.concatenate([self.attitude_p, self.rate_p, self.rate_i, self.rate_d,
-                               self.rate_ff, self.integrator_limit, self.rate_max,
-                               self.torque_limit, self.inertia.ravel()])  # fmt: skip
-
-
-@jit(inline="always")
-def torque(t, x, ref, p, memory, tau):
-    """The cascade at time t; ``memory`` = (integral (3), previous rate (3), previous t)."""
-    s_inv = rate_matrix_inverse_entries(x[0], x[1])
-    c0 = ref[3] + p[K_ATT] * (ref[0] - x[0])
-    c1 = ref[4] + p[K_ATT + 1] * (ref[1] - x[1])
-    c2 = ref[5] + p[K_ATT + 2] * (ref[2] - x[2])
-    sp = matvec3(s_inv, c0, c1, c2)
-    dt = t - memory[M_PREV_T] if t > 0.0 else 0.0  # runs start at t = 0 with zero memory
-    u0 = u1 = u2 = 0.0
-    for i in range(3):
-        rate_sp = min(max(sp[i], -p[K_RATE_MAX + i]), p[K_RATE_MAX + i])
-        err = rate_sp - x[3 + i]
-        accel = 0.0 if dt <= 0.0 else (x[3 + i] - memory[M_PREV_RATE + i]) / dt
-        u = (p[K_P + i] * err + memory[M_INTEGRAL + i] - p[K_D + i] * accel
-             + p[K_FF + i] * rate_sp)  # fmt: skip
-        if i == 0:
-            u0 = u
-        elif i == 1:
-            u1 = u
-        else:
-            u2 = u
-    J = p[K_INERTIA : K_INERTIA + 9]
-    raw = matvec3(J, u0, u1, u2)
-    for i in range(3):
-        lim = p[K_TAU_MAX + i]
-        tau[i] = min(max(raw[i], -lim), lim)
-        rate_sp = min(max(sp[i], -p[K_RATE_MAX + i]), p[K_RATE_MAX + i])
-        err = rate_sp - x[3 + i]
-        pushing = (raw[i] > lim and err > 0.0) or (raw[i] < -lim and err < 0.0)
-        if dt > 0.0 and not pushing:
-            i_factor = max(0.0, 1.0 - (err / np.radians(400.0)) ** 2)
-            integral = memory[M_INTEGRAL + i] + i_factor * p[K_I + i] * err * dt
-            lim_i = p[K_ILIM + i]
-            memory[M_INTEGRAL + i] = min(max(integral, -lim_i), lim_i)
-        memory[M_PREV_RATE + i] = x[3 + i]
-    memory[M_PREV_T] = t
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        """The cascade at time t; ``memory`` = (integral (3), previous rate (3), previous t)."""
+        s_inv = rate_matrix_inverse_entries(x[0], x[1])
+        kp = p.attitude_p
+        sp = matvec3(s_inv, ref[3] + kp[0] * (ref[0] - x[0]), ref[4] + kp[1] * (ref[1] - x[1]),
+                     ref[5] + kp[2] * (ref[2] - x[2]))  # fmt: skip
+        dt = t - memory[M_PREV_T] if t > 0.0 else 0.0  # runs start at t = 0 with zero memory
+        u0 = u1 = u2 = 0.0
+        for i in range(3):
+            rate_sp = min(max(sp[i], -p.rate_max[i]), p.rate_max[i])
+            err = rate_sp - x[3 + i]
+            accel = 0.0 if dt <= 0.0 else (x[3 + i] - memory[M_PREV_RATE + i]) / dt
+            u = (p.rate_p[i] * err + memory[M_INTEGRAL + i] - p.rate_d[i] * accel
+                 + p.rate_ff[i] * rate_sp)  # fmt: skip
+            if i == 0:
+                u0 = u
+            elif i == 1:
+                u1 = u
+            else:
+                u2 = u
+        raw = matvec3(entries(p.inertia), u0, u1, u2)
+        for i in range(3):
+            lim = p.torque_limit[i]
+            tau[i] = min(max(raw[i], -lim), lim)
+            rate_sp = min(max(sp[i], -p.rate_max[i]), p.rate_max[i])
+            err = rate_sp - x[3 + i]
+            pushing = (raw[i] > lim and err > 0.0) or (raw[i] < -lim and err < 0.0)
+            if dt > 0.0 and not pushing:
+                i_factor = max(0.0, 1.0 - (err / np.radians(400.0)) ** 2)
+                integral = memory[M_INTEGRAL + i] + i_factor * p.rate_i[i] * err * dt
+                lim_i = p.integrator_limit[i]
+                memory[M_INTEGRAL + i] = min(max(integral, -lim_i), lim_i)
+            memory[M_PREV_RATE + i] = x[3 + i]
+        memory[M_PREV_T] = t

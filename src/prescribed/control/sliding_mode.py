@@ -17,8 +17,8 @@ paper's 0.5 in the acceleration reading.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
@@ -26,12 +26,21 @@ from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
 from .common import computed_torque, euler_errors
-
-SMC_ID = 3
-K_LAMBDA, K_GAIN, K_WIDTH, K_TANH, K_INERTIA = 0, 1, 2, 3, 4
-SMC_SIZE = 13
+from .law import law
+from .layout import enum_code
 
 
+class Boundary(enum.Enum):
+    """The boundary-layer function φ of the sliding-mode law."""
+
+    SAT = "sat"  #: saturation, φ(r) = clip(r, −1, 1)
+    TANH = "tanh"  #: φ(r) = tanh(r)
+
+
+_TANH = enum_code(Boundary.TANH)
+
+
+@law
 @dataclass(frozen=True, eq=False)
 class SlidingMode:
     """Boundary-layer sliding-mode control.
@@ -46,7 +55,7 @@ class SlidingMode:
         Reaching margin η, rad/s².
     width : float
         Boundary-layer width w, rad/s.
-    boundary : str
+    boundary : Boundary or str
         ``"sat"`` or ``"tanh"``.
     inertia : the controller's model of J, kg·m².
     """
@@ -55,41 +64,35 @@ class SlidingMode:
     delta: float = 0.6
     eta: float = 0.5
     width: float = 0.05
-    boundary: str = "sat"
+    boundary: Boundary = Boundary.SAT
     inertia: np.ndarray = PAPER_INERTIA
 
-    law_id: ClassVar[int] = SMC_ID
-    memory_size: ClassVar[int] = 0
-    deadline: ClassVar[float | None] = None
 
     def __post_init__(self):
         freeze_fields(self, positive=("lam", "eta", "width"), non_negative=("delta",))
-        if self.boundary not in ("sat", "tanh"):
-            raise ValueError(f'boundary must be "sat" or "tanh", got {self.boundary!r}')
+        try:
+            object.__setattr__(self, "boundary", Boundary(self.boundary))
+        except ValueError:
+            raise ValueError(f'boundary must be "sat" or "tanh", got {self.boundary!r}') from None
 
     @property
     def switching_gain(self) -> float:
         """k = δ + η in rad/s²."""
         return self.delta + self.eta
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters, shape (SMC_SIZE,)."""
-        head = [self.lam, self.switching_gain, self.width, 1.0 if self.boundary == "tanh" else 0.0]
-        return np.concatenate([head, self.inertia.ravel()])
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        """Sliding-mode torque (N·m) into ``tau``."""
+        e, e_dot = euler_errors(x, ref)
+        computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
+                        _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
+                        tau)  # fmt: skip
+
 
 
 @jit(inline="always")
 def _axis(e, e_dot, accel_ref, p):
-    s = e_dot + p[K_LAMBDA] * e
-    r = s / p[K_WIDTH]
-    switch = np.tanh(r) if p[K_TANH] != 0.0 else min(max(r, -1.0), 1.0)
-    return accel_ref - p[K_LAMBDA] * e_dot - p[K_GAIN] * switch
-
-
-@jit(inline="always")
-def torque(t, x, ref, p, memory, tau):
-    """Sliding-mode torque (N·m) into ``tau``."""
-    e, e_dot = euler_errors(x, ref)
-    computed_torque(x, p[K_INERTIA : K_INERTIA + 9], _axis(e[0], e_dot[0], ref[6], p),
-                    _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
-                    tau)  # fmt: skip
+    s = e_dot + p.lam * e
+    r = s / p.width
+    switch = np.tanh(r) if p.boundary == _TANH else min(max(r, -1.0), 1.0)
+    return accel_ref - p.lam * e_dot - (p.delta + p.eta) * switch

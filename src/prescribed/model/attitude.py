@@ -73,6 +73,12 @@ def mat_t_vec3(m, v0, v1, v2):
 
 
 @jit(inline="always")
+def entries(m):
+    """The nine row-major entries of a 3×3 array as a tuple (for :func:`matvec3`)."""
+    return (m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
+
+
+@jit(inline="always")
 def gyroscopic_torque(J, p, q, r):
     """ω × Jω in N·m for a row-major inertia array ``J`` of 9 entries (kg·m²)."""
     h0 = J[0] * p + J[1] * q + J[2] * r

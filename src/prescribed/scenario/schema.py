@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from pathlib import Path
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from .._checks import inertia_matrix
-from ..control import Controller
+from ..control.law import deadline_of
 from ..errors import ScenarioError
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
 from ..model.disturbances import Disturbance, DisturbanceInput
@@ -25,10 +26,9 @@ from ..model.signals import Constant, Sinusoid
 from ..sim.integrators import TABLEAUS
 from ..sim.simulate import Adaptive, FixedStep, simulate, step_count
 from .document import read_document
+from .laws import build_controller
 from .tables import (
-    CONTROLLER_TAGS,
     ActuatorTable,
-    ControllerTable,
     Inertia,
     Positive,
     SensorsTable,
@@ -143,7 +143,7 @@ class ScenarioFile(Table):
         SinusoidDisturbanceTable | ConstantDisturbanceTable | NoDisturbanceTable,
         Field(discriminator="kind"),
     ] = NoDisturbanceTable(kind="none")
-    controller: ControllerTable
+    controller: dict[str, Any]
     actuator: ActuatorTable = ActuatorTable()
     sensors: SensorsTable = SensorsTable()
     simulation: SimulationTable = SimulationTable()
@@ -156,9 +156,6 @@ class ScenarioFile(Table):
         except ValueError as exc:
             key = "control_dt" if self.simulation.control_dt is not None else "dt"
             raise ScenarioError(f"simulation.{key}", str(exc).removeprefix("dt ")) from None
-        ts = getattr(self.controller, "ts", None)
-        if ts is not None and ts > self.duration:
-            raise ScenarioError("controller.ts", f"must be ≤ duration ({self.duration}), got {ts}")
         adaptive = self.simulation.method == "adaptive"
         if adaptive and (self.actuator.model != "ideal" or self.sensors != SensorsTable()):
             raise ScenarioError("simulation.method", '"adaptive" needs an ideal actuator and '
@@ -175,17 +172,18 @@ class Scenario:
     initial: np.ndarray
     reference: Sinusoid | Constant
     disturbance: Disturbance
-    controller: Controller
+    controller: object
     method: FixedStep | Adaptive
     tol: float = 0.01
     title: str | None = None
     actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR
     sensors: Sensors = PERFECT_SENSORS
+    folder: Path | None = None
 
     @property
     def deadline(self):
         """The scenario's prescribed time ts (s) if its controller has one, else None."""
-        return getattr(self.controller, "deadline", None)
+        return deadline_of(self.controller)
 
     def simulate(self, initial=None, method=None, deadline=None):
         """Simulate this scenario; ``initial`` (shape (6,) or (N, 6)) overrides the file's state.
@@ -223,8 +221,8 @@ def _field_path(loc) -> str:
     return ".".join(parts)
 
 
-_TAGS = {"sinusoid", "constant", "none", *CONTROLLER_TAGS}
-_UNION_TABLES = ("reference", "disturbance", "controller")
+_TAGS = {"sinusoid", "constant", "none"}
+_UNION_TABLES = ("reference", "disturbance")
 
 
 def describe_error(error: dict) -> tuple[str, str]:
@@ -257,8 +255,11 @@ def describe_error(error: dict) -> tuple[str, str]:
     return field, msg
 
 
-def parse_scenario(document: dict) -> Scenario:
+def parse_scenario(document: dict, folder=None) -> Scenario:
     """Validate a parsed TOML document and build the :class:`Scenario`.
+
+    ``folder`` (the scenario file's folder, or a sequence of folders) is
+    searched first for the module of a ``module:Class`` controller kind.
 
     Raises
     ------
@@ -283,13 +284,23 @@ def parse_scenario(document: dict) -> Scenario:
         initial=np.array([*spec.initial.attitude, *spec.initial.rate]),
         reference=spec.reference.build(),
         disturbance=Disturbance(dist.build(), DisturbanceInput(dist.enters)),
-        controller=_build("controller", spec.controller.build, plant),
+        controller=build_controller(spec.controller, plant, spec.duration,
+                                    search=_folders(folder)),
         method=spec.simulation.build(),
         tol=spec.metrics.tol,
         title=spec.title,
         actuator=_build("actuator", spec.actuator.build),
         sensors=spec.sensors.build(),
+        folder=(_folders(folder) or [None])[0],
     )
+
+
+def _folders(folder) -> list[Path]:
+    if folder is None:
+        return []
+    if isinstance(folder, str | Path):
+        return [Path(folder)]
+    return [Path(f) for f in folder]
 
 
 def _build(table: str, build, *args):
@@ -305,4 +316,4 @@ def _build(table: str, build, *args):
 
 def load_scenario(path) -> Scenario:
     """Read and validate a scenario file."""
-    return parse_scenario(read_document(path))
+    return parse_scenario(read_document(path), folder=Path(path).resolve().parent)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit
-from ..control.dispatch import control_torque
+from ..control.law import call_law, spec_of
 from ..model.plant import P_GIMBAL_LIMIT
 from ..model.signals import signal_at
 from .kernel import plant_rhs
@@ -20,22 +20,24 @@ from .simulate import pack, step_count
 
 
 @jit
-def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, law_id, law_p, memory, out):
+def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, law_address, law_p, memory, out):
     """Continuous-time closed-loop right-hand side ẋ = f(t, x) written into ``out`` (6,)."""
     ref = np.empty(9)
     tau = np.empty(3)
     signal_at(t, ref_p, ref)
-    control_torque(law_id, t, x, ref, law_p, memory, tau)
+    call_law(law_address, t, x, ref, law_p, memory, tau)
     plant_rhs(t, x, tau, plant_p, dist_p, out)
 
 
 @jit
-def _torques_on_grid(time, states, ref_p, law_id, law_p, memory, refs, taus):
+def _torques_on_grid(time, states, ref_p, law_address, law_p, memory, refs, taus):
     ref = np.empty(9)
+    tau = np.empty(3)
     for k in range(time.shape[0]):
         signal_at(time[k], ref_p, ref)
         refs[k] = ref[:3]
-        control_torque(law_id, time[k], states[k], ref, law_p, memory, taus[k])
+        call_law(law_address, time[k], np.ascontiguousarray(states[k]), ref, law_p, memory, tau)
+        taus[k] = tau
 
 
 def _segments(duration, deadline, guard):
@@ -47,24 +49,26 @@ def _segments(duration, deadline, guard):
 def _solve_one(batch, i, duration, method, time):
     from scipy.integrate import solve_ivp
 
-    args = (batch.plant[i], batch.disturbance[i], batch.reference[i], batch.law_id,
-            batch.law[i], batch.memory[i].copy())  # fmt: skip
+    inputs = batch.inputs
+    args = (inputs.plant[i], inputs.disturbance[i], inputs.reference[i], batch.law.address,
+            inputs.law[i], inputs.memory[i].copy())  # fmt: skip
     out = np.empty(6)
 
     def rhs(t, x):
-        closed_loop_rhs(t, x, *args, out)
+        closed_loop_rhs(t, np.ascontiguousarray(x, dtype=float), *args, out)
+        batch.law.raise_errors()
         return out.copy()
 
-    limit = batch.plant[i][P_GIMBAL_LIMIT]
+    limit = inputs.plant[i][P_GIMBAL_LIMIT]
 
     def gimbal(t, x):
         return limit - abs(x[1])
 
     gimbal.terminal = True
-    deadline = batch.spec[i][1]
+    deadline = inputs.spec[i][1]
     deadline = None if np.isnan(deadline) else float(deadline)
     states = np.full((time.size, 6), np.nan)
-    x = batch.initial[i].copy()
+    x = inputs.initial[i].copy()
     status = Status.OK
     for t0, t1, t_next in _segments(duration, deadline, method.switch_guard):
         mask = (time >= t0) & (time < t_next) if np.isfinite(t_next) else (time >= t0)
@@ -97,8 +101,8 @@ def _solve_one(batch, i, duration, method, time):
 
 def simulate_adaptive(plant, controller, reference, disturbance, initial, duration, method, spec):
     """Adaptive counterpart of :func:`prescribed.sim.simulate.simulate`; output on the dt grid."""
-    if controller.memory_size:
-        raise ValueError("the adaptive method supports static laws only")
+    if spec_of(controller).memory_size:
+        raise ValueError("the adaptive method supports laws without memory only")
     steps = step_count(duration, method.dt)
     time = np.arange(steps + 1) * method.dt
     batch = pack(plant, controller, reference, disturbance, initial, spec)
@@ -112,8 +116,10 @@ def simulate_adaptive(plant, controller, reference, disturbance, initial, durati
     for i in range(n):
         st, r, xs = _solve_one(batch, i, duration, method, time)
         states[i, :r] = xs[:r]
-        _torques_on_grid(time[:r], states[i, :r], batch.reference[i], batch.law_id, batch.law[i],
-                         batch.memory[i].copy(), refs[i, :r], taus[i, :r])  # fmt: skip
+        inputs = batch.inputs
+        _torques_on_grid(time[:r], states[i, :r], inputs.reference[i], batch.law.address,
+                         inputs.law[i], inputs.memory[i].copy(), refs[i, :r], taus[i, :r])
+        batch.law.raise_errors()
         status[i], rows[i] = int(st), r
         error = states[i, :r, :3] - refs[i, :r]
         metrics[i] = compute_metrics(

@@ -10,11 +10,13 @@ deterministic.
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import prange
 
 from .._jit import jit
-from ..control.dispatch import control_torque
+from ..control.law import call_law
 from ..model.actuators import A_ROTORS, allocate, rotor_torque, speeds_at
 from ..model.attitude import matvec3, rigid_body_rhs
 from ..model.disturbances import D_INPUT_MATRIX, D_SIGNAL
@@ -25,8 +27,27 @@ from .metrics import ACC_SIZE, metrics_finish, metrics_start, metrics_update
 from .result import Status
 
 _OK, _DIVERGED, _GIMBAL = int(Status.OK), int(Status.DIVERGED), int(Status.GIMBAL_LOCK)
-#: Width of one recorded row: state 6, Θd 3, commanded τ 3, applied τ 3, motor speeds 4.
-RECORD_WIDTH = 19
+
+#: One recorded row, in order: (name, width). The only place this layout is written.
+RECORD_FIELDS = (("state", 6), ("reference", 3), ("torque", 3), ("applied_torque", 3),
+                 ("motor_speed", 4))  # fmt: skip
+_STARTS = {name: sum(w for _, w in RECORD_FIELDS[:i]) for i, (name, _) in
+           enumerate(RECORD_FIELDS)}  # fmt: skip
+R_STATE, R_REFERENCE, R_TORQUE = _STARTS["state"], _STARTS["reference"], _STARTS["torque"]
+R_APPLIED, R_SPEED = _STARTS["applied_torque"], _STARTS["motor_speed"]
+RECORD_WIDTH = sum(w for _, w in RECORD_FIELDS)
+#: Where each field of :data:`RECORD_FIELDS` lies in a row.
+RECORD_SLICES = {name: slice(_STARTS[name], _STARTS[name] + w) for name, w in RECORD_FIELDS}
+
+#: Per-run inputs, each with the run on the leading axis (N, …). ``law`` holds each run's
+#: parameter record as bytes (N, itemsize); ``memory`` the law's state (N, memory_size).
+Inputs = namedtuple("Inputs", "initial plant disturbance reference law memory actuator "
+                    "sensors seeds spec")  # fmt: skip
+#: The time grid and integrator: tableau (a, b, c), control period dt (s), plant sub-steps
+#: per period, number of periods, and every how many instants a row is recorded (0: none).
+Grid = namedtuple("Grid", "a b c dt substeps steps record_every")
+#: Outputs: recorded rows (N, R, RECORD_WIDTH), metrics (N, M), status (N,), rows (N,).
+Outputs = namedtuple("Outputs", "record metrics status rows")
 
 
 @jit(inline="always")
@@ -82,16 +103,18 @@ def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist_p, a, 
 
 
 @jit
-def run_one(
-    x0, plant_p, dist_p, ref_p, law_id, law_p, memory, act_p, sensor_p, seed,
-    a, b, c, dt, substeps, steps, record_every, spec, out, metrics,
-):  # fmt: skip
-    """Simulate one run; returns (status, recorded rows).
+def run_one(inputs, i, law_address, grid, outputs):
+    """Simulate run ``i`` of ``inputs``; writes its rows, metrics, status and row count.
 
-    ``out`` (R, 19) is this run's slice of the recorded trajectories: state (6),
-    Θd (3), commanded torque (3), applied torque (3), motor speeds (4), see
-    ``RECORD_COLUMNS``.
+    ``law_address`` is the law's compiled entry point (see
+    :func:`prescribed.control.law.compiled_law`).
     """
+    x0, plant_p, dist_p = inputs.initial[i], inputs.plant[i], inputs.disturbance[i]
+    ref_p, law_p, memory = inputs.reference[i], inputs.law[i], inputs.memory[i]
+    act_p, sensor_p, spec = inputs.actuator[i], inputs.sensors[i], inputs.spec[i]
+    a, b, c, dt = grid.a, grid.b, grid.c, grid.dt
+    substeps, steps, record_every = grid.substeps, grid.steps, grid.record_every
+    out = outputs.record[i]
     y = x0.copy()
     y_meas = np.empty(6)
     ref = np.empty(9)
@@ -105,7 +128,7 @@ def run_one(
     )
     next_record = 0
     rng_state = np.empty(1, dtype=np.uint64)
-    rng_state[0] = seed
+    rng_state[0] = inputs.seeds[i]
     rotors = act_p[A_ROTORS] != 0.0
     speed = np.full(4, np.nan)
     speed0 = np.empty(4)
@@ -132,7 +155,7 @@ def run_one(
             history[k % history.shape[0]] = y
             measure(sensor_p, history, k, rng_state, y_meas)
         signal_at(t, ref_p, ref)
-        control_torque(law_id, t, y_meas, ref, law_p, memory, tau)
+        call_law(law_address, t, y_meas, ref, law_p, memory, tau)
         if not (np.isfinite(tau[0]) and np.isfinite(tau[1]) and np.isfinite(tau[2])):
             status = _DIVERGED
             break
@@ -147,13 +170,13 @@ def run_one(
         if record_every > 0 and k == next_record:
             next_record += record_every
             for j in range(6):
-                out[rows, j] = y[j]
+                out[rows, R_STATE + j] = y[j]
             for j in range(3):
-                out[rows, 6 + j] = ref[j]
-                out[rows, 9 + j] = tau[j]
-                out[rows, 12 + j] = tau_applied[j]
+                out[rows, R_REFERENCE + j] = ref[j]
+                out[rows, R_TORQUE + j] = tau[j]
+                out[rows, R_APPLIED + j] = tau_applied[j]
             for j in range(4):
-                out[rows, 15 + j] = speed[j]
+                out[rows, R_SPEED + j] = speed[j]
             rows += 1
         metrics_update(acc, k, t, y[0] - ref[0], y[1] - ref[1], y[2] - ref[2], tau, saturated,
                        dt, steps, spec)  # fmt: skip
@@ -167,19 +190,13 @@ def run_one(
                      a, b, c, work)  # fmt: skip
         if rotors:
             speeds_at(act_p, speed_cmd, speed0, dt, speed)
-    metrics_finish(acc, status == _OK, dt, steps, metrics)
-    return status, rows
+    metrics_finish(acc, status == _OK, dt, steps, outputs.metrics[i])
+    outputs.status[i] = status
+    outputs.rows[i] = rows
 
 
 @jit(parallel=True, nogil=True)
-def run_batch(
-    x0, plant_p, dist_p, ref_p, law_id, law_p, memory, act_p, sensor_p, seeds,
-    a, b, c, dt, substeps, steps, record_every, spec, out, metrics, status, rows,
-):  # fmt: skip
+def run_batch(inputs, law_address, grid, outputs):
     """Run every row of the batch (leading axis N) in parallel; see :func:`run_one`."""
-    for i in prange(x0.shape[0]):
-        status[i], rows[i] = run_one(
-            x0[i], plant_p[i], dist_p[i], ref_p[i], law_id, law_p[i], memory[i], act_p[i],
-            sensor_p[i], seeds[i], a, b, c, dt, substeps, steps, record_every, spec[i],
-            out[i], metrics[i],
-        )  # fmt: skip
+    for i in prange(inputs.initial.shape[0]):
+        run_one(inputs, i, law_address, grid, outputs)

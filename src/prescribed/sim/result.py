@@ -94,6 +94,24 @@ class SimResult:
         """Tracking error z1 = Θ − Θd (eq. 12), shape (N, R, 3), rad."""
         return self.state[..., :3] - self.reference
 
+    def __repr__(self) -> str:
+        counts = {}
+        for status in self.statuses():
+            counts[status.label] = counts.get(status.label, 0) + 1
+        shown = ", ".join(f"{k} {v}" for k, v in counts.items()) or "none"
+        span = f"{self.time[-1]:g} s" if self.time.size else "metrics only"
+        return (f"SimResult({self.runs} run{'s' if self.runs != 1 else ''}, {self.time.size} "
+                f"recorded instants, {span}; status: {shown})")  # fmt: skip
+
+    def metrics_frame(self):
+        """Metrics of every run as a pandas DataFrame: ``status``, then :data:`METRIC_NAMES`."""
+        import pandas as pd
+
+        frame = pd.DataFrame(self.metrics, columns=list(METRIC_NAMES))
+        frame.insert(0, "status", [s.label for s in self.statuses()])
+        frame.index.name = "run"
+        return frame
+
     def statuses(self) -> list[Status]:
         """Status of each run."""
         return [Status(int(s)) for s in self.status]

@@ -20,12 +20,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..control.law import CompiledLaw, compiled_law, deadline_of, require_law
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
 from ..model.disturbances import NO_DISTURBANCE, Disturbance
 from ..model.plant import Plant
 from ..model.sensors import PERFECT_SENSORS, Sensors, run_seeds
 from .integrators import RK4, Tableau
-from .kernel import RECORD_WIDTH, run_batch
+from .kernel import RECORD_SLICES, RECORD_WIDTH, Grid, Inputs, Outputs, run_batch
 from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .result import SimResult
 
@@ -117,26 +118,19 @@ def step_count(duration: float, dt: float) -> int:
 class PackedBatch:
     """Everything the kernel needs, one row per run (leading axis N).
 
-    Built by :func:`pack`; sweeps fill the rows with per-run parameters.
+    Built by :func:`pack`; sweeps fill the rows with per-run parameters
+    (:func:`stack`). ``law`` is the compiled law all rows share; its
+    parameter records are the rows of ``inputs.law``.
     """
 
-    initial: np.ndarray  # (N, 6)
-    plant: np.ndarray  # (N, PLANT_SIZE)
-    disturbance: np.ndarray  # (N, DISTURBANCE_SIZE)
-    reference: np.ndarray  # (N, 12)
-    law_id: int
-    law: np.ndarray  # (N, law size)
-    memory: np.ndarray  # (N, memory size)
-    spec: np.ndarray  # (N, SPEC_SIZE)
-    actuator: np.ndarray  # (N, ACTUATOR_SIZE)
-    sensors: np.ndarray  # (N, SENSOR_SIZE)
-    seeds: np.ndarray  # (N,) uint64
+    inputs: Inputs
+    law: CompiledLaw
     has_rotors: bool = False
 
     @property
     def runs(self) -> int:
         """Number of runs N."""
-        return self.initial.shape[0]
+        return self.inputs.initial.shape[0]
 
 
 def as_initial_batch(initial) -> np.ndarray:
@@ -157,61 +151,86 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
 
     Run i of the batch gets the sensor-noise seed of run index ``first_run + i``.
     """
+    require_law(controller)
     x0 = as_initial_batch(initial)
     n = x0.shape[0]
+    law = compiled_law(controller)
 
-    def rows(v):
-        return np.ascontiguousarray(np.broadcast_to(v, (n, *np.shape(v))), dtype=float)
+    def rows(v, dtype=float):
+        return np.ascontiguousarray(np.broadcast_to(v, (n, *np.shape(v))), dtype=dtype)
 
-    return PackedBatch(
+    inputs = Inputs(
         initial=x0,
         plant=rows(plant.packed()),
         disturbance=rows(disturbance.packed(plant.inertia)),
         reference=rows(reference.packed()),
-        law_id=int(controller.law_id),
-        law=rows(controller.packed()),
-        memory=np.zeros((n, controller.memory_size)),
-        spec=rows(spec.packed()),
+        law=rows(law.layout.row(controller), np.uint8),
+        memory=np.zeros((n, law.memory_size)),
         actuator=rows(actuator.packed()),
         sensors=rows(sensors.packed()),
         seeds=run_seeds(sensors.seed, n, first_run),
-        has_rotors=actuator.has_rotors,
+        spec=rows(spec.packed()),
     )
+    return PackedBatch(inputs, law, actuator.has_rotors)
+
+
+def stack(batches) -> PackedBatch:
+    """One batch whose rows are those of ``batches`` in order (they must share a law layout)."""
+    first = batches[0]
+    for other in batches[1:]:
+        if other.law is not first.law:
+            raise ValueError("stacked batches must share one compiled law")
+    inputs = Inputs(*(np.concatenate(parts) for parts in zip(*(b.inputs for b in batches),
+                                                              strict=True)))  # fmt: skip
+    return PackedBatch(inputs, first.law, any(b.has_rotors for b in batches))
 
 
 def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimResult:
     """Run a packed batch on the compiled fixed-step path."""
     steps = step_count(duration, method.dt)
     n = batch.runs
-    if method.record_every:
-        recorded = steps // method.record_every + 1
-    else:
-        recorded = 0
-    need = n * recorded * 19 * 8
+    recorded = steps // method.record_every + 1 if method.record_every else 0
+    need = n * recorded * RECORD_WIDTH * 8
     if need > method.max_trajectory_bytes:
         raise ValueError(
             f"recorded trajectories would take {need / 1e9:.2f} GB "
             f"(> {method.max_trajectory_bytes / 1e9:.2f} GB): raise record_every or record none"
         )
-    out = np.empty((n, recorded, RECORD_WIDTH))
-    metrics = np.empty((n, len(METRIC_NAMES)))
-    status = np.empty(n, dtype=np.int64)
-    rows = np.empty(n, dtype=np.int64)
+    outputs = Outputs(
+        record=np.empty((n, recorded, RECORD_WIDTH)),
+        metrics=np.empty((n, len(METRIC_NAMES))),
+        status=np.empty(n, dtype=np.int64),
+        rows=np.empty(n, dtype=np.int64),
+    )
     tab = method.tableau
-    run_batch(
-        batch.initial, batch.plant, batch.disturbance, batch.reference, batch.law_id, batch.law,
-        batch.memory.copy(), batch.actuator, batch.sensors, batch.seeds,
-        np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b), np.ascontiguousarray(tab.c),
-        float(method.dt), int(method.substeps), steps, int(method.record_every), batch.spec,
-        out, metrics, status, rows,
-    )  # fmt: skip
+    grid = Grid(np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b),
+                np.ascontiguousarray(tab.c), float(method.dt), int(method.substeps), steps,
+                int(method.record_every))  # fmt: skip
+    inputs = batch.inputs._replace(memory=batch.inputs.memory.copy())
+    _run(inputs, batch.law, grid, outputs)
+    out, rows = outputs.record, outputs.rows
     for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
         out[i, rows[i] :] = np.nan
-    stride = max(method.record_every, 1)
-    time = np.arange(recorded) * stride * method.dt
-    states, refs, taus, applied, speeds = np.split(out, [6, 9, 12, 15], axis=2)
-    return SimResult(time, states, refs, taus, status, rows, metrics, applied, speeds,
-                     batch.has_rotors)  # fmt: skip
+    time = np.arange(recorded) * max(method.record_every, 1) * method.dt
+    parts = {name: out[..., where] for name, where in RECORD_SLICES.items()}
+    return SimResult(time=time, status=outputs.status, rows=rows, metrics=outputs.metrics,
+                     has_rotors=batch.has_rotors, **parts)  # fmt: skip
+
+
+def _run(inputs, law: CompiledLaw, grid, outputs):
+    """The kernel call; a law that calls back into Python runs on one thread."""
+    if not law.python:
+        run_batch(inputs, law.address, grid, outputs)
+        return
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        run_batch(inputs, law.address, grid, outputs)
+    finally:
+        numba.set_num_threads(threads)
+    law.raise_errors()
 
 
 # --------------------------------------------------------------------------- public entry point
@@ -259,8 +278,9 @@ def simulate(
     SimResult
         Batch-first, N runs.
     """
+    require_law(controller)
     if deadline is None:
-        deadline = getattr(controller, "deadline", None)
+        deadline = deadline_of(controller)
     spec = MetricSpec(tol=tol, deadline=deadline)
     if isinstance(method, Adaptive):
         from .adaptive import simulate_adaptive
@@ -281,5 +301,6 @@ __all__ = [
     "pack",
     "run_packed",
     "simulate",
+    "stack",
     "step_count",
 ]

@@ -16,7 +16,7 @@ import json
 import math
 from pathlib import Path
 
-from ..control import CONTROLLERS
+from ..control.registry import UnknownLawError, kind_of, law_class
 from ..output.files import atomic_write_text, save_figure
 from ..output.text import format_value, progress
 from ..sim.simulate import FixedStep
@@ -32,21 +32,19 @@ COLUMNS = (
 )  # fmt: skip
 
 
-def kind_of(controller) -> str:
-    """The scenario name of a controller object (``"paper-ppt"``, …)."""
-    for name, cls in CONTROLLERS.items():
-        if type(controller) is cls:
-            return name
-    raise ValueError(f"unknown controller {controller!r}")
-
-
 def controller_for(name: str, scenario):
-    """The controller ``name`` for this scenario (see the module docstring)."""
-    if name not in CONTROLLERS:
-        raise ValueError(f"unknown controller {name!r}; choose from {', '.join(CONTROLLERS)}")
+    """The controller ``name`` for this scenario (see the module docstring).
+
+    ``name`` is a kind as in ``[controller] kind``: built-in, plugin or
+    ``module:Class`` (searched in the scenario file's folder first).
+    """
     if name == kind_of(scenario.controller):
         return scenario.controller
-    cls = CONTROLLERS[name]
+    search = [scenario.folder] if scenario.folder is not None else []
+    try:
+        cls = law_class(name, search)
+    except UnknownLawError as exc:
+        raise ValueError(str(exc)) from None
     fields = {f.name for f in dataclasses.fields(cls)}
     kwargs = {}
     if "inertia" in fields:
@@ -54,6 +52,11 @@ def controller_for(name: str, scenario):
     if "ts" in fields and scenario.deadline is not None:
         kwargs["ts"] = scenario.deadline
     return cls(**kwargs)
+
+
+def folder_name(name: str) -> str:
+    """A folder name for a controller kind (``module:Class`` becomes ``module.Class``)."""
+    return name.replace(":", ".").replace("/", "_")
 
 
 def _record(name, controller, result):
@@ -130,7 +133,7 @@ def compare(scenario, names, out: Path) -> list[dict]:
         res = dataclasses.replace(scenario, controller=controller).simulate(
             deadline=scenario.deadline
         )
-        res.save(out / name)
+        res.save(out / folder_name(name))
         results[name] = res
         records.append(_record(name, controller, res))
     subtitle = scenario.title or "comparison"
@@ -179,7 +182,7 @@ def compare_rates(scenario, name: str, rates, out: Path, max_step=5e-4) -> list[
         substeps = max(1, math.ceil(period / max_step - 1e-9))
         method = FixedStep(dt=period, substeps=substeps, tableau=scenario.method.tableau)
         res = dataclasses.replace(base, method=method).simulate(deadline=scenario.deadline)
-        res.save(out / f"{name}-{rate:g}Hz")
+        res.save(out / f"{folder_name(name)}-{rate:g}Hz")
         results[f"{rate:g} Hz"] = res
         rec = _record(name, controller, res)
         rec["rate_hz"] = float(rate)

@@ -25,6 +25,7 @@ is varied as well.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -35,10 +36,12 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from ..control.law import compiled_law
+from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
 from ..scenario.schema import describe_error, parse_scenario, read_document
 from ..sim.metrics import METRIC_NAMES, MetricSpec
-from ..sim.simulate import Adaptive, FixedStep, pack, run_packed
+from ..sim.simulate import Adaptive, FixedStep, pack, run_packed, stack
 
 MAX_RUNS = 100_000_000
 
@@ -119,6 +122,11 @@ class Sweep:
     grid: dict
     trajectories: int = 0
     title: str | None = None
+    folders: tuple = ()  # searched for the module of a module:Class controller kind
+
+    def parse(self, document: dict):
+        """The :class:`~prescribed.scenario.Scenario` of a run's document."""
+        return parse_scenario(document, folder=self.folders)
 
     @property
     def cells(self) -> list[dict]:
@@ -147,12 +155,29 @@ class Sweep:
         values.update(self.cells[cell_index])
         doc = _copy_document(self.base)
         for key, value in values.items():
-            _set_path(doc, key, value)
-        controller = doc.get("controller", {})
+            _set_path(doc, key, _copy_document(value))
+        controller = doc.get("controller")
+        if not isinstance(controller, dict):
+            return doc, values
+        fields = self._fields_of(controller.get("kind"))
+        if "controller.kind" in values and fields is not None:  # keep the keys the kind has
+            for key in [k for k in controller if k != "kind" and k not in fields]:
+                del controller[key]
         mismatch = "plant.inertia" in values and "controller.inertia" not in values
-        if mismatch and controller.get("kind") != "none":  # the model stays nominal
+        if mismatch and fields is not None and "inertia" in fields:  # the model stays nominal
             controller.setdefault("inertia", self.base["plant"]["inertia"])
         return doc, values
+
+    def _fields_of(self, kind):
+        """Field names of the law ``kind`` names (None if it names none)."""
+        cache = self.__dict__.setdefault("_field_cache", {})
+        if kind not in cache:
+            try:
+                cls = law_class(kind, self.folders)
+                cache[kind] = {f.name for f in dataclasses.fields(cls)}
+            except (UnknownLawError, TypeError):
+                cache[kind] = None
+        return cache[kind]
 
 
 def _copy_document(node):
@@ -189,8 +214,10 @@ def load_sweep(path) -> Sweep:
     except ValidationError as exc:
         field, message = describe_error(exc.errors()[0])
         raise ScenarioError(field, message) from None
+    folders = [path.resolve().parent]
     if isinstance(spec.scenario, str):
         base_path = (path.parent / spec.scenario).resolve()
+        folders.insert(0, base_path.parent)
         try:
             base = read_document(base_path)
         except ScenarioError as exc:
@@ -198,15 +225,16 @@ def load_sweep(path) -> Sweep:
     else:
         base = copy.deepcopy(spec.scenario)
     sweep = Sweep(base=base, runs=spec.runs, seed=spec.seed, chunk=spec.chunk, vary=spec.vary,
-                  grid=spec.grid, trajectories=spec.trajectories, title=spec.title)  # fmt: skip
+                  grid=spec.grid, trajectories=spec.trajectories, title=spec.title,
+                  folders=tuple(dict.fromkeys(folders)))  # fmt: skip
     try:
-        parse_scenario(base)
+        sweep.parse(base)
     except ScenarioError as exc:
         raise ScenarioError(f"scenario.{exc.field}", exc.message) from None
     for index in (0, sweep.total - 1):  # the fields exist and are accepted where they land
         doc, values = sweep.document(index)
         try:
-            scenario = parse_scenario(doc)
+            scenario = sweep.parse(doc)
         except ScenarioError as exc:
             key = exc.field if exc.field in values else f"scenario.{exc.field}"
             raise ScenarioError(key, exc.message) from None
@@ -222,7 +250,9 @@ def _columns(values: dict) -> dict:
     """Flatten sampled values into parquet columns: vectors become key[0], key[1], …"""
     out = {}
     for key, value in values.items():
-        if isinstance(value, list):
+        if isinstance(value, dict):  # a whole table, e.g. a controller of the grid
+            out.update(_columns({f"{key}.{k}": v for k, v in value.items()}))
+        elif isinstance(value, list):
             flat = np.asarray(value, dtype=float).ravel()
             for i, v in enumerate(flat):
                 out[f"{key}[{i}]"] = float(v)
@@ -249,7 +279,7 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
         cell, sample = divmod(index, sweep.runs)
         row = {"run": index, "cell": cell, "sample": sample, **_columns(values)}
         try:
-            sc = parse_scenario(doc)
+            sc = sweep.parse(doc)
         except ScenarioError as exc:
             row.update(status="invalid", message=str(exc))
             rows[index] = row
@@ -257,7 +287,7 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
         row["message"] = ""
         row["initial_error_norm"] = float(np.linalg.norm(sc.initial[:3] - sc.reference(0.0)[0]))
         rows[index] = row
-        key = (sc.controller.law_id, sc.method.dt, sc.method.substeps, sc.duration,
+        key = (compiled_law(sc.controller), sc.method.dt, sc.method.substeps, sc.duration,
                sc.method.tableau.name)  # fmt: skip
         groups.setdefault(key, []).append((index, sc))
     packed = [(members, _pack_group(members)) for members in groups.values()]
@@ -291,13 +321,7 @@ def _pack_group(members):
         spec = MetricSpec(tol=sc.tol, deadline=sc.deadline)
         parts.append(pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
                           sc.actuator, sc.sensors, first_run=index))  # fmt: skip
-    first = parts[0]
-    stacked = {}
-    for name in ("initial", "plant", "disturbance", "reference", "law", "memory", "spec",
-                 "actuator", "sensors", "seeds"):  # fmt: skip
-        stacked[name] = np.concatenate([getattr(p, name) for p in parts])
-    return type(first)(law_id=first.law_id, has_rotors=any(p.has_rotors for p in parts),
-                       **stacked)  # fmt: skip
+    return stack(parts)
 
 
 def chunk_bounds(total: int, chunk: int) -> list[tuple[int, int]]:

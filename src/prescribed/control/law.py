@@ -1,0 +1,294 @@
+"""The law protocol: what a control law is, for the package's laws and a user's alike.
+
+A law is a frozen dataclass of named parameters with a staticmethod::
+
+    torque(t, x, ref, p, memory, tau)
+
+``t`` is the time (s); ``x`` the measured state (φ, θ, ψ, p, q, r), shape (6,);
+``ref`` is Θd, Θ̇d, Θ̈d, shape (9,); ``p`` the parameters as a record whose
+fields are the dataclass fields by name (see :mod:`prescribed.control.layout`);
+``memory`` the law's internal state, shape (memory_size,), zero at t = 0 and
+kept between calls; ``tau`` the output torque (N·m), shape (3,). The class is
+registered with :func:`law`, which compiles ``torque`` with Numba on first use
+(or runs it as plain Python with ``compiled=False``).
+
+The simulator calls every law through one C function pointer (see
+:mod:`prescribed._compile`), so its loop compiles once for all laws.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import inspect
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+from .._compile import compile_entry, jit_options, where
+from .layout import Layout, layout_of
+
+_TORQUE_PARAMETERS = ("t", "x", "ref", "p", "memory", "tau")
+
+
+@dataclass(frozen=True)
+class LawSpec:
+    """How a law class was registered.
+
+    Attributes
+    ----------
+    memory_size : int
+        Length of the law's memory (floats).
+    compiled : bool
+        Whether ``torque`` is compiled with Numba (else it runs as Python).
+    """
+
+    memory_size: int = 0
+    compiled: bool = True
+
+
+def law(cls=None, *, memory_size: int = 0, compiled: bool = True):
+    """Register a frozen dataclass with a ``torque`` staticmethod as a control law.
+
+    Use as ``@law`` or ``@law(memory_size=k, compiled=False)`` above
+    ``@dataclass(frozen=True)``.
+
+    Parameters
+    ----------
+    memory_size : int
+        Floats of internal state the law keeps between calls (integrators,
+        observers, previous samples). Zero at the start of every run.
+    compiled : bool
+        False runs ``torque`` as plain Python, on every path, slowly.
+
+    Raises
+    ------
+    TypeError
+        If the class is not a frozen dataclass or has no suitable ``torque``.
+    """
+    if isinstance(memory_size, bool) or not isinstance(memory_size, int) or memory_size < 0:
+        raise TypeError(f"memory_size must be an integer ≥ 0, got {memory_size!r}")
+
+    def register(target):
+        _check_law_class(target)
+        target.__prescribed_law__ = LawSpec(memory_size=memory_size, compiled=bool(compiled))
+        return target
+
+    return register if cls is None else register(cls)
+
+
+def _check_law_class(cls):
+    if not isinstance(cls, type):
+        raise TypeError(f"@law decorates a class, got {cls!r}")
+    params = getattr(cls, "__dataclass_params__", None)
+    if params is None or not params.frozen:
+        raise TypeError(f"@law needs a frozen dataclass: put @dataclass(frozen=True) below "
+                        f"@law on {cls.__qualname__}")  # fmt: skip
+    raw = inspect.getattr_static(cls, "torque", None)
+    if not isinstance(raw, staticmethod):
+        raise TypeError(f"{cls.__qualname__} must define torque(t, x, ref, p, memory, tau) "
+                        "as a @staticmethod")  # fmt: skip
+    try:
+        count = len(inspect.signature(raw.__func__).parameters)
+    except (TypeError, ValueError):
+        count = len(_TORQUE_PARAMETERS)
+    if count != len(_TORQUE_PARAMETERS):
+        raise TypeError(f"{cls.__qualname__}.torque must take (t, x, ref, p, memory, tau), "
+                        f"got {count} parameters")  # fmt: skip
+
+
+def is_law(obj) -> bool:
+    """Whether ``obj`` is an instance of a class registered with :func:`law`."""
+    return not isinstance(obj, type) and hasattr(type(obj), "__prescribed_law__")
+
+
+def require_law(obj, what: str = "controller"):
+    """Return ``obj`` if it is a law instance; otherwise a TypeError that names the fix."""
+    if is_law(obj):
+        return obj
+    if isinstance(obj, str):
+        raise TypeError(f"{what} must be a law, got str {obj!r}; use "
+                        f"prescribed.controller({obj!r})")  # fmt: skip
+    if isinstance(obj, type) and hasattr(obj, "__prescribed_law__"):
+        raise TypeError(f"{what} must be a law instance, got the class {obj.__qualname__}; "
+                        f"use {obj.__qualname__}()")  # fmt: skip
+    missing = "" if not hasattr(obj, "law_id") else " (an integer law_id is not a law)"
+    raise TypeError(f"{what} must be an instance of a class registered with @prescribed.law, "
+                    f"got {type(obj).__name__}{missing}")  # fmt: skip
+
+
+def spec_of(obj) -> LawSpec:
+    """The :class:`LawSpec` of a law instance."""
+    return type(require_law(obj)).__prescribed_law__
+
+
+def deadline_of(obj) -> float | None:
+    """A law's prescribed time (s): its ``deadline`` attribute, else its ``ts`` field, else None."""
+    value = getattr(obj, "deadline", None)
+    if value is None and "ts" in {f.name for f in dataclasses.fields(obj)}:
+        value = obj.ts
+    return None if value is None else float(value)
+
+
+def torque_function(cls):
+    """The law's ``torque`` compiled with the project's Numba options (not yet specialised)."""
+    from numba import njit
+
+    return njit(**jit_options())(inspect.getattr_static(cls, "torque").__func__)
+
+
+_ENTRY_TEMPLATE = '''
+import numpy as np
+from numba import carray, cfunc, from_dtype, types
+
+from prescribed.control.law import torque_function
+
+_torque = torque_function(_block)
+_record = from_dtype(np.dtype({fields}, align=True))
+_double_p = types.CPointer(types.float64)
+_signature = types.void(types.float64, _double_p, _double_p, types.CPointer(_record), _double_p,
+                        _double_p)
+
+
+@cfunc(_signature, cache={cache}, error_model="numpy", fastmath={"contract"})
+def entry(t, x, ref, p, memory, tau):
+    _torque(t, carray(x, 6), carray(ref, 9), carray(p, 1)[0], carray(memory, {memory}),
+            carray(tau, 3))
+'''
+
+#: The C signature of a law's entry point: void(double, double*, double*, void*, double*, double*).
+ENTRY_TYPE = ctypes.CFUNCTYPE(None, ctypes.c_double, *(ctypes.c_void_p,) * 5)
+
+
+@dataclass(eq=False)
+class CompiledLaw:
+    """A law class compiled for one parameter layout.
+
+    Attributes
+    ----------
+    address : int
+        The C entry point (see :data:`ENTRY_TYPE`).
+    layout : Layout
+    memory_size : int
+    python : bool
+        True when the entry point calls back into Python (``compiled=False``);
+        such laws run on one thread.
+    """
+
+    cls: type
+    address: int
+    layout: Layout
+    memory_size: int
+    python: bool
+    keep: object = None
+    errors: list = dataclasses.field(default_factory=list)
+
+    def raise_errors(self):
+        """Re-raise the first exception a Python law raised during the last run."""
+        if self.errors:
+            exc = self.errors[0]
+            self.errors.clear()
+            raise LawError(f"{self.cls.__qualname__}.torque raised {type(exc).__name__}: "
+                           f"{exc}") from exc  # fmt: skip
+
+
+class LawError(RuntimeError):
+    """A law raised an exception while it ran."""
+
+
+_COMPILED: dict[tuple, CompiledLaw] = {}
+_COMPILED_LOCK = threading.Lock()
+
+
+def compiled_law(obj) -> CompiledLaw:
+    """The compiled entry point of law ``obj`` (compiled on first use, then reused)."""
+    spec = spec_of(obj)
+    layout = layout_of(obj)
+    key = (type(obj), layout.key)
+    with _COMPILED_LOCK:
+        found = _COMPILED.get(key)
+    if found is not None:
+        return found
+    cls = type(obj)
+    if spec.compiled:
+        template = _ENTRY_TEMPLATE.replace("{fields}", repr(list(layout.fields)))
+        template = template.replace("{memory}", str(spec.memory_size))
+        function = inspect.getattr_static(cls, "torque").__func__
+        entry = compile_entry(cls, template, f"law:{layout.key}:{spec.memory_size}", function,
+                              names={})  # fmt: skip
+        made = CompiledLaw(cls, entry.address, layout, spec.memory_size, False, keep=entry)
+    else:
+        made = _python_law(cls, layout, spec.memory_size)
+    with _COMPILED_LOCK:
+        return _COMPILED.setdefault(key, made)
+
+
+def _python_law(cls, layout: Layout, memory_size: int) -> CompiledLaw:
+    torque = inspect.getattr_static(cls, "torque").__func__
+    dtype = layout.dtype
+    size = dtype.itemsize
+    double_p = ctypes.POINTER(ctypes.c_double)
+
+    def view(address, n):
+        if n == 0:
+            return np.zeros(0)
+        return np.ctypeslib.as_array(ctypes.cast(address, double_p), (n,))
+
+    made = CompiledLaw(cls, 0, layout, memory_size, True)
+
+    def callback(t, x, ref, p, memory, tau):
+        out = view(tau, 3)
+        try:
+            raw = (ctypes.c_uint8 * size).from_address(p)
+            params = np.frombuffer(raw, dtype=dtype).view(np.recarray)[0]
+            torque(t, view(x, 6), view(ref, 9), params, view(memory, memory_size), out)
+        except BaseException as exc:  # reported after the run; NaN stops it as diverged
+            made.errors.append(exc)
+            out[:] = np.nan
+
+    entry = ENTRY_TYPE(callback)
+    made.keep = entry
+    made.address = ctypes.cast(entry, ctypes.c_void_p).value
+    return made
+
+
+@intrinsic
+def call_law(typingctx, address, t, x, ref, p, memory, tau):
+    """Call the law entry point at ``address`` from compiled code (arrays by data pointer).
+
+    ``x``, ``ref``, ``memory`` and ``tau`` are contiguous float64 arrays, ``p``
+    the run's parameter record as a uint8 array.
+    """
+    signature = types.void(address, t, x, ref, p, memory, tau)
+
+    def codegen(context, builder, sig, args):
+        double = ir.DoubleType()
+        void_p = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [double, *(void_p,) * 5])
+        function = builder.inttoptr(args[0], fnty.as_pointer())
+        pointers = []
+        for value, ty in zip(args[2:], sig.args[2:], strict=True):
+            data = context.make_array(ty)(context, builder, value).data
+            pointers.append(builder.bitcast(data, void_p))
+        builder.call(function, [args[1], *pointers])
+        return context.get_dummy_value()
+
+    return signature, codegen
+
+
+def describe(obj) -> str:
+    """``Name(field=value, …)`` of a law instance, short."""
+    parts = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        text = np.array2string(np.asarray(value), precision=4) if np.ndim(value) else repr(value)
+        parts.append(f"{f.name}={text}")
+    return f"{type(obj).__name__}({', '.join(parts)})"
+
+
+__all__ = ["CompiledLaw", "LawError", "LawSpec", "call_law", "compiled_law", "deadline_of",
+           "describe", "is_law", "law", "require_law", "spec_of", "where"]

@@ -1,0 +1,108 @@
+"""Parameter layouts generated from a law's dataclass: one NumPy record per run.
+
+Each field becomes a named field of a structured dtype (aligned), so compiled
+code reads ``p.kp`` and array fields as arrays (``p.inertia[0, 0]``) on the
+single-run, batch and sweep paths alike. Nobody writes offsets.
+
+Field values map to record fields as follows: ``bool`` → ``bool``, ``int`` →
+``int64``, ``float`` → ``float64``, an :class:`enum.Enum` member → ``int64``
+(its position in the enum, see :func:`enum_code`), anything array-like of
+numbers → ``float64`` with the value's shape.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+_PLACEHOLDER = "_unused"
+
+
+def enum_code(member: enum.Enum) -> int:
+    """The integer a record stores for an enum member: its position in the enum."""
+    return list(type(member)).index(member)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The record layout of a parameter dataclass.
+
+    Attributes
+    ----------
+    fields : tuple of (name, format, shape)
+        In declaration order; ``format`` is a NumPy type code.
+    """
+
+    fields: tuple
+
+    @property
+    def dtype(self) -> np.dtype:
+        """The aligned structured dtype."""
+        return np.dtype([(n, f, s) for n, f, s in self.fields], align=True)
+
+    @property
+    def key(self) -> str:
+        """A string that identifies the layout (for compile caches)."""
+        return repr(self.fields)
+
+    def record(self, obj) -> np.ndarray:
+        """``obj``'s values as one record, shape (1,) of :attr:`dtype`."""
+        out = np.zeros(1, self.dtype)
+        for name, _, shape in self.fields:
+            if name == _PLACEHOLDER:
+                continue
+            value = getattr(obj, name)
+            if isinstance(value, enum.Enum):
+                value = enum_code(value)
+            out[name][0] = np.asarray(value, dtype=float) if shape else value
+        return out
+
+    def row(self, obj) -> np.ndarray:
+        """``obj``'s record as raw bytes, shape (itemsize,) of uint8."""
+        return self.record(obj).view(np.uint8)
+
+
+def _field_format(cls, name, value):
+    if isinstance(value, bool | np.bool_):
+        return "?", ()
+    if isinstance(value, enum.Enum):
+        return "i8", ()
+    if isinstance(value, numbers.Integral):
+        return "i8", ()
+    if isinstance(value, numbers.Real):
+        return "f8", ()
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.ndim == 0 or arr.size == 0:
+        raise TypeError(
+            f"{cls.__qualname__}.{name}: a law's fields must be numbers, booleans, enums or "
+            f"arrays of numbers, got {type(value).__name__} {value!r}"
+        )
+    return "f8", arr.shape
+
+
+def layout_of(obj) -> Layout:
+    """The layout of a dataclass instance's fields (shapes taken from its values)."""
+    cls = type(obj)
+    fields = []
+    for f in dataclasses.fields(obj):
+        fmt, shape = _field_format(cls, f.name, getattr(obj, f.name))
+        fields.append((f.name, fmt, shape))
+    if not fields:  # a record needs one field; a law without parameters gets a placeholder
+        fields.append((_PLACEHOLDER, "f8", ()))
+    return Layout(tuple(fields))
+
+
+def stack_rows(objs, layout: Layout) -> np.ndarray:
+    """Records of several instances of one layout, shape (N, itemsize) of uint8."""
+    if objs:
+        records = np.concatenate([layout.record(o) for o in objs])
+    else:
+        records = np.zeros(0, layout.dtype)
+    return np.ascontiguousarray(records.view(np.uint8).reshape(len(objs), layout.dtype.itemsize))

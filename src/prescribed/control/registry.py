@@ -1,0 +1,148 @@
+"""Names of laws: the built-in kinds, installed plugins and ``module:Class`` references.
+
+Scenario files name a law by ``kind``: a built-in name (``"paper-ppt"``), a
+name registered by an installed package under the entry-point group
+``prescribed.controllers`` (``name = "package.module:Class"``), or
+``"module:Class"``, imported from the scenario file's folder, then the
+working directory.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import sys
+from pathlib import Path
+
+from .backstepping import Backstepping
+from .finite_time import FiniteTime
+from .fixed_time import FixedTime
+from .law import require_law
+from .open_loop import ZeroTorque
+from .paper_ppt import PaperPPT
+from .predefined_time import PredefinedTime
+from .pt_scaling import PTScaling
+from .px4_cascade import PX4Cascade
+from .sliding_mode import SlidingMode
+
+ENTRY_POINT_GROUP = "prescribed.controllers"
+
+#: The built-in kinds.
+BUILTIN = {
+    "paper-ppt": PaperPPT,
+    "backstepping": Backstepping,
+    "px4-cascade": PX4Cascade,
+    "smc": SlidingMode,
+    "finite-time": FiniteTime,
+    "fixed-time": FixedTime,
+    "pt-scaling": PTScaling,
+    "predefined-time": PredefinedTime,
+    "none": ZeroTorque,
+}
+
+
+class UnknownLawError(LookupError):
+    """A ``kind`` that names no law; the message says what was tried."""
+
+
+def plugins() -> dict[str, importlib.metadata.EntryPoint]:
+    """Laws registered by installed packages (entry-point group ``prescribed.controllers``)."""
+    return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def known_kinds() -> list[str]:
+    """Built-in and plugin kinds, in that order."""
+    return [*BUILTIN, *(k for k in plugins() if k not in BUILTIN)]
+
+
+def _import_from(module_name: str, search: list[Path]):
+    existing = sys.modules.get(module_name)
+    if existing is not None:
+        return existing
+    for folder in search:
+        if (folder / f"{module_name.split('.')[0]}.py").is_file() or (
+            folder / module_name.split(".")[0] / "__init__.py"
+        ).is_file():
+            sys.path.insert(0, str(folder))
+            try:
+                return importlib.import_module(module_name)
+            finally:
+                sys.path.remove(str(folder))
+    return importlib.import_module(module_name)
+
+
+def _law_class(obj, kind: str):
+    if not (isinstance(obj, type) and hasattr(obj, "__prescribed_law__")):
+        raise UnknownLawError(f"{kind!r} is not a class registered with @prescribed.law")
+    return obj
+
+
+def law_class(kind: str, search=()) -> type:
+    """The law class a ``kind`` names.
+
+    Parameters
+    ----------
+    kind : str
+        A built-in name, a plugin name or ``"module:Class"``.
+    search : sequence of path
+        Folders searched for ``module`` before the usual import path.
+
+    Raises
+    ------
+    UnknownLawError
+        With a one-line message.
+    """
+    if not isinstance(kind, str) or not kind:
+        raise UnknownLawError(f"must be a string naming a law, got {kind!r}")
+    if kind in BUILTIN:
+        return BUILTIN[kind]
+    found = plugins().get(kind)
+    if found is not None:
+        try:
+            return _law_class(found.load(), kind)
+        except UnknownLawError:
+            raise
+        except Exception as exc:
+            raise UnknownLawError(f"plugin {kind!r} ({found.value}) failed to load: "
+                                  f"{exc}") from None  # fmt: skip
+    module_name, sep, qualname = kind.partition(":")
+    if not sep or not module_name or not qualname:
+        raise UnknownLawError(f"unknown kind {kind!r}; use one of {', '.join(known_kinds())} "
+                         "or 'module:Class'")  # fmt: skip
+    folders = [Path(p) for p in search] + [Path.cwd()]
+    try:
+        module = _import_from(module_name, folders)
+    except ImportError as exc:
+        where = ", ".join(str(f) for f in folders)
+        raise UnknownLawError(f"cannot import module {module_name!r} (looked in {where}): "
+                         f"{exc}") from None  # fmt: skip
+    except Exception as exc:  # the user's module raised while importing
+        raise UnknownLawError(f"importing {module_name!r} raised {type(exc).__name__}: "
+                         f"{exc}") from None  # fmt: skip
+    target = module
+    for part in qualname.split("."):
+        target = getattr(target, part, None)
+        if target is None:
+            raise UnknownLawError(f"module {module_name!r} has no {qualname!r}")
+    return _law_class(target, kind)
+
+
+def kind_of(obj) -> str:
+    """The ``kind`` that names a law instance's class (built-in, plugin or module:Class)."""
+    cls = type(require_law(obj))
+    for name, known in BUILTIN.items():
+        if cls is known:
+            return name
+    for name, ep in plugins().items():
+        if ep.value == f"{cls.__module__}:{cls.__qualname__}":
+            return name
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
+def controller(kind: str, **params):
+    """A law instance from its ``kind`` and parameters, e.g. ``controller("paper-ppt", ts=6)``."""
+    try:
+        cls = law_class(kind)
+    except UnknownLawError as exc:
+        raise ValueError(str(exc)) from None
+    return cls(**params)

@@ -1,0 +1,162 @@
+"""The ``[controller]`` table: ``kind`` names a law class, the other keys are its fields.
+
+One path for built-in and user laws: the keys are the law dataclass's fields,
+checked strictly (numbers must be TOML numbers, never strings or booleans;
+enums take their string values), then the class validates its own values.
+A field ``inertia`` left out takes the plant's inertia (the controller's model
+is then exact).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import numbers
+
+import numpy as np
+
+from ..control.law import deadline_of
+from ..control.registry import UnknownLawError, law_class
+from ..errors import ScenarioError
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _numbers(value, key):
+    """A nested list of finite numbers, as a float array."""
+    def check(v):
+        if isinstance(v, list | tuple):
+            for item in v:
+                check(item)
+        elif not _is_number(v):
+            raise ScenarioError(key, f"must be a number or a list of numbers, got {v!r}")
+        elif not math.isfinite(v):
+            raise ScenarioError(key, f"must be finite, got {v!r}")
+
+    check(value)
+    try:
+        return np.array(value, dtype=float)
+    except ValueError:
+        raise ScenarioError(key, f"must be a list of numbers of one shape, got {value!r}") from None
+
+
+def _default(f):
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return dataclasses.MISSING
+
+
+def convert(field: dataclasses.Field, value, key: str):
+    """A TOML value for a law field, checked against the field's default (or annotation)."""
+    default = _default(field)
+    annotation = str(field.type)
+    if isinstance(default, enum.Enum):
+        choices = [m.value for m in type(default)]
+        if value not in choices:
+            shown = ", ".join(repr(c) for c in choices)
+            raise ScenarioError(key, f"must be one of {shown}, got {value!r}")
+        return type(default)(value)
+    if isinstance(default, bool) or annotation == "bool":
+        if not isinstance(value, bool):
+            raise ScenarioError(key, f"must be true or false, got {value!r}")
+        return value
+    if (isinstance(default, numbers.Integral) and not isinstance(default, bool)) or (
+        annotation == "int"
+    ):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(key, f"must be an integer, got {value!r}")
+        return value
+    if _is_number(default) or annotation == "float":
+        if not _is_number(value):
+            raise ScenarioError(key, f"must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ScenarioError(key, f"must be finite, got {value!r}")
+        return float(value)
+    if _is_number(value):
+        if not math.isfinite(value):
+            raise ScenarioError(key, f"must be finite, got {value!r}")
+        return value
+    return _numbers(value, key)
+
+
+def build_controller(table, plant, duration=None, search=()):
+    """The law instance of a ``[controller]`` table.
+
+    Parameters
+    ----------
+    table : dict
+        The TOML table; ``kind`` names the law (see :mod:`prescribed.control.registry`).
+    plant : Plant
+        Gives the default model inertia.
+    duration : float, optional
+        The scenario's duration; a law's ts must not exceed it.
+    search : sequence of path
+        Folders searched for a ``module:Class`` kind's module.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``controller.kind`` or ``controller.<field>``.
+    """
+    if not isinstance(table, dict):
+        raise ScenarioError("controller", "must be a table")
+    if "kind" not in table:
+        raise ScenarioError("controller.kind", "required key is missing")
+    kind = table["kind"]
+    try:
+        cls = law_class(kind, search)
+    except UnknownLawError as exc:
+        raise ScenarioError("controller.kind", str(exc)) from None
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in table.items():
+        if key == "kind":
+            continue
+        if key not in fields:
+            known = ", ".join(fields) or "none"
+            raise ScenarioError(f"controller.{key}", f"unknown key for kind {kind!r} "
+                                f"(its keys: {known})")  # fmt: skip
+        kwargs[key] = convert(fields[key], value, f"controller.{key}")
+    if "inertia" in fields and "inertia" not in kwargs:
+        kwargs["inertia"] = plant.inertia
+    missing = [n for n, f in fields.items() if n not in kwargs and _default(f) is
+               dataclasses.MISSING]  # fmt: skip
+    if missing:
+        raise ScenarioError(f"controller.{missing[0]}", "required key is missing")
+    try:
+        law = cls(**kwargs)
+    except ScenarioError as exc:
+        raise ScenarioError(f"controller.{exc.field}", exc.message) from None
+    except (ValueError, TypeError) as exc:
+        text = str(exc)
+        name, _, rule = text.partition(" ")
+        if name in fields:
+            raise ScenarioError(f"controller.{name}", rule) from None
+        raise ScenarioError("controller", text) from None
+    ts = deadline_of(law)
+    if duration is not None and ts is not None and ts > duration:
+        key = "controller.ts" if "ts" in fields else "controller"
+        raise ScenarioError(key, f"must be ≤ duration ({duration}), got {ts}")
+    return law
+
+
+def controller_table(law) -> dict:
+    """The ``[controller]`` table that rebuilds ``law`` (enums as their values, arrays as lists)."""
+    from ..control.registry import kind_of
+
+    table = {"kind": kind_of(law)}
+    for f in dataclasses.fields(law):
+        value = getattr(law, f.name)
+        if isinstance(value, enum.Enum):
+            value = value.value
+        elif isinstance(value, np.ndarray):
+            value = value.tolist()
+        elif isinstance(value, np.generic):
+            value = value.item()
+        table[f.name] = value
+    return table

@@ -1,0 +1,205 @@
+"""Public checks for laws: :func:`check_law` is the conformance suite a law must pass.
+
+Like scikit-learn's ``check_estimator``, :func:`check_law` runs a list of
+properties against a law instance and raises :class:`LawCheckError` naming
+the first that fails; it returns quietly when all pass. The package's own
+laws are held to it in the test suite. :func:`evaluate` calls a law once,
+through the same compiled entry point the simulator uses.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+
+from .control.law import ENTRY_TYPE, compiled_law, deadline_of, describe, require_law, spec_of
+from .model.disturbances import NO_DISTURBANCE
+from .model.plant import Plant
+from .model.references import PAPER_REFERENCE
+from .model.signals import Constant
+from .sim.simulate import FixedStep, simulate
+
+#: Values written around a law's memory and torque to detect writes out of bounds.
+_GUARD = 8
+_SENTINEL = -7.25e300
+
+
+class LawCheckError(AssertionError):
+    """A law failed a property of :func:`check_law`; ``prop`` names it."""
+
+    def __init__(self, law, prop: str, detail: str):
+        super().__init__(f"check_law({type(law).__name__}): {prop}: {detail}")
+        self.prop = prop
+
+
+def _guarded(n):
+    buf = np.full(n + 2 * _GUARD, _SENTINEL)
+    return buf, buf[_GUARD : _GUARD + n]
+
+
+def evaluate(law, t, x, ref, memory=None):
+    """The torque of ``law`` at time ``t`` (s), state ``x`` (6,) and reference ``ref`` (9,).
+
+    Calls the law's compiled entry point, as the simulator does. ``memory``
+    (shape (memory_size,)) is updated in place; zeros when omitted.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        τ in N·m.
+    """
+    compiled = compiled_law(law)
+    row = compiled.layout.row(law)
+    x = np.ascontiguousarray(x, dtype=float).copy()
+    ref = np.ascontiguousarray(ref, dtype=float).copy()
+    if memory is None:
+        memory = np.zeros(compiled.memory_size)
+    if memory.shape != (compiled.memory_size,) or memory.dtype != float:
+        raise ValueError(f"memory must be a float array of shape ({compiled.memory_size},)")
+    tau = np.zeros(3)
+    _call(compiled, t, x, ref, row, memory, tau)
+    return tau
+
+
+def _call(compiled, t, x, ref, row, memory, tau):
+    function = ENTRY_TYPE(compiled.address)
+    pointer = ctypes.c_void_p
+    function(float(t), pointer(x.ctypes.data), pointer(ref.ctypes.data), pointer(row.ctypes.data),
+             pointer(memory.ctypes.data), pointer(tau.ctypes.data))  # fmt: skip
+    compiled.raise_errors()
+
+
+def _states(rng, n):
+    attitude = rng.uniform([-1.0, -1.2, -1.0], [1.0, 1.2, 1.0], (n, 3))
+    return np.column_stack([attitude, rng.uniform(-2.0, 2.0, (n, 3))])
+
+
+def _times(rng, n, deadline):
+    if deadline is None:
+        return rng.uniform(0.0, 20.0, n)
+    before = rng.uniform(0.0, 0.5 * deadline, n)
+    after = rng.uniform(deadline, deadline + 10.0, n)
+    return np.where(rng.random(n) < 0.5, before, after)
+
+
+def _references(rng, n):
+    value = rng.uniform(-0.5, 0.5, (n, 3))
+    return np.column_stack([value, rng.uniform(-1, 1, (n, 3)), rng.uniform(-1, 1, (n, 3))])
+
+
+def _pointwise(law, compiled, row, rng, samples):
+    """Finite output, memory and torque bounds, determinism."""
+    m = compiled.memory_size
+    deadline = deadline_of(law)
+    for x, ref, t in zip(_states(rng, samples), _references(rng, samples),
+                         _times(rng, samples, deadline), strict=True):  # fmt: skip
+        memory_buf, memory = _guarded(m)
+        memory[:] = 0.0
+        tau_buf, tau = _guarded(3)
+        start = memory.copy()
+        _call(compiled, t, x.copy(), ref.copy(), row, memory, tau)
+        outside = np.concatenate([memory_buf[:_GUARD], memory_buf[_GUARD + m :]])
+        if np.any(outside != _SENTINEL):
+            raise LawCheckError(law, "memory size", f"wrote outside its memory of {m} floats "
+                                "(declare memory_size in @law)")  # fmt: skip
+        if np.any(tau_buf[:_GUARD] != _SENTINEL) or np.any(tau_buf[_GUARD + 3 :] != _SENTINEL):
+            raise LawCheckError(law, "torque shape", "wrote outside tau[0:3]")
+        if np.any(tau == _SENTINEL):
+            raise LawCheckError(law, "torque shape", "did not write every entry of tau")
+        if not np.all(np.isfinite(tau)):
+            raise LawCheckError(law, "finite torque", f"τ = {tau.tolist()} at t = {t:.6g} s, "
+                                f"x = {np.round(x, 6).tolist()}")  # fmt: skip
+        if not np.all(np.isfinite(memory)):
+            raise LawCheckError(law, "finite memory", f"memory = {memory.tolist()}")
+        again_memory = start.copy()
+        again = np.zeros(3)
+        _call(compiled, t, x.copy(), ref.copy(), row, again_memory, again)
+        if not (np.array_equal(again, tau) and np.array_equal(again_memory, memory)):
+            raise LawCheckError(law, "deterministic", "two calls with the same input differ")
+
+
+def _rest(law, compiled, row, rng, samples, atol):
+    """Zero error at rest (constant Θd, ω = 0, zero memory) gives zero torque."""
+    deadline = deadline_of(law)
+    for value, t in zip(rng.uniform(-0.8, 0.8, (samples, 3)), _times(rng, samples, deadline),
+                        strict=True):  # fmt: skip
+        x = np.concatenate([value, np.zeros(3)])
+        ref = np.concatenate([value, np.zeros(6)])
+        tau = np.zeros(3)
+        _call(compiled, t, x, ref, row, np.zeros(compiled.memory_size), tau)
+        if np.abs(tau).max() > atol:
+            raise LawCheckError(law, "zero error at rest gives zero torque",
+                                f"τ = {tau.tolist()} N·m at Θ = Θd = {np.round(value, 4).tolist()}"
+                                f" rad, ω = 0, t = {t:.6g} s")  # fmt: skip
+
+
+def _closed_loop(law, plant, rng, duration):
+    """A batch equals its single runs bit for bit; a short run ends ok with finite metrics."""
+    reference = Constant(rng.uniform(-0.3, 0.3, 3))
+    x0 = _states(rng, 3) * 0.3
+    method = FixedStep(dt=1e-3, record_every=1)
+    kwargs = {"plant": plant, "controller": law, "reference": reference, "duration": duration,
+              "disturbance": NO_DISTURBANCE, "method": method}  # fmt: skip
+    batch = simulate(initial=x0, **kwargs)
+    for i in range(x0.shape[0]):
+        single = simulate(initial=x0[i], **kwargs)
+        for name in ("state", "torque", "metrics", "status", "rows"):
+            if not np.array_equal(getattr(batch, name)[i], getattr(single, name)[0],
+                                  equal_nan=True):  # fmt: skip
+                raise LawCheckError(law, "batch equals single runs",
+                                    f"run {i} of a batch differs from the same run alone "
+                                    f"({name}); a law must keep its state in memory only")
+    paper = simulate(initial=np.array([0.3, 0.2, -0.4, 0.0, 0.0, 0.0]), plant=plant,
+                     controller=law, reference=PAPER_REFERENCE, duration=duration,
+                     method=FixedStep(dt=1e-3, record_every=0))  # fmt: skip
+    status = paper.statuses()[0]
+    if status.label != "ok" or not np.isfinite(paper.metrics[0, 3]):
+        raise LawCheckError(law, "closed loop", f"a {duration} s run of the paper's "
+                            f"reference from Θ(0) = [0.3, 0.2, −0.4] ended {status.label}")
+
+
+def check_law(law, *, plant: Plant | None = None, seed: int = 0, samples: int = 200,
+              duration: float = 2.0, rest_atol: float = 1e-9) -> None:  # fmt: skip
+    """Check that ``law`` satisfies the law protocol; raise on the first property that fails.
+
+    Properties, in order: the class is a registered law; the torque has three
+    finite entries on random finite states and times (before and after a
+    deadline); the law writes only inside its memory and ``tau``;
+    evaluation is deterministic; zero error at rest gives zero torque (within
+    ``rest_atol`` N·m); a batch equals its single runs bit for bit; a short
+    closed-loop run of the paper's reference ends ``ok``.
+
+    Parameters
+    ----------
+    law : a law instance
+    plant : Plant, optional
+        For the closed-loop properties (default: the paper's).
+    seed : int
+        Seed of the random states.
+    samples : int
+        Random states per pointwise property.
+    duration : float
+        Length of the closed-loop runs, s.
+    rest_atol : float
+        Tolerance of the rest property, N·m.
+
+    Raises
+    ------
+    LawCheckError
+        Naming the law and the property.
+    """
+    try:
+        require_law(law, "law")
+        spec_of(law)
+    except TypeError as exc:
+        raise LawCheckError(law, "protocol", str(exc)) from None
+    rng = np.random.default_rng(seed)
+    compiled = compiled_law(law)
+    row = compiled.layout.row(law)
+    _pointwise(law, compiled, row, rng, samples)
+    _rest(law, compiled, row, rng, samples // 4 or 1, rest_atol)
+    _closed_loop(law, plant or Plant(), rng, duration)
+
+
+__all__ = ["LawCheckError", "check_law", "describe", "evaluate"]
