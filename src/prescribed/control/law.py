@@ -24,6 +24,7 @@ import inspect
 import threading
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
@@ -214,7 +215,7 @@ def compiled_law(obj) -> CompiledLaw:
     if found is not None:
         return found
     cls = type(obj)
-    if spec.compiled:
+    if spec.compiled and not numba.config.DISABLE_JIT:
         template = _ENTRY_TEMPLATE.replace("{fields}", repr(list(layout.fields)))
         template = template.replace("{memory}", str(spec.memory_size))
         function = inspect.getattr_static(cls, "torque").__func__
@@ -256,6 +257,17 @@ def _python_law(cls, layout: Layout, memory_size: int) -> CompiledLaw:
     return made
 
 
+def _call_law_interpreted(address, t, x, ref, p, memory, tau):
+    """:func:`call_law` for ``NUMBA_DISABLE_JIT=1``: the same call through ctypes."""
+    function = _INTERPRETED.get(address)
+    if function is None:
+        function = _INTERPRETED.setdefault(address, ENTRY_TYPE(address))
+    function(float(t), *(ctypes.c_void_p(a.ctypes.data) for a in (x, ref, p, memory, tau)))
+
+
+_INTERPRETED: dict[int, object] = {}
+
+
 @intrinsic
 def call_law(typingctx, address, t, x, ref, p, memory, tau):
     """Call the law entry point at ``address`` from compiled code (arrays by data pointer).
@@ -278,6 +290,10 @@ def call_law(typingctx, address, t, x, ref, p, memory, tau):
         return context.get_dummy_value()
 
     return signature, codegen
+
+
+if numba.config.DISABLE_JIT:  # the interpreter runs the loop: laws run as Python too
+    call_law = _call_law_interpreted
 
 
 def describe(obj) -> str:

@@ -15,6 +15,7 @@ speeds, evaluated at every integration stage.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -30,6 +31,13 @@ A_MIXER = slice(4, 20)  # M of eq. (3), row-major 4×4
 A_MIXER_INV = slice(20, 36)
 A_W2_MIN, A_W2_MAX = 36, 37
 ACTUATOR_SIZE = 38
+
+
+class YawPriority(enum.Enum):
+    """How the rotors share out a command they cannot meet."""
+
+    NORMAL = "normal"  #: clip every motor alike
+    LOW = "low"  #: reduce the yaw torque first, as far as needed
 
 
 @dataclass(frozen=True)
@@ -52,27 +60,30 @@ class RotorActuator:
     rotors : RotorParams
     time_constant : float
         Motor time constant T_m in s (0: speeds follow the command at once).
-    yaw_priority : str
+    yaw_priority : YawPriority or str
         ``"normal"`` (clip all axes alike) or ``"low"`` (give up yaw torque first).
     """
 
     rotors: RotorParams = field(default_factory=RotorParams)
     time_constant: float = 0.02
-    yaw_priority: str = "normal"
+    yaw_priority: YawPriority = YawPriority.NORMAL
 
     has_rotors: ClassVar[bool] = True
 
     def __post_init__(self):
         positive_scalar(self.time_constant, "time_constant", allow_zero=True)
-        if self.yaw_priority not in ("normal", "low"):
-            raise ValueError(f'yaw_priority must be "normal" or "low", got {self.yaw_priority!r}')
+        try:
+            object.__setattr__(self, "yaw_priority", YawPriority(self.yaw_priority))
+        except ValueError:
+            raise ValueError(f'yaw_priority must be "normal" or "low", got '
+                             f"{self.yaw_priority!r}") from None  # fmt: skip
 
     def packed(self) -> np.ndarray:
         """Flat parameters for the compiled loop, shape (ACTUATOR_SIZE,)."""
         out = np.zeros(ACTUATOR_SIZE)
         m = self.rotors.mixer_matrix()
         out[A_ROTORS] = 1.0
-        out[A_YAW_LOW] = 1.0 if self.yaw_priority == "low" else 0.0
+        out[A_YAW_LOW] = 1.0 if self.yaw_priority is YawPriority.LOW else 0.0
         out[A_TIME_CONSTANT] = self.time_constant
         out[A_THRUST] = self.rotors.hover_thrust
         out[A_MIXER] = m.ravel()

@@ -36,7 +36,8 @@ class Disturbance:
     ----------
     signal : Sinusoid or Constant
         d(t), per axis (N·m for ``TORQUE``, rad/s² for ``ACCELERATION``).
-    enters : DisturbanceInput
+    enters : DisturbanceInput or str
+        ``"torque"`` or ``"acceleration"``.
     """
 
     signal: Sinusoid | Constant = field(default=ZERO_SIGNAL)
@@ -45,8 +46,11 @@ class Disturbance:
     def __post_init__(self):
         if not isinstance(self.signal, Sinusoid | Constant):
             raise TypeError(f"signal must be a Sinusoid or Constant, got {self.signal!r}")
-        if not isinstance(self.enters, DisturbanceInput):
-            raise TypeError(f"enters must be a DisturbanceInput, got {self.enters!r}")
+        try:
+            object.__setattr__(self, "enters", DisturbanceInput(self.enters))
+        except ValueError:
+            raise ValueError(f'enters must be "torque" or "acceleration", got '
+                             f"{self.enters!r}") from None  # fmt: skip
 
     def input_matrix(self, inertia) -> np.ndarray:
         """Matrix B with ω̇ = … + B d: J⁻¹ for a torque, I for an acceleration, shape (3, 3)."""

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sim.result import Status
-
 _ANGLES = ("φ", "θ", "ψ")
 _COLORS = ("C0", "C1", "C2")
 
@@ -31,8 +29,7 @@ def _three_axes(axes, title):
 def _decorate(ax, result, run, deadline):
     if deadline is not None:
         ax.axvline(deadline, color="0.4", ls="--", lw=0.9)
-    status = Status(int(result.status[run]))
-    if status is not Status.OK:
+    if result.statuses()[run].label != "ok":
         t_stop = result.metrics_of(run)["end_time"]
         if t_stop is not None:
             ax.axvline(t_stop, color="red", ls=":", lw=1.0)

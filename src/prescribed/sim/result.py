@@ -26,6 +26,7 @@ class Status(enum.IntEnum):
     DIVERGED = 1  #: a state or torque became non-finite
     GIMBAL_LOCK = 2  #: |θ| came within the plant's gimbal margin of π/2
     STEP_FAILED = 3  #: the adaptive solver failed to take a step
+    INVALID = 4  #: a sweep's sampled scenario was invalid (never simulated)
 
     @property
     def label(self) -> str:

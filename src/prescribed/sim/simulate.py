@@ -279,8 +279,11 @@ def simulate(
         Batch-first, N runs.
     """
     require_law(controller)
+    ts = deadline_of(controller)
+    if ts is not None and ts > duration:
+        raise ValueError(f"controller.ts must be ≤ duration ({duration}), got {ts}")
     if deadline is None:
-        deadline = deadline_of(controller)
+        deadline = ts
     spec = MetricSpec(tol=tol, deadline=deadline)
     if isinstance(method, Adaptive):
         from .adaptive import simulate_adaptive

@@ -41,6 +41,7 @@ from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
 from ..scenario.schema import describe_error, parse_scenario, read_document
 from ..sim.metrics import METRIC_NAMES, MetricSpec
+from ..sim.result import Status
 from ..sim.simulate import Adaptive, FixedStep, pack, run_packed, stack
 
 MAX_RUNS = 100_000_000
@@ -281,7 +282,7 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
         try:
             sc = sweep.parse(doc)
         except ScenarioError as exc:
-            row.update(status="invalid", message=str(exc))
+            row.update(status=Status.INVALID.label, message=str(exc))
             rows[index] = row
             continue
         row["message"] = ""

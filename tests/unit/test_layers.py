@@ -1,0 +1,73 @@
+"""The package's layers are a contract: a module imports only from its own layer or below.
+
+model ← control ← output ← sim ← scenario ← study ← (cli, testing, the package root).
+``_jit``, ``_checks``, ``_compile``, ``errors``, ``output.files`` and ``output.text`` are
+base utilities that import nothing of the package above them. Lazy imports inside
+functions count too.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2] / "src" / "prescribed"
+BASE = {"_jit", "_checks", "_compile", "errors", "output.files", "output.text"}
+ORDER = ["base", "model", "control", "output", "sim", "scenario", "study", "top"]
+
+
+def _layer(module: str) -> str:
+    if module in BASE:
+        return "base"
+    head = module.split(".")[0]
+    return head if head in ORDER else "top"
+
+
+def _modules():
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        yield ".".join(parts), path
+
+
+def _imports(module: str, path: Path):
+    """Package-relative names of every prescribed module ``module`` imports."""
+    package = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[: len(package) - node.level + 1]
+                target = ".".join([*base, *([node.module] if node.module else [])])
+                names = [target] if node.module else [f"{target}.{a.name}".strip(".")
+                                                       for a in node.names]  # fmt: skip
+            elif node.module and node.module.startswith("prescribed"):
+                target = node.module.removeprefix("prescribed").strip(".")
+                names = [target]
+            else:
+                continue
+            for name in names:
+                if name:
+                    yield name
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.startswith("prescribed."):
+                    yield alias.name.removeprefix("prescribed.")
+
+
+MODULES = list(_modules())
+
+
+@pytest.mark.parametrize(("module", "path"), MODULES, ids=[m or "prescribed" for m, _ in MODULES])
+def test_module_imports_only_its_layer_or_below(module, path):
+    mine = ORDER.index(_layer(module)) if module else ORDER.index("top")
+    for target in _imports(module, path):
+        theirs = ORDER.index(_layer(target))
+        assert theirs <= mine, f"{module or 'prescribed'} ({ORDER[mine]}) imports {target} " \
+                               f"({ORDER[theirs]})"
+
+
+def test_the_contract_sees_the_layers():
+    layers = {_layer(m) for m, _ in MODULES}
+    assert {"base", "model", "control", "sim", "output", "scenario", "study", "top"} <= layers
