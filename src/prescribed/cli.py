@@ -19,6 +19,21 @@ def _fail(message: str) -> int:
     return EXIT_INPUT
 
 
+def _lock_out(out):
+    """Take the output folder's lock (see :class:`~prescribed.output.files.FolderLock`).
+
+    Returns ``(lock, None)`` or ``(None, exit code)`` after printing one line.
+    """
+    from .output.files import FolderBusyError, FolderLock
+
+    try:
+        return FolderLock(out), None
+    except FolderBusyError as exc:
+        return None, _fail(f"--out {out}: {exc}")
+    except OSError as exc:
+        return None, _fail(f"--out {out}: {exc.strerror or exc}")
+
+
 def _load(path):
     from .scenario.schema import ScenarioError, load_scenario
 
@@ -41,11 +56,15 @@ def _cmd_run(args) -> int:
     scenario, code = _load(args.scenario)
     if scenario is None:
         return code
-    result = scenario.simulate()
-    try:
-        result.save(args.out)
-    except OSError as exc:
-        return _fail(f"--out {args.out}: {exc.strerror or exc}")
+    lock, code = _lock_out(args.out)
+    if lock is None:
+        return code
+    with lock:
+        result = scenario.simulate()
+        try:
+            result.save(args.out)
+        except OSError as exc:
+            return _fail(f"--out {args.out}: {exc.strerror or exc}")
     metrics = result.metrics_of(0)
     status = metrics["status"]
     print(f"{args.scenario}: status {status}; wrote {Path(args.out) / 'trajectory.csv'} "
@@ -89,19 +108,29 @@ def _rates(text: str, duration: float):
 
 
 def _cmd_compare(args) -> int:
-    from .study.compare import compare, compare_rates
-
     scenario, code = _load(args.scenario)
     if scenario is None:
         return code
     names, code = _names(args.controllers, "--controllers", scenario)
     if names is None:
         return code
+    rates = None
+    if args.rates:
+        rates, code = _rates(args.rates, scenario.duration)
+        if rates is None:
+            return code
+    lock, code = _lock_out(args.out)
+    if lock is None:
+        return code
+    with lock:
+        return _compare_locked(args, scenario, names, rates)
+
+
+def _compare_locked(args, scenario, names, rates) -> int:
+    from .study.compare import compare, compare_rates
+
     try:
-        if args.rates:
-            rates, code = _rates(args.rates, scenario.duration)
-            if rates is None:
-                return code
+        if rates:
             for name in names:
                 compare_rates(scenario, name, rates, Path(args.out))
             print(f"wrote {Path(args.out) / 'rates.md'}")
@@ -117,9 +146,7 @@ def _cmd_compare(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from .scenario.schema import ScenarioError
-    from .study.certificate import write_certificate
     from .study.sweep import load_sweep
-    from .study.sweep_exec import SweepError, run_sweep
 
     try:
         sweep = load_sweep(args.sweep)
@@ -132,9 +159,20 @@ def _cmd_sweep(args) -> int:
             import distributed  # noqa: F401
         except ImportError:
             return _fail('--dask: needs the optional extra: pip install -e ".[dask]"')
-    out = Path(args.out)
+    lock, code = _lock_out(args.out)
+    if lock is None:
+        return code
+    with lock:
+        return _sweep_locked(args, sweep)
+
+
+def _sweep_locked(args, sweep) -> int:
     import time
 
+    from .study.certificate import write_certificate
+    from .study.sweep_exec import SweepError, run_sweep
+
+    out = Path(args.out)
     started = time.perf_counter()
     try:
         table = run_sweep(sweep, out, resume=args.resume, workers=args.workers, dask=args.dask)
@@ -172,8 +210,12 @@ def _keep_trajectories(sweep, out: Path):
 def _cmd_reproduce(args) -> int:
     from .study.report import reproduce
 
+    lock, code = _lock_out(args.out)
+    if lock is None:
+        return code
     try:
-        reproduce(Path(args.out), adaptive=not args.no_adaptive)
+        with lock:
+            reproduce(Path(args.out), adaptive=not args.no_adaptive)
     except OSError as exc:
         return _fail(f"--out {args.out}: {exc.strerror or exc}")
     print(f"wrote {Path(args.out) / 'summary.md'}")

@@ -55,3 +55,77 @@ def atomic_savefig(fig, path) -> None:
     buffer = io.BytesIO()
     fig.savefig(buffer, format=Path(path).suffix.lstrip("."), dpi=150, bbox_inches="tight")
     atomic_write_bytes(path, buffer.getvalue())
+
+
+LOCK_NAME = ".prescribed.lock"
+
+
+class FolderBusyError(OSError):
+    """The output folder is locked by another process (``pid`` is None when unknown)."""
+
+    def __init__(self, folder: Path, pid: int | None):
+        holder = f"pid {pid}" if pid is not None else "pid unknown"
+        super().__init__(f"{folder} is in use by another prescribed process ({holder}); "
+                         "wait for it to finish or choose another --out")  # fmt: skip
+        self.folder = folder
+        self.pid = pid
+
+
+def _read_pid(fd: int) -> int | None:
+    try:
+        text = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
+    except OSError:
+        return None
+    return int(text) if text.isdigit() else None
+
+
+class FolderLock:
+    """An exclusive OS-level lock on an output folder, held until :meth:`release`.
+
+    ``fcntl.flock`` on ``DIR/.prescribed.lock`` (created if needed), taken
+    without blocking: a second process asking for the same folder gets
+    :class:`FolderBusyError` with the holder's pid, which the holder writes into the
+    lock file. The operating system drops the lock when the holder exits or is
+    killed, so a stale lock file never blocks a later run. The file itself is
+    left in place (removing it would let two processes lock different files).
+    """
+
+    def __init__(self, folder):
+        import fcntl
+
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        path = self.folder / LOCK_NAME
+        self._fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, _MODE)
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            pid = None
+            for _ in range(20):  # the holder writes its pid right after locking
+                pid = _read_pid(self._fd)
+                if pid is not None:
+                    break
+                import time
+
+                time.sleep(0.01)
+            os.close(self._fd)
+            self._fd = None
+            raise FolderBusyError(self.folder, pid) from None
+        except BaseException:
+            os.close(self._fd)
+            self._fd = None
+            raise
+        os.ftruncate(self._fd, 0)
+        os.pwrite(self._fd, f"{os.getpid()}\n".encode("ascii"), 0)
+
+    def release(self) -> None:
+        """Drop the lock (closing the descriptor releases it)."""
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.release()
