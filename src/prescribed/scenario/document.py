@@ -1,27 +1,158 @@
-"""Reading a scenario or sweep file into a TOML document, with one-line errors."""
+"""Reading a scenario or sweep file into a TOML document, with one-line errors.
+
+Hostile input is refused before it can cost much:
+
+- only a regular file is read: a directory, a FIFO, a socket or a device such
+  as ``/dev/zero`` is refused after an ``os.stat``, and the file is opened
+  non-blocking and checked again, so nothing can block or stream for ever;
+- at most :data:`MAX_DOCUMENT_BYTES` (1 MiB) are read: one byte more is
+  enough to refuse a larger file;
+- arrays and inline tables may nest at most :data:`MAX_NESTING` (64) deep.
+  The text is scanned for ``[`` and ``{`` outside strings and comments before
+  :mod:`tomllib` parses it (its parser recurses once per level), and the parsed
+  document is checked again without recursion, which also covers long dotted
+  keys and table headers such as ``[scenario.a.a.a…]``.
+
+A scenario needs a few hundred bytes and three levels, so both limits are far
+above any real file.
+"""
 
 from __future__ import annotations
 
+import os
+import re
+import stat
 import tomllib
 from pathlib import Path
 
 from ..errors import ScenarioError
 
+MAX_DOCUMENT_BYTES = 1 << 20
+"""Largest scenario or sweep file read, in bytes (1 MiB)."""
 
-def read_document(path) -> dict:
-    """Read a TOML file; raises :class:`ScenarioError` for unreadable or malformed files."""
-    path = Path(path)
+MAX_NESTING = 64
+"""Deepest nesting of arrays, inline tables and tables in a document."""
+
+# strings and comments are skipped whole; the single brackets are what counts
+_TOKENS = re.compile(
+    r'"""(?:[^\\]|\\.)*?"""{1,3}'  # multi-line basic string
+    r"|'''.*?'''{1,3}"  # multi-line literal string
+    r'|"(?:[^"\\\n]|\\.)*"'  # basic string
+    r"|'[^'\n]*'"  # literal string
+    r"|#[^\n]*"  # comment
+    r"|[\[\]{}]",
+    re.DOTALL,
+)
+
+_KINDS = {
+    stat.S_IFDIR: "a directory",
+    stat.S_IFIFO: "a FIFO (named pipe)",
+    stat.S_IFCHR: "a character device",
+    stat.S_IFBLK: "a block device",
+    stat.S_IFSOCK: "a socket",
+}
+
+
+def _not_regular(path: Path, mode: int) -> ScenarioError:
+    kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
+    return ScenarioError("", f"cannot read {path}: {kind}, not a regular file")
+
+
+def _read_capped(path: Path, limit: int) -> bytes:
+    """The bytes of the regular file ``path``, refusing one larger than ``limit`` bytes."""
     try:
-        raw = path.read_bytes()
+        before = os.stat(path)
     except FileNotFoundError:
         raise ScenarioError("", f"no such file: {path}") from None
     except OSError as exc:
         raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
+    if not stat.S_ISREG(before.st_mode):
+        raise _not_regular(path, before.st_mode)
+    if before.st_size > limit:
+        raise _too_large(path, limit)
+    try:  # non-blocking: a FIFO swapped in after the stat cannot hang the open
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise _not_regular(path, mode)
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, limit + 1 - size)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
+    finally:
+        os.close(fd)
+    if size > limit:
+        raise _too_large(path, limit)
+    return b"".join(chunks)
+
+
+def _too_large(path: Path, limit: int) -> ScenarioError:
+    return ScenarioError("", f"{path} is larger than the {limit} byte limit on input files")
+
+
+def _check_text_nesting(text: str, limit: int) -> None:
+    """Refuse arrays or inline tables nested deeper than ``limit`` (before parsing)."""
+    if text.count("[") + text.count("{") <= limit:
+        return
+    depth = 0
+    for match in _TOKENS.finditer(text):
+        token = match.group()
+        if token in "[{":
+            depth += 1
+            if depth > limit:
+                line = text.count("\n", 0, match.start()) + 1
+                raise ScenarioError("", f"line {line}: arrays and tables nest deeper than "
+                                        f"{limit} levels")  # fmt: skip
+        elif token in "]}":
+            depth = max(0, depth - 1)
+
+
+def _check_document_nesting(document: dict, limit: int) -> None:
+    """Refuse a parsed document nested deeper than ``limit`` (iterative, no recursion)."""
+    stack = [(document, 0, "")]
+    while stack:
+        node, depth, where = stack.pop()
+        if depth > limit:
+            raise ScenarioError(where.split(".", 1)[0], f"nests deeper than {limit} levels")
+        if isinstance(node, dict):
+            children = ((v, f"{where}.{k}" if where else str(k)) for k, v in node.items())
+        else:
+            children = ((v, where) for v in node)
+        stack.extend((v, depth + 1, w) for v, w in children if isinstance(v, dict | list))
+
+
+def read_document(path, max_bytes: int = MAX_DOCUMENT_BYTES, max_nesting: int = MAX_NESTING):
+    """Read a TOML file; raises :class:`ScenarioError` for unreadable or malformed files.
+
+    Parameters
+    ----------
+    path : path
+        A regular file of at most ``max_bytes`` bytes, UTF-8 TOML.
+    max_bytes : int
+        Size limit (default :data:`MAX_DOCUMENT_BYTES`).
+    max_nesting : int
+        Nesting limit (default :data:`MAX_NESTING`).
+    """
+    path = Path(path)
+    raw = _read_capped(path, max_bytes)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ScenarioError("", f"not valid UTF-8 at byte {exc.start}") from None
+    _check_text_nesting(text, max_nesting)
     try:
-        return tomllib.loads(text)
+        document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError("", f"TOML syntax error: {exc}") from None
+    except RecursionError:  # a limit raised past what the parser's recursion can take
+        raise ScenarioError("", f"nests too deeply to parse (limit {max_nesting})") from None
+    _check_document_nesting(document, max_nesting)
+    return document
