@@ -8,6 +8,7 @@ Exit codes: 0 success (whatever the run's status, unless ``--strict``),
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -144,6 +145,18 @@ def _compare_locked(args, scenario, names, rates) -> int:
     return EXIT_OK
 
 
+_HOST = r"(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9._-]*[A-Za-z0-9])?)"
+_DASK_ADDRESS = re.compile(rf"(?:(?:tcp|tls|ucx)://{_HOST}:(?P<port>[0-9]{{1,5}})|inproc://\S+)")
+
+
+def _dask_address_ok(text: str) -> bool:
+    """``local``, ``tcp|tls|ucx://host:port`` (port 1-65535) or ``inproc://…``."""
+    if text == "local":
+        return True
+    match = _DASK_ADDRESS.fullmatch(text)
+    return bool(match) and (match["port"] is None or 1 <= int(match["port"]) <= 65535)
+
+
 def _cmd_sweep(args) -> int:
     from .scenario.schema import ScenarioError
     from .study.sweep import load_sweep
@@ -154,7 +167,10 @@ def _cmd_sweep(args) -> int:
         return _fail(f"{args.sweep}: {exc}")
     if args.workers is not None and args.workers < 1:
         return _fail(f"--workers: must be ≥ 1, got {args.workers}")
-    if args.dask:
+    if args.dask is not None:
+        if not _dask_address_ok(args.dask):
+            return _fail('--dask: must be "local" or a scheduler address such as '
+                         f"tcp://host:8786 (tcp, tls, ucx or inproc), got {args.dask!r}")
         try:
             import distributed  # noqa: F401
         except ImportError:

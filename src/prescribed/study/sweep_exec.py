@@ -17,6 +17,9 @@ from pathlib import Path
 from ..output.files import atomic_write_bytes, atomic_write_text
 from .sweep import Sweep, chunk_bounds, prepare_chunk, run_chunk, simulate_chunk
 
+DASK_CONNECT_TIMEOUT = 10.0
+"""Seconds to wait for a Dask scheduler before giving up."""
+
 
 class SweepError(RuntimeError):
     """A sweep folder that cannot be used as asked (names the option to use)."""
@@ -118,7 +121,14 @@ def _execute(sweep, pending, workers, dask):
 
     cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
                            dashboard_address=None) if dask == "local" else None  # fmt: skip
-    client = Client(cluster if cluster is not None else dask)
+    try:
+        client = Client(cluster if cluster is not None else dask, timeout=DASK_CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise SweepError(f"--dask {dask}: cannot connect to the scheduler "
+                         f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
+                         ) from None  # fmt: skip
     try:
         futures = {client.submit(run_chunk, sweep, a, b, pure=False): (a, b) for a, b in pending}
         for future in as_completed(futures):
