@@ -3,7 +3,11 @@
 Each chunk of runs is computed by :func:`prescribed.study.sweep.run_chunk`, a pure
 function of the sweep and the run range, and written to
 ``DIR/chunks/chunk-<start>-<stop>.parquet`` by a rename. A killed sweep
-leaves only complete chunks, and ``--resume`` computes the missing ones.
+leaves only complete chunks, and ``--resume`` computes the missing ones. On
+``--resume`` every chunk already there is read back first; one that cannot be
+read, or does not hold exactly its runs, is deleted (with a warning on stderr)
+and computed again. A damaged ``sweep.json`` is refused with one line, since
+without it the chunks cannot be tied to the sweep file.
 ``DIR/runs.parquet`` is assembled from the chunks in run order, so it is
 the same whatever the chunking, the workers or the executor.
 """
@@ -35,21 +39,92 @@ def _parquet_bytes(frame) -> bytes:
     return buffer.getvalue()
 
 
+def _damaged(path: Path, out: Path, what: str) -> SweepError:
+    return SweepError(f"{path} is damaged ({what}); it identifies the sweep, so the chunks in "
+                      f"{out} cannot be checked: remove {out} or choose another --out, and run "
+                      "the sweep again")  # fmt: skip
+
+
+def _read_manifest(path: Path, out: Path) -> dict:
+    """The parsed ``sweep.json``, or a :class:`SweepError` saying what is wrong with it."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise _damaged(path, out, "not UTF-8 text") from None
+    except OSError as exc:
+        raise _damaged(path, out, f"cannot be read: {exc.strerror or exc}") from None
+    if not text.strip():
+        raise _damaged(path, out, "empty file")
+    try:
+        theirs = json.loads(text)
+    except ValueError as exc:
+        raise _damaged(path, out, f"not JSON: {exc}") from None
+    if not isinstance(theirs, dict):
+        raise _damaged(path, out, f"not a JSON object but {type(theirs).__name__}")
+    rules = {"fingerprint": (str, "a string"), "runs": (int, "a positive integer"),
+             "chunk": (int, "a positive integer")}  # fmt: skip
+    for key, (kind, rule) in rules.items():
+        value = theirs.get(key)
+        bad = not isinstance(value, kind) or isinstance(value, bool)
+        if bad or (kind is int and value < 1):
+            got = "nothing" if key not in theirs else repr(value)
+            raise _damaged(path, out, f"{key} must be {rule}, got {got}")
+    return theirs
+
+
 def _manifest(out: Path, sweep: Sweep, resume: bool) -> int:
     """Check or write ``sweep.json``; returns the chunk size to use."""
     path = out / "sweep.json"
     mine = {"fingerprint": sweep.fingerprint(), "runs": sweep.total, "chunk": sweep.chunk}
-    if path.exists():
-        theirs = json.loads(path.read_text(encoding="utf-8"))
+    if path.exists() or path.is_symlink():
+        theirs = _read_manifest(path, out)
         if not resume:
             raise SweepError(f"{out} already holds a sweep: pass --resume to continue it, "
                              "or choose another --out")  # fmt: skip
-        if theirs.get("fingerprint") != mine["fingerprint"] or theirs.get("runs") != sweep.total:
+        if theirs["fingerprint"] != mine["fingerprint"] or theirs["runs"] != sweep.total:
             raise SweepError(f"{out} holds a different sweep: --resume needs the same sweep file")
-        return int(theirs["chunk"])
+        return theirs["chunk"]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, json.dumps(mine, indent=2) + "\n")
     return sweep.chunk
+
+
+def _chunk_problem(path: Path, start: int, stop: int) -> str | None:
+    """Why the chunk file ``path`` cannot be used for runs [start, stop), or None."""
+    import numpy as np
+    import pandas as pd
+
+    try:
+        frame = pd.read_parquet(path)
+    except Exception as exc:  # pyarrow raises several kinds for a damaged file
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        return f"cannot be read: {first}"
+    if len(frame) != stop - start:
+        return f"{len(frame)} rows instead of {stop - start}"
+    if "run" not in frame or not np.array_equal(frame["run"].to_numpy(), np.arange(start, stop)):
+        return f"its rows are not runs {start} to {stop - 1}"
+    return None
+
+
+def _drop_damaged_chunks(out: Path, bounds) -> None:
+    """Delete every existing chunk file that cannot be read back, saying so on stderr."""
+    import sys
+
+    for start, stop in bounds:
+        path = _chunk_path(out, start, stop)
+        if not (path.exists() or path.is_symlink()):
+            continue
+        problem = _chunk_problem(path, start, stop)
+        if problem is None:
+            continue
+        try:
+            path.unlink()
+        except OSError as exc:
+            raise SweepError(f"{path} is damaged ({problem}) and cannot be removed "
+                             f"({exc.strerror or exc}): remove it and run again with --resume"
+                             ) from None  # fmt: skip
+        print(f"prescribed: warning: {path} was damaged ({problem}); removed, its runs are "
+              "computed again", file=sys.stderr)  # fmt: skip
 
 
 def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress=True):
@@ -76,6 +151,8 @@ def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress
     chunk = _manifest(out, sweep, resume)
     (out / "chunks").mkdir(exist_ok=True)
     bounds = chunk_bounds(sweep.total, chunk)
+    if resume:
+        _drop_damaged_chunks(out, bounds)
     pending = [b for b in bounds if not _chunk_path(out, *b).exists()]
     done = sweep.total - sum(b - a for a, b in pending)
     bar = tqdm(total=sweep.total, initial=done, unit="run", desc="sweep", smoothing=0.1,
@@ -86,7 +163,14 @@ def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress
             bar.update(stop - start)
     finally:
         bar.close()
-    frames = [pd.read_parquet(_chunk_path(out, *b)) for b in bounds]
+    frames = []
+    for b in bounds:
+        path = _chunk_path(out, *b)
+        try:
+            frames.append(pd.read_parquet(path))
+        except Exception as exc:  # damaged after it was written or checked
+            raise SweepError(f"{path} cannot be read ({type(exc).__name__}): remove it and run "
+                             "again with --resume to compute it again") from None  # fmt: skip
     table = pd.concat(frames, ignore_index=True)
     atomic_write_bytes(out / "runs.parquet", _parquet_bytes(table))
     return table
