@@ -1,8 +1,15 @@
-"""Command-line interface: ``prescribed run | validate | reproduce``.
+"""Command-line interface: ``prescribed run | validate | compare | sweep | reproduce``.
 
 Exit codes: 0 success (whatever the run's status, unless ``--strict``),
 1 a run ended with a status other than ``ok`` under ``--strict``,
 2 invalid input (the offending field is named; no traceback).
+
+Every command that writes takes the output folder's lock first, before any
+simulation: a second writer into the same ``--out`` exits 2 naming the
+holder's pid, ``--out ""`` and an ``--out`` that is a file exit 2, and the
+temporaries of an earlier killed write are removed. ``compare`` removes the
+per-controller subfolders of an earlier compare that it will not write
+(only folders named after a controller that hold only a run's files).
 """
 
 from __future__ import annotations
@@ -21,18 +28,27 @@ def _fail(message: str) -> int:
 
 
 def _lock_out(out):
-    """Take the output folder's lock (see :class:`~prescribed.output.files.FolderLock`).
+    """Check ``--out``, create it, take its lock and clear stale temporaries.
 
-    Returns ``(lock, None)`` or ``(None, exit code)`` after printing one line.
+    The lock (:class:`~prescribed.output.files.FolderLock`) is held until the
+    command ends. Returns ``(lock, None)`` or ``(None, exit code)`` after
+    printing one line.
     """
-    from .output.files import FolderBusyError, FolderLock
+    from .output.files import FolderBusyError, FolderLock, remove_stale_temporaries
 
+    if not str(out):
+        return None, _fail("--out: must name a folder, got an empty string")
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        return None, _fail(f"--out {out}: is a file, not a folder; choose another --out")
     try:
-        return FolderLock(out), None
+        lock = FolderLock(path)
     except FolderBusyError as exc:
         return None, _fail(f"--out {out}: {exc}")
     except OSError as exc:
         return None, _fail(f"--out {out}: {exc.strerror or exc}")
+    remove_stale_temporaries(path)
+    return lock, None
 
 
 def _load(path):
@@ -127,10 +143,51 @@ def _cmd_compare(args) -> int:
         return _compare_locked(args, scenario, names, rates)
 
 
+_KEPT_FILES = {"trajectory.csv", "metrics.json", "result.npz"}
+
+
+def _remove_stale_compare_folders(out: Path, written: set[str]) -> list[str]:
+    """Remove the per-controller subfolders of an earlier compare that this one will not write.
+
+    A subfolder counts as one when its name is a controller kind, or
+    ``<kind>-<rate>Hz``, and it holds nothing but the files of a run
+    (trajectory.csv, metrics.json, result.npz, their temporaries). Anything
+    else is left alone.
+    """
+    import shutil
+
+    from .control import CONTROLLERS
+    from .output.files import is_temporary_name
+
+    kinds = "|".join(re.escape(k) for k in CONTROLLERS)
+    pattern = re.compile(rf"(?:{kinds})(?:-[0-9.e+]+Hz)?")
+    removed = []
+    for entry in sorted(out.iterdir()):
+        if entry.name in written or entry.is_symlink() or not entry.is_dir():
+            continue
+        if not pattern.fullmatch(entry.name):
+            continue
+        files = list(entry.iterdir())
+        if all(f.is_file() and (f.name in _KEPT_FILES or is_temporary_name(f.name))
+               for f in files):  # fmt: skip
+            shutil.rmtree(entry)
+            removed.append(entry.name)
+    return removed
+
+
 def _compare_locked(args, scenario, names, rates) -> int:
     from .study.compare import compare, compare_rates
 
+    out = Path(args.out)
+    if rates:
+        written = {f"{name}-{rate:g}Hz" for name in names for rate in rates}
+    else:
+        written = set(names)
     try:
+        removed = _remove_stale_compare_folders(out, written)
+        if removed:
+            print(f"removed {len(removed)} folder(s) of an earlier compare from {out}: "
+                  f"{', '.join(removed)}")  # fmt: skip
         if rates:
             for name in names:
                 compare_rates(scenario, name, rates, Path(args.out))

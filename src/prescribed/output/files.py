@@ -1,8 +1,15 @@
-"""Atomic file output: a temporary file in the same folder, then a rename."""
+"""Output files and folders.
+
+Atomic files: a temporary file in the same folder, then a rename. Folders: an
+exclusive lock held by the one process writing into a folder
+(:class:`FolderLock`), and removal of the temporaries a killed write left
+behind (:func:`remove_stale_temporaries`).
+"""
 
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -129,3 +136,43 @@ class FolderLock:
 
     def __exit__(self, *exc):
         self.release()
+
+
+# what tempfile.mkstemp(prefix=".NAME.", suffix=".tmp") creates in atomic_write_bytes
+_TEMPORARY = re.compile(r"\..+\.[a-z0-9_]{8}\.tmp")
+
+
+def is_temporary_name(name: str) -> bool:
+    """Whether ``name`` is that of an :func:`atomic_write_bytes` temporary."""
+    return _TEMPORARY.fullmatch(name) is not None
+
+
+def remove_stale_temporaries(folder, depth: int = 2) -> list[Path]:
+    """Remove the temporaries of atomic writes that were killed before their rename.
+
+    Looks in ``folder`` and its subfolders down to ``depth`` levels (symbolic
+    links are not followed) for files named like the temporaries of
+    :func:`atomic_write_bytes` (``.NAME.xxxxxxxx.tmp``) and removes them; other
+    files are left alone. Call it only while holding the folder's
+    :class:`FolderLock`, so that no live writer's temporary is taken. Returns
+    the paths removed.
+    """
+    removed = []
+    pending = [(Path(folder), 0)]
+    while pending:
+        here, level = pending.pop()
+        try:
+            entries = list(os.scandir(here))
+        except OSError:
+            continue
+        for entry in entries:
+            try:
+                if entry.is_dir(follow_symlinks=False):
+                    if level < depth:
+                        pending.append((Path(entry.path), level + 1))
+                elif entry.is_file(follow_symlinks=False) and is_temporary_name(entry.name):
+                    os.unlink(entry.path)
+                    removed.append(Path(entry.path))
+            except OSError:
+                continue
+    return removed
