@@ -1,9 +1,11 @@
 """The certificate of a sweep: how often a claim held, with a confidence bound, and figures.
 
 The claim tested is "max|z1| ≤ tol at ts from any sampled initial state". A
-run counts as a success when it ends ``ok`` with ``error_at_ts ≤ tol``. With
-k failures in n runs the report gives the Clopper-Pearson 95 % upper bound
-on the failure probability (3/n, the rule of three, when k = 0).
+run counts as a success when it ends ``ok`` with ``error_at_ts ≤ tol``. A run
+whose sampled scenario is invalid (status ``invalid``) did not test the claim:
+it is counted in a column of its own and left out of n. With k failures in
+the n valid runs the report gives the Clopper-Pearson 95 % upper bound on the
+failure probability (about 3/n, the rule of three, when k = 0).
 """
 
 from __future__ import annotations
@@ -38,6 +40,10 @@ def _percentiles(values, qs=(50, 95, 99)):
     return out
 
 
+def _percent(fraction: float | None) -> str:
+    return "—" if fraction is None else f"{100 * fraction:.1f} %"
+
+
 def _cell_label(sweep, cell: int) -> str:
     values = sweep.cells[cell]
     return ", ".join(f"{k} = {v}" for k, v in values.items()) or "all runs"
@@ -49,8 +55,10 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
     for cell, group in table.groupby("cell", sort=True):
         n = len(group)
         ok = group["status"] == "ok"
+        invalid = int((group["status"] == "invalid").sum())
+        valid = n - invalid  # the runs that tested the claim
         success = ok & (group["error_at_ts"] <= tol)
-        failures = int(n - success.sum())
+        failures = int(valid - success.sum())
         settled = group["settling_time"][ok]
         reached = group["reach_time"][ok]
         # a varied ts is a column of its own; otherwise every run has the base one
@@ -61,10 +69,14 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
             "cell": int(cell),
             "label": _cell_label(sweep, int(cell)),
             "runs": n,
+            "invalid": invalid,
+            "valid": valid,
             "statuses": {str(k): int(v) for k, v in group["status"].value_counts().items()},
             "success": int(success.sum()),
-            "success_fraction": float(success.mean()),
-            "failure_upper_bound_95": failure_upper_bound(failures, n),
+            "failures": failures,
+            # None (null in the JSON) when no run tested the claim
+            "success_fraction": float(success.sum() / valid) if valid else None,
+            "failure_upper_bound_95": failure_upper_bound(failures, valid) if valid else None,
             "never_settled": int(ok.sum() - np.isfinite(settled).sum()),
             "settled_by_ts": int((settled <= ts).sum()) if np.all(np.isfinite(ts)) else None,
             "reached_by_ts": int((reached <= ts).sum()) if np.all(np.isfinite(ts)) else None,
@@ -85,23 +97,26 @@ def render(records, sweep, tol, deadline) -> str:
         "",
         f"{sweep.total} runs ({sweep.runs} per cell, seed {sweep.seed}). Claim: max|z1| ≤ "
         f"{tol} rad at ts = {deadline} s from every sampled initial state. A run succeeds when "
-        "its status is `ok` and its error at ts is within the tolerance. The bound is the "
+        "its status is `ok` and its error at ts is within the tolerance. A run whose sampled "
+        "scenario is invalid did not test the claim: it is counted under *invalid* and left "
+        "out of the success fraction and the bound. The bound is the "
         "Clopper-Pearson 95 % upper bound on the failure probability. The reach time is "
         "the first instant with max|z1| < tol; the settling time also asks the error to "
         "stay below tol to the end of the run.",
         "",
-        "| cell | runs | statuses | success | failure bound (95 %) | reached tol by ts | "
+        "| cell | runs | invalid | statuses | success | failure bound (95 %) | "
+        "reached tol by ts | "
         "reach time p50 / p95 / max (s) | settled by ts | never settled | "
         "max\\|z1\\| at ts p95 / max (rad) | steady error p95 (rad) | "
         "peak \\|τ\\| p50 / p95 / max (N·m) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in records:
         rt, at, ss, pk = r["reach_time"], r["error_at_ts"], r["steady_error"], r["peak_torque"]
         statuses = ", ".join(f"{k} {v}" for k, v in sorted(r["statuses"].items()))
         lines.append(
-            f"| {r['label']} | {r['runs']} | {statuses} | {r['success']} "
-            f"({100 * r['success_fraction']:.1f} %) | {_fmt(r['failure_upper_bound_95'], '.2g')} | "
+            f"| {r['label']} | {r['runs']} | {r['invalid']} | {statuses} | {r['success']} "
+            f"({_percent(r['success_fraction'])}) | {_fmt(r['failure_upper_bound_95'], '.2g')} | "
             f"{_fmt(r['reached_by_ts'], 'd')} | "
             f"{_fmt(rt['p50'])} / {_fmt(rt['p95'])} / {_fmt(rt['max'])} | "
             f"{_fmt(r['settled_by_ts'], 'd')} | {r['never_settled']} | "
@@ -110,12 +125,18 @@ def render(records, sweep, tol, deadline) -> str:
         )
     lines += ["", "## What this says", ""]
     for r in records:
-        failures = r["runs"] - r["success"]
-        verdict = "holds in every run" if failures == 0 else f"fails in {failures} runs"
+        failures, valid = r["failures"], r["valid"]
+        apart = (f" {r['invalid']} runs had an invalid sampled scenario and are not counted."
+                 if r["invalid"] else "")  # fmt: skip
+        if valid == 0:
+            lines.append(f"- {r['label']}: no valid run, so the claim was not tested.{apart}")
+            continue
+        every = "every valid run" if r["invalid"] else "every run"
+        verdict = f"holds in {every}" if failures == 0 else f"fails in {failures} runs"
         lines.append(
-            f"- {r['label']}: the claim {verdict} ({r['success']} of {r['runs']} succeed); the "
+            f"- {r['label']}: the claim {verdict} ({r['success']} of {valid} succeed); the "
             f"failure probability is at most {_fmt(r['failure_upper_bound_95'], '.2g')} "
-            "at 95 % confidence."
+            f"at 95 % confidence.{apart}"
         )
     lines += ["", "Figures: [reach_time.png](reach_time.png), [settling.png](settling.png), "
               "[error_at_ts.png](error_at_ts.png), "
