@@ -122,11 +122,15 @@ def _check_document_nesting(document: dict, limit: int) -> None:
         node, depth, where = stack.pop()
         if depth > limit:
             raise ScenarioError(where.split(".", 1)[0], f"nests deeper than {limit} levels")
+        depth += 1
         if isinstance(node, dict):
-            children = ((v, f"{where}.{k}" if where else str(k)) for k, v in node.items())
+            for key, value in node.items():
+                if isinstance(value, dict | list):
+                    stack.append((value, depth, f"{where}.{key}" if where else str(key)))
         else:
-            children = ((v, where) for v in node)
-        stack.extend((v, depth + 1, w) for v, w in children if isinstance(v, dict | list))
+            for value in node:
+                if isinstance(value, dict | list):
+                    stack.append((value, depth, where))
 
 
 def read_document(path, max_bytes: int = MAX_DOCUMENT_BYTES, max_nesting: int = MAX_NESTING):
