@@ -27,10 +27,12 @@ from .control import (
 from .model.actuators import IdealActuator, RotorActuator
 from .model.disturbances import NO_DISTURBANCE, Disturbance, DisturbanceInput
 from .model.plant import PAPER_INERTIA, Plant
+from .model.reference_protocol import reference
 from .model.references import PAPER_REFERENCE
 from .model.rotors import RotorParams
 from .model.sensors import Sensors
 from .model.signals import Constant, Sinusoid
+from .model.waypoints import SmoothSteps, Waypoints
 from .sim.integrators import RK4, TABLEAUS, Tableau
 from .sim.metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .sim.result import TRAJECTORY_COLUMNS, SimResult, Status
@@ -71,13 +73,16 @@ __all__ = [
     "SimResult",
     "Sinusoid",
     "SlidingMode",
+    "SmoothSteps",
     "Status",
     "Tableau",
+    "Waypoints",
     "ZeroTorque",
     "compute_metrics",
     "controller",
     "deadline_of",
     "kind_of",
     "law",
+    "reference",
     "simulate",
 ]

@@ -2,8 +2,9 @@
 
 import numpy as np
 
+from prescribed.model.reference_protocol import evaluate
 from prescribed.model.references import PAPER_REFERENCE
-from prescribed.model.signals import Constant, Sinusoid, signal_at
+from prescribed.model.signals import Constant, Sinusoid
 
 
 def test_paper_reference_is_0p3_sin_and_cos():
@@ -27,9 +28,8 @@ def test_derivatives_match_finite_differences(rng):
 
 def test_compiled_evaluation_equals_numpy(rng):
     s = Sinusoid(rng.normal(size=3), rng.uniform(0.1, 3, 3), rng.normal(size=3), rng.normal(size=3))
-    out = np.empty(9)
     for t in rng.uniform(0, 20, 10):
-        signal_at(t, s.packed(), out)
+        out = evaluate(s, t)
         v, r, a = s(t)
         assert np.allclose(out, np.concatenate([v, r, a]), rtol=1e-14, atol=1e-14)
 

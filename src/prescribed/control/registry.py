@@ -71,10 +71,34 @@ def _import_from(module_name: str, search: list[Path]):
     return importlib.import_module(module_name)
 
 
-def _law_class(obj, kind: str):
-    if not (isinstance(obj, type) and hasattr(obj, "__prescribed_law__")):
-        raise UnknownLawError(f"{kind!r} is not a class registered with @prescribed.law")
+def _law_class(obj, kind: str, marker="__prescribed_law__", decorator="law"):
+    if not (isinstance(obj, type) and hasattr(obj, marker)):
+        raise UnknownLawError(f"{kind!r} is not a class registered with @prescribed.{decorator}")
     return obj
+
+
+def block_class(kind: str, search=(), marker="__prescribed_reference__",
+                decorator="reference") -> type:  # fmt: skip
+    """The class a ``"module:Class"`` kind names, registered with ``@prescribed.<decorator>``."""
+    module_name, sep, qualname = kind.partition(":") if isinstance(kind, str) else ("", "", "")
+    if not sep or not module_name or not qualname:
+        raise UnknownLawError(f"unknown kind {kind!r}")
+    folders = [Path(p) for p in search] + [Path.cwd()]
+    try:
+        module = _import_from(module_name, folders)
+    except ImportError as exc:
+        where = ", ".join(str(f) for f in folders)
+        raise UnknownLawError(f"cannot import module {module_name!r} (looked in {where}): "
+                              f"{exc}") from None  # fmt: skip
+    except Exception as exc:  # the user's module raised while importing
+        raise UnknownLawError(f"importing {module_name!r} raised {type(exc).__name__}: "
+                              f"{exc}") from None  # fmt: skip
+    target = module
+    for part in qualname.split("."):
+        target = getattr(target, part, None)
+        if target is None:
+            raise UnknownLawError(f"module {module_name!r} has no {qualname!r}")
+    return _law_class(target, kind, marker, decorator)
 
 
 def law_class(kind: str, search=()) -> type:
@@ -105,26 +129,10 @@ def law_class(kind: str, search=()) -> type:
         except Exception as exc:
             raise UnknownLawError(f"plugin {kind!r} ({found.value}) failed to load: "
                                   f"{exc}") from None  # fmt: skip
-    module_name, sep, qualname = kind.partition(":")
-    if not sep or not module_name or not qualname:
+    if ":" not in kind:
         raise UnknownLawError(f"unknown kind {kind!r}; use one of {', '.join(known_kinds())} "
-                         "or 'module:Class'")  # fmt: skip
-    folders = [Path(p) for p in search] + [Path.cwd()]
-    try:
-        module = _import_from(module_name, folders)
-    except ImportError as exc:
-        where = ", ".join(str(f) for f in folders)
-        raise UnknownLawError(f"cannot import module {module_name!r} (looked in {where}): "
-                         f"{exc}") from None  # fmt: skip
-    except Exception as exc:  # the user's module raised while importing
-        raise UnknownLawError(f"importing {module_name!r} raised {type(exc).__name__}: "
-                         f"{exc}") from None  # fmt: skip
-    target = module
-    for part in qualname.split("."):
-        target = getattr(target, part, None)
-        if target is None:
-            raise UnknownLawError(f"module {module_name!r} has no {qualname!r}")
-    return _law_class(target, kind)
+                              "or 'module:Class'")  # fmt: skip
+    return block_class(kind, search, "__prescribed_law__", "law")
 
 
 def kind_of(obj) -> str:

@@ -14,10 +14,12 @@ import numpy as np
 
 from .._checks import finite_vector
 from .._jit import jit
+from .reference_protocol import reference
 
 OFFSET, AMPLITUDE, FREQUENCY, PHASE = 0, 1, 2, 3
 
 
+@reference
 @dataclass(frozen=True, eq=False)
 class Sinusoid:
     """Per-axis sinusoid ``offset + amplitude·sin(frequency·t + phase)``.
@@ -45,6 +47,23 @@ class Sinusoid:
         """Offset, amplitude, frequency, phase concatenated, shape (12,)."""
         return np.concatenate([self.offset, self.amplitude, self.frequency, self.phase])
 
+    @staticmethod
+    def evaluate(t, p, out):
+        """Value, rate and acceleration at ``t`` into ``out`` (9,), the reference protocol."""
+        for i in range(3):
+            a = p.amplitude[i]
+            if a == 0.0:  # constants and idle axes cost no sine
+                out[i] = p.offset[i]
+                out[3 + i] = 0.0
+                out[6 + i] = 0.0
+                continue
+            w = p.frequency[i]
+            arg = w * t + p.phase[i]
+            s = np.sin(arg)
+            out[i] = p.offset[i] + a * s
+            out[3 + i] = a * w * np.cos(arg)
+            out[6 + i] = -a * w * w * s
+
     def __call__(self, t):
         """Value, first and second derivative at times ``t``; each shape ``t.shape + (3,)``."""
         t = np.asarray(t, dtype=float)[..., None]
@@ -55,6 +74,7 @@ class Sinusoid:
         return value, rate, accel
 
 
+@reference
 @dataclass(frozen=True, eq=False)
 class Constant:
     """A constant per-axis signal ``value`` (shape (3,)); its derivatives are zero."""
@@ -72,34 +92,20 @@ class Constant:
         """See :meth:`Sinusoid.packed`."""
         return self.as_sinusoid().packed()
 
+    @staticmethod
+    def evaluate(t, p, out):
+        """Θd = value, Θ̇d = Θ̈d = 0 into ``out`` (9,), the reference protocol."""
+        for i in range(3):
+            out[i] = p.value[i]
+            out[3 + i] = 0.0
+            out[6 + i] = 0.0
+
     def __call__(self, t):
         """See :meth:`Sinusoid.__call__`."""
         return self.as_sinusoid()(t)
 
 
 ZERO_SIGNAL = Constant(np.zeros(3))
-
-
-@jit(inline="always")
-def signal_at(t, packed, out):
-    """Evaluate a packed signal at time ``t`` (s).
-
-    Writes value, first and second derivatives into ``out`` (shape (9,)) as
-    ``out[0:3]``, ``out[3:6]``, ``out[6:9]``.
-    """
-    for i in range(3):
-        a = packed[3 * AMPLITUDE + i]
-        if a == 0.0:  # constants and idle axes cost no sine
-            out[i] = packed[3 * OFFSET + i]
-            out[3 + i] = 0.0
-            out[6 + i] = 0.0
-            continue
-        w = packed[3 * FREQUENCY + i]
-        arg = w * t + packed[3 * PHASE + i]
-        s = np.sin(arg)
-        out[i] = packed[3 * OFFSET + i] + a * s
-        out[3 + i] = a * w * np.cos(arg)
-        out[6 + i] = -a * w * w * s
 
 
 @jit(inline="always")

@@ -84,6 +84,40 @@ def convert(field: dataclasses.Field, value, key: str):
     return _numbers(value, key)
 
 
+def build_block(cls, table: dict, section: str, defaults: dict):
+    """An instance of ``cls`` from a TOML table whose keys (besides ``kind``) are its fields.
+
+    ``defaults`` fill fields the table leaves out. Errors name ``<section>.<field>``.
+    """
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    kwargs = {}
+    for key, value in table.items():
+        if key == "kind":
+            continue
+        if key not in fields:
+            known = ", ".join(fields) or "none"
+            raise ScenarioError(f"{section}.{key}", f"unknown key for kind {table.get('kind')!r} "
+                                f"(its keys: {known})")  # fmt: skip
+        kwargs[key] = convert(fields[key], value, f"{section}.{key}")
+    for key, value in defaults.items():
+        if key in fields and key not in kwargs:
+            kwargs[key] = value
+    missing = [n for n, f in fields.items() if n not in kwargs and _default(f) is
+               dataclasses.MISSING]  # fmt: skip
+    if missing:
+        raise ScenarioError(f"{section}.{missing[0]}", "required key is missing")
+    try:
+        return cls(**kwargs)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{section}.{exc.field}", exc.message) from None
+    except (ValueError, TypeError) as exc:
+        text = str(exc)
+        name, _, rule = text.partition(" ")
+        if name in fields:
+            raise ScenarioError(f"{section}.{name}", rule) from None
+        raise ScenarioError(section, text) from None
+
+
 def build_controller(table, plant, duration=None, search=()):
     """The law instance of a ``[controller]`` table.
 
@@ -107,39 +141,14 @@ def build_controller(table, plant, duration=None, search=()):
         raise ScenarioError("controller", "must be a table")
     if "kind" not in table:
         raise ScenarioError("controller.kind", "required key is missing")
-    kind = table["kind"]
     try:
-        cls = law_class(kind, search)
+        cls = law_class(table["kind"], search)
     except UnknownLawError as exc:
         raise ScenarioError("controller.kind", str(exc)) from None
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    kwargs = {}
-    for key, value in table.items():
-        if key == "kind":
-            continue
-        if key not in fields:
-            known = ", ".join(fields) or "none"
-            raise ScenarioError(f"controller.{key}", f"unknown key for kind {kind!r} "
-                                f"(its keys: {known})")  # fmt: skip
-        kwargs[key] = convert(fields[key], value, f"controller.{key}")
-    if "inertia" in fields and "inertia" not in kwargs:
-        kwargs["inertia"] = plant.inertia
-    missing = [n for n, f in fields.items() if n not in kwargs and _default(f) is
-               dataclasses.MISSING]  # fmt: skip
-    if missing:
-        raise ScenarioError(f"controller.{missing[0]}", "required key is missing")
-    try:
-        law = cls(**kwargs)
-    except ScenarioError as exc:
-        raise ScenarioError(f"controller.{exc.field}", exc.message) from None
-    except (ValueError, TypeError) as exc:
-        text = str(exc)
-        name, _, rule = text.partition(" ")
-        if name in fields:
-            raise ScenarioError(f"controller.{name}", rule) from None
-        raise ScenarioError("controller", text) from None
+    law = build_block(cls, table, "controller", {"inertia": plant.inertia})
     ts = deadline_of(law)
     if duration is not None and ts is not None and ts > duration:
+        fields = {f.name for f in dataclasses.fields(cls)}
         key = "controller.ts" if "ts" in fields else "controller"
         raise ScenarioError(key, f"must be ≤ duration ({duration}), got {ts}")
     return law

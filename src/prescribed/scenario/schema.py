@@ -27,6 +27,7 @@ from ..sim.integrators import TABLEAUS
 from ..sim.simulate import Adaptive, FixedStep, simulate, step_count
 from .document import read_document
 from .laws import build_controller
+from .references import build_reference
 from .tables import (
     ActuatorTable,
     Inertia,
@@ -138,7 +139,7 @@ class ScenarioFile(Table):
     duration: Annotated[float, Field(ge=0, allow_inf_nan=False)]
     plant: PlantTable
     initial: InitialTable
-    reference: Annotated[SinusoidTable | ConstantTable, Field(discriminator="kind")]
+    reference: dict[str, Any]
     disturbance: Annotated[
         SinusoidDisturbanceTable | ConstantDisturbanceTable | NoDisturbanceTable,
         Field(discriminator="kind"),
@@ -170,7 +171,7 @@ class Scenario:
     duration: float
     plant: Plant
     initial: np.ndarray
-    reference: Sinusoid | Constant
+    reference: object
     disturbance: Disturbance
     controller: object
     method: FixedStep | Adaptive
@@ -222,7 +223,7 @@ def _field_path(loc) -> str:
 
 
 _TAGS = {"sinusoid", "constant", "none"}
-_UNION_TABLES = ("reference", "disturbance")
+_UNION_TABLES = ("disturbance",)
 
 
 def describe_error(error: dict) -> tuple[str, str]:
@@ -282,7 +283,7 @@ def parse_scenario(document: dict, folder=None) -> Scenario:
         duration=spec.duration,
         plant=plant,
         initial=np.array([*spec.initial.attitude, *spec.initial.rate]),
-        reference=spec.reference.build(),
+        reference=build_reference(spec.reference, _folders(folder)),
         disturbance=Disturbance(dist.build(), DisturbanceInput(dist.enters)),
         controller=build_controller(spec.controller, plant, spec.duration,
                                     search=_folders(folder)),

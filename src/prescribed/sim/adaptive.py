@@ -12,7 +12,7 @@ import numpy as np
 from .._jit import jit
 from ..control.law import call_law, spec_of
 from ..model.plant import P_GIMBAL_LIMIT
-from ..model.signals import signal_at
+from ..model.reference_protocol import call_reference
 from .kernel import plant_rhs
 from .metrics import METRIC_NAMES, compute_metrics
 from .result import SimResult, Status
@@ -20,23 +20,23 @@ from .simulate import pack, step_count
 
 
 @jit
-def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, law_address, law_p, memory, out):
+def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, entries, law_p, memory, out):
     """Continuous-time closed-loop right-hand side ẋ = f(t, x) written into ``out`` (6,)."""
     ref = np.empty(9)
     tau = np.empty(3)
-    signal_at(t, ref_p, ref)
-    call_law(law_address, t, x, ref, law_p, memory, tau)
+    call_reference(entries.reference, t, ref_p, ref)
+    call_law(entries.law, t, x, ref, law_p, memory, tau)
     plant_rhs(t, x, tau, plant_p, dist_p, out)
 
 
 @jit
-def _torques_on_grid(time, states, ref_p, law_address, law_p, memory, refs, taus):
+def _torques_on_grid(time, states, ref_p, entries, law_p, memory, refs, taus):
     ref = np.empty(9)
     tau = np.empty(3)
     for k in range(time.shape[0]):
-        signal_at(time[k], ref_p, ref)
+        call_reference(entries.reference, time[k], ref_p, ref)
         refs[k] = ref[:3]
-        call_law(law_address, time[k], np.ascontiguousarray(states[k]), ref, law_p, memory, tau)
+        call_law(entries.law, time[k], np.ascontiguousarray(states[k]), ref, law_p, memory, tau)
         taus[k] = tau
 
 
@@ -50,13 +50,14 @@ def _solve_one(batch, i, duration, method, time):
     from scipy.integrate import solve_ivp
 
     inputs = batch.inputs
-    args = (inputs.plant[i], inputs.disturbance[i], inputs.reference[i], batch.law.address,
+    args = (inputs.plant[i], inputs.disturbance[i], inputs.reference[i], batch.entries,
             inputs.law[i], inputs.memory[i].copy())  # fmt: skip
     out = np.empty(6)
 
     def rhs(t, x):
         closed_loop_rhs(t, np.ascontiguousarray(x, dtype=float), *args, out)
         batch.law.raise_errors()
+        batch.reference.raise_errors()
         return out.copy()
 
     limit = inputs.plant[i][P_GIMBAL_LIMIT]
@@ -117,7 +118,7 @@ def simulate_adaptive(plant, controller, reference, disturbance, initial, durati
         st, r, xs = _solve_one(batch, i, duration, method, time)
         states[i, :r] = xs[:r]
         inputs = batch.inputs
-        _torques_on_grid(time[:r], states[i, :r], inputs.reference[i], batch.law.address,
+        _torques_on_grid(time[:r], states[i, :r], inputs.reference[i], batch.entries,
                          inputs.law[i], inputs.memory[i].copy(), refs[i, :r], taus[i, :r])
         batch.law.raise_errors()
         status[i], rows[i] = int(st), r

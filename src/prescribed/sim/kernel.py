@@ -21,8 +21,9 @@ from ..model.actuators import A_ROTORS, allocate, rotor_torque, speeds_at
 from ..model.attitude import matvec3, rigid_body_rhs
 from ..model.disturbances import D_INPUT_MATRIX, D_SIGNAL
 from ..model.plant import P_GIMBAL_LIMIT, P_INERTIA, P_INERTIA_INV
+from ..model.reference_protocol import call_reference
 from ..model.sensors import S_ATTITUDE_STD, S_DELAY, S_RATE_STD, measure
-from ..model.signals import signal_at, signal_value
+from ..model.signals import signal_value
 from .metrics import ACC_SIZE, metrics_finish, metrics_start, metrics_update
 from .result import Status
 
@@ -40,9 +41,12 @@ RECORD_WIDTH = sum(w for _, w in RECORD_FIELDS)
 RECORD_SLICES = {name: slice(_STARTS[name], _STARTS[name] + w) for name, w in RECORD_FIELDS}
 
 #: Per-run inputs, each with the run on the leading axis (N, …). ``law`` holds each run's
-#: parameter record as bytes (N, itemsize); ``memory`` the law's state (N, memory_size).
+#: parameter record as bytes (N, itemsize), ``reference`` the reference's record as bytes;
+#: ``memory`` is the law's state (N, memory_size).
 Inputs = namedtuple("Inputs", "initial plant disturbance reference law memory actuator "
                     "sensors seeds spec")  # fmt: skip
+#: Addresses of the compiled entry points every run calls: the law and the reference.
+Entries = namedtuple("Entries", "law reference")
 #: The time grid and integrator: tableau (a, b, c), control period dt (s), plant sub-steps
 #: per period, number of periods, and every how many instants a row is recorded (0: none).
 Grid = namedtuple("Grid", "a b c dt substeps steps record_every")
@@ -103,11 +107,11 @@ def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist_p, a, 
 
 
 @jit
-def run_one(inputs, i, law_address, grid, outputs):
+def run_one(inputs, i, entries, grid, outputs):
     """Simulate run ``i`` of ``inputs``; writes its rows, metrics, status and row count.
 
-    ``law_address`` is the law's compiled entry point (see
-    :func:`prescribed.control.law.compiled_law`).
+    ``entries`` holds the compiled entry points of the law and the reference
+    (see :func:`prescribed.control.law.compiled_law`).
     """
     x0, plant_p, dist_p = inputs.initial[i], inputs.plant[i], inputs.disturbance[i]
     ref_p, law_p, memory = inputs.reference[i], inputs.law[i], inputs.memory[i]
@@ -154,8 +158,8 @@ def run_one(inputs, i, law_address, grid, outputs):
         else:
             history[k % history.shape[0]] = y
             measure(sensor_p, history, k, rng_state, y_meas)
-        signal_at(t, ref_p, ref)
-        call_law(law_address, t, y_meas, ref, law_p, memory, tau)
+        call_reference(entries.reference, t, ref_p, ref)
+        call_law(entries.law, t, y_meas, ref, law_p, memory, tau)
         if not (np.isfinite(tau[0]) and np.isfinite(tau[1]) and np.isfinite(tau[2])):
             status = _DIVERGED
             break
@@ -196,7 +200,7 @@ def run_one(inputs, i, law_address, grid, outputs):
 
 
 @jit(parallel=True, nogil=True)
-def run_batch(inputs, law_address, grid, outputs):
+def run_batch(inputs, entries, grid, outputs):
     """Run every row of the batch (leading axis N) in parallel; see :func:`run_one`."""
     for i in prange(inputs.initial.shape[0]):
-        run_one(inputs, i, law_address, grid, outputs)
+        run_one(inputs, i, entries, grid, outputs)

@@ -24,9 +24,14 @@ from ..control.law import CompiledLaw, compiled_law, deadline_of, require_law
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
 from ..model.disturbances import NO_DISTURBANCE, Disturbance
 from ..model.plant import Plant
+from ..model.reference_protocol import (
+    CompiledReference,
+    compiled_reference,
+    require_reference,
+)
 from ..model.sensors import PERFECT_SENSORS, Sensors, run_seeds
 from .integrators import RK4, Tableau
-from .kernel import RECORD_SLICES, RECORD_WIDTH, Grid, Inputs, Outputs, run_batch
+from .kernel import RECORD_SLICES, RECORD_WIDTH, Entries, Grid, Inputs, Outputs, run_batch
 from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .result import SimResult
 
@@ -125,7 +130,13 @@ class PackedBatch:
 
     inputs: Inputs
     law: CompiledLaw
+    reference: CompiledReference
     has_rotors: bool = False
+
+    @property
+    def entries(self) -> Entries:
+        """The entry-point addresses the kernel calls."""
+        return Entries(self.law.address, self.reference.address)
 
     @property
     def runs(self) -> int:
@@ -152,9 +163,11 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
     Run i of the batch gets the sensor-noise seed of run index ``first_run + i``.
     """
     require_law(controller)
+    require_reference(reference)
     x0 = as_initial_batch(initial)
     n = x0.shape[0]
     law = compiled_law(controller)
+    signal = compiled_reference(reference)
 
     def rows(v, dtype=float):
         return np.ascontiguousarray(np.broadcast_to(v, (n, *np.shape(v))), dtype=dtype)
@@ -163,7 +176,7 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
         initial=x0,
         plant=rows(plant.packed()),
         disturbance=rows(disturbance.packed(plant.inertia)),
-        reference=rows(reference.packed()),
+        reference=rows(signal.layout.row(reference), np.uint8),
         law=rows(law.layout.row(controller), np.uint8),
         memory=np.zeros((n, law.memory_size)),
         actuator=rows(actuator.packed()),
@@ -171,18 +184,18 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
         seeds=run_seeds(sensors.seed, n, first_run),
         spec=rows(spec.packed()),
     )
-    return PackedBatch(inputs, law, actuator.has_rotors)
+    return PackedBatch(inputs, law, signal, actuator.has_rotors)
 
 
 def stack(batches) -> PackedBatch:
     """One batch whose rows are those of ``batches`` in order (they must share a law layout)."""
     first = batches[0]
     for other in batches[1:]:
-        if other.law is not first.law:
-            raise ValueError("stacked batches must share one compiled law")
+        if other.law is not first.law or other.reference is not first.reference:
+            raise ValueError("stacked batches must share one compiled law and reference")
     inputs = Inputs(*(np.concatenate(parts) for parts in zip(*(b.inputs for b in batches),
                                                               strict=True)))  # fmt: skip
-    return PackedBatch(inputs, first.law, any(b.has_rotors for b in batches))
+    return PackedBatch(inputs, first.law, first.reference, any(b.has_rotors for b in batches))
 
 
 def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimResult:
@@ -207,7 +220,7 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
                 np.ascontiguousarray(tab.c), float(method.dt), int(method.substeps), steps,
                 int(method.record_every))  # fmt: skip
     inputs = batch.inputs._replace(memory=batch.inputs.memory.copy())
-    _run(inputs, batch.law, grid, outputs)
+    _run(inputs, batch, grid, outputs)
     out, rows = outputs.record, outputs.rows
     for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
         out[i, rows[i] :] = np.nan
@@ -217,20 +230,21 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
                      has_rotors=batch.has_rotors, **parts)  # fmt: skip
 
 
-def _run(inputs, law: CompiledLaw, grid, outputs):
-    """The kernel call; a law that calls back into Python runs on one thread."""
-    if not law.python:
-        run_batch(inputs, law.address, grid, outputs)
+def _run(inputs, batch: PackedBatch, grid, outputs):
+    """The kernel call; a law or reference that calls back into Python runs on one thread."""
+    if not (batch.law.python or batch.reference.python):
+        run_batch(inputs, batch.entries, grid, outputs)
         return
     import numba
 
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        run_batch(inputs, law.address, grid, outputs)
+        run_batch(inputs, batch.entries, grid, outputs)
     finally:
         numba.set_num_threads(threads)
-    law.raise_errors()
+    batch.law.raise_errors()
+    batch.reference.raise_errors()
 
 
 # --------------------------------------------------------------------------- public entry point

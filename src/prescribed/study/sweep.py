@@ -39,6 +39,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from ..control.law import compiled_law
 from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
+from ..model.reference_protocol import compiled_reference
 from ..scenario.schema import describe_error, parse_scenario, read_document
 from ..sim.metrics import METRIC_NAMES, MetricSpec
 from ..sim.result import Status
@@ -288,8 +289,8 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
         row["message"] = ""
         row["initial_error_norm"] = float(np.linalg.norm(sc.initial[:3] - sc.reference(0.0)[0]))
         rows[index] = row
-        key = (compiled_law(sc.controller), sc.method.dt, sc.method.substeps, sc.duration,
-               sc.method.tableau.name)  # fmt: skip
+        key = (compiled_law(sc.controller), compiled_reference(sc.reference), sc.method.dt,
+               sc.method.substeps, sc.duration, sc.method.tableau.name)  # fmt: skip
         groups.setdefault(key, []).append((index, sc))
     packed = [(members, _pack_group(members)) for members in groups.values()]
     return start, stop, rows, packed

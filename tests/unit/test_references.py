@@ -1,0 +1,95 @@
+"""References on the protocol: smoothed steps and waypoint splines, and a user's reference."""
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import prescribed as ps
+from prescribed.model.reference_protocol import evaluate
+from prescribed.scenario import ScenarioError, load_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+sys.path.insert(0, str(EXAMPLES))
+from my_references import FigureEight  # noqa: E402
+
+REFERENCES = [
+    ps.SmoothSteps(start=[0.0, 0.1, 0.0], times=[1.0, 3.0], levels=[[0.2, 0.1, 0.0],
+                   [0.2, -0.3, 0.4]], rise=0.7),
+    ps.Waypoints(times=[0.0, 1.5, 3.0, 5.0], attitudes=[[0, 0, 0], [0.3, 0.1, 0.0],
+                                                        [0.0, -0.2, 0.5], [0.1, 0, 0]]),
+    FigureEight(),
+]
+
+
+@pytest.mark.parametrize("ref", REFERENCES, ids=lambda r: type(r).__name__)
+def test_derivatives_match_central_differences(rng, ref):
+    h = 1e-6
+    for t in rng.uniform(0.0, 6.0, 200):
+        plus, minus, here = evaluate(ref, t + h), evaluate(ref, t - h), evaluate(ref, t)
+        assert np.abs((plus[:3] - minus[:3]) / (2 * h) - here[3:6]).max() < 1e-6
+        assert np.abs((plus[3:6] - minus[3:6]) / (2 * h) - here[6:9]).max() < 2e-5
+
+
+def test_waypoint_spline_passes_through_the_points_and_is_c2_at_the_knots():
+    ref = REFERENCES[1]
+    for t, attitude in zip(ref.times, ref.attitudes, strict=True):
+        assert np.allclose(evaluate(ref, t)[:3], attitude, rtol=0, atol=1e-14)
+    for t in ref.times[1:-1]:
+        left, right = evaluate(ref, t - 1e-9), evaluate(ref, t + 1e-9)
+        assert np.abs(left[6:] - right[6:]).max() < 1e-6  # Θ̈d continuous
+    assert np.array_equal(evaluate(ref, 10.0)[3:], np.zeros(6))  # held after the last point
+
+
+def test_smooth_steps_reach_each_level_with_zero_rate_and_acceleration():
+    ref = REFERENCES[0]
+    settled = evaluate(ref, 3.0 + 0.7)
+    assert np.allclose(settled[:3], [0.2, -0.3, 0.4], rtol=0, atol=1e-15)
+    assert not settled[3:].any()
+
+
+def test_plain_python_reference_equals_the_compiled_one():
+    @ps.reference(compiled=False)
+    @dataclass(frozen=True)
+    class SlowEight:
+        amplitude: float = 0.3
+        frequency: float = 0.8
+
+        @staticmethod
+        def evaluate(t, p, out):
+            FigureEight.evaluate(t, p, out)
+
+    kwargs = {"plant": ps.Plant(), "controller": ps.PaperPPT(ts=2.0), "duration": 3.0,
+              "initial": [0.3, 0.2, -0.4, 0, 0, 0]}  # fmt: skip
+    fast = ps.simulate(reference=FigureEight(), **kwargs)
+    slow = ps.simulate(reference=SlowEight(), **kwargs)
+    assert np.allclose(fast.state, slow.state, rtol=0, atol=1e-12)
+    assert np.allclose(fast.reference, slow.reference, rtol=0, atol=1e-15)
+
+
+def test_scenario_reads_waypoints_from_a_csv_file():
+    sc = load_scenario(EXAMPLES / "waypoints.toml")
+    assert isinstance(sc.reference, ps.Waypoints) and sc.reference.times.tolist() == [0, 2, 4, 6, 8]
+    res = sc.simulate()
+    assert res.statuses() == [ps.Status.OK]
+    assert np.allclose(res.reference[0, 4000], [0.0, -0.2, 0.5], rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize(("table", "message"), [
+    ('kind = "waypoints"\nfile = "nope.csv"', "reference.file: cannot read"),
+    ('kind = "spiral"', "reference.kind: unknown kind 'spiral'"),
+    ('kind = "sinusoid"\namplitude = [0.3, 0.3]\nfrequency = [1, 1, 0]',
+     "reference.amplitude: must have 3 entries"),
+    ('kind = "steps"\nstart = [0, 0, 0]\ntimes = [2, 1]\nlevels = [[1, 0, 0], [0, 0, 0]]',
+     "reference.times: must be 2 finite, strictly increasing times"),
+])  # fmt: skip
+def test_bad_reference_tables_name_the_key(tmp_path, table, message):
+    text = (EXAMPLES / "waypoints.toml").read_text()
+    text = text.replace('kind = "waypoints"\nfile = "waypoints.csv"   # t,phi,theta,psi; '
+                        "relative to this file", table)  # fmt: skip
+    (tmp_path / "s.toml").write_text(text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(tmp_path / "s.toml")
+    assert str(info.value).startswith(message), str(info.value)
