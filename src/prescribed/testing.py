@@ -180,7 +180,7 @@ def check_law(law, *, plant: Plant | None = None, seed: int = 0, samples: int = 
     samples : int
         Random states per pointwise property.
     duration : float
-        Length of the closed-loop runs, s.
+        Length of the closed-loop runs, s (at least the law's ts + 1 s).
     rest_atol : float
         Tolerance of the rest property, N·m.
 
@@ -199,7 +199,8 @@ def check_law(law, *, plant: Plant | None = None, seed: int = 0, samples: int = 
     row = compiled.layout.row(law)
     _pointwise(law, compiled, row, rng, samples)
     _rest(law, compiled, row, rng, samples // 4 or 1, rest_atol)
-    _closed_loop(law, plant or Plant(), rng, duration)
+    ts = deadline_of(law)
+    _closed_loop(law, plant or Plant(), rng, max(duration, ts + 1.0) if ts else duration)
 
 
 __all__ = ["LawCheckError", "check_law", "describe", "evaluate"]

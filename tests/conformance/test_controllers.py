@@ -44,10 +44,10 @@ def _states(rng, n):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_batch_shapes_and_batch_equals_singles(scenario, rng, name):
-    sc = _with(scenario, name, duration=3.0)
+    sc = _with(scenario, name, duration=7.0)
     x0 = _states(rng, 5)
     batch = sc.simulate(initial=x0)
-    assert batch.state.shape == (5, 3001, 6) and batch.torque.shape == (5, 3001, 3)
+    assert batch.state.shape == (5, 7001, 6) and batch.torque.shape == (5, 7001, 3)
     assert batch.metrics.shape[0] == 5 and batch.status.shape == (5,)
     for i in range(5):
         single = sc.simulate(initial=x0[i])
@@ -58,7 +58,7 @@ def test_batch_shapes_and_batch_equals_singles(scenario, rng, name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_deterministic(scenario, name):
-    sc = _with(scenario, name, duration=3.0)
+    sc = _with(scenario, name, duration=7.0)
     a, b = sc.simulate(), sc.simulate()
     assert np.array_equal(a.state, b.state) and np.array_equal(a.torque, b.torque)
 

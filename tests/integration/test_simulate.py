@@ -111,7 +111,7 @@ def test_trajectory_storage_limit_is_a_clear_error():
 
 
 def test_zero_length_run_has_one_row():
-    res = ps.simulate(plant=ps.Plant(), controller=ps.PaperPPT(ts=6.0),
+    res = ps.simulate(plant=ps.Plant(), controller=ps.Backstepping(),
                       reference=ps.PAPER_REFERENCE, initial=PAPER_X0, duration=0.0)
     assert res.statuses() == [ps.Status.OK] and res.rows[0] == 1
     assert np.array_equal(res.state[0, 0], PAPER_X0)
@@ -154,3 +154,9 @@ def test_result_plot_delegates_to_the_plotting_functions():
     assert np.array_equal(line.get_ydata(), res.torque[0, :, 0])
     with pytest.raises(ValueError, match="what must be one of"):
         res.plot("bode")
+
+
+def test_the_api_refuses_a_ts_beyond_the_duration_as_the_file_does():
+    with pytest.raises(ValueError, match=r"controller\.ts must be ≤ duration \(10\.0\), got 50"):
+        ps.simulate(plant=ps.Plant(), controller=ps.PaperPPT(ts=50.0),
+                    reference=ps.PAPER_REFERENCE, initial=PAPER_X0, duration=10.0)

@@ -308,3 +308,21 @@ def test_sweep_makes_the_controller_a_grid_axis(tmp_path):
                         disturbance=sc.disturbance, initial=x0, duration=sc.duration,
                         method=ps.FixedStep(record_every=0))  # fmt: skip
     assert first["steady_error"] == alone.metrics_of(0)["steady_error"]
+
+
+def test_installed_packages_register_laws_by_entry_point(tmp_path, monkeypatch):
+    package = tmp_path / "acme_laws"
+    package.mkdir()
+    (package / "__init__.py").write_text((EXAMPLES / "my_laws.py").read_text())
+    info = tmp_path / "acme_laws-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: acme-laws\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[prescribed.controllers]\nacme-pd = acme_laws:PD\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    from prescribed.control.registry import known_kinds
+
+    assert "acme-pd" in known_kinds()
+    law = ps.controller("acme-pd", kp=4.0)
+    assert type(law).__name__ == "PD" and law.kp == 4.0
+    assert ps.kind_of(law) == "acme-pd"
+    check_law(law, samples=20)

@@ -51,7 +51,8 @@ def test_ts_between_control_instants_uses_the_next_instant():
 
 
 def test_one_step_run():
-    res = _run(6.0, 1e-3, 1e-3)
+    res = ps.simulate(plant=ps.Plant(), controller=ps.Backstepping(),
+                      reference=ps.PAPER_REFERENCE, initial=PAPER_X0, duration=1e-3)
     assert res.statuses() == [ps.Status.OK] and res.rows[0] == 2
     assert not np.array_equal(res.state[0, 1], res.state[0, 0])
     m = res.metrics_of(0)
