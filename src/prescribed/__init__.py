@@ -25,7 +25,7 @@ from .control import (
     law,
 )
 from .model.actuators import IdealActuator, RotorActuator
-from .model.disturbances import NO_DISTURBANCE, Disturbance, DisturbanceInput
+from .model.disturbances import NO_DISTURBANCE, BandLimitedNoise, Disturbance, DisturbanceInput
 from .model.plant import PAPER_INERTIA, Plant
 from .model.reference_protocol import reference
 from .model.references import PAPER_REFERENCE
@@ -52,6 +52,7 @@ __all__ = [
     "Adaptive",
     "AfterTs",
     "Backstepping",
+    "BandLimitedNoise",
     "Boundary",
     "Constant",
     "Disturbance",

@@ -21,6 +21,7 @@ REFERENCES = [
     ps.Waypoints(times=[0.0, 1.5, 3.0, 5.0], attitudes=[[0, 0, 0], [0.3, 0.1, 0.0],
                                                         [0.0, -0.2, 0.5], [0.1, 0, 0]]),
     FigureEight(),
+    ps.BandLimitedNoise(std=[0.5, 0.2, 0.0], bandwidth=1.0, components=8, seed=4),
 ]
 
 
@@ -93,3 +94,64 @@ def test_bad_reference_tables_name_the_key(tmp_path, table, message):
     with pytest.raises(ScenarioError) as info:
         load_scenario(tmp_path / "s.toml")
     assert str(info.value).startswith(message), str(info.value)
+
+
+def test_band_limited_noise_has_its_variance_and_no_energy_above_the_band():
+    noise = ps.BandLimitedNoise(std=[0.5, 0.2, 1.0], bandwidth=2.0, components=64, seed=1)
+    assert np.all(noise.frequencies <= 2 * np.pi * 2.0) and np.all(noise.frequencies >= 0)
+    t = np.arange(0.0, 2000.0, 0.05)
+    values = noise(t)[0]
+    assert np.allclose(values.std(axis=0), [0.5, 0.2, 1.0], rtol=0.1)
+    assert np.abs(values.mean(axis=0)).max() < 0.05
+
+
+def test_each_run_draws_its_own_noise_stream_whatever_the_batching():
+    dist = ps.Disturbance(ps.BandLimitedNoise(std=[0.3, 0.3, 0.3], seed=9), "acceleration")
+    kwargs = {"plant": ps.Plant(), "controller": ps.Backstepping(),
+              "reference": ps.PAPER_REFERENCE, "duration": 2.0, "disturbance": dist}  # fmt: skip
+    x0 = np.tile([0.3, 0.2, -0.4, 0, 0, 0], (3, 1))
+    batch = ps.simulate(initial=x0, **kwargs)
+    assert not np.array_equal(batch.state[0], batch.state[1])  # different streams
+    from prescribed.sim.metrics import MetricSpec
+    from prescribed.sim.simulate import FixedStep, pack, run_packed
+
+    packed = pack(kwargs["plant"], kwargs["controller"], kwargs["reference"], dist, x0[2],
+                  MetricSpec(), first_run=2)  # fmt: skip
+    alone = run_packed(packed, 2.0, FixedStep())
+    assert np.array_equal(alone.state[0], batch.state[2])
+
+
+def test_scenario_disturbance_kinds(tmp_path):
+    base = (EXAMPLES / "pd.toml").read_text()
+    start = base.index("[disturbance]")
+    end = base.index("[controller]")
+    for table, check in [
+        ('kind = "noise"\nstd = [0.2, 0.2, 0.1]\nbandwidth = 1.5\nseed = 3\n'
+         'enters = "acceleration"',
+         lambda d: isinstance(d.signal, ps.BandLimitedNoise) and d.signal.bandwidth == 1.5),
+        ('kind = "steps"\nstart = [0, 0, 0]\ntimes = [2.0]\nlevels = [[0.1, 0, 0]]',
+         lambda d: isinstance(d.signal, ps.SmoothSteps) and d.enters.value == "torque"),
+        ('kind = "my_references:FigureEight"\namplitude = 0.1',
+         lambda d: type(d.signal).__name__ == "FigureEight"),
+        ("", lambda d: d.is_zero),
+    ]:  # fmt: skip
+        text = base[:start] + ("[disturbance]\n" + table + "\n\n" if table else "") + base[end:]
+        (tmp_path / "s.toml").write_text(text)
+        (tmp_path / "my_laws.py").write_text((EXAMPLES / "my_laws.py").read_text())
+        (tmp_path / "my_references.py").write_text((EXAMPLES / "my_references.py").read_text())
+        sc = load_scenario(tmp_path / "s.toml")
+        assert check(sc.disturbance), table
+        assert sc.simulate().statuses() == [ps.Status.OK]
+
+
+def test_bad_disturbance_tables_name_the_key(tmp_path):
+    base = (EXAMPLES / "pd.toml").read_text()
+    for old, new, message in [
+        ('enters = "acceleration"', 'enters = "force"', "disturbance.enters: must be"),
+        ('kind = "sinusoid"\namplitude = [-0.5', 'kind = "gust"\namplitude = [-0.5',
+         "disturbance.kind: unknown kind 'gust'"),
+    ]:  # fmt: skip
+        (tmp_path / "s.toml").write_text(base.replace(old, new, 1))
+        with pytest.raises(ScenarioError) as info:
+            load_scenario(tmp_path / "s.toml")
+        assert str(info.value).startswith(message), str(info.value)

@@ -1,9 +1,8 @@
-"""Per-axis signals with exact first and second time derivatives.
+"""Per-axis sinusoids and constants with exact first and second time derivatives.
 
-Both references Θd(t) and disturbances d(t) use the per-axis sinusoid
-``offset + amplitude·sin(frequency·t + phase)``; a constant is the sinusoid with
-zero amplitude. On the compiled path a signal is a packed flat array of 12:
-offset, amplitude, frequency and phase, three entries each.
+References Θd(t) and disturbances d(t) alike: ``offset + amplitude·sin(frequency·t
++ phase)`` per axis, or a constant. Both follow the reference protocol
+(:mod:`.reference_protocol`), so the loop calls them by their entry point.
 """
 
 from __future__ import annotations
@@ -13,10 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import finite_vector
-from .._jit import jit
 from .reference_protocol import reference
-
-OFFSET, AMPLITUDE, FREQUENCY, PHASE = 0, 1, 2, 3
 
 
 @reference
@@ -42,10 +38,6 @@ class Sinusoid:
     def __post_init__(self):
         for name in ("amplitude", "frequency", "phase", "offset"):
             object.__setattr__(self, name, finite_vector(getattr(self, name), name))
-
-    def packed(self) -> np.ndarray:
-        """Offset, amplitude, frequency, phase concatenated, shape (12,)."""
-        return np.concatenate([self.offset, self.amplitude, self.frequency, self.phase])
 
     @staticmethod
     def evaluate(t, p, out):
@@ -88,10 +80,6 @@ class Constant:
         """The same signal as a zero-amplitude :class:`Sinusoid`."""
         return Sinusoid(amplitude=np.zeros(3), frequency=np.zeros(3), offset=self.value)
 
-    def packed(self) -> np.ndarray:
-        """See :meth:`Sinusoid.packed`."""
-        return self.as_sinusoid().packed()
-
     @staticmethod
     def evaluate(t, p, out):
         """Θd = value, Θ̇d = Θ̈d = 0 into ``out`` (9,), the reference protocol."""
@@ -106,18 +94,3 @@ class Constant:
 
 
 ZERO_SIGNAL = Constant(np.zeros(3))
-
-
-@jit(inline="always")
-def _axis_value(t, packed, i):
-    amplitude = packed[3 * AMPLITUDE + i]
-    if amplitude == 0.0:  # constants and idle axes cost no sine
-        return packed[3 * OFFSET + i]
-    arg = packed[3 * FREQUENCY + i] * t + packed[3 * PHASE + i]
-    return packed[3 * OFFSET + i] + amplitude * np.sin(arg)
-
-
-@jit(inline="always")
-def signal_value(t, packed):
-    """Value of a packed signal at time ``t`` as a 3-tuple."""
-    return _axis_value(t, packed, 0), _axis_value(t, packed, 1), _axis_value(t, packed, 2)

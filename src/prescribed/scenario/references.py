@@ -1,4 +1,4 @@
-"""The ``[reference]`` table: a built-in reference kind or a user's ``module:Class``.
+"""The ``[reference]`` and ``[disturbance]`` tables: built-in signal kinds or ``module:Class``.
 
 Kinds: ``sinusoid`` (amplitude, frequency, phase, offset), ``constant``
 (value), ``steps`` (start, times, levels, rise), ``waypoints`` (``file``, a
@@ -13,12 +13,57 @@ from pathlib import Path
 
 from ..control.registry import UnknownLawError, block_class
 from ..errors import ScenarioError
-from ..model.signals import Constant, Sinusoid
+from ..model.disturbances import (
+    NO_DISTURBANCE,
+    BandLimitedNoise,
+    Disturbance,
+    DisturbanceInput,
+)
+from ..model.signals import ZERO_SIGNAL, Constant, Sinusoid
 from ..model.waypoints import SmoothSteps, Waypoints
 from .laws import build_block
 
 REFERENCES = {"sinusoid": Sinusoid, "constant": Constant, "steps": SmoothSteps,
               "waypoints": Waypoints}  # fmt: skip
+DISTURBANCES = {"sinusoid": Sinusoid, "constant": Constant, "steps": SmoothSteps,
+                "noise": BandLimitedNoise}  # fmt: skip
+
+
+def _signal_class(kind, section, known, search):
+    if isinstance(kind, str) and kind in known:
+        return known[kind]
+    try:
+        return block_class(kind, search)
+    except UnknownLawError as exc:
+        names = ", ".join(known)
+        raise ScenarioError(f"{section}.kind", f"{exc}; use one of {names} or "
+                            "'module:Class'") from None  # fmt: skip
+
+
+def build_disturbance(table, search=()):
+    """The :class:`~prescribed.model.disturbances.Disturbance` of a ``[disturbance]`` table.
+
+    Kinds: ``none`` (the default), ``sinusoid``, ``constant``, ``steps``,
+    ``noise`` (seeded band-limited noise) or ``"module:Class"``; ``enters`` is
+    ``"torque"`` (default) or ``"acceleration"``.
+    """
+    if table is None:
+        return NO_DISTURBANCE
+    if not isinstance(table, dict):
+        raise ScenarioError("disturbance", "must be a table")
+    table = dict(table)
+    enters = table.pop("enters", "torque")
+    if enters not in ("torque", "acceleration"):
+        raise ScenarioError("disturbance.enters", 'must be "torque" or "acceleration", got '
+                            f"{enters!r}")  # fmt: skip
+    kind = table.get("kind", "none")
+    if kind == "none":
+        extra = sorted(set(table) - {"kind"})
+        if extra:
+            raise ScenarioError(f"disturbance.{extra[0]}", 'is not used with kind = "none"')
+        return Disturbance(ZERO_SIGNAL, DisturbanceInput(enters))
+    cls = _signal_class(kind, "disturbance", DISTURBANCES, search)
+    return Disturbance(build_block(cls, table, "disturbance", {}), DisturbanceInput(enters))
 
 
 def build_reference(table, search=()):
@@ -44,13 +89,5 @@ def build_reference(table, search=()):
                                 f"{exc.strerror or exc}") from None  # fmt: skip
         except ValueError as exc:
             raise ScenarioError("reference.file", str(exc)) from None
-    if isinstance(kind, str) and kind in REFERENCES:
-        cls = REFERENCES[kind]
-    else:
-        try:
-            cls = block_class(kind, search)
-        except UnknownLawError as exc:
-            known = ", ".join(REFERENCES)
-            raise ScenarioError("reference.kind", f"{exc}; use one of {known} or "
-                                "'module:Class'") from None  # fmt: skip
+    cls = _signal_class(kind, "reference", REFERENCES, search)
     return build_block(cls, table, "reference", {})

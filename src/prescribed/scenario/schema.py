@@ -19,15 +19,14 @@ from .._checks import inertia_matrix
 from ..control.law import deadline_of
 from ..errors import ScenarioError
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
-from ..model.disturbances import Disturbance, DisturbanceInput
+from ..model.disturbances import Disturbance
 from ..model.plant import Plant
 from ..model.sensors import PERFECT_SENSORS, Sensors
-from ..model.signals import Constant, Sinusoid
 from ..sim.integrators import TABLEAUS
 from ..sim.simulate import Adaptive, FixedStep, simulate, step_count
 from .document import read_document
 from .laws import build_controller
-from .references import build_reference
+from .references import build_disturbance, build_reference
 from .tables import (
     ActuatorTable,
     Inertia,
@@ -52,41 +51,6 @@ class PlantTable(Table):
 class InitialTable(Table):
     attitude: Vec3
     rate: Vec3
-
-
-class SinusoidTable(Table):
-    kind: Literal["sinusoid"]
-    amplitude: Vec3
-    frequency: Vec3
-    phase: Vec3 = (0.0, 0.0, 0.0)
-    offset: Vec3 = (0.0, 0.0, 0.0)
-
-    def build(self):
-        return Sinusoid(self.amplitude, self.frequency, self.phase, self.offset)
-
-
-class ConstantTable(Table):
-    kind: Literal["constant"]
-    value: Vec3
-
-    def build(self):
-        return Constant(self.value)
-
-
-class SinusoidDisturbanceTable(SinusoidTable):
-    enters: Literal["torque", "acceleration"] = "torque"
-
-
-class ConstantDisturbanceTable(ConstantTable):
-    enters: Literal["torque", "acceleration"] = "torque"
-
-
-class NoDisturbanceTable(Table):
-    kind: Literal["none"]
-    enters: Literal["torque", "acceleration"] = "torque"
-
-    def build(self):
-        return Constant((0.0, 0.0, 0.0))
 
 
 class SimulationTable(Table):
@@ -140,10 +104,7 @@ class ScenarioFile(Table):
     plant: PlantTable
     initial: InitialTable
     reference: dict[str, Any]
-    disturbance: Annotated[
-        SinusoidDisturbanceTable | ConstantDisturbanceTable | NoDisturbanceTable,
-        Field(discriminator="kind"),
-    ] = NoDisturbanceTable(kind="none")
+    disturbance: dict[str, Any] | None = None
     controller: dict[str, Any]
     actuator: ActuatorTable = ActuatorTable()
     sensors: SensorsTable = SensorsTable()
@@ -222,8 +183,8 @@ def _field_path(loc) -> str:
     return ".".join(parts)
 
 
-_TAGS = {"sinusoid", "constant", "none"}
-_UNION_TABLES = ("disturbance",)
+_TAGS: set = set()
+_UNION_TABLES: tuple = ()
 
 
 def describe_error(error: dict) -> tuple[str, str]:
@@ -278,13 +239,12 @@ def parse_scenario(document: dict, folder=None) -> Scenario:
     except ScenarioError:
         raise
     plant = Plant(spec.plant.inertia, spec.plant.gimbal_margin)
-    dist = spec.disturbance
     return Scenario(
         duration=spec.duration,
         plant=plant,
         initial=np.array([*spec.initial.attitude, *spec.initial.rate]),
         reference=build_reference(spec.reference, _folders(folder)),
-        disturbance=Disturbance(dist.build(), DisturbanceInput(dist.enters)),
+        disturbance=build_disturbance(spec.disturbance, _folders(folder)),
         controller=build_controller(spec.controller, plant, spec.duration,
                                     search=_folders(folder)),
         method=spec.simulation.build(),

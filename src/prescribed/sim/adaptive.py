@@ -20,13 +20,13 @@ from .simulate import pack, step_count
 
 
 @jit
-def closed_loop_rhs(t, x, plant_p, dist_p, ref_p, entries, law_p, memory, out):
+def closed_loop_rhs(t, x, plant_p, dist, ref_p, entries, law_p, memory, out):
     """Continuous-time closed-loop right-hand side ẋ = f(t, x) written into ``out`` (6,)."""
     ref = np.empty(9)
     tau = np.empty(3)
     call_reference(entries.reference, t, ref_p, ref)
     call_law(entries.law, t, x, ref, law_p, memory, tau)
-    plant_rhs(t, x, tau, plant_p, dist_p, out)
+    plant_rhs(t, x, tau, plant_p, entries.disturbance, dist[0], dist[1], np.empty(9), out)
 
 
 @jit
@@ -50,14 +50,15 @@ def _solve_one(batch, i, duration, method, time):
     from scipy.integrate import solve_ivp
 
     inputs = batch.inputs
-    args = (inputs.plant[i], inputs.disturbance[i], inputs.reference[i], batch.entries,
+    dist = (inputs.disturbance[i], inputs.disturbance_input[i])
+    args = (inputs.plant[i], dist, inputs.reference[i], batch.entries,
             inputs.law[i], inputs.memory[i].copy())  # fmt: skip
     out = np.empty(6)
 
     def rhs(t, x):
         closed_loop_rhs(t, np.ascontiguousarray(x, dtype=float), *args, out)
-        batch.law.raise_errors()
-        batch.reference.raise_errors()
+        for block in batch.blocks:
+            block.raise_errors()
         return out.copy()
 
     limit = inputs.plant[i][P_GIMBAL_LIMIT]

@@ -19,11 +19,9 @@ from .._jit import jit
 from ..control.law import call_law
 from ..model.actuators import A_ROTORS, allocate, rotor_torque, speeds_at
 from ..model.attitude import matvec3, rigid_body_rhs
-from ..model.disturbances import D_INPUT_MATRIX, D_SIGNAL
 from ..model.plant import P_GIMBAL_LIMIT, P_INERTIA, P_INERTIA_INV
 from ..model.reference_protocol import call_reference
 from ..model.sensors import S_ATTITUDE_STD, S_DELAY, S_RATE_STD, measure
-from ..model.signals import signal_value
 from .metrics import ACC_SIZE, metrics_finish, metrics_start, metrics_update
 from .result import Status
 
@@ -41,12 +39,13 @@ RECORD_WIDTH = sum(w for _, w in RECORD_FIELDS)
 RECORD_SLICES = {name: slice(_STARTS[name], _STARTS[name] + w) for name, w in RECORD_FIELDS}
 
 #: Per-run inputs, each with the run on the leading axis (N, …). ``law`` holds each run's
-#: parameter record as bytes (N, itemsize), ``reference`` the reference's record as bytes;
+#: parameter record as bytes (N, itemsize), ``reference`` and ``disturbance`` the records of
+#: Θd and d as bytes; ``disturbance_input`` is B of ω̇ = … + B d, row-major (N, 9);
 #: ``memory`` is the law's state (N, memory_size).
-Inputs = namedtuple("Inputs", "initial plant disturbance reference law memory actuator "
-                    "sensors seeds spec")  # fmt: skip
-#: Addresses of the compiled entry points every run calls: the law and the reference.
-Entries = namedtuple("Entries", "law reference")
+Inputs = namedtuple("Inputs", "initial plant disturbance disturbance_input reference law "
+                    "memory actuator sensors seeds spec")  # fmt: skip
+#: Addresses of the compiled entry points every run calls: the law, Θd and d.
+Entries = namedtuple("Entries", "law reference disturbance")
 #: The time grid and integrator: tableau (a, b, c), control period dt (s), plant sub-steps
 #: per period, number of periods, and every how many instants a row is recorded (0: none).
 Grid = namedtuple("Grid", "a b c dt substeps steps record_every")
@@ -55,23 +54,27 @@ Outputs = namedtuple("Outputs", "record metrics status rows")
 
 
 @jit(inline="always")
-def disturbance_acceleration(t, dist_p):
-    """B d(t): the disturbance as an angular acceleration (rad/s²), a 3-tuple."""
-    d0, d1, d2 = signal_value(t, dist_p[D_SIGNAL])
-    return matvec3(dist_p[D_INPUT_MATRIX], d0, d1, d2)
+def disturbance_acceleration(t, address, dist_p, dist_b, buffer):
+    """B d(t): the disturbance as an angular acceleration (rad/s²), a 3-tuple.
+
+    ``address`` is d's entry point, ``dist_p`` its record, ``dist_b`` the 9
+    row-major entries of B, ``buffer`` scratch of 9.
+    """
+    call_reference(address, t, dist_p, buffer)
+    return matvec3(dist_b, buffer[0], buffer[1], buffer[2])
 
 
 @jit(inline="always")
-def plant_rhs(t, y, tau, plant_p, dist_p, out):
+def plant_rhs(t, y, tau, plant_p, address, dist_p, dist_b, buffer, out):
     """Plant right-hand side with torque ``tau`` and the disturbance at time t."""
-    a0, a1, a2 = disturbance_acceleration(t, dist_p)
+    a0, a1, a2 = disturbance_acceleration(t, address, dist_p, dist_b, buffer)
     rigid_body_rhs(
         y, tau[0], tau[1], tau[2], a0, a1, a2, plant_p[P_INERTIA], plant_p[P_INERTIA_INV], out
     )
 
 
 @jit(inline="always")
-def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist_p, a, b, c, work):
+def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist, a, b, c, work):
     """One explicit Runge-Kutta step of size h from (t, y), in place.
 
     The torque is ``tau`` held, or, with rotors, eq. (3) at the motor speeds
@@ -90,7 +93,8 @@ def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist_p, a, 
         t_stage = t + c[s] * h
         if t_stage != d_cache[0]:
             d_cache[0] = t_stage
-            d_cache[1], d_cache[2], d_cache[3] = disturbance_acceleration(t_stage, dist_p)
+            d_cache[1], d_cache[2], d_cache[3] = disturbance_acceleration(t_stage, dist[0], dist[1],
+                                                                          dist[2], dist[3])
         if rotors:
             speeds_at(act_p, speed_cmd, speed0, t_stage - t_cmd, speed)
             tau_stage[0], tau_stage[1], tau_stage[2] = rotor_torque(act_p, speed)
@@ -113,7 +117,8 @@ def run_one(inputs, i, entries, grid, outputs):
     ``entries`` holds the compiled entry points of the law and the reference
     (see :func:`prescribed.control.law.compiled_law`).
     """
-    x0, plant_p, dist_p = inputs.initial[i], inputs.plant[i], inputs.disturbance[i]
+    x0, plant_p = inputs.initial[i], inputs.plant[i]
+    dist = (entries.disturbance, inputs.disturbance[i], inputs.disturbance_input[i], np.empty(9))
     ref_p, law_p, memory = inputs.reference[i], inputs.law[i], inputs.memory[i]
     act_p, sensor_p, spec = inputs.actuator[i], inputs.sensors[i], inputs.spec[i]
     a, b, c, dt = grid.a, grid.b, grid.c, grid.dt
@@ -190,7 +195,7 @@ def run_one(inputs, i, entries, grid, outputs):
         if k == steps:
             break
         for m in range(substeps):
-            _rk_step(t + m * h, y, h, t, tau, act_p, speed_cmd, speed0, plant_p, dist_p,
+            _rk_step(t + m * h, y, h, t, tau, act_p, speed_cmd, speed0, plant_p, dist,
                      a, b, c, work)  # fmt: skip
         if rotors:
             speeds_at(act_p, speed_cmd, speed0, dt, speed)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.law import CompiledLaw, compiled_law, deadline_of, require_law
+from ..control.layout import stack_rows
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
 from ..model.disturbances import NO_DISTURBANCE, Disturbance
 from ..model.plant import Plant
@@ -131,12 +132,18 @@ class PackedBatch:
     inputs: Inputs
     law: CompiledLaw
     reference: CompiledReference
+    disturbance: CompiledReference
     has_rotors: bool = False
 
     @property
     def entries(self) -> Entries:
         """The entry-point addresses the kernel calls."""
-        return Entries(self.law.address, self.reference.address)
+        return Entries(self.law.address, self.reference.address, self.disturbance.address)
+
+    @property
+    def blocks(self):
+        """The compiled law, reference and disturbance."""
+        return self.law, self.reference, self.disturbance
 
     @property
     def runs(self) -> int:
@@ -172,10 +179,17 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
     def rows(v, dtype=float):
         return np.ascontiguousarray(np.broadcast_to(v, (n, *np.shape(v))), dtype=dtype)
 
+    dist = compiled_reference(disturbance.signal)
+    if hasattr(disturbance.signal, "for_run"):  # a seeded signal: each run its own stream
+        dist_rows = stack_rows([disturbance.signal_for_run(first_run + i) for i in range(n)],
+                               dist.layout)  # fmt: skip
+    else:
+        dist_rows = rows(dist.layout.row(disturbance.signal), np.uint8)
     inputs = Inputs(
         initial=x0,
         plant=rows(plant.packed()),
-        disturbance=rows(disturbance.packed(plant.inertia)),
+        disturbance=dist_rows,
+        disturbance_input=rows(disturbance.input_matrix(plant.inertia).ravel()),
         reference=rows(signal.layout.row(reference), np.uint8),
         law=rows(law.layout.row(controller), np.uint8),
         memory=np.zeros((n, law.memory_size)),
@@ -184,18 +198,19 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
         seeds=run_seeds(sensors.seed, n, first_run),
         spec=rows(spec.packed()),
     )
-    return PackedBatch(inputs, law, signal, actuator.has_rotors)
+    return PackedBatch(inputs, law, signal, dist, actuator.has_rotors)
 
 
 def stack(batches) -> PackedBatch:
     """One batch whose rows are those of ``batches`` in order (they must share a law layout)."""
     first = batches[0]
     for other in batches[1:]:
-        if other.law is not first.law or other.reference is not first.reference:
-            raise ValueError("stacked batches must share one compiled law and reference")
+        if any(a is not b for a, b in zip(other.blocks, first.blocks, strict=True)):
+            raise ValueError("stacked batches must share one compiled law, reference and "
+                             "disturbance")  # fmt: skip
     inputs = Inputs(*(np.concatenate(parts) for parts in zip(*(b.inputs for b in batches),
                                                               strict=True)))  # fmt: skip
-    return PackedBatch(inputs, first.law, first.reference, any(b.has_rotors for b in batches))
+    return PackedBatch(inputs, *first.blocks, any(b.has_rotors for b in batches))
 
 
 def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimResult:
@@ -232,7 +247,7 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
 
 def _run(inputs, batch: PackedBatch, grid, outputs):
     """The kernel call; a law or reference that calls back into Python runs on one thread."""
-    if not (batch.law.python or batch.reference.python):
+    if not any(block.python for block in batch.blocks):
         run_batch(inputs, batch.entries, grid, outputs)
         return
     import numba
@@ -243,8 +258,8 @@ def _run(inputs, batch: PackedBatch, grid, outputs):
         run_batch(inputs, batch.entries, grid, outputs)
     finally:
         numba.set_num_threads(threads)
-    batch.law.raise_errors()
-    batch.reference.raise_errors()
+    for block in batch.blocks:
+        block.raise_errors()
 
 
 # --------------------------------------------------------------------------- public entry point

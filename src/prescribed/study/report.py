@@ -52,7 +52,7 @@ def _case_record(label, scenario, result, method_name):
         "case": label,
         "ts": ts,
         "enters": scenario.disturbance.enters.value,
-        "disturbance": "none" if np.all(scenario.disturbance.signal.packed() == 0) else "paper",
+        "disturbance": "none" if scenario.disturbance.is_zero else "paper",
         "after_ts": scenario.controller.after_ts.value,
         "eta1": scenario.controller.eta1,
         "method": method_name,

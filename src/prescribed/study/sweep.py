@@ -289,7 +289,8 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
         row["message"] = ""
         row["initial_error_norm"] = float(np.linalg.norm(sc.initial[:3] - sc.reference(0.0)[0]))
         rows[index] = row
-        key = (compiled_law(sc.controller), compiled_reference(sc.reference), sc.method.dt,
+        key = (compiled_law(sc.controller), compiled_reference(sc.reference),
+               compiled_reference(sc.disturbance.signal), sc.method.dt,
                sc.method.substeps, sc.duration, sc.method.tableau.name)  # fmt: skip
         groups.setdefault(key, []).append((index, sc))
     packed = [(members, _pack_group(members)) for members in groups.values()]
