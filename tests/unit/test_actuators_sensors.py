@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import prescribed as ps
+from prescribed.control.layout import records
 from prescribed.model.actuators import RotorActuator, allocate, rotor_torque, speeds_at
 from prescribed.model.rotors import RotorParams
 from prescribed.model.sensors import Sensors, gaussian, run_seeds
@@ -15,6 +16,12 @@ from prescribed.study.report import packaged_scenario
 
 
 @pytest.fixture(scope="module")
+
+def _record(actuator):
+    """The record the loop reads of ``actuator``."""
+    return records([actuator.as_record()])[0]
+
+
 def scenario():
     return load_scenario(packaged_scenario("paper-ts6-accel"))
 
@@ -30,7 +37,7 @@ def test_instant_wide_rotors_reproduce_the_ideal_actuator(scenario):
 
 def test_allocation_is_exact_inside_the_limits_and_clips_outside():
     act = RotorActuator(time_constant=0.0)
-    p = act.packed()
+    p = _record(act)
     speed = np.empty(4)
     assert not allocate(p, np.array([0.2, -0.1, 0.05]), speed)
     assert np.allclose(rotor_torque(p, speed), [0.2, -0.1, 0.05], atol=1e-12)
@@ -45,17 +52,17 @@ def test_low_yaw_priority_gives_up_yaw_first():
     """
     tau = np.array([2.0, 0.0, 1.0])
     speed = np.empty(4)
-    low = RotorActuator(time_constant=0.0, yaw_priority="low").packed()
+    low = _record(RotorActuator(time_constant=0.0, yaw_priority="low"))
     assert allocate(low, tau, speed)
     achieved = rotor_torque(low, speed)
     assert achieved[0] == pytest.approx(2.0, rel=1e-12) and 0.0 <= achieved[2] < 1.0
-    normal = RotorActuator(time_constant=0.0).packed()
+    normal = _record(RotorActuator(time_constant=0.0))
     assert allocate(normal, tau, speed)
     assert rotor_torque(normal, speed)[0] < 2.0 - 1e-6  # clipping costs roll too
 
 
 def test_motor_lag_is_the_exact_first_order_response():
-    p = RotorActuator(time_constant=0.02).packed()
+    p = _record(RotorActuator(time_constant=0.02))
     cmd, start, out = np.full(4, 500.0), np.full(4, 400.0), np.empty(4)
     h = 1e-6
     speeds_at(p, cmd, start, 0.0, out)

@@ -88,10 +88,16 @@ def _field_format(cls, name, value):
 
 
 def layout_of(obj) -> Layout:
-    """The layout of a dataclass instance's fields (shapes taken from its values)."""
+    """The layout of a dataclass instance's fields (shapes taken from its values).
+
+    A field declared with ``metadata={"record": False}`` is left out (for values
+    that only the Python side reads, such as an optional deadline).
+    """
     cls = type(obj)
     fields = []
     for f in dataclasses.fields(obj):
+        if not f.metadata.get("record", True):
+            continue
         fmt, shape = _field_format(cls, f.name, getattr(obj, f.name))
         fields.append((f.name, fmt, shape))
     if not fields:  # a record needs one field; a law without parameters gets a placeholder
@@ -106,3 +112,9 @@ def stack_rows(objs, layout: Layout) -> np.ndarray:
     else:
         records = np.zeros(0, layout.dtype)
     return np.ascontiguousarray(records.view(np.uint8).reshape(len(objs), layout.dtype.itemsize))
+
+
+def records(objs) -> np.ndarray:
+    """The records of instances that share one layout, shape (N,) of the layout's dtype."""
+    layout = layout_of(objs[0])
+    return np.concatenate([layout.record(o) for o in objs])

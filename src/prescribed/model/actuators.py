@@ -25,12 +25,35 @@ from .._checks import positive_scalar
 from .._jit import jit
 from .rotors import RotorParams
 
-# Layout of the packed actuator parameters.
-A_ROTORS, A_YAW_LOW, A_TIME_CONSTANT, A_THRUST = 0, 1, 2, 3
-A_MIXER = slice(4, 20)  # M of eq. (3), row-major 4×4
-A_MIXER_INV = slice(20, 36)
-A_W2_MIN, A_W2_MAX = 36, 37
-ACTUATOR_SIZE = 38
+
+@dataclass(frozen=True, eq=False)
+class ActuatorRecord:
+    """What the loop reads of an actuator, by name (one record per run).
+
+    Attributes
+    ----------
+    rotors : bool
+        Rotors in the loop (False: the ideal actuator, the other fields unused).
+    yaw_low : bool
+        Give up yaw torque first.
+    time_constant : float
+        Motor time constant T_m, s.
+    hover_thrust : float
+        Total thrust m·g held during allocation, N.
+    mixer, mixer_inverse : ndarray, shape (4, 4)
+        M of eq. (3) and M⁻¹ (thrust and torques from squared speeds).
+    speed2_min, speed2_max : float
+        Limits of the squared motor speeds, rad²/s².
+    """
+
+    rotors: bool = False
+    yaw_low: bool = False
+    time_constant: float = 0.0
+    hover_thrust: float = 0.0
+    mixer: np.ndarray = field(default_factory=lambda: np.zeros((4, 4)))
+    mixer_inverse: np.ndarray = field(default_factory=lambda: np.zeros((4, 4)))
+    speed2_min: float = 0.0
+    speed2_max: float = 0.0
 
 
 class YawPriority(enum.Enum):
@@ -46,9 +69,9 @@ class IdealActuator:
 
     has_rotors: ClassVar[bool] = False
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters, shape (ACTUATOR_SIZE,); all zero marks the ideal actuator."""
-        return np.zeros(ACTUATOR_SIZE)
+    def as_record(self) -> ActuatorRecord:
+        """What the loop reads: ``rotors`` False."""
+        return ActuatorRecord()
 
 
 @dataclass(frozen=True)
@@ -78,19 +101,14 @@ class RotorActuator:
             raise ValueError(f'yaw_priority must be "normal" or "low", got '
                              f"{self.yaw_priority!r}") from None  # fmt: skip
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters for the compiled loop, shape (ACTUATOR_SIZE,)."""
-        out = np.zeros(ACTUATOR_SIZE)
+    def as_record(self) -> ActuatorRecord:
+        """What the loop reads: the mixer of eq. (3), its inverse, limits and lag."""
         m = self.rotors.mixer_matrix()
-        out[A_ROTORS] = 1.0
-        out[A_YAW_LOW] = 1.0 if self.yaw_priority is YawPriority.LOW else 0.0
-        out[A_TIME_CONSTANT] = self.time_constant
-        out[A_THRUST] = self.rotors.hover_thrust
-        out[A_MIXER] = m.ravel()
-        out[A_MIXER_INV] = np.linalg.inv(m).ravel()
-        out[A_W2_MIN] = self.rotors.speed_min**2
-        out[A_W2_MAX] = self.rotors.speed_max**2
-        return out
+        return ActuatorRecord(rotors=True, yaw_low=self.yaw_priority is YawPriority.LOW,
+                              time_constant=self.time_constant,
+                              hover_thrust=self.rotors.hover_thrust, mixer=m,
+                              mixer_inverse=np.linalg.inv(m), speed2_min=self.rotors.speed_min**2,
+                              speed2_max=self.rotors.speed_max**2)  # fmt: skip
 
     def hover_speed(self) -> float:
         """Motor speed at hover with zero torque, rad/s (the initial speed of a run)."""
@@ -103,8 +121,8 @@ IDEAL_ACTUATOR = IdealActuator()
 
 @jit(inline="always")
 def _wrench_to_w2(act_p, f, t0, t1, t2, i):
-    m = act_p[A_MIXER_INV]
-    return m[4 * i] * f + m[4 * i + 1] * t0 + m[4 * i + 2] * t1 + m[4 * i + 3] * t2
+    m = act_p.mixer_inverse
+    return m[i, 0] * f + m[i, 1] * t0 + m[i, 2] * t1 + m[i, 3] * t2
 
 
 @jit
@@ -114,11 +132,11 @@ def allocate(act_p, tau, speed_cmd):
     Returns True when the command had to be changed to respect the limits
     (yaw reduced or speeds clipped).
     """
-    lo, hi = act_p[A_W2_MIN], act_p[A_W2_MAX]
-    f = act_p[A_THRUST]
+    lo, hi = act_p.speed2_min, act_p.speed2_max
+    f = act_p.hover_thrust
     yaw = tau[2]
     saturated = False
-    if act_p[A_YAW_LOW] != 0.0:
+    if act_p.yaw_low:
         # W² = base + s·yaw_part; the largest s in [0, 1] keeping every motor in range.
         scale = 1.0
         for i in range(4):
@@ -144,7 +162,7 @@ def allocate(act_p, tau, speed_cmd):
 @jit(inline="always")
 def speeds_at(act_p, speed_cmd, speed0, elapsed, out):
     """Motor speeds ``elapsed`` s after a command, from speeds ``speed0`` (first-order lag)."""
-    tc = act_p[A_TIME_CONSTANT]
+    tc = act_p.time_constant
     decay = np.exp(-elapsed / tc) if tc > 0.0 else 0.0
     for i in range(4):
         out[i] = speed_cmd[i] + (speed0[i] - speed_cmd[i]) * decay
@@ -153,10 +171,10 @@ def speeds_at(act_p, speed_cmd, speed0, elapsed, out):
 @jit(inline="always")
 def rotor_torque(act_p, speed):
     """Body torque of eq. (3) at motor speeds ``speed`` (rad/s), a 3-tuple in N·m."""
-    m = act_p[A_MIXER]
+    m = act_p.mixer
     w0, w1, w2, w3 = speed[0] ** 2, speed[1] ** 2, speed[2] ** 2, speed[3] ** 2
     return (
-        m[4] * w0 + m[5] * w1 + m[6] * w2 + m[7] * w3,
-        m[8] * w0 + m[9] * w1 + m[10] * w2 + m[11] * w3,
-        m[12] * w0 + m[13] * w1 + m[14] * w2 + m[15] * w3,
+        m[1, 0] * w0 + m[1, 1] * w1 + m[1, 2] * w2 + m[1, 3] * w3,
+        m[2, 0] * w0 + m[2, 1] * w1 + m[2, 2] * w2 + m[2, 3] * w3,
+        m[3, 0] * w0 + m[3, 1] * w1 + m[3, 2] * w2 + m[3, 3] * w3,
     )

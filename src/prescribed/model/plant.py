@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -10,12 +10,6 @@ from .._checks import inertia_matrix, positive_scalar
 
 #: The seed paper's nominal inertia, Section IV (kg·m²).
 PAPER_INERTIA = (0.039, 0.039, 0.071)
-
-# Layout of the packed plant parameters used on the compiled path.
-P_INERTIA = slice(0, 9)
-P_INERTIA_INV = slice(9, 18)
-P_GIMBAL_LIMIT = 18
-PLANT_SIZE = 19
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,10 +22,22 @@ class Plant:
         Inertia J in kg·m², diagonal or full symmetric positive definite.
     gimbal_margin : float
         A run stops with status ``gimbal_lock`` when |θ| > π/2 − gimbal_margin (rad).
+
+    Attributes
+    ----------
+    inertia_inverse : ndarray, shape (3, 3)
+        J⁻¹ in 1/(kg·m²), derived.
+    gimbal_limit : float
+        π/2 − gimbal_margin in rad, derived.
+
+    The loop reads these fields by name from the plant's record
+    (:func:`prescribed.control.layout.records`).
     """
 
     inertia: np.ndarray = PAPER_INERTIA
     gimbal_margin: float = 0.01
+    inertia_inverse: np.ndarray = field(init=False, repr=False)
+    gimbal_limit: float = field(init=False, repr=False)
 
     def __post_init__(self):
         object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
@@ -39,14 +45,10 @@ class Plant:
         if margin >= np.pi / 2:
             raise ValueError(f"gimbal_margin must be < π/2, got {margin}")
         object.__setattr__(self, "gimbal_margin", margin)
-
-    def packed(self) -> np.ndarray:
-        """Flat parameter vector for the compiled simulator, shape (PLANT_SIZE,)."""
-        out = np.empty(PLANT_SIZE)
-        out[P_INERTIA] = self.inertia.ravel()
-        out[P_INERTIA_INV] = np.linalg.inv(self.inertia).ravel()
-        out[P_GIMBAL_LIMIT] = np.pi / 2 - self.gimbal_margin
-        return out
+        inverse = np.linalg.inv(self.inertia)
+        inverse.setflags(write=False)
+        object.__setattr__(self, "inertia_inverse", inverse)
+        object.__setattr__(self, "gimbal_limit", np.pi / 2 - margin)
 
     def kinetic_energy(self, rate_body):
         """½ ωᵀJω in J for body rates of shape (..., 3)."""

@@ -13,10 +13,6 @@ import numpy as np
 from .._checks import positive_scalar
 from .._jit import jit
 
-# Layout of the packed sensor parameters.
-S_DELAY, S_ATTITUDE_STD, S_RATE_STD = 0, 1, 2
-SENSOR_SIZE = 3
-
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
@@ -48,14 +44,13 @@ class Sensors:
     def __post_init__(self):
         if int(self.delay) != self.delay or self.delay < 0:
             raise ValueError(f"delay must be an integer ≥ 0, got {self.delay!r}")
+        object.__setattr__(self, "delay", int(self.delay))
         positive_scalar(self.attitude_noise, "attitude_noise", allow_zero=True)
         positive_scalar(self.rate_noise, "rate_noise", allow_zero=True)
-        if int(self.seed) != self.seed or self.seed < 0:
-            raise ValueError(f"seed must be an integer ≥ 0, got {self.seed!r}")
+        if int(self.seed) != self.seed or self.seed < 0 or self.seed >= 2**63:
+            raise ValueError(f"seed must be an integer in [0, 2**63), got {self.seed!r}")
+        object.__setattr__(self, "seed", int(self.seed))
 
-    def packed(self) -> np.ndarray:
-        """Flat parameters, shape (SENSOR_SIZE,)."""
-        return np.array([float(self.delay), self.attitude_noise, self.rate_noise])
 
 
 PERFECT_SENSORS = Sensors()
@@ -101,11 +96,11 @@ def measure(sensor_p, history, k, rng_state, out):
     ``history`` is a ring buffer of true states, shape (delay + 1, 6), where
     the caller has stored x_k at row ``k % (delay + 1)``.
     """
-    delay = int(sensor_p[S_DELAY])
+    delay = sensor_p.delay
     row = (k - min(delay, k)) % (delay + 1)
     for j in range(6):
         out[j] = history[row, j]
-    sa, sr = sensor_p[S_ATTITUDE_STD], sensor_p[S_RATE_STD]
+    sa, sr = sensor_p.attitude_noise, sensor_p.rate_noise
     if sa > 0.0:
         for j in range(3):
             out[j] += sa * gaussian(rng_state)

@@ -11,7 +11,6 @@ import numpy as np
 
 from .._jit import jit
 from ..control.law import call_law, spec_of
-from ..model.plant import P_GIMBAL_LIMIT
 from ..model.reference_protocol import call_reference
 from .kernel import plant_rhs
 from .metrics import METRIC_NAMES, compute_metrics
@@ -61,13 +60,13 @@ def _solve_one(batch, i, duration, method, time):
             block.raise_errors()
         return out.copy()
 
-    limit = inputs.plant[i][P_GIMBAL_LIMIT]
+    limit = float(inputs.plant[i]["gimbal_limit"])
 
     def gimbal(t, x):
         return limit - abs(x[1])
 
     gimbal.terminal = True
-    deadline = inputs.spec[i][1]
+    deadline = float(inputs.spec[i]["deadline_time"])
     deadline = None if np.isnan(deadline) else float(deadline)
     states = np.full((time.size, 6), np.nan)
     x = inputs.initial[i].copy()

@@ -17,11 +17,11 @@ from numba import prange
 
 from .._jit import jit
 from ..control.law import call_law
-from ..model.actuators import A_ROTORS, allocate, rotor_torque, speeds_at
+from ..model.actuators import allocate, rotor_torque, speeds_at
+from ..model.attitude import entries as matrix_entries
 from ..model.attitude import matvec3, rigid_body_rhs
-from ..model.plant import P_GIMBAL_LIMIT, P_INERTIA, P_INERTIA_INV
 from ..model.reference_protocol import call_reference
-from ..model.sensors import S_ATTITUDE_STD, S_DELAY, S_RATE_STD, measure
+from ..model.sensors import measure
 from .metrics import ACC_SIZE, metrics_finish, metrics_start, metrics_update
 from .result import Status
 
@@ -41,7 +41,8 @@ RECORD_SLICES = {name: slice(_STARTS[name], _STARTS[name] + w) for name, w in RE
 #: Per-run inputs, each with the run on the leading axis (N, …). ``law`` holds each run's
 #: parameter record as bytes (N, itemsize), ``reference`` and ``disturbance`` the records of
 #: Θd and d as bytes; ``disturbance_input`` is B of ω̇ = … + B d, row-major (N, 9);
-#: ``memory`` is the law's state (N, memory_size).
+#: ``memory`` is the law's state (N, memory_size). ``plant``, ``actuator``, ``sensors`` and
+#: ``spec`` are structured arrays (N,) whose fields the loop reads by name.
 Inputs = namedtuple("Inputs", "initial plant disturbance disturbance_input reference law "
                     "memory actuator sensors seeds spec")  # fmt: skip
 #: Addresses of the compiled entry points every run calls: the law, Θd and d.
@@ -68,13 +69,12 @@ def disturbance_acceleration(t, address, dist_p, dist_b, buffer):
 def plant_rhs(t, y, tau, plant_p, address, dist_p, dist_b, buffer, out):
     """Plant right-hand side with torque ``tau`` and the disturbance at time t."""
     a0, a1, a2 = disturbance_acceleration(t, address, dist_p, dist_b, buffer)
-    rigid_body_rhs(
-        y, tau[0], tau[1], tau[2], a0, a1, a2, plant_p[P_INERTIA], plant_p[P_INERTIA_INV], out
-    )
+    rigid_body_rhs(y, tau[0], tau[1], tau[2], a0, a1, a2, matrix_entries(plant_p.inertia),
+                   matrix_entries(plant_p.inertia_inverse), out)  # fmt: skip
 
 
 @jit(inline="always")
-def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist, a, b, c, work):
+def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, inertia, dist, a, b, c, work):
     """One explicit Runge-Kutta step of size h from (t, y), in place.
 
     The torque is ``tau`` held, or, with rotors, eq. (3) at the motor speeds
@@ -83,7 +83,8 @@ def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist, a, b,
     stage times, and rotor scratch.
     """
     k, y_stage, d_cache, speed, tau_stage = work
-    rotors = act_p[A_ROTORS] != 0.0
+    rotors = act_p.rotors
+    J, J_inv = inertia
     for s in range(b.shape[0]):
         for j in range(6):
             acc = y[j]
@@ -101,7 +102,7 @@ def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, plant_p, dist, a, b,
         else:
             tau_stage[0], tau_stage[1], tau_stage[2] = tau[0], tau[1], tau[2]
         rigid_body_rhs(y_stage, tau_stage[0], tau_stage[1], tau_stage[2], d_cache[1],
-                       d_cache[2], d_cache[3], plant_p[P_INERTIA], plant_p[P_INERTIA_INV],
+                       d_cache[2], d_cache[3], J, J_inv,
                        k[s])  # fmt: skip
     for j in range(6):
         acc = 0.0
@@ -131,14 +132,14 @@ def run_one(inputs, i, entries, grid, outputs):
     work = (np.empty((b.shape[0], 6)), np.empty(6), np.full(4, np.nan), np.empty(4), np.empty(3))
     acc = np.empty(ACC_SIZE)
     metrics_start(acc)
-    history = np.empty((int(sensor_p[S_DELAY]) + 1, 6))
-    perfect = sensor_p[S_DELAY] == 0.0 and sensor_p[S_ATTITUDE_STD] == 0.0 and (
-        sensor_p[S_RATE_STD] == 0.0
+    history = np.empty((sensor_p.delay + 1, 6))
+    perfect = sensor_p.delay == 0 and sensor_p.attitude_noise == 0.0 and (
+        sensor_p.rate_noise == 0.0
     )
     next_record = 0
     rng_state = np.empty(1, dtype=np.uint64)
     rng_state[0] = inputs.seeds[i]
-    rotors = act_p[A_ROTORS] != 0.0
+    rotors = act_p.rotors
     speed = np.full(4, np.nan)
     speed0 = np.empty(4)
     speed_cmd = np.empty(4)
@@ -146,7 +147,8 @@ def run_one(inputs, i, entries, grid, outputs):
         allocate(act_p, np.zeros(3), speed)
     tau_applied = np.empty(3)
     h = dt / substeps
-    limit = plant_p[P_GIMBAL_LIMIT]
+    limit = plant_p.gimbal_limit
+    inertia = (matrix_entries(plant_p.inertia), matrix_entries(plant_p.inertia_inverse))
     status = _OK
     rows = 0
     for k in range(steps + 1):
@@ -195,7 +197,7 @@ def run_one(inputs, i, entries, grid, outputs):
         if k == steps:
             break
         for m in range(substeps):
-            _rk_step(t + m * h, y, h, t, tau, act_p, speed_cmd, speed0, plant_p, dist,
+            _rk_step(t + m * h, y, h, t, tau, act_p, speed_cmd, speed0, inertia, dist,
                      a, b, c, work)  # fmt: skip
         if rotors:
             speeds_at(act_p, speed_cmd, speed0, dt, speed)

@@ -23,11 +23,12 @@ trajectory, e.g. the adaptive solver's). With e_k = max_i |z1_i(t_k)|:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .._jit import jit
+from ..control.layout import records
 
 METRIC_NAMES = (
     "settling_time", "error_at_ts", "steady_error", "peak_torque",
@@ -42,11 +43,6 @@ ACC_LAST_ABOVE = N_METRICS  # accumulator only: last k with e_k ≥ tol
 ACC_PREV_TAU = N_METRICS + 1  # accumulator only: τ at the previous instant (3 entries)
 ACC_SIZE = N_METRICS + 4
 
-# Layout of the packed metric settings.
-S_TOL, S_DEADLINE, S_STEADY_START = 0, 1, 2
-SPEC_SIZE = 3
-
-
 @dataclass(frozen=True)
 class MetricSpec:
     """Settings of the metrics.
@@ -59,23 +55,32 @@ class MetricSpec:
         The prescribed time ts in s; None for laws without one.
     steady_delay : float
         The steady window starts ``steady_delay`` s after the deadline (or at 0).
+
+    Attributes
+    ----------
+    deadline_time : float
+        The deadline in s, NaN without one (what the loop reads).
+    steady_start : float
+        Start of the steady window, s.
     """
 
     tol: float = 0.01
-    deadline: float | None = None
+    deadline: float | None = field(default=None, metadata={"record": False})
     steady_delay: float = 5.0
+    deadline_time: float = field(init=False, repr=False)
+    steady_start: float = field(init=False, repr=False)
 
     def __post_init__(self):
         if not (math.isfinite(self.tol) and self.tol > 0):
             raise ValueError(f"tol must be finite and > 0, got {self.tol!r}")
         if self.deadline is not None and not (math.isfinite(self.deadline) and self.deadline > 0):
             raise ValueError(f"deadline must be finite and > 0, got {self.deadline!r}")
-
-    def packed(self) -> np.ndarray:
-        """Flat settings for the compiled accumulator, shape (SPEC_SIZE,)."""
-        deadline = np.nan if self.deadline is None else self.deadline
-        start = self.steady_delay + (0.0 if self.deadline is None else self.deadline)
-        return np.array([self.tol, deadline, start])
+        object.__setattr__(self, "tol", float(self.tol))
+        object.__setattr__(self, "steady_delay", float(self.steady_delay))
+        object.__setattr__(self, "deadline_time",
+                           np.nan if self.deadline is None else float(self.deadline))
+        object.__setattr__(self, "steady_start",
+                           self.steady_delay + (0.0 if self.deadline is None else self.deadline))
 
 
 @jit
@@ -92,13 +97,13 @@ def metrics_start(acc):
 def metrics_update(acc, k, t, z0, z1, z2, tau, saturated, dt, last, spec):
     """Add instant ``k`` (time ``t``, error z1, torque ``tau``) of a run of ``last`` steps."""
     e = max(abs(z0), abs(z1), abs(z2))
-    if e >= spec[S_TOL]:
+    if e >= spec.tol:
         acc[ACC_LAST_ABOVE] = k
     elif np.isnan(acc[M_REACH]):
         acc[M_REACH] = t
-    if np.isnan(acc[M_AT_TS]) and t >= spec[S_DEADLINE]:
+    if np.isnan(acc[M_AT_TS]) and t >= spec.deadline_time:
         acc[M_AT_TS] = e
-    if t >= spec[S_STEADY_START]:
+    if t >= spec.steady_start:
         acc[M_STEADY] = e if np.isnan(acc[M_STEADY]) else max(acc[M_STEADY], e)
     for i in range(3):
         acc[M_PEAK_AXIS + i] = max(acc[M_PEAK_AXIS + i], abs(tau[i]))
@@ -172,7 +177,8 @@ def compute_metrics(time, error, torque, dt, spec: MetricSpec, steps=None, compl
     error = np.ascontiguousarray(error, dtype=float)
     torque = np.ascontiguousarray(torque, dtype=float)
     last = time.shape[0] - 1 if steps is None else int(steps)
-    return _metrics_of_rows(time, error, torque, time.shape[0], dt, last, completed, spec.packed())
+    return _metrics_of_rows(time, error, torque, time.shape[0], dt, last, completed,
+                            records([spec])[0])
 
 
 def metrics_dict(values) -> dict:

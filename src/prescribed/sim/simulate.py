@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.law import CompiledLaw, compiled_law, deadline_of, require_law
-from ..control.layout import stack_rows
+from ..control.layout import records, stack_rows
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
 from ..model.disturbances import NO_DISTURBANCE, Disturbance
 from ..model.plant import Plant
@@ -187,16 +187,16 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
         dist_rows = rows(dist.layout.row(disturbance.signal), np.uint8)
     inputs = Inputs(
         initial=x0,
-        plant=rows(plant.packed()),
+        plant=np.repeat(records([plant]), n),
         disturbance=dist_rows,
         disturbance_input=rows(disturbance.input_matrix(plant.inertia).ravel()),
         reference=rows(signal.layout.row(reference), np.uint8),
         law=rows(law.layout.row(controller), np.uint8),
         memory=np.zeros((n, law.memory_size)),
-        actuator=rows(actuator.packed()),
-        sensors=rows(sensors.packed()),
+        actuator=np.repeat(records([actuator.as_record()]), n),
+        sensors=np.repeat(records([sensors]), n),
         seeds=run_seeds(sensors.seed, n, first_run),
-        spec=rows(spec.packed()),
+        spec=np.repeat(records([spec]), n),
     )
     return PackedBatch(inputs, law, signal, dist, actuator.has_rotors)
 
