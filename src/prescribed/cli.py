@@ -239,6 +239,25 @@ def _cmd_sweep(args) -> int:
         return _sweep_locked(args, sweep)
 
 
+def _load_compiled(sweep) -> None:
+    """Compile (or load from the cache) what the sweep's first run needs: a one-step run."""
+    import dataclasses
+
+    from .scenario import ScenarioError
+    from .sim.metrics import MetricSpec
+    from .sim.simulate import Adaptive, pack, run_packed
+
+    try:
+        sc = sweep.parse(sweep.document(0)[0])
+    except ScenarioError:
+        return
+    if isinstance(sc.method, Adaptive):
+        return
+    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial,
+                 MetricSpec(tol=sc.tol), sc.actuator, sc.sensors)  # fmt: skip
+    run_packed(batch, sc.method.dt, dataclasses.replace(sc.method, record_every=0))
+
+
 def _sweep_locked(args, sweep) -> int:
     import time
 
@@ -246,6 +265,9 @@ def _sweep_locked(args, sweep) -> int:
     from .study.sweep_exec import SweepError, run_sweep
 
     out = Path(args.out)
+    warm = time.perf_counter()
+    _load_compiled(sweep)  # compile or load the loop and the law, not counted in the rate
+    warm = time.perf_counter() - warm
     started = time.perf_counter()
     try:
         table = run_sweep(sweep, out, resume=args.resume, workers=args.workers, dask=args.dask)
@@ -257,8 +279,8 @@ def _sweep_locked(args, sweep) -> int:
     except OSError as exc:
         return _fail(f"--out {args.out}: {exc.strerror or exc}")
     print(f"simulated in {elapsed:.1f} s ({len(table) / max(elapsed, 1e-9):.0f} runs/s, this "
-          f"session); wrote {out / 'runs.parquet'} ({len(table)} runs) and "
-          f"{out / 'certificate.md'}")  # fmt: skip
+          f"session; compiling or loading the code took {warm:.1f} s before that); wrote "
+          f"{out / 'runs.parquet'} ({len(table)} runs) and {out / 'certificate.md'}")  # fmt: skip
     return EXIT_OK
 
 

@@ -65,9 +65,15 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
         ts = group["controller.ts"][ok] if "controller.ts" in group else (
             deadline if deadline is not None else np.nan
         )
+        if np.ndim(ts) and len(ts):
+            lo, hi = float(np.min(ts)), float(np.max(ts))
+            cell_ts = lo if lo == hi else [lo, hi]
+        else:
+            cell_ts = None if np.ndim(ts) or not np.isfinite(ts) else float(ts)
         rec = {
             "cell": int(cell),
             "label": _cell_label(sweep, int(cell)),
+            "ts": cell_ts,
             "runs": n,
             "invalid": invalid,
             "valid": valid,
@@ -90,13 +96,24 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
     return records
 
 
+def _ts_text(ts) -> str:
+    if ts is None:
+        return "—"
+    if isinstance(ts, list):
+        return f"{_fmt(ts[0])}–{_fmt(ts[1])}"
+    return _fmt(ts)
+
+
 def render(records, sweep, tol, deadline) -> str:
     """certificate.md."""
+    shown = {str(r["ts"]) for r in records}
+    at = (f"at ts = {deadline} s" if len(shown) <= 1 and deadline is not None
+          else "at each cell's ts (column ts)")  # fmt: skip
     lines = [
         f"# Certificate: {sweep.title or 'sweep'}",
         "",
         f"{sweep.total} runs ({sweep.runs} per cell, seed {sweep.seed}). Claim: max|z1| ≤ "
-        f"{tol} rad at ts = {deadline} s from every sampled initial state. A run succeeds when "
+        f"{tol} rad {at} from every sampled initial state. A run succeeds when "
         "its status is `ok` and its error at ts is within the tolerance. A run whose sampled "
         "scenario is invalid did not test the claim: it is counted under *invalid* and left "
         "out of the success fraction and the bound. The bound is the "
@@ -104,18 +121,19 @@ def render(records, sweep, tol, deadline) -> str:
         "the first instant with max|z1| < tol; the settling time also asks the error to "
         "stay below tol to the end of the run.",
         "",
-        "| cell | runs | invalid | statuses | success | failure bound (95 %) | "
+        "| cell | ts (s) | runs | invalid | statuses | success | failure bound (95 %) | "
         "reached tol by ts | "
         "reach time p50 / p95 / max (s) | settled by ts | never settled | "
         "max\\|z1\\| at ts p95 / max (rad) | steady error p95 (rad) | "
         "peak \\|τ\\| p50 / p95 / max (N·m) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in records:
         rt, at, ss, pk = r["reach_time"], r["error_at_ts"], r["steady_error"], r["peak_torque"]
         statuses = ", ".join(f"{k} {v}" for k, v in sorted(r["statuses"].items()))
         lines.append(
-            f"| {r['label']} | {r['runs']} | {r['invalid']} | {statuses} | {r['success']} "
+            f"| {r['label']} | {_ts_text(r['ts'])} | {r['runs']} | {r['invalid']} | {statuses} | "
+            f"{r['success']} "
             f"({_percent(r['success_fraction'])}) | {_fmt(r['failure_upper_bound_95'], '.2g')} | "
             f"{_fmt(r['reached_by_ts'], 'd')} | "
             f"{_fmt(rt['p50'])} / {_fmt(rt['p95'])} / {_fmt(rt['max'])} | "

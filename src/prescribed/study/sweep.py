@@ -126,6 +126,13 @@ class Sweep:
     title: str | None = None
     folders: tuple = ()  # searched for the module of a module:Class controller kind
 
+    def base_deadline(self):
+        """The base scenario's ts (s), or None."""
+        cache = self.__dict__.setdefault("_field_cache", {})
+        if "__base_deadline__" not in cache:
+            cache["__base_deadline__"] = self.parse(self.base).deadline
+        return cache["__base_deadline__"]
+
     def parse(self, document: dict):
         """The :class:`~prescribed.scenario.Scenario` of a run's document."""
         return parse_scenario(document, folder=self.folders)
@@ -293,7 +300,8 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
                compiled_reference(sc.disturbance.signal), sc.method.dt,
                sc.method.substeps, sc.duration, sc.method.tableau.name)  # fmt: skip
         groups.setdefault(key, []).append((index, sc))
-    packed = [(members, _pack_group(members)) for members in groups.values()]
+    base_deadline = sweep.base_deadline()
+    packed = [(members, _pack_group(members, base_deadline)) for members in groups.values()]
     return start, stop, rows, packed
 
 
@@ -317,11 +325,16 @@ def simulate_chunk(prepared):
     return frame
 
 
-def _pack_group(members):
-    """One PackedBatch whose rows are the members' own (per-run) parameters."""
+def _pack_group(members, base_deadline=None):
+    """One PackedBatch whose rows are the members' own (per-run) parameters.
+
+    A law without a ts of its own (in a grid over the controller) is read at
+    the base scenario's ts, so that every cell answers the same claim.
+    """
     parts = []
     for index, sc in members:
-        spec = MetricSpec(tol=sc.tol, deadline=sc.deadline)
+        deadline = sc.deadline if sc.deadline is not None else base_deadline
+        spec = MetricSpec(tol=sc.tol, deadline=deadline)
         parts.append(pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
                           sc.actuator, sc.sensors, first_run=index))  # fmt: skip
     return stack(parts)
