@@ -28,6 +28,10 @@ def positive_scalar(value, name: str, allow_zero: bool = False) -> float:
     return x
 
 
+#: The largest inertia entry accepted, kg·m² (far beyond any multirotor, far below overflow).
+MAX_INERTIA = 1e6
+
+
 def inertia_matrix(value, name: str = "inertia") -> np.ndarray:
     """Return a symmetric positive-definite 3×3 inertia (kg·m²) from a diagonal or a 3×3 list."""
     try:
@@ -42,12 +46,15 @@ def inertia_matrix(value, name: str = "inertia") -> np.ndarray:
         raise ValueError(f"{name} must be finite, got {arr.tolist()}")
     if np.abs(arr - arr.T).max() > 1e-12 * np.abs(arr).max() + 1e-15:
         raise ValueError(f"{name} must be symmetric, got {arr.tolist()}")
+    if np.abs(arr).max() > MAX_INERTIA:
+        raise ValueError(f"{name} must have entries of at most {MAX_INERTIA:g} kg·m², got "
+                         f"{np.abs(arr).max():g}")  # fmt: skip
     eig = np.linalg.eigvalsh(arr)
     if eig.min() <= 0.0:
         raise ValueError(
             f"{name} must be positive definite, got eigenvalues {np.round(eig, 6).tolist()}"
         )
-    arr = 0.5 * (arr + arr.T)
+    arr = 0.5 * arr + 0.5 * arr.T  # no overflow near the largest floats
     arr.setflags(write=False)
     return arr
 

@@ -188,10 +188,13 @@ def _compare_locked(args, scenario, names, rates) -> int:
         if removed:
             print(f"removed {len(removed)} folder(s) of an earlier compare from {out}: "
                   f"{', '.join(removed)}")  # fmt: skip
-        if rates:
+        if rates:  # several controllers: one folder each, so that no table overwrites another
+            from .study.compare import folder_name
+
             for name in names:
-                compare_rates(scenario, name, rates, Path(args.out))
-            print(f"wrote {Path(args.out) / 'rates.md'}")
+                where = Path(args.out) / folder_name(name) if len(names) > 1 else Path(args.out)
+                compare_rates(scenario, name, rates, where)
+                print(f"wrote {where / 'rates.md'}")
         else:
             compare(scenario, names, Path(args.out))
             print(f"wrote {Path(args.out) / 'comparison.md'}")

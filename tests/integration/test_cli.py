@@ -220,6 +220,19 @@ def test_compare_rates(tmp_path):
     assert len(pd.read_csv(out / "paper-ppt-100Hz" / "trajectory.csv")) == 701
 
 
+def test_compare_rates_of_several_controllers_keeps_each_table(tmp_path):
+    out = tmp_path / "rates"
+    path = _short(tmp_path)
+    assert main(["compare", str(path), "--controllers", "paper-ppt,backstepping", "--rates",
+                 "100,500", "--out", str(out)]) == 0  # fmt: skip
+    for name in ("paper-ppt", "backstepping"):
+        table = pd.read_csv(out / name / "rates.csv")
+        assert list(table["rate_hz"]) == [100.0, 500.0]
+    first = pd.read_csv(out / "paper-ppt" / "rates.csv")["steady_error"]
+    second = pd.read_csv(out / "backstepping" / "rates.csv")["steady_error"]
+    assert not first.equals(second)
+
+
 @pytest.mark.parametrize(("args", "needle"), [
     (["--controllers", "paper-ppt,lqr"], "--controllers: 'lqr': unknown kind 'lqr'"),
     (["--controllers", "paper-ppt", "--rates", "100,fast"], "--rates"),

@@ -44,7 +44,8 @@ def test_invalid_runs_are_not_claim_failures(tmp_path):
     assert accel["failures"] == 0 and accel["success"] == 5  # the 3 invalid runs do not count
     text = (out / "certificate.md").read_text()
     assert "| runs | invalid | statuses |" in text
-    assert "| disturbance.enters = acceleration | 8 | 3 | invalid 3, ok 5 | 5 (100.0 %) |" in text
+    assert ("| disturbance.enters = acceleration | 1.5 | 8 | 3 | invalid 3, ok 5 | 5 (100.0 %) |"
+            in text)  # fmt: skip
     assert ("- disturbance.enters = acceleration: the claim holds in every valid run (5 of 5 "
             "succeed)") in text  # fmt: skip
     assert "3 runs had an invalid sampled scenario and are not counted." in text
@@ -65,4 +66,4 @@ def test_a_cell_with_no_valid_run_is_reported_as_untested(tmp_path):
     assert all(r["invalid"] == 0 and r["valid"] == 3 for r in (records[0], records[2]))
     text = (out / "certificate.md").read_text()
     assert "- controller.ts = 5.0: no valid run, so the claim was not tested." in text
-    assert "| controller.ts = 5.0 | 3 | 3 | invalid 3 | 0 (—) |" in text
+    assert "| controller.ts = 5.0 | 5 | 3 | 3 | invalid 3 | 0 (—) |" in text

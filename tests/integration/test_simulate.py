@@ -160,3 +160,20 @@ def test_the_api_refuses_a_ts_beyond_the_duration_as_the_file_does():
     with pytest.raises(ValueError, match=r"controller\.ts must be ≤ duration \(10\.0\), got 50"):
         ps.simulate(plant=ps.Plant(), controller=ps.PaperPPT(ts=50.0),
                     reference=ps.PAPER_REFERENCE, initial=PAPER_X0, duration=10.0)
+
+
+def test_the_api_names_what_is_wrong_with_its_input():
+    kwargs = {"plant": ps.Plant(), "controller": ps.Backstepping(),
+              "reference": ps.PAPER_REFERENCE, "duration": 0.01}  # fmt: skip
+    with pytest.raises(ValueError, match="at least one run"):
+        ps.simulate(initial=np.zeros((0, 6)), **kwargs)
+    with pytest.raises(ValueError, match="complex"):
+        ps.simulate(initial=np.zeros(6) + 1j, **kwargs)
+    with pytest.raises(ValueError, match="inertia must have entries of at most"):
+        ps.Plant(inertia=[1e308, 1e308, 1e308])
+    with pytest.raises(ValueError, match="control periods"):
+        ps.simulate(initial=np.zeros(6), **{**kwargs, "duration": 1e308})
+    res = ps.simulate(initial=np.zeros(6), method=ps.FixedStep(dt=np.float32(1e-3) * 0 + 1e-3),
+                      **kwargs)  # fmt: skip
+    assert res.statuses() == [ps.Status.OK]
+    assert ps.FixedStep(dt=np.float32(0.5)).dt == 0.5

@@ -155,6 +155,17 @@ MUTATIONS = {
     "short array": _set("initial", "attitude", [0.1]),
     "bad enters": _set("disturbance", "enters", "force"),
     "bad method": _set("simulation", "method", "rk45"),
+    # wrong types are never coerced: numbers must be TOML numbers
+    "string duration": _set(None, "duration", "10"),
+    "boolean duration": _set(None, "duration", True),
+    "boolean attitude": _set("initial", "attitude", [True, False, True]),
+    "string inertia": _set("plant", "inertia", ["0.039", "0.039", "0.071"]),
+    "boolean noise": _set("sensors", "rate_noise", True),
+    "string dt number": _set("simulation", "dt", "0.001"),
+    # huge values become validation errors, never overflow
+    "huge duration": _set(None, "duration", 1e308),
+    "tiny dt": _set("simulation", "dt", 1e-300),
+    "huge inertia": _set("plant", "inertia", [1e308, 1e308, 1e308]),
 }
 
 
@@ -168,6 +179,13 @@ def _ppt_mutations(doc):
         out["nan gain"] = _set("controller", gain, math.nan)
     if doc["controller"]["kind"] != "none":
         out["controller unknown key"] = _set("controller", "gain", 1.0)
+        key = next((k for k in doc["controller"] if k not in ("kind", "after_ts", "boundary")),
+                   None)  # fmt: skip
+        if key is not None:
+            value = doc["controller"][key]
+            wrong = [str(v) for v in value] if isinstance(value, list) else str(value)
+            out["controller string number"] = _set("controller", key, wrong)
+            out["controller boolean number"] = _set("controller", key, True)
     if doc["duration"] > 0:
         out["dt beyond duration"] = _set("simulation", "dt", doc["duration"] * 1.5)
     if doc["simulation"]["method"] != "adaptive":

@@ -15,13 +15,12 @@ from prescribed.sim.simulate import FixedStep, pack, run_packed
 from prescribed.study.report import packaged_scenario
 
 
-@pytest.fixture(scope="module")
-
 def _record(actuator):
     """The record the loop reads of ``actuator``."""
     return records([actuator.as_record()])[0]
 
 
+@pytest.fixture(scope="module")
 def scenario():
     return load_scenario(packaged_scenario("paper-ts6-accel"))
 

@@ -47,7 +47,6 @@ class FiniteTime:
     a2: float = 0.7
     inertia: np.ndarray = PAPER_INERTIA
 
-
     def __post_init__(self):
         freeze_fields(self, positive=("k1", "k2", "a2"))
         if not self.a2 < 1.0:
@@ -65,7 +64,6 @@ class FiniteTime:
         computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
                         _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
                         tau)  # fmt: skip
-
 
 
 @jit(inline="always")

@@ -59,7 +59,6 @@ class FixedTime:
     epsilon: float = 1e-3
     inertia: np.ndarray = PAPER_INERTIA
 
-
     def __post_init__(self):
         freeze_fields(self, positive=("alpha1", "beta1", "alpha2", "beta2", "p", "q", "epsilon"))
         if not (self.p < 1.0 < self.q):
@@ -79,7 +78,6 @@ class FixedTime:
         computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
                         _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
                         tau)  # fmt: skip
-
 
 
 @jit(inline="always")

@@ -55,7 +55,6 @@ class PredefinedTime:
     epsilon: float = 1e-3
     inertia: np.ndarray = PAPER_INERTIA
 
-
     def __post_init__(self):
         freeze_fields(self, positive=("t1", "t2", "p", "epsilon"))
         if self.p > 1.0:
@@ -73,7 +72,6 @@ class PredefinedTime:
         computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
                         _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
                         tau)  # fmt: skip
-
 
 
 @jit(inline="always")

@@ -53,7 +53,6 @@ class PTScaling:
     k2: float = 5.0
     inertia: np.ndarray = PAPER_INERTIA
 
-
     def __post_init__(self):
         freeze_fields(self, positive=("ts", "h", "k1", "k2"))
 
@@ -69,7 +68,6 @@ class PTScaling:
         computed_torque(x, p.inertia, _axis(t, e[0], e_dot[0], ref[6], p),
                         _axis(t, e[1], e_dot[1], ref[7], p), _axis(t, e[2], e_dot[2], ref[8], p),
                         tau)  # fmt: skip
-
 
 
 @jit(inline="always")

@@ -67,7 +67,6 @@ class SlidingMode:
     boundary: Boundary = Boundary.SAT
     inertia: np.ndarray = PAPER_INERTIA
 
-
     def __post_init__(self):
         freeze_fields(self, positive=("lam", "eta", "width"), non_negative=("delta",))
         try:
@@ -87,7 +86,6 @@ class SlidingMode:
         computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
                         _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
                         tau)  # fmt: skip
-
 
 
 @jit(inline="always")

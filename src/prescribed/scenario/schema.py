@@ -39,7 +39,8 @@ from .tables import (
 
 class PlantTable(Table):
     inertia: Inertia
-    gimbal_margin: Annotated[float, Field(gt=0, lt=math.pi / 2, allow_inf_nan=False)] = 0.01
+    gimbal_margin: Annotated[float, Field(gt=0, lt=math.pi / 2, allow_inf_nan=False,
+                                          strict=True)] = 0.01
 
     @field_validator("inertia")
     @classmethod
@@ -98,9 +99,13 @@ class MetricsTable(Table):
     tol: Positive = 0.01
 
 
+#: Durations beyond this (s, about 11.6 days) are refused when they leave too many periods.
+MAX_DURATION = 1e6
+
+
 class ScenarioFile(Table):
     title: str | None = None
-    duration: Annotated[float, Field(ge=0, allow_inf_nan=False)]
+    duration: Annotated[float, Field(ge=0, allow_inf_nan=False, strict=True)]
     plant: PlantTable
     initial: InitialTable
     reference: dict[str, Any]
@@ -116,6 +121,9 @@ class ScenarioFile(Table):
         try:
             step_count(self.duration, self.simulation.period)
         except ValueError as exc:
+            if self.duration > MAX_DURATION:  # the duration, not the step, is out of range
+                raise ScenarioError("duration", f"must be at most {MAX_DURATION:g} s, got "
+                                    f"{self.duration:g}") from None  # fmt: skip
             key = "control_dt" if self.simulation.control_dt is not None else "dt"
             raise ScenarioError(f"simulation.{key}", str(exc).removeprefix("dt ")) from None
         adaptive = self.simulation.method == "adaptive"

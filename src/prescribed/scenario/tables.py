@@ -15,9 +15,10 @@ from ..model.actuators import IDEAL_ACTUATOR, RotorActuator
 from ..model.rotors import RotorParams
 from ..model.sensors import Sensors
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+# Numbers must be TOML numbers: strict mode refuses strings and booleans (integers are floats).
+Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False, strict=True)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False, strict=True)]
 Vec3 = tuple[Finite, Finite, Finite]
 Inertia = Vec3 | tuple[Vec3, Vec3, Vec3]
 

@@ -16,6 +16,7 @@ the same dt grid.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,6 +66,7 @@ class FixedStep:
 
     def __post_init__(self):
         _check_dt(self.dt)
+        object.__setattr__(self, "dt", float(self.dt))
         if int(self.substeps) != self.substeps or self.substeps < 1:
             raise ValueError(f"substeps must be an integer ≥ 1, got {self.substeps!r}")
         if int(self.record_every) != self.record_every or self.record_every < 0:
@@ -96,6 +98,7 @@ class Adaptive:
 
     def __post_init__(self):
         _check_dt(self.dt)
+        object.__setattr__(self, "dt", float(self.dt))
         for name in ("rtol", "atol", "switch_guard"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -103,15 +106,24 @@ class Adaptive:
 
 
 def _check_dt(dt):
-    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+    real = isinstance(dt, numbers.Real) and not isinstance(dt, bool | np.bool_)
+    if not (real and math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+
+
+#: The most control periods one run may have (10⁹: 11.6 days at 1 kHz).
+MAX_STEPS = 10**9
 
 
 def step_count(duration: float, dt: float) -> int:
     """Number of control periods N with N·dt = duration; raises if dt does not divide it."""
     if not (math.isfinite(duration) and duration >= 0):
         raise ValueError(f"duration must be finite and ≥ 0, got {duration!r}")
-    steps = round(duration / dt)
+    ratio = duration / dt
+    if not math.isfinite(ratio) or ratio > MAX_STEPS:
+        raise ValueError(f"dt must leave at most {MAX_STEPS:.0e} control periods in the "
+                         f"duration: {duration:g} / {dt:g} = {ratio:.3g}")  # fmt: skip
+    steps = round(ratio)
     if abs(steps * dt - duration) > 1e-9 * max(1.0, duration):
         raise ValueError(f"dt must divide duration: {duration} / {dt} is not an integer")
     return steps
@@ -153,11 +165,15 @@ class PackedBatch:
 
 def as_initial_batch(initial) -> np.ndarray:
     """Initial states as a float array of shape (N, 6); a single (6,) state becomes N = 1."""
+    if np.iscomplexobj(initial):
+        raise ValueError("initial states must be real numbers, got complex values")
     x0 = np.array(initial, dtype=float)
     if x0.ndim == 1:
         x0 = x0[None, :]
     if x0.ndim != 2 or x0.shape[1] != 6:
         raise ValueError(f"initial states must have shape (6,) or (N, 6), got {x0.shape}")
+    if x0.shape[0] == 0:
+        raise ValueError("initial states must hold at least one run, got shape (0, 6)")
     if not np.all(np.isfinite(x0)):
         raise ValueError("initial states must be finite")
     return x0

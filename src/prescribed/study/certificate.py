@@ -65,11 +65,16 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
         ts = group["controller.ts"][ok] if "controller.ts" in group else (
             deadline if deadline is not None else np.nan
         )
-        if np.ndim(ts) and len(ts):
-            lo, hi = float(np.min(ts)), float(np.max(ts))
+        if "controller.ts" in group:  # the ts the valid runs had (all runs' if none was valid)
+            tested = group["status"] != "invalid"
+            every_ts = group["controller.ts"][tested] if tested.any() else group["controller.ts"]
+        else:
+            every_ts = ts
+        if np.ndim(every_ts) and len(every_ts.dropna()):
+            lo, hi = float(np.min(every_ts)), float(np.max(every_ts))
             cell_ts = lo if lo == hi else [lo, hi]
         else:
-            cell_ts = None if np.ndim(ts) or not np.isfinite(ts) else float(ts)
+            cell_ts = None if np.ndim(every_ts) or not np.isfinite(every_ts) else float(every_ts)
         rec = {
             "cell": int(cell),
             "label": _cell_label(sweep, int(cell)),
