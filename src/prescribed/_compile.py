@@ -21,6 +21,7 @@ import importlib.util
 import inspect
 import sys
 import threading
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numba
@@ -137,3 +138,124 @@ def _compile_in_memory(cls, template, names):
 def jit_options() -> dict:
     """The project's Numba options for a block's own function (no on-disk cache)."""
     return {**JIT_OPTIONS, "cache": False}
+
+
+class BlockError(RuntimeError):
+    """A block written in Python raised an exception while it ran."""
+
+
+@dataclass(eq=False)
+class CompiledBlock:
+    """A block class compiled for one parameter layout.
+
+    Attributes
+    ----------
+    cls : type
+    method : str
+        The protocol's function (``"torque"``, ``"evaluate"``).
+    address : int
+        The C entry point.
+    layout : Layout
+        Its parameter record layout.
+    python : bool
+        True when the entry point calls back into Python (``compiled=False``);
+        such blocks run on one thread.
+    memory_size : int
+        Floats of internal state (laws).
+    """
+
+    cls: type
+    method: str
+    address: int
+    layout: object
+    python: bool
+    memory_size: int = 0
+    keep: object = None
+    errors: list = field(default_factory=list)
+    error_type: type = BlockError
+
+    def raise_errors(self):
+        """Re-raise the first exception a Python block raised during the last run."""
+        if self.errors:
+            exc = self.errors[0]
+            self.errors.clear()
+            raise self.error_type(f"{self.cls.__qualname__}.{self.method} raised "
+                                  f"{type(exc).__name__}: {exc}") from exc  # fmt: skip
+
+
+_BLOCKS: dict[tuple, CompiledBlock] = {}
+_BLOCKS_LOCK = threading.Lock()
+
+
+def compiled_block(obj, *, method: str, compiled: bool, template: str, entry_type,
+                   arrays: tuple, memory_size: int = 0, error_type=BlockError) -> CompiledBlock:
+    """The compiled entry point of block ``obj`` (compiled on first use, then reused).
+
+    Parameters
+    ----------
+    obj : a block instance (frozen dataclass)
+    method : str
+        Name of the staticmethod the entry point calls.
+    compiled : bool
+        Numba (``True``) or a Python callback through ctypes.
+    template : str
+        Source of the generated entry module; ``{fields}``, ``{memory}`` and
+        ``{cache}`` are filled in.
+    entry_type : ctypes.CFUNCTYPE
+        The C signature: ``void(double t, pointers...)``.
+    arrays : tuple of (name, length)
+        The pointer arguments in order; the name ``"p"`` is the parameter record,
+        a length ``None`` means ``memory_size``.
+    """
+    import ctypes
+
+    import numpy as np
+
+    from .control.layout import layout_of
+
+    cls = type(obj)
+    layout = layout_of(obj)
+    key = (cls, method, layout.key)
+    with _BLOCKS_LOCK:
+        found = _BLOCKS.get(key)
+    if found is not None:
+        return found
+    function = inspect.getattr_static(cls, method).__func__
+    if compiled and not numba.config.DISABLE_JIT:
+        source = template.replace("{fields}", repr(list(layout.fields)))
+        source = source.replace("{memory}", str(memory_size))
+        entry = compile_entry(cls, source, f"{method}:{layout.key}:{memory_size}", function,
+                              names={})  # fmt: skip
+        made = CompiledBlock(cls, method, entry.address, layout, False, memory_size, entry,
+                             error_type=error_type)  # fmt: skip
+    else:
+        made = CompiledBlock(cls, method, 0, layout, True, memory_size, error_type=error_type)
+        dtype, size = layout.dtype, layout.dtype.itemsize
+        double_p = ctypes.POINTER(ctypes.c_double)
+        lengths = [memory_size if n is None else n for _, n in arrays]
+        outputs = [i for i, (name, _) in enumerate(arrays) if name in ("tau", "out")]
+
+        def view(address, n):
+            if n == 0:
+                return np.zeros(0)
+            return np.ctypeslib.as_array(ctypes.cast(address, double_p), (n,))
+
+        def callback(t, *pointers):
+            args = []
+            try:
+                for (name, _), n, address in zip(arrays, lengths, pointers, strict=True):
+                    if name == "p":
+                        raw = (ctypes.c_uint8 * size).from_address(address)
+                        args.append(np.frombuffer(raw, dtype=dtype).view(np.recarray)[0])
+                    else:
+                        args.append(view(address, n))
+                function(t, *args)
+            except BaseException as exc:  # reported after the run; NaN stops it as diverged
+                made.errors.append(exc)
+                for i in outputs:
+                    view(pointers[i], lengths[i])[:] = np.nan
+
+        made.keep = entry_type(callback)
+        made.address = ctypes.cast(made.keep, ctypes.c_void_p).value
+    with _BLOCKS_LOCK:
+        return _BLOCKS.setdefault(key, made)

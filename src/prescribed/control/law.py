@@ -21,7 +21,6 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import inspect
-import threading
 from dataclasses import dataclass
 
 import numba
@@ -30,8 +29,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from .._compile import compile_entry, jit_options, where
-from .layout import Layout, layout_of
+from .._compile import BlockError, CompiledBlock, compiled_block, jit_options, where
 
 _TORQUE_PARAMETERS = ("t", "x", "ref", "p", "memory", "tau")
 
@@ -165,96 +163,21 @@ def entry(t, x, ref, p, memory, tau):
 ENTRY_TYPE = ctypes.CFUNCTYPE(None, ctypes.c_double, *(ctypes.c_void_p,) * 5)
 
 
-@dataclass(eq=False)
-class CompiledLaw:
-    """A law class compiled for one parameter layout.
-
-    Attributes
-    ----------
-    address : int
-        The C entry point (see :data:`ENTRY_TYPE`).
-    layout : Layout
-    memory_size : int
-    python : bool
-        True when the entry point calls back into Python (``compiled=False``);
-        such laws run on one thread.
-    """
-
-    cls: type
-    address: int
-    layout: Layout
-    memory_size: int
-    python: bool
-    keep: object = None
-    errors: list = dataclasses.field(default_factory=list)
-
-    def raise_errors(self):
-        """Re-raise the first exception a Python law raised during the last run."""
-        if self.errors:
-            exc = self.errors[0]
-            self.errors.clear()
-            raise LawError(f"{self.cls.__qualname__}.torque raised {type(exc).__name__}: "
-                           f"{exc}") from exc  # fmt: skip
+#: A law compiled for one parameter layout (see :class:`prescribed._compile.CompiledBlock`).
+CompiledLaw = CompiledBlock
 
 
-class LawError(RuntimeError):
+class LawError(BlockError):
     """A law raised an exception while it ran."""
-
-
-_COMPILED: dict[tuple, CompiledLaw] = {}
-_COMPILED_LOCK = threading.Lock()
 
 
 def compiled_law(obj) -> CompiledLaw:
     """The compiled entry point of law ``obj`` (compiled on first use, then reused)."""
     spec = spec_of(obj)
-    layout = layout_of(obj)
-    key = (type(obj), layout.key)
-    with _COMPILED_LOCK:
-        found = _COMPILED.get(key)
-    if found is not None:
-        return found
-    cls = type(obj)
-    if spec.compiled and not numba.config.DISABLE_JIT:
-        template = _ENTRY_TEMPLATE.replace("{fields}", repr(list(layout.fields)))
-        template = template.replace("{memory}", str(spec.memory_size))
-        function = inspect.getattr_static(cls, "torque").__func__
-        entry = compile_entry(cls, template, f"law:{layout.key}:{spec.memory_size}", function,
-                              names={})  # fmt: skip
-        made = CompiledLaw(cls, entry.address, layout, spec.memory_size, False, keep=entry)
-    else:
-        made = _python_law(cls, layout, spec.memory_size)
-    with _COMPILED_LOCK:
-        return _COMPILED.setdefault(key, made)
-
-
-def _python_law(cls, layout: Layout, memory_size: int) -> CompiledLaw:
-    torque = inspect.getattr_static(cls, "torque").__func__
-    dtype = layout.dtype
-    size = dtype.itemsize
-    double_p = ctypes.POINTER(ctypes.c_double)
-
-    def view(address, n):
-        if n == 0:
-            return np.zeros(0)
-        return np.ctypeslib.as_array(ctypes.cast(address, double_p), (n,))
-
-    made = CompiledLaw(cls, 0, layout, memory_size, True)
-
-    def callback(t, x, ref, p, memory, tau):
-        out = view(tau, 3)
-        try:
-            raw = (ctypes.c_uint8 * size).from_address(p)
-            params = np.frombuffer(raw, dtype=dtype).view(np.recarray)[0]
-            torque(t, view(x, 6), view(ref, 9), params, view(memory, memory_size), out)
-        except BaseException as exc:  # reported after the run; NaN stops it as diverged
-            made.errors.append(exc)
-            out[:] = np.nan
-
-    entry = ENTRY_TYPE(callback)
-    made.keep = entry
-    made.address = ctypes.cast(entry, ctypes.c_void_p).value
-    return made
+    return compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
+                          entry_type=ENTRY_TYPE, memory_size=spec.memory_size,
+                          arrays=(("x", 6), ("ref", 9), ("p", 0), ("memory", None), ("tau", 3)),
+                          error_type=LawError)  # fmt: skip
 
 
 def _call_law_interpreted(address, t, x, ref, p, memory, tau):

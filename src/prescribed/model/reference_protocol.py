@@ -19,8 +19,7 @@ from __future__ import annotations
 
 import ctypes
 import inspect
-import threading
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -28,8 +27,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from .._compile import compile_entry, jit_options
-from ..control.layout import Layout, layout_of
+from .._compile import CompiledBlock, compiled_block, jit_options
 
 #: The C signature of a reference's entry point: void(double t, void* p, double* out).
 ENTRY_TYPE = ctypes.CFUNCTYPE(None, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p)
@@ -108,63 +106,15 @@ def evaluate_function(cls):
     return njit(**jit_options())(inspect.getattr_static(cls, "evaluate").__func__)
 
 
-@dataclass(eq=False)
-class CompiledReference:
-    """A reference class compiled for one layout: its entry ``address`` and record layout."""
-
-    cls: type
-    address: int
-    layout: Layout
-    python: bool
-    keep: object = None
-    errors: list = field(default_factory=list)
-
-    def raise_errors(self):
-        """Re-raise the first exception a Python reference raised during the last run."""
-        if self.errors:
-            exc = self.errors[0]
-            self.errors.clear()
-            raise RuntimeError(f"{self.cls.__qualname__}.evaluate raised {type(exc).__name__}: "
-                               f"{exc}") from exc  # fmt: skip
-
-
-_COMPILED: dict[tuple, CompiledReference] = {}
-_LOCK = threading.Lock()
+#: A reference compiled for one layout (see :class:`prescribed._compile.CompiledBlock`).
+CompiledReference = CompiledBlock
 
 
 def compiled_reference(obj) -> CompiledReference:
     """The compiled entry point of reference ``obj`` (compiled on first use, then reused)."""
     spec = type(require_reference(obj)).__prescribed_reference__
-    layout = layout_of(obj)
-    key = (type(obj), layout.key)
-    with _LOCK:
-        found = _COMPILED.get(key)
-    if found is not None:
-        return found
-    cls = type(obj)
-    function = inspect.getattr_static(cls, "evaluate").__func__
-    if spec.compiled and not numba.config.DISABLE_JIT:
-        template = _TEMPLATE.replace("{fields}", repr(list(layout.fields)))
-        entry = compile_entry(cls, template, f"reference:{layout.key}", function, names={})
-        made = CompiledReference(cls, entry.address, layout, False, keep=entry)
-    else:
-        made = CompiledReference(cls, 0, layout, True)
-        dtype, size = layout.dtype, layout.dtype.itemsize
-        double_p = ctypes.POINTER(ctypes.c_double)
-
-        def callback(t, p, out):
-            values = np.ctypeslib.as_array(ctypes.cast(out, double_p), (9,))
-            try:
-                raw = (ctypes.c_uint8 * size).from_address(p)
-                function(t, np.frombuffer(raw, dtype=dtype).view(np.recarray)[0], values)
-            except BaseException as exc:  # reported after the run; NaN stops it as diverged
-                made.errors.append(exc)
-                values[:] = np.nan
-
-        made.keep = ENTRY_TYPE(callback)
-        made.address = ctypes.cast(made.keep, ctypes.c_void_p).value
-    with _LOCK:
-        return _COMPILED.setdefault(key, made)
+    return compiled_block(obj, method="evaluate", compiled=spec.compiled, template=_TEMPLATE,
+                          entry_type=ENTRY_TYPE, arrays=(("p", 0), ("out", 9)))
 
 
 def evaluate(obj, t) -> np.ndarray:
