@@ -7,10 +7,10 @@ With Θ̈ = Ṡω + S ω̇ and ω̇ = J⁻¹(−ω×Jω + τ), the torque
 gives Θ̈ = v exactly for the controller's model J (the disturbance aside).
 Laws then choose the Euler-angle acceleration v per axis.
 
-Each such law keeps its own five-line ``torque`` wrapper around
-:func:`computed_torque` with its own ``_axis``. Passing ``_axis`` as an
-argument would be shorter, but Numba cannot cache a function that calls a
-function argument, and the cache is what keeps start-up fast.
+Such a law writes one axis as ``axis(t, e, ė, Θ̈d, p) -> v`` and its torque is
+``axis_torque(t, x, ref, p, axis, tau)``. The law's entry point is what is
+cached on disk (see :mod:`prescribed._compile`), so ``axis_torque`` itself,
+which takes a compiled function as an argument, needs no cache of its own.
 """
 
 from __future__ import annotations
@@ -72,3 +72,15 @@ def cascade_acceleration(accel_ref, e_dot, shaping_slope, rate_feedback):
     Arguments: Θ̈d, ė, φ′(e), ψ(z).
     """
     return accel_ref - shaping_slope * e_dot - rate_feedback
+
+
+@jit(inline="always", cache=False)
+def axis_torque(t, x, ref, p, axis, tau):
+    """τ of eq. (1) for the Euler acceleration ``axis`` asks per axis, into ``tau`` (N·m).
+
+    ``axis(t, e, ė, Θ̈d, p)`` is a compiled function returning v for one axis.
+    """
+    e, e_dot = euler_errors(x, ref)
+    computed_torque(x, p.inertia, axis(t, e[0], e_dot[0], ref[6], p),
+                    axis(t, e[1], e_dot[1], ref[7], p), axis(t, e[2], e_dot[2], ref[8], p),
+                    tau)  # fmt: skip

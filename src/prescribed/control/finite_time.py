@@ -22,7 +22,7 @@ import numpy as np
 from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
-from .common import computed_torque, euler_errors, sig
+from .common import axis_torque, sig
 from .law import law
 
 
@@ -60,12 +60,9 @@ class FiniteTime:
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
         """Finite-time torque (N·m) into ``tau``."""
-        e, e_dot = euler_errors(x, ref)
-        computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
-                        _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
-                        tau)  # fmt: skip
+        axis_torque(t, x, ref, p, _axis, tau)
 
 
 @jit(inline="always")
-def _axis(e, e_dot, accel_ref, p):
+def _axis(t, e, e_dot, accel_ref, p):
     return accel_ref - p.k1 * sig(e, (p.a2 / (2.0 - p.a2))) - p.k2 * sig(e_dot, p.a2)

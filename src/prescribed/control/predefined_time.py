@@ -29,7 +29,7 @@ import numpy as np
 from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
-from .common import cascade_acceleration, computed_torque, euler_errors, sig
+from .common import axis_torque, cascade_acceleration, sig
 from .law import law
 
 
@@ -68,10 +68,7 @@ class PredefinedTime:
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
         """Predefined-time torque (N·m) into ``tau``."""
-        e, e_dot = euler_errors(x, ref)
-        computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
-                        _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
-                        tau)  # fmt: skip
+        axis_torque(t, x, ref, p, _axis, tau)
 
 
 @jit(inline="always")
@@ -80,7 +77,7 @@ def _block(x, t_c, pw):
 
 
 @jit(inline="always")
-def _axis(e, e_dot, accel_ref, p):
+def _axis(t, e, e_dot, accel_ref, p):
     pw = p.p
     a = np.abs(e)
     shaping = _block(e, p.t1, pw)

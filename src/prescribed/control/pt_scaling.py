@@ -27,7 +27,7 @@ import numpy as np
 from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
-from .common import computed_torque, euler_errors
+from .common import axis_torque
 from .law import law
 
 
@@ -64,10 +64,7 @@ class PTScaling:
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
         """Prescribed-time scaling torque (N·m) into ``tau``."""
-        e, e_dot = euler_errors(x, ref)
-        computed_torque(x, p.inertia, _axis(t, e[0], e_dot[0], ref[6], p),
-                        _axis(t, e[1], e_dot[1], ref[7], p), _axis(t, e[2], e_dot[2], ref[8], p),
-                        tau)  # fmt: skip
+        axis_torque(t, x, ref, p, _axis, tau)
 
 
 @jit(inline="always")

@@ -25,7 +25,7 @@ import numpy as np
 from .._checks import freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
-from .common import computed_torque, euler_errors
+from .common import axis_torque
 from .law import law
 from .layout import enum_code
 
@@ -82,14 +82,11 @@ class SlidingMode:
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
         """Sliding-mode torque (N·m) into ``tau``."""
-        e, e_dot = euler_errors(x, ref)
-        computed_torque(x, p.inertia, _axis(e[0], e_dot[0], ref[6], p),
-                        _axis(e[1], e_dot[1], ref[7], p), _axis(e[2], e_dot[2], ref[8], p),
-                        tau)  # fmt: skip
+        axis_torque(t, x, ref, p, _axis, tau)
 
 
 @jit(inline="always")
-def _axis(e, e_dot, accel_ref, p):
+def _axis(t, e, e_dot, accel_ref, p):
     s = e_dot + p.lam * e
     r = s / p.width
     switch = np.tanh(r) if p.boundary == _TANH else min(max(r, -1.0), 1.0)
