@@ -5,6 +5,8 @@ prescribed-time backstepping law (eqs. 17, 21), a fast compiled simulator, and
 tools to reproduce and test the paper's Section IV claims.
 """
 
+from importlib import metadata as _metadata
+
 from .control import (
     CONTROLLERS,
     AfterTs,
@@ -38,7 +40,10 @@ from .sim.metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .sim.result import TRAJECTORY_COLUMNS, SimResult, Status
 from .sim.simulate import Adaptive, FixedStep, simulate
 
-__version__ = "0.1.0"
+try:  # the version lives in pyproject.toml only
+    __version__ = _metadata.version("prescribed")
+except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "CONTROLLERS",

@@ -228,8 +228,8 @@ def test_compare_rates_of_several_controllers_keeps_each_table(tmp_path):
     for name in ("paper-ppt", "backstepping"):
         table = pd.read_csv(out / name / "rates.csv")
         assert list(table["rate_hz"]) == [100.0, 500.0]
-    first = pd.read_csv(out / "paper-ppt" / "rates.csv")["steady_error"]
-    second = pd.read_csv(out / "backstepping" / "rates.csv")["steady_error"]
+    first = pd.read_csv(out / "paper-ppt" / "rates.csv")["peak_torque"]
+    second = pd.read_csv(out / "backstepping" / "rates.csv")["peak_torque"]
     assert not first.equals(second)
 
 
