@@ -31,9 +31,12 @@ sc = load_scenario(packaged_scenario("paper-ts6-accel"))
 
 BASELINE = SETUP + """
 import time
+from prescribed.sim.simulate import pack, run_packed
+# the first {duration} s of the 30 s run (pack, since the law's ts lies beyond this horizon)
+batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial,
+             ps.MetricSpec(deadline=6.0))
 t0 = time.perf_counter()
-r = ps.simulate(plant=sc.plant, controller=sc.controller, reference=sc.reference,
-                initial=sc.initial, duration={duration}, disturbance=sc.disturbance)
+r = run_packed(batch, {duration}, ps.FixedStep(dt=1e-3))
 elapsed = time.perf_counter() - t0
 assert r.statuses() == [ps.Status.OK]
 print(elapsed / {steps})

@@ -155,3 +155,21 @@ def test_bad_disturbance_tables_name_the_key(tmp_path):
         with pytest.raises(ScenarioError) as info:
             load_scenario(tmp_path / "s.toml")
         assert str(info.value).startswith(message), str(info.value)
+
+
+@pytest.mark.parametrize("signal", [ps.Sinusoid([0.5, 0.0, -0.2], [1.0, 2.0, 3.0], [0.1, 0, 1]),
+                                    REFERENCES[3]], ids=lambda s: type(s).__name__)
+def test_value_only_entry_agrees_with_evaluate(rng, signal):
+    """The disturbance path calls ``value``; it must equal ``evaluate``'s first three entries."""
+    import ctypes
+
+    from prescribed.model.reference_protocol import ENTRY_TYPE, compiled_reference
+
+    fast = compiled_reference(signal, values_only=True)
+    assert fast.method == "value"
+    row = fast.layout.row(signal)
+    for t in rng.uniform(0, 50, 20):
+        out = np.full(9, np.nan)
+        ENTRY_TYPE(fast.address)(t, ctypes.c_void_p(row.ctypes.data),
+                                 ctypes.c_void_p(out.ctypes.data))  # fmt: skip
+        assert np.allclose(out[:3], evaluate(signal, t)[:3], rtol=1e-13, atol=1e-14)

@@ -115,6 +115,13 @@ def stack_rows(objs, layout: Layout) -> np.ndarray:
 
 
 def records(objs) -> np.ndarray:
-    """The records of instances that share one layout, shape (N,) of the layout's dtype."""
+    """The records of instances that share one layout, shape (N,) of the layout's dtype.
+
+    With ``NUMBA_DISABLE_JIT=1`` (the interpreter runs the loop) they are a
+    ``numpy.recarray``, so that plain Python reads the fields by name too.
+    """
+    import numba
+
     layout = layout_of(objs[0])
-    return np.concatenate([layout.record(o) for o in objs])
+    out = np.concatenate([layout.record(o) for o in objs])
+    return out.view(np.recarray) if numba.config.DISABLE_JIT else out

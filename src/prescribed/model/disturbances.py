@@ -154,3 +154,13 @@ class BandLimitedNoise:
             out[i] = p.offset[i] + a * v
             out[3 + i] = a * dv
             out[6 + i] = a * ddv
+
+    @staticmethod
+    def value(t, p, out):
+        """d alone at ``t`` into ``out[0:3]``."""
+        scale = np.sqrt(2.0 / p.frequencies.shape[0])
+        for i in range(3):
+            v = 0.0
+            for k in range(p.frequencies.shape[0]):
+                v += np.cos(p.frequencies[k, i] * t + p.phases[k, i])
+            out[i] = p.offset[i] + p.std[i] * scale * v

@@ -6,10 +6,12 @@ staticmethod::
     evaluate(t, p, out)
 
 that writes Θd (rad), Θ̇d (rad/s) and Θ̈d (rad/s²) into ``out[0:3]``,
-``out[3:6]`` and ``out[6:9]``; ``p`` is the record of the dataclass fields
-(see :mod:`prescribed.control.layout`). Like laws, references are compiled
-with Numba on first use (``compiled=False`` runs them as Python), and the
-loop calls every reference through one C entry point. Built-in references:
+``out[3:6]`` and ``out[6:9]`` (and optionally ``value(t, p, out)``, which
+writes ``out[0:3]`` only, the cheaper call when the signal is a disturbance);
+``p`` is the record of the dataclass fields (see :mod:`prescribed.control.layout`).
+Like laws, references are compiled with Numba on first use (``compiled=False``
+runs them as Python), and the loop calls every reference through one C entry
+point. Built-in references:
 :class:`~prescribed.model.signals.Sinusoid`, :class:`~prescribed.model.signals.Constant`,
 :class:`~prescribed.model.waypoints.SmoothSteps`,
 :class:`~prescribed.model.waypoints.Waypoints`.
@@ -88,7 +90,7 @@ from numba import carray, cfunc, from_dtype, types
 
 from prescribed.model.reference_protocol import evaluate_function
 
-_evaluate = evaluate_function(_block)
+_evaluate = evaluate_function(_block, "{method}")
 _record = from_dtype(np.dtype({fields}, align=True))
 _signature = types.void(types.float64, types.CPointer(_record), types.CPointer(types.float64))
 
@@ -99,22 +101,32 @@ def entry(t, p, out):
 '''
 
 
-def evaluate_function(cls):
-    """The reference's ``evaluate`` compiled with the project's Numba options."""
+def evaluate_function(cls, method="evaluate"):
+    """The block's ``evaluate`` (or ``value``) compiled with the project's Numba options."""
     from numba import njit
 
-    return njit(**jit_options())(inspect.getattr_static(cls, "evaluate").__func__)
+    return njit(**jit_options())(inspect.getattr_static(cls, method).__func__)
 
 
 #: A reference compiled for one layout (see :class:`prescribed._compile.CompiledBlock`).
 CompiledReference = CompiledBlock
 
 
-def compiled_reference(obj) -> CompiledReference:
-    """The compiled entry point of reference ``obj`` (compiled on first use, then reused)."""
-    spec = type(require_reference(obj)).__prescribed_reference__
-    return compiled_block(obj, method="evaluate", compiled=spec.compiled, template=_TEMPLATE,
-                          entry_type=ENTRY_TYPE, arrays=(("p", 0), ("out", 9)))
+def compiled_reference(obj, values_only: bool = False) -> CompiledReference:
+    """The compiled entry point of reference ``obj`` (compiled on first use, then reused).
+
+    With ``values_only`` (for a disturbance, of which the loop uses d alone) the
+    entry calls the class's optional ``value(t, p, out)`` staticmethod, which
+    writes ``out[0:3]`` only, when it has one; else ``evaluate``.
+    """
+    cls = type(require_reference(obj))
+    spec = cls.__prescribed_reference__
+    method = "evaluate"
+    if values_only and isinstance(inspect.getattr_static(cls, "value", None), staticmethod):
+        method = "value"
+    return compiled_block(obj, method=method, compiled=spec.compiled,
+                          template=_TEMPLATE.replace("{method}", method), entry_type=ENTRY_TYPE,
+                          arrays=(("p", 0), ("out", 9)))  # fmt: skip
 
 
 def evaluate(obj, t) -> np.ndarray:

@@ -56,6 +56,16 @@ class Sinusoid:
             out[3 + i] = a * w * np.cos(arg)
             out[6 + i] = -a * w * w * s
 
+    @staticmethod
+    def value(t, p, out):
+        """The value alone at ``t`` into ``out[0:3]`` (a disturbance needs no derivative)."""
+        for i in range(3):
+            a = p.amplitude[i]
+            if a == 0.0:
+                out[i] = p.offset[i]
+            else:
+                out[i] = p.offset[i] + a * np.sin(p.frequency[i] * t + p.phase[i])
+
     def __call__(self, t):
         """Value, first and second derivative at times ``t``; each shape ``t.shape + (3,)``."""
         t = np.asarray(t, dtype=float)[..., None]

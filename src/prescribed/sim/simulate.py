@@ -195,7 +195,7 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
     def rows(v, dtype=float):
         return np.ascontiguousarray(np.broadcast_to(v, (n, *np.shape(v))), dtype=dtype)
 
-    dist = compiled_reference(disturbance.signal)
+    dist = compiled_reference(disturbance.signal, values_only=True)
     if hasattr(disturbance.signal, "for_run"):  # a seeded signal: each run its own stream
         dist_rows = stack_rows([disturbance.signal_for_run(first_run + i) for i in range(n)],
                                dist.layout)  # fmt: skip

@@ -297,7 +297,7 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
         row["initial_error_norm"] = float(np.linalg.norm(sc.initial[:3] - sc.reference(0.0)[0]))
         rows[index] = row
         key = (compiled_law(sc.controller), compiled_reference(sc.reference),
-               compiled_reference(sc.disturbance.signal), sc.method.dt,
+               compiled_reference(sc.disturbance.signal, values_only=True), sc.method.dt,
                sc.method.substeps, sc.duration, sc.method.tableau.name)  # fmt: skip
         groups.setdefault(key, []).append((index, sc))
     base_deadline = sweep.base_deadline()
