@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import numbers
 from dataclasses import dataclass
 
@@ -39,7 +40,7 @@ class Layout:
 
     fields: tuple
 
-    @property
+    @functools.cached_property
     def dtype(self) -> np.dtype:
         """The aligned structured dtype."""
         return np.dtype([(n, f, s) for n, f, s in self.fields], align=True)
@@ -91,8 +92,29 @@ def layout_of(obj) -> Layout:
     """The layout of a dataclass instance's fields (shapes taken from its values).
 
     A field declared with ``metadata={"record": False}`` is left out (for values
-    that only the Python side reads, such as an optional deadline).
+    that only the Python side reads, such as an optional deadline). Instances
+    are frozen, so the layout is computed once and kept on the instance.
     """
+    own = getattr(obj, "__dict__", None)
+    if own is None:  # a dataclass with __slots__: nothing to keep the layout on
+        return _layout_of(obj)
+    cached = own.get(_CACHE)
+    if cached is not None:
+        return cached
+    key = (type(obj), *((type(v), np.shape(v) if isinstance(v, np.ndarray | tuple | list)
+                         else ()) for v in own.values()))  # fmt: skip
+    layout = _BY_SHAPE.get(key)
+    if layout is None:
+        layout = _BY_SHAPE.setdefault(key, _layout_of(obj))
+    own[_CACHE] = layout
+    return layout
+
+
+_CACHE = "_prescribed_layout"
+_BY_SHAPE: dict[tuple, Layout] = {}  # the layout of each class and field shapes, computed once
+
+
+def _layout_of(obj) -> Layout:
     cls = type(obj)
     fields = []
     for f in dataclasses.fields(obj):
@@ -123,5 +145,13 @@ def records(objs) -> np.ndarray:
     import numba
 
     layout = layout_of(objs[0])
-    out = np.concatenate([layout.record(o) for o in objs])
+    if len(objs) == 1 and hasattr(objs[0], "__dict__"):  # kept on the (frozen) instance
+        out = objs[0].__dict__.get(_RECORD)
+        if out is None:
+            out = objs[0].__dict__.setdefault(_RECORD, layout.record(objs[0]))
+    else:
+        out = np.concatenate([layout.record(o) for o in objs])
     return out.view(np.recarray) if numba.config.DISABLE_JIT else out
+
+
+_RECORD = "_prescribed_record"

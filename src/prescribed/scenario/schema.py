@@ -269,7 +269,7 @@ def _folders(folder) -> list[Path]:
         return []
     if isinstance(folder, str | Path):
         return [Path(folder)]
-    return [Path(f) for f in folder]
+    return [f if isinstance(f, Path) else Path(f) for f in folder]
 
 
 def _build(table: str, build, *args):
