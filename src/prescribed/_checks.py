@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 
@@ -33,7 +35,12 @@ MAX_INERTIA = 1e6
 
 
 def inertia_matrix(value, name: str = "inertia") -> np.ndarray:
-    """Return a symmetric positive-definite 3×3 inertia (kg·m²) from a diagonal or a 3×3 list."""
+    """Return a symmetric positive-definite 3×3 inertia (kg·m²) from a diagonal or a 3×3 list.
+
+    An array this function returned before is returned as it is (it is read-only).
+    """
+    if _VALIDATED.get(id(value)) is value:
+        return value
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -56,7 +63,11 @@ def inertia_matrix(value, name: str = "inertia") -> np.ndarray:
         )
     arr = 0.5 * arr + 0.5 * arr.T  # no overflow near the largest floats
     arr.setflags(write=False)
+    _VALIDATED[id(arr)] = arr
     return arr
+
+
+_VALIDATED: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
 
 
 def freeze_fields(obj, positive=(), non_negative=(), inertia=True) -> None:
