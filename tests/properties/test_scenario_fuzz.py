@@ -164,7 +164,6 @@ MUTATIONS = {
     "string dt number": _set("simulation", "dt", "0.001"),
     # huge values become validation errors, never overflow
     "huge duration": _set(None, "duration", 1e308),
-    "tiny dt": _set("simulation", "dt", 1e-300),
     "huge inertia": _set("plant", "inertia", [1e308, 1e308, 1e308]),
 }
 
@@ -188,6 +187,7 @@ def _ppt_mutations(doc):
             out["controller boolean number"] = _set("controller", key, True)
     if doc["duration"] > 0:
         out["dt beyond duration"] = _set("simulation", "dt", doc["duration"] * 1.5)
+        out["tiny dt"] = _set("simulation", "dt", 1e-300)
     if doc["simulation"]["method"] != "adaptive":
         out["control_dt not a multiple"] = _set("simulation", "control_dt",
                                                 doc["simulation"]["dt"] * 1.5)  # fmt: skip
