@@ -244,3 +244,17 @@ def test_compare_bad_options_exit_2(tmp_path, capsys, args, needle):
     assert main(["compare", str(path), *args, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
+
+
+def test_validate_refuses_what_run_could_not_record_and_names_record_every(tmp_path, capsys):
+    huge = _write(tmp_path, _paper_text(**{"duration = 30.0": "duration = 1000000.0"}), "h.toml")
+    assert main(["validate", str(huge)]) == 2
+    err = capsys.readouterr().err
+    assert "simulation.record_every: the recorded trajectory would take 152.00 GB" in err
+    assert "set record_every ≥ 37" in err
+    text = _paper_text(**{"duration = 30.0": "duration = 7.0"})
+    assert text.rstrip().endswith("dt = 0.001")  # [simulation] is the last table
+    thin = _write(tmp_path, text + "record_every = 100\n", "t.toml")
+    assert main(["run", str(thin), "--out", str(tmp_path / "thin")]) == 0
+    table = pd.read_csv(tmp_path / "thin" / "trajectory.csv")
+    assert len(table) == 71 and table["t"].iloc[1] == pytest.approx(0.1)

@@ -23,7 +23,15 @@ from ..model.disturbances import Disturbance
 from ..model.plant import Plant
 from ..model.sensors import PERFECT_SENSORS, Sensors
 from ..sim.integrators import TABLEAUS
-from ..sim.simulate import Adaptive, FixedStep, simulate, step_count
+from ..sim.kernel import RECORD_WIDTH
+from ..sim.simulate import (
+    TRAJECTORY_LIMIT_BYTES,
+    Adaptive,
+    FixedStep,
+    simulate,
+    step_count,
+    trajectory_bytes,
+)
 from .document import read_document
 from .laws import build_controller
 from .references import build_disturbance, build_reference
@@ -61,9 +69,12 @@ class SimulationTable(Table):
     rtol: Positive | None = None
     atol: Positive | None = None
     solver: Literal["RK45", "DOP853", "Radau", "BDF", "LSODA"] | None = None
+    record_every: Annotated[int, Field(ge=1, strict=True)] | None = None
 
     @model_validator(mode="after")
     def _adaptive_only(self):
+        if self.method == "adaptive" and self.record_every is not None:
+            raise ScenarioError("record_every", 'is not used with method = "adaptive"')
         if self.method != "adaptive":
             for name in ("rtol", "atol", "solver"):
                 if getattr(self, name) is not None:
@@ -92,12 +103,15 @@ class SimulationTable(Table):
                 solver=self.solver or defaults.solver,
             )
         substeps = round(self.period / self.dt)
-        return FixedStep(dt=self.period, tableau=TABLEAUS[self.method], substeps=substeps)
+        return FixedStep(dt=self.period, tableau=TABLEAUS[self.method], substeps=substeps,
+                         record_every=self.record_every or 1)  # fmt: skip
 
 
 class MetricsTable(Table):
     tol: Positive = 0.01
 
+
+RECORD_BYTES = RECORD_WIDTH * 8  # one recorded control instant
 
 #: Durations beyond this (s, about 11.6 days) are refused when they leave too many periods.
 MAX_DURATION = 1e6
@@ -119,7 +133,7 @@ class ScenarioFile(Table):
     @model_validator(mode="after")
     def _consistent(self):
         try:
-            step_count(self.duration, self.simulation.period)
+            steps = step_count(self.duration, self.simulation.period)
         except ValueError as exc:
             if self.duration > MAX_DURATION:  # the duration, not the step, is out of range
                 raise ScenarioError("duration", f"must be at most {MAX_DURATION:g} s, got "
@@ -127,6 +141,17 @@ class ScenarioFile(Table):
             key = "control_dt" if self.simulation.control_dt is not None else "dt"
             raise ScenarioError(f"simulation.{key}", str(exc).removeprefix("dt ")) from None
         adaptive = self.simulation.method == "adaptive"
+        every = self.simulation.record_every or 1
+        need = trajectory_bytes(1, steps, every)
+        if need > TRAJECTORY_LIMIT_BYTES:  # what `run` would refuse, refused here already
+            if adaptive:
+                raise ScenarioError("simulation.dt", f"the output grid would take "
+                                    f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} "
+                                    "GB): raise dt")  # fmt: skip
+            least = -(-steps * RECORD_BYTES // TRAJECTORY_LIMIT_BYTES) + 1
+            raise ScenarioError("simulation.record_every", f"the recorded trajectory would take "
+                                f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} "
+                                f"GB): set record_every ≥ {least}")  # fmt: skip
         if adaptive and (self.actuator.model != "ideal" or self.sensors != SensorsTable()):
             raise ScenarioError("simulation.method", '"adaptive" needs an ideal actuator and '
                                 "perfect sensors")  # fmt: skip

@@ -115,6 +115,12 @@ def _check_dt(dt):
 MAX_STEPS = 10**9
 
 
+def trajectory_bytes(runs: int, steps: int, record_every: int) -> int:
+    """Bytes of the recorded trajectories of ``runs`` runs of ``steps`` periods."""
+    recorded = steps // record_every + 1 if record_every else 0
+    return runs * recorded * RECORD_WIDTH * 8
+
+
 def step_count(duration: float, dt: float) -> int:
     """Number of control periods N with N·dt = duration; raises if dt does not divide it."""
     if not (math.isfinite(duration) and duration >= 0):
@@ -234,11 +240,12 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
     steps = step_count(duration, method.dt)
     n = batch.runs
     recorded = steps // method.record_every + 1 if method.record_every else 0
-    need = n * recorded * RECORD_WIDTH * 8
+    need = trajectory_bytes(n, steps, method.record_every)
     if need > method.max_trajectory_bytes:
         raise ValueError(
             f"recorded trajectories would take {need / 1e9:.2f} GB "
-            f"(> {method.max_trajectory_bytes / 1e9:.2f} GB): raise record_every or record none"
+            f"(> {method.max_trajectory_bytes / 1e9:.2f} GB): raise record_every (keep every "
+            "k-th control instant) or record none (record_every = 0)"
         )
     outputs = Outputs(
         record=np.empty((n, recorded, RECORD_WIDTH)),
@@ -351,4 +358,5 @@ __all__ = [
     "simulate",
     "stack",
     "step_count",
+    "trajectory_bytes",
 ]
