@@ -180,3 +180,25 @@ def test_certificate_reads_each_runs_own_ts_when_ts_varies(tmp_path):
         cell = table[(table["cell"] == rec["cell"]) & (table["status"] == "ok")]
         expected = int((cell["reach_time"] <= cell["controller.ts"]).sum())
         assert rec["reached_by_ts"] == expected
+
+
+def test_huge_grids_are_never_listed_and_runs_times_cells_is_bounded(tmp_path, capsys):
+    ten = [1.0 + 0.1 * i for i in range(10)]
+    values = {key: ten for key in ("controller.eta1", "controller.eta2", "controller.c1",
+                                   "controller.c2")}  # fmt: skip
+    values.update({"metrics.tol": [0.01 * (i + 1) for i in range(10)],
+                   "plant.gimbal_margin": [0.01 * (i + 1) for i in range(10)],
+                   "sensors.seed": list(range(10)), "sensors.delay": list(range(10))})
+    grid = "\n".join(f'"{k}" = {v}' for k, v in values.items())  # 8 keys, 10^8 cells
+    path = _sweep_file(tmp_path, runs=1)
+    text = path.read_text().replace('"disturbance.enters" = ["torque", "acceleration"]', grid)
+    path.write_text(text)
+    started = time.perf_counter()
+    sweep = load_sweep(path)
+    assert sweep.cell_count == 10**8 and sweep.total == 10**8
+    last = sweep.document(sweep.total - 1)[1]
+    assert last["sensors.seed"] == 9 and last["controller.c1"] == ten[-1]
+    assert time.perf_counter() - started < 5.0  # no list of 10^8 cells was built
+    path.write_text(text.replace("runs = 1\n", "runs = 2\n"))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
+    assert "runs: runs × grid cells = 2e+08 exceeds the limit" in capsys.readouterr().err

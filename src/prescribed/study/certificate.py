@@ -45,7 +45,7 @@ def _percent(fraction: float | None) -> str:
 
 
 def _cell_label(sweep, cell: int) -> str:
-    values = sweep.cells[cell]
+    values = sweep.cell(cell)
     return ", ".join(f"{k} = {v}" for k, v in values.items()) or "all runs"
 
 

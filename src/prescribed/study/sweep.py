@@ -27,8 +27,8 @@ from __future__ import annotations
 import copy
 import dataclasses
 import hashlib
-import itertools
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -109,6 +109,10 @@ class SweepFile(BaseModel):
         both = set(self.vary) & set(self.grid)
         if both:
             raise ScenarioError(f"grid.{sorted(both)[0]}", "is also in [vary]")
+        total = self.runs * math.prod(len(v) for v in self.grid.values())
+        if total > MAX_RUNS:
+            raise ScenarioError("runs", f"runs × grid cells = {total:.3g} exceeds the limit of "
+                                f"{MAX_RUNS:.0e} runs")  # fmt: skip
         return self
 
 
@@ -140,14 +144,28 @@ class Sweep:
     @property
     def cells(self) -> list[dict]:
         """Grid cells in order: dicts of field → value (one empty cell without a grid)."""
-        keys = sorted(self.grid)
-        return [dict(zip(keys, combo, strict=True))
-                for combo in itertools.product(*(self.grid[k] for k in keys))]  # fmt: skip
+        return [self.cell(i) for i in range(self.cell_count)]
+
+    @property
+    def cell_count(self) -> int:
+        """Number of grid cells (the product of the grid's lengths; 1 without a grid)."""
+        return math.prod(len(v) for v in self.grid.values())
+
+    def cell(self, index: int) -> dict:
+        """Cell ``index`` in the order of :attr:`cells`, without listing the others.
+
+        The last grid key (in sorted order) varies fastest, as in ``itertools.product``.
+        """
+        out = {}
+        for key in reversed(sorted(self.grid)):
+            index, position = divmod(index, len(self.grid[key]))
+            out[key] = self.grid[key][position]
+        return dict(sorted(out.items()))
 
     @property
     def total(self) -> int:
         """Total number of runs (runs × cells)."""
-        return self.runs * len(self.cells)
+        return self.runs * self.cell_count
 
     def fingerprint(self) -> str:
         """Hash of everything that determines the rows (not the chunk size)."""
@@ -161,7 +179,7 @@ class Sweep:
         cell_index, sample = divmod(index, self.runs)
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(sample,)))
         values = {key: self.vary[key].draw(rng) for key in sorted(self.vary)}
-        values.update(self.cells[cell_index])
+        values.update(self.cell(cell_index))
         doc = _copy_document(self.base)
         for key, value in values.items():
             _set_path(doc, key, _copy_document(value))
