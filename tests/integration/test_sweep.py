@@ -202,3 +202,13 @@ def test_huge_grids_are_never_listed_and_runs_times_cells_is_bounded(tmp_path, c
     path.write_text(text.replace("runs = 1\n", "runs = 2\n"))
     assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
     assert "runs: runs × grid cells = 2e+08 exceeds the limit" in capsys.readouterr().err
+
+
+def test_an_adaptive_cell_inside_the_grid_is_an_invalid_run(tmp_path):
+    path = _sweep_file(tmp_path, runs=2, extra='"simulation.method" = ["rk4", "adaptive", "rk3"]')
+    table = run_sweep(load_sweep(path), tmp_path / "o", progress=False)
+    adaptive = table[table["simulation.method"] == "adaptive"]
+    assert len(adaptive) == 4 and set(adaptive["status"]) == {"invalid"}
+    assert all(m.startswith("simulation.method: ") for m in adaptive["message"])  # no traceback
+    assert set(table[table["simulation.method"] != "adaptive"]["status"]) <= {"ok", "diverged",
+                                                                            "gimbal_lock"}

@@ -307,6 +307,8 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
         row = {"run": index, "cell": cell, "sample": sample, **_columns(values)}
         try:
             sc = sweep.parse(doc)
+            if isinstance(sc.method, Adaptive):
+                raise ScenarioError("simulation.method", "sweeps need a fixed-step method")
         except ScenarioError as exc:
             row.update(status=Status.INVALID.label, message=str(exc))
             rows[index] = row
