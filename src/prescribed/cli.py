@@ -106,21 +106,36 @@ def _names(text: str, option: str, scenario):
     return names, None
 
 
-def _rates(text: str, duration: float):
+#: Bytes of trajectory.csv per recorded instant: 13 numbers at round-trip precision, about 24
+#: characters each (with rotors, 20 numbers).
+CSV_ROW_BYTES = 13 * 24
+
+
+def _rates(text: str, duration: float, max_output_gb: float = 1.0):
     try:
         rates = [float(r) for r in text.split(",") if r.strip()]
     except ValueError:
         return None, _fail(f"--rates: must be numbers in Hz separated by commas, got {text!r}")
     if not rates or any(not (r > 0 and r < 1e6) for r in rates):
         return None, _fail(f"--rates: each rate must be in (0, 1e6) Hz, got {text!r}")
-    from .sim.simulate import step_count
+    from .sim.simulate import TRAJECTORY_LIMIT_BYTES, step_count, trajectory_bytes
 
     for r in rates:
         try:
-            step_count(duration, 1.0 / r)
+            steps = step_count(duration, 1.0 / r)
         except ValueError:
             return None, _fail(f"--rates: a period of 1/{r:g} s must divide the duration "
                                f"({duration:g} s)")  # fmt: skip
+        need = trajectory_bytes(1, steps, 1)
+        if need > TRAJECTORY_LIMIT_BYTES:  # refused before any rate runs
+            return None, _fail(f"--rates: {r:g} Hz over {duration:g} s would record "
+                               f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} GB); "
+                               "choose a lower rate or a shorter scenario")  # fmt: skip
+        written = (steps + 1) * CSV_ROW_BYTES
+        if written > max_output_gb * 1e9:
+            return None, _fail(f"--rates: {r:g} Hz over {duration:g} s would write about "
+                               f"{written / 1e9:.1f} GB of trajectory.csv (> --max-output "
+                               f"{max_output_gb:g} GB); raise --max-output or lower the rate")
     return rates, None
 
 
@@ -132,8 +147,10 @@ def _cmd_compare(args) -> int:
     if names is None:
         return code
     rates = None
+    if not (args.max_output > 0 and args.max_output < float("inf")):
+        return _fail(f"--max-output: must be a positive number of GB, got {args.max_output}")
     if args.rates:
-        rates, code = _rates(args.rates, scenario.duration)
+        rates, code = _rates(args.rates, scenario.duration, args.max_output)
         if rates is None:
             return code
     lock, code = _lock_out(args.out)
@@ -347,6 +364,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="comma-separated kinds, e.g. paper-ppt,backstepping,px4-cascade")
     comp.add_argument("--out", required=True, help="output folder")
     comp.add_argument("--rates", help="comma-separated control rates in Hz: sweep them instead")
+    comp.add_argument("--max-output", type=float, default=1.0, metavar="GB",
+                      help="refuse a rate whose trajectory.csv would exceed this (default 1 GB)")
     comp.set_defaults(func=_cmd_compare)
 
     sw = sub.add_parser("sweep", help="Monte-Carlo sweep or grid, with a certificate")
