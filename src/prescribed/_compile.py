@@ -37,7 +37,8 @@ class BlockCompileError(TypeError):
 
 
 def _source_digest(cls) -> str | None:
-    """Hash of the file defining ``cls``, or None if it has no importable file."""
+    """Hash of the file defining ``cls`` and of the ``.py`` files beside it (the helpers it
+    imports from its own folder), or None if it has no importable file."""
     module = sys.modules.get(cls.__module__)
     if module is None or cls.__module__ == "__main__" or "<locals>" in cls.__qualname__:
         return None
@@ -46,8 +47,11 @@ def _source_digest(cls) -> str | None:
         return None
     from ._jit import source_digest
 
-    digest = hashlib.sha256(Path(path).read_bytes())
-    digest.update(source_digest().encode())
+    digest = hashlib.sha256(source_digest().encode())
+    here = Path(path).resolve()
+    for sibling in sorted(here.parent.glob("*.py")):  # helpers the block imports from its folder
+        digest.update(sibling.name.encode())
+        digest.update(sibling.read_bytes())
     return digest.hexdigest()[:16]
 
 
@@ -91,13 +95,25 @@ def compile_entry(cls, template: str, key: str, function, names: dict):
                     return _compile_in_memory(cls, template, names)
             return _MODULES[name].entry
         except numba.core.errors.NumbaError as exc:
-            first = str(exc).strip().splitlines()
-            detail = next((line for line in first if line.strip()), "")
+            detail = _reason(str(exc))
             raise BlockCompileError(
                 f"{cls.__qualname__}.{function.__name__} ({where(function)}) cannot be compiled "
                 f"by Numba: {detail.strip()}. Write it in Numba's nopython subset, or register "
                 "the class with compiled=False to run it as plain Python (slowly)."
             ) from exc
+
+
+_NOISE = ("Failed in ", "During:", "File ", "<source elided>", "^", "- Of which", "There are ",
+          "Traceback", "Please", "For more information")
+
+
+def _reason(message: str) -> str:
+    """The informative line of a Numba error (not its pipeline banner), at most 200 characters."""
+    for line in message.splitlines():
+        text = line.strip().lstrip(">").strip()
+        if text and not text.startswith(_NOISE):
+            return text[:200]
+    return message.strip().splitlines()[0][:200] if message.strip() else "unknown reason"
 
 
 def _header(cls) -> str:

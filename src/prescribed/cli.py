@@ -76,8 +76,13 @@ def _cmd_run(args) -> int:
     lock, code = _lock_out(args.out)
     if lock is None:
         return code
+    from ._compile import BlockError
+
     with lock:
-        result = scenario.simulate()
+        try:
+            result = scenario.simulate()
+        except BlockError as exc:  # a law or signal written in Python raised
+            return _fail(f"{args.scenario}: controller.kind: {exc}")
         try:
             result.save(args.out)
         except OSError as exc:
@@ -193,6 +198,7 @@ def _remove_stale_compare_folders(out: Path, written: set[str]) -> list[str]:
 
 
 def _compare_locked(args, scenario, names, rates) -> int:
+    from ._compile import BlockCompileError
     from .study.compare import compare, compare_rates
 
     out = Path(args.out)
@@ -219,6 +225,8 @@ def _compare_locked(args, scenario, names, rates) -> int:
         return _fail(f"{args.scenario}: {exc}")
     except OSError as exc:
         return _fail(f"--out {args.out}: {exc.strerror or exc}")
+    except (RuntimeError, BlockCompileError) as exc:  # a law that Numba cannot compile, or a
+        return _fail(f"{args.scenario}: --controllers: {exc}")  # Python law that raised
     return EXIT_OK
 
 
@@ -286,6 +294,8 @@ def _sweep_locked(args, sweep) -> int:
 
     out = Path(args.out)
     warm = time.perf_counter()
+    from ._compile import BlockError
+
     _load_compiled(sweep)  # compile or load the loop and the law, not counted in the rate
     warm = time.perf_counter() - warm
     started = time.perf_counter()
@@ -294,6 +304,8 @@ def _sweep_locked(args, sweep) -> int:
         elapsed = time.perf_counter() - started
         write_certificate(table, sweep, out)
         _keep_trajectories(sweep, out)
+    except BlockError as exc:  # a law or signal written in Python raised
+        return _fail(f"{args.sweep}: controller.kind: {exc}")
     except SweepError as exc:
         return _fail(str(exc))
     except OSError as exc:

@@ -195,7 +195,11 @@ def check_law(law, *, plant: Plant | None = None, seed: int = 0, samples: int = 
     except TypeError as exc:
         raise LawCheckError(law, "protocol", str(exc)) from None
     rng = np.random.default_rng(seed)
-    compiled = compiled_law(law)
+    try:
+        compiled = compiled_law(law)
+    except TypeError as exc:  # the first call found a write outside tau or the memory
+        prop = "memory size" if "memory" in str(exc) else "torque shape"
+        raise LawCheckError(law, prop, str(exc)) from None
     row = compiled.layout.row(law)
     _pointwise(law, compiled, row, rng, samples)
     _rest(law, compiled, row, rng, samples // 4 or 1, rest_atol)

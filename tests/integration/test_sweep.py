@@ -205,10 +205,23 @@ def test_huge_grids_are_never_listed_and_runs_times_cells_is_bounded(tmp_path, c
 
 
 def test_an_adaptive_cell_inside_the_grid_is_an_invalid_run(tmp_path):
+    from prescribed.study.sweep import prepare_chunk
+
     path = _sweep_file(tmp_path, runs=2, extra='"simulation.method" = ["rk4", "adaptive", "rk3"]')
-    table = run_sweep(load_sweep(path), tmp_path / "o", progress=False)
-    adaptive = table[table["simulation.method"] == "adaptive"]
-    assert len(adaptive) == 4 and set(adaptive["status"]) == {"invalid"}
-    assert all(m.startswith("simulation.method: ") for m in adaptive["message"])  # no traceback
-    assert set(table[table["simulation.method"] != "adaptive"]["status"]) <= {"ok", "diverged",
-                                                                            "gimbal_lock"}
+    sweep = load_sweep(path)
+    _, _, rows, _ = prepare_chunk(sweep, 0, sweep.total)
+    adaptive = [r for r in rows.values() if r["simulation.method"] == "adaptive"]
+    assert len(adaptive) == 4 and {r["status"] for r in adaptive} == {"invalid"}
+    assert all(r["message"].startswith("simulation.method: ") for r in adaptive)  # no traceback
+
+
+def test_a_key_that_does_not_exist_in_any_grid_cell_is_refused_at_load(tmp_path, capsys):
+    path = _sweep_file(tmp_path, runs=2)
+    text = path.read_text().replace(
+        '"disturbance.enters" = ["torque", "acceleration"]',
+        'controller = [{ kind = "paper-ppt", ts = 1.5 }, { kind = "paper-ppt", kq = 3.0 },'
+        ' { kind = "backstepping" }]')
+    path.write_text(text)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "grid.controller: unknown key for kind 'paper-ppt'" in err

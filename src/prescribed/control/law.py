@@ -30,6 +30,7 @@ from numba import types
 from numba.extending import intrinsic
 
 from .._compile import BlockError, CompiledBlock, compiled_block, jit_options, where
+from .layout import check_defaults
 
 _TORQUE_PARAMETERS = ("t", "x", "ref", "p", "memory", "tau")
 
@@ -74,6 +75,7 @@ def law(cls=None, *, memory_size: int = 0, compiled: bool = True):
 
     def register(target):
         _check_law_class(target)
+        check_defaults(target)
         target.__prescribed_law__ = LawSpec(memory_size=memory_size, compiled=bool(compiled))
         return target
 
@@ -101,8 +103,9 @@ def _check_law_class(cls):
 
 
 def is_law(obj) -> bool:
-    """Whether ``obj`` is an instance of a class registered with :func:`law`."""
-    return not isinstance(obj, type) and hasattr(type(obj), "__prescribed_law__")
+    """Whether ``obj`` is an instance of a class registered with :func:`law` (itself, not a
+    parent: a subclass must be registered again)."""
+    return not isinstance(obj, type) and "__prescribed_law__" in type(obj).__dict__
 
 
 def require_law(obj, what: str = "controller"):
@@ -112,7 +115,7 @@ def require_law(obj, what: str = "controller"):
     if isinstance(obj, str):
         raise TypeError(f"{what} must be a law, got str {obj!r}; use "
                         f"prescribed.controller({obj!r})")  # fmt: skip
-    if isinstance(obj, type) and hasattr(obj, "__prescribed_law__"):
+    if isinstance(obj, type) and "__prescribed_law__" in obj.__dict__:
         raise TypeError(f"{what} must be a law instance, got the class {obj.__qualname__}; "
                         f"use {obj.__qualname__}()")  # fmt: skip
     missing = "" if not hasattr(obj, "law_id") else " (an integer law_id is not a law)"
@@ -122,7 +125,7 @@ def require_law(obj, what: str = "controller"):
 
 def spec_of(obj) -> LawSpec:
     """The :class:`LawSpec` of a law instance."""
-    return type(require_law(obj)).__prescribed_law__
+    return type(require_law(obj)).__dict__["__prescribed_law__"]
 
 
 def deadline_of(obj) -> float | None:
@@ -172,12 +175,45 @@ class LawError(BlockError):
 
 
 def compiled_law(obj) -> CompiledLaw:
-    """The compiled entry point of law ``obj`` (compiled on first use, then reused)."""
+    """The compiled entry point of law ``obj`` (compiled on first use, then reused).
+
+    A newly compiled law is called once with guard values around ``tau`` and
+    its memory; writing outside them raises a TypeError before any run (compiled
+    code has no bounds checks, so such a write would corrupt the simulator).
+    """
     spec = spec_of(obj)
-    return compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
+    made = compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
                           entry_type=ENTRY_TYPE, memory_size=spec.memory_size,
                           arrays=(("x", 6), ("ref", 9), ("p", 0), ("memory", None), ("tau", 3)),
                           error_type=LawError)  # fmt: skip
+    if not made.python and not made.__dict__.get("bounds_checked"):
+        _check_bounds(made, obj)
+        made.__dict__["bounds_checked"] = True
+    return made
+
+
+_GUARD, _SENTINEL = 64, -7.25e300
+
+
+def _check_bounds(made, obj) -> None:
+    m = made.memory_size
+    memory_buf = np.full(m + 2 * _GUARD, _SENTINEL)
+    memory_buf[_GUARD : _GUARD + m] = 0.0
+    tau_buf = np.full(3 + 2 * _GUARD, _SENTINEL)
+    x = np.array([0.1, -0.1, 0.05, 0.2, -0.1, 0.1])
+    ref = np.zeros(9)
+    row = made.layout.row(obj)
+    pointer = ctypes.c_void_p
+    ENTRY_TYPE(made.address)(0.0, pointer(x.ctypes.data), pointer(ref.ctypes.data),
+                             pointer(row.ctypes.data), pointer(memory_buf.ctypes.data + 8 * _GUARD),
+                             pointer(tau_buf.ctypes.data + 8 * _GUARD))  # fmt: skip
+    outside_tau = np.concatenate([tau_buf[:_GUARD], tau_buf[_GUARD + 3 :]])
+    outside_memory = np.concatenate([memory_buf[:_GUARD], memory_buf[_GUARD + m :]])
+    if np.any(outside_tau != _SENTINEL):
+        raise TypeError(f"{made.cls.__qualname__}.torque writes outside tau[0:3]")
+    if np.any(outside_memory != _SENTINEL):
+        raise TypeError(f"{made.cls.__qualname__}.torque writes outside its memory of {m} "
+                        "floats: declare memory_size in @law")  # fmt: skip
 
 
 def _call_law_interpreted(address, t, x, ref, p, memory, tau):

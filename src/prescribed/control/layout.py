@@ -114,6 +114,23 @@ _CACHE = "_prescribed_layout"
 _BY_SHAPE: dict[tuple, Layout] = {}  # the layout of each class and field shapes, computed once
 
 
+def default_of(f: dataclasses.Field):
+    """A dataclass field's default value (``dataclasses.MISSING`` without one)."""
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return dataclasses.MISSING
+
+
+def check_defaults(cls) -> None:
+    """Raise TypeError if a field's default cannot be a record field (at registration)."""
+    for f in dataclasses.fields(cls):
+        default = default_of(f)
+        if f.metadata.get("record", True) and default is not dataclasses.MISSING:
+            _field_format(cls, f.name, default)
+
+
 def _layout_of(obj) -> Layout:
     cls = type(obj)
     fields = []
@@ -121,6 +138,12 @@ def _layout_of(obj) -> Layout:
         if not f.metadata.get("record", True):
             continue
         fmt, shape = _field_format(cls, f.name, getattr(obj, f.name))
+        default = default_of(f) if f.init else dataclasses.MISSING
+        if shape and default is not dataclasses.MISSING:  # compiled code reads the default's shape
+            expected = np.shape(default)
+            if expected and expected != shape and not (f.name == "inertia" and expected == (3,)):
+                raise ValueError(f"{f.name} must have shape {expected} like its default, got "
+                                 f"{shape}")  # fmt: skip
         fields.append((f.name, fmt, shape))
     if not fields:  # a record needs one field; a law without parameters gets a placeholder
         fields.append((_PLACEHOLDER, "f8", ()))

@@ -72,7 +72,7 @@ def _import_from(module_name: str, search: list[Path]):
 
 
 def _law_class(obj, kind: str, marker="__prescribed_law__", decorator="law"):
-    if not (isinstance(obj, type) and hasattr(obj, marker)):
+    if not (isinstance(obj, type) and marker in obj.__dict__):
         raise UnknownLawError(f"{kind!r} is not a class registered with @prescribed.{decorator}")
     return obj
 

@@ -30,6 +30,7 @@ from numba import types
 from numba.extending import intrinsic
 
 from .._compile import CompiledBlock, compiled_block, jit_options
+from ..control.layout import check_defaults
 
 #: The C signature of a reference's entry point: void(double t, void* p, double* out).
 ENTRY_TYPE = ctypes.CFUNCTYPE(None, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p)
@@ -60,6 +61,7 @@ def reference(cls=None, *, compiled: bool = True):
         if not isinstance(raw, staticmethod):
             raise TypeError(f"{target.__qualname__} must define evaluate(t, p, out) as a "
                             "@staticmethod")  # fmt: skip
+        check_defaults(target)
         target.__prescribed_reference__ = ReferenceSpec(compiled=bool(compiled))
         if "__call__" not in target.__dict__:
             target.__call__ = _values
@@ -77,7 +79,7 @@ def _values(self, t):
 
 def require_reference(obj):
     """Return ``obj`` if it is a registered reference instance, else a TypeError naming the fix."""
-    if not isinstance(obj, type) and hasattr(type(obj), "__prescribed_reference__"):
+    if not isinstance(obj, type) and "__prescribed_reference__" in type(obj).__dict__:
         return obj
     raise TypeError("reference must be an instance of a class registered with "
                     f"@prescribed.reference (Sinusoid, Constant, Waypoints, …), got "

@@ -77,6 +77,14 @@ def convert(field: dataclasses.Field, value, key: str):
         if not math.isfinite(value):
             raise ScenarioError(key, f"must be finite, got {value!r}")
         return float(value)
+    expected = np.shape(default) if default is not dataclasses.MISSING else ()
+    if expected and not (key.endswith(".inertia") and expected == (3,)):
+        if not isinstance(value, list):  # an array field takes a list of its default's shape
+            raise ScenarioError(key, f"must be a list of shape {expected}, got {value!r}")
+        arr = _numbers(value, key)
+        if arr.shape != expected:
+            raise ScenarioError(key, f"must have shape {expected}, got {arr.shape}")
+        return arr
     if _is_number(value):
         if not math.isfinite(value):
             raise ScenarioError(key, f"must be finite, got {value!r}")

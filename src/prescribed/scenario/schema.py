@@ -272,7 +272,7 @@ def parse_scenario(document: dict, folder=None) -> Scenario:
     except ScenarioError:
         raise
     plant = Plant(spec.plant.inertia, spec.plant.gimbal_margin)
-    return Scenario(
+    return _compiled(Scenario(
         duration=spec.duration,
         plant=plant,
         initial=np.array([*spec.initial.attitude, *spec.initial.rate]),
@@ -286,7 +286,35 @@ def parse_scenario(document: dict, folder=None) -> Scenario:
         actuator=_build("actuator", spec.actuator.build),
         sensors=spec.sensors.build(),
         folder=(_folders(folder) or [None])[0],
-    )
+    ))
+
+
+def _compiled(scenario: Scenario) -> Scenario:
+    """Compile (or load) the scenario's law, reference and disturbance; name the one that fails.
+
+    A law with memory is refused on the adaptive path, which has no memory to keep.
+    """
+    from .._compile import BlockCompileError
+    from ..control.law import compiled_law, spec_of
+    from ..model.reference_protocol import compiled_reference
+
+    for section, compile_block in (
+        ("controller", lambda: compiled_law(scenario.controller)),
+        ("reference", lambda: compiled_reference(scenario.reference)),
+        ("disturbance", lambda: compiled_reference(scenario.disturbance.signal, True)),
+    ):  # fmt: skip
+        try:
+            compile_block()
+        except (BlockCompileError, TypeError) as exc:
+            raise ScenarioError(f"{section}.kind", str(exc)) from None
+        except ValueError as exc:  # a field whose shape differs from its default's
+            name, _, rule = str(exc).partition(" ")
+            raise ScenarioError(f"{section}.{name}", rule) from None
+    memory = spec_of(scenario.controller).memory_size
+    if isinstance(scenario.method, Adaptive) and memory:
+        raise ScenarioError("simulation.method", f'"adaptive" needs a law without memory; '
+                            f"{type(scenario.controller).__name__} keeps {memory} floats")
+    return scenario
 
 
 def _folders(folder) -> list[Path]:

@@ -102,8 +102,10 @@ def _solve_one(batch, i, duration, method, time):
 
 def simulate_adaptive(plant, controller, reference, disturbance, initial, duration, method, spec):
     """Adaptive counterpart of :func:`prescribed.sim.simulate.simulate`; output on the dt grid."""
-    if spec_of(controller).memory_size:
-        raise ValueError("the adaptive method supports laws without memory only")
+    memory = spec_of(controller).memory_size
+    if memory:
+        raise ValueError(f"simulation.method: the adaptive method needs a law without memory; "
+                         f"{type(controller).__name__} keeps {memory} floats")
     steps = step_count(duration, method.dt)
     time = np.arange(steps + 1) * method.dt
     batch = pack(plant, controller, reference, disturbance, initial, spec)

@@ -198,8 +198,8 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
     law = compiled_law(controller)
     signal = compiled_reference(reference)
 
-    def rows(v, dtype=float):
-        return np.ascontiguousarray(np.broadcast_to(v, (n, *np.shape(v))), dtype=dtype)
+    def rows(v, dtype=float):  # a writeable copy: the kernel is compiled for one array type
+        return np.array(np.broadcast_to(v, (n, *np.shape(v))), dtype=dtype, order="C")
 
     dist = compiled_reference(disturbance.signal, values_only=True)
     if hasattr(disturbance.signal, "for_run"):  # a seeded signal: each run its own stream
@@ -208,7 +208,7 @@ def pack(plant: Plant, controller, reference, disturbance: Disturbance, initial,
     else:
         dist_rows = rows(dist.layout.row(disturbance.signal), np.uint8)
     inputs = Inputs(
-        initial=x0,
+        initial=np.array(x0, order="C"),
         plant=np.repeat(records([plant]), n),
         disturbance=dist_rows,
         disturbance_input=rows(disturbance.input_matrix(plant.inertia).ravel()),

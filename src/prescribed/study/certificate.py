@@ -49,6 +49,20 @@ def _cell_label(sweep, cell: int) -> str:
     return ", ".join(f"{k} = {v}" for k, v in values.items()) or "all runs"
 
 
+def _cell_deadline(sweep, cell: int, fallback):
+    """The ts at which the cell's runs were read: their law's, else the base scenario's."""
+    from ..scenario import ScenarioError
+
+    try:
+        own = sweep.parse(sweep.document(cell * sweep.runs)[0]).deadline
+    except ScenarioError:
+        own = None
+    if own is not None:
+        return own
+    base = sweep.base_deadline()
+    return base if base is not None else fallback
+
+
 def summarise(table, sweep, tol: float, deadline) -> list[dict]:
     """One record per grid cell: statuses, success fraction and bound, percentiles."""
     records = []
@@ -61,9 +75,10 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
         failures = int(valid - success.sum())
         settled = group["settling_time"][ok]
         reached = group["reach_time"][ok]
-        # a varied ts is a column of its own; otherwise every run has the base one
+        # a varied ts is a column of its own; otherwise every run of the cell has the same one
+        cell_deadline = _cell_deadline(sweep, int(cell), deadline)
         ts = group["controller.ts"][ok] if "controller.ts" in group else (
-            deadline if deadline is not None else np.nan
+            cell_deadline if cell_deadline is not None else np.nan
         )
         if "controller.ts" in group:  # the ts the valid runs had (all runs' if none was valid)
             tested = group["status"] != "invalid"

@@ -258,16 +258,38 @@ def load_sweep(path) -> Sweep:
         sweep.parse(base)
     except ScenarioError as exc:
         raise ScenarioError(f"scenario.{exc.field}", exc.message) from None
-    for index in (0, sweep.total - 1):  # the fields exist and are accepted where they land
+    # the fields exist and are accepted where they land: the first and last runs, and the
+    # first run of each of the first MAX_CHECKED_CELLS cells
+    cells = range(0, min(sweep.cell_count, MAX_CHECKED_CELLS) * sweep.runs, sweep.runs)
+    for index in dict.fromkeys([0, sweep.total - 1, *cells]):
         doc, values = sweep.document(index)
         try:
             scenario = sweep.parse(doc)
         except ScenarioError as exc:
-            key = exc.field if exc.field in values else f"scenario.{exc.field}"
-            raise ScenarioError(key, exc.message) from None
-        if isinstance(scenario.method, Adaptive):
+            # a cell whose values break a rule runs as `invalid` rows; a key or kind that does
+            # not exist is a mistake in the file, in any cell
+            if index in (0, sweep.total - 1) or exc.message.startswith(_STRUCTURAL):
+                raise ScenarioError(_blame(exc.field, values, sweep.grid), exc.message) from None
+            continue
+        if isinstance(scenario.method, Adaptive) and index in (0, sweep.total - 1):
             raise ScenarioError("scenario.simulation.method", "sweeps need a fixed-step method")
     return sweep
+
+
+#: load_sweep checks one run of each of at most this many grid cells.
+MAX_CHECKED_CELLS = 1000
+_STRUCTURAL = ("unknown key", "required key is missing", "unknown kind", "cannot import",
+               "module ", "is not used with", "importing ")
+
+
+def _blame(field: str, values: dict, grid: dict) -> str:
+    """The sweep-file key behind a scenario error: a sampled or grid key, else the scenario's."""
+    for key in sorted(grid, key=len, reverse=True):
+        if field == key or field.startswith(f"{key}.") or field.startswith(f"{key}["):
+            return f"grid.{key}"
+    if field in values:
+        return field
+    return f"scenario.{field}"
 
 
 # --------------------------------------------------------------------------- running chunks
