@@ -81,7 +81,9 @@ def valid_documents(draw):
     if kind in ("paper-ppt", "pt-scaling") and duration == 0:
         kind = "none"
     doc["controller"] = {"kind": kind, **draw(_controller_keys(kind, duration))}
-    method = draw(st.sampled_from(["rk4", "euler", "adaptive"]))
+    # the adaptive path has no memory to keep: px4-cascade (7 floats of memory) runs fixed-step
+    methods = ["rk4", "euler"] if kind == "px4-cascade" else ["rk4", "euler", "adaptive"]
+    method = draw(st.sampled_from(methods))
     doc["simulation"] = {"method": method, "dt": dt}
     if method != "adaptive":
         if draw(st.booleans()):
