@@ -84,7 +84,7 @@ def test_scenario_reads_waypoints_from_a_csv_file():
     ('kind = "sinusoid"\namplitude = [0.3, 0.3]\nfrequency = [1, 1, 0]',
      "reference.amplitude: must have 3 entries"),
     ('kind = "steps"\nstart = [0, 0, 0]\ntimes = [2, 1]\nlevels = [[1, 0, 0], [0, 0, 0]]',
-     "reference.times: must be 2 finite, strictly increasing times"),
+     "reference.times: must be strictly increasing finite times in s, one per row (2)"),
 ])  # fmt: skip
 def test_bad_reference_tables_name_the_key(tmp_path, table, message):
     text = (EXAMPLES / "waypoints.toml").read_text()

@@ -37,7 +37,8 @@ def _matrix(value, name, columns=3):
 def _increasing(value, name, size):
     arr = np.array(value, dtype=float).ravel()
     if arr.size != size or not np.all(np.isfinite(arr)) or np.any(np.diff(arr) <= 0):
-        raise ValueError(f"{name} must be {size} finite, strictly increasing times (s)")
+        raise ValueError(f"{name} must be strictly increasing finite times in s, one per row "
+                         f"({size}), got {np.array(value, dtype=float).ravel().tolist()}")
     arr.setflags(write=False)
     return arr
 
