@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import inspect
+import os
 import sys
 import threading
 from dataclasses import dataclass, field
@@ -130,7 +131,7 @@ def _compile_on_disk(cls, template, name):
     path = folder / f"{name}.py"
     source = _header(cls) + template.replace("{cache}", "True")
     if not path.exists() or path.read_text(encoding="utf-8") != source:
-        tmp = path.with_suffix(f".{threading.get_ident()}.tmp")
+        tmp = path.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp")
         tmp.write_text(source, encoding="utf-8")
         tmp.replace(path)
     spec = importlib.util.spec_from_file_location(name, path)
