@@ -21,6 +21,19 @@ def finite_vector(value, name: str, size: int = 3) -> np.ndarray:
     return arr
 
 
+def enum_member(enum_cls, value, name: str):
+    """``value`` (a member or its string value) as a member of ``enum_cls``.
+
+    Raises ValueError naming ``name`` and the choices, e.g.
+    ``boundary must be "sat" or "tanh", got 'sign'``.
+    """
+    try:
+        return enum_cls(value)
+    except ValueError:
+        choices = " or ".join(f'"{m.value}"' for m in enum_cls)
+        raise ValueError(f"{name} must be {choices}, got {value!r}") from None
+
+
 def positive_scalar(value, name: str, allow_zero: bool = False) -> float:
     """Return ``value`` as a finite float that is > 0 (or ≥ 0 with ``allow_zero``)."""
     x = float(value)

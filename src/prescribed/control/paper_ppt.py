@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import freeze_fields
+from .._checks import enum_member, freeze_fields
 from .._jit import jit
 from ..model.attitude import (
     entries,
@@ -57,11 +57,7 @@ _CORRECTED = enum_code(AfterTs.CORRECTED)
 
 
 def _after_ts(value) -> AfterTs:
-    try:
-        return AfterTs(value)
-    except ValueError:
-        choices = ", ".join(repr(m.value) for m in AfterTs)
-        raise ValueError(f"after_ts must be one of {choices}, got {value!r}") from None
+    return enum_member(AfterTs, value, "after_ts")
 
 
 @law

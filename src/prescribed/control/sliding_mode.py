@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import freeze_fields
+from .._checks import enum_member, freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
 from .common import axis_torque
@@ -69,10 +69,7 @@ class SlidingMode:
 
     def __post_init__(self):
         freeze_fields(self, positive=("lam", "eta", "width"), non_negative=("delta",))
-        try:
-            object.__setattr__(self, "boundary", Boundary(self.boundary))
-        except ValueError:
-            raise ValueError(f'boundary must be "sat" or "tanh", got {self.boundary!r}') from None
+        object.__setattr__(self, "boundary", enum_member(Boundary, self.boundary, "boundary"))
 
     @property
     def switching_gain(self) -> float:

@@ -21,7 +21,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._checks import positive_scalar
+from .._checks import enum_member, positive_scalar
 from .._jit import jit
 from .rotors import RotorParams
 
@@ -95,11 +95,8 @@ class RotorActuator:
 
     def __post_init__(self):
         positive_scalar(self.time_constant, "time_constant", allow_zero=True)
-        try:
-            object.__setattr__(self, "yaw_priority", YawPriority(self.yaw_priority))
-        except ValueError:
-            raise ValueError(f'yaw_priority must be "normal" or "low", got '
-                             f"{self.yaw_priority!r}") from None  # fmt: skip
+        object.__setattr__(self, "yaw_priority",
+                           enum_member(YawPriority, self.yaw_priority, "yaw_priority"))
 
     def as_record(self) -> ActuatorRecord:
         """What the loop reads: the mixer of eq. (3), its inverse, limits and lag."""

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .._checks import enum_member
 from .reference_protocol import reference, require_reference
 from .signals import ZERO_SIGNAL
 
@@ -49,11 +50,7 @@ class Disturbance:
             require_reference(self.signal)
         except TypeError as exc:
             raise TypeError(str(exc).replace("reference must", "signal must", 1)) from None
-        try:
-            object.__setattr__(self, "enters", DisturbanceInput(self.enters))
-        except ValueError:
-            raise ValueError(f'enters must be "torque" or "acceleration", got '
-                             f"{self.enters!r}") from None  # fmt: skip
+        object.__setattr__(self, "enters", enum_member(DisturbanceInput, self.enters, "enters"))
 
     @property
     def is_zero(self) -> bool:
