@@ -64,7 +64,7 @@ def where(function) -> str:
         return getattr(function, "__qualname__", repr(function))
 
 
-def compile_entry(cls, template: str, key: str, function, names: dict):
+def compile_entry(cls, template: str, key: str, function):
     """Compile the entry point of block ``cls`` from ``template``; returns the cfunc.
 
     Parameters
@@ -72,28 +72,26 @@ def compile_entry(cls, template: str, key: str, function, names: dict):
     cls : type
         The block's class (for caching and messages).
     template : str
-        Python source of a module defining ``entry``; it reads the globals
-        ``_block`` (the class) and the items of ``names``.
+        Python source of a module defining ``entry``; it reads the global
+        ``_block`` (the class).
     key : str
         What distinguishes one compiled form of the class from another
         (layout, sizes), hashed into the module name.
     function : callable
         The block's Python function, named in a compile error.
-    names : dict
-        Extra globals of the generated module (for the uncached path).
     """
     digest = _source_digest(cls)
     with _LOCK:
         try:
             if digest is None:
-                return _compile_in_memory(cls, template, names)
+                return _compile_in_memory(cls, template)
             tag = hashlib.sha256(f"{cls.__module__}:{cls.__qualname__}:{key}:{digest}".encode())
             name = f"_prescribed_entry_{tag.hexdigest()[:20]}"
             if name not in _MODULES:
                 try:
                     _MODULES[name] = _compile_on_disk(cls, template, name)
                 except OSError:  # no writable cache folder
-                    return _compile_in_memory(cls, template, names)
+                    return _compile_in_memory(cls, template)
             return _MODULES[name].entry
         except numba.core.errors.NumbaError as exc:
             detail = _reason(str(exc))
@@ -145,8 +143,8 @@ def _compile_on_disk(cls, template, name):
     return module
 
 
-def _compile_in_memory(cls, template, names):
-    namespace = {"_block": cls, **names}
+def _compile_in_memory(cls, template):
+    namespace = {"_block": cls}
     exec(compile(template.replace("{cache}", "False"), f"<entry of {cls.__qualname__}>", "exec"),
          namespace)  # fmt: skip
     return namespace["entry"]
@@ -241,8 +239,7 @@ def compiled_block(obj, *, method: str, compiled: bool, template: str, entry_typ
     if compiled and not numba.config.DISABLE_JIT:
         source = template.replace("{fields}", repr(list(layout.fields)))
         source = source.replace("{memory}", str(memory_size))
-        entry = compile_entry(cls, source, f"{method}:{layout.key}:{memory_size}", function,
-                              names={})  # fmt: skip
+        entry = compile_entry(cls, source, f"{method}:{layout.key}:{memory_size}", function)
         made = CompiledBlock(cls, method, entry.address, layout, False, memory_size, entry,
                              error_type=error_type)  # fmt: skip
     else:

@@ -17,6 +17,7 @@ import numbers
 import numpy as np
 
 from ..control.law import deadline_of
+from ..control.layout import default_of
 from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
 
@@ -43,17 +44,9 @@ def _numbers(value, key):
         raise ScenarioError(key, f"must be a list of numbers of one shape, got {value!r}") from None
 
 
-def _default(f):
-    if f.default is not dataclasses.MISSING:
-        return f.default
-    if f.default_factory is not dataclasses.MISSING:
-        return f.default_factory()
-    return dataclasses.MISSING
-
-
 def convert(field: dataclasses.Field, value, key: str):
     """A TOML value for a law field, checked against the field's default (or annotation)."""
-    default = _default(field)
+    default = default_of(field)
     annotation = str(field.type)
     if isinstance(default, enum.Enum):
         choices = [m.value for m in type(default)]
@@ -110,7 +103,7 @@ def build_block(cls, table: dict, section: str, defaults: dict):
     for key, value in defaults.items():
         if key in fields and key not in kwargs:
             kwargs[key] = value
-    missing = [n for n, f in fields.items() if n not in kwargs and _default(f) is
+    missing = [n for n, f in fields.items() if n not in kwargs and default_of(f) is
                dataclasses.MISSING]  # fmt: skip
     if missing:
         raise ScenarioError(f"{section}.{missing[0]}", "required key is missing")
