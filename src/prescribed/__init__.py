@@ -9,14 +9,17 @@ from importlib import metadata as _metadata
 
 from .control import (
     CONTROLLERS,
+    AfterDeadline,
     AfterTs,
     Backstepping,
     Boundary,
     FiniteTime,
     FixedTime,
     LawError,
+    ObserverKind,
     PaperPPT,
     PredefinedTime,
+    PTObserver,
     PTScaling,
     PX4Cascade,
     SlidingMode,
@@ -25,6 +28,7 @@ from .control import (
     deadline_of,
     kind_of,
     law,
+    with_observer,
 )
 from .model.actuators import IdealActuator, RotorActuator
 from .model.disturbances import NO_DISTURBANCE, BandLimitedNoise, Disturbance, DisturbanceInput
@@ -55,6 +59,7 @@ __all__ = [
     "TABLEAUS",
     "TRAJECTORY_COLUMNS",
     "Adaptive",
+    "AfterDeadline",
     "AfterTs",
     "Backstepping",
     "BandLimitedNoise",
@@ -68,6 +73,8 @@ __all__ = [
     "IdealActuator",
     "LawError",
     "MetricSpec",
+    "ObserverKind",
+    "PTObserver",
     "PTScaling",
     "PX4Cascade",
     "PaperPPT",
@@ -91,4 +98,5 @@ __all__ = [
     "law",
     "reference",
     "simulate",
+    "with_observer",
 ]

@@ -53,6 +53,11 @@ def _source_digest(cls) -> str | None:
     for sibling in sorted(here.parent.glob("*.py")):  # helpers the block imports from its folder
         digest.update(sibling.name.encode())
         digest.update(sibling.read_bytes())
+    for other in cls.__dict__.get("__prescribed_depends__", ()):  # blocks it is made from
+        part = _source_digest(other)
+        if part is None:
+            return None
+        digest.update(part.encode())
     return digest.hexdigest()[:16]
 
 

@@ -24,7 +24,7 @@ NAMES = [n for n in CONTROLLERS if n != "none"]
 STEADY = {
     "paper-ppt": 0.0165, "backstepping": 0.0165, "px4-cascade": 0.0536, "smc": 0.00463,
     "finite-time": 0.000708, "fixed-time": 0.00133, "pt-scaling": 0.0193,
-    "predefined-time": 0.00371,
+    "predefined-time": 0.00371, "pt-observer": 4.93e-7,
 }  # fmt: skip
 
 
@@ -95,6 +95,15 @@ def test_check_law_passes_for_every_builtin_law(scenario, name):
     check_law(controller_for(name, scenario))
 
 
+#: Every built-in law with each observer attached (kinds "<kind>+eso", "<kind>+ndo").
+OBSERVED = [f"{n}+{o}" for n in CONTROLLERS if n != "pt-observer" for o in ("eso", "ndo")]
+
+
+@pytest.mark.parametrize("name", OBSERVED)
+def test_check_law_passes_with_an_observer_attached(scenario, name):
+    check_law(controller_for(name, scenario))
+
+
 @pytest.mark.parametrize("name", NAMES)
 def test_stabilises_the_paper_scenario(scenario, name):
     res = _with(scenario, name).simulate()
@@ -107,7 +116,8 @@ def test_stabilises_the_paper_scenario(scenario, name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_runs_with_rotors_in_the_loop(scenario, name):
-    sc = _with(scenario, name, actuator=RotorActuator())
+    with_rotors = dataclasses.replace(scenario, actuator=RotorActuator())
+    sc = _with(with_rotors, name)  # the law's models (inertia, motor lag) follow the vehicle
     res = sc.simulate()
     m = res.metrics_of(0)
     assert m["status"] == "ok" and m["saturation_time"] >= 0.0

@@ -8,10 +8,13 @@ from .backstepping import Backstepping
 from .finite_time import FiniteTime
 from .fixed_time import FixedTime
 from .law import LawError, deadline_of, is_law, law, require_law
+from .observed import with_observer
+from .observers import ObserverKind
 from .open_loop import ZeroTorque
 from .paper_ppt import AfterTs, PaperPPT
 from .predefined_time import PredefinedTime
-from .pt_scaling import PTScaling
+from .pt_observer import PTObserver
+from .pt_scaling import AfterDeadline, PTScaling
 from .px4_cascade import PX4Cascade
 from .registry import BUILTIN, controller, kind_of, law_class
 from .sliding_mode import Boundary, SlidingMode
@@ -22,12 +25,15 @@ CONTROLLERS = BUILTIN
 __all__ = [
     "BUILTIN",
     "CONTROLLERS",
+    "AfterDeadline",
     "AfterTs",
     "Backstepping",
     "Boundary",
     "FiniteTime",
     "FixedTime",
     "LawError",
+    "ObserverKind",
+    "PTObserver",
     "PTScaling",
     "PX4Cascade",
     "PaperPPT",
@@ -41,4 +47,5 @@ __all__ = [
     "law",
     "law_class",
     "require_law",
+    "with_observer",
 ]

@@ -3,32 +3,53 @@
 Y. Song, Y. Wang, J. Holloway, M. Krstic, "Time-varying feedback for
 regulation of normal-form nonlinear systems in prescribed finite time",
 Automatica 83, 2017, scale the error by μ(t) = (ts / (ts − t))^h, which grows
-without bound as t → ts; μ̇/μ = h / (ts − t). Per axis, with e = Θ − Θd::
+without bound as t → ts; κ = μ̇/μ = h / (ts − t). Per axis, with e = Θ − Θd::
 
-    α  = −(k1 + h/(ts − t)) e                 (asks ė = α)
+    α  = −(k1 + κ) e                          (asks ė = α)
     z  = ė − α
-    v  = Θ̈d + α̇ − (k2 + h/(ts − t)) z − e
-    α̇ = −h e/(ts − t)² − (k1 + h/(ts − t)) ė
+    v  = Θ̈d + α̇ − (k2 + κ) z − e
+    α̇ = −κ̇ e − (k1 + κ) ė,   κ̇ = κ²/h
 
 With w1 = μ e and w2 = μ z this gives ẇ1 = −k1 w1 + w2 and
 ẇ2 = −k2 w2 − w1, so V = (w1² + w2²)/2 decays and e = w1/μ → 0 as t → ts.
 
-After ts (explicit choice): the h/(ts − t) terms are dropped, leaving
-backstepping with constant gains k1, k2. This is the same switch the seed
-paper makes, and it keeps the gains finite for t ≥ ts.
+Bounded gain (``min_time_to_go`` δ > 0). The published gain is unbounded, so
+under noise and sampling the torque is too. With δ > 0 the time to go is
+floored, κ = h / max(ts − t, δ), so κ ≤ h/δ and κ̇ = 0 once ts − t ≤ δ: the
+gains are frozen over the last δ before ts (the switch to frozen gains of
+Shakouri, arXiv 2112.12120, and the bounded time-varying gains of Ye and Song,
+arXiv 2404.16412). This is practical prescribed time: on [ts − δ, ts] the
+frozen law still contracts w at rate ≥ h/δ, so the error at ts is the
+unbounded law's error at ts − δ times about e^(−h), not zero.
+
+After ts (``after_ts``): ``"switch"`` (the default, as published here) drops
+κ, leaving backstepping with k1, k2; ``"keep"`` keeps the final gain h/δ,
+which needs δ > 0.
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import freeze_fields
+from .._checks import enum_member, freeze_fields
 from .._jit import jit
 from ..model.plant import PAPER_INERTIA
 from .common import axis_torque
 from .law import law
+from .layout import enum_code
+
+
+class AfterDeadline(enum.Enum):
+    """What a time-varying gain does for t ≥ ts."""
+
+    SWITCH = "switch"  #: drop the time-varying gain: constant gains k1, k2
+    KEEP = "keep"  #: keep the final (bounded) gain h/δ
+
+
+_KEEP = enum_code(AfterDeadline.KEEP)
 
 
 @law
@@ -44,6 +65,11 @@ class PTScaling:
         Scaling exponent (dimensionless), > 0.
     k1, k2 : float
         Constant gains, 1/s (default 5, the paper's c1 = c2).
+    min_time_to_go : float
+        δ, s, ≥ 0: the gain h/(ts − t) is evaluated at ts − t ≥ δ, so it never
+        exceeds h/δ. 0 (the default) is the published, unbounded law.
+    after_ts : AfterDeadline or str
+        ``"switch"`` to k1, k2 at ts, or ``"keep"`` the final gain (needs δ > 0).
     inertia : the controller's model of J, kg·m².
     """
 
@@ -51,15 +77,28 @@ class PTScaling:
     h: float = 2.0
     k1: float = 5.0
     k2: float = 5.0
+    min_time_to_go: float = 0.0
+    after_ts: AfterDeadline = AfterDeadline.SWITCH
     inertia: np.ndarray = PAPER_INERTIA
 
     def __post_init__(self):
-        freeze_fields(self, positive=("ts", "h", "k1", "k2"))
+        freeze_fields(self, positive=("ts", "h", "k1", "k2"), non_negative=("min_time_to_go",))
+        after = enum_member(AfterDeadline, self.after_ts, "after_ts")
+        object.__setattr__(self, "after_ts", after)
+        if after is AfterDeadline.KEEP and self.min_time_to_go == 0.0:
+            raise ValueError('after_ts "keep" needs min_time_to_go > 0 (the final gain h/δ)')
+        if self.min_time_to_go >= self.ts:
+            raise ValueError(f"min_time_to_go must be < ts ({self.ts}), got {self.min_time_to_go}")
 
     @property
     def deadline(self) -> float:
         """ts in s, used by the metrics."""
         return self.ts
+
+    @property
+    def peak_gain(self) -> float:
+        """The largest time-varying gain κ the law evaluates, 1/s (inf when unbounded)."""
+        return self.h / self.min_time_to_go if self.min_time_to_go > 0.0 else np.inf
 
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
@@ -68,11 +107,22 @@ class PTScaling:
 
 
 @jit(inline="always")
+def scaling_gain(t, ts, h, min_time_to_go, keep):
+    """(κ, κ̇) of the scaling, 1/s and 1/s²: h/max(ts − t, δ) before ts, then h/δ or 0."""
+    if t >= ts:
+        return (h / min_time_to_go if keep else 0.0), 0.0
+    to_go = ts - t
+    if to_go <= min_time_to_go:
+        return h / min_time_to_go, 0.0
+    rate = h / to_go
+    return rate, rate * rate / h
+
+
+@jit(inline="always")
 def _axis(t, e, e_dot, accel_ref, p):
-    ts = p.ts
-    rate = p.h / (ts - t) if t < ts else 0.0  # μ̇/μ before ts, 0 after
+    rate, rate_dot = scaling_gain(t, p.ts, p.h, p.min_time_to_go, p.after_ts == _KEEP)
     g1 = p.k1 + rate
     alpha = -g1 * e
-    alpha_dot = -(rate * rate / p.h) * e - g1 * e_dot if t < ts else -g1 * e_dot
+    alpha_dot = -rate_dot * e - g1 * e_dot
     z = e_dot - alpha
     return accel_ref + alpha_dot - (p.k2 + rate) * z - e

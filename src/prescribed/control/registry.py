@@ -4,11 +4,13 @@ Scenario files name a law by ``kind``: a built-in name (``"paper-ppt"``), a
 name registered by an installed package under the entry-point group
 ``prescribed.controllers`` (``name = "package.module:Class"``), or
 ``"module:Class"``, imported from the scenario file's folder, then the
-working directory.
+working directory. Any of these with ``+eso`` or ``+ndo`` appended names the
+same law with a disturbance observer attached (:mod:`.observed`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import importlib.metadata
 import sys
@@ -18,9 +20,12 @@ from .backstepping import Backstepping
 from .finite_time import FiniteTime
 from .fixed_time import FixedTime
 from .law import require_law
+from .observed import inner_law, with_observer
+from .observers import ObserverKind
 from .open_loop import ZeroTorque
 from .paper_ppt import PaperPPT
 from .predefined_time import PredefinedTime
+from .pt_observer import PTObserver
 from .pt_scaling import PTScaling
 from .px4_cascade import PX4Cascade
 from .sliding_mode import SlidingMode
@@ -37,8 +42,12 @@ BUILTIN = {
     "fixed-time": FixedTime,
     "pt-scaling": PTScaling,
     "predefined-time": PredefinedTime,
+    "pt-observer": PTObserver,
     "none": ZeroTorque,
 }
+
+#: Suffixes of a kind that attach an observer, e.g. ``"backstepping+eso"``.
+OBSERVER_SUFFIXES = {f"+{k.value}": k for k in ObserverKind}
 
 
 class UnknownLawError(LookupError):
@@ -118,6 +127,13 @@ def law_class(kind: str, search=()) -> type:
     """
     if not isinstance(kind, str) or not kind:
         raise UnknownLawError(f"must be a string naming a law, got {kind!r}")
+    base, plus, suffix = kind.rpartition("+")
+    if plus and f"+{suffix}" in OBSERVER_SUFFIXES:
+        cls = law_class(base, search)
+        try:
+            return with_observer(cls, OBSERVER_SUFFIXES[f"+{suffix}"])
+        except TypeError as exc:
+            raise UnknownLawError(f"{kind!r}: {exc}") from None
     if kind in BUILTIN:
         return BUILTIN[kind]
     found = plugins().get(kind)
@@ -136,8 +152,16 @@ def law_class(kind: str, search=()) -> type:
 
 
 def kind_of(obj) -> str:
-    """The ``kind`` that names a law instance's class (built-in, plugin or module:Class)."""
-    cls = type(require_law(obj))
+    """The ``kind`` that names a law instance's class (built-in, plugin or module:Class;
+    ``<kind>+eso`` or ``+ndo`` for a law with an observer attached)."""
+    return _kind_of_class(type(require_law(obj)))
+
+
+def _kind_of_class(cls) -> str:
+    inner = inner_law(cls)
+    if inner is not None and cls not in BUILTIN.values():
+        default = next(f.default for f in dataclasses.fields(cls) if f.name == "observer")
+        return f"{_kind_of_class(inner)}+{default.value}"
     for name, known in BUILTIN.items():
         if cls is known:
             return name

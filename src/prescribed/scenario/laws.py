@@ -4,7 +4,8 @@ One path for built-in and user laws: the keys are the law dataclass's fields,
 checked strictly (numbers must be TOML numbers, never strings or booleans;
 enums take their string values), then the class validates its own values.
 A field ``inertia`` left out takes the plant's inertia (the controller's model
-is then exact).
+is then exact), and a field ``observer_lag`` left out takes the motors' time
+constant (0 with the ideal actuator).
 """
 
 from __future__ import annotations
@@ -119,7 +120,17 @@ def build_block(cls, table: dict, section: str, defaults: dict):
         raise ScenarioError(section, text) from None
 
 
-def build_controller(table, plant, duration=None, search=()):
+def model_defaults(plant, actuator=None) -> dict:
+    """What a law's model takes from the vehicle when a scenario leaves it out.
+
+    ``inertia``: the plant's; ``observer_lag``: the motors' time constant, s
+    (0 for the ideal actuator).
+    """
+    lag = float(getattr(actuator, "time_constant", 0.0)) if actuator is not None else 0.0
+    return {"inertia": plant.inertia, "observer_lag": lag}
+
+
+def build_controller(table, plant, duration=None, search=(), actuator=None):
     """The law instance of a ``[controller]`` table.
 
     Parameters
@@ -128,6 +139,8 @@ def build_controller(table, plant, duration=None, search=()):
         The TOML table; ``kind`` names the law (see :mod:`prescribed.control.registry`).
     plant : Plant
         Gives the default model inertia.
+    actuator : IdealActuator or RotorActuator, optional
+        Gives the default ``observer_lag`` (see :func:`model_defaults`).
     duration : float, optional
         The scenario's duration; a law's ts must not exceed it.
     search : sequence of path
@@ -146,7 +159,7 @@ def build_controller(table, plant, duration=None, search=()):
         cls = law_class(table["kind"], search)
     except UnknownLawError as exc:
         raise ScenarioError("controller.kind", str(exc)) from None
-    law = build_block(cls, table, "controller", {"inertia": plant.inertia})
+    law = build_block(cls, table, "controller", model_defaults(plant, actuator))
     ts = deadline_of(law)
     if duration is not None and ts is not None and ts > duration:
         fields = {f.name for f in dataclasses.fields(cls)}

@@ -272,6 +272,7 @@ def parse_scenario(document: dict, folder=None) -> Scenario:
     except ScenarioError:
         raise
     plant = Plant(spec.plant.inertia, spec.plant.gimbal_margin)
+    actuator = _build("actuator", spec.actuator.build)
     return _compiled(Scenario(
         duration=spec.duration,
         plant=plant,
@@ -279,11 +280,11 @@ def parse_scenario(document: dict, folder=None) -> Scenario:
         reference=build_reference(spec.reference, _folders(folder)),
         disturbance=build_disturbance(spec.disturbance, _folders(folder)),
         controller=build_controller(spec.controller, plant, spec.duration,
-                                    search=_folders(folder)),
+                                    search=_folders(folder), actuator=actuator),
         method=spec.simulation.build(),
         tol=spec.metrics.tol,
         title=spec.title,
-        actuator=_build("actuator", spec.actuator.build),
+        actuator=actuator,
         sensors=spec.sensors.build(),
         folder=(_folders(folder) or [None])[0],
     ))

@@ -19,6 +19,7 @@ from pathlib import Path
 from ..control.registry import UnknownLawError, kind_of, law_class
 from ..output.files import atomic_write_text, save_figure
 from ..output.text import format_value, progress
+from ..scenario.laws import model_defaults
 from ..sim.simulate import FixedStep
 
 COLUMNS = (
@@ -46,9 +47,8 @@ def controller_for(name: str, scenario):
     except UnknownLawError as exc:
         raise ValueError(str(exc)) from None
     fields = {f.name for f in dataclasses.fields(cls)}
-    kwargs = {}
-    if "inertia" in fields:
-        kwargs["inertia"] = scenario.plant.inertia
+    defaults = model_defaults(scenario.plant, scenario.actuator)
+    kwargs = {key: value for key, value in defaults.items() if key in fields}
     if "ts" in fields and scenario.deadline is not None:
         kwargs["ts"] = scenario.deadline
     return cls(**kwargs)

@@ -39,6 +39,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from ..control.law import compiled_law
 from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
+from ..model.actuators import RotorActuator
 from ..model.reference_protocol import compiled_reference
 from ..scenario.schema import describe_error, parse_scenario, read_document
 from ..sim.metrics import METRIC_NAMES, MetricSpec
@@ -193,6 +194,12 @@ class Sweep:
         mismatch = "plant.inertia" in values and "controller.inertia" not in values
         if mismatch and fields is not None and "inertia" in fields:  # the model stays nominal
             controller.setdefault("inertia", self.base["plant"]["inertia"])
+        lag_varies = "actuator.time_constant" in values and "controller.observer_lag" not in values
+        if lag_varies and fields is not None and "observer_lag" in fields:  # so does the lag's
+            base_actuator = self.base.get("actuator", {})
+            if base_actuator.get("model") == "rotors":
+                nominal = base_actuator.get("time_constant", RotorActuator().time_constant)
+                controller.setdefault("observer_lag", nominal)
         return doc, values
 
     def _fields_of(self, kind):

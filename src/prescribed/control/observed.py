@@ -1,0 +1,170 @@
+"""A law with a disturbance observer attached: τ = τ_law − f̂ (see :mod:`.observers`).
+
+Any law accepts this compensation term, because every law's torque enters
+eq. (1) beside the disturbance: with J ω̇ = −ω×Jω + τ + f, subtracting the
+observer's f̂ leaves the law only f − f̂ to fight.
+
+:func:`with_observer` makes, from a law class, a subclass with three more
+fields (``observer``, ``observer_order``, ``observer_bandwidth``; and
+``inertia`` for the observer's model when the law has none). Its torque is::
+
+    f̂_k = observer(t_k, x_k)                (memory[:OBSERVER_MEMORY])
+    τ_k = law.torque(t_k, x_k, …) − f̂_k     (the law's own memory after it)
+    observer.record(t_k, x_k, τ_k)
+
+written as an ordinary law (``@law(memory_size=…)``), so it runs, checks,
+caches and sweeps like any other. The kinds ``"<kind>+eso"`` and
+``"<kind>+ndo"`` name it in scenario files and on the command line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import sys
+
+import numpy as np
+
+from .._checks import enum_member, inertia_matrix, positive_scalar
+from ..model.plant import PAPER_INERTIA
+from .law import law, torque_function
+from .observers import ESO_ORDERS, OBSERVER_MEMORY, ObserverKind, estimate, record
+
+#: The observer's parameters, as fields of every observed law.
+OBSERVER_FIELDS = ("observer", "observer_order", "observer_bandwidth", "observer_lag")
+
+_MADE: dict[type, type] = {}
+
+
+def _is_observed(cls) -> bool:
+    return "__prescribed_observed__" in cls.__dict__
+
+
+def inner_law(cls) -> type | None:
+    """The law class an observed class was made from (None for other classes)."""
+    return cls.__dict__.get("__prescribed_observed__")
+
+
+def with_observer(law_cls: type, observer="eso", *, name: str | None = None,
+                  doc: str | None = None, defaults: dict | None = None) -> type:  # fmt: skip
+    """The law class ``law_cls`` with a disturbance observer attached (made once per class).
+
+    Parameters
+    ----------
+    law_cls : type
+        A class registered with :func:`~prescribed.law`.
+    observer : ObserverKind or str
+        The default of the ``observer`` field, ``"eso"`` or ``"ndo"``.
+    name, doc : str, optional
+        The new class's name and docstring (default ``<Law>WithObserver``).
+    defaults : dict, optional
+        New defaults for fields, the law's or the observer's, by name.
+
+    Returns
+    -------
+    type
+        A law class (a subclass of ``law_cls``) whose instances take the law's
+        fields and ``observer`` (``"eso"`` or ``"ndo"``), ``observer_order``
+        (ESO order 2-4, default 3) and ``observer_bandwidth`` (rad/s, default 50).
+    """
+    spec = spec_of_class(law_cls)
+    if _is_observed(law_cls):
+        raise TypeError(f"{law_cls.__qualname__} already has an observer")
+    kind = enum_member(ObserverKind, observer, "observer")
+    plain = name is None and defaults is None
+    if plain and (law_cls, kind) in _MADE:
+        return _MADE[law_cls, kind]
+    fields = {f.name for f in dataclasses.fields(law_cls)}
+    clash = fields & set(OBSERVER_FIELDS)
+    if clash:
+        raise TypeError(f"{law_cls.__qualname__} already has fields {sorted(clash)}")
+    inner = torque_function(law_cls)
+    given = dict(defaults or {})
+    unknown = set(given) - fields - set(OBSERVER_FIELDS) - {"inertia"}
+    if unknown:
+        raise TypeError(f"{law_cls.__qualname__} has no field {sorted(unknown)[0]!r}")
+    own = {"observer": (ObserverKind, kind), "observer_order": (int, 3),
+           "observer_bandwidth": (float, 50.0), "observer_lag": (float, 0.0)}  # fmt: skip
+    if "inertia" not in fields:
+        own["inertia"] = (np.ndarray, PAPER_INERTIA)
+    types = {f.name: f.type for f in dataclasses.fields(law_cls)}
+    extra = [(key, kind, dataclasses.field(default=given.pop(key, value)))
+             for key, (kind, value) in own.items()]  # fmt: skip
+    extra += [(key, types[key], dataclasses.field(default=value)) for key, value in given.items()]
+
+    def torque(t, x, ref, p, memory, tau):
+        d_hat = np.empty(3)
+        estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth, p.observer_lag,
+                 p.inertia, memory, d_hat)  # fmt: skip
+        inner(t, x, ref, p, memory[OBSERVER_MEMORY:], tau)
+        for i in range(3):
+            tau[i] -= d_hat[i]
+        record(t, x, tau, p.inertia, memory)
+
+    def post_init(self):
+        parent = getattr(law_cls, "__post_init__", None)
+        if parent is not None:
+            parent(self)
+        check_observer(self)
+
+    title = name or f"{law_cls.__name__}WithObserver"
+    namespace = {"torque": staticmethod(torque), "__post_init__": post_init,
+                 "__doc__": doc or f"{law_cls.__name__} with a disturbance observer "
+                 "(see prescribed.control.observed)."}  # fmt: skip
+    made = dataclasses.make_dataclass(title, extra, bases=(law_cls,), frozen=True, eq=False,
+                                      namespace=namespace)  # fmt: skip
+    made.__prescribed_observed__ = law_cls
+    made.__prescribed_depends__ = (law_cls,)
+    _place(made, law_cls, name, kind)
+    registered = law(made, memory_size=OBSERVER_MEMORY + spec.memory_size, compiled=spec.compiled)
+    if plain:
+        _MADE[law_cls, kind] = registered
+    return registered
+
+
+def spec_of_class(cls):
+    """The LawSpec of a law class (TypeError if it is not one)."""
+    if not (isinstance(cls, type) and "__prescribed_law__" in cls.__dict__):
+        raise TypeError(f"with_observer needs a class registered with @prescribed.law, got "
+                        f"{cls!r}")  # fmt: skip
+    return cls.__dict__["__prescribed_law__"]
+
+
+def _place(made, law_cls, name, kind):
+    """Give the class an importable name, so its compiled entry point is cached on disk.
+
+    A class named by the caller lives in the caller's module (assign it there
+    under that name). An unnamed one is kept in this module under a name made
+    from the law's module and class.
+    """
+    if name is not None:
+        frame = sys._getframe(2)
+        made.__module__ = frame.f_globals.get("__name__", law_cls.__module__)
+        made.__qualname__ = name
+        return
+    tag = hashlib.sha256(f"{law_cls.__module__}:{law_cls.__qualname__}".encode()).hexdigest()[:12]
+    attribute = f"_observed_{law_cls.__name__}_{kind.value}_{tag}"
+    made.__module__ = __name__
+    made.__qualname__ = attribute
+    setattr(sys.modules[__name__], attribute, made)
+
+
+def check_observer(obj) -> None:
+    """Validate and normalise the observer fields of an observed law (for __post_init__)."""
+    kind = enum_member(ObserverKind, obj.observer, "observer")
+    object.__setattr__(obj, "observer", kind)
+    order = obj.observer_order
+    if isinstance(order, bool) or not isinstance(order, int | np.integer) or (
+        order not in ESO_ORDERS
+    ):
+        raise ValueError(f"observer_order must be one of {', '.join(map(str, ESO_ORDERS))}, "
+                         f"got {order!r}")  # fmt: skip
+    object.__setattr__(obj, "observer_order", int(order))
+    object.__setattr__(obj, "observer_bandwidth",
+                       positive_scalar(obj.observer_bandwidth, "observer_bandwidth"))
+    object.__setattr__(obj, "observer_lag", positive_scalar(obj.observer_lag, "observer_lag",
+                                                            allow_zero=True))
+    object.__setattr__(obj, "inertia", inertia_matrix(obj.inertia, "inertia"))
+
+
+__all__ = ["OBSERVER_FIELDS", "check_observer", "inner_law", "with_observer"]
