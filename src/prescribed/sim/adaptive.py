@@ -3,6 +3,14 @@
 The law is evaluated continuously (no hold). The first segment ends at
 ts − guard and the second starts at ts, so that no solver step straddles the
 switch of eqs. (17) and (21) and the pre-ts branch is never asked for t ≥ ts.
+
+Trajectories and metrics are read on the dt output grid, except the peak
+torques (``peak_torque``, ``peak_torque_1..3``): they are the max of |τ| over
+the grid and over every step the solver accepted (both segments). A law whose
+torque grows without bound as t → ts, as eqs. (17) and (21) do, peaks between
+grid points, at the solver's last step before ts, ts − guard. Only accepted
+steps count: the stages of a rejected step are trial states off the solution,
+where the law's torque can be arbitrary (even infinite).
 """
 
 from __future__ import annotations
@@ -13,7 +21,7 @@ from .._jit import jit
 from ..control.law import call_law, spec_of
 from ..model.reference_protocol import call_reference
 from .kernel import plant_rhs
-from .metrics import METRIC_NAMES, compute_metrics
+from .metrics import M_PEAK, M_PEAK_AXIS, METRIC_NAMES, compute_metrics
 from .result import SimResult, Status
 from .simulate import pack, step_count
 
@@ -29,7 +37,8 @@ def closed_loop_rhs(t, x, plant_p, dist, ref_p, entries, law_p, memory, out):
 
 
 @jit
-def _torques_on_grid(time, states, ref_p, entries, law_p, memory, refs, taus):
+def _torques_at(time, states, ref_p, entries, law_p, memory, refs, taus):
+    """Θd and the law's torque at each (time[k], states[k]), into ``refs`` and ``taus``."""
     ref = np.empty(9)
     tau = np.empty(3)
     for k in range(time.shape[0]):
@@ -45,7 +54,46 @@ def _segments(duration, deadline, guard):
     return [(0.0, duration, np.inf)]
 
 
+def peak_torque(time, torque, step_time, step_torque):
+    """Per-axis max |τ| over the output grid and the solver's accepted steps, and when.
+
+    Parameters
+    ----------
+    time : ndarray, shape (R,)
+        Output grid, s.
+    torque : ndarray, shape (R, 3)
+        The law's torque on the grid, N·m.
+    step_time : ndarray, shape (S,)
+        Times of the accepted solver steps (both segments), s.
+    step_torque : ndarray, shape (S, 3)
+        The law's torque there, N·m; non-finite rows are skipped (a run whose
+        law gave one has diverged).
+
+    Returns
+    -------
+    peaks : ndarray, shape (3,)
+        max |τ_i| over both, N·m.
+    t_peak : float
+        Time of the overall max, s: the first grid instant reaching it unless
+        a step exceeds it (NaN with neither grid rows nor steps).
+    """
+    grid = np.abs(torque).max(axis=0) if time.size else np.zeros(3)
+    finite = np.all(np.isfinite(step_torque), axis=1)
+    step_time, step_torque = step_time[finite], np.abs(step_torque[finite])
+    steps = step_torque.max(axis=0) if step_time.size else np.zeros(3)
+    if step_time.size and steps.max() > grid.max():
+        t_peak = step_time[np.argmax(step_torque.max(axis=1))]
+    else:
+        t_peak = time[np.argmax(np.abs(torque).max(axis=1))] if time.size else np.nan
+    return np.maximum(grid, steps), float(t_peak)
+
+
 def _solve_one(batch, i, duration, method, time):
+    """Solve run ``i`` on ``time``.
+
+    Returns (status, valid rows, states on ``time``, accepted step times (S,)
+    and states (S, 6) of both segments, finite ones only).
+    """
     from scipy.integrate import solve_ivp
 
     inputs = batch.inputs
@@ -71,12 +119,16 @@ def _solve_one(batch, i, duration, method, time):
     states = np.full((time.size, 6), np.nan)
     x = inputs.initial[i].copy()
     status = Status.OK
+    step_t, step_x = [], []
     for t0, t1, t_next in _segments(duration, deadline, method.switch_guard):
         mask = (time >= t0) & (time < t_next) if np.isfinite(t_next) else (time >= t0)
         if t1 > t0:
             with np.errstate(all="ignore"):
                 sol = solve_ivp(rhs, (t0, t1), x, method=method.solver, rtol=method.rtol,
                                 atol=method.atol, dense_output=True, events=gimbal)  # fmt: skip
+            finite = np.all(np.isfinite(sol.y), axis=0)
+            step_t.append(sol.t[finite])
+            step_x.append(sol.y.T[finite])
             if sol.status == -1:
                 status = Status.STEP_FAILED
             elif sol.status == 1:
@@ -97,7 +149,9 @@ def _solve_one(batch, i, duration, method, time):
     rows = int(np.argmin(finite_rows)) if not finite_rows.all() else time.size
     if rows < time.size and status is Status.OK:
         status = Status.DIVERGED
-    return status, rows, states
+    step_t = np.concatenate(step_t) if step_t else np.empty(0)
+    step_x = np.ascontiguousarray(np.concatenate(step_x)) if step_x else np.empty((0, 6))
+    return status, rows, states, step_t, step_x
 
 
 def simulate_adaptive(plant, controller, reference, disturbance, initial, duration, method, spec):
@@ -117,16 +171,21 @@ def simulate_adaptive(plant, controller, reference, disturbance, initial, durati
     status = np.empty(n, dtype=np.int64)
     rows = np.empty(n, dtype=np.int64)
     for i in range(n):
-        st, r, xs = _solve_one(batch, i, duration, method, time)
+        st, r, xs, step_t, step_x = _solve_one(batch, i, duration, method, time)
         states[i, :r] = xs[:r]
         inputs = batch.inputs
-        _torques_on_grid(time[:r], states[i, :r], inputs.reference[i], batch.entries,
-                         inputs.law[i], inputs.memory[i].copy(), refs[i, :r], taus[i, :r])
+        law = (inputs.reference[i], batch.entries, inputs.law[i], inputs.memory[i].copy())
+        _torques_at(time[:r], states[i, :r], *law, refs[i, :r], taus[i, :r])
+        step_tau = np.empty((step_t.size, 3))
+        _torques_at(step_t, step_x, *law, np.empty((step_t.size, 3)), step_tau)
         batch.law.raise_errors()
         status[i], rows[i] = int(st), r
         error = states[i, :r, :3] - refs[i, :r]
         metrics[i] = compute_metrics(
             time[:r], error, taus[i, :r], method.dt, spec, steps=steps, completed=st is Status.OK
         )
+        peaks, _ = peak_torque(time[:r], taus[i, :r], step_t, step_tau)
+        metrics[i, M_PEAK_AXIS:M_PEAK_AXIS + 3] = peaks
+        metrics[i, M_PEAK] = peaks.max()
     return SimResult(time, states, refs, taus, status, rows, metrics, taus.copy(),
                      np.full((n, time.size, 4), np.nan))  # fmt: skip

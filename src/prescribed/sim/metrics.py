@@ -9,6 +9,9 @@ trajectory, e.g. the adaptive solver's). With e_k = max_i |z1_i(t_k)|:
 - ``error_at_ts``: e at the first instant t_k ≥ ts (NaN without a deadline).
 - ``steady_error``: max e over t_k ≥ ts + 5 s (the ``steady_start``).
 - ``peak_torque_i``: max |τ_i| over all instants; ``peak_torque`` their max (N·m).
+  An adaptive run also counts the law's torque at every step its solver
+  accepted (see :mod:`prescribed.sim.adaptive`); every other metric is read on
+  the grid.
 - ``torque_energy``: Σ_k ‖τ_k‖² dt over k < N, exact for the held torque (N²·m²·s).
 - ``iae``: Σ_k Σ_i |z1_i(t_k)| dt over k < N (rad·s).
 - ``end_time``: the last instant the run reached (s); below T when it stopped early.

@@ -87,7 +87,9 @@ class Adaptive:
         A ``solve_ivp`` method name (``"RK45"``, ``"DOP853"``, ``"Radau"``, …).
     switch_guard : float
         The first segment ends at ts − switch_guard (s); the state is carried
-        across the gap, an error of order switch_guard·|ẋ|.
+        across the gap, an error of order switch_guard·|ẋ|. The peak torque
+        metrics count the solver's accepted steps, so for a law whose torque
+        is unbounded as t → ts they read it near ts − switch_guard.
     """
 
     dt: float = 1e-3
