@@ -141,6 +141,82 @@ def test_adaptive_solver_never_asks_the_pre_ts_law_for_t_at_or_after_ts(monkeypa
     assert calls[first.size] == ts and calls[first.size:].min() >= ts
 
 
+def _peak_time_spy(monkeypatch):
+    """Record the time of the peak that :func:`peak_torque` reports."""
+    import prescribed.sim.adaptive as adaptive
+
+    seen = []
+    original = adaptive.peak_torque
+
+    def spy(*args):
+        peaks, t_peak = original(*args)
+        seen.append(t_peak)
+        return peaks, t_peak
+
+    monkeypatch.setattr(adaptive, "peak_torque", spy)
+    return seen
+
+
+def test_adaptive_peak_torque_of_a_smooth_law_reads_between_the_grid_points(monkeypatch):
+    """Bounded, smooth torque: the solver's steps refine a coarse grid's peak, never exceed
+    the true one, and the other metrics stay those of the grid."""
+    x0 = np.array([0.0, 0.3, 0.0, 0.3, 0.0, 0.0])  # on Θd(0), Θ̇d(0): the peak is mid-run
+    kwargs = dict(plant=ps.Plant(), controller=ps.Backstepping(), reference=ps.PAPER_REFERENCE,
+                  initial=x0, duration=6.5,
+                  disturbance=paper_disturbance(ps.DisturbanceInput.ACCELERATION))
+    seen = _peak_time_spy(monkeypatch)
+    coarse = ps.simulate(method=ps.Adaptive(dt=0.25), **kwargs)
+    true = np.abs(ps.simulate(method=ps.Adaptive(dt=1e-4), **kwargs).torque[0]).max()
+    m = dict(zip(METRIC_NAMES, coarse.metrics[0], strict=True))
+    grid = np.abs(coarse.torque[0]).max(axis=0)
+    assert 0.0 < seen[0] < 6.5 and seen[0] % 0.25 != 0.0  # a solver step, not a grid point
+    assert grid.max() < m["peak_torque"] <= true * (1 + 1e-9)
+    assert m["peak_torque"] == pytest.approx(true, rel=1e-3)
+    axes = np.array([m[f"peak_torque_{i}"] for i in (1, 2, 3)])
+    assert np.all(axes >= grid) and m["peak_torque"] == axes.max()
+    on_grid = dict(zip(METRIC_NAMES, compute_metrics(
+        coarse.time, coarse.error[0], coarse.torque[0], 0.25, MetricSpec(tol=0.01)), strict=True))
+    for name in set(METRIC_NAMES) - {"peak_torque", "peak_torque_1", "peak_torque_2",
+                                     "peak_torque_3"}:  # fmt: skip
+        assert m[name] == on_grid[name] or (np.isnan(m[name]) and np.isnan(on_grid[name]))
+
+
+def test_adaptive_peak_torque_of_the_printed_law_grows_without_bound_towards_ts(monkeypatch):
+    """d as torque: |τ| of eqs. (17), (21) grows like (ts − t)^(η1 − 2) as t → ts, so the
+    peak is at the solver's last step, ts − guard, far above the 1 ms grid's."""
+    law = ps.PaperPPT(ts=6.0)
+    kwargs = dict(plant=ps.Plant(), controller=law, reference=ps.PAPER_REFERENCE,
+                  initial=PAPER_X0, duration=6.5, disturbance=paper_disturbance())
+    seen = _peak_time_spy(monkeypatch)
+    peaks = {}
+    for guard in (1e-6, 1e-8, ps.Adaptive().switch_guard):
+        res = ps.simulate(method=ps.Adaptive(dt=1e-3, rtol=1e-6, atol=1e-8, switch_guard=guard),
+                          **kwargs)  # fmt: skip
+        assert res.statuses() == [ps.Status.OK]
+        assert seen[-1] == pytest.approx(law.ts - guard, abs=guard * 1e-3)
+        peaks[guard] = res.metrics_of(0)["peak_torque"]
+    grid = np.abs(res.torque[0]).max()
+    assert peaks[ps.Adaptive().switch_guard] >= 10 * grid
+    assert peaks[1e-8] > peaks[1e-6]
+    assert peaks[1e-8] / peaks[1e-6] == pytest.approx(100 ** (2 - law.eta1), rel=0.1)
+    # the tolerances only move the state at ts − guard, not the singularity
+    tight = ps.simulate(method=ps.Adaptive(dt=1e-3, switch_guard=1e-6), **kwargs)
+    assert tight.metrics_of(0)["peak_torque"] == pytest.approx(peaks[1e-6], rel=1e-3)
+
+
+def test_peak_torque_merges_grid_and_steps_and_skips_non_finite_steps():
+    from prescribed.sim.adaptive import peak_torque
+
+    time = np.array([0.0, 1.0, 2.0])
+    grid = np.array([[1.0, -2.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, -1.0]])
+    steps_t = np.array([0.5, 1.5, 1.7])
+    steps = np.array([[-4.0, 0.0, 0.0], [np.nan, 9.0, 0.0], [0.0, 0.0, np.inf]])
+    peaks, t_peak = peak_torque(time, grid, steps_t, steps)
+    assert np.array_equal(peaks, [4.0, 3.0, 1.0]) and t_peak == 0.5
+    peaks, t_peak = peak_torque(time, grid, steps_t[1:], steps[1:])  # the grid alone
+    assert np.array_equal(peaks, [1.0, 3.0, 1.0]) and t_peak == 1.0
+
+
 def test_result_plot_delegates_to_the_plotting_functions():
     import matplotlib
 
