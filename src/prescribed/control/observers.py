@@ -28,12 +28,13 @@ Two observers, per axis, with their gain chosen by one bandwidth a (rad/s):
 
 Discretisation. The observers are linear with constant coefficients in
 (u, h). Over a control period [t_(k−1), t_k] the law's torque is held (ZOH),
-so u is held at u_(k−1); h is held at the mean (h_(k−1) + h_k)/2 of the two
-samples, which makes the update second-order accurate in the period. The
-update is the exact solution of the observer's ODE for those held inputs
-(the matrix exponential of the error dynamics, which has the single
-eigenvalue −a, in closed form), so it is stable for every a·Δt. The first
-call of a run initialises ĥ = h, f̂ = 0 (no peaking from a wrong ĥ).
+so u is held at u_(k−1), and h is taken as the straight line between its two
+samples h_(k−1), h_k (first-order hold). The update is the exact solution of
+the observer's ODE for those inputs: the matrix exponential of the error
+dynamics, which has the single eigenvalue −a, in closed form. So it is stable
+for every a·Δt, exact when u + f is constant over the period (then h is that
+line), and second-order accurate in Δt otherwise. The first call of a run
+initialises ĥ = h, f̂ = 0 (no peaking from a wrong ĥ).
 
 The observer keeps its state in the first :data:`OBSERVER_MEMORY` floats of
 the law's memory. :func:`estimate` gives f̂ at t_k before the law runs;
@@ -117,10 +118,15 @@ def _integrals(order, a, dt):
 
 @jit
 def eso_transition(order, a, dt):
-    """(Φ, Ψ) of one ESO update over Δt: x⁺ = Φ x + Ψ (e₀ u + l h), each (n, n).
+    """(Φ, Ψ, Ξ) of one ESO update over Δt, each (n, n).
+
+    Φ = e^(MΔt), Ψ = ∫₀^Δt e^(Mr) dr and Ξ = ∫₀^Δt e^(Mr) r dr, so that with u
+    held and h going linearly from h₀ to h₁::
+
+        x⁺ = Φ x + Ψ e₀ u + (Ξ/Δt) l h₀ + (Ψ − Ξ/Δt) l h₁.
 
     M = A − l e₀ᵀ has the single eigenvalue −a, so N = M + aI is nilpotent and
-    e^(Ms) = e^(−as) Σ_(j<n) N^j s^j / j!.
+    e^(Mr) = e^(−ar) Σ_(j<n) N^j r^j / j!; then ∫ e^(−ar) r^(j+1)/j! dr = (j+1) γ_(j+1).
     """
     gains = eso_gains(order, a)
     nil = np.zeros((order, order))
@@ -129,18 +135,20 @@ def eso_transition(order, a, dt):
         nil[i, i] += a
         if i + 1 < order:
             nil[i, i + 1] = 1.0
-    gamma = _integrals(order, a, dt)
+    gamma = _integrals(order + 1, a, dt)
     phi = np.zeros((order, order))
     psi = np.zeros((order, order))
+    xi = np.zeros((order, order))
     power = np.eye(order)
     decay = math.exp(-a * dt)
     factor = 1.0
     for j in range(order):
         phi += (decay * factor) * power
         psi += gamma[j] * power
+        xi += ((j + 1) * gamma[j + 1]) * power
         power = power @ nil
         factor *= dt / (j + 1)
-    return phi, psi
+    return phi, psi, xi
 
 
 @jit
@@ -190,24 +198,29 @@ def estimate(t, x, kind, order, bandwidth, lag, inertia, memory, d_hat):
                     offset = memory[M_APPLIED + i] - memory[M_COMMAND + i]
                     memory[M_INPUT + i] += offset * (1.0 - decay) * lag / dt
                     memory[M_APPLIED + i] = memory[M_COMMAND + i] + offset * decay
-            if kind == _NDO:
+            if kind == _NDO:  # z′ = −a z − a (a h + u), h linear from h₀ to h₁
+                gamma = _integrals(2, bandwidth, dt)
                 decay = math.exp(-bandwidth * dt)
+                w1 = gamma[1] / dt
+                w0 = gamma[0] - w1
+                square = bandwidth * bandwidth
                 for i in range(3):
-                    held = 0.5 * (h[i] + memory[M_MOMENTUM + i])
-                    states[i] = decay * states[i] - (1.0 - decay) * (
-                        bandwidth * held + memory[M_INPUT + i])
+                    states[i] = (decay * states[i] - (1.0 - decay) * memory[M_INPUT + i]
+                                 - square * (w1 * memory[M_MOMENTUM + i] + w0 * h[i]))
             else:
-                phi, psi = eso_transition(n, bandwidth, dt)
+                phi, psi, xi = eso_transition(n, bandwidth, dt)
                 gains = eso_gains(n, bandwidth)
                 old = np.empty(n)
                 for i in range(3):
-                    held = 0.5 * (h[i] + memory[M_MOMENTUM + i])
+                    h0, h1 = memory[M_MOMENTUM + i], h[i]
                     for j in range(n):
                         old[j] = states[i * n + j]
                     for r in range(n):
                         acc = psi[r, 0] * memory[M_INPUT + i]
                         for c in range(n):
-                            acc += phi[r, c] * old[c] + psi[r, c] * gains[c] * held
+                            late = xi[r, c] / dt
+                            acc += (phi[r, c] * old[c]
+                                    + gains[c] * (late * h0 + (psi[r, c] - late) * h1))
                         states[i * n + r] = acc
     for i in range(3):
         if kind == _NDO:

@@ -21,6 +21,8 @@ trajectory, e.g. the adaptive solver's). With e_k = max_i |z1_i(t_k)|:
   Σ_k ‖τ_k − τ_{k−1}‖₁ / T (N·m/s).
 - ``reach_time``: first t_k with e_k < ``tol`` (NaN if never), s. Unlike the
   settling time it does not ask the error to stay there.
+- ``error_after_ts``: max e over t_k ≥ ts, to the end (NaN without a deadline):
+  whether the error stays converged once ts has passed.
 """
 
 from __future__ import annotations
@@ -36,11 +38,11 @@ from ..control.layout import records
 METRIC_NAMES = (
     "settling_time", "error_at_ts", "steady_error", "peak_torque",
     "peak_torque_1", "peak_torque_2", "peak_torque_3", "torque_energy", "iae", "end_time",
-    "saturation_time", "chattering", "reach_time",
+    "saturation_time", "chattering", "reach_time", "error_after_ts",
 )  # fmt: skip
 M_SETTLING, M_AT_TS, M_STEADY, M_PEAK = 0, 1, 2, 3
 M_PEAK_AXIS = 4
-M_ENERGY, M_IAE, M_END, M_SATURATION, M_CHATTER, M_REACH = 7, 8, 9, 10, 11, 12
+M_ENERGY, M_IAE, M_END, M_SATURATION, M_CHATTER, M_REACH, M_AFTER = 7, 8, 9, 10, 11, 12, 13
 N_METRICS = len(METRIC_NAMES)
 ACC_LAST_ABOVE = N_METRICS  # accumulator only: last k with e_k ≥ tol
 ACC_PREV_TAU = N_METRICS + 1  # accumulator only: τ at the previous instant (3 entries)
@@ -93,6 +95,7 @@ def metrics_start(acc):
     acc[M_AT_TS] = np.nan
     acc[M_STEADY] = np.nan
     acc[M_REACH] = np.nan
+    acc[M_AFTER] = np.nan
     acc[ACC_LAST_ABOVE] = -1.0
 
 
@@ -104,8 +107,10 @@ def metrics_update(acc, k, t, z0, z1, z2, tau, saturated, dt, last, spec):
         acc[ACC_LAST_ABOVE] = k
     elif np.isnan(acc[M_REACH]):
         acc[M_REACH] = t
-    if np.isnan(acc[M_AT_TS]) and t >= spec.deadline_time:
-        acc[M_AT_TS] = e
+    if t >= spec.deadline_time:
+        if np.isnan(acc[M_AT_TS]):
+            acc[M_AT_TS] = e
+        acc[M_AFTER] = e if np.isnan(acc[M_AFTER]) else max(acc[M_AFTER], e)
     if t >= spec.steady_start:
         acc[M_STEADY] = e if np.isnan(acc[M_STEADY]) else max(acc[M_STEADY], e)
     for i in range(3):

@@ -26,6 +26,7 @@ COLUMNS = (
     ("controller", "controller", None), ("status", "status", None),
     ("settling_time", "settling (s)", ".3g"), ("settling_bound", "bound (s)", ".3g"),
     ("error_at_ts", "max\\|z1\\| at ts (rad)", ".2e"),
+    ("error_after_ts", "max\\|z1\\| after ts (rad)", ".2e"),
     ("steady_error", "steady max\\|z1\\| (rad)", ".3g"),
     ("peak_torque", "peak \\|τ\\| (N·m)", ".3g"), ("torque_energy", "∫‖τ‖² dt", ".3g"),
     ("iae", "IAE (rad·s)", ".3g"), ("saturation_time", "saturated (s)", ".3g"),
