@@ -110,7 +110,7 @@ def test_a_constant_disturbance_is_found_at_the_designed_rate(kind, order):
 def test_a_sinusoid_is_followed_as_the_designed_transfer_function_says(kind, order):
     a, w, dt = 40.0, 3.0, 2e-4
     period = 2 * math.pi / w
-    t, f, f_hat = _run(kind, order, a, dt, int(6 * period / dt), Sine(0.5, w))
+    t, _, f_hat = _run(kind, order, a, dt, int(6 * period / dt), Sine(0.5, w))
     late = t > 3 * period
     basis = np.column_stack([np.sin(w * t[late]), np.cos(w * t[late])])
     s, c = np.linalg.lstsq(basis, f_hat[late], rcond=None)[0]
@@ -132,7 +132,7 @@ def test_the_sampled_observer_converges_to_its_continuous_design_at_second_order
     f = Sine(0.5, 4.0)
 
     def continuous(dt):
-        steps = int(round(end / dt))
+        steps = round(end / dt)
         taus = np.array([0.2 * math.cos(3.0 * k * dt) for k in range(steps + 1)])
         gains = eso_gains(order, a)
 
