@@ -54,7 +54,6 @@ def test_every_error_pole_is_at_minus_the_bandwidth(order):
 def _run(kind, order, a, dt, steps, disturbance, torque=lambda k: 0.0):
     """The observer on the exact samples of ḣ = τ + f (J = I, τ held), returns (t, f, f̂)."""
     memory = np.zeros(OBSERVER_MEMORY)
-    d_hat = np.empty(3)
     h = np.zeros(3)
     x = np.zeros(6)
     tau = np.zeros(3)
@@ -62,8 +61,8 @@ def _run(kind, order, a, dt, steps, disturbance, torque=lambda k: 0.0):
     for k in range(steps):
         t = k * dt
         x[3:] = h
-        estimate(t, x, kind, order, a, 0.0, IDENTITY, memory, d_hat)
-        out.append((t, disturbance.value(t), d_hat[0]))
+        f_hat = estimate(t, x, kind, order, a, 0.0, IDENTITY, memory)
+        out.append((t, disturbance.value(t), f_hat[0]))
         tau[:] = torque(k)
         record(t, x, tau, IDENTITY, memory)
         h = h + tau * dt + disturbance.integral(t, t + dt)
@@ -164,15 +163,15 @@ def test_the_lag_model_explains_a_lagged_actuator():
     """With τa′ = (τ − τa)/T applied and the same T in the observer, f̂ finds only f."""
     a, dt, lag = 50.0, 1e-3, 0.02
     memory = np.zeros(OBSERVER_MEMORY)
-    d_hat, x, tau = np.empty(3), np.zeros(6), np.zeros(3)
+    x, tau = np.zeros(6), np.zeros(3)
     h, applied = np.zeros(3), np.zeros(3)
     for k in range(2000):
         t = k * dt
         x[3:] = h
-        estimate(t, x, ESO, 3, a, lag, IDENTITY, memory, d_hat)
+        f_hat = estimate(t, x, ESO, 3, a, lag, IDENTITY, memory)
         tau[:] = 0.3 * math.sin(7.0 * t)
         record(t, x, tau, IDENTITY, memory)
         decay = math.exp(-dt / lag)  # exact motion of τa and of ∫τa over the period
         h = h + tau * dt + (applied - tau) * lag * (1 - decay) + 0.2 * dt
         applied = tau + (applied - tau) * decay
-    assert abs(d_hat[0] - 0.2) < 1e-6
+    assert abs(f_hat[0] - 0.2) < 1e-6

@@ -93,12 +93,12 @@ def with_observer(law_cls: type, observer="eso", *, name: str | None = None,
     extra += [(key, types[key], dataclasses.field(default=value)) for key, value in given.items()]
 
     def torque(t, x, ref, p, memory, tau):
-        d_hat = np.empty(3)
-        estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth, p.observer_lag,
-                 p.inertia, memory, d_hat)  # fmt: skip
+        f0, f1, f2 = estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth,
+                              p.observer_lag, p.inertia, memory)  # fmt: skip
         inner(t, x, ref, p, memory[OBSERVER_MEMORY:], tau)
-        for i in range(3):
-            tau[i] -= d_hat[i]
+        tau[0] -= f0
+        tau[1] -= f1
+        tau[2] -= f2
         record(t, x, tau, p.inertia, memory)
 
     def post_init(self):

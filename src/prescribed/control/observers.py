@@ -63,9 +63,37 @@ class ObserverKind(enum.Enum):
 ESO_ORDERS = (2, 3, 4)
 _MAX_ORDER = 4
 #: Floats of law memory an observer uses.
-OBSERVER_MEMORY = 3 * _MAX_ORDER + 4 * 3 + 2
 M_STATES, M_INPUT, M_COMMAND, M_APPLIED, M_MOMENTUM, M_TIME, M_STARTED = 0, 12, 15, 18, 21, 24, 25
+# The update's coefficients for the last (Δt, a), kept so they are computed once per run:
+# Φ (n × n), then the columns multiplying u, h₀ and h₁ (n each), then scratch (n).
+M_KEY, M_PHI, M_BU, M_B0, M_B1, M_SCRATCH = 26, 28, 44, 48, 52, 56
+OBSERVER_MEMORY = 60
 _NDO = 1  # enum_code(ObserverKind.NDO)
+
+
+@jit
+def _coefficients(kind, n, a, dt, memory):
+    """Write Φ and the columns b_u, b₀, b₁ of x⁺ = Φ x + b_u u + b₀ h₀ + b₁ h₁ into memory."""
+    if kind == _NDO:  # z′ = −a z − a (a h + u), h linear from h₀ to h₁
+        gamma = _integrals(2, a, dt)
+        decay = math.exp(-a * dt)
+        late = gamma[1] / dt
+        memory[M_PHI] = decay
+        memory[M_BU] = -(1.0 - decay)
+        memory[M_B0] = -a * a * late
+        memory[M_B1] = -a * a * (gamma[0] - late)
+        return
+    phi, psi, xi = eso_transition(n, a, dt)
+    gains = eso_gains(n, a)
+    for r in range(n):
+        memory[M_BU + r] = psi[r, 0]
+        b0 = b1 = 0.0
+        for c in range(n):
+            memory[M_PHI + r * n + c] = phi[r, c]
+            b0 += xi[r, c] / dt * gains[c]
+            b1 += (psi[r, c] - xi[r, c] / dt) * gains[c]
+        memory[M_B0 + r] = b0
+        memory[M_B1 + r] = b1
 
 
 @jit(inline="always")
@@ -116,6 +144,17 @@ def _integrals(order, a, dt):
     return out
 
 
+@jit(inline="always")
+def _matmul(a, b):
+    n = a.shape[0]
+    out = np.zeros((n, n))
+    for i in range(n):
+        for k in range(n):
+            for j in range(n):
+                out[i, j] += a[i, k] * b[k, j]
+    return out
+
+
 @jit
 def eso_transition(order, a, dt):
     """(Φ, Ψ, Ξ) of one ESO update over Δt, each (n, n).
@@ -146,14 +185,14 @@ def eso_transition(order, a, dt):
         phi += (decay * factor) * power
         psi += gamma[j] * power
         xi += ((j + 1) * gamma[j + 1]) * power
-        power = power @ nil
+        power = _matmul(power, nil)
         factor *= dt / (j + 1)
     return phi, psi, xi
 
 
 @jit
-def estimate(t, x, kind, order, bandwidth, lag, inertia, memory, d_hat):
-    """Advance the observer to time t and write the torque to cancel (N·m, (3,)) into ``d_hat``.
+def estimate(t, x, kind, order, bandwidth, lag, inertia, memory):
+    """Advance the observer to time t; returns the torque to cancel, (f0, f1, f2) in N·m.
 
     That is f̂(t), plus Δ/2 · f̂′(t) when the ESO estimates the rate (n ≥ 3): the
     mean of f over the coming hold period of length Δ (the last period), which
@@ -176,7 +215,10 @@ def estimate(t, x, kind, order, bandwidth, lag, inertia, memory, d_hat):
         uses the mean of τa over the period. 0: the actuator is ideal.
     inertia : (3, 3) the controller's model of J, kg·m².
     memory : (OBSERVER_MEMORY,) the observer's state, zero at the start of a run.
-    d_hat : (3,) output.
+
+    Returns
+    -------
+    tuple of 3 floats
     """
     J = entries(inertia)
     h = matvec3(J, x[3], x[4], x[5])
@@ -198,37 +240,33 @@ def estimate(t, x, kind, order, bandwidth, lag, inertia, memory, d_hat):
                     offset = memory[M_APPLIED + i] - memory[M_COMMAND + i]
                     memory[M_INPUT + i] += offset * (1.0 - decay) * lag / dt
                     memory[M_APPLIED + i] = memory[M_COMMAND + i] + offset * decay
-            if kind == _NDO:  # z′ = −a z − a (a h + u), h linear from h₀ to h₁
-                gamma = _integrals(2, bandwidth, dt)
-                decay = math.exp(-bandwidth * dt)
-                w1 = gamma[1] / dt
-                w0 = gamma[0] - w1
-                square = bandwidth * bandwidth
-                for i in range(3):
-                    states[i] = (decay * states[i] - (1.0 - decay) * memory[M_INPUT + i]
-                                 - square * (w1 * memory[M_MOMENTUM + i] + w0 * h[i]))
-            else:
-                phi, psi, xi = eso_transition(n, bandwidth, dt)
-                gains = eso_gains(n, bandwidth)
-                old = np.empty(n)
-                for i in range(3):
-                    h0, h1 = memory[M_MOMENTUM + i], h[i]
-                    for j in range(n):
-                        old[j] = states[i * n + j]
-                    for r in range(n):
-                        acc = psi[r, 0] * memory[M_INPUT + i]
-                        for c in range(n):
-                            late = xi[r, c] / dt
-                            acc += (phi[r, c] * old[c]
-                                    + gains[c] * (late * h0 + (psi[r, c] - late) * h1))
-                        states[i * n + r] = acc
-    for i in range(3):
-        if kind == _NDO:
-            d_hat[i] = states[i] + bandwidth * h[i]
-        elif n >= 3:
-            d_hat[i] = states[i * n + 1] + 0.5 * dt * states[i * n + 2]
-        else:
-            d_hat[i] = states[i * n + 1]
+            # t_k = k·Δt has round-off, so periods differ by ulps of t (1e-10 of Δt at
+            # t = 1e3 s): the coefficients of a period within 1e-8 of the last are reused
+            if abs(memory[M_KEY] - dt) > 1e-8 * dt or memory[M_KEY + 1] != bandwidth:
+                _coefficients(kind, n, bandwidth, dt, memory)
+                memory[M_KEY], memory[M_KEY + 1] = dt, bandwidth
+            scratch = memory[M_SCRATCH : M_SCRATCH + n]
+            for i in range(3):
+                u, h0, h1 = memory[M_INPUT + i], memory[M_MOMENTUM + i], h[i]
+                for r in range(n):
+                    acc = memory[M_BU + r] * u + memory[M_B0 + r] * h0 + memory[M_B1 + r] * h1
+                    for c in range(n):
+                        acc += memory[M_PHI + r * n + c] * states[i * n + c]
+                    scratch[r] = acc
+                for r in range(n):
+                    states[i * n + r] = scratch[r]
+    return _output(kind, n, bandwidth, dt, states, h, 0), _output(kind, n, bandwidth, dt, states,
+                                                                 h, 1), \
+        _output(kind, n, bandwidth, dt, states, h, 2)  # fmt: skip
+
+
+@jit(inline="always")
+def _output(kind, n, bandwidth, dt, states, h, i):
+    if kind == _NDO:
+        return states[i] + bandwidth * h[i]
+    if n >= 3:
+        return states[i * n + 1] + 0.5 * dt * states[i * n + 2]
+    return states[i * n + 1]
 
 
 @jit
