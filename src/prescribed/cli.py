@@ -342,7 +342,7 @@ def _cmd_reproduce(args) -> int:
         return code
     try:
         with lock:
-            reproduce(Path(args.out), adaptive=not args.no_adaptive)
+            reproduce(Path(args.out), adaptive=not args.no_adaptive, tradeoff=not args.no_tradeoff)
     except OSError as exc:
         return _fail(f"--out {args.out}: {exc.strerror or exc}")
     print(f"wrote {Path(args.out) / 'summary.md'}")
@@ -392,6 +392,10 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--out", default="paper-results", help="output folder")
     reproduce.add_argument(
         "--no-adaptive", action="store_true", help="skip the adaptive continuous-time cross-check"
+    )
+    reproduce.add_argument(
+        "--no-tradeoff", action="store_true",
+        help="skip the noise trade-off study (13 laws x 2 readings x 6 noise levels, ~40 s)",
     )
     reproduce.set_defaults(func=_cmd_reproduce)
     return parser

@@ -49,7 +49,7 @@ def test_killed_reproduce_leaves_no_partial_figure_or_summary(tmp_path):
     out.mkdir()
     (out / "summary.json").write_text(OLD)
     proc = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "reproduce", "--out",
-                             str(out), "--no-adaptive"],
+                             str(out), "--no-adaptive", "--no-tradeoff"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     time.sleep(4.0)
     proc.send_signal(signal.SIGKILL)

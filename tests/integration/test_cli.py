@@ -157,7 +157,7 @@ def test_console_script_never_prints_a_traceback(tmp_path):
 
 def test_reproduce_writes_figures_and_a_consistent_summary(tmp_path):
     out = tmp_path / "paper"
-    assert main(["reproduce", "--out", str(out), "--no-adaptive"]) == 0
+    assert main(["reproduce", "--out", str(out), "--no-adaptive"]) == 0  # with the trade-off
     summary = json.loads((out / "summary.json").read_text())
     assert [rec["case"] for rec in summary["main"]] == [
         "paper-ts6", "paper-ts12", "paper-ts6-accel", "paper-ts12-accel"]
@@ -177,6 +177,22 @@ def test_reproduce_writes_figures_and_a_consistent_summary(tmp_path):
         assert tomllib.loads(text)["controller"]["ts"] == rec["ts"]
     md = (out / "summary.md").read_text()
     assert "What holds and what does not" in md and len(summary["sentences"]) == 4
+    # the section on pt-observer: its targets as measured, Figs. 2-7, the noise trade-off
+    section = summary["keeps_claim"]
+    assert "## A law that keeps the claim" in md
+    for target in section["targets"]:  # a target met is a target whose numbers are within it
+        if target["met"]:
+            assert target["status"] == "ok" and target["saturation_time"] == 0.0
+            assert max(target["error_at_ts"], target["error_after_ts"]) <= target["target_error"]
+            assert target["target_torque"] is None or (
+                target["peak_torque"] <= target["target_torque"])
+    missed = [t["case"] for t in section["targets"] if not t["met"]]
+    assert missed == ["the same, observer told the actuator is ideal (observer_lag = 0)"]
+    assert (out / "pt-observer" / "torque-reading" / "fig2_attitude_ts6.png").stat().st_size > 1000
+    rows = pd.read_csv(out / "tradeoff" / "tradeoff.csv")
+    assert len(rows) == 13 * 2 * 6 and (out / "tradeoff" / "pareto.png").is_file()
+    pt = rows[(rows["law"] == "pt-observer") & (rows["reading"] == "torque")]
+    assert (pt["error_at_ts"][pt["attitude_noise"] <= 1e-3] <= 1e-3).all()
 
 
 def _short(tmp_path, name="short.toml", **edits):

@@ -70,7 +70,7 @@ def test_run_and_compare_refuse_a_locked_folder_naming_the_holder(tmp_path):
     with FolderLock(out):
         assert (out / LOCK_NAME).read_text().strip() == str(os.getpid())
         for args in (["run", scenario], ["compare", scenario, "--controllers", "smc"],
-                     ["reproduce", "--no-adaptive"]):  # fmt: skip
+                     ["reproduce", "--no-adaptive", "--no-tradeoff"]):  # fmt: skip
             proc = subprocess.run([*CLI, *args, "--out", str(out)], capture_output=True,
                                   text=True, timeout=300)  # fmt: skip
             assert proc.returncode == 2, proc.stderr

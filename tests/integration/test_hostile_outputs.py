@@ -37,7 +37,7 @@ def _commands(tmp_path):
         "run": ["run", scenario],
         "compare": ["compare", scenario, "--controllers", "smc"],
         "sweep": ["sweep", str(_sweep(tmp_path))],
-        "reproduce": ["reproduce", "--no-adaptive"],
+        "reproduce": ["reproduce", "--no-adaptive", "--no-tradeoff"],
     }
 
 

@@ -71,7 +71,8 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
         ok = group["status"] == "ok"
         invalid = int((group["status"] == "invalid").sum())
         valid = n - invalid  # the runs that tested the claim
-        success = ok & (group["error_at_ts"] <= tol)
+        cell_tol = float(sweep.cell(int(cell)).get("metrics.tol", tol))  # a grid axis, or the base
+        success = ok & (group["error_at_ts"] <= cell_tol)
         failures = int(valid - success.sum())
         settled = group["settling_time"][ok]
         reached = group["reach_time"][ok]
@@ -94,6 +95,7 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
             "cell": int(cell),
             "label": _cell_label(sweep, int(cell)),
             "ts": cell_ts,
+            "tol": cell_tol,
             "runs": n,
             "invalid": invalid,
             "valid": valid,
@@ -127,13 +129,15 @@ def _ts_text(ts) -> str:
 def render(records, sweep, tol, deadline) -> str:
     """certificate.md."""
     shown = {str(r["ts"]) for r in records}
+    tols = {r["tol"] for r in records}
+    tol_text = f"{tols.pop()} rad" if len(tols) == 1 else "each cell's metrics.tol"
     at = (f"at ts = {deadline} s" if len(shown) <= 1 and deadline is not None
           else "at each cell's ts (column ts)")  # fmt: skip
     lines = [
         f"# Certificate: {sweep.title or 'sweep'}",
         "",
         f"{sweep.total} runs ({sweep.runs} per cell, seed {sweep.seed}). Claim: max|z1| ≤ "
-        f"{tol} rad {at} from every sampled initial state. A run succeeds when "
+        f"{tol_text} {at} from every sampled initial state. A run succeeds when "
         "its status is `ok` and its error at ts is within the tolerance. A run whose sampled "
         "scenario is invalid did not test the claim: it is counted under *invalid* and left "
         "out of the success fraction and the bound. The bound is the "
@@ -242,5 +246,6 @@ def write_certificate(table, sweep, out) -> list[dict]:
     records = summarise(table, sweep, base.tol, deadline)
     atomic_write_text(out / "certificate.json", json.dumps(records, indent=2) + "\n")
     atomic_write_text(out / "certificate.md", render(records, sweep, base.tol, deadline))
-    _figures(table, sweep, base.tol, deadline, out)
+    tols = {r["tol"] for r in records}
+    _figures(table, sweep, tols.pop() if len(tols) == 1 else base.tol, deadline, out)
     return records

@@ -40,7 +40,7 @@ def packaged_scenario(name: str) -> Path:
     return Path(str(resources.files("prescribed") / "scenarios" / f"{name}.toml"))
 
 
-def _case_record(label, scenario, result, method_name):
+def case_record(label, scenario, result, method_name):
     """Metrics of the first run plus the pre-ts peaks, as a JSON-ready dict."""
     ts = scenario.controller.ts
     n = int(result.rows[0])
@@ -54,7 +54,7 @@ def _case_record(label, scenario, result, method_name):
         "enters": scenario.disturbance.enters.value,
         "disturbance": "none" if scenario.disturbance.is_zero else "paper",
         "after_ts": scenario.controller.after_ts.value,
-        "eta1": scenario.controller.eta1,
+        "eta1": getattr(scenario.controller, "eta1", None),
         "method": method_name,
         "dt": scenario.method.dt,
     }
@@ -88,7 +88,7 @@ def _sentence(rec, tol):
     )
 
 
-def _figures(out, label, scenario, result, first_fig):
+def case_figures(out, label, scenario, result, first_fig):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -108,7 +108,7 @@ def _figures(out, label, scenario, result, first_fig):
     return names
 
 
-def reproduce(out: Path, adaptive: bool = True) -> dict:
+def reproduce(out: Path, adaptive: bool = True, tradeoff: bool = True) -> dict:
     """Run the Section IV study and write figures, ``summary.md`` and ``summary.json``.
 
     Parameters
@@ -117,6 +117,8 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
         Output folder (created).
     adaptive : bool
         Also solve each case with the adaptive continuous-time method.
+    tradeoff : bool
+        Also run the noise trade-off study (:mod:`prescribed.study.tradeoff`).
 
     Returns
     -------
@@ -126,7 +128,7 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     scenarios = {name: load_scenario(packaged_scenario(name)) for name, _ in MAIN_CASES}
-    total = len(MAIN_CASES) * (2 + int(adaptive)) + 2 * len(SAMPLING_PERIODS) + 2
+    total = len(MAIN_CASES) * (2 + int(adaptive)) + 2 * len(SAMPLING_PERIODS) + 2 + 7 + tradeoff
     counter = iter(range(1, total + 1))
 
     def announce(label):
@@ -140,36 +142,41 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
         announce(f"{name} (as printed, RK4 at {1 / sc.method.dt:g} Hz)")
         res = sc.simulate()
         results[name] = res
-        main.append(_case_record(name, sc, res, "rk4"))
+        main.append(case_record(name, sc, res, "rk4"))
         res.save(out / "runs" / name)
         atomic_write_text(out / "runs" / name / "scenario.toml",
                           packaged_scenario(name).read_text(encoding="utf-8"))  # fmt: skip
         folder = out / f"{reading}-reading"
         folder.mkdir(exist_ok=True)
         first = 2 if sc.controller.ts == 6.0 else 5
-        figures.setdefault(reading, []).extend(_figures(folder, name, sc, res, first))
+        figures.setdefault(reading, []).extend(case_figures(folder, name, sc, res, first))
 
         announce(f"{name} (corrected after-ts law)")
         corrected = dataclasses.replace(
             sc, controller=dataclasses.replace(sc.controller, after_ts=AfterTs.CORRECTED)
         )
-        variants.append(_case_record(f"{name} corrected", corrected, corrected.simulate(), "rk4"))
+        variants.append(case_record(f"{name} corrected", corrected, corrected.simulate(), "rk4"))
 
         if adaptive:
             announce(f"{name} (adaptive continuous-time solve)")
             ad = Adaptive(dt=sc.method.dt)
-            rec = _case_record(f"{name} adaptive", sc, sc.simulate(method=ad), "adaptive")
-            rec["solver"] = f"{ad.solver} rtol={ad.rtol:g} atol={ad.atol:g}"
+            rec = case_record(f"{name} adaptive", sc, sc.simulate(method=ad), "adaptive")
+            rec["solver"] = (f"{ad.solver} rtol={ad.rtol:g} atol={ad.atol:g} "
+                             f"guard={ad.switch_guard:g} s")  # fmt: skip
             cross.append(rec)
         if sc.controller.ts == 6.0:
             for dt in SAMPLING_PERIODS:
                 announce(f"{name} at dt = {dt:g} s")
                 fine = dataclasses.replace(sc, method=FixedStep(dt=dt))
-                sampling.append(_case_record(f"{name} dt={dt:g}", fine, fine.simulate(), "rk4"))
+                sampling.append(case_record(f"{name} dt={dt:g}", fine, fine.simulate(), "rk4"))
     for name in ("paper-ts6", "paper-ts12"):
         announce(f"{name} without disturbance")
         sc = dataclasses.replace(scenarios[name], disturbance=NO_DISTURBANCE)
-        nominal.append(_case_record(f"{name} no disturbance", sc, sc.simulate(), "rk4"))
+        nominal.append(case_record(f"{name} no disturbance", sc, sc.simulate(), "rk4"))
+
+    from . import keeps_claim
+
+    section = keeps_claim.run(out, scenarios, MAIN_CASES, announce, run_tradeoff=tradeoff)
 
     import matplotlib
 
@@ -193,6 +200,7 @@ def reproduce(out: Path, adaptive: bool = True) -> dict:
         "sampling": sampling,
         "figures": figures,
         "sentences": {rec["case"]: _sentence(rec, tol) for rec in main},
+        "keeps_claim": section,
     }
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     atomic_write_text(out / "summary.md", render_markdown(summary))
@@ -241,6 +249,12 @@ def render_markdown(summary: dict) -> str:
         "",
         *_verdicts(summary, by_case, tol, roll_max, yaw_max),
         "",
+    ]
+    if "keeps_claim" in summary:
+        from . import keeps_claim
+
+        parts += keeps_claim.render(summary["keeps_claim"])
+    parts += [
         "## Cross-checks",
         "",
         "Without disturbance (both readings coincide):",
@@ -257,7 +271,11 @@ def render_markdown(summary: dict) -> str:
         solver = summary["adaptive"][0]["solver"]
         parts += [
             f"Adaptive continuous-time solve (SciPy {solver}, no hold, split at ts); this is "
-            "the law as a continuous-time system, the limit of an infinitely fast controller:",
+            "the law as a continuous-time system, the limit of an infinitely fast controller. "
+            "Peak |τ| here is the maximum over the 1 ms grid and every step the solver "
+            "accepted. Before ts the law's torque grows without bound (like (ts − t)^(η1 − 2)), "
+            "so this peak is the torque at the solver's last step before ts, ts − guard: it is "
+            "set by the guard, not by the law, and the true peak is unbounded:",
             "",
             _table(summary["adaptive"]),
             "",

@@ -1,0 +1,252 @@
+"""The reproduction report's section "A law that keeps the claim": pt-observer on Section IV.
+
+The four Section IV cases run with the paper's law replaced by
+:class:`~prescribed.PTObserver` (only the controller changes), with Figs. 2-7
+for it; then its documented targets, each measured and marked met or missed:
+sensor noise, the inertia model 15 % off, motors with a 1 ms delay; and the
+noise trade-off of :mod:`.tradeoff`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..control.pt_observer import PTObserver
+from ..model.plant import Plant
+from ..model.sensors import Sensors
+from ..output.text import format_value
+from ..scenario.schema import load_scenario
+from . import tradeoff
+
+#: Sensor noise of the noise target: σ_Θ (rad), σ_ω (rad/s).
+NOISE = (1e-3, 1e-2)
+#: Plant inertia over the law's model, for the inertia-error targets.
+INERTIA_SCALES = (0.85, 1.15)
+
+
+def _law(scenario):
+    return PTObserver(ts=scenario.controller.ts, inertia=scenario.plant.inertia)
+
+
+def run(out, scenarios, cases, announce, run_tradeoff: bool = True) -> dict:
+    """Run the section's cases; write its figures under ``out/pt-observer``.
+
+    Parameters
+    ----------
+    out : Path
+        The report's folder.
+    scenarios : dict
+        The loaded Section IV scenarios by name.
+    cases : sequence of (name, reading)
+        The Section IV cases.
+    announce : callable
+        Progress, one call per case.
+    run_tradeoff : bool
+        Also run the noise trade-off (:func:`.tradeoff.write_tradeoff`).
+    """
+    from .report import case_figures, case_record, packaged_scenario
+
+    main, targets, figures = [], [], {}
+    for name, reading in cases:
+        sc = dataclasses.replace(scenarios[name], controller=_law(scenarios[name]))
+        announce(f"{name} with pt-observer")
+        res = sc.simulate()
+        rec = case_record(f"{name} pt-observer", sc, res, "rk4")
+        main.append(rec)
+        folder = out / "pt-observer" / f"{reading}-reading"
+        folder.mkdir(parents=True, exist_ok=True)
+        first = 2 if sc.controller.ts == 6.0 else 5
+        figures.setdefault(reading, []).extend(case_figures(folder, name, sc, res, first))
+        if reading == "torque":
+            targets.append(_target(f"{name}, as printed", rec, 1e-5, 1.0))
+    for name, reading in cases:
+        if reading != "torque":
+            continue
+        base = scenarios[name]
+        law = _law(base)
+        announce(f"{name} with pt-observer, noise and inertia error")
+        noisy = dataclasses.replace(base, controller=law, sensors=Sensors(
+            attitude_noise=NOISE[0], rate_noise=NOISE[1], seed=1))  # fmt: skip
+        targets.append(_target(f"{name}, σ_Θ = {NOISE[0]:g} rad, σ_ω = {NOISE[1]:g} rad/s",
+                               case_record(name, noisy, noisy.simulate(), "rk4"), 1e-3, 2.0))
+        for scale in INERTIA_SCALES:
+            plant = Plant(np.diag(base.plant.inertia) * scale, base.plant.gimbal_margin)
+            off = dataclasses.replace(base, controller=law, plant=plant)
+            targets.append(_target(f"{name}, plant inertia ×{scale:g} (law's model nominal)",
+                                   case_record(name, off, off.simulate(), "rk4"), 1e-4, None))
+    rotors = load_scenario(packaged_scenario("pt-observer-ts6-rotors"))
+    announce("pt-observer with rotors and a 1 ms delay")
+    rec = case_record("rotors", rotors, rotors.simulate(), "rk4")
+    targets.append(_target("paper-ts6, rotors (20 ms lag), 1 ms delay", rec, 1e-2, None,
+                           saturation=True))  # fmt: skip
+    blind = dataclasses.replace(rotors, controller=dataclasses.replace(rotors.controller,
+                                                                       observer_lag=0.0))
+    rec = case_record("rotors, lag unknown", blind, blind.simulate(), "rk4")
+    targets.append(_target("the same, observer told the actuator is ideal (observer_lag = 0)",
+                           rec, 1e-2, None, saturation=True))  # fmt: skip
+    records = None
+    if run_tradeoff:
+        announce("the noise trade-off (13 laws × 2 readings × 6 noise levels)")
+        records = tradeoff.write_tradeoff(out / "tradeoff")
+    return {"main": main, "targets": targets, "figures": figures, "tradeoff": records}
+
+
+def _target(case, rec, tol, torque, saturation=False):
+    at, after = rec["error_at_ts"], rec["error_after_ts"]
+    met = rec["status"] == "ok" and at is not None and at <= tol and after <= tol
+    if torque is not None:
+        met = met and rec["peak_torque"] <= torque
+    if saturation:
+        met = met and rec["saturation_time"] == 0.0
+    return {"case": case, "status": rec["status"], "error_at_ts": at, "error_after_ts": after,
+            "peak_torque": rec["peak_torque"], "saturation_time": rec["saturation_time"],
+            "target_error": tol, "target_torque": torque, "met": bool(met)}  # fmt: skip
+
+
+def _row(t):
+    torque = "—" if t["target_torque"] is None else f"≤ {t['target_torque']:g}"
+    return (f"| {t['case']} | `{t['status']}` | {format_value(t['error_at_ts'], '.2e')} | "
+            f"{format_value(t['error_after_ts'], '.2e')} | {format_value(t['peak_torque'], '.3g')}"
+            f" | {format_value(t['saturation_time'], '.3g')} | ≤ {t['target_error']:g} | "
+            f"{torque} | {'met' if t['met'] else '**missed**'} |")  # fmt: skip
+
+
+def _find(records, law, reading, sigma):
+    for rec in records:
+        if rec["law"] == law and rec["reading"] == reading and rec["attitude_noise"] == sigma:
+            return rec
+    raise KeyError((law, reading, sigma))
+
+
+def _first_failure(records, law, reading, tol=1e-3):
+    """The smallest σ_Θ at which some realisation misses max|z1| ≤ tol at ts (None: none)."""
+    for sigma in tradeoff.NOISE_LEVELS:
+        rec = _find(records, law, reading, sigma)
+        if not (rec["all_ok"] and rec["error_at_ts"] is not None and rec["error_at_ts"] <= tol):
+            return sigma
+    return None
+
+
+def answer(records) -> list[str]:
+    """The findings of the trade-off, as sentences with their numbers (d as a torque)."""
+    def pick(law, sigma=0.0):
+        return _find(records, law, "torque", sigma)
+
+    def fig(rec, key):
+        return format_value(rec[key], ".2g")
+
+    pt, bs, bs41 = pick("pt-observer"), pick("backstepping+eso"), pick("backstepping+eso (c = 41)")
+    ft, pd = pick("fixed-time+eso"), pick("predefined-time+eso")
+    noisy = [r for r in records if r["reading"] == "torque" and r["attitude_noise"] == 1e-3]
+    kept = [r["law"] for r in noisy if tradeoff.converged_by_ts(r, 1e-3)]
+    lost = [r["law"] for r in noisy if not tradeoff.converged_by_ts(r, 1e-3)]
+    after = [r["error_after_ts"] for r in noisy if r["law"] in kept]
+    unbounded = []
+    for law in ("paper-ppt", "pt-scaling", "paper-ppt+eso", "pt-scaling+eso"):
+        for reading in ("acceleration", "torque"):
+            sigma = _first_failure(records, law, reading)
+            if sigma == 0.0:
+                continue  # fails without noise in this reading: nothing for noise to take away
+            unbounded.append(f"{law} (d as {reading}) from σ_Θ = {sigma:g} rad" if sigma
+                             else f"{law} (d as {reading}) never")  # fmt: skip
+            break
+    pt_noise = pick("pt-observer", tradeoff.NOISE_LEVELS[-1])
+    ft_noise = pick("fixed-time+eso", tradeoff.NOISE_LEVELS[-1])
+    return [
+        f"- **Converged by ts under noise** (max|z1| ≤ 1e-3 rad at and after ts, every "
+        f"realisation, σ_Θ = 1e-3 rad, σ_ω = 1e-2 rad/s, d as a torque): {', '.join(kept)}. "
+        f"Not: {', '.join(lost)}. Among those that keep it the error after ts is "
+        f"{min(after):.2g}-{max(after):.2g} rad: at this noise the measurement, not the law, "
+        "sets the error.",
+        "- **Unbounded gains do not survive noise.** The laws whose gain grows like "
+        "1/(ts − t) converge by ts without noise (max|z1| ≤ 1e-3 rad at ts) and lose it "
+        "under noise: " + "; ".join(unbounded) + ". "
+        "Near ts their gain turns the noise into torques above 1e2 N·m, or into gimbal "
+        "lock; the observer does not help.",
+        f"- **Without noise, what prescribed time buys over the same observer.** pt-observer: "
+        f"{fig(pt, 'error_at_ts')} rad at ts, {fig(pt, 'error_after_ts')} rad after, "
+        f"peak {fig(pt, 'peak_torque')} N·m. Backstepping + the same ESO with constant gains "
+        f"c = 5: {fig(bs, 'error_after_ts')} rad after ts at {fig(bs, 'peak_torque')} N·m; with "
+        f"pt-observer's final gain c = 41 from t = 0 it matches the accuracy "
+        f"({fig(bs41, 'error_after_ts')} rad) but needs {fig(bs41, 'peak_torque')} N·m at t = 0. "
+        "The time-varying gain is what gives high final gain at a low starting torque. But "
+        f"a fixed-time law with the same ESO does better still ({fig(ft, 'error_after_ts')} rad "
+        f"after ts at {fig(ft, 'peak_torque')} N·m), and so does the predefined-time law "
+        f"({fig(pd, 'error_after_ts')} rad at {fig(pd, 'peak_torque')} N·m): their settling "
+        "times are bounded independently of the initial state too.",
+        f"- **The cost under noise.** pt-observer's final gain also amplifies noise: at "
+        f"σ_Θ = {tradeoff.NOISE_LEVELS[-1]:g} rad its peak torque is "
+        f"{fig(pt_noise, 'peak_torque')} N·m, against {fig(ft_noise, 'peak_torque')} N·m for "
+        "fixed-time + ESO at the same error. In this scenario the observer does the work; the "
+        "prescribed-time gain adds a deadline that does not depend on the initial state, which "
+        "the fixed- and predefined-time laws also give, not accuracy.",
+    ]
+
+
+def _tradeoff_lines(records) -> list[str]:
+    if records is None:
+        return ["The noise trade-off was skipped (`--no-tradeoff`).", ""]
+    torque = [r for r in records if r["reading"] == "torque"]
+    return [
+        "### What prescribed time costs under noise",
+        "",
+        "Each law on Section IV, ts = 6 s, with sensor noise σ_Θ from 0 to 1e-2 rad and "
+        "σ_ω = 10 σ_Θ, four noise realisations per level, worst case reported; `+eso` is "
+        "pt-observer's observer attached to the law (full tables, CSV and figures in "
+        "[tradeoff/](tradeoff/tradeoff.md)). d as a torque:",
+        "",
+        "Without noise:",
+        "",
+        tradeoff.markdown(torque, 0.0),
+        "",
+        "σ_Θ = 1e-3 rad, σ_ω = 1e-2 rad/s:",
+        "",
+        tradeoff.markdown(torque, 1e-3),
+        "",
+        *answer(records),
+        "",
+        "![error at ts against noise](tradeoff/error_vs_noise.png)",
+        "",
+        "![peak torque against error after ts](tradeoff/pareto.png)",
+        "",
+    ]
+
+
+def render(section) -> list[str]:
+    """Markdown lines of the section."""
+    from .report import _table
+
+    lines = [
+        "## A law that keeps the claim",
+        "",
+        "The same Section IV cases with the paper's law replaced by `pt-observer` "
+        "(`prescribed.PTObserver`: the time-varying scaling law of Song et al. 2017 with its "
+        "gain bounded by h/δ = 40 1/s, and an extended state observer of order 3 at 100 rad/s "
+        "on the body momentum; defaults and sources in its docstring). Nothing else changes: "
+        "d enters as a torque exactly as eq. (1) prints it, 1 kHz, RK4, ideal actuator.",
+        "",
+        _table(section["main"]),
+        "",
+        "Its targets, measured (ts = 6 s and 12 s, d as a torque):",
+        "",
+        "| case | status | max\\|z1\\| at ts (rad) | max\\|z1\\| over [ts, end] (rad) | "
+        "peak \\|τ\\| (N·m) | saturated (s) | target error | target torque | verdict |",
+        "|---|---|---|---|---|---|---|---|---|",
+        *(_row(t) for t in section["targets"]),
+        "",
+        "From random initial states: `prescribed sweep sweeps/pt-observer-claim.toml` "
+        "(1,000 states, both readings; its certificate is in "
+        "`docs/certificate/pt-observer-claim`).",
+        "",
+    ]
+    lines += _tradeoff_lines(section["tradeoff"])
+    for reading, names in section["figures"].items():
+        lines.append(f"- Figs. 2-7 with pt-observer, d as {reading}: "
+                     + ", ".join(f"[{n.split('/')[-1]}](pt-observer/{n})" for n in names))
+    lines.append("")
+    return lines
+
+
+__all__ = ["answer", "render", "run"]
