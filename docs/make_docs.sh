@@ -18,14 +18,23 @@ for case in paper-ts6-accel paper-ts6; do
     --rates 100,250,500,1000,2000 --out "$tmp/rates-$case"
   keep "$tmp/rates-$case" "docs/rate-sweep/$case"
 done
-prescribed sweep sweeps/paper-claim-ts6.toml --out "$tmp/claim"
-mkdir -p docs/certificate/paper-claim-ts6
-cp "$tmp/claim"/certificate.md "$tmp/claim"/certificate.json "$tmp/claim"/*.png \
-  docs/certificate/paper-claim-ts6/
+for sweep in paper-claim-ts6 pt-observer-claim; do
+  prescribed sweep "sweeps/$sweep.toml" --out "$tmp/$sweep"
+  mkdir -p "docs/certificate/$sweep"
+  cp "$tmp/$sweep"/certificate.md "$tmp/$sweep"/certificate.json "$tmp/$sweep"/*.png \
+    "docs/certificate/$sweep/"
+done
 prescribed reproduce --out "$tmp/paper"
 for reading in torque acceleration; do
   mkdir -p "docs/reproduction/$reading-reading"
   cp "$tmp/paper/$reading-reading"/*.png "docs/reproduction/$reading-reading/"
 done
+for reading in torque acceleration; do
+  mkdir -p "docs/reproduction/pt-observer/$reading-reading"
+  cp "$tmp/paper/pt-observer/$reading-reading"/*.png "docs/reproduction/pt-observer/$reading-reading/"
+done
+mkdir -p docs/reproduction/tradeoff
+cp "$tmp/paper"/tradeoff/*.md "$tmp/paper"/tradeoff/*.csv "$tmp/paper"/tradeoff/*.json \
+  "$tmp/paper"/tradeoff/*.png docs/reproduction/tradeoff/
 cp "$tmp/paper"/summary.md "$tmp/paper"/summary.json "$tmp/paper"/error_norms.png docs/reproduction/
 rm -rf "$tmp"
