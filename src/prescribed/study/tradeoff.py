@@ -190,16 +190,16 @@ def figures(records, out: Path) -> list[str]:
                 continue
             ax.scatter(rec["peak_torque"], rec["error_after_ts"], color=colours[rec["law"]],
                        marker="o" if "+eso" in rec["law"] or rec["law"] == "pt-observer" else "s",
-                       label=rec["law"])  # fmt: skip
-            ax.annotate(rec["law"], (rec["peak_torque"], rec["error_after_ts"]), fontsize=6,
-                        xytext=(3, 3), textcoords="offset points")  # fmt: skip
+                       s=28, label=rec["law"])  # fmt: skip
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.axhline(1e-3, color="0.4", ls=":", lw=0.9)
-        ax.set_title(f"d as {reading}, σ_Θ = 1e-3 rad, σ_ω = 1e-2 rad/s")
+        ax.set_title(f"d as {reading}, σ_Θ = 1e-3 rad, σ_ω = 1e-2 rad/s", fontsize=10)
         ax.set_xlabel("peak |τ| (N·m)")
         ax.set_ylabel("max|z1| over [ts, end] (rad)")
         ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=6, loc="upper right")
+    fig.suptitle("every realisation ended ok: laws that did not are left out", fontsize=8)
     save_figure(fig, out / "pareto")
     return ["error_vs_noise.png", "pareto.png"]
 
