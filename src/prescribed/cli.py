@@ -51,6 +51,29 @@ def _lock_out(out):
     return lock, None
 
 
+def _add_budget(parser) -> None:
+    from .study.budget import DEFAULT_MAX_MEMORY_GB, DEFAULT_MAX_OUTPUT_GB
+
+    parser.add_argument("--max-memory", type=float, default=DEFAULT_MAX_MEMORY_GB, metavar="GB",
+                        help="refuse a job estimated to need more memory "
+                        f"(default {DEFAULT_MAX_MEMORY_GB:g} GB)")  # fmt: skip
+    parser.add_argument("--max-output", type=float, default=DEFAULT_MAX_OUTPUT_GB, metavar="GB",
+                        help="refuse a job estimated to write more "
+                        f"(default {DEFAULT_MAX_OUTPUT_GB:g} GB)")  # fmt: skip
+
+
+def _over_budget(args, estimate, what, advice=None):
+    """Exit code 2 with one line if ``estimate`` exceeds --max-memory or --max-output."""
+    from .study.budget import RUN_ADVICE, BudgetError, budget_value, check
+
+    try:
+        check(estimate, budget_value(args.max_memory, "--max-memory"),
+              budget_value(args.max_output, "--max-output"), what, advice or RUN_ADVICE)
+    except BudgetError as exc:
+        return _fail(str(exc))
+    return None
+
+
 def _load(path):
     from .scenario.schema import ScenarioError, load_scenario
 
@@ -61,17 +84,29 @@ def _load(path):
 
 
 def _cmd_validate(args) -> int:
+    from .study.budget import human, run_estimate
+
     scenario, code = _load(args.scenario)
     if scenario is None:
         return code
+    estimate = run_estimate(scenario)
+    code = _over_budget(args, estimate, f"{args.scenario}: run")
+    if code is not None:
+        return code
     print(f"{args.scenario}: valid ({type(scenario.controller).__name__}, "
-          f"{scenario.duration} s, {type(scenario.method).__name__})")  # fmt: skip
+          f"{scenario.duration} s, {type(scenario.method).__name__}); run needs about "
+          f"{human(estimate.memory)} of memory and writes about {human(estimate.output)}")
     return EXIT_OK
 
 
 def _cmd_run(args) -> int:
+    from .study.budget import run_estimate
+
     scenario, code = _load(args.scenario)
     if scenario is None:
+        return code
+    code = _over_budget(args, run_estimate(scenario), f"{args.scenario}: this run")
+    if code is not None:
         return code
     lock, code = _lock_out(args.out)
     if lock is None:
@@ -111,12 +146,7 @@ def _names(text: str, option: str, scenario):
     return names, None
 
 
-#: Bytes of trajectory.csv per recorded instant: 13 numbers at round-trip precision, about 24
-#: characters each (with rotors, 20 numbers).
-CSV_ROW_BYTES = 13 * 24
-
-
-def _rates(text: str, duration: float, max_output_gb: float = 1.0):
+def _rates(text: str, duration: float):
     try:
         rates = [float(r) for r in text.split(",") if r.strip()]
     except ValueError:
@@ -136,12 +166,23 @@ def _rates(text: str, duration: float, max_output_gb: float = 1.0):
             return None, _fail(f"--rates: {r:g} Hz over {duration:g} s would record "
                                f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} GB); "
                                "choose a lower rate or a shorter scenario")  # fmt: skip
-        written = (steps + 1) * CSV_ROW_BYTES
-        if written > max_output_gb * 1e9:
-            return None, _fail(f"--rates: {r:g} Hz over {duration:g} s would write about "
-                               f"{written / 1e9:.1f} GB of trajectory.csv (> --max-output "
-                               f"{max_output_gb:g} GB); raise --max-output or lower the rate")
     return rates, None
+
+
+def _compare_estimate(scenario, names, rates):
+    """What compare will take: every run of one controller is kept for its figures."""
+    import dataclasses
+
+    from .sim.simulate import FixedStep
+    from .study.budget import Estimate, run_estimate
+
+    if not rates:
+        return run_estimate(scenario).times(len(names))
+    per_controller = Estimate(0, 0)
+    for r in rates:
+        at_rate = dataclasses.replace(scenario, method=FixedStep(dt=1.0 / r))
+        per_controller = per_controller + run_estimate(at_rate)
+    return per_controller.times(len(names), keep=False)
 
 
 def _cmd_compare(args) -> int:
@@ -152,12 +193,15 @@ def _cmd_compare(args) -> int:
     if names is None:
         return code
     rates = None
-    if not (args.max_output > 0 and args.max_output < float("inf")):
-        return _fail(f"--max-output: must be a positive number of GB, got {args.max_output}")
     if args.rates:
-        rates, code = _rates(args.rates, scenario.duration, args.max_output)
+        rates, code = _rates(args.rates, scenario.duration)
         if rates is None:
             return code
+    what = f"compare{' --rates ' + args.rates if rates else ''} of {len(names)} controller(s)"
+    advice = "choose lower rates or a shorter scenario" if rates else None
+    code = _over_budget(args, _compare_estimate(scenario, names, rates), what, advice)
+    if code is not None:
+        return code
     lock, code = _lock_out(args.out)
     if lock is None:
         return code
@@ -260,11 +304,26 @@ def _cmd_sweep(args) -> int:
             import distributed  # noqa: F401
         except ImportError:
             return _fail('--dask: needs the optional extra: pip install -e ".[dask]"')
+    code = _sweep_budget(args, sweep)
+    if code is not None:
+        return code
     lock, code = _lock_out(args.out)
     if lock is None:
         return code
     with lock:
         return _sweep_locked(args, sweep)
+
+
+def _sweep_budget(args, sweep):
+    from .scenario import ScenarioError
+    from .study.budget import sweep_estimate
+
+    try:
+        base = sweep.parse(sweep.document(0)[0])
+    except ScenarioError:
+        return None  # the first run is invalid: it is reported as such, and costs nothing
+    return _over_budget(args, sweep_estimate(sweep, base), f"{args.sweep}: this sweep",
+                        "lower trajectories or chunk, or shorten the base scenario")
 
 
 def _load_compiled(sweep) -> None:
@@ -364,10 +423,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="scenario TOML file")
     run.add_argument("--out", required=True, help="output folder")
     run.add_argument("--strict", action="store_true", help="exit 1 unless the status is ok")
+    _add_budget(run)
     run.set_defaults(func=_cmd_run)
 
     validate = sub.add_parser("validate", help="check a scenario file")
     validate.add_argument("scenario", help="scenario TOML file")
+    _add_budget(validate)
     validate.set_defaults(func=_cmd_validate)
 
     comp = sub.add_parser("compare", help="run one scenario with several controllers")
@@ -376,8 +437,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="comma-separated kinds, e.g. paper-ppt,backstepping,px4-cascade")
     comp.add_argument("--out", required=True, help="output folder")
     comp.add_argument("--rates", help="comma-separated control rates in Hz: sweep them instead")
-    comp.add_argument("--max-output", type=float, default=1.0, metavar="GB",
-                      help="refuse a rate whose trajectory.csv would exceed this (default 1 GB)")
+    _add_budget(comp)
     comp.set_defaults(func=_cmd_compare)
 
     sw = sub.add_parser("sweep", help="Monte-Carlo sweep or grid, with a certificate")
@@ -386,6 +446,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
     sw.add_argument("--workers", type=int, help="threads (local) or worker processes (Dask)")
     sw.add_argument("--dask", help='"local" for a LocalCluster, or a scheduler address')
+    _add_budget(sw)
     sw.set_defaults(func=_cmd_sweep)
 
     reproduce = sub.add_parser("reproduce", help="reproduce the seed paper's Section IV")

@@ -8,6 +8,7 @@ behind (:func:`remove_stale_temporaries`).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import tempfile
@@ -24,20 +25,33 @@ def _file_mode() -> int:
 _MODE = _file_mode()
 
 
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see the old file or the new one, never part."""
+@contextlib.contextmanager
+def atomic_open(path):
+    """A binary file handle whose contents replace ``path`` when the block ends without error.
+
+    The data go to a temporary file beside ``path`` (``.NAME.xxxxxxxx.tmp``),
+    which is flushed to disk and renamed over ``path``; on an exception it is
+    removed. So a writer can stream a large file without holding it in memory,
+    and readers still see the old file or the new one, never part.
+    """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         os.fchmod(fd, _MODE)
         with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
+            yield handle
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the new one, never part."""
+    with atomic_open(path) as handle:
+        handle.write(data)
 
 
 def atomic_write_text(path, text: str) -> None:

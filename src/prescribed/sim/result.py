@@ -16,6 +16,8 @@ TRAJECTORY_COLUMNS = (
     "phi_d", "theta_d", "psi_d", "tau_1", "tau_2", "tau_3",
 )  # fmt: skip
 #: Columns added after :data:`TRAJECTORY_COLUMNS` when rotors are in the loop.
+#: Rows of trajectory.csv formatted at a time by :meth:`SimResult.save`.
+CSV_CHUNK_ROWS = 65_536
 ROTOR_COLUMNS = ("tau_applied_1", "tau_applied_2", "tau_applied_3", "w_1", "w_2", "w_3", "w_4")
 
 
@@ -169,29 +171,51 @@ class SimResult:
         For a single run the CSV has exactly :data:`TRAJECTORY_COLUMNS` and
         ``metrics.json`` is one object; for a batch the CSV gains a leading
         ``run`` column and ``metrics.json`` holds ``{"runs": [...]}``. Every
-        file is written atomically.
+        file is written atomically, and streamed: the CSV goes out
+        :data:`CSV_CHUNK_ROWS` rows at a time and the arrays straight to the
+        file, so saving needs little memory beyond the result itself.
         """
-        from ..output.files import atomic_write_bytes, atomic_write_text
+        from ..output.files import atomic_open, atomic_write_text
 
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
-        table = self.to_pandas()
         if self.runs == 1:
-            table = table.drop(columns="run")
             metrics = self.metrics_of(0)
         else:
             metrics = {"runs": [self.metrics_of(i) for i in range(self.runs)]}
-        atomic_write_text(directory / "trajectory.csv", table.to_csv(index=False))
+        with atomic_open(directory / "trajectory.csv") as handle:
+            self.write_csv(handle)
         atomic_write_text(directory / "metrics.json", json.dumps(metrics, indent=2) + "\n")
-        atomic_write_bytes(directory / "result.npz", self._npz_bytes())
+        with atomic_open(directory / "result.npz") as handle:
+            arrays = {name: getattr(self, name) for name in _ARRAYS}
+            np.savez(handle, has_rotors=self.has_rotors, **arrays)
 
-    def _npz_bytes(self) -> bytes:
+    def write_csv(self, handle) -> None:
+        """The trajectory table of :meth:`save` into a binary file ``handle``, in chunks."""
         import io
 
-        buffer = io.BytesIO()
-        arrays = {name: getattr(self, name) for name in _ARRAYS}
-        np.savez(buffer, has_rotors=self.has_rotors, **arrays)
-        return buffer.getvalue()
+        import pandas as pd
+
+        columns = list(TRAJECTORY_COLUMNS + (ROTOR_COLUMNS if self.has_rotors else ()))
+        header = True
+        for i in range(self.runs):
+            n = int(self.rows[i])
+            for start in range(0, max(n, 1), CSV_CHUNK_ROWS):
+                stop = min(start + CSV_CHUNK_ROWS, n)
+                parts = [self.time[start:stop], self.state[i, start:stop],
+                         self.reference[i, start:stop], self.torque[i, start:stop]]  # fmt: skip
+                if self.has_rotors:
+                    parts += [self.applied_torque[i, start:stop], self.motor_speed[i, start:stop]]
+                frame = pd.DataFrame(np.column_stack(parts), columns=columns)
+                if self.runs > 1:
+                    frame.insert(0, "run", i)
+                text = io.StringIO()
+                frame.to_csv(text, index=False, header=header)
+                handle.write(text.getvalue().encode("utf-8"))
+                header = False
+        if header:  # no rows at all: the header alone
+            names = (["run"] if self.runs > 1 else []) + columns
+            handle.write((",".join(names) + "\n").encode("utf-8"))
 
     @classmethod
     def load(cls, directory) -> SimResult:

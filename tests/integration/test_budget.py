@@ -1,0 +1,103 @@
+"""The budget model: estimates before anything is allocated, refusals naming the option,
+streamed outputs, and resident memory against the estimate for a large run."""
+
+import json
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from prescribed.cli import main
+from prescribed.scenario import load_scenario
+from prescribed.sim import result as result_module
+from prescribed.study.budget import run_estimate
+from prescribed.study.report import packaged_scenario
+
+ACCEL = packaged_scenario("paper-ts6-accel")
+
+
+def _scenario_file(tmp_path, duration, name="s.toml", rotors=False):
+    text = ACCEL.read_text().replace("duration = 30.0", f"duration = {duration:.1f}")
+    if rotors:
+        text = packaged_scenario("paper-ts6-accel-rotors").read_text().replace(
+            "duration = 30.0", f"duration = {duration:.1f}")  # fmt: skip
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("rotors", [False, True])
+def test_the_estimate_bounds_what_run_writes(tmp_path, rotors):
+    path = _scenario_file(tmp_path, 12.0, rotors=rotors)
+    estimate = run_estimate(load_scenario(path))
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 0
+    written = sum(f.stat().st_size for f in (tmp_path / "o").iterdir())
+    assert 0.5 * estimate.output <= written <= estimate.output  # an upper bound, not a guess
+
+
+def test_chunked_csv_is_the_one_shot_table(tmp_path, monkeypatch):
+    sc = load_scenario(_scenario_file(tmp_path, 7.0))
+    batch = sc.simulate(initial=np.tile(sc.initial, (3, 1)))
+    monkeypatch.setattr(result_module, "CSV_CHUNK_ROWS", 3000)  # chunks split every run
+    batch.save(tmp_path / "b")
+    assert (tmp_path / "b" / "trajectory.csv").read_text() == batch.to_pandas().to_csv(index=False)
+    single = sc.simulate()
+    single.save(tmp_path / "s")
+    one_shot = single.to_pandas().drop(columns="run").to_csv(index=False)
+    assert (tmp_path / "s" / "trajectory.csv").read_text() == one_shot
+
+
+def test_run_validate_and_compare_refuse_beyond_the_budget(tmp_path, capsys):
+    path = _scenario_file(tmp_path, 30.0)
+    for argv in (["run", str(path), "--out", str(tmp_path / "o"), "--max-output", "0.001"],
+                 ["validate", str(path), "--max-output", "0.001"],
+                 ["compare", str(path), "--controllers", "paper-ppt,smc", "--out",
+                  str(tmp_path / "c"), "--max-memory", "0.01"]):  # fmt: skip
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and ("--max-output 0.001 GB" in err[0] or "--max-memory 0.01 GB"
+                                  in err[0]), err  # fmt: skip
+    assert not (tmp_path / "o").exists() and not (tmp_path / "c").exists()  # refused first
+    assert main(["validate", str(path)]) == 0
+    assert "run needs about" in capsys.readouterr().out
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--max-output", "nan"]) == 2
+    assert "--max-output: must be a positive number of GB" in capsys.readouterr().err
+
+
+def test_a_sweep_is_refused_before_its_first_chunk(tmp_path, capsys):
+    doc = tomllib.loads(packaged_scenario("paper-ts6-accel").read_text())
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'runs = 100\ntrajectories = 50\nscenario = "{ACCEL}"\n'
+                     '[vary]\n"initial.rate" = {uniform = [[-1, -1, -1], [1, 1, 1]]}\n')
+    assert doc["duration"] == 30.0
+    assert main(["sweep", str(sweep), "--out", str(tmp_path / "o"), "--max-output", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "this sweep would write about" in err and "lower trajectories" in err
+    assert not (tmp_path / "o").exists()
+
+
+def _peak_rss_mb(argv) -> float:
+    code = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, "
+            "capture_output=True); print(resource.getrusage(resource.RUSAGE_CHILDREN)"
+            ".ru_maxrss / 1e3)")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True,
+                         check=True, timeout=600)  # fmt: skip
+    return float(out.stdout.strip())
+
+
+def test_resident_memory_of_a_large_run_is_within_its_estimate(tmp_path):
+    """Peak RSS of `prescribed run` grows with the run by at most 1.5× the estimate's growth."""
+    small, large = _scenario_file(tmp_path, 10.0, "small.toml"), _scenario_file(
+        tmp_path, 1000.0, "large.toml")  # fmt: skip
+    cli = [sys.executable, "-m", "prescribed", "run"]
+    rss_small = _peak_rss_mb([*cli, str(small), "--out", str(tmp_path / "a")])
+    rss_large = _peak_rss_mb([*cli, str(large), "--out", str(tmp_path / "b")])
+    grown = (run_estimate(load_scenario(large)).memory -
+             run_estimate(load_scenario(small)).memory) / 1e6  # fmt: skip
+    assert grown > 100  # a large run: the estimate is well above the process's own noise
+    assert rss_large - rss_small <= 1.5 * grown, (rss_small, rss_large, grown)
+    metrics = json.loads((tmp_path / "b" / "metrics.json").read_text())
+    assert metrics["status"] == "ok" and Path(tmp_path / "b" / "result.npz").is_file()
