@@ -74,11 +74,28 @@ def _over_budget(args, estimate, what, advice=None):
     return None
 
 
-def _load(path):
+def _add_input_cap(parser) -> None:
+    parser.add_argument("--max-input", type=float, default=1.0, metavar="MiB",
+                        help="largest scenario or sweep file read (default 1 MiB)")
+
+
+def _input_cap(args):
+    """--max-input in bytes, or None after printing one line (a finite number in (0, 1024])."""
+    value = args.max_input
+    if not (value > 0 and value <= 1024):
+        _fail(f"--max-input: must be a number of MiB in (0, 1024], got {value}")
+        return None
+    return int(value * (1 << 20))
+
+
+def _load(path, args=None):
     from .scenario.schema import ScenarioError, load_scenario
 
+    cap = (1 << 20) if args is None else _input_cap(args)
+    if cap is None:
+        return None, EXIT_INPUT
     try:
-        return load_scenario(path), None
+        return load_scenario(path, cap), None
     except ScenarioError as exc:
         return None, _fail(f"{path}: {exc}")
 
@@ -86,7 +103,7 @@ def _load(path):
 def _cmd_validate(args) -> int:
     from .study.budget import human, run_estimate
 
-    scenario, code = _load(args.scenario)
+    scenario, code = _load(args.scenario, args)
     if scenario is None:
         return code
     estimate = run_estimate(scenario)
@@ -102,7 +119,7 @@ def _cmd_validate(args) -> int:
 def _cmd_run(args) -> int:
     from .study.budget import run_estimate
 
-    scenario, code = _load(args.scenario)
+    scenario, code = _load(args.scenario, args)
     if scenario is None:
         return code
     code = _over_budget(args, run_estimate(scenario), f"{args.scenario}: this run")
@@ -186,7 +203,7 @@ def _compare_estimate(scenario, names, rates):
 
 
 def _cmd_compare(args) -> int:
-    scenario, code = _load(args.scenario)
+    scenario, code = _load(args.scenario, args)
     if scenario is None:
         return code
     names, code = _names(args.controllers, "--controllers", scenario)
@@ -290,8 +307,11 @@ def _cmd_sweep(args) -> int:
     from .scenario.schema import ScenarioError
     from .study.sweep import load_sweep
 
+    cap = _input_cap(args)
+    if cap is None:
+        return EXIT_INPUT
     try:
-        sweep = load_sweep(args.sweep)
+        sweep = load_sweep(args.sweep, cap)
     except ScenarioError as exc:
         return _fail(f"{args.sweep}: {exc}")
     if args.workers is not None and args.workers < 1:
@@ -424,11 +444,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", required=True, help="output folder")
     run.add_argument("--strict", action="store_true", help="exit 1 unless the status is ok")
     _add_budget(run)
+    _add_input_cap(run)
     run.set_defaults(func=_cmd_run)
 
     validate = sub.add_parser("validate", help="check a scenario file")
     validate.add_argument("scenario", help="scenario TOML file")
     _add_budget(validate)
+    _add_input_cap(validate)
     validate.set_defaults(func=_cmd_validate)
 
     comp = sub.add_parser("compare", help="run one scenario with several controllers")
@@ -438,6 +460,7 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--out", required=True, help="output folder")
     comp.add_argument("--rates", help="comma-separated control rates in Hz: sweep them instead")
     _add_budget(comp)
+    _add_input_cap(comp)
     comp.set_defaults(func=_cmd_compare)
 
     sw = sub.add_parser("sweep", help="Monte-Carlo sweep or grid, with a certificate")
@@ -447,6 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--workers", type=int, help="threads (local) or worker processes (Dask)")
     sw.add_argument("--dask", help='"local" for a LocalCluster, or a scheduler address')
     _add_budget(sw)
+    _add_input_cap(sw)
     sw.set_defaults(func=_cmd_sweep)
 
     reproduce = sub.add_parser("reproduce", help="reproduce the seed paper's Section IV")

@@ -101,3 +101,16 @@ def test_resident_memory_of_a_large_run_is_within_its_estimate(tmp_path):
     assert rss_large - rss_small <= 1.5 * grown, (rss_small, rss_large, grown)
     metrics = json.loads((tmp_path / "b" / "metrics.json").read_text())
     assert metrics["status"] == "ok" and Path(tmp_path / "b" / "result.npz").is_file()
+
+
+def test_the_input_size_cap_is_named_and_can_be_raised(tmp_path, capsys):
+    big = tmp_path / "big.toml"
+    big.write_text('title = "' + "x" * 1_500_000 + '"\n' + "\n".join(
+        line for line in ACCEL.read_text().splitlines() if not line.startswith("title")))
+    assert main(["validate", str(big)]) == 2
+    err = capsys.readouterr().err
+    assert "1048576 byte limit" in err and "--max-input" in err
+    assert main(["validate", str(big), "--max-input", "2"]) == 0
+    for bad in ("0", "nan", "5000"):
+        assert main(["validate", str(big), "--max-input", bad]) == 2
+        assert "--max-input: must be a number of MiB" in capsys.readouterr().err

@@ -95,7 +95,8 @@ def _read_capped(path: Path, limit: int) -> bytes:
 
 
 def _too_large(path: Path, limit: int) -> ScenarioError:
-    return ScenarioError("", f"{path} is larger than the {limit} byte limit on input files")
+    return ScenarioError("", f"{path} is larger than the {limit} byte limit on input files "
+                         "(--max-input MiB raises it)")
 
 
 def _check_text_nesting(text: str, limit: int) -> None:

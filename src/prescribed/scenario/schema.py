@@ -32,7 +32,7 @@ from ..sim.simulate import (
     step_count,
     trajectory_bytes,
 )
-from .document import read_document
+from .document import MAX_DOCUMENT_BYTES, read_document
 from .laws import build_controller
 from .references import build_disturbance, build_reference
 from .tables import (
@@ -337,6 +337,6 @@ def _build(table: str, build, *args):
         raise ScenarioError(f"{table}.{key}", rule) from None
 
 
-def load_scenario(path) -> Scenario:
-    """Read and validate a scenario file."""
-    return parse_scenario(read_document(path), folder=Path(path).resolve().parent)
+def load_scenario(path, max_bytes: int = MAX_DOCUMENT_BYTES) -> Scenario:
+    """Read and validate a scenario file of at most ``max_bytes`` bytes (default 1 MiB)."""
+    return parse_scenario(read_document(path, max_bytes), folder=Path(path).resolve().parent)

@@ -41,6 +41,7 @@ from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
 from ..model.actuators import RotorActuator
 from ..model.reference_protocol import compiled_reference
+from ..scenario.document import MAX_DOCUMENT_BYTES
 from ..scenario.schema import describe_error, parse_scenario, read_document
 from ..sim.metrics import METRIC_NAMES, MetricSpec
 from ..sim.result import Status
@@ -233,7 +234,7 @@ def _set_path(doc: dict, key: str, value):
     node[parts[-1]] = value
 
 
-def load_sweep(path) -> Sweep:
+def load_sweep(path, max_bytes: int = MAX_DOCUMENT_BYTES) -> Sweep:
     """Read and validate a sweep file; the base scenario is checked too.
 
     Raises
@@ -242,7 +243,7 @@ def load_sweep(path) -> Sweep:
         Naming the offending key of the sweep file (or of its scenario).
     """
     path = Path(path)
-    document = read_document(path)
+    document = read_document(path, max_bytes)
     try:
         spec = SweepFile.model_validate(document)
     except ValidationError as exc:
@@ -253,7 +254,7 @@ def load_sweep(path) -> Sweep:
         base_path = (path.parent / spec.scenario).resolve()
         folders.insert(0, base_path.parent)
         try:
-            base = read_document(base_path)
+            base = read_document(base_path, max_bytes)
         except ScenarioError as exc:
             raise ScenarioError("scenario", exc.message) from None
     else:
