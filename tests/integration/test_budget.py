@@ -114,3 +114,20 @@ def test_the_input_size_cap_is_named_and_can_be_raised(tmp_path, capsys):
     for bad in ("0", "nan", "5000"):
         assert main(["validate", str(big), "--max-input", bad]) == 2
         assert "--max-input: must be a number of MiB" in capsys.readouterr().err
+
+
+def test_a_save_that_fails_midway_leaves_the_old_files_and_no_temporaries(tmp_path, monkeypatch):
+    sc = load_scenario(_scenario_file(tmp_path, 7.0))
+    first = sc.simulate()
+    first.save(tmp_path / "o")
+    before = {f.name: f.read_bytes() for f in (tmp_path / "o").iterdir()}
+
+    def broken(self, handle):
+        handle.write(b"t,phi\n")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(result_module.SimResult, "write_csv", broken)
+    with pytest.raises(OSError):
+        sc.simulate(initial=sc.initial * 0.5).save(tmp_path / "o")
+    after = {f.name: f.read_bytes() for f in (tmp_path / "o").iterdir()}
+    assert after == before  # the three old files, byte for byte, and nothing else

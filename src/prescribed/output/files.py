@@ -48,6 +48,36 @@ def atomic_open(path):
         raise
 
 
+@contextlib.contextmanager
+def atomic_files(folder, names):
+    """Handles for several files of ``folder`` that appear together: ``{name: handle}``.
+
+    Every file is written in full to its temporary first; only when the block
+    ends without error are they renamed into place, one right after the other.
+    A kill while writing leaves the old files and temporaries (which
+    :func:`remove_stale_temporaries` clears), never new files beside old ones.
+    """
+    folder = Path(folder)
+    opened = {}
+    try:
+        for name in names:
+            fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
+            os.fchmod(fd, _MODE)
+            opened[name] = (tmp, os.fdopen(fd, "wb"))
+        yield {name: handle for name, (_, handle) in opened.items()}
+        for _, handle in opened.values():
+            handle.flush()
+            os.fsync(handle.fileno())
+            handle.close()
+        for name, (tmp, _) in opened.items():
+            os.replace(tmp, folder / name)
+    except BaseException:
+        for tmp, handle in opened.values():
+            handle.close()
+            Path(tmp).unlink(missing_ok=True)
+        raise
+
+
 def atomic_write_bytes(path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the new one, never part."""
     with atomic_open(path) as handle:

@@ -175,7 +175,7 @@ class SimResult:
         :data:`CSV_CHUNK_ROWS` rows at a time and the arrays straight to the
         file, so saving needs little memory beyond the result itself.
         """
-        from ..output.files import atomic_open, atomic_write_text
+        from ..output.files import atomic_files
 
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
@@ -183,12 +183,12 @@ class SimResult:
             metrics = self.metrics_of(0)
         else:
             metrics = {"runs": [self.metrics_of(i) for i in range(self.runs)]}
-        with atomic_open(directory / "trajectory.csv") as handle:
-            self.write_csv(handle)
-        atomic_write_text(directory / "metrics.json", json.dumps(metrics, indent=2) + "\n")
-        with atomic_open(directory / "result.npz") as handle:
+        names = ("trajectory.csv", "result.npz", "metrics.json")
+        with atomic_files(directory, names) as handles:  # the three appear together
+            self.write_csv(handles["trajectory.csv"])
             arrays = {name: getattr(self, name) for name in _ARRAYS}
-            np.savez(handle, has_rotors=self.has_rotors, **arrays)
+            np.savez(handles["result.npz"], has_rotors=self.has_rotors, **arrays)
+            handles["metrics.json"].write((json.dumps(metrics, indent=2) + "\n").encode())
 
     def write_csv(self, handle) -> None:
         """The trajectory table of :meth:`save` into a binary file ``handle``, in chunks."""
