@@ -170,8 +170,9 @@ class SimResult:
 
         For a single run the CSV has exactly :data:`TRAJECTORY_COLUMNS` and
         ``metrics.json`` is one object; for a batch the CSV gains a leading
-        ``run`` column and ``metrics.json`` holds ``{"runs": [...]}``. Every
-        file is written atomically, and streamed: the CSV goes out
+        ``run`` column and ``metrics.json`` holds ``{"runs": [...]}``. The three
+        files go to temporaries and are renamed together at the end, so a
+        failed or killed save leaves the old ones; they are streamed: the CSV goes out
         :data:`CSV_CHUNK_ROWS` rows at a time and the arrays straight to the
         file, so saving needs little memory beyond the result itself.
         """
