@@ -27,12 +27,34 @@ def _fail(message: str) -> int:
     return EXIT_INPUT
 
 
-def _lock_out(out):
+#: Files that mark a folder as the output of each command (at its top level).
+OUTPUT_MARKERS = {
+    "run": ("metrics.json", "result.npz", "trajectory.csv"),
+    "compare": ("comparison.md", "rates.md"),
+    "sweep": ("runs.parquet", "sweep.json", "certificate.md"),
+    "reproduce": ("summary.md", "summary.json"),
+}
+
+
+def _other_output(path: Path, command: str):
+    """``(command, file)`` of another command's output found in ``path``, or None."""
+    for other, markers in OUTPUT_MARKERS.items():
+        if other == command:
+            continue
+        for name in markers:
+            if (path / name).is_file() and name not in OUTPUT_MARKERS[command]:
+                return other, name
+    return None
+
+
+def _lock_out(out, command=None, overwrite=False):
     """Check ``--out``, create it, take its lock and clear stale temporaries.
 
-    The lock (:class:`~prescribed.output.files.FolderLock`) is held until the
-    command ends. Returns ``(lock, None)`` or ``(None, exit code)`` after
-    printing one line.
+    A folder that holds another command's output (see :data:`OUTPUT_MARKERS`)
+    is refused unless ``overwrite``. The lock
+    (:class:`~prescribed.output.files.FolderLock`) is held until the command
+    ends. Returns ``(lock, None)`` or ``(None, exit code)`` after printing one
+    line.
     """
     from .output.files import FolderBusyError, FolderLock, remove_stale_temporaries
 
@@ -41,6 +63,10 @@ def _lock_out(out):
     path = Path(out)
     if path.exists() and not path.is_dir():
         return None, _fail(f"--out {out}: is a file, not a folder; choose another --out")
+    found = _other_output(path, command) if command and path.is_dir() else None
+    if found and not overwrite:
+        return None, _fail(f"--out {out}: holds the output of `prescribed {found[0]}` "
+                           f"({found[1]}); choose another --out or pass --overwrite")
     try:
         lock = FolderLock(path)
     except FolderBusyError as exc:
@@ -72,6 +98,11 @@ def _over_budget(args, estimate, what, advice=None):
     except BudgetError as exc:
         return _fail(str(exc))
     return None
+
+
+def _add_overwrite(parser) -> None:
+    parser.add_argument("--overwrite", action="store_true",
+                        help="write into a folder that holds another command's output")
 
 
 def _add_input_cap(parser) -> None:
@@ -125,7 +156,7 @@ def _cmd_run(args) -> int:
     code = _over_budget(args, run_estimate(scenario), f"{args.scenario}: this run")
     if code is not None:
         return code
-    lock, code = _lock_out(args.out)
+    lock, code = _lock_out(args.out, "run", args.overwrite)
     if lock is None:
         return code
     from ._compile import BlockError
@@ -219,7 +250,7 @@ def _cmd_compare(args) -> int:
     code = _over_budget(args, _compare_estimate(scenario, names, rates), what, advice)
     if code is not None:
         return code
-    lock, code = _lock_out(args.out)
+    lock, code = _lock_out(args.out, "compare", args.overwrite)
     if lock is None:
         return code
     with lock:
@@ -327,7 +358,7 @@ def _cmd_sweep(args) -> int:
     code = _sweep_budget(args, sweep)
     if code is not None:
         return code
-    lock, code = _lock_out(args.out)
+    lock, code = _lock_out(args.out, "sweep", args.overwrite)
     if lock is None:
         return code
     with lock:
@@ -416,7 +447,7 @@ def _keep_trajectories(sweep, out: Path):
 def _cmd_reproduce(args) -> int:
     from .study.report import reproduce
 
-    lock, code = _lock_out(args.out)
+    lock, code = _lock_out(args.out, "reproduce", args.overwrite)
     if lock is None:
         return code
     try:
@@ -445,6 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--strict", action="store_true", help="exit 1 unless the status is ok")
     _add_budget(run)
     _add_input_cap(run)
+    _add_overwrite(run)
     run.set_defaults(func=_cmd_run)
 
     validate = sub.add_parser("validate", help="check a scenario file")
@@ -461,6 +493,7 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--rates", help="comma-separated control rates in Hz: sweep them instead")
     _add_budget(comp)
     _add_input_cap(comp)
+    _add_overwrite(comp)
     comp.set_defaults(func=_cmd_compare)
 
     sw = sub.add_parser("sweep", help="Monte-Carlo sweep or grid, with a certificate")
@@ -471,6 +504,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--dask", help='"local" for a LocalCluster, or a scheduler address')
     _add_budget(sw)
     _add_input_cap(sw)
+    _add_overwrite(sw)
     sw.set_defaults(func=_cmd_sweep)
 
     reproduce = sub.add_parser("reproduce", help="reproduce the seed paper's Section IV")
@@ -482,6 +516,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-tradeoff", action="store_true",
         help="skip the noise trade-off study (13 laws x 2 readings x 6 noise levels, ~40 s)",
     )
+    _add_overwrite(reproduce)
     reproduce.set_defaults(func=_cmd_reproduce)
     return parser
 

@@ -131,3 +131,17 @@ def test_a_save_that_fails_midway_leaves_the_old_files_and_no_temporaries(tmp_pa
         sc.simulate(initial=sc.initial * 0.5).save(tmp_path / "o")
     after = {f.name: f.read_bytes() for f in (tmp_path / "o").iterdir()}
     assert after == before  # the three old files, byte for byte, and nothing else
+
+
+def test_a_folder_holding_another_commands_output_is_refused_unless_overwrite(tmp_path, capsys):
+    path = _scenario_file(tmp_path, 7.0)
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    assert main(["compare", str(path), "--controllers", "smc", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "holds the output of `prescribed run`" in err[0]
+    assert "--overwrite" in err[0] and not (out / "comparison.md").exists()
+    assert main(["run", str(path), "--out", str(out)]) == 0  # its own kind: rewritten
+    assert main(["compare", str(path), "--controllers", "smc", "--out", str(out),
+                 "--overwrite"]) == 0  # fmt: skip
+    assert (out / "comparison.md").is_file()
