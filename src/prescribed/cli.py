@@ -374,7 +374,7 @@ def _sweep_budget(args, sweep):
     except ScenarioError:
         return None  # the first run is invalid: it is reported as such, and costs nothing
     return _over_budget(args, sweep_estimate(sweep, base), f"{args.sweep}: this sweep",
-                        "lower trajectories or chunk, or shorten the base scenario")
+                        "lower runs, trajectories or chunk, or shorten the base scenario")
 
 
 def _load_compiled(sweep) -> None:

@@ -28,8 +28,9 @@ DEFAULT_MAX_OUTPUT_GB = 2.0
 #: The most characters one number takes in trajectory.csv (round-trip precision, sign,
 #: exponent and separator: "-1.2345678901234567e-300,").
 CSV_NUMBER_BYTES = 25
-#: Bytes of one run's row in a sweep's tables (metrics, values, indices), an upper bound.
-SWEEP_ROW_BYTES = 64 * 8 + 256
+#: Bytes of one run's row in a sweep's table (about 30 numbers and a status string), held
+#: twice while runs.parquet is assembled from its chunks.
+SWEEP_ROW_BYTES = 32 * 8 + 128
 
 
 class BudgetError(ValueError):
