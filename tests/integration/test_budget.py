@@ -75,7 +75,7 @@ def test_a_sweep_is_refused_before_its_first_chunk(tmp_path, capsys):
     assert doc["duration"] == 30.0
     assert main(["sweep", str(sweep), "--out", str(tmp_path / "o"), "--max-output", "0.1"]) == 2
     err = capsys.readouterr().err
-    assert "this sweep would write about" in err and "lower trajectories" in err
+    assert "this sweep would write about" in err and "lower runs, trajectories" in err
     assert not (tmp_path / "o").exists()
 
 
