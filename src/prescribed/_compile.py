@@ -46,6 +46,11 @@ def _source_digest(cls) -> str | None:
     path = getattr(module, "__file__", None)
     if not path or not Path(path).is_file():
         return None
+    target = module
+    for part in cls.__qualname__.split("."):  # the generated module imports it by this name
+        target = getattr(target, part, None)
+    if target is not cls:
+        return None
     from ._jit import source_digest
 
     digest = hashlib.sha256(source_digest().encode())

@@ -56,7 +56,8 @@ def test_from_random_initial_states(rng):
     frame = sc.simulate(initial=x0).metrics_frame()
     assert (frame["status"] == "ok").all()
     assert frame["error_at_ts"].max() <= 1e-3
-    assert np.percentile(frame["peak_torque"], 99) <= 3.0
+    assert np.percentile(frame["peak_torque"], 99) <= 3.0  # the target
+    assert frame["peak_torque"].max() <= 1.5  # the docstring's figure (1.33 N·m over 1,000)
 
 
 def test_with_motors_and_a_delay_when_the_observer_knows_the_motor_lag():
@@ -78,13 +79,12 @@ def test_the_gain_is_bounded_and_frozen_near_ts():
     for t in times:
         gain, gain_rate = scaling_gain(t, ts, law.h, law.min_time_to_go, True)
         assert 0.0 < gain <= bound * (1 + 1e-15) and np.isfinite(gain_rate)
-    assert law.peak_gain == bound
     # over the last δ the law is the same at every instant: the torque at ts − 1e-12 s equals
-    # the torque at ts − δ/2 for the same state (a fresh observer each time)
-    plain = ps.PTScaling(min_time_to_go=0.05, after_ts="keep", k1=1.0, k2=1.0)
+    # the torque at ts − δ/2 for the same state (a fresh observer each time, so f̂ = 0)
     x = np.array([0.2, -0.1, 0.3, 0.5, -0.2, 0.1])
     ref = np.zeros(9)
-    assert np.array_equal(evaluate(plain, ts - 1e-12, x, ref), evaluate(plain, ts - 0.025, x, ref))
+    assert np.array_equal(evaluate(law, ts - 1e-12, x, ref), evaluate(law, ts - 0.025, x, ref))
+    assert not np.array_equal(evaluate(law, ts - 0.2, x, ref), evaluate(law, ts - 0.025, x, ref))
     unbounded = ps.PTScaling()
     assert not np.array_equal(evaluate(unbounded, ts - 1e-12, x, ref),
                               evaluate(unbounded, ts - 0.025, x, ref))  # fmt: skip

@@ -51,7 +51,7 @@ def test_every_error_pole_is_at_minus_the_bandwidth(order):
     assert np.allclose(coefficients, np.poly(np.full(order, -a)), rtol=1e-12)
 
 
-def _run(kind, order, a, dt, steps, disturbance, torque=lambda k: 0.0):
+def _run(kind, order, a, dt, steps, disturbance, torque=lambda k: 0.0, axis=0):
     """The observer on the exact samples of ḣ = τ + f (J = I, τ held), returns (t, f, f̂)."""
     memory = np.zeros(OBSERVER_MEMORY)
     h = np.zeros(3)
@@ -62,7 +62,7 @@ def _run(kind, order, a, dt, steps, disturbance, torque=lambda k: 0.0):
         t = k * dt
         x[3:] = h
         f_hat = estimate(t, x, kind, order, a, 0.0, IDENTITY, memory)
-        out.append((t, disturbance.value(t), f_hat[0]))
+        out.append((t, disturbance.value(t), f_hat[axis]))
         tau[:] = torque(k)
         record(t, x, tau, IDENTITY, memory)
         h = h + tau * dt + disturbance.integral(t, t + dt)
@@ -175,3 +175,65 @@ def test_the_lag_model_explains_a_lagged_actuator():
         h = h + tau * dt + (applied - tau) * lag * (1 - decay) + 0.2 * dt
         applied = tau + (applied - tau) * decay
     assert abs(f_hat[0] - 0.2) < 1e-6
+
+
+@pytest.mark.parametrize("kind,order", [(ESO, 2), (ESO, 3), (ESO, 4), (NDO, 1)])
+def test_exact_on_every_axis_when_the_period_changes_within_a_run(kind, order):
+    """Constant f per axis, held torque, periods alternating 1 and 2.5 ms: the update is exact
+    for whatever period it is given, so the estimate converges to f on each axis to round-off."""
+    a = 60.0
+    f = np.array([0.5, -0.2, 0.3])
+    memory = np.zeros(OBSERVER_MEMORY)
+    x, tau, h = np.zeros(6), np.zeros(3), np.zeros(3)
+    t = 0.0
+    for k in range(1500):
+        x[3:] = h
+        f_hat = np.array(estimate(t, x, kind, order, a, 0.0, IDENTITY, memory))
+        tau[:] = (0.1 * math.sin(k), 0.2 * math.cos(k), -0.1)
+        record(t, x, tau, IDENTITY, memory)
+        dt = 1e-3 if k % 2 == 0 else 2.5e-3
+        h = h + (tau + f) * dt
+        t += dt
+    assert np.abs(f_hat - f).max() < 1e-11
+
+
+def test_a_spinning_body_with_a_full_inertia_matrix():
+    """The observer's model includes ω × Jω: on a body spinning at 3 rad/s with a non-diagonal
+    J, a constant torque disturbance is found to 1e-5 (with the gyroscopic sign flipped, or the
+    term left out, the estimate is off by about |ω × Jω| = 1e-1 N·m)."""
+    from scipy.integrate import solve_ivp
+
+    J = np.array([[0.04, 0.002, -0.001], [0.002, 0.05, 0.003], [-0.001, 0.003, 0.07]])
+    f = np.array([0.05, -0.02, 0.03])
+    dt, memory = 1e-3, np.zeros(OBSERVER_MEMORY)
+    w = np.array([3.0, -1.0, 2.0])
+    x, tau = np.zeros(6), np.zeros(3)
+    for k in range(800):
+        x[3:] = w
+        f_hat = np.array(estimate(k * dt, x, ESO, 3, 80.0, 0.0, J, memory))
+        tau[:] = -np.cross(w, J @ w) * 0.0 + 0.01 * math.sin(0.01 * k)
+        record(k * dt, x, tau, J, memory)
+        rhs = lambda _, v: np.linalg.solve(J, -np.cross(v, J @ v) + tau + f)  # noqa: E731
+        w = solve_ivp(rhs, (0, dt), w, rtol=1e-12, atol=1e-14).y[:, -1]
+    gyro = np.cross(w, J @ w)
+    assert np.abs(gyro).max() > 0.05  # the term matters here
+    assert np.abs(f_hat - f).max() < 1e-5
+
+
+def test_no_peaking_at_the_start():
+    """ĥ starts at the measured momentum: for order 2, whose step response does not overshoot,
+    f̂ rises to a constant f without ever passing it."""
+    _, _, f_hat = _run(ESO, 2, 200.0, 1e-3, 300, Constant(0.5))
+    assert f_hat[0] == 0.0 and f_hat.max() <= 0.5 * (1 + 1e-12)
+    assert f_hat[-1] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_a_repeated_call_at_the_same_instant_gives_the_same_estimate():
+    memory = np.zeros(OBSERVER_MEMORY)
+    x, tau = np.zeros(6), np.zeros(3)
+    for k in range(50):
+        x[3:] = 0.01 * k
+        first = estimate(k * 1e-3, x, ESO, 3, 50.0, 0.0, IDENTITY, memory)
+        again = estimate(k * 1e-3, x, ESO, 3, 50.0, 0.0, IDENTITY, memory)
+        assert first == again
+        record(k * 1e-3, x, tau, IDENTITY, memory)

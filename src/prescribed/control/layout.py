@@ -141,7 +141,8 @@ def _layout_of(obj) -> Layout:
         default = default_of(f) if f.init else dataclasses.MISSING
         if shape and default is not dataclasses.MISSING:  # compiled code reads the default's shape
             expected = np.shape(default)
-            if expected and expected != shape and not (f.name == "inertia" and expected == (3,)):
+            inertia = f.name == "inertia" or f.name.endswith("_inertia")  # diagonal → 3×3
+            if expected and expected != shape and not (inertia and expected == (3,)):
                 raise ValueError(f"{f.name} must have shape {expected} like its default, got "
                                  f"{shape}")  # fmt: skip
         fields.append((f.name, fmt, shape))

@@ -4,9 +4,10 @@ Any law accepts this compensation term, because every law's torque enters
 eq. (1) beside the disturbance: with J ω̇ = −ω×Jω + τ + f, subtracting the
 observer's f̂ leaves the law only f − f̂ to fight.
 
-:func:`with_observer` makes, from a law class, a subclass with three more
-fields (``observer``, ``observer_order``, ``observer_bandwidth``; and
-``inertia`` for the observer's model when the law has none). Its torque is::
+:func:`with_observer` makes, from a law class, a subclass with four more
+fields (``observer``, ``observer_order``, ``observer_bandwidth``,
+``observer_lag``; and ``observer_inertia`` for the observer's model when the
+law has no 3×3 ``inertia`` of its own). Its torque is::
 
     f̂_k = observer(t_k, x_k)                (memory[:OBSERVER_MEMORY])
     τ_k = law.torque(t_k, x_k, …) − f̂_k     (the law's own memory after it)
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import inspect
 import sys
 
 import numpy as np
@@ -33,7 +35,7 @@ from .observers import ESO_ORDERS, OBSERVER_MEMORY, ObserverKind, estimate, reco
 #: The observer's parameters, as fields of every observed law.
 OBSERVER_FIELDS = ("observer", "observer_order", "observer_bandwidth", "observer_lag")
 
-_MADE: dict[type, type] = {}
+_MADE: dict[tuple, type] = {}
 
 
 def _is_observed(cls) -> bool:
@@ -47,7 +49,7 @@ def inner_law(cls) -> type | None:
 
 def with_observer(law_cls: type, observer="eso", *, name: str | None = None,
                   doc: str | None = None, defaults: dict | None = None) -> type:  # fmt: skip
-    """The law class ``law_cls`` with a disturbance observer attached (made once per class).
+    """The law class ``law_cls`` with a disturbance observer attached (made once per arguments).
 
     Parameters
     ----------
@@ -55,8 +57,12 @@ def with_observer(law_cls: type, observer="eso", *, name: str | None = None,
         A class registered with :func:`~prescribed.law`.
     observer : ObserverKind or str
         The default of the ``observer`` field, ``"eso"`` or ``"ndo"``.
-    name, doc : str, optional
-        The new class's name and docstring (default ``<Law>WithObserver``).
+    name : str, optional
+        The new class's name; assign the class to that name at the top level of
+        the calling module so that it can be imported (and its compiled entry
+        point cached on disk). Default: kept in this module under a made-up name.
+    doc : str, optional
+        Its docstring.
     defaults : dict, optional
         New defaults for fields, the law's or the observer's, by name.
 
@@ -65,61 +71,105 @@ def with_observer(law_cls: type, observer="eso", *, name: str | None = None,
     type
         A law class (a subclass of ``law_cls``) whose instances take the law's
         fields and ``observer`` (``"eso"`` or ``"ndo"``), ``observer_order``
-        (ESO order 2-4, default 3) and ``observer_bandwidth`` (rad/s, default 50).
+        (ESO order 2-4, default 3), ``observer_bandwidth`` (rad/s, default 50)
+        and ``observer_lag`` (s, the actuator lag the observer models, default
+        0). The observer's inertia model is the law's ``inertia`` when that is
+        a 3×3 matrix, else a field ``observer_inertia`` (kg·m²) of its own.
     """
     spec = spec_of_class(law_cls)
     if _is_observed(law_cls):
         raise TypeError(f"{law_cls.__qualname__} already has an observer")
     kind = enum_member(ObserverKind, observer, "observer")
-    plain = name is None and defaults is None
-    if plain and (law_cls, kind) in _MADE:
-        return _MADE[law_cls, kind]
+    given = dict(defaults or {})
+    key = (law_cls, kind, name, repr(sorted(given.items())))
+    if key in _MADE:
+        return _MADE[key]
     fields = {f.name for f in dataclasses.fields(law_cls)}
     clash = fields & set(OBSERVER_FIELDS)
     if clash:
         raise TypeError(f"{law_cls.__qualname__} already has fields {sorted(clash)}")
-    inner = torque_function(law_cls)
-    given = dict(defaults or {})
-    unknown = set(given) - fields - set(OBSERVER_FIELDS) - {"inertia"}
+    model = "inertia" if _has_matrix_inertia(law_cls, fields) else "observer_inertia"
+    unknown = set(given) - fields - set(OBSERVER_FIELDS) - {model}
     if unknown:
         raise TypeError(f"{law_cls.__qualname__} has no field {sorted(unknown)[0]!r}")
     own = {"observer": (ObserverKind, kind), "observer_order": (int, 3),
            "observer_bandwidth": (float, 50.0), "observer_lag": (float, 0.0)}  # fmt: skip
-    if "inertia" not in fields:
-        own["inertia"] = (np.ndarray, PAPER_INERTIA)
+    if model not in fields:
+        own[model] = (np.ndarray, PAPER_INERTIA)
     types = {f.name: f.type for f in dataclasses.fields(law_cls)}
-    extra = [(key, kind, dataclasses.field(default=given.pop(key, value)))
-             for key, (kind, value) in own.items()]  # fmt: skip
-    extra += [(key, types[key], dataclasses.field(default=value)) for key, value in given.items()]
-
-    def torque(t, x, ref, p, memory, tau):
-        f0, f1, f2 = estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth,
-                              p.observer_lag, p.inertia, memory)  # fmt: skip
-        inner(t, x, ref, p, memory[OBSERVER_MEMORY:], tau)
-        tau[0] -= f0
-        tau[1] -= f1
-        tau[2] -= f2
-        record(t, x, tau, p.inertia, memory)
+    extra = [(field, kind_, dataclasses.field(default=given.pop(field, value)))
+             for field, (kind_, value) in own.items()]  # fmt: skip
+    extra += [(field, types[field], dataclasses.field(default=value))
+              for field, value in given.items()]  # fmt: skip
+    torque = _torque(law_cls, spec.compiled, model == "inertia")
+    added = model if model not in fields else None
 
     def post_init(self):
         parent = getattr(law_cls, "__post_init__", None)
         if parent is not None:
             parent(self)
-        check_observer(self)
+        check_observer(self, added)
+
+    def reduce(self):  # rebuilt through with_observer, so it unpickles in any process
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
+        return _rebuild, (law_cls, kind.value, name, defaults, values)
 
     title = name or f"{law_cls.__name__}WithObserver"
     namespace = {"torque": staticmethod(torque), "__post_init__": post_init,
+                 "__reduce__": reduce,
                  "__doc__": doc or f"{law_cls.__name__} with a disturbance observer "
                  "(see prescribed.control.observed)."}  # fmt: skip
     made = dataclasses.make_dataclass(title, extra, bases=(law_cls,), frozen=True, eq=False,
                                       namespace=namespace)  # fmt: skip
     made.__prescribed_observed__ = law_cls
     made.__prescribed_depends__ = (law_cls,)
-    _place(made, law_cls, name, kind)
+    _place(made, law_cls, name, kind, key[3])
     registered = law(made, memory_size=OBSERVER_MEMORY + spec.memory_size, compiled=spec.compiled)
-    if plain:
-        _MADE[law_cls, kind] = registered
+    _MADE[key] = registered
     return registered
+
+
+def _has_matrix_inertia(law_cls, fields) -> bool:
+    """Whether the law's own ``inertia`` is a 3×3 matrix (what the observer's model needs)."""
+    if "inertia" not in fields:
+        return False
+    try:
+        return np.shape(law_cls().inertia) == (3, 3)
+    except Exception:  # the law needs arguments, or rejects its defaults: keep a model apart
+        return False
+
+
+def _torque(law_cls, compiled: bool, shared_inertia: bool):
+    """The observed law's torque: f̂ from the observer, the law's τ, τ − f̂, then record."""
+    raw = inspect.getattr_static(law_cls, "torque").__func__
+    inner = torque_function(law_cls) if compiled else raw  # plain Python stays Python
+
+    if shared_inertia:
+        def torque(t, x, ref, p, memory, tau):
+            f0, f1, f2 = estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth,
+                                  p.observer_lag, p.inertia, memory)  # fmt: skip
+            inner(t, x, ref, p, memory[OBSERVER_MEMORY:], tau)
+            tau[0] -= f0
+            tau[1] -= f1
+            tau[2] -= f2
+            record(t, x, tau, p.inertia, memory)
+
+        return torque
+
+    def torque_own_model(t, x, ref, p, memory, tau):
+        f0, f1, f2 = estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth,
+                              p.observer_lag, p.observer_inertia, memory)  # fmt: skip
+        inner(t, x, ref, p, memory[OBSERVER_MEMORY:], tau)
+        tau[0] -= f0
+        tau[1] -= f1
+        tau[2] -= f2
+        record(t, x, tau, p.observer_inertia, memory)
+
+    return torque_own_model
+
+
+def _rebuild(law_cls, kind, name, defaults, values):
+    return with_observer(law_cls, kind, name=name, defaults=defaults)(**values)
 
 
 def spec_of_class(cls):
@@ -130,27 +180,33 @@ def spec_of_class(cls):
     return cls.__dict__["__prescribed_law__"]
 
 
-def _place(made, law_cls, name, kind):
+def _place(made, law_cls, name, kind, defaults_key):
     """Give the class an importable name, so its compiled entry point is cached on disk.
 
     A class named by the caller lives in the caller's module (assign it there
-    under that name). An unnamed one is kept in this module under a name made
-    from the law's module and class.
+    under that name; if it is not found there, its entry point is compiled
+    without the disk cache). An unnamed one is kept in this module under a name
+    made from the law's module, class, observer and defaults.
     """
     if name is not None:
         frame = sys._getframe(2)
         made.__module__ = frame.f_globals.get("__name__", law_cls.__module__)
         made.__qualname__ = name
         return
-    tag = hashlib.sha256(f"{law_cls.__module__}:{law_cls.__qualname__}".encode()).hexdigest()[:12]
+    text = f"{law_cls.__module__}:{law_cls.__qualname__}:{defaults_key}"
+    tag = hashlib.sha256(text.encode()).hexdigest()[:12]
     attribute = f"_observed_{law_cls.__name__}_{kind.value}_{tag}"
     made.__module__ = __name__
     made.__qualname__ = attribute
     setattr(sys.modules[__name__], attribute, made)
 
 
-def check_observer(obj) -> None:
-    """Validate and normalise the observer fields of an observed law (for __post_init__)."""
+def check_observer(obj, added_model: str | None = "inertia") -> None:
+    """Validate and normalise the observer fields of an observed law (for __post_init__).
+
+    ``added_model`` names the inertia field the observer added (normalised to
+    3×3 here); a law's own ``inertia`` is left to the law.
+    """
     kind = enum_member(ObserverKind, obj.observer, "observer")
     object.__setattr__(obj, "observer", kind)
     order = obj.observer_order
@@ -164,7 +220,9 @@ def check_observer(obj) -> None:
                        positive_scalar(obj.observer_bandwidth, "observer_bandwidth"))
     object.__setattr__(obj, "observer_lag", positive_scalar(obj.observer_lag, "observer_lag",
                                                             allow_zero=True))
-    object.__setattr__(obj, "inertia", inertia_matrix(obj.inertia, "inertia"))
+    if added_model is not None:
+        object.__setattr__(obj, added_model, inertia_matrix(getattr(obj, added_model),
+                                                            added_model))
 
 
 __all__ = ["OBSERVER_FIELDS", "check_observer", "inner_law", "with_observer"]

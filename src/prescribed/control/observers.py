@@ -27,13 +27,14 @@ Two observers, per axis, with their gain chosen by one bandwidth a (rad/s):
   differentiating ω as f̂ = z + a h, z′ = −a z − a (a h + u).
 
 Discretisation. The observers are linear with constant coefficients in
-(u, h). Over a control period [t_(k−1), t_k] the law's torque is held (ZOH),
-so u is held at u_(k−1), and h is taken as the straight line between its two
-samples h_(k−1), h_k (first-order hold). The update is the exact solution of
-the observer's ODE for those inputs: the matrix exponential of the error
-dynamics, which has the single eigenvalue −a, in closed form. So it is stable
-for every a·Δt, exact when u + f is constant over the period (then h is that
-line), and second-order accurate in Δt otherwise. The first call of a run
+(u, h). Over a control period [t_(k−1), t_k] the law's torque is held (ZOH);
+u is held at τ_(k−1) minus the mean of the gyroscopic term's two samples, and
+h is taken as the straight line between its two samples h_(k−1), h_k
+(first-order hold). The update is the exact solution of the observer's ODE
+for those inputs: the matrix exponential of the error dynamics, which has the
+single eigenvalue −a, in closed form. So it is stable for every a·Δt, exact
+when ω × Jω and f are constant over the period (then h is that line), and
+second-order accurate in Δt otherwise. The first call of a run
 initialises ĥ = h, f̂ = 0 (no peaking from a wrong ĥ).
 
 The observer keeps its state in the first :data:`OBSERVER_MEMORY` floats of
@@ -50,6 +51,7 @@ import numpy as np
 
 from .._jit import jit
 from ..model.attitude import entries, gyroscopic_torque, matvec3
+from .layout import enum_code
 
 
 class ObserverKind(enum.Enum):
@@ -68,7 +70,7 @@ M_STATES, M_INPUT, M_COMMAND, M_APPLIED, M_MOMENTUM, M_TIME, M_STARTED = 0, 12, 
 # Φ (n × n), then the columns multiplying u, h₀ and h₁ (n each), then scratch (n).
 M_KEY, M_PHI, M_BU, M_B0, M_B1, M_SCRATCH = 26, 28, 44, 48, 52, 56
 OBSERVER_MEMORY = 60
-_NDO = 1  # enum_code(ObserverKind.NDO)
+_NDO = enum_code(ObserverKind.NDO)
 
 
 @jit
@@ -195,7 +197,8 @@ def estimate(t, x, kind, order, bandwidth, lag, inertia, memory):
     """Advance the observer to time t; returns the torque to cancel, (f0, f1, f2) in N·m.
 
     That is f̂(t), plus Δ/2 · f̂′(t) when the ESO estimates the rate (n ≥ 3): the
-    mean of f over the coming hold period of length Δ (the last period), which
+    mean of f over the coming hold period, whose length Δ is taken as the last
+    period's (0 until there is one), which
     the held torque meets to O(Δ²) instead of O(Δ).
 
     Parameters
@@ -234,6 +237,10 @@ def estimate(t, x, kind, order, bandwidth, lag, inertia, memory):
     else:
         dt = t - memory[M_TIME]
         if dt > 0.0:
+            g = gyroscopic_torque(J, x[3], x[4], x[5])
+            for i in range(3):  # u = τ − ω×Jω, the gyroscopic term the mean of its two samples
+                previous = memory[M_COMMAND + i] - memory[M_INPUT + i]
+                memory[M_INPUT + i] = memory[M_COMMAND + i] - 0.5 * (previous + g[i])
             if lag > 0.0:  # u over the period: τa(s) = τ + (τa0 − τ) e^(−s/lag), its mean
                 decay = math.exp(-dt / lag)
                 for i in range(3):
@@ -255,9 +262,11 @@ def estimate(t, x, kind, order, bandwidth, lag, inertia, memory):
                     scratch[r] = acc
                 for r in range(n):
                     states[i * n + r] = scratch[r]
-    return _output(kind, n, bandwidth, dt, states, h, 0), _output(kind, n, bandwidth, dt, states,
-                                                                 h, 1), \
-        _output(kind, n, bandwidth, dt, states, h, 2)  # fmt: skip
+            memory[M_TIME] = t  # advanced to t: a second call at t changes nothing
+    period = memory[M_KEY]  # the last period (0 before the first update): the coming one's length
+    return (_output(kind, n, bandwidth, period, states, h, 0),
+            _output(kind, n, bandwidth, period, states, h, 1),
+            _output(kind, n, bandwidth, period, states, h, 2))  # fmt: skip
 
 
 @jit(inline="always")

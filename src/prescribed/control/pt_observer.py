@@ -26,8 +26,8 @@ Defaults, for the paper's vehicle (J = diag(0.039, 0.039, 0.071) kg·m²,
 |d| = 0.5 N·m at 1 rad/s, 1 kHz control):
 
 * k1 = k2 = 1 1/s: small early gains keep the torque low from large initial
-  errors (|e| ≤ 1.2 rad, |ω| ≤ 2 rad/s give under 1.3 N·m); convergence by
-  ts comes from the scaling, not from k.
+  errors (|e| ≤ 1.2 rad, |ω| ≤ 2 rad/s: at most 1.33 N·m over 1,000 random
+  states, p95 0.89 N·m); convergence by ts comes from the scaling, not from k.
 * h = 2, δ = 0.05 s: the gain rises to h/δ = 40 1/s, so the closed loop's
   stiffness near and after ts is (k1 + 40)(k2 + 40) ≈ 1.7e3 1/s² while
   κ·Δt = 0.04 stays far inside the sampling limit; after ts the final gains

@@ -10,7 +10,6 @@ same law with a disturbance observer attached (:mod:`.observed`).
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import importlib.metadata
 import sys
@@ -153,15 +152,15 @@ def law_class(kind: str, search=()) -> type:
 
 def kind_of(obj) -> str:
     """The ``kind`` that names a law instance's class (built-in, plugin or module:Class;
-    ``<kind>+eso`` or ``+ndo`` for a law with an observer attached)."""
-    return _kind_of_class(type(require_law(obj)))
+    ``<kind>+eso`` or ``+ndo``, after the instance's observer, for a law with one attached)."""
+    cls = type(require_law(obj))
+    inner = inner_law(cls)
+    if inner is not None and cls not in BUILTIN.values():
+        return f"{_kind_of_class(inner)}+{obj.observer.value}"
+    return _kind_of_class(cls)
 
 
 def _kind_of_class(cls) -> str:
-    inner = inner_law(cls)
-    if inner is not None and cls not in BUILTIN.values():
-        default = next(f.default for f in dataclasses.fields(cls) if f.name == "observer")
-        return f"{_kind_of_class(inner)}+{default.value}"
     for name, known in BUILTIN.items():
         if cls is known:
             return name

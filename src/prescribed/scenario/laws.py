@@ -72,7 +72,8 @@ def convert(field: dataclasses.Field, value, key: str):
             raise ScenarioError(key, f"must be finite, got {value!r}")
         return float(value)
     expected = np.shape(default) if default is not dataclasses.MISSING else ()
-    if expected and not (key.endswith(".inertia") and expected == (3,)):
+    inertia = key.endswith("inertia")  # inertia, observer_inertia: diagonal or 3×3
+    if expected and not (inertia and expected == (3,)):
         if not isinstance(value, list):  # an array field takes a list of its default's shape
             raise ScenarioError(key, f"must be a list of shape {expected}, got {value!r}")
         arr = _numbers(value, key)
@@ -123,11 +124,11 @@ def build_block(cls, table: dict, section: str, defaults: dict):
 def model_defaults(plant, actuator=None) -> dict:
     """What a law's model takes from the vehicle when a scenario leaves it out.
 
-    ``inertia``: the plant's; ``observer_lag``: the motors' time constant, s
-    (0 for the ideal actuator).
+    ``inertia`` and ``observer_inertia``: the plant's; ``observer_lag``: the
+    motors' time constant, s (0 for the ideal actuator).
     """
     lag = float(getattr(actuator, "time_constant", 0.0)) if actuator is not None else 0.0
-    return {"inertia": plant.inertia, "observer_lag": lag}
+    return {"inertia": plant.inertia, "observer_inertia": plant.inertia, "observer_lag": lag}
 
 
 def build_controller(table, plant, duration=None, search=(), actuator=None):

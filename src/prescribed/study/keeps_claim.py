@@ -120,11 +120,36 @@ def _find(records, law, reading, sigma):
     raise KeyError((law, reading, sigma))
 
 
+def _versus(rec, other, key, lower, higher, unit):
+    """``lower`` or ``higher`` as ``rec[key]`` is below or above ``other[key]``, with both."""
+    word = lower if rec[key] < other[key] else higher
+    return (f"{word} ({format_value(rec[key], '.2g')} against "
+            f"{format_value(other[key], '.2g')} {unit})")  # fmt: skip
+
+
+def _unbounded(records, law):
+    """One clause on a law with an unbounded gain, d as a torque."""
+    clean = _find(records, law, "torque", 0.0)
+    if not tradeoff.converged_by_ts(clean, 1e-3):
+        after = clean["error_after_ts"]
+        why = (f"{format_value(after, '.2g')} rad after ts" if after is not None
+               else ", ".join(f"{k} {v}" for k, v in clean["statuses"].items()))
+        return f"{law} not even without noise ({why})"
+    sigma = _first_failure(records, law, "torque")
+    if sigma is None:
+        return f"{law} at every noise level"
+    lost = _find(records, law, "torque", sigma)
+    how = (f"peak torque {format_value(lost['peak_torque'], '.2g')} N·m, "
+           f"{format_value(lost['error_after_ts'], '.2g')} rad after ts" if lost["all_ok"]
+           else ", ".join(f"{k} {v}" for k, v in lost["statuses"].items()))  # fmt: skip
+    return (f"{law} without noise ({format_value(clean['error_after_ts'], '.2g')} rad after ts) "
+            f"but not from σ_Θ = {sigma:g} rad ({how})")
+
+
 def _first_failure(records, law, reading, tol=1e-3):
-    """The smallest σ_Θ at which some realisation misses max|z1| ≤ tol at ts (None: none)."""
+    """The smallest σ_Θ at which the law no longer converges by ts and stays (None: never)."""
     for sigma in tradeoff.NOISE_LEVELS:
-        rec = _find(records, law, reading, sigma)
-        if not (rec["all_ok"] and rec["error_at_ts"] is not None and rec["error_at_ts"] <= tol):
+        if not tradeoff.converged_by_ts(_find(records, law, reading, sigma), tol):
             return sigma
     return None
 
@@ -143,45 +168,39 @@ def answer(records) -> list[str]:
     kept = [r["law"] for r in noisy if tradeoff.converged_by_ts(r, 1e-3)]
     lost = [r["law"] for r in noisy if not tradeoff.converged_by_ts(r, 1e-3)]
     after = [r["error_after_ts"] for r in noisy if r["law"] in kept]
-    unbounded = []
-    for law in ("paper-ppt", "pt-scaling", "paper-ppt+eso", "pt-scaling+eso"):
-        for reading in ("acceleration", "torque"):
-            sigma = _first_failure(records, law, reading)
-            if sigma == 0.0:
-                continue  # fails without noise in this reading: nothing for noise to take away
-            unbounded.append(f"{law} (d as {reading}) from σ_Θ = {sigma:g} rad" if sigma
-                             else f"{law} (d as {reading}) never")  # fmt: skip
-            break
-    pt_noise = pick("pt-observer", tradeoff.NOISE_LEVELS[-1])
-    ft_noise = pick("fixed-time+eso", tradeoff.NOISE_LEVELS[-1])
+    unbounded = [_unbounded(records, law)
+                 for law in ("paper-ppt", "pt-scaling", "paper-ppt+eso", "pt-scaling+eso")]
+    worst = tradeoff.NOISE_LEVELS[-1]
+    pt_noise, ft_noise = pick("pt-observer", worst), pick("fixed-time+eso", worst)
     return [
         f"- **Converged by ts under noise** (max|z1| ≤ 1e-3 rad at and after ts, every "
         f"realisation, σ_Θ = 1e-3 rad, σ_ω = 1e-2 rad/s, d as a torque): {', '.join(kept)}. "
         f"Not: {', '.join(lost)}. Among those that keep it the error after ts is "
         f"{min(after):.2g}-{max(after):.2g} rad: at this noise the measurement, not the law, "
         "sets the error.",
-        "- **Unbounded gains do not survive noise.** The laws whose gain grows like "
-        "1/(ts − t) converge by ts without noise (max|z1| ≤ 1e-3 rad at ts) and lose it "
-        "under noise: " + "; ".join(unbounded) + ". "
-        "Near ts their gain turns the noise into torques above 1e2 N·m, or into gimbal "
-        "lock; the observer does not help.",
+        "- **Unbounded gains.** Whether the laws whose gain grows like 1/(ts − t) converge by "
+        "ts and stay there (d as a torque): " + "; ".join(unbounded) + ".",
         f"- **Without noise, what prescribed time buys over the same observer.** pt-observer: "
         f"{fig(pt, 'error_at_ts')} rad at ts, {fig(pt, 'error_after_ts')} rad after, "
         f"peak {fig(pt, 'peak_torque')} N·m. Backstepping + the same ESO with constant gains "
         f"c = 5: {fig(bs, 'error_after_ts')} rad after ts at {fig(bs, 'peak_torque')} N·m; with "
-        f"pt-observer's final gain c = 41 from t = 0 it matches the accuracy "
-        f"({fig(bs41, 'error_after_ts')} rad) but needs {fig(bs41, 'peak_torque')} N·m at t = 0. "
-        "The time-varying gain is what gives high final gain at a low starting torque. But "
-        f"a fixed-time law with the same ESO does better still ({fig(ft, 'error_after_ts')} rad "
-        f"after ts at {fig(ft, 'peak_torque')} N·m), and so does the predefined-time law "
-        f"({fig(pd, 'error_after_ts')} rad at {fig(pd, 'peak_torque')} N·m): their settling "
-        "times are bounded independently of the initial state too.",
-        f"- **The cost under noise.** pt-observer's final gain also amplifies noise: at "
-        f"σ_Θ = {tradeoff.NOISE_LEVELS[-1]:g} rad its peak torque is "
-        f"{fig(pt_noise, 'peak_torque')} N·m, against {fig(ft_noise, 'peak_torque')} N·m for "
-        "fixed-time + ESO at the same error. In this scenario the observer does the work; the "
-        "prescribed-time gain adds a deadline that does not depend on the initial state, which "
-        "the fixed- and predefined-time laws also give, not accuracy.",
+        f"pt-observer's final gain c = 41 from t = 0: {fig(bs41, 'error_after_ts')} rad, but "
+        f"{fig(bs41, 'peak_torque')} N·m at t = 0. The time-varying gain gives the high final "
+        "gain without the starting torque. Against pt-observer, the fixed-time law with the "
+        "same ESO is "
+        f"{_versus(ft, pt, 'error_after_ts', 'more accurate', 'less accurate', 'rad after ts')}"
+        f" at a {_versus(ft, pt, 'peak_torque', 'lower', 'higher', 'N·m')} peak torque, and "
+        "the predefined-time law "
+        f"{_versus(pd, pt, 'error_after_ts', 'more accurate', 'less accurate', 'rad')} at a "
+        f"{_versus(pd, pt, 'peak_torque', 'lower', 'higher', 'N·m')} one; both bound their "
+        "settling time independently of the initial state too.",
+        f"- **The cost under noise.** pt-observer's final gain amplifies noise. At "
+        f"σ_Θ = {worst:g} rad, fixed-time + ESO has a "
+        f"{_versus(ft_noise, pt_noise, 'error_at_ts', 'smaller', 'larger', 'rad')} error at ts "
+        f"and a {_versus(ft_noise, pt_noise, 'peak_torque', 'smaller', 'larger', 'N·m')} peak "
+        "torque than pt-observer. In this scenario the observer does the work; what the "
+        "bounded prescribed-time gain adds is a deadline that does not depend on the initial "
+        "state, which the fixed- and predefined-time laws also give.",
     ]
 
 
@@ -221,11 +240,12 @@ def render(section) -> list[str]:
     lines = [
         "## A law that keeps the claim",
         "",
-        "The same Section IV cases with the paper's law replaced by `pt-observer` "
+        "The same four Section IV cases with the paper's law replaced by `pt-observer` "
         "(`prescribed.PTObserver`: the time-varying scaling law of Song et al. 2017 with its "
         "gain bounded by h/δ = 40 1/s, and an extended state observer of order 3 at 100 rad/s "
         "on the body momentum; defaults and sources in its docstring). Nothing else changes: "
-        "d enters as a torque exactly as eq. (1) prints it, 1 kHz, RK4, ideal actuator.",
+        "d as a torque exactly as eq. (1) prints it and as an acceleration, 1 kHz, RK4, "
+        "ideal actuator.",
         "",
         _table(section["main"]),
         "",
