@@ -145,3 +145,13 @@ def test_a_folder_holding_another_commands_output_is_refused_unless_overwrite(tm
     assert main(["compare", str(path), "--controllers", "smc", "--out", str(out),
                  "--overwrite"]) == 0  # fmt: skip
     assert (out / "comparison.md").is_file()
+
+
+def test_a_hundred_million_runs_are_refused_at_once(tmp_path, capsys):
+    sweep = tmp_path / "huge.toml"
+    sweep.write_text(f'runs = 100000000\nchunk = 1000\nscenario = "{ACCEL}"\n'
+                     '[vary]\n"initial.rate" = {uniform = [[-1, -1, -1], [1, 1, 1]]}\n')
+    assert main(["sweep", str(sweep), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "this sweep would need about 76.80 GB of memory (> --max-memory 4 GB)" in err
+    assert not (tmp_path / "o").exists()
