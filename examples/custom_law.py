@@ -11,7 +11,7 @@ import prescribed as ps
 from prescribed.scenario import load_scenario
 from prescribed.testing import check_law
 
-from my_laws import PD  # noqa: E402  (this folder is on sys.path when run as a script)
+from my_laws import PD  # this folder is on sys.path when run as a script
 
 here = Path(__file__).resolve().parent
 scenario = load_scenario(here / "pd.toml")
