@@ -25,9 +25,11 @@ import hashlib
 import inspect
 import sys
 
+import numba
 import numpy as np
 
 from .._checks import enum_member, inertia_matrix, positive_scalar
+from .._compile import jit_options
 from ..model.plant import PAPER_INERTIA
 from .law import law, torque_function
 from .observers import ESO_ORDERS, OBSERVER_MEMORY, ObserverKind, estimate, record
@@ -144,28 +146,27 @@ def _torque(law_cls, compiled: bool, shared_inertia: bool):
     raw = inspect.getattr_static(law_cls, "torque").__func__
     inner = torque_function(law_cls) if compiled else raw  # plain Python stays Python
 
-    if shared_inertia:
-        def torque(t, x, ref, p, memory, tau):
-            f0, f1, f2 = estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth,
-                                  p.observer_lag, p.inertia, memory)  # fmt: skip
-            inner(t, x, ref, p, memory[OBSERVER_MEMORY:], tau)
-            tau[0] -= f0
-            tau[1] -= f1
-            tau[2] -= f2
-            record(t, x, tau, p.inertia, memory)
+    def law_model(p):
+        return p.inertia
 
-        return torque
+    def own_model(p):
+        return p.observer_inertia
 
-    def torque_own_model(t, x, ref, p, memory, tau):
+    model = law_model if shared_inertia else own_model
+    if compiled:
+        model = numba.njit(**jit_options(), inline="always")(model)
+
+    def torque(t, x, ref, p, memory, tau):
+        J = model(p)
         f0, f1, f2 = estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth,
-                              p.observer_lag, p.observer_inertia, memory)  # fmt: skip
+                              p.observer_lag, J, memory)  # fmt: skip
         inner(t, x, ref, p, memory[OBSERVER_MEMORY:], tau)
         tau[0] -= f0
         tau[1] -= f1
         tau[2] -= f2
-        record(t, x, tau, p.observer_inertia, memory)
+        record(t, x, tau, J, memory)
 
-    return torque_own_model
+    return torque
 
 
 def _rebuild(law_cls, kind, name, defaults, values):
