@@ -1,0 +1,37 @@
+site_name: prescribed
+site_description: Prescribed-time attitude control of quadrotor UAVs, in Python
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+nav:
+  - Home: index.md
+  - The paper, reproduced: reproduction/summary.md
+  - Noise trade-off: reproduction/tradeoff/tradeoff.md
+  - Controllers compared:
+      - Ideal actuator: comparison/ideal/comparison.md
+      - Rotors in the loop: comparison/rotors/comparison.md
+  - Control rates:
+      - d as acceleration: rate-sweep/paper-ts6-accel/rates.md
+      - d as torque: rate-sweep/paper-ts6/rates.md
+  - Certificates:
+      - The paper's claim: certificate/paper-claim-ts6/certificate.md
+      - pt-observer's claim: certificate/pt-observer-claim/certificate.md
+  - API reference: api.md
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            members_order: source
+exclude_docs: |
+  make_docs.sh
+markdown_extensions:
+  - tables
+  - toc:
+      permalink: true
