@@ -24,10 +24,14 @@ import sys
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numba
 
 from ._jit import JIT_OPTIONS, cache_folder
+
+if TYPE_CHECKING:
+    from .control.layout import Layout
 
 _LOCK = threading.Lock()
 _MODULES: dict[str, object] = {}
@@ -192,7 +196,7 @@ class CompiledBlock:
     cls: type
     method: str
     address: int
-    layout: object
+    layout: Layout
     python: bool
     memory_size: int = 0
     keep: object = None

@@ -331,7 +331,9 @@ def _dask_address_ok(text: str) -> bool:
     if text == "local":
         return True
     match = _DASK_ADDRESS.fullmatch(text)
-    return bool(match) and (match["port"] is None or 1 <= int(match["port"]) <= 65535)
+    if match is None:
+        return False
+    return match["port"] is None or 1 <= int(match["port"]) <= 65535
 
 
 def _cmd_sweep(args) -> int:

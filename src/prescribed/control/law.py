@@ -251,8 +251,8 @@ def call_law(typingctx, address, t, x, ref, p, memory, tau):
     return signature, codegen
 
 
-if numba.config.DISABLE_JIT:  # the interpreter runs the loop: laws run as Python too
-    call_law = _call_law_interpreted
+if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]  # the interpreter runs the loop
+    call_law = _call_law_interpreted  # type: ignore[assignment]  # laws run as Python too
 
 
 def describe(obj) -> str:

@@ -99,8 +99,8 @@ def with_observer(law_cls: type, observer="eso", *, name: str | None = None,
     if model not in fields:
         own[model] = (np.ndarray, PAPER_INERTIA)
     types = {f.name: f.type for f in dataclasses.fields(law_cls)}
-    extra = [(field, kind_, dataclasses.field(default=given.pop(field, value)))
-             for field, (kind_, value) in own.items()]  # fmt: skip
+    extra: list = [(field, kind_, dataclasses.field(default=given.pop(field, value)))
+                   for field, (kind_, value) in own.items()]  # fmt: skip
     extra += [(field, types[field], dataclasses.field(default=value))
               for field, value in given.items()]  # fmt: skip
     torque = _torque(law_cls, spec.compiled, model == "inertia")
@@ -123,8 +123,8 @@ def with_observer(law_cls: type, observer="eso", *, name: str | None = None,
                  "(see prescribed.control.observed)."}  # fmt: skip
     made = dataclasses.make_dataclass(title, extra, bases=(law_cls,), frozen=True, eq=False,
                                       namespace=namespace)  # fmt: skip
-    made.__prescribed_observed__ = law_cls
-    made.__prescribed_depends__ = (law_cls,)
+    setattr(made, "__prescribed_observed__", law_cls)  # noqa: B010  (read by inner_law)
+    setattr(made, "__prescribed_depends__", (law_cls,))  # noqa: B010  (read by _compile)
     _place(made, law_cls, name, kind, key[3])
     registered = law(made, memory_size=OBSERVER_MEMORY + spec.memory_size, compiled=spec.compiled)
     _MADE[key] = registered

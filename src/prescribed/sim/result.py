@@ -98,7 +98,7 @@ class SimResult:
         return self.state[..., :3] - self.reference
 
     def __repr__(self) -> str:
-        counts = {}
+        counts: dict[str, int] = {}
         for status in self.statuses():
             counts[status.label] = counts.get(status.label, 0) + 1
         shown = ", ".join(f"{k} {v}" for k, v in counts.items()) or "none"

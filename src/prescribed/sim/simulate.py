@@ -161,7 +161,7 @@ class PackedBatch:
         return Entries(self.law.address, self.reference.address, self.disturbance.address)
 
     @property
-    def blocks(self):
+    def blocks(self) -> tuple[CompiledLaw, CompiledReference, CompiledReference]:
         """The compiled law, reference and disturbance."""
         return self.law, self.reference, self.disturbance
 
@@ -234,7 +234,8 @@ def stack(batches) -> PackedBatch:
                              "disturbance")  # fmt: skip
     inputs = Inputs(*(np.concatenate(parts) for parts in zip(*(b.inputs for b in batches),
                                                               strict=True)))  # fmt: skip
-    return PackedBatch(inputs, *first.blocks, any(b.has_rotors for b in batches))
+    law, reference, disturbance = first.blocks
+    return PackedBatch(inputs, law, reference, disturbance, any(b.has_rotors for b in batches))
 
 
 def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimResult:
