@@ -7,6 +7,7 @@ theme:
   name: material
 nav:
   - Home: index.md
+  - Concepts: concepts.md
   - The paper, reproduced: reproduction/summary.md
   - Noise trade-off: reproduction/tradeoff/tradeoff.md
   - Controllers compared:
