@@ -78,7 +78,8 @@ def markdown_table(records, columns=COLUMNS) -> str:
     return "\n".join(lines)
 
 
-def _csv_text(records, keys) -> str:
+def csv_text(records, keys) -> str:
+    """CSV of ``records`` (dicts) with the columns ``keys``; None is written as an empty cell."""
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(keys), extrasaction="ignore")
     writer.writeheader()
@@ -140,7 +141,7 @@ def compare(scenario, names, out: Path) -> list[dict]:
     subtitle = scenario.title or "comparison"
     _figures(out, results, scenario, subtitle)
     keys = [k for k, _, _ in COLUMNS]
-    atomic_write_text(out / "comparison.csv", _csv_text(records, keys))
+    atomic_write_text(out / "comparison.csv", csv_text(records, keys))
     atomic_write_text(out / "comparison.json", json.dumps(records, indent=2) + "\n")
     atomic_write_text(out / "comparison.md", render(records, scenario))
     return records
@@ -195,7 +196,7 @@ def compare_rates(scenario, name: str, rates, out: Path, max_step=5e-4) -> list[
                            title=f"{name}: max |z1| against control rate"),
           out / "rate_error_norms")  # fmt: skip
     keys = [k for k, _, _ in RATE_COLUMNS]
-    atomic_write_text(out / "rates.csv", _csv_text(records, keys))
+    atomic_write_text(out / "rates.csv", csv_text(records, keys))
     atomic_write_text(out / "rates.md", "\n".join([
         f"# Control-rate sweep: {name}, {scenario.title or 'scenario'}", "",
         f"Plant integration step at most {max_step * 1e3:g} ms; torque held over each "

@@ -15,9 +15,7 @@ max|z1| over [ts, end] and of the peak torque.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import json
 from pathlib import Path
 
@@ -28,7 +26,7 @@ from ..output.files import atomic_write_text, save_figure
 from ..output.text import format_value, progress
 from ..scenario.schema import load_scenario
 from ..sim.simulate import FixedStep
-from .compare import controller_for
+from .compare import controller_for, csv_text
 
 #: Attitude noise levels σ_Θ (rad); the rate noise is 10 σ_Θ (rad/s).
 NOISE_LEVELS = (0.0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
@@ -212,12 +210,7 @@ def write_tradeoff(out, realisations: int = 4) -> list[dict]:
     atomic_write_text(out / "tradeoff.json", json.dumps(records, indent=2) + "\n")
     keys = ["law", "reading", "attitude_noise", "rate_noise", "all_ok", "error_at_ts",
             "error_after_ts", "peak_torque"]  # fmt: skip
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=keys, extrasaction="ignore")
-    writer.writeheader()
-    for rec in records:
-        writer.writerow({k: "" if rec[k] is None else rec[k] for k in keys})
-    atomic_write_text(out / "tradeoff.csv", buffer.getvalue())
+    atomic_write_text(out / "tradeoff.csv", csv_text(records, keys))
     names = figures(records, out)
     text = ["# What prescribed time costs under noise", "", __doc__.split("\n\n", 1)[1].strip(),
             "", "Without noise:", "", markdown(records, 0.0), "",
