@@ -6,8 +6,10 @@ timed in this same run on a shorter horizon and scaled per step.
 
 Run: ``python benchmarks/bench_simulate.py`` (``--json FILE`` to save the figures).
 
-The batch is timed on both backends (``FixedStep(backend="numba")`` and ``"lanes"``,
-:mod:`prescribed.export.lane_backend`, target ≥ 30 M drone-steps/s on 2 cores) in the same run.
+The batch is timed on both loops in the same run: ``FixedStep(backend="numba")``, the
+scalar kernel, and the default ``"auto"``, which runs it on the lanes
+(:mod:`prescribed.export.lane_backend`: blocks of 8 runs in vectorised C). Targets for the
+lanes on 2 cores: ≥ 30 M drone-steps/s, and ≥ 0.75× the SIMD C floor below.
 
 Targets: one 30 s, 1 kHz RK4 paper run in ≤ 15 ms after compilation and ≥ 300× the plain
 loop; a batch of 1,000 at ≥ 5 M drone-steps/s; first result in a fresh process ≤ 3 s
@@ -19,7 +21,11 @@ zero-order-hold loop of the same plant, reference and disturbance
 one run recording the trajectory, and the same 1,000-run batch with OpenMP over runs on all
 cores (``-fopenmp``; it computes max|z1| after ts per run, the simulator its full metrics).
 Targets: the simulator's single run ≤ 1.5× the C loop's time, its batch ≥ 1.0× the C batch's
-throughput. Skipped without a C compiler.
+throughput.
+
+The SIMD C floor: the lanes' own vectorised C (law, reference, disturbance and plant, blocks
+of 8 runs, OpenMP over blocks) without the checks that end a run and without the metrics
+(``run_lanes(..., floor=True)``), timed in the same run. Skipped without a C compiler.
 """
 
 from __future__ import annotations
@@ -121,6 +127,19 @@ def _c_floor(sc, x0, steps, repeat):
     return _best(single, repeat)[0], _best(batch, 3)[0]
 
 
+def _simd_floor(sc, x0, steps):
+    """Best of 3 times of the batch on the SIMD C floor (the lanes without checks/metrics)."""
+    import prescribed as ps
+    from prescribed.export.lane_backend import run_lanes
+    from prescribed.sim.simulate import pack
+
+    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x0,
+                 ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    method = ps.FixedStep(dt=1e-3, record_every=0)
+    run_lanes(batch, steps, method, floor=True)
+    return _best(lambda: run_lanes(batch, steps, method, floor=True), 3)[0]
+
+
 def _best(fn, repeat):
     times = []
     for _ in range(repeat):
@@ -164,13 +183,14 @@ def main(argv=None):
 
     batch_result = batch()
     best_batch, _ = _best(batch, 3)
-    lanes = None
+    lanes = simd_floor = None
     from prescribed.export.lane_backend import compiler
 
     if compiler() is not None:
         lane_result = batch("lanes")  # builds the lane library, or loads it from the cache
         lanes = _best(lambda: batch("lanes"), 3)[0]
         assert np.array_equal(lane_result.status, batch_result.status)
+        simd_floor = _simd_floor(sc, x0, steps)
 
     base_steps = round(args.baseline_seconds / 1e-3)
     floor = _c_floor(sc, x0, steps, 15)
@@ -199,6 +219,10 @@ def main(argv=None):
         figures.update({"lanes_batch_s": lanes,
                         "lanes_drone_steps_per_s": args.batch * steps / lanes,
                         "lanes_over_numba": best_batch / lanes})  # fmt: skip
+    if simd_floor is not None:
+        figures.update({"simd_floor_s": simd_floor,
+                        "simd_floor_drone_steps_per_s": args.batch * steps / simd_floor,
+                        "lanes_over_simd_floor": simd_floor / lanes})  # fmt: skip
     if floor is not None:
         figures.update({
             "c_single_run_s": floor[0],
@@ -217,6 +241,10 @@ def main(argv=None):
         print(f"batch of {args.batch} on the lanes (8 runs per block): {lanes:7.3f} s  → "
               f"{figures['lanes_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s, "
               f"{figures['lanes_over_numba']:.2f}× the numba batch (target ≥ 30 M)")
+    if simd_floor is not None:
+        print(f"SIMD C floor, same lanes without checks/metrics : {simd_floor:7.3f} s  → "
+              f"{figures['simd_floor_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s; lanes "
+              f"{figures['lanes_over_simd_floor']:.2f}× its throughput (target ≥ 0.75)")
     print(f"first result in a fresh process               : {first:7.2f} s")
     if floor is not None:
         print(f"C floor, exported law in a C RK4 loop (-O3)    : {floor[0] * 1e3:7.2f} ms single, "

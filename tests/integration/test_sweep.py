@@ -123,7 +123,9 @@ def test_cli_sweep_writes_parquet_certificate_and_trajectories(tmp_path):
     kept = pd.read_csv(out / "trajectories" / "run-000001" / "trajectory.csv")
     assert len(kept) == 2001
     m = json.loads((out / "trajectories" / "run-000001" / "metrics.json").read_text())
-    assert m["iae"] == table.loc[1, "iae"]  # the kept run is the sweep's run, exactly
+    # the kept run is the sweep's run, recorded on the kernel (the row comes from the lanes)
+    assert m["status"] == table.loc[1, "status"]
+    assert m["iae"] == pytest.approx(table.loc[1, "iae"], rel=1e-9)
 
 
 @pytest.mark.parametrize(("text", "field"), [

@@ -22,8 +22,12 @@ from prescribed.study.report import packaged_scenario
 
 pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler")
 
-#: The stated accuracy of the lanes against the kernel (measured: about 1e-11).
+#: The stated accuracy of the lanes against the kernel (measured: about 1e-11 to 1e-10).
 RELATIVE = 1e-9
+#: With attitude noise a run of the paper law can grow after ts on the quaternion plant
+#: (one of these 24 does, by 1e-15 → 6e-7 rad/s between 5.9 and 8 s; on the Euler plant it
+#: diverges), amplifying rounding on both loops alike (measured: up to 7e-9 at 8 s).
+NOISY = 1e-7
 THRESHOLDS = ("settling_time", "reach_time")
 NUMBA = ps.FixedStep(record_every=0, backend="numba")
 LANES = ps.FixedStep(record_every=0, backend="lanes")
@@ -41,10 +45,11 @@ def _states(rng, n):
     return x0
 
 
-def _final_states(batch, duration):
+def _final_states(batch, duration, substeps=1):
     """The kernel's state at the last instant each run reached (one recorded row per run)."""
     steps = round(duration / 1e-3)
-    res = run_packed(batch, duration, ps.FixedStep(record_every=steps, backend="numba"))
+    res = run_packed(batch, duration, ps.FixedStep(record_every=steps, backend="numba",
+                                                   substeps=substeps))  # fmt: skip
     last = res.rows - 1
     rows = np.arange(batch.runs)
     if batch.quaternion_plant:
@@ -52,12 +57,14 @@ def _final_states(batch, duration):
     return res.state[rows, last]
 
 
-def _compare(batch, duration):
+def _compare(batch, duration, substeps=1):
     """Worst relative difference of metrics and final states over the runs that completed;
     asserts statuses equal, and the instant each stopped run stopped."""
     steps = round(duration / 1e-3)
-    numba = run_packed(batch, duration, NUMBA)
-    metrics, status, final = run_lanes(batch, steps, LANES)
+    numba = run_packed(batch, duration, ps.FixedStep(record_every=0, backend="numba",
+                                                     substeps=substeps))  # fmt: skip
+    metrics, status, final = run_lanes(batch, steps, ps.FixedStep(
+        record_every=0, backend="lanes", substeps=substeps))  # fmt: skip
     np.testing.assert_array_equal(status, numba.status)
     end = METRIC_NAMES.index("end_time")
     np.testing.assert_array_equal(metrics[:, end], numba.metrics[:, end])
@@ -72,7 +79,7 @@ def _compare(batch, duration):
             assert np.all((diff == 0) | np.isclose(diff, 1e-3, rtol=1e-6)), name
             continue
         worst = max(worst, float(np.max(diff / np.maximum(np.abs(b[ok]), 1.0), initial=0.0)))
-    reference = _final_states(batch, duration)[done]
+    reference = _final_states(batch, duration, substeps)[done]
     diff = np.abs(final[done] - reference) / np.maximum(np.abs(reference), 1.0)
     worst = max(worst, float(np.max(diff[np.isfinite(reference)], initial=0.0)))
     return worst, status
@@ -83,8 +90,7 @@ def test_paper_scenario_matches_the_kernel(name):
     sc = load_scenario(packaged_scenario(name))
     batch, _ = _batch(name, sc.initial)
     assert backend_for(batch, LANES) == ("lanes", None)
-    one_run = ps.FixedStep(record_every=0, backend="auto")
-    assert backend_for(batch, one_run)[0] == "numba"  # one run: no block
+    assert backend_for(batch, ps.FixedStep(record_every=0)) == ("lanes", None)  # one run too
     worst, status = _compare(batch, 30.0)
     assert status.tolist() == [int(ps.Status.OK)]
     assert worst < RELATIVE
@@ -116,28 +122,114 @@ def test_runs_that_stop_leave_their_lane_without_touching_the_others(rng, name):
     np.testing.assert_array_equal(metrics, together[healthy])
 
 
-def test_run_packed_uses_the_lanes_when_auto_and_the_kernel_by_default(rng):
+def test_run_packed_uses_the_lanes_by_default_and_the_kernel_when_asked(rng):
     batch, _ = _batch("paper-ts6-accel", _states(rng, 16))
-    assert backend_for(batch, ps.FixedStep(record_every=0)) == ("numba", None)
-    auto = run_packed(batch, 4.0, ps.FixedStep(record_every=0, backend="auto"))
+    assert backend_for(batch, NUMBA) == ("numba", None)
+    auto = run_packed(batch, 4.0, ps.FixedStep(record_every=0))
     lanes = run_packed(batch, 4.0, LANES)
     np.testing.assert_array_equal(auto.metrics, lanes.metrics)
     np.testing.assert_array_equal(auto.status, lanes.status)
 
 
-def test_what_the_lanes_do_not_cover_falls_back_with_a_reason():
+def test_a_run_gives_the_same_bits_in_any_batch_and_position(rng):
+    x0 = _states(rng, 13)  # one full block and one of 5 padded
+    batch, _ = _batch("paper-ts6-accel", x0)
+    together, _, _ = run_lanes(batch, 4000, LANES)
+    order = rng.permutation(13)
+    shuffled, _, _ = run_lanes(_batch("paper-ts6-accel", x0[order])[0], 4000, LANES)
+    np.testing.assert_array_equal(shuffled, together[order])
+    for i in (0, 6, 12):
+        alone, _, _ = run_lanes(_batch("paper-ts6-accel", x0[i : i + 1])[0], 4000, LANES)
+        np.testing.assert_array_equal(alone[0], together[i])
+
+
+def _sensitivity(batch_of, x0, duration, method):
+    """How far the kernel's own metrics move when x0 moves by one ulp: the scale below
+    which a difference of the lanes is rounding, not a different computation."""
+    base = run_packed(batch_of(x0), duration, method)
+    nudged = run_packed(batch_of(np.nextafter(x0, np.inf)), duration, method)
+    done = (base.status == 0) & (nudged.status == 0)
+    scale = np.maximum(np.abs(base.metrics[done]), 1.0)
+    diff = np.abs(nudged.metrics[done] - base.metrics[done]) / scale
+    return float(np.nanmax(np.where(np.isin(METRIC_NAMES, THRESHOLDS), 0.0, diff)))
+
+
+@pytest.mark.parametrize("plant", ["paper-ts6-accel", "paper-ts6-accel-quaternion"])
+@pytest.mark.parametrize("sensors", [ps.Sensors(delay=2, attitude_noise=1e-3, rate_noise=1e-2,
+                                                seed=5),
+                                     ps.Sensors(rate_noise=2e-2, seed=3), ps.Sensors(delay=3)])
+def test_sensor_delay_and_noise_run_in_the_lanes_on_each_runs_stream(rng, plant, sensors):
+    """The same SplitMix64 draws in the same order, the same ring buffer of states."""
+    sc = load_scenario(packaged_scenario(plant))
+    spec = ps.MetricSpec(deadline=sc.controller.ts)
+    x0 = _states(rng, 24)
+
+    def batch_of(x):
+        return pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x, spec,
+                    sensors=sensors)  # fmt: skip
+
+    batch = batch_of(x0)
+    assert backend_for(batch, ps.FixedStep(record_every=0)) == ("lanes", None)
+    worst, _ = _compare(batch, 8.0)  # statuses equal, stopped runs stop at the same instant
+    print(f"\n{plant}, {sensors}: lanes vs kernel {worst:.1e}")
+    assert worst < NOISY
+
+
+@pytest.mark.parametrize("actuator", [
+    ps.RotorActuator(ps.RotorParams(), time_constant=0.02),
+    ps.RotorActuator(ps.RotorParams(), time_constant=0.0, yaw_priority="normal")])
+def test_rotors_run_in_the_lanes_within_the_kernels_own_rounding(rng, actuator):
+    """With rotors (allocation, limits, lag, two sub-steps) the metrics are as sensitive as
+    the saturation switching makes them: the lanes stay within 10× the kernel's own change
+    for one ulp of the initial state, and the statuses are equal."""
+    sc = load_scenario(packaged_scenario("paper-ts6-accel-rotors"))
+    spec = ps.MetricSpec(deadline=sc.controller.ts)
+    method = ps.FixedStep(record_every=0, substeps=2, backend="numba")
+    x0 = _states(rng, 24)
+
+    def batch_of(x):
+        return pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x, spec,
+                    actuator=actuator, sensors=ps.Sensors(delay=1, rate_noise=1e-3))  # fmt: skip
+
+    batch = batch_of(x0)
+    assert backend_for(batch, method) == ("numba", None)
+    assert backend_for(batch, ps.FixedStep(record_every=0)) == ("lanes", None)
+    worst, _ = _compare(batch, 8.0, substeps=2)
+    sensitivity = _sensitivity(batch_of, x0, 8.0, method)
+    print(f"\nrotors: lanes vs kernel {worst:.1e}, kernel vs one ulp of x0 {sensitivity:.1e}")
+    assert worst <= 10 * max(sensitivity, 1e-12)
+
+
+def test_what_the_lanes_do_not_cover_falls_back_with_a_reason(tmp_path, monkeypatch):
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     spec = ps.MetricSpec(deadline=6.0)
     plain = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec)
     assert "record_every" in lane_support(plain, ps.FixedStep(record_every=1))
-    noisy = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
-                 sensors=ps.Sensors(attitude_noise=1e-3))  # fmt: skip
-    assert "sensor" in lane_support(noisy, ps.FixedStep(record_every=0))
-    assert backend_for(noisy, ps.FixedStep(record_every=0, backend="auto"))[0] == "numba"
+    listy = _listy_law(tmp_path, monkeypatch)
+    outside = pack(sc.plant, listy, sc.reference, sc.disturbance, np.tile(sc.initial, (9, 1)),
+                   spec)  # fmt: skip
+    assert "outside what the lanes translate" in lane_support(outside, LANES)
+    assert "a list" in lane_support(outside, LANES)
+    assert backend_for(outside, ps.FixedStep(record_every=0))[0] == "numba"
     with pytest.raises(ValueError, match="lane backend cannot run"):
-        backend_for(noisy, LANES)
-    res = run_packed(noisy, 1.0, ps.FixedStep(record_every=0))  # auto: the kernel runs it
-    assert res.statuses() == [ps.Status.OK]
+        backend_for(outside, LANES)
+    res = run_packed(outside, 1.0, ps.FixedStep(record_every=0))  # auto: the kernel runs it
+    assert res.statuses() == [ps.Status.OK] * 9
+
+
+def _listy_law(tmp_path, monkeypatch):
+    """A law the kernel runs but the translator refuses (it builds a list)."""
+    (tmp_path / "lanes_listy_law.py").write_text(
+        "from dataclasses import dataclass\n"
+        "import prescribed as ps\n\n\n"
+        "@ps.law\n@dataclass(frozen=True)\nclass Listy:\n    kp: float = 2.0\n\n"
+        "    @staticmethod\n    def torque(t, x, ref, p, memory, tau):\n"
+        "        gains = [p.kp, p.kp, p.kp]\n        for i in range(3):\n"
+        "            tau[i] = -gains[i] * (x[i] - ref[i]) - x[3 + i]\n")  # fmt: skip
+    monkeypatch.syspath_prepend(str(tmp_path))
+    from prescribed.control.registry import law_class
+
+    return law_class("lanes_listy_law:Listy")()
 
 
 def test_no_compiler_falls_back(monkeypatch):

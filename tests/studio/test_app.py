@@ -1,5 +1,6 @@
 """The studio's web app through Starlette's test client: answers, bounds, errors, downloads."""
 
+import dataclasses
 import json
 import math
 import re
@@ -98,10 +99,13 @@ def test_requests_are_bounded(client):
 def test_monte_carlo_runs_on_the_batch_path(client):
     out = client.post("/api/monte-carlo", json={"base": BASE, "runs": 20}).json()
     sc = load_scenario(shipped_scenarios()["paper-ts6-accel"])
-    batch = sc.simulate(initial=initial_states(20))
+    metrics_only = dataclasses.replace(sc.method, record_every=0)  # the lanes, where they apply
+    batch = sc.simulate(initial=initial_states(20), method=metrics_only)
     errors = batch.metrics_frame()["error_at_ts"].to_numpy()
     assert out["errors"] == errors.tolist()
     assert out["success"] == int(np.sum(errors <= sc.tol)) and out["runs"] == 20
+    recorded = sc.simulate(initial=initial_states(20)).metrics_frame()["error_at_ts"]
+    np.testing.assert_allclose(out["errors"], recorded, rtol=1e-9, atol=1e-12)  # the kernel
 
 
 def test_downloads_round_trip_through_prescribed_run(client, tmp_path, monkeypatch):

@@ -5,21 +5,22 @@ vectorises neither the calls to sin, cos and exp nor a loop with the law's
 branches in it, and a polynomial sin/cos/exp of our own would be a second
 implementation of the math library to keep accurate. The export translator
 already turns a law's ``torque`` and its helpers into C99 (one source of
-truth), and GCC with ``#pragma omp simd`` can vectorise a lane loop, calling
-glibc's vector math library (libmvec, accurate to 4 ulp) for the
-transcendental functions and if-converting the law's branches. GCC 12 does
-not yet vectorise the two main lane loops (control flow is left in them after
-inlining), so they currently run as scalar C with the law inlined. That is
-about twice the numba kernel's throughput, not SIMD throughput. The source is
-compiled at first use with the system compiler into a cache folder keyed by a
-hash of the source, the flags and the machine, and loaded with :mod:`ctypes`.
+truth); GCC vectorises the lane loops around them (:mod:`.lanes` says what
+that takes), if-converting the law's branches and calling glibc's vector math
+library (libmvec, within 4 ulp) for sin, cos and exp: AVX-512 where the CPU
+has it, AVX2 or SSE otherwise, and plain scalar code with any other compiler
+(correct, only slower). The source is compiled at first use with the system
+compiler (about 0.5 s) into a cache folder keyed by a hash of the source, the
+flags and the machine, and loaded with :mod:`ctypes`.
 
 What the lanes cover: fixed-step runs with any explicit tableau and sub-step
-count, the Euler and the quaternion plant, an ideal actuator, perfect
-sensors, metrics only (``record_every = 0``), for a law, reference and
-disturbance that the translator accepts and that run compiled (not calling
-back into Python). Everything else, and any machine without a C compiler, runs
-on the Numba kernel; :func:`lane_support` says why in one line.
+count, the Euler and the quaternion plant, the ideal actuator or rotors
+(allocation, speed limits, motor lag), sensor delay and Gaussian noise (each
+run's SplitMix64 stream, drawn in the kernel's order), metrics only
+(``record_every = 0``), for a law, reference and disturbance that the translator
+accepts and that run compiled (not calling back into Python). Everything else,
+and any machine without a C compiler, runs on the Numba kernel;
+:func:`lane_support` says why in one line.
 
 Accuracy: the arithmetic is the kernel's, operation for operation; only the
 vector math differs from the scalar libm by a few ulp, so results are not
@@ -28,7 +29,9 @@ initial states (``tests/sim/test_lanes.py``) the largest relative difference
 of the final states and of the continuous metrics is below 1e-9 (measured
 about 1e-12); statuses are equal. Metrics that are thresholds of the error
 (``settling_time``, ``reach_time``) are equal except where e_k lies within
-rounding of ``tol``, where they may move by one control period.
+rounding of ``tol``, where they may move by one control period. Each lane's
+result depends only on its own run: a run gives the same bits in any batch,
+block or position.
 """
 
 from __future__ import annotations
@@ -54,17 +57,21 @@ from .lanes import WIDTH
 #: ``-fno-trapping-math`` lets it if-convert the law's branches (no result changes:
 #: exceptions are not trapped). No -ffast-math: the arithmetic is IEEE.
 FLAGS = ("-std=gnu99", "-O3", "-march=native", "-mprefer-vector-width=512", "-fopenmp",
-         "-fno-math-errno", "-fno-trapping-math", "-fdisable-tree-sincos", "-fPIC",
-         "-shared")  # fmt: skip
+         "-fno-math-errno", "-fno-trapping-math", "-fdisable-tree-sincos",
+         "-Werror=implicit-function-declaration", "-fPIC", "-shared")  # fmt: skip
 
 _QUATERNION = enum_code(PlantModel.QUATERNION)
+#: The actuator record's scalars the lanes read per run, in the C loop's order.
+ROTOR_FIELDS = ("yaw_low", "time_constant", "hover_thrust", "speed2_min", "speed2_max")
 
 
 class _Job(ctypes.Structure):
     _fields_ = [(name, ctypes.c_void_p) for name in
                 ("x0", "memory", "J", "J_inv", "B", "limit", "tol", "deadline", "steady", "law",
-                 "ref", "dist", "metrics", "final", "status")] + [
-        ("dt", ctypes.c_double), ("substeps", ctypes.c_long), ("steps", ctypes.c_long)]  # fmt: skip
+                 "ref", "dist", "metrics", "final", "status", "delay", "attitude_noise",
+                 "rate_noise", "seeds", "mixer", "mixer_inverse", "rotor")] + [
+        ("dt", ctypes.c_double), ("substeps", ctypes.c_long), ("steps", ctypes.c_long),
+        ("history", ctypes.c_long)]  # fmt: skip
 
 
 def compiler() -> str | None:
@@ -77,14 +84,11 @@ def compiler() -> str | None:
 def lane_support(batch, method) -> str | None:
     """None when ``batch`` can run on the lanes with ``method``, else the reason, one line."""
     inputs = batch.inputs
-    sensors = inputs.sensors
     if method.record_every != 0:
         return "recorded trajectories (record_every > 0) run on the numba kernel"
-    if batch.has_rotors:
-        return "the rotor actuator runs on the numba kernel"
-    if np.any(sensors["delay"] != 0) or np.any(sensors["attitude_noise"] != 0.0) or np.any(
-            sensors["rate_noise"] != 0.0):  # fmt: skip
-        return "sensor delay or noise runs on the numba kernel"
+    rotors = inputs.actuator["rotors"]
+    if np.any(rotors != rotors[0]):
+        return "a batch mixing the ideal actuator and rotors runs on the numba kernel"
     if any(block.python for block in batch.blocks):
         return "a block that calls back into Python runs on the numba kernel"
     models = inputs.plant["model"]
@@ -105,22 +109,32 @@ class LaneError(RuntimeError):
     """The lane library could not be generated or built; the message says why."""
 
 
+def _sensed(batch) -> bool:
+    """Whether any run of ``batch`` has sensor delay or noise."""
+    sensors = batch.inputs.sensors
+    return bool(np.any(sensors["delay"] != 0) or np.any(sensors["attitude_noise"] != 0.0)
+                or np.any(sensors["rate_noise"] != 0.0))  # fmt: skip
+
+
 def _key(batch, method):
     quaternion = int(batch.inputs.plant["model"][0]) == _QUATERNION
     singular = bool(batch.entries.law_singular)
-    return batch.law, batch.reference, batch.disturbance, quaternion, singular, method.tableau
+    return (batch.law, batch.reference, batch.disturbance, quaternion, singular, method.tableau,
+            _sensed(batch), bool(batch.inputs.actuator["rotors"][0]))  # fmt: skip
 
 
 @lru_cache(maxsize=64)
-def _library(law, reference, disturbance, quaternion, singular, tableau):
+def _library(law, reference, disturbance, quaternion, singular, tableau, sensors, rotors,
+             floor=False):  # fmt: skip
     from .lanes import lane_source
     from .translate import ExportError
 
     try:
-        source = lane_source(law, reference, disturbance, quaternion, singular, tableau)
+        source = lane_source(law, reference, disturbance, quaternion, singular, tableau,
+                             sensors, rotors)  # fmt: skip
     except ExportError as exc:
         raise LaneError(f"the law is outside what the lanes translate ({exc})") from None
-    return _build(source)
+    return _build(("#define PR_LANES_FLOOR 1\n" if floor else "") + source)
 
 
 def _machine() -> str:
@@ -161,7 +175,10 @@ def _build(source: str):
                 first = (done.stderr.strip().splitlines() or ["no message"])[0]
                 raise LaneError(f"the C compiler could not build the lanes: {first}")
             os.replace(out, so)
-    lib = ctypes.CDLL(str(so))
+    try:
+        lib = ctypes.CDLL(str(so))
+    except OSError as exc:
+        raise LaneError(f"the lane library could not be loaded: {exc}") from None
     lib.pr_lanes.argtypes = [ctypes.POINTER(_Job), ctypes.c_long, ctypes.c_int]
     lib.pr_lanes.restype = None
     return lib
@@ -179,8 +196,12 @@ def _c_records(rows, layout):
     return out
 
 
-def run_lanes(batch, steps: int, method, threads: int | None = None):
+def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool = False):
     """Run ``batch`` on the lanes for ``steps`` periods of ``method``.
+
+    ``floor=True`` runs the SIMD C floor instead, for benchmarks: the same vectorised
+    lane loops without the checks that end a run and without the metrics (statuses
+    stay 0 and metrics NaN); what the law, reference, disturbance and plant alone cost.
 
     Returns
     -------
@@ -195,10 +216,10 @@ def run_lanes(batch, steps: int, method, threads: int | None = None):
         import numba
 
         threads = numba.get_num_threads()
-    lib = _library(*_key(batch, method))
+    lib = _library(*_key(batch, method), floor)
     inputs = batch.inputs
     n = batch.runs
-    plant, spec = inputs.plant, inputs.spec
+    plant, spec, sensors, act = inputs.plant, inputs.spec, inputs.sensors, inputs.actuator
     arrays = {
         "x0": np.ascontiguousarray(inputs.initial, dtype=float),
         "memory": np.ascontiguousarray(inputs.memory, dtype=float),
@@ -215,10 +236,21 @@ def run_lanes(batch, steps: int, method, threads: int | None = None):
         "metrics": np.full((n, len(METRIC_NAMES)), np.nan),
         "final": np.full(inputs.initial.shape, np.nan),
         "status": np.zeros(n, dtype=np.int64),
+        "delay": np.ascontiguousarray(sensors["delay"], dtype=np.int64),
+        "attitude_noise": np.ascontiguousarray(sensors["attitude_noise"], dtype=float),
+        "rate_noise": np.ascontiguousarray(sensors["rate_noise"], dtype=float),
+        "seeds": np.ascontiguousarray(inputs.seeds, dtype=np.uint64),
+        "mixer": np.ascontiguousarray(act["mixer"].reshape(n, 16), dtype=float),
+        "mixer_inverse": np.ascontiguousarray(act["mixer_inverse"].reshape(n, 16), dtype=float),
+        "rotor": np.ascontiguousarray(np.column_stack([act[name] for name in ROTOR_FIELDS]),
+                                      dtype=float),
     }
+    history = int(np.max(sensors["delay"], initial=0)) + 1
     job = _Job(**{k: v.ctypes.data for k, v in arrays.items()}, dt=float(method.dt),
-               substeps=int(method.substeps), steps=int(steps))  # fmt: skip
+               substeps=int(method.substeps), steps=int(steps), history=history)  # fmt: skip
     lib.pr_lanes(ctypes.byref(job), n, int(threads))
+    if np.any(arrays["status"] < 0):
+        raise MemoryError(f"the lanes could not allocate {history} rows of sensor history")
     return arrays["metrics"], arrays["status"], arrays["final"]
 
 

@@ -3,13 +3,25 @@
 The law, the reference, the disturbance and the plant's right-hand side are
 translated from their Python source (:mod:`.translate`), as for an exported law;
 this module only writes the loop around them. Runs are grouped in blocks of
-:data:`WIDTH`; every state, reference, torque and stage derivative of a block
-is stored struct-of-arrays (``y[j][lane]``), and the heavy part of each control
-period (observation, reference, law, every Runge-Kutta stage) is one
-``#pragma omp simd`` loop over the lanes, written for GCC to turn into
-AVX/AVX-512 code calling glibc's vector math (libmvec) for sin, cos, exp,
-atan2 and asin. GCC 12 does not yet manage it for these loops: it reports
-control flow left in them after inlining.
+:data:`WIDTH`; every state, torque, memory slot and parameter of a block is
+stored struct-of-arrays (``y[j][lane]``), and the heavy part of each control
+period is two lane loops that GCC vectorises (AVX-512 on this kind of
+machine, calling libmvec's ``_ZGVeN8v_sin``, ``_cos`` and ``_exp``):
+observation, reference and law (``pr_law_lanes``), and one Runge-Kutta step of
+the plant with the disturbance (``pr_rk_lanes``). What GCC 12 needs for that:
+
+- each lane loop in a function of its own, its pointers ``restrict``;
+- unit-stride data: parameters as columns, each lane's struct rebuilt on the
+  stack inside the loop (GCC replaces it by scalars);
+- no ``#pragma omp simd``: its lane-private copies of arrays whose address is
+  taken (every translated helper's out-array) stop the vectoriser;
+- no unrolling of the lane loop before the vectoriser sees it;
+- ``-fno-math-errno`` and ``-fno-trapping-math`` (no result changes) so that
+  both sides of a law's branch are computed and selected, and
+  ``-fdisable-tree-sincos``, since sin and cos of one angle fused into one
+  ``sincos`` call have no vector variant;
+- ``simd("notinbranch")`` declarations of the math functions, which glibc
+  makes only under -ffast-math.
 
 What is not vectorised is kept out of those loops: the checks that end a run
 (non-finite state or torque, gimbal lock, a law's singularity) and the metric
@@ -18,6 +30,8 @@ branches and the same order of operations as :mod:`prescribed.sim.kernel` and
 :mod:`prescribed.sim.metrics`. A lane whose run has stopped is reset to a
 benign state (zero rates, identity attitude) and computes on, unread, so it
 never slows or corrupts the other lanes; a block stops when all its lanes have.
+With ``PR_LANES_FLOOR`` defined the checks and metrics are left out: the SIMD C
+floor of the benchmarks.
 """
 
 from __future__ import annotations
@@ -52,6 +66,35 @@ def struct(prefix: str, fields) -> str:
     return f"typedef struct {{\n{body}\n}} {prefix}_params;"
 
 
+def columns(prefix: str, fields) -> str:
+    """``<prefix>_pack`` and ``<prefix>_unpack``: one run's parameter struct to and from
+    column ``l`` of a struct-of-arrays block ``T[PR_<PREFIX>_F][PR_W]`` (doubles).
+
+    The lane loops read their parameters as contiguous columns (GCC vectorises
+    unit-stride loads; the structs of a block side by side are a stride it gives up
+    on) and rebuild each lane's struct on the stack, which GCC replaces by scalars.
+    Integer and boolean fields are exact in a double (they are codes and flags).
+    """
+    program = Program(prefix, prefix, fields)
+    members = []
+    for name, fmt, shape in fields:
+        cast = {"?": "(int)", "i8": "(long)"}.get(fmt, "")
+        indices = [""]
+        for d in shape:
+            indices = [f"{i}[{k}]" for i in indices for k in range(d)]
+        members.extend((f"{program.member(name)}{i}", cast) for i in indices)
+    count = max(len(members), 1)
+    pack = "\n".join(f"    T[{k}][l] = (double)p->{m};" for k, (m, _) in enumerate(members))
+    unpack = "\n".join(f"    q->{m} = {cast}T[{k}][l];" for k, (m, cast) in enumerate(members))
+    upper = prefix.upper()
+    return (f"#define PR_{upper}_F {count}\n"
+            f"static void {prefix}_pack(const {prefix}_params *p, double (*T)[PR_W], int l)\n"
+            f"{{\n{pack or '    (void)p; (void)T; (void)l;'}\n}}\n\n"
+            f"static inline __attribute__((always_inline)) void {prefix}_unpack(\n"
+            f"    const double (*restrict T)[PR_W], int l, {prefix}_params *q)\n"
+            f"{{\n{unpack or '    (void)T; (void)l; q->unused = 0;'}\n}}")  # fmt: skip
+
+
 def _vector_math() -> str:
     """Declarations that let GCC call libmvec's vector variants (glibc declares them only
     under -ffast-math, which would change the arithmetic; these change nothing else)."""
@@ -73,7 +116,8 @@ def _signal(prefix, cls, method, layout):
     return program, name
 
 
-def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, tableau) -> str:
+def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, tableau,
+                sensors: bool = False, rotors: bool = False) -> str:
     """C source of ``pr_lanes`` for compiled blocks ``law``, ``reference``, ``disturbance``.
 
     Parameters
@@ -87,6 +131,11 @@ def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, t
         quaternion plant).
     tableau : Tableau
         The explicit Runge-Kutta method, written into the source as constants.
+    sensors : bool
+        Whether any run has sensor delay or noise (the measurement code is left out
+        when none has).
+    rotors : bool
+        Whether the runs fly the rotor actuator (allocation, speed limits, motor lag).
 
     Raises
     ------
@@ -116,23 +165,20 @@ def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, t
     for program in programs:
         helpers.update(program.helpers)
     stages = len(tableau.b)
-    numbers = lambda row: ", ".join(repr(float(v)) for v in row)  # noqa: E731
     constants = (f"#define PR_W {WIDTH}\n#define PR_NS {size}\n#define PR_S {stages}\n"
                  f"#define PR_MS {max(law.memory_size, 1)}\n#define PR_MEMORY {law.memory_size}\n"
                  f"#define PR_QUATERNION {int(quaternion)}\n#define PR_SINGULAR {int(singular)}\n"
-                 f"static const double pr_a[PR_S][PR_S] = {{"
-                 + ", ".join("{" + numbers(r) + "}" for r in tableau.a) + "};\n"
-                 f"static const double pr_b[PR_S] = {{{numbers(tableau.b)}}};\n"
-                 f"static const double pr_c[PR_S] = {{{numbers(tableau.c)}}};\n"
+                 f"#define PR_SENSORS {int(sensors)}\n#define PR_ROTORS {int(rotors)}\n"
                  f"#define PR_TORQUE {torque}\n#define PR_REFERENCE {ref_name}\n"
                  f"#define PR_DISTURBANCE {dist_name}\n#define PR_RHS {rhs}\n"
                  f"#define PR_EULER {euler}")  # fmt: skip
     functions = [*helpers.values(), *(d for program in programs for d in program.definitions)]
+    blocks = (("law", law), ("reference", reference), ("disturbance", disturbance))
     parts = ["#define PRESCRIBED_REAL double", precision_block(),
-             "typedef double prescribed_real;", _vector_math(),
-             struct("law", law.layout.fields), struct("reference", reference.layout.fields),
-             struct("disturbance", disturbance.layout.fields),
-             *(_inlined(f) for f in functions), constants, _codes(), LOOP]
+             "typedef double prescribed_real;", _vector_math(), constants,
+             *(struct(prefix, block.layout.fields) for prefix, block in blocks),
+             *(columns(prefix, block.layout.fields) for prefix, block in blocks),
+             *(_inlined(f) for f in functions), _codes(), LOOP]
     return "\n\n".join(parts).replace("PR_RK_STEP", _rk_step(tableau, size)) + "\n"
 
 
@@ -157,11 +203,12 @@ def _rk_step(tableau, size: int) -> str:
         for j in range(size):
             terms = "".join(f" + h * {float(tableau.a[s][m])!r} * k{m}[{j}]" for m in range(s))
             lines.append(f"ys[{j}] = y[{j}][l]{terms};")
-        lines.append(f"PR_DISTURBANCE(t0 + {float(tableau.c[s])!r} * h, &dp[l], out);")
+        lines.append(f"PR_DISTURBANCE(t0 + {float(tableau.c[s])!r} * h, &dq, out);")
         for i in range(3):
-            row = " + ".join(f"Bp[l][{3 * i + m}] * out[{m}]" for m in range(3))
+            row = " + ".join(f"Bl[{3 * i + m}] * out[{m}]" for m in range(3))
             lines.append(f"d{i} = {row};")
-        lines.append(f"PR_RHS(ys, tq[0][l], tq[1][l], tq[2][l], d0, d1, d2, Jp[l], Ip[l], k{s});")
+        lines.extend(_stage_torque(float(tableau.c[s])))
+        lines.append(f"PR_RHS(ys, u0, u1, u2, d0, d1, d2, Jl, Il, k{s});")
     for j in range(size):
         total = "0.0" + "".join(f" + {float(tableau.b[s])!r} * k{s}[{j}]" for s in range(stages))
         lines.append(f"y[{j}][l] += h * ({total});")
@@ -174,6 +221,23 @@ def _rk_step(tableau, size: int) -> str:
     return ("\n" + pad).join(lines)
 
 
+def _stage_torque(c: float) -> list[str]:
+    """The torque of one stage: held, or with rotors eq. (3) at the speeds the motors reach
+    ``t_stage − t_k`` after the command (``speeds_at`` and ``rotor_torque`` of
+    :mod:`prescribed.model.actuators`, operation for operation)."""
+    rows = [" + ".join(f"MT[{4 * r + i}][l] * w[{i}]" for i in range(4)) for r in (1, 2, 3)]
+    return ["#if PR_ROTORS", "{",
+            f"    double elapsed = (t0 + {c!r} * h) - tk, w[4], sp;",
+            "    double decay = tc[l] > 0.0 ? exp(-elapsed / tc[l]) : 0.0;",
+            "    for (j = 0; j < 4; ++j) {",
+            "        sp = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;",
+            "        w[j] = sp * sp;",
+            "    }",
+            *(f"    u{r} = {row};" for r, row in enumerate(rows)),
+            "}", "#else", "u0 = tq[0][l];", "u1 = tq[1][l];", "u2 = tq[2][l];",
+            "#endif"]  # fmt: skip
+
+
 def _codes() -> str:
     """The metric slots and status codes, from the Python modules that define them."""
     from ..sim import metrics as m
@@ -181,6 +245,7 @@ def _codes() -> str:
 
     slots = {"SETTLING": m.M_SETTLING, "AT_TS": m.M_AT_TS, "STEADY": m.M_STEADY,
              "PEAK": m.M_PEAK, "PEAK_AXIS": m.M_PEAK_AXIS, "ENERGY": m.M_ENERGY,
+             "SATURATION": m.M_SATURATION,
              "IAE": m.M_IAE, "END": m.M_END, "CHATTER": m.M_CHATTER, "REACH": m.M_REACH,
              "AFTER": m.M_AFTER, "LAST_ABOVE": m.ACC_LAST_ABOVE, "PREV_TAU": m.ACC_PREV_TAU,
              "ACC": m.ACC_SIZE, "N_METRICS": m.N_METRICS, "OK": int(Status.OK),

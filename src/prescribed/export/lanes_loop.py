@@ -19,9 +19,36 @@ typedef struct {
     const disturbance_params *dist;
     double *metrics, *final;
     long *status;
+    const long *delay;
+    const double *attitude_noise, *rate_noise;
+    const unsigned long long *seeds;
+    /* rotors: M and M^-1 of eq. (3) row-major (16 each), then yaw_low, T_m, m g, W_min^2,
+     * W_max^2 (5) per run */
+    const double *mixer, *mixer_inverse, *rotor;
     double dt;
-    long substeps, steps;
+    long substeps, steps, history;
 } pr_job;
+
+#if PR_SENSORS
+/* prescribed.model.sensors: SplitMix64, a uniform in (0, 1) and a Box-Muller draw. */
+static inline __attribute__((always_inline)) double pr_uniform(unsigned long long *state)
+{
+    unsigned long long z;
+    *state += 0x9E3779B97F4A7C15ULL;
+    z = *state;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z = z ^ (z >> 31);
+    return ((double)(z >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
+
+static inline __attribute__((always_inline)) double pr_gaussian(unsigned long long *state)
+{
+    double u1 = pr_uniform(state);
+    double u2 = pr_uniform(state);
+    return sqrt(-2.0 * log(u1)) * cos(2.0 * PR_PI * u2);
+}
+#endif
 
 static double pr_wrap(double a)
 {
@@ -39,8 +66,8 @@ static double pr_max(double a, double b)
 
 /* metrics_update of prescribed.sim.metrics, one lane. */
 static void pr_metrics(double *acc, long k, double t, double z0, double z1, double z2,
-                       const double *tau, double dt, long last, double tol, double deadline,
-                       double steady)
+                       const double *tau, int saturated, double dt, long last, double tol,
+                       double deadline, double steady)
 {
     double e = pr_max(pr_max(fabs(z0), fabs(z1)), fabs(z2));
     int i;
@@ -70,6 +97,9 @@ static void pr_metrics(double *acc, long k, double t, double z0, double z1, doub
     for (i = 0; i < 3; ++i) {
         acc[PR_PREV_TAU + i] = tau[i];
     }
+    if (k < last && saturated) {
+        acc[PR_SATURATION] += dt;
+    }
     if (k < last) {
         acc[PR_ENERGY] += (tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]) * dt;
         acc[PR_IAE] += (fabs(z0) + fabs(z1) + fabs(z2)) * dt;
@@ -96,6 +126,59 @@ static void pr_finish(const double *acc, int completed, double dt, long last, do
     }
 }
 
+#if PR_ROTORS
+/* prescribed.model.actuators, one lane: M^-1 (f, tau) row i, the allocation with limits
+ * (returns whether it saturated), the motor lag and the torque of eq. (3). */
+static double pr_w2(const double *mi, double f, double t0, double t1, double t2, int i)
+{
+    return mi[4 * i] * f + mi[4 * i + 1] * t0 + mi[4 * i + 2] * t1 + mi[4 * i + 3] * t2;
+}
+
+static int pr_allocate(const double *mi, const double *rotor, const double *tau, double *cmd)
+{
+    const double lo = rotor[3], hi = rotor[4], f = rotor[2];
+    double axes[3];
+    int saturated = 0, axis, i;
+    axes[0] = tau[0];
+    axes[1] = tau[1];
+    axes[2] = tau[2];
+    if (rotor[0] != 0.0) { /* thrust, then roll, pitch, yaw: each the largest share that fits */
+        for (axis = 0; axis < 3; ++axis) {
+            double scale = 1.0;
+            for (i = 0; i < 4; ++i) {
+                double base = pr_w2(mi, f, axis > 0 ? axes[0] : 0.0, axis > 1 ? axes[1] : 0.0,
+                                    0.0, i);
+                double part = pr_w2(mi, 0.0, axis == 0 ? axes[0] : 0.0,
+                                    axis == 1 ? axes[1] : 0.0, axis == 2 ? axes[2] : 0.0, i);
+                if (base + part > hi && part > 0.0) {
+                    double v = (hi - base > 0.0 ? hi - base : 0.0) / part;
+                    scale = v < scale ? v : scale;
+                } else if (base + part < lo && part < 0.0) {
+                    double v = (base - lo > 0.0 ? base - lo : 0.0) / -part;
+                    scale = v < scale ? v : scale;
+                }
+            }
+            if (scale < 1.0) {
+                saturated = 1;
+                axes[axis] *= scale;
+            }
+        }
+    }
+    for (i = 0; i < 4; ++i) {
+        double w2 = pr_w2(mi, f, axes[0], axes[1], axes[2], i);
+        if (w2 > hi) {
+            w2 = hi;
+            saturated = 1;
+        } else if (w2 < lo) {
+            w2 = lo;
+            saturated = 1;
+        }
+        cmd[i] = sqrt(w2);
+    }
+    return saturated;
+}
+#endif
+
 /* Keep a stopped lane's last state, then park it on a benign state that it computes on. */
 static void pr_park(double y[PR_NS][PR_W], double tq[3][PR_W], int l, double *final)
 {
@@ -114,17 +197,167 @@ static void pr_park(double y[PR_NS][PR_W], double tq[3][PR_W], int l, double *fi
     }
 }
 
+/* The true (Θ, ω) of every lane of a block: Θ from q on the quaternion plant. */
+static __attribute__((noinline)) void pr_observe_lanes(const double (*restrict y)[PR_W],
+                                                      double (*restrict xt)[PR_W])
+{
+    int l;
+#pragma GCC unroll 1
+#pragma GCC ivdep
+    for (l = 0; l < PR_W; ++l) {
+        if (PR_QUATERNION) {
+            double e3[3];
+            PR_EULER(y[0][l], y[1][l], y[2][l], y[3][l], e3);
+            xt[0][l] = e3[0];
+            xt[1][l] = e3[1];
+            xt[2][l] = e3[2];
+        } else {
+            xt[0][l] = y[0][l];
+            xt[1][l] = y[1][l];
+            xt[2][l] = y[2][l];
+        }
+        xt[3][l] = y[PR_NS - 3][l];
+        xt[4][l] = y[PR_NS - 2][l];
+        xt[5][l] = y[PR_NS - 1][l];
+    }
+}
+
+#if PR_SENSORS
+/* Gaussian noise added to every lane's measurement, in prescribed.model.sensors.measure's
+ * order (three attitude draws if its σ > 0, then three rate draws if its σ > 0); the
+ * draws are made in every lane and kept where the σ is positive (vectorised). */
+static __attribute__((noinline)) void pr_noise_lanes(double (*restrict xm)[PR_W],
+                                                    unsigned long long *restrict rng,
+                                                    const double *restrict sa,
+                                                    const double *restrict sr)
+{
+    int l;
+#pragma GCC unroll 1
+#pragma GCC ivdep
+    for (l = 0; l < PR_W; ++l) {
+        unsigned long long before = rng[l], state = before;
+        double g[6];
+        int j;
+        for (j = 0; j < 3; ++j) {
+            g[j] = pr_gaussian(&state);
+        }
+        state = sa[l] > 0.0 ? state : before;
+        before = state;
+        for (j = 3; j < 6; ++j) {
+            g[j] = pr_gaussian(&state);
+        }
+        rng[l] = sr[l] > 0.0 ? state : before;
+        for (j = 0; j < 3; ++j) {
+            xm[j][l] = sa[l] > 0.0 ? xm[j][l] + sa[l] * g[j] : xm[j][l];
+        }
+        for (j = 3; j < 6; ++j) {
+            xm[j][l] = sr[l] > 0.0 ? xm[j][l] + sr[l] * g[j] : xm[j][l];
+        }
+    }
+}
+#endif
+
+/* Reference and law for every lane of a block, from the measured state (vectorised).
+ *
+ * What lets GCC vectorise it: a function of its own whose pointers are restrict,
+ * every array struct-of-arrays and read at unit stride, each lane's parameter
+ * structs rebuilt on the stack from those columns, no `omp simd` (its lane-private
+ * copies of address-taken arrays stop GCC 12), and no unrolling of the lane loop
+ * before the vectoriser sees it. The law's branches are if-converted: both sides
+ * are computed and the kernel's side is selected, so each lane's result is the
+ * scalar code's. */
+static __attribute__((noinline)) void pr_law_lanes(
+    double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
+    double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
+    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W])
+{
+    int l;
+#pragma GCC unroll 1
+#pragma GCC ivdep
+    for (l = 0; l < PR_W; ++l) {
+        double x[6], r[9], u[3], m[PR_MS];
+        law_params q;
+        reference_params rq;
+        int j;
+        law_unpack(lT, l, &q);
+        reference_unpack(rT, l, &rq);
+        for (j = 0; j < PR_MS; ++j) {
+            m[j] = mem[j][l];
+        }
+        for (j = 0; j < 6; ++j) {
+            x[j] = xm[j][l];
+        }
+        PR_REFERENCE(t, &rq, r);
+        PR_TORQUE(t, x, r, &q, m, u);
+        for (j = 0; j < PR_MS; ++j) {
+            mem[j][l] = m[j];
+        }
+        rf[0][l] = r[0];
+        rf[1][l] = r[1];
+        rf[2][l] = r[2];
+        tq[0][l] = u[0];
+        tq[1][l] = u[1];
+        tq[2][l] = u[2];
+    }
+}
+
+/* One Runge-Kutta step of the plant for every lane of a block, torque held (vectorised,
+ * as pr_law_lanes). */
+static __attribute__((noinline)) void pr_rk_lanes(
+    double t0, double h, double (*restrict y)[PR_W], const double (*restrict tq)[PR_W],
+    const double (*restrict dT)[PR_W], const double (*restrict BT)[PR_W],
+    const double (*restrict JT)[PR_W], const double (*restrict IT)[PR_W], double tk,
+    const double (*restrict cmd)[PR_W], const double (*restrict s0)[PR_W],
+    const double (*restrict MT)[PR_W], const double *restrict tc)
+{
+    int l;
+#pragma GCC unroll 1
+#pragma GCC ivdep
+    for (l = 0; l < PR_W; ++l) {
+        double ys[PR_NS], out[9], d0, d1, d2, Jl[9], Il[9], Bl[9], u0, u1, u2;
+        disturbance_params dq;
+        int j;
+        disturbance_unpack(dT, l, &dq);
+        for (j = 0; j < 9; ++j) {
+            Jl[j] = JT[j][l];
+            Il[j] = IT[j][l];
+            Bl[j] = BT[j][l];
+        }
+        (void)tk;
+        (void)cmd;
+        (void)s0;
+        (void)MT;
+        (void)tc;
+        PR_RK_STEP
+    }
+}
+
 static void pr_block(const pr_job *job, long first, int used)
 {
     double y[PR_NS][PR_W], xt[6][PR_W], rf[3][PR_W], tq[3][PR_W];
-    double acc[PR_W][PR_ACC], mem[PR_W][PR_MS];
-    /* the block's parameters copied into the block: strided loads, no pointer gathers */
-    law_params lp[PR_W];
-    reference_params rp[PR_W];
-    disturbance_params dp[PR_W];
-    double Jp[PR_W][9], Ip[PR_W][9], Bp[PR_W][9];
+    double acc[PR_W][PR_ACC], mem[PR_MS][PR_W];
+    /* the block's parameters as columns, one per scalar field */
+    double lT[PR_LAW_F][PR_W], rT[PR_REFERENCE_F][PR_W], dT[PR_DISTURBANCE_F][PR_W];
+    double JT[9][PR_W], IT[9][PR_W], BT[9][PR_W];
+    double xm[6][PR_W];
+    double (*obs)[PR_W] = PR_SENSORS ? xm : xt; /* what the law sees */
+    /* rotors: commanded speeds, speeds at the command, speeds now (rad/s), M, T_m */
+    double cmd[4][PR_W], s0[4][PR_W], speed[4][PR_W], MT[16][PR_W], tc[PR_W];
     long idx[PR_W], status[PR_W];
     int alive[PR_W], l, j, live = used;
+#if PR_SENSORS
+    /* ring buffers of the true state, (delay + 1) rows per lane, and each run's stream */
+    double *hist = malloc(sizeof(double) * (size_t)job->history * 6 * PR_W);
+    unsigned long long rng[PR_W];
+    double sa[PR_W], sr[PR_W];
+    long dl[PR_W];
+    if (hist == NULL) {
+        for (l = 0; l < used; ++l) {
+            job->status[first + l] = -1; /* the caller raises MemoryError */
+        }
+        return;
+    }
+#endif
     const double dt = job->dt;
     const long steps = job->steps, substeps = job->substeps;
     const double h = dt / (double)substeps;
@@ -134,19 +367,42 @@ static void pr_block(const pr_job *job, long first, int used)
         idx[l] = i;
         alive[l] = l < used;
         status[l] = PR_OK;
-        lp[l] = job->law[i];
-        rp[l] = job->ref[i];
-        dp[l] = job->dist[i];
+        law_pack(&job->law[i], lT, l);
+        reference_pack(&job->ref[i], rT, l);
+        disturbance_pack(&job->dist[i], dT, l);
         for (j = 0; j < 9; ++j) {
-            Jp[l][j] = job->J[9 * i + j];
-            Ip[l][j] = job->J_inv[9 * i + j];
-            Bp[l][j] = job->B[9 * i + j];
+            JT[j][l] = job->J[9 * i + j];
+            IT[j][l] = job->J_inv[9 * i + j];
+            BT[j][l] = job->B[9 * i + j];
         }
         for (j = 0; j < PR_NS; ++j) {
             y[j][l] = job->x0[PR_NS * i + j];
         }
+        for (j = 0; j < 16; ++j) {
+            MT[j][l] = PR_ROTORS ? job->mixer[16 * i + j] : 0.0;
+        }
+        tc[l] = PR_ROTORS ? job->rotor[5 * i + 1] : 0.0;
+        for (j = 0; j < 4; ++j) {
+            cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
+        }
+#if PR_ROTORS
+        { /* start at hover: the speeds that give m g and no torque */
+            const double zero[3] = {0.0, 0.0, 0.0};
+            double c4[4];
+            pr_allocate(job->mixer_inverse + 16 * i, job->rotor + 5 * i, zero, c4);
+            for (j = 0; j < 4; ++j) {
+                speed[j][l] = c4[j];
+            }
+        }
+#endif
+#if PR_SENSORS
+        rng[l] = job->seeds[i];
+        sa[l] = job->attitude_noise[i];
+        sr[l] = job->rate_noise[i];
+        dl[l] = job->delay[i];
+#endif
         for (j = 0; j < PR_MS; ++j) {
-            mem[l][j] = j < PR_MEMORY ? job->memory[PR_MEMORY * i + j] : 0.0;
+            mem[j][l] = j < PR_MEMORY ? job->memory[PR_MEMORY * i + j] : 0.0;
         }
         for (j = 0; j < PR_ACC; ++j) {
             acc[l][j] = 0.0;
@@ -160,40 +416,26 @@ static void pr_block(const pr_job *job, long first, int used)
     for (k = 0; k <= steps && live > 0; ++k) {
         const double t = k * dt;
         long m;
-        /* observe, reference, law: vectorised over the lanes */
-#pragma omp simd
-        for (l = 0; l < PR_W; ++l) {
-            double x[6], r[9], u[3];
-            if (PR_QUATERNION) {
-                double e3[3];
-                PR_EULER(y[0][l], y[1][l], y[2][l], y[3][l], e3);
-                x[0] = e3[0];
-                x[1] = e3[1];
-                x[2] = e3[2];
-            } else {
-                x[0] = y[0][l];
-                x[1] = y[1][l];
-                x[2] = y[2][l];
+        pr_observe_lanes((const double (*)[PR_W])y, xt);
+#if PR_SENSORS
+        for (l = 0; l < PR_W; ++l) { /* the state of t_{k-delay}, in measure's ring buffer */
+            long d = dl[l], write = k % (d + 1), read = (k - (d < k ? d : k)) % (d + 1);
+            for (j = 0; j < 6; ++j) {
+                hist[(write * 6 + j) * PR_W + l] = xt[j][l];
             }
-            x[3] = y[PR_NS - 3][l];
-            x[4] = y[PR_NS - 2][l];
-            x[5] = y[PR_NS - 1][l];
-            PR_REFERENCE(t, &rp[l], r);
-            PR_TORQUE(t, x, r, &lp[l], mem[l], u);
-            xt[0][l] = x[0];
-            xt[1][l] = x[1];
-            xt[2][l] = x[2];
-            rf[0][l] = r[0];
-            rf[1][l] = r[1];
-            rf[2][l] = r[2];
-            tq[0][l] = u[0];
-            tq[1][l] = u[1];
-            tq[2][l] = u[2];
+            for (j = 0; j < 6; ++j) {
+                xm[j][l] = hist[(read * 6 + j) * PR_W + l];
+            }
         }
+        pr_noise_lanes(xm, rng, sa, sr);
+#endif
+        pr_law_lanes(t, (const double (*)[PR_W])obs, rf, tq, (const double (*)[PR_W])lT,
+                     (const double (*)[PR_W])rT, mem);
+#ifndef PR_LANES_FLOOR
         /* the checks that end a run, and the metrics: scalar, in the kernel's order */
         for (l = 0; l < PR_W; ++l) {
             long i = idx[l];
-            int finite = 1;
+            int finite = 1, saturated;
             double e0, e1, e2, tau[3];
             if (!alive[l]) {
                 continue;
@@ -203,7 +445,7 @@ static void pr_block(const pr_job *job, long first, int used)
             }
             if (!finite) {
                 status[l] = PR_DIVERGED;
-            } else if (PR_QUATERNION && PR_SINGULAR && fabs(xt[1][l]) > job->limit[i]) {
+            } else if (PR_QUATERNION && PR_SINGULAR && fabs(obs[1][l]) > job->limit[i]) {
                 status[l] = PR_LAW_SINGULAR;
             } else if (!(isfinite(tq[0][l]) && isfinite(tq[1][l]) && isfinite(tq[2][l]))) {
                 status[l] = PR_DIVERGED;
@@ -225,28 +467,54 @@ static void pr_block(const pr_job *job, long first, int used)
                 e1 = pr_wrap(e1);
                 e2 = pr_wrap(e2);
             }
-            pr_metrics(acc[l], k, t, e0, e1, e2, tau, dt, steps, job->tol[i], job->deadline[i],
-                       job->steady[i]);
+            saturated = 0;
+#if PR_ROTORS
+            { /* allocate; a lag-free motor jumps to its command at t_k+ */
+                double c4[4], decay;
+                saturated = pr_allocate(job->mixer_inverse + 16 * i, job->rotor + 5 * i, tau, c4);
+                decay = tc[l] > 0.0 ? exp(-0.0 / tc[l]) : 0.0;
+                for (j = 0; j < 4; ++j) {
+                    cmd[j][l] = c4[j];
+                    s0[j][l] = speed[j][l];
+                    speed[j][l] = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;
+                }
+            }
+#endif
+            pr_metrics(acc[l], k, t, e0, e1, e2, tau, saturated, dt, steps, job->tol[i],
+                       job->deadline[i], job->steady[i]);
             if (!PR_QUATERNION && fabs(y[1][l]) > job->limit[i]) {
                 status[l] = PR_GIMBAL;
                 alive[l] = 0;
                 --live;
                 pr_park(y, tq, l, job->final + PR_NS * i);
+                for (j = 0; j < 4; ++j) { /* no torque from the motors of a parked lane */
+                    cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
+                }
             }
         }
+#endif
         if (k == steps) {
             break;
         }
-        /* the plant over the period, torque held: vectorised over the lanes */
         for (m = 0; m < substeps; ++m) {
-            const double t0 = t + m * h;
-#pragma omp simd
-            for (l = 0; l < PR_W; ++l) {
-                double ys[PR_NS], out[9], d0, d1, d2;
-                PR_RK_STEP
+            pr_rk_lanes(t + m * h, h, y, (const double (*)[PR_W])tq,
+                        (const double (*)[PR_W])dT, (const double (*)[PR_W])BT,
+                        (const double (*)[PR_W])JT, (const double (*)[PR_W])IT, t,
+                        (const double (*)[PR_W])cmd, (const double (*)[PR_W])s0,
+                        (const double (*)[PR_W])MT, tc);
+        }
+#if PR_ROTORS
+        for (l = 0; l < PR_W; ++l) { /* the speeds one period after the command */
+            double decay = tc[l] > 0.0 ? exp(-dt / tc[l]) : 0.0;
+            for (j = 0; j < 4; ++j) {
+                speed[j][l] = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;
             }
         }
+#endif
     }
+#if PR_SENSORS
+    free(hist);
+#endif
     for (l = 0; l < used; ++l) {
         long i = idx[l];
         pr_finish(acc[l], status[l] == PR_OK, dt, steps, job->metrics + PR_N_METRICS * i);

@@ -66,14 +66,15 @@ class FixedStep:
     max_trajectory_bytes : int
         Refuse larger recorded trajectories with a clear error.
     backend : {"auto", "numba", "lanes"}
-        Which loop runs a batch. ``"numba"``: the compiled scalar kernel
-        (:mod:`prescribed.sim.kernel`), bit-identical between a single run and
-        the same run in a batch. ``"lanes"``: blocks of 8 runs in lock step in
-        vectorised C (:mod:`prescribed.export.lane_backend`), for metrics-only batches of
-        an ideal actuator and perfect sensors; raises when the batch is outside
-        what it covers. ``"auto"``: the lanes when they cover the batch, else
-        the kernel. The default is ``"numba"``: the lanes agree with it to
-        about 1e-10, not bit for bit (vector math), and compile at first use.
+        Which loop runs a batch. ``"auto"`` (the default): the lanes when they
+        cover the batch, else the kernel. ``"lanes"``: blocks of 8 runs in lock
+        step in vectorised C (:mod:`prescribed.export.lane_backend`), for
+        metrics-only runs of an ideal actuator and perfect sensors; raises when
+        the batch is outside what it covers. ``"numba"``: the compiled scalar
+        kernel (:mod:`prescribed.sim.kernel`). Recorded runs always run on the
+        kernel. A run's result does not depend on the batch it is in, on either
+        loop; the two loops agree to about 1e-12 relative, not bit for bit
+        (vector sin, cos and exp differ from the scalar ones by a few ulp).
     """
 
     dt: float = 1e-3
@@ -81,7 +82,7 @@ class FixedStep:
     substeps: int = 1
     record_every: int = 1
     max_trajectory_bytes: int = TRAJECTORY_LIMIT_BYTES
-    backend: str = "numba"
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
         _check_dt(self.dt)
@@ -350,8 +351,6 @@ def backend_for(batch: PackedBatch, method: FixedStep) -> tuple[str, str | None]
     lanes = _BACKENDS.get("lanes")
     if lanes is None:
         reason = "the lane backend is not loaded (prescribed.export.lane_backend registers it)"
-    elif method.backend == "auto" and batch.runs < lanes.width:
-        return "numba", f"fewer than {lanes.width} runs (one block) run on the numba kernel"
     else:
         reason = lanes.support(batch, method)
     if reason is None:

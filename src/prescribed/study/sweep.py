@@ -5,7 +5,7 @@ A sweep file names a base scenario and what varies::
     runs = 1000                 # random samples per grid cell
     seed = 20261213
     chunk = 500                 # runs per chunk file (does not change the results)
-    backend = "numba"           # or "auto": blocks of 8 runs in vectorised C where they apply
+    backend = "auto"            # blocks of 8 runs in vectorised C where they apply; or "numba"
     scenario = "../scenarios/paper-ts6.toml"   # or an inline [scenario] table
     [vary]                      # distributions, drawn per run
     "initial.attitude" = { uniform = [[-1, -1.2, -1], [1, 1.2, 1]] }
@@ -115,7 +115,7 @@ class SweepFile(BaseModel):
     vary: dict[str, Distribution] = {}
     grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = {}
     trajectories: Annotated[int, Field(ge=0, le=1000, strict=True)] = 0
-    backend: Literal["numba", "auto", "lanes"] = "numba"
+    backend: Literal["numba", "auto", "lanes"] = "auto"
 
     @model_validator(mode="after")
     def _disjoint(self):
@@ -141,7 +141,7 @@ class Sweep:
     grid: dict
     trajectories: int = 0
     title: str | None = None
-    backend: str = "numba"  # the loop of FixedStep(backend=…) the chunks run on
+    backend: str = "auto"  # the loop of FixedStep(backend=…) the chunks run on
     folders: tuple = ()  # searched for the module of a module:Class controller kind
 
     def base_deadline(self):
