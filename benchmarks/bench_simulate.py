@@ -166,8 +166,9 @@ def main(argv=None):
     sc = ns["sc"]
     steps = 30_000
 
-    def single(record_every=1):
-        return sc.simulate(method=ps.FixedStep(dt=1e-3, record_every=record_every))
+    def single(record_every=1):  # one run: the numba kernel (the lanes fill blocks of 8)
+        return sc.simulate(method=ps.FixedStep(dt=1e-3, record_every=record_every,
+                                               backend="numba"))  # fmt: skip
 
     single()  # compile, or load from the cache
     best_full, med_full = _best(single, 15)
@@ -234,7 +235,7 @@ def main(argv=None):
           f"(median {med_full * 1e3:.2f} ms; metrics only {best_bare * 1e3:.2f} ms)")
     print(f"same loop as plain Python (per step {per_step * 1e6:.1f} µs) : "
           f"{per_step * steps:7.2f} s  → ratio {figures['single_speedup']:,.0f}×")
-    print(f"batch of {args.batch} (metrics only)               : {best_batch:7.3f} s  → "
+    print(f"batch of {args.batch} on the numba kernel          : {best_batch:7.3f} s  → "
           f"{figures['batch_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s on "
           f"{os.cpu_count()} cores, ratio {figures['batch_speedup']:,.0f}×")
     if lanes is not None:

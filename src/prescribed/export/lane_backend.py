@@ -57,7 +57,7 @@ from .lanes import WIDTH
 #: ``-fno-trapping-math`` lets it if-convert the law's branches (no result changes:
 #: exceptions are not trapped). No -ffast-math: the arithmetic is IEEE.
 FLAGS = ("-std=gnu99", "-O3", "-march=native", "-mprefer-vector-width=512", "-fopenmp",
-         "-fno-math-errno", "-fno-trapping-math", "-fdisable-tree-sincos",
+         "-fno-math-errno", "-fno-trapping-math", "-fdisable-tree-sincos", "-ffp-contract=off",
          "-Werror=implicit-function-declaration", "-fPIC", "-shared")  # fmt: skip
 
 _QUATERNION = enum_code(PlantModel.QUATERNION)

@@ -64,45 +64,83 @@ static double pr_max(double a, double b)
     return b > a ? b : a;
 }
 
-/* metrics_update of prescribed.sim.metrics, one lane. */
-static void pr_metrics(double *acc, long k, double t, double z0, double z1, double z2,
-                       const double *tau, int saturated, double dt, long last, double tol,
-                       double deadline, double steady)
+/* The checks that end a run, for every lane (vectorised): the status each lane would stop
+ * with at this instant, in the kernel's order (non-finite state, the law's singularity on
+ * the quaternion plant, non-finite torque), or PR_OK. */
+static __attribute__((noinline)) void pr_check_lanes(const double (*restrict y)[PR_W],
+                                                    const double (*restrict obs)[PR_W],
+                                                    const double (*restrict tq)[PR_W],
+                                                    const double *restrict limit,
+                                                    long *restrict stop)
 {
-    double e = pr_max(pr_max(fabs(z0), fabs(z1)), fabs(z2));
-    int i;
-    if (e >= tol) {
-        acc[PR_LAST_ABOVE] = (double)k;
-    } else if (isnan(acc[PR_REACH])) {
-        acc[PR_REACH] = t;
-    }
-    if (t >= deadline) {
-        if (isnan(acc[PR_AT_TS])) {
-            acc[PR_AT_TS] = e;
+    int l;
+#pragma GCC unroll 1
+#pragma GCC ivdep
+    for (l = 0; l < PR_W; ++l) {
+        int finite = 1, torque, singular, j;
+        for (j = 0; j < PR_NS; ++j) {
+            finite &= isfinite(y[j][l]) != 0;
         }
-        acc[PR_AFTER] = isnan(acc[PR_AFTER]) ? e : pr_max(acc[PR_AFTER], e);
+        singular = PR_QUATERNION && PR_SINGULAR && fabs(obs[1][l]) > limit[l];
+        torque = isfinite(tq[0][l]) && isfinite(tq[1][l]) && isfinite(tq[2][l]);
+        stop[l] = !finite ? PR_DIVERGED : singular ? PR_LAW_SINGULAR : !torque ? PR_DIVERGED
+                                                                               : PR_OK;
     }
-    if (t >= steady) {
-        acc[PR_STEADY] = isnan(acc[PR_STEADY]) ? e : pr_max(acc[PR_STEADY], e);
-    }
-    for (i = 0; i < 3; ++i) {
-        acc[PR_PEAK_AXIS + i] = pr_max(acc[PR_PEAK_AXIS + i], fabs(tau[i]));
-    }
-    acc[PR_END] = t;
-    if (k > 0) {
-        for (i = 0; i < 3; ++i) {
-            acc[PR_CHATTER] += fabs(tau[i] - acc[PR_PREV_TAU + i]);
-        }
-    }
-    for (i = 0; i < 3; ++i) {
-        acc[PR_PREV_TAU + i] = tau[i];
-    }
-    if (k < last && saturated) {
-        acc[PR_SATURATION] += dt;
-    }
-    if (k < last) {
-        acc[PR_ENERGY] += (tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]) * dt;
-        acc[PR_IAE] += (fabs(z0) + fabs(z1) + fabs(z2)) * dt;
+}
+
+/* metrics_update of prescribed.sim.metrics for every live lane (vectorised): each branch
+ * of the kernel's is a selection here, with the same operations in the same order. */
+static __attribute__((noinline)) void pr_metrics_lanes(
+    double (*restrict acc)[PR_W], const long *restrict alive, long k, double t,
+    const double (*restrict err)[PR_W], const double (*restrict tq)[PR_W],
+    const long *restrict saturated, double dt, long last, const double *restrict tol,
+    const double *restrict deadline, const double *restrict steady)
+{
+    /* masks are longs, as wide as the doubles they select (GCC 12 vectorises no mix) */
+    const double kd = (double)k;
+    const long moved = k > 0, going = k < last;
+    int l;
+#pragma GCC unroll 1
+#pragma GCC ivdep
+    for (l = 0; l < PR_W; ++l) {
+        const long on = alive[l];
+        const double z0 = err[0][l], z1 = err[1][l], z2 = err[2][l];
+        const double t0 = tq[0][l], t1 = tq[1][l], t2 = tq[2][l];
+        const double e = pr_max(pr_max(fabs(z0), fabs(z1)), fabs(z2));
+        const long above = e >= tol[l], late = on & (t >= deadline[l]);
+        const long settled = on & (t >= steady[l]);
+        double v, c;
+        v = acc[PR_LAST_ABOVE][l];
+        acc[PR_LAST_ABOVE][l] = (on & above) ? kd : v;
+        v = acc[PR_REACH][l];
+        acc[PR_REACH][l] = (on & !above & isnan(v)) ? t : v;
+        v = acc[PR_AT_TS][l];
+        acc[PR_AT_TS][l] = (late & isnan(v)) ? e : v;
+        v = acc[PR_AFTER][l];
+        acc[PR_AFTER][l] = late ? (isnan(v) ? e : pr_max(v, e)) : v;
+        v = acc[PR_STEADY][l];
+        acc[PR_STEADY][l] = settled ? (isnan(v) ? e : pr_max(v, e)) : v;
+        v = acc[PR_PEAK_AXIS][l];
+        acc[PR_PEAK_AXIS][l] = on ? pr_max(v, fabs(t0)) : v;
+        v = acc[PR_PEAK_AXIS + 1][l];
+        acc[PR_PEAK_AXIS + 1][l] = on ? pr_max(v, fabs(t1)) : v;
+        v = acc[PR_PEAK_AXIS + 2][l];
+        acc[PR_PEAK_AXIS + 2][l] = on ? pr_max(v, fabs(t2)) : v;
+        acc[PR_END][l] = on ? t : acc[PR_END][l];
+        c = acc[PR_CHATTER][l];
+        c = c + fabs(t0 - acc[PR_PREV_TAU][l]);
+        c = c + fabs(t1 - acc[PR_PREV_TAU + 1][l]);
+        c = c + fabs(t2 - acc[PR_PREV_TAU + 2][l]);
+        acc[PR_CHATTER][l] = (on & moved) ? c : acc[PR_CHATTER][l];
+        acc[PR_PREV_TAU][l] = on ? t0 : acc[PR_PREV_TAU][l];
+        acc[PR_PREV_TAU + 1][l] = on ? t1 : acc[PR_PREV_TAU + 1][l];
+        acc[PR_PREV_TAU + 2][l] = on ? t2 : acc[PR_PREV_TAU + 2][l];
+        v = acc[PR_SATURATION][l];
+        acc[PR_SATURATION][l] = (on & going & saturated[l]) ? v + dt : v;
+        v = acc[PR_ENERGY][l];
+        acc[PR_ENERGY][l] = (on & going) ? v + (t0 * t0 + t1 * t1 + t2 * t2) * dt : v;
+        v = acc[PR_IAE][l];
+        acc[PR_IAE][l] = (on & going) ? v + (fabs(z0) + fabs(z1) + fabs(z2)) * dt : v;
     }
 }
 
@@ -335,7 +373,8 @@ static __attribute__((noinline)) void pr_rk_lanes(
 static void pr_block(const pr_job *job, long first, int used)
 {
     double y[PR_NS][PR_W], xt[6][PR_W], rf[3][PR_W], tq[3][PR_W];
-    double acc[PR_W][PR_ACC], mem[PR_MS][PR_W];
+    double acc[PR_ACC][PR_W], mem[PR_MS][PR_W], err[3][PR_W];
+    double limit[PR_W], tol[PR_W], deadline[PR_W], steady[PR_W];
     /* the block's parameters as columns, one per scalar field */
     double lT[PR_LAW_F][PR_W], rT[PR_REFERENCE_F][PR_W], dT[PR_DISTURBANCE_F][PR_W];
     double JT[9][PR_W], IT[9][PR_W], BT[9][PR_W];
@@ -343,8 +382,8 @@ static void pr_block(const pr_job *job, long first, int used)
     double (*obs)[PR_W] = PR_SENSORS ? xm : xt; /* what the law sees */
     /* rotors: commanded speeds, speeds at the command, speeds now (rad/s), M, T_m */
     double cmd[4][PR_W], s0[4][PR_W], speed[4][PR_W], MT[16][PR_W], tc[PR_W];
-    long idx[PR_W], status[PR_W];
-    int alive[PR_W], l, j, live = used;
+    long idx[PR_W], status[PR_W], stop[PR_W], alive[PR_W], saturated[PR_W];
+    int l, j, live = used;
 #if PR_SENSORS
     /* ring buffers of the true state, (delay + 1) rows per lane, and each run's stream */
     double *hist = malloc(sizeof(double) * (size_t)job->history * 6 * PR_W);
@@ -405,13 +444,18 @@ static void pr_block(const pr_job *job, long first, int used)
             mem[j][l] = j < PR_MEMORY ? job->memory[PR_MEMORY * i + j] : 0.0;
         }
         for (j = 0; j < PR_ACC; ++j) {
-            acc[l][j] = 0.0;
+            acc[j][l] = 0.0;
         }
-        acc[l][PR_AT_TS] = NAN;
-        acc[l][PR_STEADY] = NAN;
-        acc[l][PR_REACH] = NAN;
-        acc[l][PR_AFTER] = NAN;
-        acc[l][PR_LAST_ABOVE] = -1.0;
+        acc[PR_AT_TS][l] = NAN;
+        acc[PR_STEADY][l] = NAN;
+        acc[PR_REACH][l] = NAN;
+        acc[PR_AFTER][l] = NAN;
+        acc[PR_LAST_ABOVE][l] = -1.0;
+        limit[l] = job->limit[i];
+        tol[l] = job->tol[i];
+        deadline[l] = job->deadline[i];
+        steady[l] = job->steady[i];
+        saturated[l] = 0;
     }
     for (k = 0; k <= steps && live > 0; ++k) {
         const double t = k * dt;
@@ -432,62 +476,53 @@ static void pr_block(const pr_job *job, long first, int used)
         pr_law_lanes(t, (const double (*)[PR_W])obs, rf, tq, (const double (*)[PR_W])lT,
                      (const double (*)[PR_W])rT, mem);
 #ifndef PR_LANES_FLOOR
-        /* the checks that end a run, and the metrics: scalar, in the kernel's order */
+        /* the checks that end a run (vectorised); the rare lanes that stop, parked (scalar) */
+        pr_check_lanes((const double (*)[PR_W])y, (const double (*)[PR_W])obs,
+                       (const double (*)[PR_W])tq, limit, stop);
         for (l = 0; l < PR_W; ++l) {
-            long i = idx[l];
-            int finite = 1, saturated;
-            double e0, e1, e2, tau[3];
-            if (!alive[l]) {
-                continue;
-            }
-            for (j = 0; j < PR_NS; ++j) {
-                finite = finite && isfinite(y[j][l]);
-            }
-            if (!finite) {
-                status[l] = PR_DIVERGED;
-            } else if (PR_QUATERNION && PR_SINGULAR && fabs(obs[1][l]) > job->limit[i]) {
-                status[l] = PR_LAW_SINGULAR;
-            } else if (!(isfinite(tq[0][l]) && isfinite(tq[1][l]) && isfinite(tq[2][l]))) {
-                status[l] = PR_DIVERGED;
-            }
-            if (status[l] != PR_OK) {
+            if (alive[l] && stop[l] != PR_OK) {
+                status[l] = stop[l];
                 alive[l] = 0;
                 --live;
-                pr_park(y, tq, l, job->final + PR_NS * i);
+                pr_park(y, tq, l, job->final + PR_NS * idx[l]);
+                for (j = 0; j < 4; ++j) { /* no torque from the motors of a parked lane */
+                    cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
+                }
+            }
+        }
+        for (l = 0; l < PR_W; ++l) { /* z1, wrapped into (-pi, pi] on the quaternion plant */
+            for (j = 0; j < 3; ++j) {
+                err[j][l] = PR_QUATERNION ? pr_wrap(xt[j][l] - rf[j][l]) : xt[j][l] - rf[j][l];
+            }
+        }
+#if PR_ROTORS
+        for (l = 0; l < PR_W; ++l) { /* allocate; a lag-free motor jumps to its command */
+            double c4[4], tau[3], decay;
+            if (!alive[l]) {
                 continue;
             }
             tau[0] = tq[0][l];
             tau[1] = tq[1][l];
             tau[2] = tq[2][l];
-            e0 = xt[0][l] - rf[0][l];
-            e1 = xt[1][l] - rf[1][l];
-            e2 = xt[2][l] - rf[2][l];
-            if (PR_QUATERNION) {
-                e0 = pr_wrap(e0);
-                e1 = pr_wrap(e1);
-                e2 = pr_wrap(e2);
+            saturated[l] = pr_allocate(job->mixer_inverse + 16 * idx[l], job->rotor + 5 * idx[l],
+                                       tau, c4);
+            decay = tc[l] > 0.0 ? exp(-0.0 / tc[l]) : 0.0;
+            for (j = 0; j < 4; ++j) {
+                cmd[j][l] = c4[j];
+                s0[j][l] = speed[j][l];
+                speed[j][l] = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;
             }
-            saturated = 0;
-#if PR_ROTORS
-            { /* allocate; a lag-free motor jumps to its command at t_k+ */
-                double c4[4], decay;
-                saturated = pr_allocate(job->mixer_inverse + 16 * i, job->rotor + 5 * i, tau, c4);
-                decay = tc[l] > 0.0 ? exp(-0.0 / tc[l]) : 0.0;
-                for (j = 0; j < 4; ++j) {
-                    cmd[j][l] = c4[j];
-                    s0[j][l] = speed[j][l];
-                    speed[j][l] = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;
-                }
-            }
+        }
 #endif
-            pr_metrics(acc[l], k, t, e0, e1, e2, tau, saturated, dt, steps, job->tol[i],
-                       job->deadline[i], job->steady[i]);
-            if (!PR_QUATERNION && fabs(y[1][l]) > job->limit[i]) {
+        pr_metrics_lanes(acc, alive, k, t, (const double (*)[PR_W])err,
+                         (const double (*)[PR_W])tq, saturated, dt, steps, tol, deadline, steady);
+        for (l = 0; l < PR_W; ++l) { /* gimbal lock ends an Euler-plant run after its metrics */
+            if (!PR_QUATERNION && alive[l] && fabs(y[1][l]) > limit[l]) {
                 status[l] = PR_GIMBAL;
                 alive[l] = 0;
                 --live;
-                pr_park(y, tq, l, job->final + PR_NS * i);
-                for (j = 0; j < 4; ++j) { /* no torque from the motors of a parked lane */
+                pr_park(y, tq, l, job->final + PR_NS * idx[l]);
+                for (j = 0; j < 4; ++j) {
                     cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
                 }
             }
@@ -517,7 +552,11 @@ static void pr_block(const pr_job *job, long first, int used)
 #endif
     for (l = 0; l < used; ++l) {
         long i = idx[l];
-        pr_finish(acc[l], status[l] == PR_OK, dt, steps, job->metrics + PR_N_METRICS * i);
+        double lane[PR_ACC];
+        for (j = 0; j < PR_ACC; ++j) {
+            lane[j] = acc[j][l];
+        }
+        pr_finish(lane, status[l] == PR_OK, dt, steps, job->metrics + PR_N_METRICS * i);
         job->status[i] = status[l];
         if (status[l] == PR_OK) {
             for (j = 0; j < PR_NS; ++j) {

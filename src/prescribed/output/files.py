@@ -100,11 +100,15 @@ def save_figure(fig, base) -> None:
 
 
 def atomic_savefig(fig, path) -> None:
-    """Save a Matplotlib figure atomically; the format follows the file suffix."""
+    """Save a Matplotlib figure atomically; the format follows the file suffix.
+
+    Every figure of the package is laid out by Matplotlib's constrained layout, so no
+    tight bounding box is computed (it would draw the figure once more).
+    """
     import io
 
     buffer = io.BytesIO()
-    fig.savefig(buffer, format=Path(path).suffix.lstrip("."), dpi=150, bbox_inches="tight")
+    fig.savefig(buffer, format=Path(path).suffix.lstrip("."), dpi=150)
     atomic_write_bytes(path, buffer.getvalue())
 
 

@@ -221,8 +221,9 @@ def _figures(table, sweep, tol, deadline, out: Path):
     for cell in cells:
         g = table[(table["cell"] == cell) & (table["status"] == "ok")]
         label = _cell_label(sweep, int(cell))
-        axes[0].scatter(g["initial_error_norm"], g["reach_time"], s=6, alpha=0.6, label=label)
-        axes[1].scatter(g["initial_error_norm"], g["settling_time"], s=6, alpha=0.6, label=label)
+        for ax, column in zip(axes, ("reach_time", "settling_time"), strict=True):
+            ax.scatter(g["initial_error_norm"], g[column], s=6, alpha=0.6, label=label,
+                       rasterized=True)  # thousands of points: an image inside the PDF
     for ax, what in zip(axes, ("reach time (s)", "settling time (s)"), strict=True):
         if deadline is not None:
             ax.axhline(deadline, color="k", ls="--", lw=1, label="ts")

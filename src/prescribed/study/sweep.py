@@ -45,7 +45,7 @@ from ..model.actuators import RotorActuator
 from ..model.quaternion import uniform_quaternions
 from ..model.reference_protocol import compiled_reference
 from ..scenario.document import MAX_DOCUMENT_BYTES
-from ..scenario.schema import describe_error, parse_scenario, read_document
+from ..scenario.schema import InitialTable, describe_error, parse_scenario, read_document
 from ..sim.metrics import METRIC_NAMES, MetricSpec
 from ..sim.result import Status
 from ..sim.simulate import Adaptive, FixedStep, pack, run_packed, stack
@@ -152,8 +152,30 @@ class Sweep:
         return cache["__base_deadline__"]
 
     def parse(self, document: dict):
-        """The :class:`~prescribed.scenario.Scenario` of a run's document."""
-        return parse_scenario(document, folder=self.folders)
+        """The :class:`~prescribed.scenario.Scenario` of a run's document.
+
+        Runs that differ from the last parsed ones only in ``[initial]`` (a sweep over
+        initial states) reuse that scenario with their own initial state: only the
+        ``[initial]`` table is validated again, and the runs share one plant, law,
+        reference and disturbance object, which :func:`_pack_group` packs together. Any
+        error there is reported by the full parse, so messages do not change.
+        """
+        rest = {k: v for k, v in document.items() if k != "initial"}
+        key = json.dumps(rest, sort_keys=True, default=repr)
+        cache = self.__dict__.setdefault("_parse_cache", {})
+        hit = cache.get(key)
+        if hit is not None and isinstance(document.get("initial"), dict):
+            try:
+                state = InitialTable.model_validate(document["initial"]).state
+            except (ValidationError, ScenarioError):
+                pass  # the full parse names the field
+            else:
+                return dataclasses.replace(hit, initial=state)
+        scenario = parse_scenario(document, folder=self.folders)
+        if len(cache) >= _PARSE_CACHE_SIZE:
+            cache.pop(next(iter(cache)))
+        cache[key] = scenario
+        return scenario
 
     @property
     def cells(self) -> list[dict]:
@@ -399,12 +421,36 @@ def _pack_group(members, base_deadline=None):
     the base scenario's ts, so that every cell answers the same claim.
     """
     parts = []
-    for index, sc in members:
+    for run in _runs_sharing_objects(members):
+        index, sc = run[0]
         deadline = sc.deadline if sc.deadline is not None else base_deadline
         spec = MetricSpec(tol=sc.tol, deadline=deadline)
-        parts.append(pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
+        initial = np.stack([member.initial for _, member in run])
+        parts.append(pack(sc.plant, sc.controller, sc.reference, sc.disturbance, initial, spec,
                           sc.actuator, sc.sensors, first_run=index))  # fmt: skip
     return stack(parts)
+
+
+def _runs_sharing_objects(members):
+    """``members`` cut into runs of consecutive indices whose scenarios share every object
+    but the initial state (what :meth:`Sweep.parse` gives a sweep over initial states):
+    each run is one :func:`pack` call, with the same records and seeds as one per member."""
+    shared = ("plant", "controller", "reference", "disturbance", "actuator", "sensors")
+    runs: list[list] = []
+    for index, sc in members:
+        if runs:
+            last_index, last = runs[-1][-1]
+            same = all(getattr(sc, name) is getattr(last, name) for name in shared)
+            if same and index == last_index + 1 and sc.tol == last.tol and \
+                    sc.initial.shape == last.initial.shape:  # fmt: skip
+                runs[-1].append((index, sc))
+                continue
+        runs.append([(index, sc)])
+    return runs
+
+
+#: Scenarios :meth:`Sweep.parse` keeps for reuse (runs of a grid cell are consecutive).
+_PARSE_CACHE_SIZE = 8
 
 
 def chunk_bounds(total: int, chunk: int) -> list[tuple[int, int]]:
