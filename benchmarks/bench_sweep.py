@@ -1,15 +1,16 @@
-"""Throughput and memory of `prescribed sweep`, against the bare batch kernel in the same run.
+"""Throughput and memory of `prescribed sweep`, against the bare batch in the same run.
 
 A sweep of the paper scenario (30 s, 1 kHz, RK4, d as an acceleration) with
 random initial states runs through the CLI in a subprocess; its wall time,
-runs/s, drone-steps/s and peak resident memory are reported. The baseline is
-one call of the compiled batch path on the same number of runs (metrics
-only), so the ratio is the cost of sampling, validation, chunked parquet
-output and the certificate.
+runs/s, drone-steps/s and peak resident memory are reported. The baselines are
+one call of the batch path on the same number of runs (metrics only), on the
+lanes (the default, ``backend="auto"``) and on the numba kernel, so the ratio is
+the cost of start-up, sampling, validation, chunked parquet output and the
+certificate.
 
 Run: ``python benchmarks/bench_sweep.py [--runs 10000]``.
-Targets (issue "Monte-Carlo certification"): ≥ 5 M drone-steps/s on 2 cores,
-peak memory under 1 GB.
+Targets on 2 cores: the 10,000-run sweep through the CLI, certificate included, in
+≤ 15 s; peak memory under 1 GB and O(runs) (chunks of 1,000 runs).
 """
 
 from __future__ import annotations
@@ -99,10 +100,10 @@ def main(argv=None):
     print(f"  of which sampling + simulation + chunks    : {phase:7.1f} s → "
           f"{figures['sweep_phase_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
           "(the rest: start-up, runs.parquet, certificate and figures)")
-    print(f"bare batch kernel, same runs                 : {bare:7.1f} s → "
+    print(f"bare batch on the lanes, same runs           : {bare:7.1f} s → "
           f"{figures['bare_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
-          f"(sweep/bare = {figures['sweep_over_bare']:.2f}; lanes where they apply)")
-    print(f"bare batch, numba backend, same runs         : {bare_numba:7.1f} s → "
+          f"(sweep/bare = {figures['sweep_over_bare']:.2f})")
+    print(f"bare batch on the numba kernel, same runs    : {bare_numba:7.1f} s → "
           f"{figures['bare_numba_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s")
     print(f"statuses: {figures['statuses']}")
     if args.json:

@@ -20,14 +20,19 @@ from ..output.text import format_value as _fmt
 
 
 def failure_upper_bound(failures: int, runs: int, confidence: float = 0.95) -> float:
-    """One-sided Clopper-Pearson upper bound on the failure probability."""
-    from scipy.stats import beta
+    """One-sided Clopper-Pearson upper bound on the failure probability.
+
+    The ``confidence`` quantile of Beta(failures + 1, runs − failures), through
+    :func:`scipy.special.betaincinv` (what ``scipy.stats.beta.ppf`` computes, without
+    importing ``scipy.stats``, which takes about half a second).
+    """
+    from scipy.special import betaincinv
 
     if runs == 0:
         return float("nan")
     if failures >= runs:
         return 1.0
-    return float(beta.ppf(confidence, failures + 1, runs - failures))
+    return float(betaincinv(failures + 1, runs - failures, confidence))
 
 
 def _percentiles(values, qs=(50, 95, 99)):

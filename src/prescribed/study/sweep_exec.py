@@ -179,10 +179,17 @@ def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress
 def _pipelined(sweep, pending):
     """Local chunks, preparing chunk n + 1 in a thread while chunk n simulates.
 
-    The batch kernel releases the GIL, so sampling and validation overlap it.
+    The numba kernel releases the GIL, so sampling and validation overlap it. The lanes
+    are four to five times faster and keep both cores busy: a thread beside them slows
+    them more than it saves (a 10,000-run sweep took 11.3-11.4 s pipelined against
+    10.6-11.1 s one chunk after the other), so their chunks are prepared in turn.
     """
     from concurrent.futures import ThreadPoolExecutor
 
+    if sweep.backend != "numba":
+        for bounds in pending:
+            yield bounds, simulate_chunk(prepare_chunk(sweep, *bounds))
+        return
     with ThreadPoolExecutor(max_workers=1) as pool:
         upcoming = pool.submit(prepare_chunk, sweep, *pending[0]) if pending else None
         for i, bounds in enumerate(pending):
