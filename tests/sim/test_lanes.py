@@ -267,3 +267,34 @@ backend = "{backend}"
     assert list(a["status"]) == list(b["status"])
     for name in ("error_at_ts", "steady_error", "peak_torque", "iae"):
         assert np.allclose(a[name], b[name], rtol=1e-9, atol=1e-15, equal_nan=True), name
+
+
+#: Every built-in law, plain and observed: run on the lanes, checked against the kernel.
+KINDS = ("paper-ppt", "backstepping", "px4", "cascade-pid", "smc", "finite-time", "fixed-time",
+         "pt-scaling", "predefined-time", "pt-observer", "backstepping+eso", "smc+ndo")  # fmt: skip
+#: Metrics of the error and the torque's size. The chattering metric (Σ|Δτ| / T) and the
+#: per-axis torque peaks of the laws with |s|^p (p < 1) and sign terms switch with the
+#: last bits of s near the surface, on either loop: for predefined-time a one-ulp change of
+#: x0 moves the kernel's own chattering by 1.7e-4 (the lanes: 9e-4).
+SMOOTH = ("error_at_ts", "steady_error", "iae", "torque_energy", "error_after_ts")
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_every_built_in_law_runs_on_the_lanes_as_on_the_kernel(rng, kind):
+    from prescribed.scenario.laws import build_controller
+
+    sc = load_scenario(packaged_scenario("paper-ts6-accel"))
+    law = build_controller({"kind": kind}, sc.plant, sc.duration)
+    batch = pack(sc.plant, law, sc.reference, sc.disturbance, _states(rng, 16),
+                 ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    assert backend_for(batch, ps.FixedStep(record_every=0)) == ("lanes", None)
+    kernel = run_packed(batch, 7.0, NUMBA)
+    lanes = run_packed(batch, 7.0, LANES)
+    np.testing.assert_array_equal(lanes.status, kernel.status)
+    done = kernel.status == int(ps.Status.OK)
+    for name in SMOOTH:
+        j = METRIC_NAMES.index(name)
+        a, b = lanes.metrics[done, j], kernel.metrics[done, j]
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=name)
+        ok = ~np.isnan(b)
+        assert np.all(np.abs(a[ok] - b[ok]) <= 1e-6 * np.maximum(np.abs(b[ok]), 1.0)), name

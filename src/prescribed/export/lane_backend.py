@@ -172,7 +172,8 @@ def _build(source: str):
             command = [compiler(), *FLAGS, str(c_file), "-o", str(out), "-lm"]
             done = subprocess.run(command, capture_output=True, text=True)
             if done.returncode != 0:
-                first = (done.stderr.strip().splitlines() or ["no message"])[0]
+                lines = done.stderr.strip().splitlines() or ["no message"]
+                first = next((line for line in lines if "error" in line), lines[0])
                 raise LaneError(f"the C compiler could not build the lanes: {first}")
             os.replace(out, so)
     try:

@@ -187,7 +187,7 @@ def _inlined(text: str) -> str:
     vectorises a lane loop only when nothing but straight-line code is left in it)."""
     text = re.sub(r"^static (void|prescribed_real|double|long|int) ",
                   r"static inline __attribute__((always_inline)) \1 ", text, flags=re.M)
-    return re.sub(r"^(\s*)for \(", r'\1_Pragma("GCC unroll 16") for (', text, flags=re.M)
+    return re.sub(r"^(\s*)for \((?!;;)", r'\1_Pragma("GCC unroll 16") for (', text, flags=re.M)
 
 
 def _rk_step(tableau, size: int) -> str:
