@@ -1,11 +1,13 @@
 """The lane backend against the numba kernel: statuses equal, metrics and states to 1e-9.
 
-The lanes are not bit-identical to the kernel (libmvec's sin, cos and exp differ from
+The lanes are not bit-identical to the kernel (libmvec's sin, cos, exp and pow differ from
 libm's by a few ulp); what they guarantee, and what these tests check, is: the same
-status for every run, the continuous metrics and the final state within
-:data:`RELATIVE` of the kernel's (relative to max(|value|, 1), so that values near zero
-are compared absolutely), and threshold metrics (settling and reach time) equal or one
-control period apart.
+status for every run of these batches and the same stopping instant, the continuous
+metrics and the final state within :data:`RELATIVE` of the kernel's (relative to
+max(|value|, 1), so that values near zero are compared absolutely), and threshold
+metrics (settling and reach time) equal or one control period apart. A run that blows
+up past 1e50 can stop for another reason on the two loops (the last bits decide whether
+it overflows); the README gives the measured case.
 """
 
 from pathlib import Path
