@@ -300,3 +300,34 @@ def test_every_built_in_law_runs_on_the_lanes_as_on_the_kernel(rng, kind):
         np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=name)
         ok = ~np.isnan(b)
         assert np.all(np.abs(a[ok] - b[ok]) <= 1e-6 * np.maximum(np.abs(b[ok]), 1.0)), name
+
+
+def test_a_compiler_that_refuses_gccs_flags_builds_the_portable_lanes(tmp_path, monkeypatch,
+                                                                       rng):
+    """A C99 compiler without GCC's options (here gcc behind a wrapper that refuses them,
+    as clang refuses -fdisable-tree-sincos) still builds the lanes, with the same results."""
+    import shutil
+
+    import prescribed.export.lane_backend as lanes
+
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("the wrapper needs gcc")
+    wrapper = tmp_path / "strict-cc"
+    wrapper.write_text("#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in -fdisable-tree-sincos|"
+                       f"-fopenmp) echo \"error: unknown option $a\" >&2; exit 1;; esac; done\n"
+                       f"exec {gcc} \"$@\"\n")  # fmt: skip
+    wrapper.chmod(0o755)
+    monkeypatch.setenv("CC", str(wrapper))
+    lanes._library.cache_clear()
+    try:
+        batch, _ = _batch("paper-ts6-accel", _states(rng, 12))
+        assert lane_support(batch, LANES) is None
+        portable, status, _ = run_lanes(batch, 3000, LANES)
+        monkeypatch.delenv("CC")
+        lanes._library.cache_clear()
+        usual, usual_status, _ = run_lanes(batch, 3000, LANES)
+    finally:
+        lanes._library.cache_clear()
+    np.testing.assert_array_equal(status, usual_status)
+    np.testing.assert_allclose(portable, usual, rtol=1e-9, atol=1e-12)

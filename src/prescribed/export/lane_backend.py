@@ -60,6 +60,11 @@ FLAGS = ("-std=gnu99", "-O3", "-march=native", "-mprefer-vector-width=512", "-fo
          "-fno-math-errno", "-fno-trapping-math", "-fdisable-tree-sincos", "-ffp-contract=off",
          "-Werror=implicit-function-declaration", "-fPIC", "-shared")  # fmt: skip
 
+#: What any C99 compiler builds the lanes with when it refuses GCC's flags (clang without
+#: OpenMP, for one): correct, single-threaded, vectorised as far as it manages.
+PORTABLE_FLAGS = ("-std=gnu99", "-O3", "-fno-math-errno", "-ffp-contract=off", "-fPIC",
+                  "-shared")  # fmt: skip
+
 _QUATERNION = enum_code(PlantModel.QUATERNION)
 #: The actuator record's scalars the lanes read per run, in the C loop's order.
 ROTOR_FIELDS = ("yaw_low", "time_constant", "hover_thrust", "speed2_min", "speed2_max")
@@ -169,9 +174,12 @@ def _build(source: str):
             c_file = Path(tmp) / "lanes.c"
             c_file.write_text(source, encoding="utf-8")
             out = Path(tmp) / "lanes.so"
-            command = [compiler(), *FLAGS, str(c_file), "-o", str(out), "-lm"]
-            done = subprocess.run(command, capture_output=True, text=True)
-            if done.returncode != 0:
+            for flags in (FLAGS, PORTABLE_FLAGS):  # GCC's flags, else any C99 compiler's
+                command = [compiler(), *flags, str(c_file), "-o", str(out), "-lm"]
+                done = subprocess.run(command, capture_output=True, text=True)
+                if done.returncode == 0:
+                    break
+            else:
                 lines = done.stderr.strip().splitlines() or ["no message"]
                 first = next((line for line in lines if "error" in line), lines[0])
                 raise LaneError(f"the C compiler could not build the lanes: {first}")
