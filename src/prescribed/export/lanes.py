@@ -199,14 +199,17 @@ def _rk_step(tableau, size: int) -> str:
     pad = " " * 16
     stages = len(tableau.b)
     lines = [f"double k{s}[PR_NS];" for s in range(stages)]
+    held = None  # the stage time whose B d is in d0, d1, d2 (the kernel's one-entry cache)
     for s in range(stages):
         for j in range(size):
             terms = "".join(f" + h * {float(tableau.a[s][m])!r} * k{m}[{j}]" for m in range(s))
             lines.append(f"ys[{j}] = y[{j}][l]{terms};")
-        lines.append(f"PR_DISTURBANCE(t0 + {float(tableau.c[s])!r} * h, &dq, out);")
-        for i in range(3):
-            row = " + ".join(f"Bl[{3 * i + m}] * out[{m}]" for m in range(3))
-            lines.append(f"d{i} = {row};")
+        if float(tableau.c[s]) != held:
+            held = float(tableau.c[s])
+            lines.append(f"PR_DISTURBANCE(t0 + {held!r} * h, &dq, out);")
+            for i in range(3):
+                row = " + ".join(f"Bl[{3 * i + m}] * out[{m}]" for m in range(3))
+                lines.append(f"d{i} = {row};")
         lines.extend(_stage_torque(float(tableau.c[s])))
         lines.append(f"PR_RHS(ys, u0, u1, u2, d0, d1, d2, Jl, Il, k{s});")
     for j in range(size):
