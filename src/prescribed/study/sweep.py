@@ -216,7 +216,10 @@ class Sweep:
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(sample,)))
         values = {key: self.vary[key].draw(rng) for key in sorted(self.vary)}
         values.update(self.cell(cell_index))
-        doc = _copy_document(self.base)
+        doc = dict(self.base)  # tables are copied where they change, the rest is shared
+        for name in ("initial", "controller"):  # edited below
+            if isinstance(doc.get(name), dict):
+                doc[name] = dict(doc[name])
         for key, value in values.items():
             _set_path(doc, key, _copy_document(value))
         for given, other in (("quaternion", "attitude"), ("attitude", "quaternion")):
@@ -262,12 +265,16 @@ def _copy_document(node):
 
 
 def _set_path(doc: dict, key: str, value):
+    """Set ``doc[a][b]… = value`` for ``key`` "a.b…", copying each table on the way (the
+    document shares its other tables with the sweep's base)."""
     parts = key.split(".")
     node = doc
     for part in parts[:-1]:
-        node = node.setdefault(part, {})
-        if not isinstance(node, dict):
+        child = node.get(part, {})
+        if not isinstance(child, dict):
             raise ScenarioError(f"vary.{key}", f"{part} is not a table")
+        node[part] = child = dict(child)
+        node = child
     node[parts[-1]] = value
 
 
