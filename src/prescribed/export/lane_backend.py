@@ -62,8 +62,8 @@ FLAGS = ("-std=gnu99", "-O3", "-march=native", "-mprefer-vector-width=512", "-fo
 
 #: What any C99 compiler builds the lanes with when it refuses GCC's flags (clang without
 #: OpenMP, for one): correct, single-threaded, vectorised as far as it manages.
-PORTABLE_FLAGS = ("-std=gnu99", "-O3", "-fno-math-errno", "-ffp-contract=off", "-fPIC",
-                  "-shared")  # fmt: skip
+PORTABLE_FLAGS = ("-std=gnu99", "-O3", "-fno-math-errno", "-ffp-contract=off",
+                  "-Werror=implicit-function-declaration", "-fPIC", "-shared")  # fmt: skip
 
 _QUATERNION = enum_code(PlantModel.QUATERNION)
 #: The actuator record's scalars the lanes read per run, in the C loop's order.
@@ -165,25 +165,33 @@ def cache_folder() -> Path:
 
 
 def _build(source: str):
-    digest = hashlib.sha256("\0".join((source, *FLAGS, _machine())).encode()).hexdigest()[:24]
+    """Compile ``source`` (GCC's flags, else the portable ones) into the cache; load it.
+
+    Each flag set has its own cached file, so a portable build left by a failed GCC
+    build does not stand in for GCC's next time.
+    """
     folder = cache_folder()
-    so = folder / f"lanes-{digest}.so"
-    if not so.exists():
+    machine = _machine()
+    failure = None  # the first compiler error, GCC's flags'
+    for flags in (FLAGS, PORTABLE_FLAGS):
+        digest = hashlib.sha256("\0".join((source, *flags, machine)).encode()).hexdigest()[:24]
+        so = folder / f"lanes-{digest}.so"
+        if so.exists():
+            break
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=folder) as tmp:
             c_file = Path(tmp) / "lanes.c"
             c_file.write_text(source, encoding="utf-8")
             out = Path(tmp) / "lanes.so"
-            for flags in (FLAGS, PORTABLE_FLAGS):  # GCC's flags, else any C99 compiler's
-                command = [compiler(), *flags, str(c_file), "-o", str(out), "-lm"]
-                done = subprocess.run(command, capture_output=True, text=True)
-                if done.returncode == 0:
-                    break
-            else:
-                lines = done.stderr.strip().splitlines() or ["no message"]
-                first = next((line for line in lines if "error" in line), lines[0])
-                raise LaneError(f"the C compiler could not build the lanes: {first}")
-            os.replace(out, so)
+            command = [compiler(), *flags, str(c_file), "-o", str(out), "-lm"]
+            done = subprocess.run(command, capture_output=True, text=True)
+            if done.returncode == 0:
+                os.replace(out, so)
+                break
+            lines = done.stderr.strip().splitlines() or ["no message"]
+            failure = failure or next((line for line in lines if "error" in line), lines[0])
+    else:
+        raise LaneError(f"the C compiler could not build the lanes: {failure}")
     try:
         lib = ctypes.CDLL(str(so))
     except OSError as exc:
@@ -217,7 +225,10 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
     metrics : ndarray, shape (N, len(METRIC_NAMES))
     status : ndarray, shape (N,), int64
     final : ndarray, shape (N, 6) or (N, 7)
-        The plant state at the last instant each run reached.
+        The plant state when each run ended: after the last period for a completed run,
+        at the gimbal-lock instant, or the state that failed its check for a run stopped
+        by one (NaN or inf after a non-finite state; the kernel's last row is the
+        instant before).
     """
     from ..sim.metrics import METRIC_NAMES
 

@@ -113,9 +113,9 @@ static __attribute__((noinline)) void pr_metrics_lanes(
         v = acc[PR_LAST_ABOVE][l];
         acc[PR_LAST_ABOVE][l] = (on & above) ? kd : v;
         v = acc[PR_REACH][l];
-        acc[PR_REACH][l] = (on & !above & isnan(v)) ? t : v;
+        acc[PR_REACH][l] = (on & !above & (isnan(v) != 0)) ? t : v;
         v = acc[PR_AT_TS][l];
-        acc[PR_AT_TS][l] = (late & isnan(v)) ? e : v;
+        acc[PR_AT_TS][l] = (late & (isnan(v) != 0)) ? e : v;
         v = acc[PR_AFTER][l];
         acc[PR_AFTER][l] = late ? (isnan(v) ? e : pr_max(v, e)) : v;
         v = acc[PR_STEADY][l];
@@ -189,10 +189,10 @@ static int pr_allocate(const double *mi, const double *rotor, const double *tau,
                 double part = pr_w2(mi, 0.0, axis == 0 ? axes[0] : 0.0,
                                     axis == 1 ? axes[1] : 0.0, axis == 2 ? axes[2] : 0.0, i);
                 if (base + part > hi && part > 0.0) {
-                    double v = (hi - base > 0.0 ? hi - base : 0.0) / part;
+                    double v = (0.0 > hi - base ? 0.0 : hi - base) / part; /* max(x, 0.0) */
                     scale = v < scale ? v : scale;
                 } else if (base + part < lo && part < 0.0) {
-                    double v = (base - lo > 0.0 ? base - lo : 0.0) / -part;
+                    double v = (0.0 > base - lo ? 0.0 : base - lo) / -part;
                     scale = v < scale ? v : scale;
                 }
             }
@@ -218,9 +218,13 @@ static int pr_allocate(const double *mi, const double *rotor, const double *tau,
 #endif
 
 /* Keep a stopped lane's last state, then park it on a benign state that it computes on. */
-static void pr_park(double y[PR_NS][PR_W], double tq[3][PR_W], int l, double *final)
+static void pr_park(double y[PR_NS][PR_W], double tq[3][PR_W], double mem[PR_MS][PR_W], int l,
+                    double *final)
 {
     int j;
+    for (j = 0; j < PR_MS; ++j) {
+        mem[j][l] = 0.0;
+    }
     for (j = 0; j < PR_NS; ++j) {
         final[j] = y[j][l];
     }
@@ -402,7 +406,7 @@ static void pr_block(const pr_job *job, long first, int used)
     const double h = dt / (double)substeps;
     long k;
     for (l = 0; l < PR_W; ++l) {
-        long i = first + (l < used ? l : 0); /* padding lanes repeat the first run, unread */
+        long i = first + (l < used ? l : 0); /* padding lanes read the first run's inputs */
         idx[l] = i;
         alive[l] = l < used;
         status[l] = PR_OK;
@@ -457,6 +461,13 @@ static void pr_block(const pr_job *job, long first, int used)
         steady[l] = job->steady[i];
         saturated[l] = 0;
     }
+    for (l = used; l < PR_W; ++l) { /* padding lanes compute on a benign state, unread */
+        double scratch[PR_NS];
+        pr_park(y, tq, mem, l, scratch);
+        for (j = 0; j < 4; ++j) {
+            cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
+        }
+    }
     for (k = 0; k <= steps && live > 0; ++k) {
         const double t = k * dt;
         long m;
@@ -475,6 +486,11 @@ static void pr_block(const pr_job *job, long first, int used)
 #endif
         pr_law_lanes(t, (const double (*)[PR_W])obs, rf, tq, (const double (*)[PR_W])lT,
                      (const double (*)[PR_W])rT, mem);
+        for (l = 0; l < PR_W; ++l) { /* a parked lane's law has no say over its plant */
+            for (j = 0; j < 3; ++j) {
+                tq[j][l] = alive[l] ? tq[j][l] : 0.0;
+            }
+        }
 #ifndef PR_LANES_FLOOR
         /* the checks that end a run (vectorised); the rare lanes that stop, parked (scalar) */
         pr_check_lanes((const double (*)[PR_W])y, (const double (*)[PR_W])obs,
@@ -484,7 +500,7 @@ static void pr_block(const pr_job *job, long first, int used)
                 status[l] = stop[l];
                 alive[l] = 0;
                 --live;
-                pr_park(y, tq, l, job->final + PR_NS * idx[l]);
+                pr_park(y, tq, mem, l, job->final + PR_NS * idx[l]);
                 for (j = 0; j < 4; ++j) { /* no torque from the motors of a parked lane */
                     cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
                 }
@@ -521,7 +537,7 @@ static void pr_block(const pr_job *job, long first, int used)
                 status[l] = PR_GIMBAL;
                 alive[l] = 0;
                 --live;
-                pr_park(y, tq, l, job->final + PR_NS * idx[l]);
+                pr_park(y, tq, mem, l, job->final + PR_NS * idx[l]);
                 for (j = 0; j < 4; ++j) {
                     cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
                 }
