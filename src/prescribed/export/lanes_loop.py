@@ -218,12 +218,16 @@ static int pr_allocate(const double *mi, const double *rotor, const double *tau,
 #endif
 
 /* Keep a stopped lane's last state, then park it on a benign state that it computes on. */
-static void pr_park(double y[PR_NS][PR_W], double tq[3][PR_W], double mem[PR_MS][PR_W], int l,
+static void pr_park(double y[PR_NS][PR_W], double tq[3][PR_W], double mem[PR_MS][PR_W],
+                    double cmd[4][PR_W], double s0[4][PR_W], double speed[4][PR_W], int l,
                     double *final)
 {
     int j;
     for (j = 0; j < PR_MS; ++j) {
         mem[j][l] = 0.0;
+    }
+    for (j = 0; j < 4; ++j) { /* no torque from the motors of a parked lane */
+        cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
     }
     for (j = 0; j < PR_NS; ++j) {
         final[j] = y[j][l];
@@ -463,10 +467,7 @@ static void pr_block(const pr_job *job, long first, int used)
     }
     for (l = used; l < PR_W; ++l) { /* padding lanes compute on a benign state, unread */
         double scratch[PR_NS];
-        pr_park(y, tq, mem, l, scratch);
-        for (j = 0; j < 4; ++j) {
-            cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
-        }
+        pr_park(y, tq, mem, cmd, s0, speed, l, scratch);
     }
     for (k = 0; k <= steps && live > 0; ++k) {
         const double t = k * dt;
@@ -500,10 +501,7 @@ static void pr_block(const pr_job *job, long first, int used)
                 status[l] = stop[l];
                 alive[l] = 0;
                 --live;
-                pr_park(y, tq, mem, l, job->final + PR_NS * idx[l]);
-                for (j = 0; j < 4; ++j) { /* no torque from the motors of a parked lane */
-                    cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
-                }
+                pr_park(y, tq, mem, cmd, s0, speed, l, job->final + PR_NS * idx[l]);
             }
         }
         for (l = 0; l < PR_W; ++l) { /* z1, wrapped into (-pi, pi] on the quaternion plant */
@@ -537,10 +535,7 @@ static void pr_block(const pr_job *job, long first, int used)
                 status[l] = PR_GIMBAL;
                 alive[l] = 0;
                 --live;
-                pr_park(y, tq, mem, l, job->final + PR_NS * idx[l]);
-                for (j = 0; j < 4; ++j) {
-                    cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
-                }
+                pr_park(y, tq, mem, cmd, s0, speed, l, job->final + PR_NS * idx[l]);
             }
         }
 #endif
