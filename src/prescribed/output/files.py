@@ -102,8 +102,8 @@ def save_figure(fig, base) -> None:
 def atomic_savefig(fig, path) -> None:
     """Save a Matplotlib figure atomically; the format follows the file suffix.
 
-    Every figure of the package is laid out by Matplotlib's constrained layout, so no
-    tight bounding box is computed (it would draw the figure once more).
+    Every figure of the package is laid out by Matplotlib's constrained layout or by
+    fixed margins, so no tight bounding box is computed (it would draw it once more).
     """
     import io
 

@@ -192,6 +192,11 @@ def render(records, sweep, tol, deadline) -> str:
     return "\n".join(lines)
 
 
+#: Fixed margins of the certificate's figures (their labels are short): a constrained
+#: layout would cost a third of the time the ten figure files take.
+_MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.13, "top": 0.97}
+
+
 def _figures(table, sweep, tol, deadline, out: Path):
     import matplotlib
 
@@ -201,7 +206,8 @@ def _figures(table, sweep, tol, deadline, out: Path):
     cells = sorted(table["cell"].unique())
 
     def hist(column, xlabel, name, log=False, line=None):
-        fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+        fig, ax = plt.subplots(figsize=(7, 4))
+        fig.subplots_adjust(**_MARGINS)
         for cell in cells:
             v = table.loc[(table["cell"] == cell) & (table["status"] == "ok"), column]
             v = v[np.isfinite(v)]
@@ -222,7 +228,8 @@ def _figures(table, sweep, tol, deadline, out: Path):
     hist("settling_time", "settling time (s)", "settling", line=deadline)
     hist("error_at_ts", "max|z1| at ts (rad)", "error_at_ts", log=True, line=tol)
     hist("peak_torque", "peak |τ| (N·m)", "peak_torque", log=True)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig.subplots_adjust(wspace=0.22, **_MARGINS)
     for cell in cells:
         g = table[(table["cell"] == cell) & (table["status"] == "ok")]
         label = _cell_label(sweep, int(cell))

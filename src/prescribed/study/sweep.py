@@ -161,7 +161,7 @@ class Sweep:
         error there is reported by the full parse, so messages do not change.
         """
         rest = {k: v for k, v in document.items() if k != "initial"}
-        key = json.dumps(rest, sort_keys=True, default=repr)
+        key = repr(rest)  # the same document gives the same text (insertion order)
         cache = self.__dict__.setdefault("_parse_cache", {})
         hit = cache.get(key)
         if hit is not None and isinstance(document.get("initial"), dict):
