@@ -22,8 +22,9 @@ import tempfile
 import time
 from pathlib import Path
 
-KINDS = ("paper-ppt", "backstepping", "px4", "cascade-pid", "smc", "finite-time", "fixed-time",
-         "pt-scaling", "predefined-time", "pt-observer", "backstepping+eso", "smc+ndo")  # fmt: skip
+from prescribed.control.registry import BUILTIN
+
+KINDS = (*(kind for kind in BUILTIN if kind != "none"), "backstepping+eso", "smc+ndo")
 
 
 def _vectorised(batch, method) -> bool:
@@ -32,7 +33,7 @@ def _vectorised(batch, method) -> bool:
     from prescribed.export.lanes import lane_source
 
     key = _key(batch, method)
-    source = lane_source(*key[:6], *key[6:8])
+    source = lane_source(*key)
     with tempfile.TemporaryDirectory() as tmp:
         c_file = Path(tmp) / "lanes.c"
         c_file.write_text(source)

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import prescribed as ps
+from prescribed.control.registry import BUILTIN
 from prescribed.export.lane_backend import compiler, lane_support, run_lanes
 from prescribed.scenario import load_scenario
 from prescribed.sim.metrics import METRIC_NAMES
@@ -271,9 +272,8 @@ backend = "{backend}"
         assert np.allclose(a[name], b[name], rtol=1e-9, atol=1e-15, equal_nan=True), name
 
 
-#: Every built-in law, plain and observed: run on the lanes, checked against the kernel.
-KINDS = ("paper-ppt", "backstepping", "px4", "cascade-pid", "smc", "finite-time", "fixed-time",
-         "pt-scaling", "predefined-time", "pt-observer", "backstepping+eso", "smc+ndo")  # fmt: skip
+#: Every built-in law (but the zero torque), two of them observed: on the lanes and the kernel.
+KINDS = (*(kind for kind in BUILTIN if kind != "none"), "backstepping+eso", "smc+ndo")
 #: Metrics of the error and the torque's size. The chattering metric (Σ|Δτ| / T) and the
 #: per-axis torque peaks of the laws with |s|^p (p < 1) and sign terms switch with the
 #: last bits of s near the surface, on either loop: for predefined-time a one-ulp change of
