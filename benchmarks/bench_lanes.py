@@ -28,7 +28,8 @@ KINDS = (*(kind for kind in BUILTIN if kind != "none"), "backstepping+eso", "smc
 
 
 def _vectorised(batch, method) -> bool:
-    """Whether GCC reports the law's lane loop (``pr_law_lanes``) as vectorised."""
+    """Whether GCC reports the law's lane loop (``pr_law_lanes``'s loop over lanes, not a
+    loop inside it) as vectorised."""
     from prescribed.export.lane_backend import FLAGS, _key, compiler
     from prescribed.export.lanes import lane_source
 
@@ -43,10 +44,11 @@ def _vectorised(batch, method) -> bool:
         done = subprocess.run(command, capture_output=True, text=True)
     lines = source.splitlines()
     start = next(k for k, line in enumerate(lines, 1) if "void pr_law_lanes(" in line)
-    end = next(k for k, line in enumerate(lines, 1) if k > start and line == "}")
+    lane_loop = next(k for k, line in enumerate(lines, 1)
+                     if k > start and "for (l = 0; l < PR_W; ++l)" in line)  # fmt: skip
     found = {int(m) for m in re.findall(r"lanes\.c:(\d+):\d+: optimized: loop vectorized",
                                          done.stderr)}  # fmt: skip
-    return any(start <= n <= end for n in found)
+    return lane_loop in found
 
 
 def _best(fn, repeat=2):

@@ -6,7 +6,9 @@ runs/s, drone-steps/s and peak resident memory are reported. The baselines are
 one call of the batch path on the same number of runs (metrics only), on the
 lanes (the default, ``backend="auto"``) and on the numba kernel, so the ratio is
 the cost of start-up, sampling, validation, chunked parquet output and the
-certificate.
+certificate; and the SIMD C floor on the same runs (the lanes' vectorised C
+without the checks and metrics, ``run_lanes(..., floor=True)``; skipped without a
+C compiler).
 
 Run: ``python benchmarks/bench_sweep.py [--runs 10000]``.
 Targets on 2 cores: the 10,000-run sweep through the CLI, certificate included, in
@@ -77,6 +79,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     sc.simulate(initial=x0, method=ps.FixedStep(record_every=0, backend="numba"))
     bare_numba = time.perf_counter() - t0
+    simd_floor = _simd_floor(sc, x0, steps)
     figures = {
         "runs": args.runs,
         "sweep_wall_s": wall,
@@ -90,6 +93,7 @@ def main(argv=None):
         "sweep_over_bare": wall / bare,
         "bare_numba_s": bare_numba,
         "bare_numba_drone_steps_per_s": args.runs * steps / bare_numba,
+        "simd_floor_s": simd_floor,
         "statuses": table["status"].value_counts().to_dict(),
         "cores": os.cpu_count(),
     }
@@ -105,10 +109,36 @@ def main(argv=None):
           f"(sweep/bare = {figures['sweep_over_bare']:.2f})")
     print(f"bare batch on the numba kernel, same runs    : {bare_numba:7.1f} s → "
           f"{figures['bare_numba_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s")
+    if simd_floor is not None:
+        print(f"SIMD C floor, same runs                      : {simd_floor:7.1f} s → "
+              f"{args.runs * steps / simd_floor / 1e6:.2f} M drone-steps/s "
+              f"(sweep/floor = {wall / simd_floor:.2f}, bare lanes/floor = "
+              f"{bare / simd_floor:.2f})")
     print(f"statuses: {figures['statuses']}")
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2))
     return figures
+
+
+def _simd_floor(sc, x0, steps):
+    """Seconds of one call of the SIMD C floor on ``x0`` (None without a C compiler)."""
+    import prescribed as ps
+    from prescribed.export.lane_backend import LaneError, compiler, run_lanes
+    from prescribed.sim.simulate import pack
+
+    if compiler() is None:
+        return None
+    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x0,
+                 ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    method = ps.FixedStep(dt=1e-3, record_every=0)
+    try:
+        run_lanes(batch, 10, method, floor=True)  # build or load outside the timing
+    except LaneError as exc:
+        print(f"SIMD C floor skipped: {exc}")
+        return None
+    t0 = time.perf_counter()
+    run_lanes(batch, steps, method, floor=True)
+    return time.perf_counter() - t0
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import inspect
 import os
 import sys
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -183,7 +184,7 @@ class CompiledBlock:
     method : str
         The protocol's function (``"torque"``, ``"evaluate"``).
     address : int
-        The C entry point.
+        The C entry point (compiled or loaded when first read, see :func:`compiled_block`).
     layout : Layout
         Its parameter record layout.
     python : bool
@@ -195,13 +196,41 @@ class CompiledBlock:
 
     cls: type
     method: str
-    address: int
     layout: Layout
     python: bool
     memory_size: int = 0
     keep: object = None
     errors: list = field(default_factory=list)
     error_type: type = BlockError
+    loader: Callable[[], object] | None = field(default=None, repr=False)
+    check: Callable[[CompiledBlock], None] | None = field(default=None, repr=False)
+    entry_address: int = 0
+
+    @property
+    def address(self) -> int:
+        """The C entry point, compiled (or loaded from the cache) on first use."""
+        if self.loader is not None:
+            self._load()
+        return self.entry_address
+
+    @property
+    def loaded(self) -> bool:
+        """Whether the entry point exists yet (a built-in block's is made on first use)."""
+        return self.loader is None
+
+    def _load(self) -> None:
+        with _LOAD_LOCK:
+            load = self.loader
+            if load is None:
+                return
+            entry = load()
+            self.keep, self.entry_address, self.loader = entry, entry.address, None
+            if self.check is not None:
+                try:
+                    self.check(self)
+                except BaseException:
+                    self.keep, self.entry_address, self.loader = None, 0, load
+                    raise
 
     def raise_errors(self):
         """Re-raise the first exception a Python block raised during the last run."""
@@ -214,10 +243,15 @@ class CompiledBlock:
 
 _BLOCKS: dict[tuple, CompiledBlock] = {}
 _BLOCKS_LOCK = threading.Lock()
+_LOAD_LOCK = threading.RLock()
+#: Blocks of this package compile on first use: a run on the lanes never calls Numba's
+#: entry points, and loading them (about 0.6 s) would be the most of a sweep's start-up.
+_BUILT_IN = "prescribed."
 
 
 def compiled_block(obj, *, method: str, compiled: bool, template: str, entry_type,
-                   arrays: tuple, memory_size: int = 0, error_type=BlockError) -> CompiledBlock:
+                   arrays: tuple, memory_size: int = 0, error_type=BlockError,
+                   check=None) -> CompiledBlock:
     """The compiled entry point of block ``obj`` (compiled on first use, then reused).
 
     Parameters
@@ -235,6 +269,12 @@ def compiled_block(obj, *, method: str, compiled: bool, template: str, entry_typ
     arrays : tuple of (name, length)
         The pointer arguments in order; the name ``"p"`` is the parameter record,
         a length ``None`` means ``memory_size``.
+    check : callable, optional
+        ``check(block)`` runs once the entry point exists and raises if it misbehaves.
+
+    A user's block compiles here, so that a failure is reported where its scenario is
+    parsed; a block of this package compiles when its :attr:`CompiledBlock.address` is
+    first read.
     """
     import ctypes
 
@@ -253,11 +293,14 @@ def compiled_block(obj, *, method: str, compiled: bool, template: str, entry_typ
     if compiled and not numba.config.DISABLE_JIT:
         source = template.replace("{fields}", repr(list(layout.fields)))
         source = source.replace("{memory}", str(memory_size))
-        entry = compile_entry(cls, source, f"{method}:{layout.key}:{memory_size}", function)
-        made = CompiledBlock(cls, method, entry.address, layout, False, memory_size, entry,
-                             error_type=error_type)  # fmt: skip
+        tag = f"{method}:{layout.key}:{memory_size}"
+        made = CompiledBlock(cls, method, layout, False, memory_size, error_type=error_type,
+                             check=check,
+                             loader=lambda: compile_entry(cls, source, tag, function))  # fmt: skip
+        if not cls.__module__.startswith(_BUILT_IN):
+            made.address  # noqa: B018 -- a user's block compiles now: its error names its field
     else:
-        made = CompiledBlock(cls, method, 0, layout, True, memory_size, error_type=error_type)
+        made = CompiledBlock(cls, method, layout, True, memory_size, error_type=error_type)
         dtype, size = layout.dtype, layout.dtype.itemsize
         double_p = ctypes.POINTER(ctypes.c_double)
         lengths = [memory_size if n is None else n for _, n in arrays]
@@ -284,6 +327,6 @@ def compiled_block(obj, *, method: str, compiled: bool, template: str, entry_typ
                     view(pointers[i], lengths[i])[:] = np.nan
 
         made.keep = entry_type(callback)
-        made.address = ctypes.cast(made.keep, ctypes.c_void_p).value
+        made.entry_address = ctypes.cast(made.keep, ctypes.c_void_p).value
     with _BLOCKS_LOCK:
         return _BLOCKS.setdefault(key, made)

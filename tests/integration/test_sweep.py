@@ -227,3 +227,71 @@ def test_a_key_that_does_not_exist_in_any_grid_cell_is_refused_at_load(tmp_path,
     assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "grid.controller: unknown key for kind 'paper-ppt'" in err
+
+
+def _packed_bytes(sc) -> bytes:
+    """Every record a scenario packs into (what the loops read), as bytes."""
+    from prescribed.sim.metrics import MetricSpec
+    from prescribed.sim.simulate import pack
+
+    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial,
+                 MetricSpec(tol=sc.tol), sc.actuator, sc.sensors)  # fmt: skip
+    parts = [np.ascontiguousarray(array).tobytes() for array in batch.inputs]
+    return b"".join(parts) + repr((sc.method, sc.duration, sc.tol)).encode()
+
+
+@pytest.mark.parametrize("attitude", ["attitude", "quaternion"])
+def test_each_runs_scenario_is_its_document_parsed(tmp_path, attitude):
+    from prescribed.scenario import parse_scenario
+
+    path = _sweep_file(tmp_path, runs=5, chunk=5)
+    text = path.read_text().replace('"sensors.rate_noise" = { choice = [0.0, 0.01] }\n', "")
+    if attitude == "quaternion":
+        text = text.replace('"initial.attitude" = { uniform = [[-1.0, -1.2, -1.0], '
+                            '[1.0, 1.2, 1.0]] }', '"initial.quaternion" = { uniform_rotation '
+                            '= true }')  # fmt: skip
+    path.write_text(text + '"controller.ts" = [1.5, 1.0]\n')
+    sweep = load_sweep(path)
+    assert sweep._initial_only() and sweep.cell_count == 4
+    for index in [*range(sweep.total), 3, 0, 19]:  # runs of a cell met again after others
+        values = sweep.values(index)
+        fast = sweep.scenario(index, values)
+        full = parse_scenario(sweep.document(index)[0], folder=sweep.folders)
+        assert fast.initial.shape == (7 if attitude == "quaternion" else 6,)
+        assert np.array_equal(fast.initial, full.initial)
+        assert _packed_bytes(fast) == _packed_bytes(full)
+
+
+def test_an_invalid_initial_state_in_a_parsed_cell_is_named_as_the_full_parse_names_it(tmp_path):
+    from prescribed.errors import ScenarioError
+
+    sweep = load_sweep(_sweep_file(tmp_path, runs=3, chunk=3))
+    sweep.scenario(0, sweep.values(0))  # the cell's scenario is kept
+    values = {**sweep.values(1), "initial.rate": [0.0, float("nan"), 0.0]}
+    with pytest.raises(ScenarioError) as info:
+        sweep.scenario(1, values)
+    assert info.value.field.startswith("initial.rate")
+
+
+def test_uniform_and_normal_draw_what_numpy_draws():
+    from prescribed.study.sweep import Distribution
+
+    for lo, hi in [([-1.0, -1.2, -1.0], [1.0, 1.2, 1.0]), (-0.5, 2.0), ([0.0, 1.0], 3.0)]:
+        for kind, numpy_draw in (("uniform", "uniform"), ("normal", "normal")):
+            dist = Distribution(**{kind: (lo, hi)})
+            for seed in range(200):
+                mine = dist.draw(np.random.default_rng(seed))
+                theirs = getattr(np.random.default_rng(seed), numpy_draw)(
+                    lo, hi, np.broadcast(np.asarray(lo), np.asarray(hi)).shape).tolist()
+                assert mine == theirs
+
+
+def test_a_pickled_sweep_leaves_its_caches_behind_and_draws_the_same(tmp_path):
+    import pickle
+
+    sweep = load_sweep(_sweep_file(tmp_path, runs=3, chunk=3))
+    sweep.scenario(0, sweep.values(0))
+    assert {"_parse_cache", "_cell_cache", "_samplers"} <= set(sweep.__dict__)
+    copy = pickle.loads(pickle.dumps(sweep))
+    assert not [key for key in copy.__dict__ if key.startswith("_")]
+    assert all(copy.values(i) == sweep.values(i) for i in range(sweep.total))

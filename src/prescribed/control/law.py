@@ -215,14 +215,11 @@ def compiled_law(obj: object) -> CompiledLaw:
     code has no bounds checks, so such a write would corrupt the simulator).
     """
     spec = spec_of(obj)
-    made = compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
+    return compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
                           entry_type=ENTRY_TYPE, memory_size=spec.memory_size,
                           arrays=(("x", 6), ("ref", 9), ("p", 0), ("memory", None), ("tau", 3)),
-                          error_type=LawError)  # fmt: skip
-    if not made.python and not made.__dict__.get("bounds_checked"):
-        _check_bounds(made, obj)
-        made.__dict__["bounds_checked"] = True
-    return made
+                          error_type=LawError,
+                          check=lambda made: _check_bounds(made, obj))  # fmt: skip
 
 
 _GUARD, _SENTINEL = 64, -7.25e300

@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..control.law import class_spec
 from ..control.layout import enum_code
 from ..model.plant import PlantModel
 from ..sim.simulate import register_backend
@@ -123,7 +124,7 @@ def _sensed(batch) -> bool:
 
 def _key(batch, method):
     quaternion = int(batch.inputs.plant["model"][0]) == _QUATERNION
-    singular = bool(batch.entries.law_singular)
+    singular = bool(class_spec(batch.law.cls).euler_singular)
     return (batch.law, batch.reference, batch.disturbance, quaternion, singular, method.tableau,
             _sensed(batch), bool(batch.inputs.actuator["rotors"][0]))  # fmt: skip
 

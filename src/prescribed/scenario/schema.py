@@ -202,11 +202,7 @@ class Scenario:
     @property
     def initial_error(self) -> np.ndarray:
         """Θ(0) − Θd(0), shape (3,), rad; wrapped into (−π, π] on the quaternion plant."""
-        attitude = self.initial[:3]
-        if self.initial.shape[0] == 7:
-            attitude = quaternion_to_euler(self.initial[:4])
-        error = attitude - self.reference(0.0)[0]
-        return wrap_angles(error) if self.plant.model is PlantModel.QUATERNION else error
+        return initial_errors(self, self.initial)
 
     def simulate(self, initial=None, method=None, deadline=None):
         """Simulate this scenario; ``initial`` ((Θ, ω) of shape (6,) or (N, 6), or (q, ω) of
@@ -228,6 +224,28 @@ class Scenario:
             sensors=self.sensors,
             deadline=deadline,
         )
+
+
+def initial_errors(scenario: Scenario, initial) -> np.ndarray:
+    """Θ(0) − Θd(0) of initial states ``initial`` under ``scenario``'s reference and plant.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    initial : array_like, shape (..., 6) or (..., 7)
+        (Θ, ω) in rad, rad/s, or (q, ω) with q = [w, x, y, z].
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        rad; wrapped into (−π, π] on the quaternion plant.
+    """
+    initial = np.asarray(initial, dtype=float)
+    attitude = initial[..., :3]
+    if initial.shape[-1] == 7:
+        attitude = quaternion_to_euler(initial[..., :4])
+    error = attitude - scenario.reference(0.0)[0]
+    return wrap_angles(error) if scenario.plant.model is PlantModel.QUATERNION else error
 
 
 def _field_path(loc) -> str:

@@ -213,8 +213,9 @@ def _figures(table, sweep, tol, deadline, out: Path):
             v = v[np.isfinite(v)]
             if log:
                 v = np.log10(np.maximum(v, 1e-300))
-            if len(v):
-                ax.hist(v, bins=40, alpha=0.6, label=_cell_label(sweep, int(cell)))
+            if len(v):  # one filled outline per cell, not 40 bar patches: a fifth of the time
+                counts, edges = np.histogram(v, bins=40)
+                ax.stairs(counts, edges, fill=True, alpha=0.6, label=_cell_label(sweep, int(cell)))
         if line is not None:
             ax.axvline(np.log10(line) if log else line, color="k", ls="--", lw=1)
         ax.set_xlabel(f"log10 {xlabel}" if log else xlabel)
@@ -234,8 +235,10 @@ def _figures(table, sweep, tol, deadline, out: Path):
         g = table[(table["cell"] == cell) & (table["status"] == "ok")]
         label = _cell_label(sweep, int(cell))
         for ax, column in zip(axes, ("reach_time", "settling_time"), strict=True):
-            ax.scatter(g["initial_error_norm"], g[column], s=6, alpha=0.6, label=label,
-                       rasterized=True)  # thousands of points: an image inside the PDF
+            # markers of one line, drawn from one cached stamp (a scatter draws each point's
+            # path); thousands of points: an image inside the PDF
+            ax.plot(g["initial_error_norm"], g[column], "o", ms=2.2, alpha=0.6, mew=0,
+                    label=label, rasterized=True)  # fmt: skip
     for ax, what in zip(axes, ("reach time (s)", "settling time (s)"), strict=True):
         if deadline is not None:
             ax.axhline(deadline, color="k", ls="--", lw=1, label="ts")

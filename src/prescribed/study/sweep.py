@@ -45,7 +45,13 @@ from ..model.actuators import RotorActuator
 from ..model.quaternion import uniform_quaternions
 from ..model.reference_protocol import compiled_reference
 from ..scenario.document import MAX_DOCUMENT_BYTES
-from ..scenario.schema import InitialTable, describe_error, parse_scenario, read_document
+from ..scenario.schema import (
+    InitialTable,
+    describe_error,
+    initial_errors,
+    parse_scenario,
+    read_document,
+)
 from ..sim.metrics import METRIC_NAMES, MetricSpec
 from ..sim.result import Status
 from ..sim.simulate import Adaptive, FixedStep, pack, run_packed, stack
@@ -89,15 +95,26 @@ class Distribution(BaseModel):
 
     def draw(self, rng: np.random.Generator):
         """One sample, as a plain Python value (float, list or the chosen item)."""
+        return self.sampler()(rng)
+
+    def sampler(self):
+        """The function ``rng → one sample`` that :meth:`draw` calls, its arrays made once.
+
+        ``uniform`` and ``normal`` draw exactly what ``rng.uniform(lo, hi)`` and
+        ``rng.normal(mean, std)`` give (offset + scale · variate, element by element),
+        without their per-call argument checks.
+        """
         if self.choice is not None:
-            return copy.deepcopy(self.choice[int(rng.integers(len(self.choice)))])
+            choice = self.choice
+            return lambda rng: copy.deepcopy(choice[int(rng.integers(len(choice)))])
         if self.uniform_rotation:
-            return uniform_quaternions(rng, 1)[0].tolist()
-        lo, hi = (np.asarray(v, dtype=float) for v in (self.uniform or self.normal))
-        shape = np.broadcast(lo, hi).shape
+            return lambda rng: uniform_quaternions(rng, 1)[0].tolist()
+        pair = self.uniform or self.normal
+        offset, high = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in pair))
         if self.uniform is not None:
-            return rng.uniform(lo, hi, shape).tolist()
-        return rng.normal(lo, hi, shape).tolist()
+            scale = high - offset
+            return lambda rng: (offset + scale * rng.random(offset.shape)).tolist()
+        return lambda rng: (offset + high * rng.standard_normal(offset.shape)).tolist()
 
 
 _KINDS = ("uniform", "normal", "choice", "uniform_rotation")
@@ -143,6 +160,10 @@ class Sweep:
     title: str | None = None
     backend: str = "auto"  # the loop of FixedStep(backend=…) the chunks run on
     folders: tuple = ()  # searched for the module of a module:Class controller kind
+
+    def __getstate__(self):
+        """The fields without the caches (what a Dask worker is sent; it rebuilds them)."""
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
 
     def base_deadline(self):
         """The base scenario's ts (s), or None."""
@@ -210,24 +231,76 @@ class Sweep:
                    "grid": self.grid}  # fmt: skip
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
-    def document(self, index: int) -> tuple[dict, dict]:
-        """The scenario document of run ``index`` and the values it was given."""
+    def values(self, index: int) -> dict:
+        """What run ``index`` is given: its draws from ``[vary]`` and its grid cell's values."""
         cell_index, sample = divmod(index, self.runs)
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(sample,)))
-        values = {key: self.vary[key].draw(rng) for key in sorted(self.vary)}
-        values.update(self.cell(cell_index))
+        samplers = self.__dict__.get("_samplers")
+        if samplers is None:  # in sorted key order: the order of the draws
+            samplers = self.__dict__["_samplers"] = [
+                (key, self.vary[key].sampler()) for key in sorted(self.vary)]
+        values = {key: sample_one(rng) for key, sample_one in samplers}
+        if self.grid:
+            values.update(self.cell(cell_index))
+        return values
+
+    def document(self, index: int) -> tuple[dict, dict]:
+        """The scenario document of run ``index`` and the values it was given."""
+        values = self.values(index)
+        return self._document_of(values), values
+
+    def scenario(self, index: int, values: dict):
+        """The :class:`~prescribed.scenario.Scenario` of run ``index`` given its ``values``.
+
+        The same as ``parse(document(index)[0])``, faster where the runs of a grid cell
+        differ only in ``[initial]`` (every ``[vary]`` key a field of it): the cell's
+        scenario is parsed once and each run validates only its ``[initial]`` table.
+
+        Raises
+        ------
+        ScenarioError
+            As :meth:`parse` does.
+        """
+        cell = index // self.runs
+        cache = self.__dict__.setdefault("_cell_cache", {})
+        hit = cache.get(cell) if self._initial_only() else None
+        if hit is not None:
+            scenario, table = hit[0], dict(hit[1])  # a copy: threads may share the sweep
+            for key, value in values.items():
+                if key.startswith("initial."):
+                    table[key.partition(".")[2]] = value
+            _one_attitude_form(table, values)
+            try:
+                state = InitialTable.model_validate(table).state
+            except (ValidationError, ScenarioError):
+                pass  # the full parse names the field
+            else:
+                return dataclasses.replace(scenario, initial=state)
+        doc = self._document_of(values)
+        scenario = self.parse(doc)
+        if self._initial_only():
+            if len(cache) >= _PARSE_CACHE_SIZE:
+                cache.pop(next(iter(cache)))
+            cache[cell] = (scenario, dict(doc["initial"]))
+        return scenario
+
+    def _initial_only(self) -> bool:
+        """Whether every ``[vary]`` key is a field of ``[initial]`` ("initial.rate")."""
+        return all(key.startswith("initial.") and key.count(".") == 1 for key in self.vary)
+
+    def _document_of(self, values: dict) -> dict:
+        """The base document with ``values`` set (tables copied where they change)."""
         doc = dict(self.base)  # tables are copied where they change, the rest is shared
         for name in ("initial", "controller"):  # edited below
             if isinstance(doc.get(name), dict):
                 doc[name] = dict(doc[name])
         for key, value in values.items():
             _set_path(doc, key, _copy_document(value))
-        for given, other in (("quaternion", "attitude"), ("attitude", "quaternion")):
-            if f"initial.{given}" in values and isinstance(doc.get("initial"), dict):
-                doc["initial"].pop(other, None)  # a sampled attitude replaces the other form
+        if isinstance(doc.get("initial"), dict):
+            _one_attitude_form(doc["initial"], values)
         controller = doc.get("controller")
         if not isinstance(controller, dict):
-            return doc, values
+            return doc
         fields = self._fields_of(controller.get("kind"))
         if "controller.kind" in values and fields is not None:  # keep the keys the kind has
             for key in [k for k in controller if k != "kind" and k not in fields]:
@@ -241,7 +314,7 @@ class Sweep:
             if base_actuator.get("model") == "rotors":
                 nominal = base_actuator.get("time_constant", RotorActuator().time_constant)
                 controller.setdefault("observer_lag", nominal)
-        return doc, values
+        return doc
 
     def _fields_of(self, kind):
         """Field names of the law ``kind`` names (None if it names none)."""
@@ -253,6 +326,13 @@ class Sweep:
             except (UnknownLawError, TypeError):
                 cache[kind] = None
         return cache[kind]
+
+
+def _one_attitude_form(initial: dict, values: dict) -> None:
+    """A sampled attitude replaces the other form in the ``[initial]`` table ``initial``."""
+    for given, other in (("quaternion", "attitude"), ("attitude", "quaternion")):
+        if f"initial.{given}" in values:
+            initial.pop(other, None)
 
 
 def _copy_document(node):
@@ -376,28 +456,39 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
     """The Python half of :func:`run_chunk`: sample, validate and pack (no simulation)."""
     rows: dict[int, dict] = {}
     groups: dict[tuple, list] = {}
+    keys: dict[tuple, tuple] = {}  # ids of shared objects → (group key, the objects kept alive)
     for index in range(start, stop):
-        doc, values = sweep.document(index)
+        values = sweep.values(index)
         cell, sample = divmod(index, sweep.runs)
         row = {"run": index, "cell": cell, "sample": sample, **_columns(values)}
+        rows[index] = row
         try:
-            sc = sweep.parse(doc)
+            sc = sweep.scenario(index, values)
             if isinstance(sc.method, Adaptive):
                 raise ScenarioError("simulation.method", "sweeps need a fixed-step method")
         except ScenarioError as exc:
             row.update(status=Status.INVALID.label, message=str(exc))
-            rows[index] = row
             continue
         row["message"] = ""
-        row["initial_error_norm"] = float(np.linalg.norm(sc.initial_error))
-        rows[index] = row
-        key = (compiled_law(sc.controller), compiled_reference(sc.reference),
-               compiled_reference(sc.disturbance.signal, values_only=True), sc.method.dt,
-               sc.method.substeps, sc.duration, sc.method.tableau.name,
-               sc.plant.model)  # fmt: skip
-        groups.setdefault(key, []).append((index, sc))
+        shared = (sc.controller, sc.reference, sc.disturbance.signal, sc.method, sc.duration,
+                  sc.plant.model)  # fmt: skip
+        found = keys.get(tuple(map(id, shared)))
+        if found is None:
+            key = (compiled_law(sc.controller), compiled_reference(sc.reference),
+                   compiled_reference(sc.disturbance.signal, values_only=True), sc.method.dt,
+                   sc.method.substeps, sc.duration, sc.method.tableau.name,
+                   sc.plant.model)  # fmt: skip
+            found = keys[tuple(map(id, shared))] = (key, shared)
+        groups.setdefault(found[0], []).append((index, sc))
     base_deadline = sweep.base_deadline()
-    packed = [(members, _pack_group(members, base_deadline)) for members in groups.values()]
+    packed = []
+    for members in groups.values():
+        runs = _runs_sharing_objects(members)
+        for run in runs:
+            errors = initial_errors(run[0][1], [sc.initial for _, sc in run])
+            for (index, _), error in zip(run, errors, strict=True):
+                rows[index]["initial_error_norm"] = float(np.linalg.norm(error))
+        packed.append((members, _pack_group(runs, base_deadline)))
     return start, stop, rows, packed, sweep.backend
 
 
@@ -421,14 +512,15 @@ def simulate_chunk(prepared):
     return frame
 
 
-def _pack_group(members, base_deadline=None):
-    """One PackedBatch whose rows are the members' own (per-run) parameters.
+def _pack_group(runs, base_deadline=None):
+    """One PackedBatch whose rows are the runs' own (per-run) parameters.
 
-    A law without a ts of its own (in a grid over the controller) is read at
-    the base scenario's ts, so that every cell answers the same claim.
+    ``runs`` are the group's members cut by :func:`_runs_sharing_objects`. A law
+    without a ts of its own (in a grid over the controller) is read at the base
+    scenario's ts, so that every cell answers the same claim.
     """
     parts = []
-    for run in _runs_sharing_objects(members):
+    for run in runs:
         index, sc = run[0]
         deadline = sc.deadline if sc.deadline is not None else base_deadline
         spec = MetricSpec(tol=sc.tol, deadline=deadline)
