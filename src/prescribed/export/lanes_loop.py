@@ -327,6 +327,9 @@ static __attribute__((noinline)) void pr_law_lanes(
         int j;
         law_unpack(lT, l, &q);
         reference_unpack(rT, l, &rq);
+        /* copies unrolled whole: a loop left inside the lane loop (GCC unrolls up to 16
+         * iterations by itself) makes a loop nest, which GCC 12 does not vectorise */
+#pragma GCC unroll 128
         for (j = 0; j < PR_MS; ++j) {
             m[j] = mem[j][l];
         }
@@ -335,6 +338,7 @@ static __attribute__((noinline)) void pr_law_lanes(
         }
         PR_REFERENCE(t, &rq, r);
         PR_TORQUE(t, x, r, &q, m, u);
+#pragma GCC unroll 128
         for (j = 0; j < PR_MS; ++j) {
             mem[j][l] = m[j];
         }
