@@ -192,6 +192,13 @@ class CompiledBlock:
         such blocks run on one thread.
     memory_size : int
         Floats of internal state (laws).
+    loader : callable or None
+        Makes the entry point (an object with ``.address``) when :attr:`address` is
+        first read; None once it is made.
+    check : callable or None
+        ``check(block)``, run once the entry point exists; raises if it misbehaves.
+    entry_address : int
+        The entry point once made (0 before).
     """
 
     cls: type
@@ -205,6 +212,7 @@ class CompiledBlock:
     loader: Callable[[], object] | None = field(default=None, repr=False)
     check: Callable[[CompiledBlock], None] | None = field(default=None, repr=False)
     entry_address: int = 0
+    _loading: bool = field(default=False, repr=False)
 
     @property
     def address(self) -> int:
@@ -219,18 +227,24 @@ class CompiledBlock:
         return self.loader is None
 
     def _load(self) -> None:
+        """Make the entry point and run the check; until both succeed, ``loader`` stays
+        set, so another thread waits on the lock and never reads an unchecked address."""
         with _LOAD_LOCK:
-            load = self.loader
-            if load is None:
+            if self.loader is None or self._loading:  # loaded, or read by its own check
                 return
-            entry = load()
-            self.keep, self.entry_address, self.loader = entry, entry.address, None
-            if self.check is not None:
-                try:
+            self._loading = True
+            try:
+                entry = self.loader()
+                self.keep, self.entry_address = entry, entry.address
+                if self.check is not None:
                     self.check(self)
-                except BaseException:
-                    self.keep, self.entry_address, self.loader = None, 0, load
-                    raise
+            except BaseException:
+                self.keep, self.entry_address = None, 0
+                raise
+            else:
+                self.loader = None
+            finally:
+                self._loading = False
 
     def raise_errors(self):
         """Re-raise the first exception a Python block raised during the last run."""
@@ -244,9 +258,18 @@ class CompiledBlock:
 _BLOCKS: dict[tuple, CompiledBlock] = {}
 _BLOCKS_LOCK = threading.Lock()
 _LOAD_LOCK = threading.RLock()
-#: Blocks of this package compile on first use: a run on the lanes never calls Numba's
-#: entry points, and loading them (about 0.6 s) would be the most of a sweep's start-up.
-_BUILT_IN = "prescribed."
+
+
+def _built_in(cls) -> bool:
+    """Whether block ``cls`` and every block it is made from belong to this package.
+
+    Those compile on first use: a run on the lanes never calls Numba's entry points,
+    and loading them (about 0.6 s) would be the most of a sweep's start-up. A user's
+    block, or a built-in one made from it (``with_observer(UserLaw)``), compiles at
+    once, so that a failure is reported where the scenario naming it is parsed.
+    """
+    return cls.__module__.startswith("prescribed.") and all(
+        _built_in(other) for other in cls.__dict__.get("__prescribed_depends__", ()))
 
 
 def compiled_block(obj, *, method: str, compiled: bool, template: str, entry_type,
@@ -297,7 +320,7 @@ def compiled_block(obj, *, method: str, compiled: bool, template: str, entry_typ
         made = CompiledBlock(cls, method, layout, False, memory_size, error_type=error_type,
                              check=check,
                              loader=lambda: compile_entry(cls, source, tag, function))  # fmt: skip
-        if not cls.__module__.startswith(_BUILT_IN):
+        if not _built_in(cls):
             made.address  # noqa: B018 -- a user's block compiles now: its error names its field
     else:
         made = CompiledBlock(cls, method, layout, True, memory_size, error_type=error_type)

@@ -295,3 +295,35 @@ def test_a_pickled_sweep_leaves_its_caches_behind_and_draws_the_same(tmp_path):
     copy = pickle.loads(pickle.dumps(sweep))
     assert not [key for key in copy.__dict__ if key.startswith("_")]
     assert all(copy.values(i) == sweep.values(i) for i in range(sweep.total))
+
+
+def test_a_grid_over_the_whole_initial_table_wins_over_sampled_fields_in_any_chunk(tmp_path):
+    from prescribed.scenario import parse_scenario
+    from prescribed.study.sweep import prepare_chunk
+
+    path = _sweep_file(tmp_path, runs=4, chunk=4)
+    text = path.read_text().replace('"sensors.rate_noise" = { choice = [0.0, 0.01] }\n', "")
+    text = text.replace('"disturbance.enters" = ["torque", "acceleration"]',
+                        '"initial" = [{ attitude = [0.1, 0.2, 0.3], rate = [0.0, 0.0, 0.0] },'
+                        ' { attitude = [-0.2, 0.1, 0.0], rate = [0.5, 0.0, 0.0] }]')  # fmt: skip
+    path.write_text(text)
+    sweep = load_sweep(path)
+    for index in range(sweep.total):
+        full = parse_scenario(sweep.document(index)[0], folder=sweep.folders)
+        assert np.array_equal(sweep.scenario(index, sweep.values(index)).initial, full.initial)
+        assert full.initial[0] in (0.1, -0.2)  # the grid's table, not the sampled attitude
+    whole = prepare_chunk(load_sweep(path), 0, sweep.total)[2]
+    for start in (1, 3, 5):  # a chunk starting inside a cell
+        part = prepare_chunk(load_sweep(path), start, sweep.total)[2]
+        assert all(part[i] == whole[i] for i in part)
+
+
+def test_a_uniform_range_that_overflows_is_refused_naming_the_key(tmp_path, capsys):
+    path = _sweep_file(tmp_path, runs=2)
+    path.write_text(path.read_text().replace(
+        '"sensors.rate_noise" = { choice = [0.0, 0.01] }',
+        '"sensors.rate_noise" = { uniform = [-1e308, 1e308] }'))  # fmt: skip
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "vary.sensors.rate_noise" in err and "hi − lo finite" in err
+    assert "Traceback" not in err

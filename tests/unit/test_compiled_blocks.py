@@ -109,3 +109,27 @@ def test_a_loaded_law_gives_the_torque_of_its_python_function():
     expected = np.zeros(3)
     type(law).torque(0.0, x, ref, record.view(np.recarray)[0], np.zeros(1), expected)
     assert np.allclose(tau, expected, rtol=1e-12, atol=1e-12) and np.any(tau != 0)
+
+
+def test_a_user_law_with_an_observer_attached_is_checked_at_once():
+    @ps.law
+    @dataclass(frozen=True)
+    class WritesPastTau:
+        @staticmethod
+        def torque(t, x, ref, p, memory, tau):
+            for i in range(4):
+                tau[i] = 0.0
+
+    observed = ps.with_observer(WritesPastTau)
+    assert observed.__module__.startswith("prescribed.")  # made by the package, from a user's law
+    with pytest.raises(TypeError, match="writes outside tau"):
+        compiled_law(observed())
+
+
+def test_the_check_reads_the_address_it_checks_and_is_run_once():
+    calls = []
+    obj = ps.Backstepping()
+    block = CompiledBlock(type(obj), "torque", layout_of(obj), False, loader=_Entry,
+                          check=lambda b: calls.append(b.address))  # fmt: skip
+    assert [block.address, block.address] == [1234, 1234]
+    assert calls == [1234]

@@ -212,7 +212,9 @@ def compiled_law(obj: object) -> CompiledLaw:
 
     A newly compiled law is called once with guard values around ``tau`` and
     its memory; writing outside them raises a TypeError before any run (compiled
-    code has no bounds checks, so such a write would corrupt the simulator).
+    code has no bounds checks, so such a write would corrupt the simulator). A
+    user's law is compiled and checked here; a built-in law when the numba loop
+    first needs its entry point (see :func:`prescribed._compile.compiled_block`).
     """
     spec = spec_of(obj)
     return compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,

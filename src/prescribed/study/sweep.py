@@ -87,6 +87,10 @@ class Distribution(BaseModel):
                     raise ValueError(f"{kind} bounds must be finite")
                 if kind == "uniform" and np.any(b < a):
                     raise ValueError("uniform needs lo ≤ hi")
+                with np.errstate(over="ignore"):
+                    overflows = kind == "uniform" and not np.all(np.isfinite(b - a))
+                if overflows:
+                    raise ValueError("uniform needs hi − lo finite")
                 if kind == "normal" and np.any(b < 0):
                     raise ValueError("normal needs std ≥ 0")
         if self.choice is not None and not self.choice:
@@ -266,16 +270,19 @@ class Sweep:
         hit = cache.get(cell) if self._initial_only() else None
         if hit is not None:
             scenario, table = hit[0], dict(hit[1])  # a copy: threads may share the sweep
-            for key, value in values.items():
-                if key.startswith("initial."):
+            for key, value in values.items():  # in _document_of's order
+                if key == "initial":  # a grid over the whole table
+                    table = dict(value) if isinstance(value, dict) else None
+                elif key.startswith("initial.") and table is not None:
                     table[key.partition(".")[2]] = value
-            _one_attitude_form(table, values)
-            try:
-                state = InitialTable.model_validate(table).state
-            except (ValidationError, ScenarioError):
-                pass  # the full parse names the field
-            else:
-                return dataclasses.replace(scenario, initial=state)
+            if table is not None:
+                _one_attitude_form(table, values)
+                try:
+                    state = InitialTable.model_validate(table).state
+                except (ValidationError, ScenarioError):
+                    pass  # the full parse names the field
+                else:
+                    return dataclasses.replace(scenario, initial=state)
         doc = self._document_of(values)
         scenario = self.parse(doc)
         if self._initial_only():
