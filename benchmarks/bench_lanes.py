@@ -28,12 +28,12 @@ KINDS = (*(kind for kind in BUILTIN if kind != "none"), "backstepping+eso", "smc
 
 
 def _vectorised(batch, method) -> bool:
-    """Whether GCC reports the law's lane loop (``pr_law_lanes``'s loop over lanes, not a
-    loop inside it) as vectorised."""
-    from prescribed.export.lane_backend import FLAGS, _key, compiler
+    """Whether GCC reports the law's lane loop (``pr_law_lanes_vector``'s loop over lanes,
+    not a loop inside it) as vectorised, in the library of the batch's first run."""
+    from prescribed.export.lane_backend import FLAGS, _key, _partitions, compiler
     from prescribed.export.lanes import lane_source
 
-    key = _key(batch, method)
+    key = _key(batch, method, _partitions(batch)[0][0])
     source = lane_source(*key)
     with tempfile.TemporaryDirectory() as tmp:
         c_file = Path(tmp) / "lanes.c"
@@ -43,7 +43,7 @@ def _vectorised(batch, method) -> bool:
                    "-fopt-info-vec-optimized"]  # fmt: skip
         done = subprocess.run(command, capture_output=True, text=True)
     lines = source.splitlines()
-    start = next(k for k, line in enumerate(lines, 1) if "void pr_law_lanes(" in line)
+    start = next(k for k, line in enumerate(lines, 1) if "void pr_law_lanes_vector(" in line)
     lane_loop = next(k for k, line in enumerate(lines, 1)
                      if k > start and "for (l = 0; l < PR_W; ++l)" in line)  # fmt: skip
     found = {int(m) for m in re.findall(r"lanes\.c:(\d+):\d+: optimized: loop vectorized",

@@ -331,3 +331,99 @@ def test_a_compiler_that_refuses_gccs_flags_builds_the_portable_lanes(tmp_path, 
         lanes._library.cache_clear()
     np.testing.assert_array_equal(status, usual_status)
     np.testing.assert_allclose(portable, usual, rtol=1e-9, atol=1e-12)
+
+
+def _observed_batch(variants, x0):
+    """One batch whose run i flies ``variants[i % len(variants)]`` (an observed law) from
+    ``x0[i]``."""
+    from prescribed.sim.simulate import stack
+
+    sc = load_scenario(packaged_scenario("paper-ts6-accel"))
+    spec = ps.MetricSpec(deadline=sc.deadline)
+    return stack([pack(sc.plant, variants[i % len(variants)], sc.reference, sc.disturbance,
+                       x0[i : i + 1], spec) for i in range(len(x0))])  # fmt: skip
+
+
+def _observer_variants():
+    """Backstepping with the ESO of each order and with the NDO: one law class, so one
+    batch, but four integer-field values and so four lane libraries."""
+    import dataclasses
+
+    from prescribed.control.observers import ObserverKind
+    from prescribed.scenario.laws import build_controller
+
+    sc = load_scenario(packaged_scenario("paper-ts6-accel"))
+    law = build_controller({"kind": "backstepping+eso"}, sc.plant, sc.duration)
+    return [*(dataclasses.replace(law, observer_order=n) for n in (2, 3, 4)),
+            dataclasses.replace(law, observer=ObserverKind.NDO)]  # fmt: skip
+
+
+def test_a_batch_mixing_observer_orders_and_kinds_gives_each_run_its_own_bits(rng):
+    """Runs of four observers interleaved in one batch: each is the kernel's run to
+    RELATIVE, and has the bits it has alone (its library depends on its fields only)."""
+    variants = _observer_variants()
+    x0 = _states(rng, 19)
+    batch = _observed_batch(variants, x0)
+    assert lane_support(batch, LANES) is None
+    worst, _ = _compare(batch, 4.0)
+    assert worst < RELATIVE
+    together, _, final = run_lanes(batch, 4000, LANES)
+    for i in (0, 5, 10, 15, 18):
+        alone, _, alone_final = run_lanes(_observed_batch([variants[i % 4]], x0[i : i + 1]),
+                                          4000, LANES)  # fmt: skip
+        np.testing.assert_array_equal(alone[0], together[i])
+        np.testing.assert_array_equal(alone_final[0], final[i])
+
+
+def test_lanes_that_must_recompute_the_observer_agree_with_the_kernel_beside_those_that_do_not(
+        rng):  # fmt: skip
+    """The observer's coefficients are computed when the period differs from the one they
+    were made for. Runs whose memory starts with them made for Δt = 1 ms keep them, runs
+    whose memory holds them for 0.5 ms (zeros otherwise) recompute them at the first
+    period: in one block, the lanes that leave the vector pass for that step and those
+    that stay in it each match the kernel, and the bits each has alone."""
+    from prescribed.control import observers as obs
+
+    variants = _observer_variants()
+    x0 = _states(rng, 16)
+    batch = _observed_batch(variants, x0)
+    for i in range(batch.runs):
+        law = variants[i % 4]
+        kind = 1 if law.observer is obs.ObserverKind.NDO else 0
+        period = 1e-3 if i % 2 else 0.5e-3
+        memory = batch.inputs.memory[i]
+        n = 1 if kind == 1 else law.observer_order
+        obs._coefficients(kind, n, law.observer_bandwidth, period, memory)
+        memory[obs.M_KEY], memory[obs.M_KEY + 1] = period, law.observer_bandwidth
+    worst, _ = _compare(batch, 3.0)
+    assert worst < RELATIVE
+    together, _, _ = run_lanes(batch, 3000, LANES)
+    for i in (2, 3):
+        alone = _observed_batch([variants[i % 4]], x0[i : i + 1])
+        alone.inputs.memory[0] = batch.inputs.memory[i]
+        metrics, _, _ = run_lanes(alone, 3000, LANES)
+        np.testing.assert_array_equal(metrics[0], together[i])
+
+
+def _guarded(n, x):
+    return 1.0 if n < 3 and x[n] > 0.0 else 0.0
+
+
+def _unguarded(a, b, x):
+    return 1.0 if (x[0] > a and b < 1.0) or (x[0] < -a and not b > 0.0) else 0.0
+
+
+def test_conditions_are_evaluated_whole_only_where_no_operand_guards_another():
+    """``and`` / ``or`` become ``&`` / ``|`` (no branch left for the vectoriser) only where
+    evaluating every operand is the same: here x[n] must stay behind n < 3."""
+    from prescribed.export.kinds import INT_T, REAL_T, Arr, Val
+    from prescribed.export.translate import Program
+
+    program = Program("t", "t", ())
+    program.translate_entry(_guarded, [Val(INT_T, "n"), Val(Arr(1, (3,)), "x")], "t_guarded")
+    program.translate_entry(_unguarded, [Val(REAL_T, "a"), Val(REAL_T, "b"),
+                                         Val(Arr(1, (3,)), "x")], "t_unguarded")  # fmt: skip
+    guarded, unguarded = program.definitions
+    assert "&&" in guarded
+    assert "&&" not in unguarded and "||" not in unguarded
+    assert " & " in unguarded and " | " in unguarded

@@ -31,7 +31,9 @@ about 1e-12); statuses are equal. Metrics that are thresholds of the error
 (``settling_time``, ``reach_time``) are equal except where e_k lies within
 rounding of ``tol``, where they may move by one control period. Each lane's
 result depends only on its own run: a run gives the same bits in any batch,
-block or position.
+block or position: the rows of a batch are run in groups sharing the values of
+the law's integer, enum and boolean fields, each on the library specialised for
+those values, so a run always runs the same code.
 """
 
 from __future__ import annotations
@@ -105,7 +107,8 @@ def lane_support(batch, method) -> str | None:
     if compiler() is None:
         return "no C compiler (cc or $CC) to build the lanes"
     try:
-        _library(*_key(batch, method))
+        for constants, _ in _partitions(batch):
+            _library(*_key(batch, method, constants))
     except LaneError as exc:
         return str(exc)
     return None
@@ -122,22 +125,40 @@ def _sensed(batch) -> bool:
                 or np.any(sensors["rate_noise"] != 0.0))  # fmt: skip
 
 
-def _key(batch, method):
+def _partitions(batch):
+    """The batch's rows grouped by the values of their integer, enum and boolean law
+    fields: ``(constants, rows)`` pairs, ``constants`` as :func:`.lanes.law_constants`.
+
+    Each group runs on a library specialised for its values, so a run always runs the
+    same code, whatever batch it is in.
+    """
+    fields = batch.law.layout.fields
+    records = np.ascontiguousarray(batch.inputs.law).view(batch.law.layout.dtype).reshape(-1)
+    names = [name for name, fmt, shape in fields if fmt in ("?", "i8") and not shape]
+    if not names:
+        return [((), np.arange(batch.runs))]
+    values = np.column_stack([records[name].astype(np.int64) for name in names])
+    distinct, group = np.unique(values, axis=0, return_inverse=True)
+    return [(tuple(zip(names, map(int, row), strict=True)), np.flatnonzero(group.ravel() == k))
+            for k, row in enumerate(distinct)]  # fmt: skip
+
+
+def _key(batch, method, constants=()):
     quaternion = int(batch.inputs.plant["model"][0]) == _QUATERNION
     singular = bool(class_spec(batch.law.cls).euler_singular)
     return (batch.law, batch.reference, batch.disturbance, quaternion, singular, method.tableau,
-            _sensed(batch), bool(batch.inputs.actuator["rotors"][0]))  # fmt: skip
+            _sensed(batch), bool(batch.inputs.actuator["rotors"][0]), constants)  # fmt: skip
 
 
 @lru_cache(maxsize=64)
 def _library(law, reference, disturbance, quaternion, singular, tableau, sensors, rotors,
-             floor=False):  # fmt: skip
+             constants=(), floor=False):  # fmt: skip
     from .lanes import lane_source
     from .translate import ExportError
 
     try:
         source = lane_source(law, reference, disturbance, quaternion, singular, tableau,
-                             sensors, rotors)  # fmt: skip
+                             sensors, rotors, constants)  # fmt: skip
     except ExportError as exc:
         raise LaneError(f"the law is outside what the lanes translate ({exc})") from None
     return _build(("#define PR_LANES_FLOOR 1\n" if floor else "") + source)
@@ -237,7 +258,6 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
         import numba
 
         threads = numba.get_num_threads()
-    lib = _library(*_key(batch, method), floor)
     inputs = batch.inputs
     n = batch.runs
     plant, spec, sensors, act = inputs.plant, inputs.spec, inputs.sensors, inputs.actuator
@@ -267,9 +287,15 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
                                       dtype=float),
     }
     history = int(np.max(sensors["delay"], initial=0)) + 1
-    job = _Job(**{k: v.ctypes.data for k, v in arrays.items()}, dt=float(method.dt),
-               substeps=int(method.substeps), steps=int(steps), history=history)  # fmt: skip
-    lib.pr_lanes(ctypes.byref(job), n, int(threads))
+    partitions = _partitions(batch)
+    for constants, rows in partitions:
+        lib = _library(*_key(batch, method, constants), floor)
+        part = arrays if len(partitions) == 1 else {k: v[rows] for k, v in arrays.items()}
+        job = _Job(**{k: v.ctypes.data for k, v in part.items()}, dt=float(method.dt),
+                   substeps=int(method.substeps), steps=int(steps), history=history)  # fmt: skip
+        lib.pr_lanes(ctypes.byref(job), len(rows), int(threads))
+        for name in ("metrics", "status", "final"):
+            arrays[name][rows] = part[name]
     if np.any(arrays["status"] < 0):
         raise MemoryError(f"the lanes could not allocate {history} rows of sensor history")
     return arrays["metrics"], arrays["status"], arrays["final"]

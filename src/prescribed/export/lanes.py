@@ -24,7 +24,28 @@ the plant with the disturbance (``pr_rk_lanes``). What GCC 12 needs for that:
   ``-fdisable-tree-sincos``, since sin and cos of one angle fused into one
   ``sincos`` call have no vector variant;
 - ``simd("notinbranch")`` declarations of the math functions, which glibc
-  makes only under -ffast-math.
+  makes only under -ffast-math;
+- loop trip counts, array sizes and memory offsets known to the compiler: the
+  law's integer, enum and boolean fields are written into the source as
+  constants (:func:`law_constants`; a batch runs each group of rows sharing
+  their values on the library made for them), and an integer power with a
+  literal exponent is squared out in straight-line code;
+- no boolean selects: ``and`` / ``or`` of conditions that are safe to evaluate
+  whole are written ``&`` / ``|`` (:mod:`.translate`), and the law's lane loop
+  is compiled without partial redundancy elimination (``no-tree-pre``), which
+  would make one of ``x = c ? a : b; if (x > 0)``;
+- no ``while`` loop left in the lane loop. The rule: a translated law function
+  (other than ``torque``) that returns nothing and whose C body holds a
+  ``while`` loop, its own or one of a helper expanded into it, is deferred.
+  The vector pass runs a second translation of the law in which each call of a
+  deferred function only raises the lane's flag (:mod:`.translate`); after it,
+  each flagged lane gets its memory back as it was before the step and runs the
+  whole step again with the full scalar code, alone. Which lanes are flagged
+  depends only on their own data, and a flagged lane's step is exactly the
+  scalar code's. It suits helpers a run needs rarely (the observer's
+  coefficients, at the first period or when the period changes); a ``while``
+  in ``torque`` itself or in a function that returns a value stays in the
+  vector pass and keeps the lane loop scalar.
 
 What is not vectorised is kept out of those loops: the checks that end a run
 (non-finite state or torque, gimbal lock, a law's singularity) and the metric
@@ -69,26 +90,30 @@ def struct(prefix: str, fields) -> str:
     return f"typedef struct {{\n{body}\n}} {prefix}_params;"
 
 
-def columns(prefix: str, fields) -> str:
+def columns(prefix: str, fields, constants=()) -> str:
     """``<prefix>_pack`` and ``<prefix>_unpack``: one run's parameter struct to and from
     column ``l`` of a struct-of-arrays block ``T[PR_<PREFIX>_F][PR_W]`` (doubles).
 
     The lane loops read their parameters as contiguous columns (GCC vectorises
     unit-stride loads; the structs of a block side by side are a stride it gives up
     on) and rebuild each lane's struct on the stack, which GCC replaces by scalars.
-    Integer and boolean fields are exact in a double (they are codes and flags).
+    Integer and boolean fields are exact in a double (they are codes and flags); those
+    named in ``constants``, ``(name, value)`` pairs, are set to their value instead.
     """
     program = Program(prefix, prefix, fields)
+    fixed = dict(constants)
     members = []
     for name, fmt, shape in fields:
         cast = {"?": "(int)", "i8": "(long)"}.get(fmt, "")
         indices = [""]
         for d in shape:
             indices = [f"{i}[{k}]" for i in indices for k in range(d)]
-        members.extend((f"{program.member(name)}{i}", cast) for i in indices)
+        members.extend((f"{program.member(name)}{i}", cast, fixed.get(name)) for i in indices)
     count = max(len(members), 1)
-    pack = "\n".join(f"    T[{k}][l] = (double)p->{m};" for k, (m, _) in enumerate(members))
-    unpack = "\n".join(f"    q->{m} = {cast}T[{k}][l];" for k, (m, cast) in enumerate(members))
+    pack = "\n".join(f"    T[{k}][l] = (double)p->{m};" for k, (m, _, _) in enumerate(members))
+    unpack = "\n".join(f"    q->{m} = {cast}T[{k}][l];" if value is None else
+                       f"    q->{m} = {int(value)};"
+                       for k, (m, cast, value) in enumerate(members))  # fmt: skip
     upper = prefix.upper()
     return (f"#define PR_{upper}_F {count}\n"
             f"static void {prefix}_pack(const {prefix}_params *p, double (*T)[PR_W], int l)\n"
@@ -119,8 +144,16 @@ def _signal(prefix, cls, method, layout):
     return program, name
 
 
+def law_constants(fields, row) -> tuple:
+    """The integer, enum and boolean scalar fields of a law record ``row`` (a structured
+    scalar of the layout's dtype), as ``(name, value)`` pairs: what the lane library of
+    a run is specialised for."""
+    return tuple((name, int(row[name])) for name, fmt, shape in fields
+                 if fmt in ("?", "i8") and not shape)  # fmt: skip
+
+
 def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, tableau,
-                sensors: bool = False, rotors: bool = False) -> str:
+                sensors: bool = False, rotors: bool = False, constants=()) -> str:
     """C source of ``pr_lanes`` for compiled blocks ``law``, ``reference``, ``disturbance``.
 
     Parameters
@@ -139,15 +172,22 @@ def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, t
         when none has).
     rotors : bool
         Whether the runs fly the rotor actuator (allocation, speed limits, motor lag).
+    constants : tuple of (str, int)
+        Law fields written into the source as constants (:func:`law_constants`).
 
     Raises
     ------
     ExportError
         If a block uses a construct outside the translated subset.
     """
+    torque_function = inspect.getattr_static(law.cls, "torque").__func__
     law_program = Program("law", law.cls.__qualname__, law.layout.fields)
-    torque = law_program.translate_torque(inspect.getattr_static(law.cls, "torque").__func__,
-                                          law.memory_size)  # fmt: skip
+    torque = law_program.translate_torque(torque_function, law.memory_size)
+    deferred = law_program.looping(torque)
+    vector_program = Program("lawv", law.cls.__qualname__, law.layout.fields, "law",
+                             deferred) if deferred else None  # fmt: skip
+    vector_torque = (vector_program.translate_torque(torque_function, law.memory_size)
+                     if deferred else "PR_TORQUE_NO_DEFER")  # fmt: skip
     ref_program, ref_name = _signal("reference", reference.cls, reference.method,
                                     reference.layout)  # fmt: skip
     dist_program, dist_name = _signal("disturbance", disturbance.cls, disturbance.method,
@@ -163,24 +203,27 @@ def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, t
                                 "plant_rhs")  # fmt: skip
     euler = plant.translate_entry(euler_from_quaternion, [Val(REAL_T, n) for n in "wxyz"],
                                   "plant_euler")  # fmt: skip
-    programs = (law_program, ref_program, dist_program, plant)
+    programs = (law_program, *([vector_program] if deferred else []), ref_program,
+                dist_program, plant)  # fmt: skip
     helpers = {}
     for program in programs:
         helpers.update(program.helpers)
     stages = len(tableau.b)
-    constants = (f"#define PR_W {WIDTH}\n#define PR_NS {size}\n#define PR_S {stages}\n"
+    defines = (f"#define PR_W {WIDTH}\n#define PR_NS {size}\n#define PR_S {stages}\n"
                  f"#define PR_MS {max(law.memory_size, 1)}\n#define PR_MEMORY {law.memory_size}\n"
                  f"#define PR_QUATERNION {int(quaternion)}\n#define PR_SINGULAR {int(singular)}\n"
                  f"#define PR_SENSORS {int(sensors)}\n#define PR_ROTORS {int(rotors)}\n"
-                 f"#define PR_TORQUE {torque}\n#define PR_REFERENCE {ref_name}\n"
+                 f"#define PR_TORQUE {torque}\n#define PR_DEFERRED {int(bool(deferred))}\n"
+                 f"#define PR_TORQUE_VECTOR {vector_torque}\n#define PR_REFERENCE {ref_name}\n"
                  f"#define PR_DISTURBANCE {dist_name}\n#define PR_RHS {rhs}\n"
                  f"#define PR_EULER {euler}")  # fmt: skip
     functions = [*helpers.values(), *(d for program in programs for d in program.definitions)]
     blocks = (("law", law), ("reference", reference), ("disturbance", disturbance))
     parts = ["#define PRESCRIBED_REAL double", precision_block(),
-             "typedef double prescribed_real;", _vector_math(), constants,
+             "typedef double prescribed_real;", _vector_math(), defines,
              *(struct(prefix, block.layout.fields) for prefix, block in blocks),
-             *(columns(prefix, block.layout.fields) for prefix, block in blocks),
+             *(columns(prefix, block.layout.fields, constants if prefix == "law" else ())
+               for prefix, block in blocks),
              *(_inlined(f) for f in functions), _codes(), LOOP]
     return "\n\n".join(parts).replace("PR_RK_STEP", _rk_step(tableau, size)) + "\n"
 

@@ -303,7 +303,54 @@ static __attribute__((noinline)) void pr_noise_lanes(double (*restrict xm)[PR_W]
 }
 #endif
 
-/* Reference and law for every lane of a block, from the measured state (vectorised).
+#if !PR_DEFERRED
+#define PR_TORQUE_NO_DEFER(t, x, r, q, m, u, deferred) PR_TORQUE(t, x, r, q, m, u)
+#endif
+
+/* Reference and law for lane l of a block, from the measured state. `vector` (a constant
+ * where it is inlined) picks the law's copy: the vector pass's, which raises *deferred
+ * where the full code must run the step (PR_DEFERRED), or the full scalar code. */
+static inline __attribute__((always_inline)) void pr_law_lane(
+    int l, int vector, double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
+    double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
+    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W], double *deferred)
+{
+    double x[6], r[9], u[3], m[PR_MS];
+    law_params q;
+    reference_params rq;
+    int j;
+    (void)deferred;
+    law_unpack(lT, l, &q);
+    reference_unpack(rT, l, &rq);
+    /* copies unrolled whole: a loop left inside the lane loop (GCC unrolls up to 16
+     * iterations by itself) makes a loop nest, which GCC 12 does not vectorise */
+#pragma GCC unroll 128
+    for (j = 0; j < PR_MS; ++j) {
+        m[j] = mem[j][l];
+    }
+#pragma GCC unroll 128
+    for (j = 0; j < 6; ++j) {
+        x[j] = xm[j][l];
+    }
+    PR_REFERENCE(t, &rq, r);
+    if (vector) {
+        PR_TORQUE_VECTOR(t, x, r, &q, m, u, deferred);
+    } else {
+        PR_TORQUE(t, x, r, &q, m, u);
+    }
+#pragma GCC unroll 128
+    for (j = 0; j < PR_MS; ++j) {
+        mem[j][l] = m[j];
+    }
+    rf[0][l] = r[0];
+    rf[1][l] = r[1];
+    rf[2][l] = r[2];
+    tq[0][l] = u[0];
+    tq[1][l] = u[1];
+    tq[2][l] = u[2];
+}
+
+/* The vector pass of the law over the lanes of a block (vectorised).
  *
  * What lets GCC vectorise it: a function of its own whose pointers are restrict,
  * every array struct-of-arrays and read at unit stride, each lane's parameter
@@ -311,44 +358,70 @@ static __attribute__((noinline)) void pr_noise_lanes(double (*restrict xm)[PR_W]
  * copies of address-taken arrays stop GCC 12), and no unrolling of the lane loop
  * before the vectoriser sees it. The law's branches are if-converted: both sides
  * are computed and the kernel's side is selected, so each lane's result is the
- * scalar code's. */
-static __attribute__((noinline)) void pr_law_lanes(
+ * scalar code's. Partial redundancy elimination is off here: it turns a test of a value
+ * chosen by a condition into a choice between boolean values, which GCC 12 does not
+ * vectorise (no result changes). */
+#if defined(__GNUC__) && !defined(__clang__)
+#define PR_VECTOR_PASS __attribute__((noinline, optimize("no-tree-pre")))
+#else
+#define PR_VECTOR_PASS __attribute__((noinline))
+#endif
+static PR_VECTOR_PASS void pr_law_lanes_vector(
     double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
     double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
-    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W])
+    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W],
+    double *restrict deferred)
 {
     int l;
 #pragma GCC unroll 1
 #pragma GCC ivdep
     for (l = 0; l < PR_W; ++l) {
-        double x[6], r[9], u[3], m[PR_MS];
-        law_params q;
-        reference_params rq;
-        int j;
-        law_unpack(lT, l, &q);
-        reference_unpack(rT, l, &rq);
-        /* copies unrolled whole: a loop left inside the lane loop (GCC unrolls up to 16
-         * iterations by itself) makes a loop nest, which GCC 12 does not vectorise */
-#pragma GCC unroll 128
-        for (j = 0; j < PR_MS; ++j) {
-            m[j] = mem[j][l];
-        }
-        for (j = 0; j < 6; ++j) {
-            x[j] = xm[j][l];
-        }
-        PR_REFERENCE(t, &rq, r);
-        PR_TORQUE(t, x, r, &q, m, u);
-#pragma GCC unroll 128
-        for (j = 0; j < PR_MS; ++j) {
-            mem[j][l] = m[j];
-        }
-        rf[0][l] = r[0];
-        rf[1][l] = r[1];
-        rf[2][l] = r[2];
-        tq[0][l] = u[0];
-        tq[1][l] = u[1];
-        tq[2][l] = u[2];
+        double flag = 0.0;
+        pr_law_lane(l, 1, t, xm, rf, tq, lT, rT, mem, &flag);
+        deferred[l] = flag;
     }
+}
+
+#if PR_DEFERRED
+/* The full scalar code of the law for lane l alone (not inlined: its loop stays scalar). */
+static __attribute__((noinline)) void pr_law_lane_scalar(
+    int l, double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
+    double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
+    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W])
+{
+    pr_law_lane(l, 0, t, xm, rf, tq, lT, rT, mem, NULL);
+}
+#endif
+
+/* Reference and law for every lane of a block: the vector pass, then, with PR_DEFERRED,
+ * the full scalar code of the step for each lane the vector pass flagged, from that
+ * lane's memory as it was before the step. */
+static void pr_law_lanes(
+    double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
+    double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
+    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W])
+{
+    double deferred[PR_W];
+#if PR_DEFERRED
+    double saved[PR_MS][PR_W];
+    int l, j;
+    for (j = 0; j < PR_MS; ++j) {
+        for (l = 0; l < PR_W; ++l) {
+            saved[j][l] = mem[j][l];
+        }
+    }
+#endif
+    pr_law_lanes_vector(t, xm, rf, tq, lT, rT, mem, deferred);
+#if PR_DEFERRED
+    for (l = 0; l < PR_W; ++l) {
+        if (deferred[l] != 0.0) {
+            for (j = 0; j < PR_MS; ++j) {
+                mem[j][l] = saved[j][l];
+            }
+            pr_law_lane_scalar(l, t, xm, rf, tq, lT, rT, mem);
+        }
+    }
+#endif
 }
 
 /* One Runge-Kutta step of the plant for every lane of a block, torque held (vectorised,

@@ -7,6 +7,11 @@ through an out-pointer), the parameter record a pointer to the generated
 struct, arrays pointers. A helper that returns an array is expanded in place
 in its caller (its arrays are C99 variable-length arrays). Anything outside
 the subset raises :class:`ExportError` naming the file, line and construct.
+
+A program made with ``deferred`` functions is a copy that leaves them out: every
+function of it takes one more argument, ``prescribed_real *pr_defer``, and each call
+of a deferred function (which returns nothing) is written as ``*pr_defer = 1.0``
+instead, so that the caller knows the step needs the full code (:mod:`.lanes`).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import re
 import textwrap
 
 from .expressions import ExpressionMixin, SubsetError, kind_name, literal
-from .kinds import INT_T, REAL, REAL_T, Arr, Py, Record, Scalar, Tup, Val, tuple_of, unify
+from .kinds import BOOL_T, INT_T, REAL, REAL_T, Arr, Py, Record, Scalar, Tup, Val, tuple_of, unify
 from .library import RESERVED
 
 _ALLOC_NAMES = ("empty", "zeros", "ones", "eye")
@@ -34,12 +39,16 @@ class _InlineError(Exception):
 class Program:
     """The C functions one law needs, each specialised once per argument types."""
 
-    def __init__(self, prefix: str, law_name: str, fields: tuple):
+    def __init__(self, prefix: str, law_name: str, fields: tuple, record: str | None = None,
+                 deferred: frozenset = frozenset()):
         self.prefix = prefix
+        self.record = record or prefix  # the parameter struct is ``<record>_params``
         self.law_name = law_name
         self.fields = fields
+        self.deferred = deferred
         self.functions: dict = {}  # key → (C name, return type)
         self.definitions: list[str] = []  # in dependency order
+        self.sources: dict = {}  # C name → (Python function, definition)
         self.helpers: dict[str, str] = {}
         self.names: set[str] = set()
         self.active: list = []
@@ -94,7 +103,17 @@ class Program:
             self.active.pop()
         self.functions[key] = made[:2]
         self.definitions.append(made[2])
+        self.sources[made[0]] = (function, made[2])
         return made[:2]
+
+    def looping(self, entry: str) -> frozenset:
+        """The Python functions, other than ``entry`` (a C name), translated as C functions
+        that return nothing and whose body holds a ``while`` loop (their own, or one of a
+        helper expanded into them)."""
+        returns = dict(self.functions.values())
+        return frozenset(function for name, (function, text) in self.sources.items()
+                         if name != entry and returns[name] is None
+                         and re.search(r"^\s*while \(", text, flags=re.M))  # fmt: skip
 
 
 def _key(v: Val):
@@ -257,7 +276,7 @@ class FunctionTranslator(ExpressionMixin):
                               else f"{const}{REAL} *{c}")  # fmt: skip
                 self.scope[pname] = Val(t, c)
             elif isinstance(t, Record):
-                params.append(f"const {self.program.prefix}_params *{c}")
+                params.append(f"const {self.program.record}_params *{c}")
                 self.scope[pname] = Val(t, c)
             else:
                 self.scope[pname] = v
@@ -265,6 +284,8 @@ class FunctionTranslator(ExpressionMixin):
         self.returns = None
         self.statements(self.body)
         ret = self.returns
+        if self.program.deferred:
+            params.append(f"{REAL} *pr_defer")
         if isinstance(ret, Tup):
             params.append(f"{REAL} *pr_ret")
         ctype = ret.c_type if isinstance(ret, Scalar) else "void"
@@ -283,6 +304,10 @@ class FunctionTranslator(ExpressionMixin):
 
     def call_function(self, obj, node):
         function = getattr(obj, "py_func", obj)
+        if function in self.program.deferred:  # the step needs the full code: say so
+            self.root.reads.add("pr_defer")
+            self.emit("*pr_defer = PR_C(1.0);")
+            return Val(Py(None), const=None)
         try:
             bound = inspect.signature(function).bind(*node.args, **{k.arg: k.value
                                                                   for k in node.keywords})
@@ -305,6 +330,28 @@ class FunctionTranslator(ExpressionMixin):
                  self.program.names) = saved  # fmt: skip
         return FunctionTranslator(self.program, function, args, self).expand()
 
+    def expr_boolop(self, node):
+        """``and`` / ``or`` of conditions. Written ``&`` / ``|`` (every operand evaluated)
+        where that cannot differ from ``&&`` / ``||``: all operands are booleans and those
+        after the first are :func:`_plain` (no calls; no element the first could be
+        guarding). Short-circuits leave boolean selects after if-conversion, which GCC 12
+        does not vectorise."""
+        parts = [self.scalar(v, "a condition") for v in node.values]
+        guarded = _always_read(node.values[0])
+        eager = all(v.type == BOOL_T for v in parts) and all(
+            _plain(operand, guarded) for operand in node.values[1:])  # fmt: skip
+        joiner = {ast.And: ("&&", "&"), ast.Or: ("||", "|")}[type(node.op)][eager]
+        return Val(BOOL_T, f"({f' {joiner} '.join(v.c for v in parts)})")
+
+    def power(self, a, b, node):
+        """``a ** b``; an integer exponent known here is squared out in straight-line code
+        (``pr_powi``'s operations, so the same bits, with no loop left for GCC to unroll)."""
+        if not (b.known and b.type == INT_T and a.type == REAL_T):
+            return super().power(a, b, node)
+        name = f"pr_powi_{'m' if b.const < 0 else ''}{abs(b.const)}"
+        self.program.helper(name, _unrolled_power(name, b.const))
+        return Val(REAL_T, f"{name}({a.c})")
+
     def static_call(self, name, ret, args):
         cargs = []
         for a in args:
@@ -315,6 +362,9 @@ class FunctionTranslator(ExpressionMixin):
                 cargs.append(self.tuple_pointer(a))
             elif isinstance(t, Arr | Record):
                 cargs.append(a.c)
+        if self.program.deferred:
+            self.root.reads.add("pr_defer")
+            cargs.append("pr_defer")
         if isinstance(ret, Tup):
             out = self.temp(REAL, ret.size)
             self.emit(f"{name}({', '.join([*cargs, out])});")
@@ -684,6 +734,45 @@ class FunctionTranslator(ExpressionMixin):
             self.elementwise = None
         self.emit(f"for ({k} = 0; {k} < {size}; ++{k}) {{ {target.c}[{k}] {op or ''}= "
                   f"{value.c}; }}")  # fmt: skip
+
+
+_PLAIN = (ast.Compare, ast.BoolOp, ast.Name, ast.Constant, ast.Attribute, ast.Subscript,
+          ast.expr_context, ast.cmpop, ast.boolop, ast.Not, ast.USub, ast.UAdd, ast.Add,
+          ast.Sub, ast.Mult, ast.Div, ast.UnaryOp, ast.BinOp)  # fmt: skip
+
+
+def _always_read(node) -> set:
+    """The array elements (``ast.dump`` of their subscripts) that evaluating ``node``
+    always reads: those of its first operand, down to one without a branch."""
+    while isinstance(node, ast.BoolOp):
+        node = node.values[0]
+    nodes = list(ast.walk(node))
+    if not all(isinstance(n, _PLAIN) and not isinstance(n, ast.BoolOp) for n in nodes):
+        return set()
+    return {ast.dump(n) for n in nodes if isinstance(n, ast.Subscript)}
+
+
+def _plain(node, guarded: set) -> bool:
+    """Whether evaluating ``node`` unconditionally is safe: names, numbers, attributes,
+    + − × /, comparisons and ``not``, and only the array elements in ``guarded``."""
+    return all(isinstance(n, _PLAIN) and (not isinstance(n, ast.Subscript)
+                                          or ast.dump(n) in guarded)
+               for n in ast.walk(node))  # fmt: skip
+
+
+def _unrolled_power(name: str, exponent: int) -> str:
+    """The C function ``name(x)`` = x ** ``exponent`` by ``pr_powi``'s repeated squaring."""
+    lines, e = [f"    {REAL} r = PR_C(1.0);"], abs(exponent)
+    while True:
+        if e & 1:
+            lines.append("    r *= x;")
+        e >>= 1
+        if e == 0:
+            break
+        lines.append("    x *= x;")
+    lines.append(f"    return {'PR_C(1.0) / r' if exponent < 0 else 'r'};")
+    body = "\n".join(lines)
+    return f"static {REAL} {name}({REAL} x)\n{{\n{body}\n}}"
 
 
 def _wrap(head: str, params: list, width: int = 100) -> str:
