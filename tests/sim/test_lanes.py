@@ -10,6 +10,7 @@ up past 1e50 can stop for another reason on the two loops (the last bits decide 
 it overflows); the README gives the measured case.
 """
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -427,3 +428,41 @@ def test_conditions_are_evaluated_whole_only_where_no_operand_guards_another():
     assert "&&" in guarded
     assert "&&" not in unguarded and "||" not in unguarded
     assert " & " in unguarded and " | " in unguarded
+
+
+@ps.law
+@dataclass(frozen=True)
+class _Terms:
+    """A PD law with an integer gain: a field a sweep could vary run by run."""
+
+    kp: float = 4.0
+    terms: int = 1
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -0.01 * p.kp * p.terms * (x[i] - ref[i]) - 0.05 * x[3 + i]
+
+
+def test_a_batch_with_more_integer_values_than_libraries_runs_whole_on_one(rng):
+    """Rows are grouped by their integer fields, one lane library per group, up to
+    MAX_SPECIALISED groups; past that the batch runs whole on the library that reads
+    them as columns, and still agrees with the kernel."""
+    from prescribed.export.lane_backend import MAX_SPECIALISED, _partitions
+    from prescribed.sim.simulate import stack
+
+    sc = load_scenario(packaged_scenario("paper-ts6-accel"))
+    spec = ps.MetricSpec(deadline=sc.deadline)
+    x0 = _states(rng, MAX_SPECIALISED + 4)
+
+    def batch(count):
+        return stack([pack(sc.plant, _Terms(terms=1 + i % count), sc.reference,
+                           sc.disturbance, x0[i : i + 1], spec)
+                      for i in range(len(x0))])  # fmt: skip
+
+    assert [len(rows) for _, rows in _partitions(batch(4))] == [5, 5, 5, 5]
+    assert [c for c, _ in _partitions(batch(4))][1] == (("terms", 2),)
+    many = batch(MAX_SPECIALISED + 1)
+    assert [c for c, _ in _partitions(many)] == [()]
+    worst, _ = _compare(many, 2.0)
+    assert worst < RELATIVE

@@ -33,7 +33,9 @@ rounding of ``tol``, where they may move by one control period. Each lane's
 result depends only on its own run: a run gives the same bits in any batch,
 block or position: the rows of a batch are run in groups sharing the values of
 the law's integer, enum and boolean fields, each on the library specialised for
-those values, so a run always runs the same code.
+those values, so a run always runs the same code. (A batch holding more than
+:data:`MAX_SPECIALISED` such sets runs whole on one library, which reads them as
+columns: its runs agree with the same runs alone to the accuracy above.)
 """
 
 from __future__ import annotations
@@ -130,7 +132,11 @@ def _partitions(batch):
     fields: ``(constants, rows)`` pairs, ``constants`` as :func:`.lanes.law_constants`.
 
     Each group runs on a library specialised for its values, so a run always runs the
-    same code, whatever batch it is in.
+    same code, whatever batch it is in. A batch with more than
+    :data:`MAX_SPECIALISED` groups (a law with an integer field varied run by run)
+    runs whole on the library that reads those fields as columns, so that it does not
+    compile a library per run; its runs then agree with the same runs alone to the
+    lanes' accuracy, not bit for bit.
     """
     fields = batch.law.layout.fields
     records = np.ascontiguousarray(batch.inputs.law).view(batch.law.layout.dtype).reshape(-1)
@@ -139,8 +145,14 @@ def _partitions(batch):
         return [((), np.arange(batch.runs))]
     values = np.column_stack([records[name].astype(np.int64) for name in names])
     distinct, group = np.unique(values, axis=0, return_inverse=True)
+    if len(distinct) > MAX_SPECIALISED:
+        return [((), np.arange(batch.runs))]
     return [(tuple(zip(names, map(int, row), strict=True)), np.flatnonzero(group.ravel() == k))
             for k, row in enumerate(distinct)]  # fmt: skip
+
+
+#: The most lane libraries one batch is split over (one per set of integer field values).
+MAX_SPECIALISED = 16
 
 
 def _key(batch, method, constants=()):
