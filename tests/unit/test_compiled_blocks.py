@@ -14,15 +14,18 @@ from prescribed.control.law import ENTRY_TYPE, compiled_law
 from prescribed.control.layout import layout_of
 
 
-def test_a_law_writing_past_tau_is_refused_before_any_run():
-    @ps.law
-    @dataclass(frozen=True)
-    class PastTau:
-        @staticmethod
-        def torque(t, x, ref, p, memory, tau):
-            for i in range(4):
-                tau[i] = 1.0
+@ps.law
+@dataclass(frozen=True)
+class PastTau:
+    """Writes one torque too many."""
 
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(4):
+            tau[i] = 1.0
+
+
+def test_a_law_writing_past_tau_is_refused_before_any_run():
     with pytest.raises(TypeError, match=r"PastTau.torque writes outside tau\[0:3\]"):
         compiled_law(PastTau())
 
@@ -112,15 +115,7 @@ def test_a_loaded_law_gives_the_torque_of_its_python_function():
 
 
 def test_a_user_law_with_an_observer_attached_is_checked_at_once():
-    @ps.law
-    @dataclass(frozen=True)
-    class WritesPastTau:
-        @staticmethod
-        def torque(t, x, ref, p, memory, tau):
-            for i in range(4):
-                tau[i] = 0.0
-
-    observed = ps.with_observer(WritesPastTau)
+    observed = ps.with_observer(PastTau)
     assert observed.__module__.startswith("prescribed.")  # made by the package, from a user's law
     with pytest.raises(TypeError, match="writes outside tau"):
         compiled_law(observed())
