@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import prescribed as ps
+from prescribed._jit import jit
 from prescribed.control.registry import BUILTIN
 from prescribed.export.lane_backend import compiler, lane_support, run_lanes
 from prescribed.scenario import load_scenario
@@ -410,24 +411,53 @@ def _guarded(n, x):
     return 1.0 if n < 3 and x[n] > 0.0 else 0.0
 
 
+def _chained(k, x):
+    return 1.0 if k < 3 < x[k] and x[k] < 5.0 else 0.0
+
+
 def _unguarded(a, b, x):
     return 1.0 if (x[0] > a and b < 1.0) or (x[0] < -a and not b > 0.0) else 0.0
 
 
-def test_conditions_are_evaluated_whole_only_where_no_operand_guards_another():
-    """``and`` / ``or`` become ``&`` / ``|`` (no branch left for the vectoriser) only where
-    evaluating every operand is the same: here x[n] must stay behind n < 3."""
+def _cubed(x):
+    return x**3 + x**0
+
+
+def _translated(lanes: bool) -> list[str]:
     from prescribed.export.kinds import INT_T, REAL_T, Arr, Val
     from prescribed.export.translate import Program
 
-    program = Program("t", "t", ())
-    program.translate_entry(_guarded, [Val(INT_T, "n"), Val(Arr(1, (3,)), "x")], "t_guarded")
-    program.translate_entry(_unguarded, [Val(REAL_T, "a"), Val(REAL_T, "b"),
-                                         Val(Arr(1, (3,)), "x")], "t_unguarded")  # fmt: skip
-    guarded, unguarded = program.definitions
+    program = Program("t", "t", (), lanes=lanes)
+    vector = Val(Arr(1, (3,)), "x")
+    program.translate_entry(_guarded, [Val(INT_T, "n"), vector], "t_guarded")
+    program.translate_entry(_chained, [Val(INT_T, "k"), vector], "t_chained")
+    program.translate_entry(_unguarded, [Val(REAL_T, "a"), Val(REAL_T, "b"), vector],
+                            "t_unguarded")  # fmt: skip
+    program.translate_entry(_cubed, [Val(REAL_T, "x")], "t_cubed")
+    return [*program.definitions, *program.helpers.values()]
+
+
+def test_conditions_are_evaluated_whole_only_where_no_operand_guards_another():
+    """In the lanes, ``and`` / ``or`` become ``&`` / ``|`` (no branch left for the
+    vectoriser) only where evaluating every operand is the same: x[n] stays behind
+    n < 3, and x[k] behind the chain k < 3 < x[k] that reads it only when k < 3."""
+    guarded, chained, unguarded, cubed, *helpers = _translated(lanes=True)
     assert "&&" in guarded
+    assert "&&" in chained and " & " not in chained
     assert "&&" not in unguarded and "||" not in unguarded
     assert " & " in unguarded and " | " in unguarded
+    assert "pr_powi_3(" in cubed and "pr_powi_0(" in cubed
+    zero = next(h for h in helpers if "pr_powi_0(" in h)
+    assert "(void)x;" in zero  # no unused parameter under -Wextra -Werror
+
+
+def test_the_exported_c_keeps_cs_short_circuits_and_pr_powi():
+    """The branch-free forms are the lanes' only: an exported law keeps ``&&`` / ``||``
+    (a flight controller may trap on a division its guard skips, or set a bool to 2)."""
+    guarded, chained, unguarded, cubed, *_ = _translated(lanes=False)
+    text = "\n".join([guarded, chained, unguarded])
+    assert " & " not in text and " | " not in text and "||" in text and "&&" in unguarded
+    assert "pr_powi(" in cubed and "pr_powi_3" not in cubed
 
 
 @ps.law
@@ -444,25 +474,64 @@ class _Terms:
             tau[i] = -0.01 * p.kp * p.terms * (x[i] - ref[i]) - 0.05 * x[3 + i]
 
 
-def test_a_batch_with_more_integer_values_than_libraries_runs_whole_on_one(rng):
-    """Rows are grouped by their integer fields, one lane library per group, up to
-    MAX_SPECIALISED groups; past that the batch runs whole on the library that reads
-    them as columns, and still agrees with the kernel."""
-    from prescribed.export.lane_backend import MAX_SPECIALISED, _partitions
+def test_small_integer_fields_are_compiled_in_and_large_ones_read_whatever_the_batch(rng):
+    """Each run's library depends on its own integer values only: those within
+    ±SPECIALISED_RANGE are compiled in, larger ones share the library that reads them
+    as columns. So a run has the same bits alone as in any batch, and agrees with the
+    kernel either way."""
+    from prescribed.export.lane_backend import SPECIALISED_RANGE, _partitions
     from prescribed.sim.simulate import stack
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     spec = ps.MetricSpec(deadline=sc.deadline)
-    x0 = _states(rng, MAX_SPECIALISED + 4)
+    terms = [1, 2, SPECIALISED_RANGE + 1, 40, 1, 300, 2, -50]
+    x0 = _states(rng, len(terms))
 
-    def batch(count):
-        return stack([pack(sc.plant, _Terms(terms=1 + i % count), sc.reference,
-                           sc.disturbance, x0[i : i + 1], spec)
-                      for i in range(len(x0))])  # fmt: skip
+    def batch(rows):
+        return stack([pack(sc.plant, _Terms(terms=terms[i]), sc.reference, sc.disturbance,
+                           x0[i : i + 1], spec) for i in rows])  # fmt: skip
 
-    assert [len(rows) for _, rows in _partitions(batch(4))] == [5, 5, 5, 5]
-    assert [c for c, _ in _partitions(batch(4))][1] == (("terms", 2),)
-    many = batch(MAX_SPECIALISED + 1)
-    assert [c for c, _ in _partitions(many)] == [()]
-    worst, _ = _compare(many, 2.0)
+    whole = batch(range(len(terms)))
+    groups = {c: list(rows) for c, rows in _partitions(whole)}
+    assert groups == {(): [2, 3, 5, 7], (("terms", 1),): [0, 4], (("terms", 2),): [1, 6]}
+    worst, _ = _compare(whole, 2.0)
     assert worst < RELATIVE
+    together, _, _ = run_lanes(whole, 2000, LANES)
+    for i in (0, 3, 5):
+        alone, _, _ = run_lanes(batch([i]), 2000, LANES)
+        np.testing.assert_array_equal(alone[0], together[i])
+
+
+@ps.law(memory_size=2)
+@dataclass(frozen=True)
+class _Waiting:
+    """Advances a clock in its memory with a helper that loops, from a while loop."""
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        while memory[0] < t:
+            _advance(memory, 0.01)
+        for i in range(3):
+            tau[i] = -0.02 * (x[i] - ref[i]) - 0.05 * x[3 + i] + 0.0 * memory[1]
+
+
+@jit
+def _advance(memory, step):
+    count = 0
+    while count < 2:
+        memory[0] += 0.5 * step
+        count += 1
+    memory[1] += 1.0
+
+
+def test_a_loop_waiting_on_a_deferred_helper_keeps_the_helper_in_the_vector_pass():
+    """Deferring ``_advance`` would leave ``while (memory[0] < t)`` spinning in the vector
+    pass (the flag is raised, memory never moves): nothing is deferred then."""
+    from prescribed.export.lane_backend import _key, _partitions
+    from prescribed.export.lanes import lane_source
+
+    sc = load_scenario(packaged_scenario("paper-ts6-accel"))
+    batch = pack(sc.plant, _Waiting(), sc.reference, sc.disturbance, sc.initial[None],
+                 ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    source = lane_source(*_key(batch, LANES, _partitions(batch)[0][0]))
+    assert "#define PR_DEFERRED 0" in source

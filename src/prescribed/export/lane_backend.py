@@ -33,9 +33,8 @@ rounding of ``tol``, where they may move by one control period. Each lane's
 result depends only on its own run: a run gives the same bits in any batch,
 block or position: the rows of a batch are run in groups sharing the values of
 the law's integer, enum and boolean fields, each on the library specialised for
-those values, so a run always runs the same code. (A batch holding more than
-:data:`MAX_SPECIALISED` such sets runs whole on one library, which reads them as
-columns: its runs agree with the same runs alone to the accuracy above.)
+those values (those within ±:data:`SPECIALISED_RANGE`; larger ones are read as
+columns), so a run always runs the same code.
 """
 
 from __future__ import annotations
@@ -128,15 +127,15 @@ def _sensed(batch) -> bool:
 
 
 def _partitions(batch):
-    """The batch's rows grouped by the values of their integer, enum and boolean law
-    fields: ``(constants, rows)`` pairs, ``constants`` as :func:`.lanes.law_constants`.
+    """The batch's rows grouped by the code they run: ``(constants, rows)`` pairs, where
+    ``constants`` are the ``(name, value)`` pairs of the law's integer, enum and
+    boolean scalar fields compiled into that group's library.
 
-    Each group runs on a library specialised for its values, so a run always runs the
-    same code, whatever batch it is in. A batch with more than
-    :data:`MAX_SPECIALISED` groups (a law with an integer field varied run by run)
-    runs whole on the library that reads those fields as columns, so that it does not
-    compile a library per run; its runs then agree with the same runs alone to the
-    lanes' accuracy, not bit for bit.
+    A field is compiled in where its value lies within ±:data:`SPECIALISED_RANGE`
+    (codes, flags, orders); a larger value is read from its column. The choice
+    depends on the run's own values only, so a run runs the same code, and gives
+    the same bits, whatever batch or chunk it is in; and a law whose integer field
+    varies run by run over a wide range needs at most a few libraries.
     """
     fields = batch.law.layout.fields
     records = np.ascontiguousarray(batch.inputs.law).view(batch.law.layout.dtype).reshape(-1)
@@ -144,15 +143,16 @@ def _partitions(batch):
     if not names:
         return [((), np.arange(batch.runs))]
     values = np.column_stack([records[name].astype(np.int64) for name in names])
-    distinct, group = np.unique(values, axis=0, return_inverse=True)
-    if len(distinct) > MAX_SPECIALISED:
-        return [((), np.arange(batch.runs))]
-    return [(tuple(zip(names, map(int, row), strict=True)), np.flatnonzero(group.ravel() == k))
-            for k, row in enumerate(distinct)]  # fmt: skip
+    small = np.abs(values) <= SPECIALISED_RANGE
+    keyed = np.where(small, values, SPECIALISED_RANGE + 1)  # every larger value alike
+    distinct, group = np.unique(keyed, axis=0, return_inverse=True)
+    return [(tuple((name, int(v)) for name, v in zip(names, row, strict=True)
+                   if abs(v) <= SPECIALISED_RANGE),
+             np.flatnonzero(group.ravel() == k)) for k, row in enumerate(distinct)]  # fmt: skip
 
 
-#: The most lane libraries one batch is split over (one per set of integer field values).
-MAX_SPECIALISED = 16
+#: Integer law fields of at most this magnitude are compiled into the lanes as constants.
+SPECIALISED_RANGE = 8
 
 
 def _key(batch, method, constants=()):

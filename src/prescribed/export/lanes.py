@@ -26,10 +26,11 @@ the plant with the disturbance (``pr_rk_lanes``). What GCC 12 needs for that:
 - ``simd("notinbranch")`` declarations of the math functions, which glibc
   makes only under -ffast-math;
 - loop trip counts, array sizes and memory offsets known to the compiler: the
-  law's integer, enum and boolean fields are written into the source as
-  constants (:func:`law_constants`; a batch runs each group of rows sharing
-  their values on the library made for them), and an integer power with a
-  literal exponent is squared out in straight-line code;
+  law's integer, enum and boolean fields of magnitude at most
+  :data:`.lane_backend.SPECIALISED_RANGE` are written into the source as
+  constants (a batch runs each group of rows sharing those values on the
+  library made for them; larger values are read from their columns), and an
+  integer power with a literal exponent is squared out in straight-line code;
 - no boolean selects: ``and`` / ``or`` of conditions that are safe to evaluate
   whole are written ``&`` / ``|`` (:mod:`.translate`), and the law's lane loop
   is compiled without partial redundancy elimination (``no-tree-pre``), which
@@ -45,7 +46,12 @@ the plant with the disturbance (``pr_rk_lanes``). What GCC 12 needs for that:
   scalar code's. It suits helpers a run needs rarely (the observer's
   coefficients, at the first period or when the period changes); a ``while``
   in ``torque`` itself or in a function that returns a value stays in the
-  vector pass and keeps the lane loop scalar.
+  vector pass and keeps the lane loop scalar, and so does any ``while`` left in
+  the vector copy (a loop that waits on what a deferred helper writes would
+  never end there): then nothing is deferred.
+
+These branch-free forms (``&`` / ``|``, squared-out powers) are the lanes' only:
+the exported C keeps ``&&`` / ``||`` and ``pr_powi``.
 
 What is not vectorised is kept out of those loops: the checks that end a run
 (non-finite state or torque, gimbal lock, a law's singularity) and the metric
@@ -137,19 +143,11 @@ def _vector_math() -> str:
 
 
 def _signal(prefix, cls, method, layout):
-    program = Program(prefix, cls.__qualname__, layout.fields)
+    program = Program(prefix, cls.__qualname__, layout.fields, lanes=True)
     function = inspect.getattr_static(cls, method).__func__
     args = [Val(REAL_T, "t"), Val(Record(layout.fields), "p"), Val(Arr(1, (9,), True), "out")]
     name = program.translate_entry(function, args, f"{prefix}_{method}")
     return program, name
-
-
-def law_constants(fields, row) -> tuple:
-    """The integer, enum and boolean scalar fields of a law record ``row`` (a structured
-    scalar of the layout's dtype), as ``(name, value)`` pairs: what the lane library of
-    a run is specialised for."""
-    return tuple((name, int(row[name])) for name, fmt, shape in fields
-                 if fmt in ("?", "i8") and not shape)  # fmt: skip
 
 
 def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, tableau,
@@ -173,7 +171,8 @@ def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, t
     rotors : bool
         Whether the runs fly the rotor actuator (allocation, speed limits, motor lag).
     constants : tuple of (str, int)
-        Law fields written into the source as constants (:func:`law_constants`).
+        Integer, enum and boolean law fields written into the source as constants
+        (chosen per run by :func:`.lane_backend.run_lanes`).
 
     Raises
     ------
@@ -181,19 +180,23 @@ def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, t
         If a block uses a construct outside the translated subset.
     """
     torque_function = inspect.getattr_static(law.cls, "torque").__func__
-    law_program = Program("law", law.cls.__qualname__, law.layout.fields)
+    law_program = Program("law", law.cls.__qualname__, law.layout.fields, lanes=True)
     torque = law_program.translate_torque(torque_function, law.memory_size)
     deferred = law_program.looping(torque)
-    vector_program = Program("lawv", law.cls.__qualname__, law.layout.fields, "law",
-                             deferred) if deferred else None  # fmt: skip
-    vector_torque = (vector_program.translate_torque(torque_function, law.memory_size)
-                     if deferred else "PR_TORQUE_NO_DEFER")  # fmt: skip
+    vector_program, vector_torque = None, "PR_TORQUE_NO_DEFER"
+    if deferred:
+        vector_program = Program("lawv", law.cls.__qualname__, law.layout.fields, "law",
+                                 deferred, lanes=True)  # fmt: skip
+        vector_torque = vector_program.translate_torque(torque_function, law.memory_size)
+        if any(_WHILE.search(d) for d in vector_program.definitions):
+            # a loop still there could wait on what a deferred helper writes: no deferral
+            deferred, vector_program, vector_torque = frozenset(), None, "PR_TORQUE_NO_DEFER"
     ref_program, ref_name = _signal("reference", reference.cls, reference.method,
                                     reference.layout)  # fmt: skip
     dist_program, dist_name = _signal("disturbance", disturbance.cls, disturbance.method,
                                       disturbance.layout)  # fmt: skip
     size = 7 if quaternion else 6
-    plant = Program("plant", "plant", ())
+    plant = Program("plant", "plant", (), lanes=True)
     nine = Tup((REAL_T,) * 9)
     body = quaternion_body_rhs if quaternion else rigid_body_rhs
     rhs = plant.translate_entry(body, [Val(Arr(1, (size,)), "x"),
@@ -226,6 +229,9 @@ def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, t
                for prefix, block in blocks),
              *(_inlined(f) for f in functions), _codes(), LOOP]
     return "\n\n".join(parts).replace("PR_RK_STEP", _rk_step(tableau, size)) + "\n"
+
+
+_WHILE = re.compile(r"^\s*while \(", flags=re.M)
 
 
 def _inlined(text: str) -> str:

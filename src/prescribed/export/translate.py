@@ -40,8 +40,9 @@ class Program:
     """The C functions one law needs, each specialised once per argument types."""
 
     def __init__(self, prefix: str, law_name: str, fields: tuple, record: str | None = None,
-                 deferred: frozenset = frozenset()):
+                 deferred: frozenset = frozenset(), lanes: bool = False):
         self.prefix = prefix
+        self.lanes = lanes  # for the lane loops: branch-free forms (the export keeps C's own)
         self.record = record or prefix  # the parameter struct is ``<record>_params``
         self.law_name = law_name
         self.fields = fields
@@ -335,7 +336,11 @@ class FunctionTranslator(ExpressionMixin):
         where that cannot differ from ``&&`` / ``||``: all operands are booleans and those
         after the first are :func:`_plain` (no calls; no element the first could be
         guarding). Short-circuits leave boolean selects after if-conversion, which GCC 12
-        does not vectorise."""
+        does not vectorise. Only in the lanes: the exported C keeps ``&&`` / ``||``, which
+        a flight controller's build with floating-point traps, or a bool field set to 2,
+        needs."""
+        if not self.program.lanes:
+            return super().expr_boolop(node)
         parts = [self.scalar(v, "a condition") for v in node.values]
         guarded = _always_read(node.values[0])
         eager = all(v.type == BOOL_T for v in parts) and all(
@@ -345,8 +350,9 @@ class FunctionTranslator(ExpressionMixin):
 
     def power(self, a, b, node):
         """``a ** b``; an integer exponent known here is squared out in straight-line code
-        (``pr_powi``'s operations, so the same bits, with no loop left for GCC to unroll)."""
-        if not (b.known and b.type == INT_T and a.type == REAL_T):
+        (``pr_powi``'s operations, so the same bits, with no loop left for GCC to unroll).
+        Only in the lanes; the exported C calls ``pr_powi``."""
+        if not (self.program.lanes and b.known and b.type == INT_T and a.type == REAL_T):
             return super().power(a, b, node)
         name = f"pr_powi_{'m' if b.const < 0 else ''}{abs(b.const)}"
         self.program.helper(name, _unrolled_power(name, b.const))
@@ -749,7 +755,20 @@ def _always_read(node) -> set:
     nodes = list(ast.walk(node))
     if not all(isinstance(n, _PLAIN) and not isinstance(n, ast.BoolOp) for n in nodes):
         return set()
-    return {ast.dump(n) for n in nodes if isinstance(n, ast.Subscript)}
+    return _reads(node)
+
+
+def _reads(node) -> set:
+    """The subscripts evaluating ``node`` reads whatever the values: a chained comparison
+    ``a < b < c`` reads ``c`` only when ``a < b``, so only its first two terms count."""
+    if isinstance(node, ast.Compare):
+        children = [node.left, node.comparators[0]]
+    else:
+        children = list(ast.iter_child_nodes(node))
+    found = {ast.dump(node)} if isinstance(node, ast.Subscript) else set()
+    for child in children:
+        found |= _reads(child)
+    return found
 
 
 def _plain(node, guarded: set) -> bool:
@@ -763,6 +782,8 @@ def _plain(node, guarded: set) -> bool:
 def _unrolled_power(name: str, exponent: int) -> str:
     """The C function ``name(x)`` = x ** ``exponent`` by ``pr_powi``'s repeated squaring."""
     lines, e = [f"    {REAL} r = PR_C(1.0);"], abs(exponent)
+    if e == 0:
+        lines.append("    (void)x;")
     while True:
         if e & 1:
             lines.append("    r *= x;")
