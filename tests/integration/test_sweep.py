@@ -252,10 +252,10 @@ def test_each_runs_scenario_is_its_document_parsed(tmp_path, attitude):
                             '= true }')  # fmt: skip
     path.write_text(text + '"controller.ts" = [1.5, 1.0]\n')
     sweep = load_sweep(path)
-    assert sweep._initial_only() and sweep.cell_count == 4
+    assert sweep.cell_count == 4
     for index in [*range(sweep.total), 3, 0, 19]:  # runs of a cell met again after others
         values = sweep.values(index)
-        fast = sweep.scenario(index, values)
+        fast = sweep.scenario(values)
         full = parse_scenario(sweep.document(index)[0], folder=sweep.folders)
         assert fast.initial.shape == (7 if attitude == "quaternion" else 6,)
         assert np.array_equal(fast.initial, full.initial)
@@ -266,10 +266,10 @@ def test_an_invalid_initial_state_in_a_parsed_cell_is_named_as_the_full_parse_na
     from prescribed.errors import ScenarioError
 
     sweep = load_sweep(_sweep_file(tmp_path, runs=3, chunk=3))
-    sweep.scenario(0, sweep.values(0))  # the cell's scenario is kept
+    sweep.scenario(sweep.values(0))  # the cell's scenario is kept
     values = {**sweep.values(1), "initial.rate": [0.0, float("nan"), 0.0]}
     with pytest.raises(ScenarioError) as info:
-        sweep.scenario(1, values)
+        sweep.scenario(values)
     assert info.value.field.startswith("initial.rate")
 
 
@@ -290,8 +290,8 @@ def test_a_pickled_sweep_leaves_its_caches_behind_and_draws_the_same(tmp_path):
     import pickle
 
     sweep = load_sweep(_sweep_file(tmp_path, runs=3, chunk=3))
-    sweep.scenario(0, sweep.values(0))
-    assert {"_parse_cache", "_cell_cache", "_samplers"} <= set(sweep.__dict__)
+    sweep.scenario(sweep.values(0))
+    assert {"_scenario_cache", "_samplers"} <= set(sweep.__dict__)
     copy = pickle.loads(pickle.dumps(sweep))
     assert not [key for key in copy.__dict__ if key.startswith("_")]
     assert all(copy.values(i) == sweep.values(i) for i in range(sweep.total))
@@ -310,7 +310,7 @@ def test_a_grid_over_the_whole_initial_table_wins_over_sampled_fields_in_any_chu
     sweep = load_sweep(path)
     for index in range(sweep.total):
         full = parse_scenario(sweep.document(index)[0], folder=sweep.folders)
-        assert np.array_equal(sweep.scenario(index, sweep.values(index)).initial, full.initial)
+        assert np.array_equal(sweep.scenario(sweep.values(index)).initial, full.initial)
         assert full.initial[0] in (0.1, -0.2)  # the grid's table, not the sampled attitude
     whole = prepare_chunk(load_sweep(path), 0, sweep.total)[2]
     for start in (1, 3, 5):  # a chunk starting inside a cell

@@ -177,30 +177,8 @@ class Sweep:
         return cache["__base_deadline__"]
 
     def parse(self, document: dict):
-        """The :class:`~prescribed.scenario.Scenario` of a run's document.
-
-        Runs that differ from the last parsed ones only in ``[initial]`` (a sweep over
-        initial states) reuse that scenario with their own initial state: only the
-        ``[initial]`` table is validated again, and the runs share one plant, law,
-        reference and disturbance object, which :func:`_pack_group` packs together. Any
-        error there is reported by the full parse, so messages do not change.
-        """
-        rest = {k: v for k, v in document.items() if k != "initial"}
-        key = repr(rest)  # the same document gives the same text (insertion order)
-        cache = self.__dict__.setdefault("_parse_cache", {})
-        hit = cache.get(key)
-        if hit is not None and isinstance(document.get("initial"), dict):
-            try:
-                state = InitialTable.model_validate(document["initial"]).state
-            except (ValidationError, ScenarioError):
-                pass  # the full parse names the field
-            else:
-                return dataclasses.replace(hit, initial=state)
-        scenario = parse_scenario(document, folder=self.folders)
-        if len(cache) >= _PARSE_CACHE_SIZE:
-            cache.pop(next(iter(cache)))
-        cache[key] = scenario
-        return scenario
+        """The :class:`~prescribed.scenario.Scenario` of a run's document (validated whole)."""
+        return parse_scenario(document, folder=self.folders)
 
     @property
     def cells(self) -> list[dict]:
@@ -253,28 +231,31 @@ class Sweep:
         values = self.values(index)
         return self._document_of(values), values
 
-    def scenario(self, index: int, values: dict):
-        """The :class:`~prescribed.scenario.Scenario` of run ``index`` given its ``values``.
+    def scenario(self, values: dict):
+        """The :class:`~prescribed.scenario.Scenario` of the run given ``values``.
 
-        The same as ``parse(document(index)[0])``, faster where the runs of a grid cell
-        differ only in ``[initial]`` (every ``[vary]`` key a field of it): the cell's
-        scenario is parsed once and each run validates only its ``[initial]`` table.
+        The same as ``parse(_document_of(values))``. Runs whose values differ only in
+        ``[initial]`` (a sweep over initial states, within a grid cell) reuse the last
+        such scenario with their own initial state: only their ``[initial]`` table is
+        validated, and they share one plant, law, reference and disturbance object,
+        which :func:`_pack_group` packs together. An invalid ``[initial]`` goes through
+        the full parse, so messages do not change.
 
         Raises
         ------
         ScenarioError
             As :meth:`parse` does.
         """
-        cell = index // self.runs
-        cache = self.__dict__.setdefault("_cell_cache", {})
-        hit = cache.get(cell) if self._initial_only() else None
+        key = repr({k: v for k, v in values.items() if not _initial_key(k)})
+        cache = self.__dict__.setdefault("_scenario_cache", {})
+        hit = cache.get(key)
         if hit is not None:
             scenario, table = hit[0], dict(hit[1])  # a copy: threads may share the sweep
-            for key, value in values.items():  # in _document_of's order
-                if key == "initial":  # a grid over the whole table
+            for name, value in values.items():  # in _document_of's order
+                if name == "initial":  # a grid over the whole table
                     table = dict(value) if isinstance(value, dict) else None
-                elif key.startswith("initial.") and table is not None:
-                    table[key.partition(".")[2]] = value
+                elif _initial_key(name) and table is not None:
+                    table[name.partition(".")[2]] = value
             if table is not None:
                 _one_attitude_form(table, values)
                 try:
@@ -285,15 +266,11 @@ class Sweep:
                     return dataclasses.replace(scenario, initial=state)
         doc = self._document_of(values)
         scenario = self.parse(doc)
-        if self._initial_only():
+        if isinstance(doc.get("initial"), dict):
             if len(cache) >= _PARSE_CACHE_SIZE:
                 cache.pop(next(iter(cache)))
-            cache[cell] = (scenario, dict(doc["initial"]))
+            cache[key] = (scenario, dict(doc["initial"]))
         return scenario
-
-    def _initial_only(self) -> bool:
-        """Whether every ``[vary]`` key is a field of ``[initial]`` ("initial.rate")."""
-        return all(key.startswith("initial.") and key.count(".") == 1 for key in self.vary)
 
     def _document_of(self, values: dict) -> dict:
         """The base document with ``values`` set (tables copied where they change)."""
@@ -333,6 +310,11 @@ class Sweep:
             except (UnknownLawError, TypeError):
                 cache[kind] = None
         return cache[kind]
+
+
+def _initial_key(key: str) -> bool:
+    """Whether sweep key ``key`` sets the ``[initial]`` table or one of its fields."""
+    return key == "initial" or (key.startswith("initial.") and key.count(".") == 1)
 
 
 def _one_attitude_form(initial: dict, values: dict) -> None:
@@ -470,7 +452,7 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
         row = {"run": index, "cell": cell, "sample": sample, **_columns(values)}
         rows[index] = row
         try:
-            sc = sweep.scenario(index, values)
+            sc = sweep.scenario(values)
             if isinstance(sc.method, Adaptive):
                 raise ScenarioError("simulation.method", "sweeps need a fixed-step method")
         except ScenarioError as exc:
@@ -539,7 +521,7 @@ def _pack_group(runs, base_deadline=None):
 
 def _runs_sharing_objects(members):
     """``members`` cut into runs of consecutive indices whose scenarios share every object
-    but the initial state (what :meth:`Sweep.parse` gives a sweep over initial states):
+    but the initial state (what :meth:`Sweep.scenario` gives a sweep over initial states):
     each run is one :func:`pack` call, with the same records and seeds as one per member."""
     shared = ("plant", "controller", "reference", "disturbance", "actuator", "sensors")
     runs: list[list] = []
@@ -555,7 +537,7 @@ def _runs_sharing_objects(members):
     return runs
 
 
-#: Scenarios :meth:`Sweep.parse` keeps for reuse (runs of a grid cell are consecutive).
+#: Scenarios :meth:`Sweep.scenario` keeps for reuse (runs of a grid cell are consecutive).
 _PARSE_CACHE_SIZE = 8
 
 
