@@ -132,9 +132,13 @@ class PX4Attitude:
         In [0, 1]: the fraction of the yaw error corrected together with the tilt.
     MC_ROLLRATE_MAX, MC_PITCHRATE_MAX, MC_YAWRATE_MAX : float
         Rate set-point limits, °/s.
-    MC_ROLLRATE_P, _I, _D, _FF, _K (and PITCHRATE, YAWRATE) : float
-        Rate PID per axis, on normalised torque: P per rad/s, I per rad, D per
+    MC_ROLLRATE_P, MC_ROLLRATE_I, MC_ROLLRATE_D, MC_ROLLRATE_FF, MC_ROLLRATE_K : float
+        Roll-rate PID, on normalised torque: P per rad/s, I per rad, D per
         rad/s², FF per rad/s, K a dimensionless factor on P, I and D.
+    MC_PITCHRATE_P, MC_PITCHRATE_I, MC_PITCHRATE_D, MC_PITCHRATE_FF, MC_PITCHRATE_K : float
+        The pitch-rate PID, in the same units.
+    MC_YAWRATE_P, MC_YAWRATE_I, MC_YAWRATE_D, MC_YAWRATE_FF, MC_YAWRATE_K : float
+        The yaw-rate PID, in the same units.
     MC_RR_INT_LIM, MC_PR_INT_LIM, MC_YR_INT_LIM : float
         Integrator limits, normalised torque.
     MC_YAW_TQ_CUTOFF, IMU_DGYRO_CUTOFF : float
