@@ -7,13 +7,13 @@ about its numbers; a page without checks fails.
 
 import importlib.util
 import math
-import os
-import shutil
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+from tests.requirements import require_compiler, require_extra
 
 ROOT = Path(__file__).resolve().parents[2]
 TUTORIALS = ROOT / "docs" / "tutorials"
@@ -145,14 +145,6 @@ def _to_c(ns):
     assert ns["scenario"].tol == 0.01
 
 
-def _c_compiler():
-    """Tutorial 5 compiles C: skipped without a compiler, except under CI, where that fails."""
-    if shutil.which(os.environ.get("CC") or "cc") is None:
-        if os.environ.get("CI"):
-            pytest.fail("no C compiler in CI: .ci/run installs gcc when cc is absent")
-        pytest.skip("no C compiler (cc or $CC) is installed, so tutorial 5 cannot build its C")
-
-
 CHECKS = {
     "01-reproduce.md": _reproduce,
     "02-your-own-law.md": _own_law,
@@ -161,7 +153,8 @@ CHECKS = {
     "05-to-c.md": _to_c,
 }
 #: What a page needs besides Python, checked before it runs.
-NEEDS = {"05-to-c.md": _c_compiler}
+NEEDS = {"03-certify.md": lambda: require_extra("dask", "dask", "distributed"),
+         "05-to-c.md": require_compiler}
 PAGES = sorted(TUTORIALS.glob("*.md"))
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from prescribed.cli import _dask_address_ok
+from tests.requirements import require_extra
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
 CLI = [sys.executable, "-m", "prescribed.cli"]
@@ -49,7 +50,7 @@ def test_good_dask_addresses_pass_the_check():
 
 
 def test_an_unreachable_scheduler_is_one_line_naming_dask(tmp_path):
-    pytest.importorskip("distributed")
+    require_extra("dask", "dask", "distributed")
     proc = subprocess.run([*CLI, "sweep", str(_small_sweep(tmp_path)), "--out",
                            str(tmp_path / "o"), "--dask", "tcp://127.0.0.1:1"],
                           capture_output=True, text=True, timeout=120)  # fmt: skip

@@ -14,6 +14,7 @@ import pytest
 from prescribed.cli import main
 from prescribed.study.sweep import load_sweep
 from prescribed.study.sweep_exec import run_sweep
+from tests.requirements import require_extra
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
 
@@ -81,7 +82,7 @@ def test_resume_after_a_killed_sweep_gives_the_uninterrupted_rows(tmp_path):
 
 
 def test_dask_local_cluster_equals_local(tmp_path):
-    pytest.importorskip("distributed")
+    require_extra("dask", "dask", "distributed")
     path = _sweep_file(tmp_path, runs=4, chunk=3)
     local = run_sweep(load_sweep(path), tmp_path / "local", progress=False)
     dask = run_sweep(load_sweep(path), tmp_path / "dask", dask="local", workers=2,
