@@ -5,7 +5,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from prescribed.control.px4 import M_INTEGRAL, M_SATURATION, PX4Attitude, PX4Version
+from prescribed.control.px4 import (
+    M_CORRECTION,
+    M_DTERM,
+    M_INTEGRAL,
+    M_PREV_RATE,
+    M_SATURATION,
+    MEMORY_SIZE,
+    PX4Attitude,
+    PX4Version,
+)
 from prescribed.control.px4_allocation import effectiveness, saturation_flags, torque_per_unit
 from prescribed.control.px4_blocks import (
     alpha_filter,
@@ -123,15 +132,35 @@ def test_full_yaw_weight_gives_the_plain_quaternion_error(rng):
 
 # -- rate set-point: limits and yaw feed-forward -----------------------------------------------
 
+def _world_z_in_body(attitude):
+    phi, theta = attitude[:2]
+    return np.array([-np.sin(theta), np.sin(phi) * np.cos(theta), np.cos(phi) * np.cos(theta)])
+
+
 def test_only_the_yaw_rate_is_fed_forward_about_the_world_z_axis():
+    """1.15: R(q)ᵀ e_z ψ̇d is added to the P law's rate set-point; φ̇d and θ̇d are not."""
     attitude = np.array([0.3, -0.2, 0.7])
-    law = _rate_p_only()
+    law = _rate_p_only(px4_version="1.15")
     yaw_rate = 0.8
     sp = _rate_setpoint(law, attitude, [*attitude, 0.5, -0.6, yaw_rate, 0, 0, 0])
-    phi, theta = attitude[:2]
-    world_z_in_body = np.array([-np.sin(theta), np.sin(phi) * np.cos(theta),
-                                np.cos(phi) * np.cos(theta)])
-    assert np.allclose(sp, world_z_in_body * yaw_rate, atol=1e-12)
+    assert np.allclose(sp, _world_z_in_body(attitude) * yaw_rate, atol=1e-12)
+
+
+def test_main_feeds_the_yaw_rate_forward_through_the_reference_model():
+    """main: the first set-point snaps the model (ω_cmd = 0, nothing fed forward); from the
+    next, ω_cmd = R(q_ref)ᵀ e_z ψ̇d, rotated into the body frame, is fed forward at unity gain,
+    and q_ref turns by ω_cmd Δt, which the P law sees as a yaw error of that size."""
+    attitude, yaw_rate, dt = np.array([0.3, -0.2, 0.7]), 0.8, 1e-3
+    law = _rate_p_only()
+    x, ref = np.concatenate([attitude, np.zeros(3)]), np.array([*attitude, 0.5, -0.6, yaw_rate,
+                                                                 0, 0, 0])  # fmt: skip
+    memory = np.zeros(MEMORY_SIZE)
+    first = evaluate(law, 0.0, x, ref, memory) / PER_UNIT
+    assert np.allclose(first, 0.0, atol=1e-15)
+    second = evaluate(law, dt, x, ref, memory) / PER_UNIT
+    ahead = yaw_rate * dt * (law.MC_YAW_P / law.MC_YAW_WEIGHT)  # the P law on q_ref's lead
+    assert np.allclose(second, _world_z_in_body(attitude) * yaw_rate, atol=1.01 * ahead)
+    assert not np.allclose(second, _world_z_in_body(attitude) * yaw_rate, atol=1e-6)
 
 
 def test_rate_setpoint_is_limited_by_the_rate_maxima():
@@ -155,13 +184,15 @@ def test_i_factor_by_hand():
 
 def test_integrator_grows_by_ki_e_dt_and_stops_at_its_limit():
     law = PX4Attitude(MC_ROLLRATE_P=0.0, MC_ROLLRATE_D=0.0, MC_ROLLRATE_I=5.0, MC_ROLLRATE_K=2.0)
-    memory = np.zeros(18)
+    memory = np.zeros(MEMORY_SIZE)
     dt, err = 1e-3, 0.2  # rad/s, rate set-point 0 and roll rate −0.2
     x, ref = np.array([0, 0, 0, -err, 0, 0.0]), np.zeros(9)
     gain = 2.0 * 5.0 * i_factor(err)
+    first = 0.02  # PX4's first Δt: the time since _last_run = 0, clamped to 20 ms
     for k in range(400):
         c = evaluate(law, k * dt, x, ref, memory)[0] / ROLL_PER_UNIT
-        assert np.isclose(c, min(gain * err * dt * max(k - 1, 0), 0.3), rtol=1e-9, atol=1e-15), k
+        integrated = first + dt * (k - 1) if k else 0.0  # the torque uses the integral before
+        assert np.isclose(c, min(gain * err * integrated, 0.3), rtol=1e-9, atol=1e-15), k
     assert memory[M_INTEGRAL] == 0.3  # MC_RR_INT_LIM
 
 
@@ -175,20 +206,21 @@ def test_integrator_freezes_into_a_saturation_and_unwinds_out_of_it():
 @pytest.mark.parametrize("rate_p, saturated", [(2.0, True), (0.3, False)])
 def test_saturated_roll_freezes_the_roll_integral(rate_p, saturated):
     """A roll rate error of 1 rad/s: with P = 2 the torque asked for (c = 2) clips the motors,
-    the allocator flags roll, and the integral never starts; with P = 0.3 it integrates."""
+    the allocator flags roll, and the integral stops after the first call (whose 20 ms step
+    comes before any flag); with P = 0.3 it integrates."""
     law = PX4Attitude(MC_ROLLRATE_P=rate_p)
-    memory = np.zeros(18)
+    memory = np.zeros(MEMORY_SIZE)
     x = np.array([0, 0, 0, -1.0, 0, 0])
     for k in range(50):
         evaluate(law, k * 1e-3, x, np.zeros(9), memory)
     assert memory[M_SATURATION] == (1.0 if saturated else 0.0) and memory[M_SATURATION + 1] == 0
-    expected = 0.0 if saturated else 49 * 0.2 * i_factor(1.0) * 1e-3
+    expected = 0.2 * i_factor(1.0) * (0.02 + (0.0 if saturated else 49 * 1e-3))
     assert np.isclose(memory[M_INTEGRAL], expected, rtol=1e-12, atol=0.0)
 
 
 def test_d_term_is_minus_kd_times_the_filtered_rate_slope():
     law = PX4Attitude(MC_ROLLRATE_P=0.0, MC_ROLLRATE_I=0.0, MC_ROLLRATE_FF=0.0)
-    memory, slope, dt = np.zeros(18), 2.0, 1e-3  # roll rate ramps at 2 rad/s²
+    memory, slope, dt = np.zeros(MEMORY_SIZE), 2.0, 1e-3  # roll rate ramps at 2 rad/s²
     for k in range(1000):
         c = evaluate(law, k * dt, np.array([0, 0, 0, slope * k * dt, 0, 0]), np.zeros(9), memory)
     assert np.isclose(c[0] / ROLL_PER_UNIT, -0.003 * slope, rtol=1e-6)
@@ -225,10 +257,13 @@ def test_yaw_torque_low_pass_step_response():
         assert np.isclose(y, 1 - (1 - alpha) ** n, rtol=1e-12)
     assert alpha_filter(0.3, 1.0, dt, 0.0) == 1.0
     law = PX4Attitude(MC_YAWRATE_I=0.0)
-    memory, x = np.zeros(18), np.array([0, 0, 0, 0, 0, -0.1])
+    memory, x = np.zeros(MEMORY_SIZE), np.array([0, 0, 0, 0, 0, -0.1])
     taus = [evaluate(law, k * dt, x, np.zeros(9), memory)[2] for k in range(100)]
     steps = round(1 / (2 * np.pi * fc) / dt)  # one time constant, 80 steps
-    assert np.isclose(taus[steps] / (0.2 * 0.1 * YAW_PER_UNIT), 1 - (1 - alpha) ** steps)
+    first = 0.02 / (0.02 + 1 / (2 * np.pi * fc))  # the first call's 20 ms step
+    assert np.isclose(taus[0] / (0.2 * 0.1 * YAW_PER_UNIT), first)
+    assert np.isclose(taus[steps] / (0.2 * 0.1 * YAW_PER_UNIT),
+                      1 - (1 - first) * (1 - alpha) ** steps)  # fmt: skip
 
 
 # -- allocation --------------------------------------------------------------------------------
@@ -311,3 +346,119 @@ def test_tracks_the_paper_reference_with_rotors_in_the_loop():
     faster = dataclasses.replace(sc, controller=dataclasses.replace(law, MC_ROLL_P=6.5,
                                                                     MC_PITCH_P=6.5)).simulate()
     assert np.abs(faster.error[0, faster.error.shape[1] * 11 // 30 :, :2]).max() < late
+
+
+# -- PX4's first step, D-term filter, gyro filter and reference model, worked from its source ----
+
+def _alpha(dt, fc):
+    return dt / (dt + 1 / (2 * np.pi * fc))
+
+
+@pytest.mark.parametrize(("version", "cutoff"), [("main", 20.0), ("1.15", 30.0)])
+def test_d_term_is_a_first_order_alpha_filter_on_the_rate_slope(version, cutoff):
+    """VehicleAngularVelocity: ω̇_f ← ω̇_f + α((ω − ω_prev)/Δt − ω̇_f), starting at rest.
+    At rest, then a roll rate of 0.1 rad/s 1 ms later: ω̇_f = α · 100 rad/s² (11.16 on main),
+    and c = P(−0.1) − D ω̇_f (no integral yet: the first call's rate error was 0)."""
+    law = PX4Attitude(px4_version=version, IMU_GYRO_CUTOFF=0.0)
+    assert law.IMU_DGYRO_CUTOFF == cutoff
+    memory = np.zeros(MEMORY_SIZE)
+    evaluate(law, 0.0, np.zeros(6), np.zeros(9), memory)
+    tau = evaluate(law, 1e-3, np.array([0, 0, 0, 0.1, 0, 0]), np.zeros(9), memory)
+    accel = _alpha(1e-3, cutoff) * 0.1 / 1e-3
+    assert version != "main" or round(accel, 2) == 11.16
+    assert np.isclose(tau[0], ROLL_PER_UNIT * (0.15 * -0.1 - 0.003 * accel), rtol=1e-12)
+
+
+def test_gyro_low_pass_filters_the_rate_the_loop_and_the_d_term_see():
+    """LowPassFilter2p at IMU_GYRO_CUTOFF on ω, from rest: the first filtered sample of a step
+    is b0 · ω (direct form II with zero delays), and the D-term differentiates that."""
+    law = PX4Attitude(MC_ROLLRATE_I=0.0)
+    memory = np.zeros(MEMORY_SIZE)
+    evaluate(law, 0.0, np.zeros(6), np.zeros(9), memory)
+    tau = evaluate(law, 1e-3, np.array([0, 0, 0, 0.1, 0, 0]), np.zeros(9), memory)
+    rate = butterworth2_coefficients(1000.0, 40.0)[0] * 0.1
+    accel = _alpha(1e-3, 20.0) * rate / 1e-3
+    assert np.isclose(tau[0], ROLL_PER_UNIT * (0.15 * -rate - 0.003 * accel), rtol=1e-12)
+    memory = np.zeros(MEMORY_SIZE)  # a steady rate passes unchanged, with no slope
+    x = np.array([0, 0, 0, 0.3, 0, 0])
+    for k in range(5):
+        evaluate(law, k * 1e-3, x, np.zeros(9), memory)
+    assert np.isclose(memory[M_PREV_RATE], 0.3, rtol=1e-12) and abs(memory[M_DTERM]) < 1e-9
+
+
+def test_first_call_takes_the_20_ms_clamp_of_the_rate_loop():
+    """MulticopterRateControl::Run: Δt = clip(now − _last_run, 0.125 ms, 20 ms), _last_run = 0,
+    so the first Δt is 20 ms. x = (0, 0, 0, 0, 0, −1), ref = 0: the yaw torque is the yaw
+    low-pass's first step on P·1 = 0.2, and the integral advances by K_i i_factor(1) 1 · 0.02."""
+    law = PX4Attitude()
+    memory = np.zeros(MEMORY_SIZE)
+    x = np.array([0, 0, 0, 0, 0, -1.0])
+    tau = evaluate(law, 0.0, x, np.zeros(9), memory)
+    assert np.isclose(tau[2], YAW_PER_UNIT * _alpha(0.02, 2.0) * 0.2, rtol=1e-12)
+    assert round(tau[2], 4) == 0.1030
+    assert np.isclose(memory[M_INTEGRAL + 2], 0.1 * i_factor(1.0) * 0.02, rtol=1e-12)
+    evaluate(law, 1e-3, x, np.zeros(9), memory)
+    assert np.isclose(memory[M_INTEGRAL + 2], 0.1 * i_factor(1.0) * 0.021, rtol=1e-12)
+    memory = np.zeros(MEMORY_SIZE)  # a long gap is clamped to 20 ms as well
+    evaluate(law, 0.0, x, np.zeros(9), memory)
+    evaluate(law, 5.0, x, np.zeros(9), memory)
+    assert np.isclose(memory[M_INTEGRAL + 2], 0.1 * i_factor(1.0) * 0.04, rtol=1e-12)
+
+
+def test_main_tracks_the_reference_model_not_the_set_point():
+    """A 0.1 rad roll step 1 ms after a level start. On main q_ref follows q_d through the
+    critically damped model at ω_n = 50 rad/s; about the x-axis alone it is the scalar
+    recursion e = 2 sin((0.1 − φ_ref)/2), φ_ref += (1 − a) e + b ω_c, ω_c = γ e + δ ω_c,
+    and the rate set-point is MC_ROLL_P · 2 sin(φ_ref/2), the P law on q_ref from level
+    (4.8e-4 rad/s at 1 ms, 0.285 at 50 ms). On 1.15 the step is seen at once: 6.5 · 2 sin(0.05).
+    """
+    ref = np.zeros(9)
+    ref[0] = 0.1
+    dt, wn = 1e-3, 50.0
+    emt = np.exp(-wn * dt)
+    a, b, g, d = (1 + wn * dt) * emt, dt * emt, wn * wn * dt * emt, (1 - wn * dt) * emt
+    law = _rate_p_only()
+    memory = np.zeros(MEMORY_SIZE)
+    evaluate(law, 0.0, np.zeros(6), np.zeros(9), memory)
+    phi, correction = 0.0, 0.0
+    for k in range(1, 51):
+        e = 2 * np.sin((0.1 - phi) / 2)
+        phi, correction = phi + (1 - a) * e + b * correction, g * e + d * correction
+        sp = evaluate(law, k * dt, np.zeros(6), ref, memory)[0] / ROLL_PER_UNIT
+        assert np.isclose(sp, 4.0 * 2 * np.sin(phi / 2), rtol=1e-9), k
+        if k == 1:
+            assert round(sp, 5) == 0.00048
+    assert round(sp, 3) == 0.285
+    old = _rate_p_only(px4_version="1.15")
+    memory = np.zeros(MEMORY_SIZE)
+    evaluate(old, 0.0, np.zeros(6), np.zeros(9), memory)
+    sp = evaluate(old, dt, np.zeros(6), ref, memory)[0] / ROLL_PER_UNIT
+    assert np.isclose(sp, 6.5 * 2 * np.sin(0.05), rtol=1e-12)
+
+
+def test_reference_model_feed_forward_is_scaled_and_clipped():
+    """MC_REF_FF scales the model's ω_c fed forward and MC_REF_FF_MAX clips it per axis: with
+    the model's state known after one step, the set-point differs from MC_REF_FF = 0 by
+    MC_REF_FF · ω_c rotated into the body (here the identity: q = q_ref's start)."""
+    ref = np.zeros(9)
+    ref[0] = 0.1
+    outs = {}
+    for ff, ff_max in ((0.0, 100.0), (1.0, 0.0), (1.0, 0.01)):
+        law = _rate_p_only(MC_REF_FF=ff, MC_REF_FF_MAX=ff_max)
+        memory = np.zeros(MEMORY_SIZE)
+        evaluate(law, 0.0, np.zeros(6), np.zeros(9), memory)
+        outs[ff, ff_max] = evaluate(law, 1e-3, np.zeros(6), ref, memory)[0] / ROLL_PER_UNIT
+        correction = memory[M_CORRECTION]
+    assert correction > 0
+    q_rel_x = np.sin(0.5 * (outs[0.0, 100.0] / 4.0))  # q_ref's small lead: ω_c barely rotated
+    assert np.isclose(outs[1.0, 0.0] - outs[0.0, 100.0], correction, rtol=1e-3 + q_rel_x)
+    assert np.isclose(outs[1.0, 0.01] - outs[0.0, 100.0], np.radians(0.01), rtol=1e-9)
+    with pytest.raises(ValueError, match="MC_REF_FF"):
+        PX4Attitude(MC_REF_FF=1.5)
+
+
+def test_version_defaults_of_the_filters_and_the_model():
+    main, old = PX4Attitude(), PX4Attitude(px4_version="1.15")
+    assert (main.IMU_DGYRO_CUTOFF, main.MC_YAW_TQ_CUTOFF, main.MC_REF_W_N) == (20.0, 2.0, 50.0)
+    assert (old.IMU_DGYRO_CUTOFF, old.MC_YAW_TQ_CUTOFF, old.MC_REF_W_N) == (30.0, 0.0, 0.0)
+    assert main.IMU_GYRO_CUTOFF == old.IMU_GYRO_CUTOFF == 40.0

@@ -1,32 +1,56 @@
 """PX4's multicopter attitude and rate controllers (mc_att_control, mc_rate_control).
 
 Written from PX4-Autopilot's source, block for block (the blocks are in
-:mod:`.px4_blocks` and :mod:`.px4_allocation`):
+:mod:`.px4_blocks` and :mod:`.px4_allocation`), for two versions: ``main``
+(read at the merge of pull request 27255, June 2026) and ``1.15`` (the
+release/1.15 branch). File names below are PX4's; where the two versions differ,
+both are given.
 
-1. Attitude (src/modules/mc_att_control/AttitudeControl/AttitudeControl.cpp,
-   ``AttitudeControl::update``). q and qd from the ZYX Euler angles Θ and Θd;
-   the error e_q with tilt priority and the yaw scaled by MC_YAW_WEIGHT
-   (:func:`.px4_blocks.attitude_error`); the rate set-point
-   ω_sp = K ⊙ e_q + R(q)ᵀ e_z ψ̇d, clipped to ±MC_*RATE_MAX, with
+1. Attitude reference model (main only; AttitudeControl.cpp,
+   ``setAttitudeSetpoint`` and ``propagateReferenceModel``). The P law tracks a
+   reference attitude q_ref that follows q_d through a critically damped
+   second-order model of natural frequency MC_REF_W_N
+   (:func:`.px4_blocks.reference_model_step`), snapped to q_d on the first call
+   and whenever Δt ≤ 0. MC_REF_FF (default 0) scales, and MC_REF_FF_MAX clips, only
+   the model's error-driven rate ω_c fed forward; even at MC_REF_FF = 0 the P law
+   tracks q_ref, not q_d. PX4 has no off switch (``setRefModelFrequency`` clamps
+   ω_n ≥ 0.1 rad/s); here MC_REF_W_N = 0 removes the model, which is what 1.15 does.
+2. Attitude P (src/modules/mc_att_control/AttitudeControl/AttitudeControl.cpp,
+   ``AttitudeControl::update``). q from the ZYX Euler angles Θ, the set-point q_s
+   (q_ref on main, q_d on 1.15); the error e_q with tilt priority and the yaw
+   scaled by MC_YAW_WEIGHT (:func:`.px4_blocks.attitude_error`); the rate
+   set-point ω_sp = K ⊙ e_q + (yaw feed-forward), clipped to ±MC_*RATE_MAX, with
    K = (MC_ROLL_P, MC_PITCH_P, MC_YAW_P / MC_YAW_WEIGHT) as
-   ``setProportionalGain`` divides it. Only the yaw rate of the set-point is
-   fed forward, about the world z-axis, as PX4 does with ``yawspeed_setpoint``;
-   φ̇d and θ̇d are not (PX4's attitude set-point carries no roll or pitch rate).
-2. Rates (src/lib/rate_control/rate_control.cpp, ``RateControl::update``):
-   c = K_p (ω_sp − ω) + I − K_d ω̇_f + K_ff ω_sp, with K_p, K_i, K_d the
-   MC_*RATE_P/I/D times MC_*RATE_K (MulticopterRateControl.cpp) and ω̇_f the
-   measured rate's backward difference through PX4's 2nd-order Butterworth
-   low-pass at IMU_DGYRO_CUTOFF (src/modules/sensors/vehicle_angular_velocity/
-   VehicleAngularVelocity.cpp). The integral I advances by
-   i_factor(e) K_i e Δt, clipped to ±MC_*R_INT_LIM, and stops pushing into
-   a saturation the allocator reported for the previous torque.
-3. Yaw torque low-pass at MC_YAW_TQ_CUTOFF (first-order AlphaFilter,
-   MulticopterRateControl.cpp).
-4. Allocation (src/modules/control_allocator/, ControlAllocationPseudoInverse.cpp):
+   ``setProportionalGain`` divides it. Only the yaw rate ψ̇d of the set-point is
+   fed forward, about the world z-axis, as PX4 does with ``yawspeed_setpoint``
+   (on main through the model's ω_cmd, rotated by q⁻¹ ⊗ q_ref); φ̇d and θ̇d are
+   not (PX4's attitude set-point carries no roll or pitch rate).
+3. Gyro (src/modules/sensors/vehicle_angular_velocity/VehicleAngularVelocity.cpp):
+   the measured rate through PX4's second-order Butterworth low-pass at
+   IMU_GYRO_CUTOFF (``LowPassFilter2p``, 40 Hz, 0 disables), and the D-term's
+   angular acceleration, the backward difference of that filtered rate through a
+   first-order ``AlphaFilter`` at IMU_DGYRO_CUTOFF (20 Hz on main, 30 Hz on 1.15;
+   the parameter's help text says 2nd-order Butterworth, the code is first-order
+   since 2021, and the code is followed). Both filters start at rest at the first
+   sample (``ResetFilters``). The sample rate is the rate at which the law is
+   called; PX4 runs this loop at IMU_GYRO_RATEMAX = 400 Hz by default
+   (``scenarios/px4-400hz-rotors.toml``).
+4. Rates (src/lib/rate_control/rate_control.cpp, ``RateControl::update``):
+   c = K_p (ω_sp − ω_f) + I − K_d ω̇_f + K_ff ω_sp, with K_p, K_i, K_d the
+   MC_*RATE_P/I/D times MC_*RATE_K (MulticopterRateControl.cpp). The integral I
+   advances by i_factor(e) K_i e Δt after the torque is formed, clipped to
+   ±MC_*R_INT_LIM, and stops pushing into a saturation the allocator reported for
+   the previous torque. Δt = clip(t − t_prev, 0.125 ms, 20 ms) as
+   ``MulticopterRateControl::Run`` takes it; with ``_last_run = 0`` at start its
+   first Δt is the 20 ms clamp, so the first call already integrates and filters.
+5. Yaw torque low-pass at MC_YAW_TQ_CUTOFF (first-order AlphaFilter with the rate
+   loop's Δt, MulticopterRateControl.cpp; 2 Hz on main, absent on 1.15, where the
+   default is 0, a pass-through).
+6. Allocation (src/modules/control_allocator/, ControlAllocationPseudoInverse.cpp):
    the normalised torque c becomes τ = c ⊙ (N·m per unit) of PX4's
    normalisation for this law's rotors (:mod:`.px4_allocation`), and its
    pseudo-inverse allocation, clipped to the motor range, gives the saturation
-   flags of step 2. τ itself is not clipped here; the actuator does that.
+   flags of step 4. τ itself is not clipped here; the actuator does that.
 
 Defaults are PX4's parameter defaults, read in PX4-Autopilot's
 mc_att_control_params (.c up to v1.15, .yaml on main), mc_rate_control_params
@@ -35,15 +59,15 @@ main (PX4 pull request 24968, merged June 2025); MC_YAW_P = 2.8,
 MC_YAW_WEIGHT = 0.4, MC_ROLLRATE_MAX = MC_PITCHRATE_MAX = 220 °/s,
 MC_YAWRATE_MAX = 200 °/s; MC_ROLLRATE_P/I/D = MC_PITCHRATE_P/I/D =
 0.15/0.2/0.003, MC_YAWRATE_P/I/D = 0.2/0.1/0, all _FF = 0, _K = 1, integrator
-limits 0.3; MC_YAW_TQ_CUTOFF = 2 Hz; IMU_DGYRO_CUTOFF = 20 Hz. PX4's
-parameters keep PX4's units (°/s, Hz); gains act on normalised torque.
+limits 0.3; MC_YAW_TQ_CUTOFF = 2 Hz (main); IMU_GYRO_CUTOFF = 40 Hz;
+IMU_DGYRO_CUTOFF = 20 Hz on main (30 Hz on 1.15); MC_REF_W_N = 50 rad/s,
+MC_REF_FF = 0, MC_REF_FF_MAX = 100 °/s (main). PX4's parameters keep PX4's
+units (°/s, Hz); gains act on normalised torque.
 
-Not modelled: the gyro's own low-pass (IMU_GYRO_CUTOFF) and notch filters on
-ω (the simulator's sensor model stands for them), PX4's newer attitude
-reference model (MC_REF_FF, default 0, which leaves the law above unchanged),
-and the sequential desaturation and airmode of PX4's multicopter allocator
-(the flags here come from the plain pseudo-inverse with clipping, as the
-rotor actuator allocates).
+Not modelled: the notch filters on ω (the simulator's sensor model stands for
+the rest of the gyro), and the sequential desaturation and airmode of PX4's
+multicopter allocator (the flags here come from the plain pseudo-inverse with
+clipping, as the rotor actuator allocates).
 """
 
 from __future__ import annotations
@@ -68,55 +92,98 @@ from .px4_allocation import (
 )
 from .px4_blocks import (
     alpha_filter,
+    angular_acceleration,
     attitude_error,
     body_z_in_world,
     butterworth2_apply,
     butterworth2_coefficients,
+    butterworth2_steady_delay,
     integrator_step,
     quat_conjugate,
+    quat_multiply,
+    quat_rotate,
+    reference_model_step,
 )
 
 
 class PX4Version(enum.Enum):
     """Which PX4 release's defaults a :class:`PX4Attitude` left at its defaults takes."""
 
-    V1_15 = "1.15"  #: MC_ROLL_P = MC_PITCH_P = 6.5
-    MAIN = "main"  #: MC_ROLL_P = MC_PITCH_P = 4.0 (since June 2025)
+    V1_15 = "1.15"  #: MC_ROLL_P = MC_PITCH_P = 6.5, no reference model or yaw torque filter
+    MAIN = "main"  #: MC_ROLL_P = MC_PITCH_P = 4.0 (since June 2025), the reference model
 
 
-#: MC_ROLL_P and MC_PITCH_P defaults per version, 1/s.
-ATTITUDE_P = {PX4Version.V1_15: 6.5, PX4Version.MAIN: 4.0}
+#: The defaults that differ between versions, for the fields left at NaN (gains 1/s, cutoffs
+#: Hz, MC_REF_W_N rad/s; 0 for what a version does not have).
+VERSION_DEFAULTS = {
+    PX4Version.V1_15: {"MC_ROLL_P": 6.5, "MC_PITCH_P": 6.5, "IMU_DGYRO_CUTOFF": 30.0,
+                       "MC_YAW_TQ_CUTOFF": 0.0, "MC_REF_W_N": 0.0},
+    PX4Version.MAIN: {"MC_ROLL_P": 4.0, "MC_PITCH_P": 4.0, "IMU_DGYRO_CUTOFF": 20.0,
+                      "MC_YAW_TQ_CUTOFF": 2.0, "MC_REF_W_N": 50.0},
+}
+#: The rate loop's Δt clamp, s (MulticopterRateControl::Run).
+RATE_DT_MIN, RATE_DT_MAX = 0.000125, 0.02
+#: The gyro's Δt clamp, s (VehicleAngularVelocity::Run, without a FIFO).
+GYRO_DT_MIN, GYRO_DT_MAX = 0.00002, 0.02
+#: The reference model's lowest natural frequency, rad/s (setRefModelFrequency).
+REF_W_N_MIN = 0.1
 
 _ROTORS = RotorParams()
 
-# Memory: rate integral (3), previous measured rate (3), D-term filter delays (2 per axis),
-# yaw low-pass state, previous time, started flag, saturation flags of the last torque (3).
-M_INTEGRAL, M_PREV_RATE, M_DTERM, M_YAW_LPF, M_PREV_T, M_STARTED, M_SATURATION = (
-    0, 3, 6, 12, 13, 14, 15)  # fmt: skip
+# Memory: rate integral (3), previous filtered rate (3), D-term filter state (3), gyro
+# low-pass delays (2 per axis), yaw low-pass state, previous time, calls so far (0, 1, then 2),
+# saturation flags of the last torque (3), reference attitude q_ref (4), the reference model's
+# rate correction ω_c (3) and commanded rate ω_cmd (3).
+M_INTEGRAL, M_PREV_RATE, M_DTERM, M_GYRO, M_YAW_LPF, M_PREV_T, M_CALLS, M_SATURATION = (
+    0, 3, 6, 9, 15, 16, 17, 18)  # fmt: skip
+M_Q_REF, M_CORRECTION, M_COMMAND = 21, 25, 28
+MEMORY_SIZE = 31
 
 _RATE_FIELDS = ("P", "I", "D", "FF", "K")
 
 
 @jit(inline="always")
-def _rate_axis(i, rate_sp, limit, gains, dt, coefficients, x, memory):
-    """``RateControl::update`` on axis i: the normalised torque; advances the memory."""
+def _rate_axis(i, rate_sp, limit, gains, dt, rate, accel, memory):
+    """``RateControl::update`` on axis i, with the filtered rate and its filtered slope: the
+    normalised torque; advances the integral (rate loop Δt, s)."""
     kp, ki, kd, kff, k, integrator_limit = gains
     rate_sp = min(max(rate_sp, -limit), limit)
-    rate = x[3 + i]
-    accel = 0.0
-    if dt > 0.0:  # the D-term filter starts from rest on the first sample, as PX4 resets it
-        d = M_DTERM + 2 * i
-        accel, memory[d], memory[d + 1] = butterworth2_apply(
-            coefficients, (rate - memory[M_PREV_RATE + i]) / dt, memory[d], memory[d + 1])
     err = rate_sp - rate
     out = k * kp * err + memory[M_INTEGRAL + i] - k * kd * accel + kff * rate_sp
     memory[M_INTEGRAL + i] = integrator_step(memory[M_INTEGRAL + i], err, k * ki,
                                              integrator_limit, dt, memory[M_SATURATION + i])
-    memory[M_PREV_RATE + i] = rate
     return out
 
 
-@law(memory_size=18)
+@jit(inline="always")
+def _clipped(value, limit):
+    """value clipped to ±limit, or value itself when limit ≤ 0."""
+    return min(max(value, -limit), limit) if limit > 0.0 else value
+
+
+@jit(inline="always")
+def _gyro(i, x, calls, dt, cutoff, memory):
+    """Axis i of the measured rate through the gyro low-pass, and its slope through the D-term
+    filter (rad/s, rad/s²); both rest at the first sample. Advances their memory."""
+    g = M_GYRO + 2 * i
+    if calls == 0:
+        memory[M_PREV_RATE + i] = x[3 + i]
+        memory[M_DTERM + i] = 0.0
+        return x[3 + i], 0.0
+    coefficients = butterworth2_coefficients(1.0 / dt, cutoff[0])
+    if calls == 1:  # the first rate: the delays set at rest at the first sample
+        memory[g] = butterworth2_steady_delay(coefficients, memory[M_PREV_RATE + i])
+        memory[g + 1] = memory[g]
+    rate, memory[g], memory[g + 1] = butterworth2_apply(coefficients, x[3 + i], memory[g],
+                                                        memory[g + 1])  # fmt: skip
+    accel = angular_acceleration(rate, memory[M_PREV_RATE + i], memory[M_DTERM + i], dt,
+                                 cutoff[1])  # fmt: skip
+    memory[M_DTERM + i] = accel
+    memory[M_PREV_RATE + i] = rate
+    return rate, accel
+
+
+@law(memory_size=MEMORY_SIZE)
 @dataclass(frozen=True, eq=False)
 class PX4Attitude:
     """PX4's attitude P and rate PID, with PX4's parameter names and defaults.
@@ -124,8 +191,9 @@ class PX4Attitude:
     Parameters
     ----------
     px4_version : PX4Version or str
-        ``"main"`` (default) or ``"1.15"``: the defaults of MC_ROLL_P and
-        MC_PITCH_P when they are left out (NaN).
+        ``"main"`` (default) or ``"1.15"``: the defaults of the fields that
+        differ between them (MC_ROLL_P, MC_PITCH_P, IMU_DGYRO_CUTOFF,
+        MC_YAW_TQ_CUTOFF, MC_REF_W_N) when they are left out (NaN).
     MC_ROLL_P, MC_PITCH_P, MC_YAW_P : float
         Attitude gains, 1/s (rad/s of rate set-point per rad of error).
     MC_YAW_WEIGHT : float
@@ -141,8 +209,14 @@ class PX4Attitude:
         The yaw-rate PID, in the same units.
     MC_RR_INT_LIM, MC_PR_INT_LIM, MC_YR_INT_LIM : float
         Integrator limits, normalised torque.
-    MC_YAW_TQ_CUTOFF, IMU_DGYRO_CUTOFF : float
-        Yaw torque and D-term low-pass cutoffs, Hz (0 disables).
+    MC_YAW_TQ_CUTOFF, IMU_GYRO_CUTOFF, IMU_DGYRO_CUTOFF : float
+        Yaw torque, gyro and D-term low-pass cutoffs, Hz (0 disables).
+    MC_REF_W_N : float
+        The attitude reference model's natural frequency, rad/s (main: 50,
+        clamped to ≥ 0.1 as PX4 does; 0 removes the model, as on 1.15).
+    MC_REF_FF, MC_REF_FF_MAX : float
+        The gain in [0, 1] on the model's error-driven rate fed forward, and its
+        per-axis limit, °/s (0: no limit).
     rotor_arm_length, rotor_lift_coefficient, rotor_drag_coefficient : float
         The rotors of eq. (3) the allocation is normalised for: l (m), c_v
         (N·s²/rad²), c_τ (N·m·s²/rad²). Scenarios with rotors fill these in.
@@ -178,8 +252,12 @@ class PX4Attitude:
     MC_YAWRATE_FF: float = 0.0
     MC_YAWRATE_K: float = 1.0
     MC_YR_INT_LIM: float = 0.3
-    MC_YAW_TQ_CUTOFF: float = 2.0
-    IMU_DGYRO_CUTOFF: float = 20.0
+    MC_YAW_TQ_CUTOFF: float = math.nan
+    IMU_GYRO_CUTOFF: float = 40.0
+    IMU_DGYRO_CUTOFF: float = math.nan
+    MC_REF_W_N: float = math.nan
+    MC_REF_FF: float = 0.0
+    MC_REF_FF_MAX: float = 100.0
     rotor_arm_length: float = _ROTORS.arm_length
     rotor_lift_coefficient: float = _ROTORS.lift_coefficient
     rotor_drag_coefficient: float = _ROTORS.drag_coefficient
@@ -190,11 +268,12 @@ class PX4Attitude:
     def __post_init__(self):
         version = enum_member(PX4Version, self.px4_version, "px4_version")
         object.__setattr__(self, "px4_version", version)
-        for name in ("MC_ROLL_P", "MC_PITCH_P"):
+        for name, value in VERSION_DEFAULTS[version].items():
             if math.isnan(float(getattr(self, name))):
-                object.__setattr__(self, name, ATTITUDE_P[version])
+                object.__setattr__(self, name, value)
         non_negative = ["MC_ROLL_P", "MC_PITCH_P", "MC_YAW_P", "MC_YAW_TQ_CUTOFF",
-                        "IMU_DGYRO_CUTOFF", "rotor_speed_min", "MC_RR_INT_LIM", "MC_PR_INT_LIM",
+                        "IMU_GYRO_CUTOFF", "IMU_DGYRO_CUTOFF", "MC_REF_W_N", "MC_REF_FF_MAX",
+                        "rotor_speed_min", "MC_RR_INT_LIM", "MC_PR_INT_LIM",
                         "MC_YR_INT_LIM"]  # fmt: skip
         positive = ["MC_ROLLRATE_MAX", "MC_PITCHRATE_MAX", "MC_YAWRATE_MAX", "rotor_arm_length",
                     "rotor_lift_coefficient", "rotor_drag_coefficient", "rotor_speed_max",
@@ -207,6 +286,8 @@ class PX4Attitude:
             object.__setattr__(self, name, value)
         if self.MC_YAW_WEIGHT != self.MC_YAW_WEIGHT or not 0.0 <= self.MC_YAW_WEIGHT <= 1.0:
             raise ValueError(f"MC_YAW_WEIGHT must be in [0, 1], got {self.MC_YAW_WEIGHT}")
+        if self.MC_REF_FF != self.MC_REF_FF or not 0.0 <= self.MC_REF_FF <= 1.0:
+            raise ValueError(f"MC_REF_FF must be in [0, 1], got {self.MC_REF_FF}")
         if self.rotor_speed_min >= self.rotor_speed_max:
             raise ValueError(f"rotor_speed_min must be < rotor_speed_max, got "
                              f"{self.rotor_speed_min} ≥ {self.rotor_speed_max}")  # fmt: skip
@@ -222,29 +303,61 @@ class PX4Attitude:
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
         """PX4's cascade at time t (s); see the module docstring for the blocks."""
+        calls = memory[M_CALLS]
+        step = t - memory[M_PREV_T]  # the set-point's and the gyro's Δt (s)
+        dt = min(max(step, RATE_DT_MIN), RATE_DT_MAX) if calls > 0.0 else RATE_DT_MAX
         q = quaternion_from_euler(x[0], x[1], x[2])
         qd = quaternion_from_euler(ref[0], ref[1], ref[2])
-        e = attitude_error(q, qd, p.MC_YAW_WEIGHT)
+        q_s = qd
+        feed = (0.0, 0.0, 0.0)  # the rate fed forward, body frame (rad/s)
+        if p.MC_REF_W_N > 0.0:
+            q_ref = (memory[M_Q_REF], memory[M_Q_REF + 1], memory[M_Q_REF + 2],
+                     memory[M_Q_REF + 3])  # fmt: skip
+            correction = (memory[M_CORRECTION], memory[M_CORRECTION + 1],
+                          memory[M_CORRECTION + 2])  # fmt: skip
+            command = (0.0, 0.0, 0.0)
+            if calls > 0.0 and step > 0.0:
+                q_ref, correction, command = reference_model_step(
+                    q_ref, correction, qd, ref[5], max(p.MC_REF_W_N, REF_W_N_MIN), step)
+            else:  # the first set-point (or Δt ≤ 0) snaps the model to it
+                q_ref, correction = qd, (0.0, 0.0, 0.0)
+            for i in range(4):
+                memory[M_Q_REF + i] = q_ref[i]
+            for i in range(3):
+                memory[M_CORRECTION + i] = correction[i]
+                memory[M_COMMAND + i] = command[i]
+            q_s = q_ref
+            q_rel = quat_multiply(quat_conjugate(q), q_ref)
+            cmd = quat_rotate(q_rel, command)
+            ff = quat_rotate(q_rel, correction)
+            ff_max = np.radians(p.MC_REF_FF_MAX)
+            feed = (cmd[0] + _clipped(p.MC_REF_FF * ff[0], ff_max),
+                    cmd[1] + _clipped(p.MC_REF_FF * ff[1], ff_max),
+                    cmd[2] + _clipped(p.MC_REF_FF * ff[2], ff_max))  # fmt: skip
+        else:  # 1.15: the yaw rate about the world z-axis, in the body frame
+            yaw_axis = body_z_in_world(quat_conjugate(q))
+            feed = (yaw_axis[0] * ref[5], yaw_axis[1] * ref[5], yaw_axis[2] * ref[5])
+        e = attitude_error(q, q_s, p.MC_YAW_WEIGHT)
         yaw_p = p.MC_YAW_P / p.MC_YAW_WEIGHT if p.MC_YAW_WEIGHT > 1e-4 else p.MC_YAW_P
-        yaw_axis = body_z_in_world(quat_conjugate(q))  # the world z-axis in the body frame
         limits = (np.radians(p.MC_ROLLRATE_MAX), np.radians(p.MC_PITCHRATE_MAX),
                   np.radians(p.MC_YAWRATE_MAX))  # fmt: skip
-        sp = (p.MC_ROLL_P * e[0] + yaw_axis[0] * ref[5], p.MC_PITCH_P * e[1] + yaw_axis[1] * ref[5],
-              yaw_p * e[2] + yaw_axis[2] * ref[5])  # fmt: skip
-        started = memory[M_STARTED] != 0.0
-        dt = t - memory[M_PREV_T] if started else 0.0
-        coefficients = butterworth2_coefficients(1.0 / dt if dt > 0.0 else 0.0,
-                                                 p.IMU_DGYRO_CUTOFF)  # fmt: skip
+        sp = (p.MC_ROLL_P * e[0] + feed[0], p.MC_PITCH_P * e[1] + feed[1],
+              yaw_p * e[2] + feed[2])  # fmt: skip
+        gyro_dt = min(max(step, GYRO_DT_MIN), GYRO_DT_MAX)
+        cutoff = (p.IMU_GYRO_CUTOFF, p.IMU_DGYRO_CUTOFF)
+        w0, a0 = _gyro(0, x, calls, gyro_dt, cutoff, memory)
+        w1, a1 = _gyro(1, x, calls, gyro_dt, cutoff, memory)
+        w2, a2 = _gyro(2, x, calls, gyro_dt, cutoff, memory)
         gains = ((p.MC_ROLLRATE_P, p.MC_ROLLRATE_I, p.MC_ROLLRATE_D, p.MC_ROLLRATE_FF,
                   p.MC_ROLLRATE_K, p.MC_RR_INT_LIM),
                  (p.MC_PITCHRATE_P, p.MC_PITCHRATE_I, p.MC_PITCHRATE_D, p.MC_PITCHRATE_FF,
                   p.MC_PITCHRATE_K, p.MC_PR_INT_LIM),
                  (p.MC_YAWRATE_P, p.MC_YAWRATE_I, p.MC_YAWRATE_D, p.MC_YAWRATE_FF,
                   p.MC_YAWRATE_K, p.MC_YR_INT_LIM))  # fmt: skip
-        c0 = _rate_axis(0, sp[0], limits[0], gains[0], dt, coefficients, x, memory)
-        c1 = _rate_axis(1, sp[1], limits[1], gains[1], dt, coefficients, x, memory)
-        c2 = alpha_filter(memory[M_YAW_LPF], _rate_axis(2, sp[2], limits[2], gains[2], dt,
-                                                        coefficients, x, memory), dt,
+        c0 = _rate_axis(0, sp[0], limits[0], gains[0], dt, w0, a0, memory)
+        c1 = _rate_axis(1, sp[1], limits[1], gains[1], dt, w1, a1, memory)
+        c2 = alpha_filter(memory[M_YAW_LPF], _rate_axis(2, sp[2], limits[2], gains[2], dt, w2,
+                                                        a2, memory), dt,
                           p.MC_YAW_TQ_CUTOFF)  # fmt: skip
         memory[M_YAW_LPF] = c2
         span = p.rotor_speed_max * p.rotor_speed_max - p.rotor_speed_min * p.rotor_speed_min
@@ -258,4 +371,4 @@ class PX4Attitude:
         for i in range(3):
             memory[M_SATURATION + i] = flags[i]
         memory[M_PREV_T] = t
-        memory[M_STARTED] = 1.0
+        memory[M_CALLS] = min(calls + 1.0, 2.0)

@@ -135,10 +135,31 @@ def butterworth2_coefficients(sample_freq, cutoff_freq):
 
 @jit(inline="always")
 def butterworth2_apply(coefficients, sample, delay1, delay2):
-    """One step of the filter in direct form II: (output, new delay1, new delay2)."""
+    """One step of the filter in direct form II: (output, new delay1, new delay2)
+    (``LowPassFilter2p::apply``)."""
     b0, b1, b2, a1, a2 = coefficients
     delay0 = sample - delay1 * a1 - delay2 * a2
     return delay0 * b0 + delay1 * b1 + delay2 * b2, delay0, delay1
+
+
+@jit(inline="always")
+def butterworth2_steady_delay(coefficients, sample):
+    """The delay value at which the filter rests at ``sample``: sample/(1 + a1 + a2)
+    (``LowPassFilter2p::reset``, src/lib/mathlib/math/filter/LowPassFilter2p.hpp)."""
+    a1, a2 = coefficients[3], coefficients[4]
+    return sample / (1.0 + a1 + a2)
+
+
+@jit(inline="always")
+def alpha_coefficient(dt, cutoff_freq):
+    """α = Δt/(Δt + 1/(2π f_c)) of PX4's first-order AlphaFilter; 1 (pass-through) for f_c ≤ 0.
+
+    ``AlphaFilter::setParameters(Δt, τ)`` with τ = 1/(2π f_c)
+    (src/lib/mathlib/math/filter/AlphaFilter.hpp, main and v1.15 alike). Δt in s, f_c in Hz.
+    """
+    if cutoff_freq <= 0.0:
+        return 1.0
+    return dt / (dt + 1.0 / (2.0 * np.pi * cutoff_freq))
 
 
 @jit(inline="always")
@@ -146,12 +167,29 @@ def alpha_filter(state, sample, dt, cutoff_freq):
     """PX4's first-order AlphaFilter: y ← y + α (u − y), α = Δt/(Δt + 1/(2π f_c)).
 
     Used on the yaw torque with f_c = MC_YAW_TQ_CUTOFF (Hz; ≤ 0 passes the
-    sample through). Δt in s (src/lib/mathlib/math/filter/AlphaFilter.hpp).
+    sample through). Δt in s (``AlphaFilter::update(x, dt)``,
+    src/lib/mathlib/math/filter/AlphaFilter.hpp).
     """
-    if cutoff_freq <= 0.0:
-        return sample
-    alpha = dt / (dt + 1.0 / (2.0 * np.pi * cutoff_freq))
-    return state + alpha * (sample - state)
+    return state + alpha_coefficient(dt, cutoff_freq) * (sample - state)
+
+
+@jit(inline="always")
+def angular_acceleration(rate, previous_rate, state, dt, cutoff_freq):
+    """PX4's D-term signal: the backward difference of the (gyro-filtered) rate through a
+    first-order AlphaFilter at f_c = IMU_DGYRO_CUTOFF (Hz), rad/s².
+
+    ``VehicleAngularVelocity::FilterAngularAcceleration``
+    (src/modules/sensors/vehicle_angular_velocity/VehicleAngularVelocity.cpp, main and v1.15;
+    ``AlphaFilter<float> _lp_filter_acceleration[3]`` in VehicleAngularVelocity.hpp:172,
+    first-order since 2021 although IMU_DGYRO_CUTOFF's help text still says 2nd-order
+    Butterworth): y ← y + α ((ω − ω_prev)/Δt − y), α = Δt/(Δt + 1/(2π f_c)), with
+    α = 1 when f_c ≤ 0 or f_c ≥ f_s/2 (``setCutoffFreq`` refuses those and the filter is
+    disabled). Δt = 1/f_s in s.
+    """
+    alpha = alpha_coefficient(dt, cutoff_freq)
+    if cutoff_freq >= 0.5 / dt:
+        alpha = 1.0
+    return state + alpha * ((rate - previous_rate) / dt - state)
 
 
 @jit(inline="always")
@@ -177,3 +215,64 @@ def integrator_step(integral, rate_error, gain_i, limit, dt, saturation):
     if not np.isfinite(value):
         return integral
     return min(max(value, -limit), limit)
+
+
+@jit(inline="always")
+def quat_from_rotation_vector(v):
+    """The quaternion of the rotation vector v (axis × angle, rad): matrix::Quaternion's
+    constructor from an AxisAngle, the identity below an angle of 1e-10."""
+    angle = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if angle < 1e-10:
+        return (1.0, 0.0, 0.0, 0.0)
+    s = np.sin(0.5 * angle) / angle
+    return (np.cos(0.5 * angle), v[0] * s, v[1] * s, v[2] * s)
+
+
+@jit(inline="always")
+def quat_rotate(q, v):
+    """R(q) v: the vector v rotated by the unit quaternion q (matrix::Quaternion::rotateVector)."""
+    w, x, y, z = q
+    tx = 2.0 * (y * v[2] - z * v[1])
+    ty = 2.0 * (z * v[0] - x * v[2])
+    tz = 2.0 * (x * v[1] - y * v[0])
+    return (v[0] + w * tx + y * tz - z * ty, v[1] + w * ty + z * tx - x * tz,
+            v[2] + w * tz + x * ty - y * tx)  # fmt: skip
+
+
+@jit(inline="always")
+def reference_model_step(q_ref, correction, qd, yaw_rate, omega_n, dt):
+    """One step of PX4 main's attitude reference model: (q_ref, ω_c, ω_cmd) after Δt.
+
+    ``AttitudeControl::propagateReferenceModel`` (src/modules/mc_att_control/
+    AttitudeControl/AttitudeControl.cpp, PX4 main since pull request 27255; v1.15 has no
+    reference model). In the tangent space of q_ref, e = 2 imag(canonical(q_ref⁻¹ ⊗ q_d))
+    follows the critically damped ë = −ω_n² e − 2 ω_n ė, ė = −ω_c, discretised exactly with
+    q_d held over the step: with E = e^(−ω_n Δt), a = (1 + ω_n Δt) E, b = Δt E,
+    γ = ω_n² Δt E, δ = (1 − ω_n Δt) E,
+
+        Δφ = (1 − a) e + b ω_c + ω_cmd Δt,   ω_c ← γ e + δ ω_c,
+
+    where ω_cmd = (R(q_ref)ᵀ e_z) ψ̇_sp is the commanded yaw rate in q_ref's frame. With a
+    yaw rate commanded (|ψ̇_sp| > FLT_EPSILON) the component of ω_c along that axis is
+    removed. Then q_ref ← normalise(q_ref ⊗ q(Δφ)). Quaternions (w, x, y, z); rad, rad/s, s.
+    """
+    q_ref_inv = quat_conjugate(q_ref)
+    yaw_axis = body_z_in_world(q_ref_inv)  # the world z-axis in q_ref's frame
+    cmd = (yaw_axis[0] * yaw_rate, yaw_axis[1] * yaw_rate, yaw_axis[2] * yaw_rate)
+    q_err = quat_canonical(quat_multiply(q_ref_inv, qd))
+    e = (2.0 * q_err[1], 2.0 * q_err[2], 2.0 * q_err[3])
+    w_dt = omega_n * dt
+    emt = np.exp(-w_dt)
+    a = (1.0 + w_dt) * emt
+    b = dt * emt
+    gamma = omega_n * omega_n * dt * emt
+    delta = (1.0 - w_dt) * emt
+    phi = ((1.0 - a) * e[0] + b * correction[0] + cmd[0] * dt,
+           (1.0 - a) * e[1] + b * correction[1] + cmd[1] * dt,
+           (1.0 - a) * e[2] + b * correction[2] + cmd[2] * dt)  # fmt: skip
+    c = (gamma * e[0] + delta * correction[0], gamma * e[1] + delta * correction[1],
+         gamma * e[2] + delta * correction[2])  # fmt: skip
+    if abs(yaw_rate) > FLT_EPSILON:
+        along = c[0] * yaw_axis[0] + c[1] * yaw_axis[1] + c[2] * yaw_axis[2]
+        c = (c[0] - along * yaw_axis[0], c[1] - along * yaw_axis[1], c[2] - along * yaw_axis[2])
+    return quat_normalize(quat_multiply(q_ref, quat_from_rotation_vector(phi))), c, cmd
