@@ -462,3 +462,16 @@ def test_version_defaults_of_the_filters_and_the_model():
     assert (main.IMU_DGYRO_CUTOFF, main.MC_YAW_TQ_CUTOFF, main.MC_REF_W_N) == (20.0, 2.0, 50.0)
     assert (old.IMU_DGYRO_CUTOFF, old.MC_YAW_TQ_CUTOFF, old.MC_REF_W_N) == (30.0, 0.0, 0.0)
     assert main.IMU_GYRO_CUTOFF == old.IMU_GYRO_CUTOFF == 40.0
+
+
+def test_the_400_hz_scenario_runs_px4_at_its_default_rate():
+    """scenarios/px4-400hz-rotors.toml: PX4 main's defaults called every 2.5 ms with rotors in
+    the loop; it tracks the paper's reference with the P-loop lag of about A ω / MC_ROLL_P
+    (0.075 rad), more for the filters' and the reference model's delay, and never saturates."""
+    sc = load_scenario(packaged_scenario("px4-400hz-rotors"))
+    assert sc.method.dt == 0.0025 and isinstance(sc.controller, PX4Attitude)  # the law's period
+    res = dataclasses.replace(sc, duration=10.0).simulate()
+    m = res.metrics_of(0)
+    assert m["status"] == "ok" and m["saturation_time"] == 0.0
+    late = np.abs(res.error[0, res.error.shape[1] * 6 // 10 :, :2]).max()
+    assert 0.075 < late < 0.075 * 1.5, late
