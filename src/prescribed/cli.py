@@ -605,7 +605,8 @@ def _cmd_studio(args) -> int:
         return _fail(f"{args.scenario}: {exc}")
     if not server.is_loopback(args.host):
         print(f"prescribed studio: warning: --host {args.host} is not a loopback address; "
-              "anyone who can reach it can run simulations here", file=sys.stderr)  # fmt: skip
+              "anyone who can reach it and sees the token (sent unencrypted) can run simulations "
+              "here", file=sys.stderr)  # fmt: skip
     try:
         sock = server.bind(args.host, args.port)
     except OSError as exc:

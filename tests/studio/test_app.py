@@ -29,8 +29,11 @@ def client():
     from prescribed.studio.server import served_files
 
     served, initial = served_files()
-    with TestClient(create_app(served, initial)) as test_client:
+    app = create_app(served, initial)
+    with TestClient(app, base_url="http://127.0.0.1:8050",
+                    headers={"x-studio-token": app.token}) as test_client:
         yield test_client
+    app.close()
 
 
 def test_the_page_and_its_scripts_are_served_from_here(client):
@@ -90,7 +93,8 @@ def test_invalid_input_is_answered_and_serving_goes_on(client, body, status, fie
 def test_requests_are_bounded(client):
     big = {"base": {"upload": "#" * (3 << 20), "name": "big.toml"}}
     assert client.post("/api/simulate", json=big).status_code == 413
-    assert client.post("/api/simulate", content=b"{not json").status_code == 400
+    assert client.post("/api/simulate", content=b"{not json",
+                       headers={"content-type": "application/json"}).status_code == 400
     answer = client.post("/api/monte-carlo", json={"base": BASE, "runs": 501})
     assert answer.status_code == 422 and answer.json()["error"]["message"] == \
         "runs: must be an integer in [1, 500], got 501"  # fmt: skip

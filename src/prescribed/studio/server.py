@@ -57,7 +57,15 @@ def _server_class():
 
     class Server(uvicorn.Server):
         """uvicorn's server, except that SIGINT and SIGTERM end the command with exit code 0
-        after the graceful shutdown (uvicorn re-raises the signal once it has stopped)."""
+        after the graceful shutdown (uvicorn re-raises the signal once it has stopped), and
+        stop the app's simulations at once (``on_exit``)."""
+
+        on_exit = None
+
+        def handle_exit(self, sig, frame):
+            super().handle_exit(sig, frame)
+            if self.on_exit is not None:
+                self.on_exit()
 
         @contextlib.contextmanager
         def capture_signals(self):
@@ -76,22 +84,31 @@ def _server_class():
 
 
 def serve(served: dict[str, Base], initial: str, sock: socket.socket, folder: Path | None = None,
-          warm: bool = True) -> None:  # fmt: skip
+          warm: bool = True, **limits) -> None:  # fmt: skip
     """Serve the studio on the bound ``sock`` until SIGINT or SIGTERM (uvicorn's handlers).
 
-    Prints the address first; ``warm`` compiles the first scenario's law at once.
+    Prints the address with this launch's token first (open it to use the
+    page); ``warm`` compiles the first scenario's law at once; ``limits`` go to
+    :func:`~prescribed.studio.app.create_app` (``time_limit`` and the like).
     """
     import uvicorn
 
     from .app import create_app
 
     host, port = sock.getsockname()[:2]
+    app = create_app(served, initial, folder, warm, bound=host, **limits)
     shown = f"[{host}]" if ":" in host else host
-    print(f"prescribed studio: serving http://{shown}:{port}/ (Ctrl-C stops it)", flush=True)
-    config = uvicorn.Config(create_app(served, initial, folder, warm), log_level="warning",
-                            lifespan="off", timeout_graceful_shutdown=5)  # fmt: skip
+    if ipaddress.ip_address(host).is_unspecified:
+        shown = "127.0.0.1" if ":" not in host else "[::1]"
+    print(f"prescribed studio: serving http://{shown}:{port}/?token={app.token} "
+          "(Ctrl-C stops it)", flush=True)  # fmt: skip
+    config = uvicorn.Config(app, log_level="warning", lifespan="off", limit_concurrency=64,
+                            timeout_keep_alive=5, timeout_graceful_shutdown=1)  # fmt: skip
+    server = _server_class()(config)
+    server.on_exit = app.close
     try:
-        _server_class()(config).run(sockets=[sock])
+        server.run(sockets=[sock])
     finally:
+        app.close()
         sock.close()
     print("prescribed studio: stopped", flush=True)
