@@ -56,9 +56,11 @@ def server():
     if not first.wait(120) or "serving http://" not in lines[0]:
         process.kill()
         pytest.fail(f"the studio did not start: {''.join(lines)}")
-    url = lines[0].split("serving ")[1].split()[0]
+    address = lines[0].split("serving ")[1].split()[0]  # http://127.0.0.1:PORT/?token=…
+    url, _, token = address.partition("?token=")
     port = int(url.rsplit(":", 1)[1].strip("/"))
-    yield url, port
+    assert len(token) >= 32
+    yield url, port, address
     process.send_signal(signal.SIGTERM)
     try:
         code = process.wait(timeout=30)
@@ -91,7 +93,8 @@ def page(server, tmp_path_factory):
         tab.on("pageerror", lambda e: errors.append(str(e)))
         tab.on("request", lambda r: errors.append(f"left the server: {r.url}")
                if not r.url.startswith((server[0], "data:", "blob:")) else None)
-        tab.goto(server[0])
+        assert tab.goto(server[0]).status == 403  # without the token: refused
+        tab.goto(server[2])
         tab.wait_for_function("window.studio && window.studio.drawnSeq > 0",
                               timeout=FIRST_DRAW_TIMEOUT_MS)
         yield tab
