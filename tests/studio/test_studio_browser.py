@@ -17,6 +17,7 @@ import statistics
 import subprocess
 import sys
 import threading
+import time
 import tomllib
 from pathlib import Path
 
@@ -95,18 +96,26 @@ def page(server, tmp_path_factory):
                if not r.url.startswith((server[0], "data:", "blob:")) else None)
         assert tab.goto(server[0]).status == 403  # without the token: refused
         tab.goto(server[2])
-        tab.wait_for_function("window.studio && window.studio.drawnSeq > 0",
-                              timeout=FIRST_DRAW_TIMEOUT_MS)
+        wait_until(tab, "window.studio && window.studio.drawnSeq > 0", FIRST_DRAW_TIMEOUT_MS)
         yield tab
         context.close()
         assert errors == []
 
 
+def wait_until(tab, expression: str, timeout_ms: float) -> None:
+    """Poll ``expression`` in the page (evaluated by the debugger, which the page's
+    Content-Security-Policy, refusing ``eval``, leaves alone) until it is true."""
+    deadline = time.monotonic() + timeout_ms / 1e3
+    while not tab.evaluate(expression):
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"not true within {timeout_ms / 1e3:g} s: {expression}")
+        time.sleep(0.05)
+
+
 def wait_redraw(tab, before: int) -> dict:
     """Wait until the page has drawn a request sent after ``before`` and is idle."""
-    tab.wait_for_function(f"window.studio.drawnSeq > {before} && !window.studio.inFlight && "
-                          "window.studio.timer === null && !window.studio.pending",
-                          timeout=REDRAW_TIMEOUT_MS)  # fmt: skip
+    wait_until(tab, f"window.studio.drawnSeq > {before} && !window.studio.inFlight && "
+               "window.studio.timer === null && !window.studio.pending", REDRAW_TIMEOUT_MS)
     return tab.evaluate("window.studio.timing")
 
 
@@ -200,12 +209,12 @@ def test_the_downloaded_toml_gives_the_pages_metrics(page, tmp_path):
 
 def test_pin_monte_carlo_and_screenshot(page, tmp_path):
     page.click("#pin")
-    page.wait_for_function("document.getElementById('plot-z1').data.some(d => d.meta && "
-                           "d.meta.pin === 0)")  # fmt: skip
+    wait_until(page, "document.getElementById('plot-z1').data.some(d => d.meta && "
+               "d.meta.pin === 0)", REDRAW_TIMEOUT_MS)  # fmt: skip
     page.fill("#mc-runs", "20")
     page.click("#mc-run")
-    page.wait_for_function("window.studio.monteCarlo && window.studio.monteCarlo.runs === 20",
-                           timeout=REDRAW_TIMEOUT_MS)  # fmt: skip
+    wait_until(page, "window.studio.monteCarlo && window.studio.monteCarlo.runs === 20",
+               REDRAW_TIMEOUT_MS)
     assert page.locator("#mc-result").inner_text().startswith("success 20 / 20")
     shot = tmp_path / "studio.png"
     page.screenshot(path=str(shot))
