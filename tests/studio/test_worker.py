@@ -1,0 +1,64 @@
+"""The studio's worker process, its catalogue of nameable laws and its JSON depth bound."""
+
+import pytest
+
+from prescribed.studio import catalogue
+from prescribed.studio.app import json_depth
+from prescribed.studio.documents import PageError
+from prescribed.studio.worker import StoppedError, Worker
+
+from .conftest import have, require
+
+STATE = {"base": {"scenario": "paper-ts6-accel"}}
+
+
+def test_a_worker_past_its_memory_ceiling_or_of_older_sources_is_replaced(served):
+    require(have("starlette"), "the studio extra is not installed")
+    worker = Worker(served, None, max_bytes=1)
+    try:
+        form = worker.call("form", STATE, 300, generation="a")
+        assert form["controllers"][0]["kind"] == "paper-ppt"
+        assert worker.process is None  # over the ceiling: gone after its job
+        worker.max_bytes = 1 << 40
+        worker.call("form", STATE, 300, generation="a")
+        first = worker.process.pid
+        worker.call("form", STATE, 300, generation="a")
+        assert worker.process.pid == first
+        worker.call("form", STATE, 300, generation="b")  # the laws' sources changed
+        assert worker.process.pid != first
+        with pytest.raises(PageError) as info:
+            worker.call("form", {"base": {"scenario": "nope"}}, 300, generation="b")
+        assert info.value.field == "scenario"
+    finally:
+        worker.close()
+    with pytest.raises(StoppedError):
+        worker.call("form", STATE, 300)
+
+
+def test_json_depth_skips_strings():
+    assert json_depth(b'{"a": "[[[[{{{{", "b": [[1], {"c": "]]]"}]}') == 3
+    assert json_depth(b'"\\"[[["') == 0
+    assert json_depth(b"[" * 50 + b"]" * 50) == 50
+
+
+def test_the_catalogue_reads_decorated_classes_without_importing(tmp_path, served):
+    (tmp_path / "mine.py").write_text(
+        "import prescribed as ps\nfrom prescribed import law, reference\n"
+        "open('imported', 'w').close()\n"
+        "@ps.law\nclass A: ...\n@law(memory_size=2)\nclass B: ...\n@reference\nclass R: ...\n"
+        "class Plain: ...\ndef f():\n    @law\n    class Inner: ...\n")  # fmt: skip
+    (tmp_path / "broken.py").write_text("def (:\n")
+    (tmp_path / "not-a-module.py").write_text("@law\nclass C: ...\n")
+    found = catalogue.find([tmp_path], served)
+    assert not (tmp_path / "imported").exists()
+    assert {"mine:A", "mine:B"} <= found.laws and found.signals >= {"mine:R"}
+    assert not {"mine:Plain", "mine:Inner", "mine:R", "not-a-module:C"} & found.laws
+    assert found.offered[0] == "paper-ppt" and "none" not in found.offered
+    for kind in ("mine:A+eso", "px4+ndo", "paper-ppt", 3):
+        catalogue.check_law(kind, found)
+    with pytest.raises(PageError) as info:
+        catalogue.check_law("mine:Plain", found, 1)
+    assert info.value.field == "controller.kind" and info.value.controller == 1
+    before = catalogue.signature([tmp_path])
+    (tmp_path / "mine.py").write_text("@law\nclass D: ...\n")
+    assert catalogue.signature([tmp_path]) != before
