@@ -262,6 +262,14 @@ def test_a_law_that_never_returns_is_stopped_and_serving_goes_on(studio):
     assert status == 200 and json.loads(data)["runs"][0]["metrics"]["status"] == "ok"
 
 
+def test_a_monte_carlo_is_bounded_in_time_as_well_as_in_runs(studio):
+    started = time.monotonic()
+    status, _, data = ask(studio, "POST", "/api/monte-carlo",
+                          run_state("userlaws:Forever") | {"runs": 2})  # fmt: skip
+    assert status == 504 and "timed out" in error_of(data)["message"]
+    assert time.monotonic() - started < TIME_LIMIT + 10
+
+
 def test_an_edited_law_is_served_fresh_and_the_download_reproduces_the_page(studio, tmp_path,
                                                                             monkeypatch):
     from prescribed import cli
