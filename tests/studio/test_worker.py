@@ -5,7 +5,7 @@ import pytest
 from prescribed.studio import catalogue
 from prescribed.studio.app import json_depth
 from prescribed.studio.documents import PageError
-from prescribed.studio.worker import StoppedError, Worker
+from prescribed.studio.worker import StoppedError, Worker, _resident_bytes
 
 from .conftest import have, require
 
@@ -33,6 +33,42 @@ def test_a_worker_past_its_memory_ceiling_or_of_older_sources_is_replaced(served
         worker.close()
     with pytest.raises(StoppedError):
         worker.call("form", STATE, 300)
+
+
+def waypoints(count: int) -> dict:
+    times = [2.0 * i / (count - 1) for i in range(count)]
+    attitudes = [[0.1 * (i % 2), 0.0, 0.0] for i in range(count)]
+    return {"base": {"name": "w.toml", "upload": f"""duration = 2.0
+[plant]
+inertia = [0.039, 0.039, 0.071]
+[initial]
+attitude = [0.3, 0.2, -0.4]
+rate = [0.0, 0.0, 0.0]
+[reference]
+kind = "waypoints"
+times = {times}
+attitudes = {attitudes}
+[controller]
+kind = "px4"
+"""}}
+
+
+def test_repeated_shapes_stay_under_the_memory_ceiling(served):
+    require(have("starlette"), "the studio extra is not installed")
+    worker = Worker(served, None, max_bytes=1 << 40)
+    try:
+        worker.call("simulate", waypoints(3), 300)
+        worker.max_bytes = _resident_bytes(worker.process.pid) + (6 << 20)
+        pids = set()
+        for count in range(4, 10):
+            out = worker.call("simulate", waypoints(count), 300)
+            assert out["runs"][0]["metrics"]["status"] == "ok"
+            if worker.process is not None:
+                pids.add(worker.process.pid)
+                assert _resident_bytes(worker.process.pid) <= worker.max_bytes
+        assert len(pids) >= 2  # replaced at least once, serving on
+    finally:
+        worker.close()
 
 
 def test_json_depth_skips_strings():
