@@ -2,8 +2,10 @@
 
 :mod:`.documents` maps the page's state to scenario documents and TOML,
 :mod:`.forms` generates the page's fields from a law's dataclass,
-:mod:`.runs` simulates what the page draws, :mod:`.app` is the Starlette
-app and :mod:`.server` starts it.
+:mod:`.runs` simulates what the page draws, :mod:`.jobs` runs it in the
+process of :mod:`.worker`, :mod:`.catalogue` says which laws and files a
+request may name, :mod:`.guard` which requests reach the app, :mod:`.app` is
+the Starlette app and :mod:`.server` starts it.
 """
 
 #: The modules the studio needs beyond the core install (``pip install -e ".[studio]"``).
