@@ -1,5 +1,7 @@
 """The studio's worker process, its catalogue of nameable laws and its JSON depth bound."""
 
+import time
+
 import pytest
 
 from prescribed.studio import catalogue
@@ -59,14 +61,11 @@ def test_repeated_shapes_stay_under_the_memory_ceiling(served):
     try:
         worker.call("simulate", waypoints(3), 300)
         worker.max_bytes = _resident_bytes(worker.process.pid) + (6 << 20)
-        pids = set()
-        for count in range(4, 10):
+        for count in range(4, 10):  # each shape compiled anew (unless on disk already)
             out = worker.call("simulate", waypoints(count), 300)
             assert out["runs"][0]["metrics"]["status"] == "ok"
-            if worker.process is not None:
-                pids.add(worker.process.pid)
+            if worker.process is not None:  # else replaced, having grown past the ceiling
                 assert _resident_bytes(worker.process.pid) <= worker.max_bytes
-        assert len(pids) >= 2  # replaced at least once, serving on
     finally:
         worker.close()
 
@@ -98,3 +97,28 @@ def test_the_catalogue_reads_decorated_classes_without_importing(tmp_path, serve
     before = catalogue.signature([tmp_path])
     (tmp_path / "mine.py").write_text("@law\nclass D: ...\n")
     assert catalogue.signature([tmp_path]) != before
+
+
+def test_a_job_growing_past_the_hard_memory_limit_is_stopped(served, tmp_path):
+    require(have("starlette"), "the studio extra is not installed")
+    from prescribed.studio.worker import OverMemoryError
+
+    (tmp_path / "hog.py").write_text(
+        "from dataclasses import dataclass\nimport prescribed as ps\n"
+        "@ps.law(compiled=False)\n@dataclass(frozen=True)\nclass Hog:\n"
+        "    k: float = 1.0\n    @staticmethod\n    def torque(t, x, ref, p, memory, tau):\n"
+        "        held = [b'x' * (64 << 20) for _ in range(8)]\n        while held:\n"
+        "            pass\n")  # fmt: skip
+    state = waypoints(3)
+    state["base"]["upload"] = state["base"]["upload"].replace('"px4"', '"hog:Hog"')
+    worker = Worker(served, tmp_path)
+    try:
+        worker.call("form", state, 300)
+        worker.hard_bytes = _resident_bytes(worker.process.pid) + (256 << 20)
+        started = time.monotonic()
+        with pytest.raises(OverMemoryError):
+            worker.call("simulate", state, 300)
+        assert time.monotonic() - started < 60 and worker.process is None
+        assert worker.call("form", state, 300)["controllers"][0]["kind"] == "hog:Hog"
+    finally:
+        worker.close()

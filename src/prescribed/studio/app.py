@@ -41,7 +41,14 @@ from starlette.staticfiles import StaticFiles
 from ..errors import ScenarioError
 from . import catalogue, documents, runs
 from .guard import Guard, new_token
-from .worker import POLL, JobFailedError, StoppedError, TimedOutError, Worker
+from .worker import (
+    POLL,
+    JobFailedError,
+    OverMemoryError,
+    StoppedError,
+    TimedOutError,
+    Worker,
+)
 
 STATIC = Path(__file__).with_name("static")
 #: Largest request body, bytes (a 1 MiB upload and the rest of the state).
@@ -178,6 +185,8 @@ def create_app(served: dict[str, documents.Base], initial: str, folder: Path | N
         except TimedOutError:
             raise _RefusedError(504, "", f"the simulation did not finish within {limit:g} s "
                                 "and was stopped (timed out)") from None  # fmt: skip
+        except OverMemoryError as exc:
+            raise _RefusedError(503, "", f"the simulation was {exc}") from None
         except StoppedError as exc:
             raise _RefusedError(503, "", str(exc)) from None
         finally:

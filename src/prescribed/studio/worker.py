@@ -2,11 +2,12 @@
 
 The server never imports a user's law: the worker process does, runs one
 job at a time and answers through a pipe. A job that outlives its limit (a
-law that never returns, a Monte-Carlo too large for the machine) is ended by
-killing the process; the next job starts a fresh one. So does a change of
-the laws' source files (the page then runs the edited law), and a worker
-grown beyond :data:`MAX_WORKER_BYTES` of memory (compiled loops of many
-array shapes), which is replaced after its job.
+law that never returns, a Monte-Carlo too large for the machine) or grows
+past :data:`HARD_WORKER_BYTES` is ended by killing the process; the next job
+starts a fresh one. So does a change of the laws' source files (the page
+then runs the edited law), and a worker grown beyond
+:data:`MAX_WORKER_BYTES` (compiled loops of many array shapes) is replaced
+after its job.
 """
 
 from __future__ import annotations
@@ -26,12 +27,18 @@ from .documents import PageError
 
 #: Resident memory past which the worker is replaced after its job, bytes.
 MAX_WORKER_BYTES = 1536 << 20
+#: Resident memory past which a job is stopped at once, bytes.
+HARD_WORKER_BYTES = 3072 << 20
 #: How often a waiting request looks whether the studio is stopping, s.
 POLL = 0.1
 
 
 class TimedOutError(Exception):
     """The job ran past its wall-clock limit; the worker was stopped."""
+
+
+class OverMemoryError(Exception):
+    """The job's process grew past the hard memory limit; the worker was stopped."""
 
 
 class StoppedError(Exception):
@@ -98,8 +105,10 @@ class Worker:
     Calls must not overlap (the app holds a lock around them).
     """
 
-    def __init__(self, served: dict, folder, max_bytes: int = MAX_WORKER_BYTES):
-        self.served, self.folder, self.max_bytes = served, folder, max_bytes
+    def __init__(self, served: dict, folder, max_bytes: int = MAX_WORKER_BYTES,
+                 hard_bytes: int = HARD_WORKER_BYTES):  # fmt: skip
+        self.served, self.folder = served, folder
+        self.max_bytes, self.hard_bytes = max_bytes, hard_bytes
         self.process = self.conn = None
         self.generation = None
         self.stopping = threading.Event()
@@ -143,7 +152,7 @@ class Worker:
         ------
         PageError
             What the job raised for invalid input.
-        TimedOutError, StoppedError, JobFailedError
+        TimedOutError, OverMemoryError, StoppedError, JobFailedError
         """
         if self.stopping.is_set():
             raise StoppedError("the studio is stopping")
@@ -162,6 +171,9 @@ class Worker:
                 if time.monotonic() > deadline:
                     self.end()
                     raise TimedOutError(f"stopped after {limit:g} s")
+                if _resident_bytes(self.process.pid) > self.hard_bytes:
+                    self.end()
+                    raise OverMemoryError(f"stopped past {self.hard_bytes >> 20} MiB of memory")
             reply = conn.recv()
         except (EOFError, OSError) as exc:
             self.end()
