@@ -320,3 +320,22 @@ def test_sigterm_stops_the_studio_within_2_s_while_a_law_never_returns(studio):
         socket.create_connection(("127.0.0.1", port), timeout=5).close()
 
 
+
+
+def test_sigterm_stops_the_command_within_2_s_while_it_warms_up(tmp_path):
+    require(have("starlette", "uvicorn", "plotly"), "the studio extra is not installed")
+    process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", "--port", "0"],
+                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True)  # fmt: skip
+    first = process.stdout.readline()
+    assert "serving http://127.0.0.1:" in first and "/?token=" in first
+    time.sleep(0.5)  # the worker process is starting, then compiling or loading the loop
+    started = time.monotonic()
+    process.send_signal(signal.SIGTERM)
+    try:
+        code = process.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        raise
+    assert code == 0 and time.monotonic() - started < 2.0
+    assert process.stdout.read().strip().endswith("prescribed studio: stopped")

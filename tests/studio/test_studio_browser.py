@@ -62,6 +62,7 @@ def server():
     port = int(url.rsplit(":", 1)[1].strip("/"))
     assert len(token) >= 32
     yield url, port, address
+    started = time.monotonic()
     process.send_signal(signal.SIGTERM)
     try:
         code = process.wait(timeout=30)
@@ -69,6 +70,7 @@ def server():
         process.kill()
         pytest.fail("the studio did not stop within 30 s of SIGTERM")
     assert code == 0, "".join(lines)
+    assert time.monotonic() - started < 2.0
     with pytest.raises(ConnectionRefusedError):  # nothing is left listening
         socket.create_connection(("127.0.0.1", port), timeout=5).close()
     with socket.socket() as probe:  # and the port can be taken again (past TIME_WAIT)
