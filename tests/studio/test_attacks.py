@@ -339,3 +339,23 @@ def test_sigterm_stops_the_command_within_2_s_while_it_warms_up(tmp_path):
         raise
     assert code == 0 and time.monotonic() - started < 2.0
     assert process.stdout.read().strip().endswith("prescribed studio: stopped")
+
+
+def test_beyond_loopback_the_token_stays_and_a_warning_is_printed(tmp_path):
+    require(have("starlette", "uvicorn", "plotly"), "the studio extra is not installed")
+    process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", "--port", "0",
+                                "--host", "0.0.0.0"], cwd=tmp_path, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        first = process.stdout.readline()
+        url, _, token = first.split("serving ")[1].split()[0].partition("?token=")
+        port = int(url.rsplit(":", 1)[1].strip("/"))
+        studio = {"port": port, "token": token}
+        assert ask(studio, "GET", "/api/options", token=False)[0] == 403
+        assert ask(studio, "GET", "/api/options", headers={"Host": f"evil.example:{port}"}
+                   )[0] == 403  # fmt: skip
+        assert ask(studio, "GET", "/api/options")[0] == 200
+    finally:
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=30)
+    assert "warning: --host 0.0.0.0 is not a loopback address" in err
