@@ -17,6 +17,7 @@ import statistics
 import subprocess
 import sys
 import threading
+import time
 import tomllib
 from pathlib import Path
 
@@ -56,9 +57,12 @@ def server():
     if not first.wait(120) or "serving http://" not in lines[0]:
         process.kill()
         pytest.fail(f"the studio did not start: {''.join(lines)}")
-    url = lines[0].split("serving ")[1].split()[0]
+    address = lines[0].split("serving ")[1].split()[0]  # http://127.0.0.1:PORT/?token=…
+    url, _, token = address.partition("?token=")
     port = int(url.rsplit(":", 1)[1].strip("/"))
-    yield url, port
+    assert len(token) >= 32
+    yield url, port, address
+    started = time.monotonic()
     process.send_signal(signal.SIGTERM)
     try:
         code = process.wait(timeout=30)
@@ -66,6 +70,7 @@ def server():
         process.kill()
         pytest.fail("the studio did not stop within 30 s of SIGTERM")
     assert code == 0, "".join(lines)
+    assert time.monotonic() - started < 2.0
     with pytest.raises(ConnectionRefusedError):  # nothing is left listening
         socket.create_connection(("127.0.0.1", port), timeout=5).close()
     with socket.socket() as probe:  # and the port can be taken again (past TIME_WAIT)
@@ -91,19 +96,28 @@ def page(server, tmp_path_factory):
         tab.on("pageerror", lambda e: errors.append(str(e)))
         tab.on("request", lambda r: errors.append(f"left the server: {r.url}")
                if not r.url.startswith((server[0], "data:", "blob:")) else None)
-        tab.goto(server[0])
-        tab.wait_for_function("window.studio && window.studio.drawnSeq > 0",
-                              timeout=FIRST_DRAW_TIMEOUT_MS)
+        assert tab.goto(server[0]).status == 403  # without the token: refused
+        tab.goto(server[2])
+        wait_until(tab, "window.studio && window.studio.drawnSeq > 0", FIRST_DRAW_TIMEOUT_MS)
         yield tab
         context.close()
         assert errors == []
 
 
+def wait_until(tab, expression: str, timeout_ms: float) -> None:
+    """Poll ``expression`` in the page (evaluated by the debugger, which the page's
+    Content-Security-Policy, refusing ``eval``, leaves alone) until it is true."""
+    deadline = time.monotonic() + timeout_ms / 1e3
+    while not tab.evaluate(expression):
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"not true within {timeout_ms / 1e3:g} s: {expression}")
+        time.sleep(0.05)
+
+
 def wait_redraw(tab, before: int) -> dict:
     """Wait until the page has drawn a request sent after ``before`` and is idle."""
-    tab.wait_for_function(f"window.studio.drawnSeq > {before} && !window.studio.inFlight && "
-                          "window.studio.timer === null && !window.studio.pending",
-                          timeout=REDRAW_TIMEOUT_MS)  # fmt: skip
+    wait_until(tab, f"window.studio.drawnSeq > {before} && !window.studio.inFlight && "
+               "window.studio.timer === null && !window.studio.pending", REDRAW_TIMEOUT_MS)
     return tab.evaluate("window.studio.timing")
 
 
@@ -197,12 +211,12 @@ def test_the_downloaded_toml_gives_the_pages_metrics(page, tmp_path):
 
 def test_pin_monte_carlo_and_screenshot(page, tmp_path):
     page.click("#pin")
-    page.wait_for_function("document.getElementById('plot-z1').data.some(d => d.meta && "
-                           "d.meta.pin === 0)")  # fmt: skip
+    wait_until(page, "document.getElementById('plot-z1').data.some(d => d.meta && "
+               "d.meta.pin === 0)", REDRAW_TIMEOUT_MS)  # fmt: skip
     page.fill("#mc-runs", "20")
     page.click("#mc-run")
-    page.wait_for_function("window.studio.monteCarlo && window.studio.monteCarlo.runs === 20",
-                           timeout=REDRAW_TIMEOUT_MS)  # fmt: skip
+    wait_until(page, "window.studio.monteCarlo && window.studio.monteCarlo.runs === 20",
+               REDRAW_TIMEOUT_MS)
     assert page.locator("#mc-result").inner_text().startswith("success 20 / 20")
     shot = tmp_path / "studio.png"
     page.screenshot(path=str(shot))
