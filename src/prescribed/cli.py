@@ -163,20 +163,23 @@ def _cmd_run(args) -> int:
     if lock is None:
         return code
     from ._compile import BlockError
+    from .provenance import scenario_provenance, write_provenance
 
     with lock:
+        record = scenario_provenance(scenario, args.scenario)  # the code about to run
         try:
             result = scenario.simulate()
         except BlockError as exc:  # a law or signal written in Python raised
             return _fail(f"{args.scenario}: controller.kind: {exc}")
         try:
             result.save(args.out)
+            write_provenance(args.out, record)
         except OSError as exc:
             return _fail(f"--out {args.out}: {exc.strerror or exc}")
     metrics = result.metrics_of(0)
     status = metrics["status"]
     print(f"{args.scenario}: status {status}; wrote {Path(args.out) / 'trajectory.csv'}, "
-          f"metrics.json and result.npz")  # fmt: skip
+          f"metrics.json, result.npz and provenance.json")  # fmt: skip
     if args.strict and status != "ok":
         return EXIT_STATUS
     return EXIT_OK
@@ -299,9 +302,14 @@ def _remove_stale_compare_folders(out: Path, written: set[str]) -> list[str]:
 
 def _compare_locked(args, scenario, names, rates) -> int:
     from ._compile import BlockCompileError
+    from .control.registry import law_class
+    from .provenance import scenario_provenance, write_provenance
     from .study.compare import compare, compare_rates
 
     out = Path(args.out)
+    folders = [scenario.folder] if scenario.folder else []
+    record = scenario_provenance(scenario, args.scenario,
+                                 [law_class(name, folders) for name in names])  # fmt: skip
     if rates:
         written = {f"{name}-{rate:g}Hz" for name in names for rate in rates}
     else:
@@ -321,6 +329,7 @@ def _compare_locked(args, scenario, names, rates) -> int:
         else:
             compare(scenario, names, Path(args.out))
             print(f"wrote {Path(args.out) / 'comparison.md'}")
+        write_provenance(out, record)
     except ValueError as exc:  # e.g. a duration that the control period does not divide
         return _fail(f"{args.scenario}: {exc}")
     except OSError as exc:
@@ -409,10 +418,12 @@ def _load_compiled(sweep) -> None:
 def _sweep_locked(args, sweep) -> int:
     import time
 
+    from .provenance import write_provenance
     from .study.certificate import write_certificate
     from .study.sweep_exec import SweepError, run_sweep
 
     out = Path(args.out)
+    sweep.provenance()  # the code as it is now, before anything runs
     warm = time.perf_counter()
     from ._compile import BlockError
 
@@ -422,6 +433,7 @@ def _sweep_locked(args, sweep) -> int:
     try:
         table = run_sweep(sweep, out, resume=args.resume, workers=args.workers, dask=args.dask)
         elapsed = time.perf_counter() - started
+        write_provenance(out, sweep.provenance())
         write_certificate(table, sweep, out)
         _keep_trajectories(sweep, out)
     except BlockError as exc:  # a law or signal written in Python raised

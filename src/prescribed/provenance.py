@@ -243,6 +243,35 @@ def provenance(blocks: Iterable = (), files: Iterable = (), backend: str | None 
     return out
 
 
+def scenario_provenance(scenario, path, controllers=()) -> dict[str, str]:
+    """:func:`provenance` of running the scenario file ``path`` (parsed as ``scenario``):
+    its blocks, or ``controllers`` (classes or instances) in place of its controller."""
+    from .errors import ScenarioError
+    from .scenario.document import read_document
+
+    folder = Path(path).resolve().parent
+    try:
+        files = scenario_files(read_document(path), [folder])
+    except (ScenarioError, OSError):  # read once already: the scenario holds what it read
+        files = []
+    blocks = scenario_blocks(scenario)[1:] + list(controllers or [scenario.controller])
+    backend = getattr(scenario.method, "backend", "adaptive")
+    return provenance(blocks, files, backend=backend, roots=[folder])
+
+
+def write_provenance(folder, record: dict) -> None:
+    """Write ``record`` to ``folder/provenance.json`` (atomically)."""
+    import json
+
+    from .output.files import atomic_write_text
+
+    atomic_write_text(Path(folder) / PROVENANCE_FILE, json.dumps(record, indent=2) + "\n")
+
+
+#: The file every result folder records its provenance in.
+PROVENANCE_FILE = "provenance.json"
+
+
 def changed(recorded: dict, now: dict) -> str | None:
     """The first difference between two :func:`provenance` records, as a phrase; None if equal.
 
@@ -266,5 +295,6 @@ def changed(recorded: dict, now: dict) -> str | None:
     return None
 
 
-__all__ = ["block_files", "changed", "closure_digest", "file_digest", "module_files",
-           "provenance", "scenario_blocks", "scenario_files", "user_file"]
+__all__ = ["PROVENANCE_FILE", "block_files", "changed", "closure_digest", "file_digest",
+           "module_files", "provenance", "scenario_blocks", "scenario_files",
+           "scenario_provenance", "user_file", "write_provenance"]

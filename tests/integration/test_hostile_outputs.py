@@ -99,7 +99,7 @@ def test_a_killed_run_leaves_no_temporaries_after_the_next_run(tmp_path):
     subprocess.run([*CLI, "run", scenario, "--out", str(out)], check=True, timeout=300,
                    capture_output=True)  # fmt: skip
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        [LOCK_NAME, "metrics.json", "result.npz", "trajectory.csv"])
+        [LOCK_NAME, "metrics.json", "provenance.json", "result.npz", "trajectory.csv"])
 
 
 def test_compare_removes_the_subfolders_of_an_earlier_compare(tmp_path, capsys):

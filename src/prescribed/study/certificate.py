@@ -254,10 +254,8 @@ def _figures(table, sweep, tol, deadline, out: Path):
 
 def write_certificate(table, sweep, out) -> list[dict]:
     """Write certificate.md, certificate.json and the figures; returns the records."""
-    from ..scenario.schema import parse_scenario
-
     out = Path(out)
-    base = parse_scenario(sweep.base)
+    base = sweep.parse(sweep.base)  # files and modules it names are found beside it
     deadline = base.deadline
     records = summarise(table, sweep, base.tol, deadline)
     atomic_write_text(out / "certificate.json", json.dumps(records, indent=2) + "\n")

@@ -207,11 +207,45 @@ class Sweep:
         return self.runs * self.cell_count
 
     def fingerprint(self) -> str:
-        """Hash of everything that determines the rows (not the chunk size)."""
+        """Hash of everything that determines the rows (not the chunk size): the documents
+        and their :meth:`provenance`."""
         payload = {"base": self.base, "runs": self.runs, "seed": self.seed,
                    "vary": {k: v.model_dump() for k, v in sorted(self.vary.items())},
-                   "grid": self.grid}  # fmt: skip
+                   "grid": self.grid, "provenance": self.provenance()}  # fmt: skip
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+    def provenance(self) -> dict[str, str]:
+        """:func:`prescribed.provenance.provenance` of every block and data file the sweep
+        reaches, with its backend (computed once).
+
+        The scenarios looked at are those of the first and last runs, of the first run
+        of each of the first :data:`MAX_CHECKED_CELLS` grid cells, and of run 0 with each
+        value of every ``choice`` in ``[vary]``; one that is invalid reaches nothing.
+        """
+        cached = self.__dict__.get("_provenance")
+        if cached is not None:
+            return cached
+        from ..provenance import provenance, scenario_blocks, scenario_files
+
+        cells = range(0, min(self.cell_count, MAX_CHECKED_CELLS) * self.runs, self.runs)
+        runs = [self.values(i) for i in dict.fromkeys([0, self.total - 1, *cells])]
+        for key, distribution in sorted(self.vary.items()):
+            runs.extend({**runs[0], key: item} for item in distribution.choice or ())
+        blocks, files, seen = [], [], set()
+        for values in runs:
+            doc = self._document_of(values)
+            text = json.dumps(doc, sort_keys=True, default=repr)
+            if text in seen:
+                continue
+            seen.add(text)
+            files.extend(scenario_files(doc, self.folders))
+            try:
+                blocks.extend(scenario_blocks(self.parse(doc)))
+            except ScenarioError:
+                continue
+        made = provenance(blocks, files, backend=self.backend, roots=self.folders)
+        self.__dict__["_provenance"] = made
+        return made
 
     def values(self, index: int) -> dict:
         """What run ``index`` is given: its draws from ``[vary]`` and its grid cell's values."""

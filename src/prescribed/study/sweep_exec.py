@@ -7,7 +7,10 @@ leaves only complete chunks, and ``--resume`` computes the missing ones. On
 ``--resume`` every chunk already there is read back first; one that cannot be
 read, or does not hold exactly its runs, is deleted (with a warning on stderr)
 and computed again. A damaged ``sweep.json`` is refused with one line, since
-without it the chunks cannot be tied to the sweep file.
+without it the chunks cannot be tied to the sweep file. ``sweep.json`` records the
+sweep's provenance (:mod:`prescribed.provenance`: the source of every block and
+helper it reaches, the files it reads, the versions and the backend); ``--resume``
+after any of them changed is refused with one line naming the first change.
 ``DIR/runs.parquet`` is assembled from the chunks in run order, so it is
 the same whatever the chunking, the workers or the executor.
 """
@@ -19,6 +22,7 @@ import json
 from pathlib import Path
 
 from ..output.files import atomic_write_bytes, atomic_write_text
+from ..provenance import changed
 from .sweep import Sweep, chunk_bounds, prepare_chunk, run_chunk, simulate_chunk
 
 DASK_CONNECT_TIMEOUT = 10.0
@@ -75,12 +79,21 @@ def _read_manifest(path: Path, out: Path) -> dict:
 def _manifest(out: Path, sweep: Sweep, resume: bool) -> int:
     """Check or write ``sweep.json``; returns the chunk size to use."""
     path = out / "sweep.json"
-    mine = {"fingerprint": sweep.fingerprint(), "runs": sweep.total, "chunk": sweep.chunk}
+    mine = {"fingerprint": sweep.fingerprint(), "runs": sweep.total, "chunk": sweep.chunk,
+            "provenance": sweep.provenance()}  # fmt: skip
     if path.exists() or path.is_symlink():
         theirs = _read_manifest(path, out)
         if not resume:
             raise SweepError(f"{out} already holds a sweep: pass --resume to continue it, "
                              "or choose another --out")  # fmt: skip
+        recorded = theirs.get("provenance")
+        if not isinstance(recorded, dict):
+            raise SweepError(f"cannot resume: {path} records no provenance (the code the sweep "
+                             "ran is unknown); choose another --out")  # fmt: skip
+        difference = changed(recorded, mine["provenance"])
+        if difference is not None:
+            raise SweepError(f"cannot resume: {difference} since the sweep started; choose "
+                             "another --out, or undo the change")  # fmt: skip
         if theirs["fingerprint"] != mine["fingerprint"] or theirs["runs"] != sweep.total:
             raise SweepError(f"{out} holds a different sweep: --resume needs the same sweep file")
         return theirs["chunk"]
