@@ -8,9 +8,11 @@ second), never the loop.
 The entry point is a small ``numba.cfunc`` wrapper that turns raw pointers
 into arrays and the parameter record. For a block whose class can be imported
 by name, the wrapper is written to a generated module in the cache folder whose
-name hashes the block's source file (or, for built-in blocks, the package's
-sources), and compiled with ``cache=True``: an unchanged block loads in
-milliseconds, an edited one compiles afresh. Blocks that cannot be imported by
+name hashes the package's sources and every user file the block reaches (its
+module and the user modules it imports, transitively, helpers in subfolders
+included: :func:`prescribed.provenance.closure_digest`), and compiled with
+``cache=True``: an unchanged block loads in milliseconds, an edited one or one
+whose helper was edited compiles afresh, on every path. Blocks that cannot be imported by
 name (defined in ``__main__`` or inside a function) compile without a cache.
 """
 
@@ -43,8 +45,9 @@ class BlockCompileError(TypeError):
 
 
 def _source_digest(cls) -> str | None:
-    """Hash of the file defining ``cls`` and of the ``.py`` files beside it (the helpers it
-    imports from its own folder), or None if it has no importable file."""
+    """Hash of this package's sources and of every user file block ``cls`` reaches (its
+    module and the user modules imported from it, transitively: the closure of
+    :func:`prescribed.provenance.closure_digest`), or None if it has no importable file."""
     module = sys.modules.get(cls.__module__)
     if module is None or cls.__module__ == "__main__" or "<locals>" in cls.__qualname__:
         return None
@@ -56,19 +59,12 @@ def _source_digest(cls) -> str | None:
         target = getattr(target, part, None)
     if target is not cls:
         return None
-    from ._jit import source_digest
+    from .provenance import closure_digest
 
-    digest = hashlib.sha256(source_digest().encode())
-    here = Path(path).resolve()
-    for sibling in sorted(here.parent.glob("*.py")):  # helpers the block imports from its folder
-        digest.update(sibling.name.encode())
-        digest.update(sibling.read_bytes())
     for other in cls.__dict__.get("__prescribed_depends__", ()):  # blocks it is made from
-        part = _source_digest(other)
-        if part is None:
+        if _source_digest(other) is None:
             return None
-        digest.update(part.encode())
-    return digest.hexdigest()[:16]
+    return closure_digest(cls)  # covers the blocks it is made from
 
 
 def where(function) -> str:

@@ -10,7 +10,9 @@ Compiled code is cached on disk. Numba invalidates a cached function only when
 its own file changes, not when a function it inlines from another file does.
 The cache therefore lives in a folder named by a hash of all of this
 package's sources (``$XDG_CACHE_HOME/prescribed/numba-<hash>``), so any edit
-starts a fresh cache. A ``NUMBA_CACHE_DIR`` set by the user takes precedence.
+starts a fresh cache. A ``NUMBA_CACHE_DIR`` set by the user moves it
+(``$NUMBA_CACHE_DIR/numba-<hash>``) but keeps the hash, so that it never brings
+back code compiled from other sources.
 """
 
 from __future__ import annotations
@@ -36,16 +38,15 @@ def source_digest() -> str:
 
 
 def cache_folder() -> Path:
-    """Where compiled code and generated entry points live."""
+    """Where compiled code and generated entry points live (named by :func:`source_digest`)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
-        return Path(os.environ["NUMBA_CACHE_DIR"])
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "prescribed" / f"numba-{source_digest()}"
+        base = Path(os.environ["NUMBA_CACHE_DIR"])
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "prescribed"
+    return base / f"numba-{source_digest()}"
 
 
 def _configure_cache() -> None:
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
     folder = cache_folder()
     try:
         folder.mkdir(parents=True, exist_ok=True)
