@@ -385,14 +385,9 @@ def _cmd_sweep(args) -> int:
 
 
 def _sweep_budget(args, sweep):
-    from .scenario import ScenarioError
     from .study.budget import sweep_estimate
 
-    try:
-        base = sweep.parse(sweep.document(0)[0])
-    except ScenarioError:
-        return None  # the first run is invalid: it is reported as such, and costs nothing
-    return _over_budget(args, sweep_estimate(sweep, base), f"{args.sweep}: this sweep",
+    return _over_budget(args, sweep_estimate(sweep), f"{args.sweep}: this sweep",
                         "lower runs, trajectories or chunk, or shorten the base scenario")
 
 

@@ -79,6 +79,29 @@ def test_a_sweep_is_refused_before_its_first_chunk(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize(("key", "values"), [("duration", [1.0, 400.0]),
+                                             ("simulation.dt", [0.01, 0.00025])])
+def test_a_grid_is_costed_at_every_cell_not_run_0(tmp_path, capsys, key, values):
+    from prescribed.study.budget import sweep_estimate
+    from prescribed.study.sweep import load_sweep
+
+    sweep = tmp_path / "s.toml"
+    base = _scenario_file(tmp_path, 4.0 if key == "duration" else 30.0)
+    sweep.write_text(f'runs = 2\ntrajectories = 4\nscenario = "{base}"\n[grid]\n'
+                     f'"{key}" = {values}\n')  # fmt: skip
+    loaded = load_sweep(sweep)
+    first = run_estimate(loaded.scenario(loaded.values(0)))
+    assert 4 * first.output < 0.05e9 and 4 * first.memory < 0.05e9  # run 0 alone fits
+    assert sweep_estimate(loaded).output > 0.05e9  # the kept runs of the second cell do not
+    out = tmp_path / "o"
+    assert main(["sweep", str(sweep), "--out", str(out), "--max-output", "0.05",
+                 "--max-memory", "0.05"]) == 2  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "this sweep would" in err[0], err
+    assert "--max-memory 0.05 GB" in err[0] or "--max-output 0.05 GB" in err[0]
+    assert not out.exists()  # refused before anything was allocated or written
+
+
 def _peak_rss_mb(argv) -> float:
     code = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, "
             "capture_output=True); print(resource.getrusage(resource.RUSAGE_CHILDREN)"

@@ -69,10 +69,25 @@ def run_estimate(scenario, runs: int = 1) -> Estimate:
     return Estimate(memory=arrays + chunk + metrics, output=csv + arrays + metrics)
 
 
-def sweep_estimate(sweep, scenario) -> Estimate:
-    """A sweep: one chunk of runs in flight per worker, the kept trajectories, the tables."""
-    one = run_estimate(scenario)
-    kept = one.times(sweep.trajectories)
+def sweep_estimate(sweep) -> Estimate:
+    """A sweep: one chunk of runs in flight per worker, the kept trajectories, the tables.
+
+    The kept trajectories are those of the first ``sweep.trajectories`` runs, each at
+    its own scenario: the duration, control period, recording and actuator of the grid
+    cell (and the draws) it belongs to, so that a grid over ``duration`` or
+    ``simulation.dt`` is costed at the cells the kept runs fall in, not at run 0's.
+    They are re-run one after the other, so their outputs add up and the largest of
+    them is in memory at once. A run whose scenario is invalid keeps nothing.
+    """
+    from ..errors import ScenarioError
+
+    kept = Estimate(0, 0)
+    for index in range(min(sweep.trajectories, sweep.total)):
+        try:
+            one = run_estimate(sweep.scenario(sweep.values(index)))
+        except (ScenarioError, ValueError):
+            continue
+        kept = Estimate(max(kept.memory, one.memory), kept.output + one.output)
     rows = sweep.total * SWEEP_ROW_BYTES
     per_chunk = sweep.chunk * (SWEEP_ROW_BYTES + RECORD_WIDTH * 8 * 4)
     return Estimate(memory=kept.memory + 2 * rows + per_chunk, output=kept.output + 2 * rows)
