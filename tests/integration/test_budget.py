@@ -86,7 +86,8 @@ def test_a_grid_is_costed_at_every_cell_not_run_0(tmp_path, capsys, key, values)
     from prescribed.study.sweep import load_sweep
 
     sweep = tmp_path / "s.toml"
-    base = _scenario_file(tmp_path, 4.0 if key == "duration" else 30.0)
+    base = _scenario_file(tmp_path, 30.0, "base.toml")
+    base.write_text(base.read_text().replace("ts = 6.0", "ts = 0.5"))  # ≤ every duration
     sweep.write_text(f'runs = 2\ntrajectories = 4\nscenario = "{base}"\n[grid]\n'
                      f'"{key}" = {values}\n')  # fmt: skip
     loaded = load_sweep(sweep)
