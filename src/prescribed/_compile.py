@@ -93,6 +93,7 @@ def compile_entry(cls, template: str, key: str, function):
     """
     digest = _source_digest(cls)
     with _LOCK:
+        _isolate_cached_helpers(cls)
         try:
             if digest is None:
                 return _compile_in_memory(cls, template)
@@ -111,6 +112,35 @@ def compile_entry(cls, template: str, key: str, function):
                 f"by Numba: {detail.strip()}. Write it in Numba's nopython subset, or register "
                 "the class with compiled=False to run it as plain Python (slowly)."
             ) from exc
+
+
+def _isolate_cached_helpers(cls) -> None:
+    """Give the user's own ``cache=True`` functions that block ``cls`` reaches a cache folder
+    named by the block's closure (:func:`prescribed.provenance.closure_digest`).
+
+    Numba keys such a cache by the function's own file only, so a cached helper would
+    keep the old code of a helper it calls from another file after that file is edited.
+    Only functions not compiled yet in this process are moved.
+    """
+    from numba.core.caching import NullCache
+    from numba.core.dispatcher import Dispatcher
+
+    from .provenance import block_modules, closure_digest
+
+    modules = block_modules([cls])
+    helpers = [value for module in modules for value in vars(module).values()
+               if isinstance(value, Dispatcher) and not isinstance(value._cache, NullCache)
+               and not value.overloads]  # fmt: skip
+    if not helpers:
+        return
+    folder = cache_folder() / "user" / closure_digest(cls)
+    previous = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = str(folder)
+    try:
+        for helper in helpers:
+            helper.enable_caching()  # its cache locator reads CACHE_DIR now
+    finally:
+        numba.config.CACHE_DIR = previous
 
 
 _NOISE = ("Failed in ", "During:", "File ", "<source elided>", "^", "- Of which", "There are ",

@@ -104,10 +104,10 @@ def _referenced_modules(module: ModuleType) -> set[str]:
     return names
 
 
-def module_files(names: Iterable[str]) -> list[Path]:
-    """User source files reached from the modules ``names`` (imported ones), sorted."""
+def user_modules(names: Iterable[str]) -> dict[Path, ModuleType]:
+    """User modules reached from the modules ``names`` (imported ones), by source file."""
     seen: set[str] = set()
-    files: set[Path] = set()
+    found: dict[Path, ModuleType] = {}
     pending = list(names)
     while pending:
         name = pending.pop()
@@ -120,11 +120,16 @@ def module_files(names: Iterable[str]) -> list[Path]:
         path = user_file(module)
         if path is None:
             continue
-        files.add(path)
+        found.setdefault(path, module)
         parent = name.rpartition(".")[0]
         reached = _imported_names(module, path) | _referenced_modules(module)
         pending.extend(n for n in (reached | {parent}) if n and n not in seen)
-    return sorted(files)
+    return found
+
+
+def module_files(names: Iterable[str]) -> list[Path]:
+    """User source files reached from the modules ``names`` (imported ones), sorted."""
+    return sorted(user_modules(names))
 
 
 def _block_classes(blocks: Iterable) -> list[type]:
@@ -150,6 +155,12 @@ def _block_classes(blocks: Iterable) -> list[type]:
 def block_files(blocks: Iterable) -> list[Path]:
     """User source files reached by ``blocks`` (instances or classes), sorted."""
     return module_files(cls.__module__ for cls in _block_classes(blocks))
+
+
+def block_modules(blocks: Iterable) -> list[ModuleType]:
+    """User modules reached by ``blocks`` (instances or classes), in the order of their files."""
+    found = user_modules(cls.__module__ for cls in _block_classes(blocks))
+    return [found[path] for path in sorted(found)]
 
 
 def file_digest(path) -> str:
@@ -295,6 +306,6 @@ def changed(recorded: dict, now: dict) -> str | None:
     return None
 
 
-__all__ = ["PROVENANCE_FILE", "block_files", "changed", "closure_digest", "file_digest",
-           "module_files", "provenance", "scenario_blocks", "scenario_files",
-           "scenario_provenance", "user_file", "write_provenance"]
+__all__ = ["PROVENANCE_FILE", "block_files", "block_modules", "changed", "closure_digest",
+           "file_digest", "module_files", "provenance", "scenario_blocks", "scenario_files",
+           "scenario_provenance", "user_file", "user_modules", "write_provenance"]

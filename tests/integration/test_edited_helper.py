@@ -43,14 +43,12 @@ def _first_torque(folder) -> float:
     return float(pd.read_csv(folder / "trajectory.csv")["tau_1"].iloc[0])
 
 
-@pytest.mark.parametrize("numba_cache_dir", [False, True])
-def test_an_edited_helper_in_a_subfolder_gives_the_new_result(tmp_path, numba_cache_dir):
+def _project(tmp_path):
+    """A user law importing ``scale`` from a subfolder; returns (law module, helpers, scenario)."""
     tag = uuid.uuid4().hex[:8]
     law, helpers = f"elaw_{tag}", f"ehelp_{tag}"
     (tmp_path / helpers).mkdir()
     (tmp_path / helpers / "__init__.py").write_text("")
-    gains = tmp_path / helpers / "gains.py"
-    gains.write_text(HELPER.format(factor="1.0"))
     (tmp_path / f"{law}.py").write_text(LAW.format(helpers=helpers))
     scenario = tmp_path / "s.toml"
     scenario.write_text(textwrap.dedent(f"""
@@ -69,6 +67,14 @@ def test_an_edited_helper_in_a_subfolder_gives_the_new_result(tmp_path, numba_ca
         method = "rk4"
         dt = 0.01
     """))
+    return law, tmp_path / helpers, scenario
+
+
+@pytest.mark.parametrize("numba_cache_dir", [False, True])
+def test_an_edited_helper_in_a_subfolder_gives_the_new_result(tmp_path, numba_cache_dir):
+    law, helpers, scenario = _project(tmp_path)
+    gains = helpers / "gains.py"
+    gains.write_text(HELPER.format(factor="1.0"))
     sweep = tmp_path / "sweep.toml"
     sweep.write_text('runs = 1\nbackend = "numba"\nscenario = "s.toml"\n')
     env = dict(os.environ)
@@ -90,3 +96,19 @@ def test_an_edited_helper_in_a_subfolder_gives_the_new_result(tmp_path, numba_ca
     row = pd.read_parquet(tmp_path / "sw" / "runs.parquet").iloc[0]
     run = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert row["peak_torque"] == pytest.approx(run["peak_torque"], rel=1e-9)
+
+
+def test_a_cached_helper_sees_an_edit_to_the_helper_it_calls(tmp_path):
+    """``scale`` is compiled with cache=True and calls ``factor`` from another file: Numba
+    alone would keep the old ``factor`` in ``scale``'s cache."""
+    _, helpers, scenario = _project(tmp_path)
+    (helpers / "gains.py").write_text(
+        f"import numba\n\nfrom {helpers.name}.base import factor\n\n\n"
+        "@numba.njit(cache=True)\ndef scale(k):\n    return factor() * k\n")  # fmt: skip
+    base = helpers / "base.py"
+    base.write_text("import numba\n\n\n@numba.njit\ndef factor():\n    return 1.0\n")
+    _cli("run", str(scenario), "--out", str(tmp_path / "before"))
+    before = _first_torque(tmp_path / "before")
+    base.write_text(base.read_text().replace("return 1.0", "return 3.0"))
+    _cli("run", str(scenario), "--out", str(tmp_path / "after"))
+    assert _first_torque(tmp_path / "after") == pytest.approx(3.0 * before, rel=1e-9)

@@ -71,3 +71,17 @@ def test_a_data_file_is_recorded_and_its_edit_named(tmp_path):
     assert changed(before, provenance(files=[csv], roots=[tmp_path])) == "points.csv changed"
     csv.unlink()
     assert changed(before, provenance(files=[csv], roots=[tmp_path])) == "points.csv is missing"
+
+
+def test_numba_cache_dir_moves_the_cache_but_keeps_the_package_hash(tmp_path):
+    import os
+    import subprocess
+
+    from prescribed._jit import source_digest
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    code = ("import numba, prescribed._jit as j; "
+            "print(j.cache_folder()); print(numba.config.CACHE_DIR)")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True, timeout=120).stdout.split()  # fmt: skip
+    assert out == [str(tmp_path / f"numba-{source_digest()}")] * 2
