@@ -98,7 +98,10 @@ def _referenced_modules(module: ModuleType) -> set[str]:
         if isinstance(value, ModuleType):
             names.add(value.__name__)
             continue
-        owner = getattr(value, "__module__", None)
+        try:
+            owner = getattr(value, "__module__", None)
+        except Exception:  # an object whose attribute lookup raises
+            continue
         if isinstance(owner, str) and (callable(value) or isinstance(value, type)):
             names.add(owner)
     return names
