@@ -8,9 +8,11 @@ second), never the loop.
 The entry point is a small ``numba.cfunc`` wrapper that turns raw pointers
 into arrays and the parameter record. For a block whose class can be imported
 by name, the wrapper is written to a generated module in the cache folder whose
-name hashes the block's source file (or, for built-in blocks, the package's
-sources), and compiled with ``cache=True``: an unchanged block loads in
-milliseconds, an edited one compiles afresh. Blocks that cannot be imported by
+name hashes the package's sources and every user file the block reaches (its
+module and the user modules it imports, transitively, helpers in subfolders
+included: :func:`prescribed.provenance.closure_digest`), and compiled with
+``cache=True``: an unchanged block loads in milliseconds, an edited one or one
+whose helper was edited compiles afresh, on every path. Blocks that cannot be imported by
 name (defined in ``__main__`` or inside a function) compile without a cache.
 """
 
@@ -43,8 +45,9 @@ class BlockCompileError(TypeError):
 
 
 def _source_digest(cls) -> str | None:
-    """Hash of the file defining ``cls`` and of the ``.py`` files beside it (the helpers it
-    imports from its own folder), or None if it has no importable file."""
+    """Hash of this package's sources and of every user file block ``cls`` reaches (its
+    module and the user modules imported from it, transitively: the closure of
+    :func:`prescribed.provenance.closure_digest`), or None if it has no importable file."""
     module = sys.modules.get(cls.__module__)
     if module is None or cls.__module__ == "__main__" or "<locals>" in cls.__qualname__:
         return None
@@ -56,19 +59,12 @@ def _source_digest(cls) -> str | None:
         target = getattr(target, part, None)
     if target is not cls:
         return None
-    from ._jit import source_digest
+    from .provenance import closure_digest
 
-    digest = hashlib.sha256(source_digest().encode())
-    here = Path(path).resolve()
-    for sibling in sorted(here.parent.glob("*.py")):  # helpers the block imports from its folder
-        digest.update(sibling.name.encode())
-        digest.update(sibling.read_bytes())
     for other in cls.__dict__.get("__prescribed_depends__", ()):  # blocks it is made from
-        part = _source_digest(other)
-        if part is None:
+        if _source_digest(other) is None:
             return None
-        digest.update(part.encode())
-    return digest.hexdigest()[:16]
+    return closure_digest(cls)  # covers the blocks it is made from
 
 
 def where(function) -> str:
@@ -97,6 +93,7 @@ def compile_entry(cls, template: str, key: str, function):
     """
     digest = _source_digest(cls)
     with _LOCK:
+        _isolate_cached_helpers(cls)
         try:
             if digest is None:
                 return _compile_in_memory(cls, template)
@@ -115,6 +112,35 @@ def compile_entry(cls, template: str, key: str, function):
                 f"by Numba: {detail.strip()}. Write it in Numba's nopython subset, or register "
                 "the class with compiled=False to run it as plain Python (slowly)."
             ) from exc
+
+
+def _isolate_cached_helpers(cls) -> None:
+    """Give the user's own ``cache=True`` functions that block ``cls`` reaches a cache folder
+    named by the block's closure (:func:`prescribed.provenance.closure_digest`).
+
+    Numba keys such a cache by the function's own file only, so a cached helper would
+    keep the old code of a helper it calls from another file after that file is edited.
+    Only functions not compiled yet in this process are moved.
+    """
+    from numba.core.caching import NullCache
+    from numba.core.dispatcher import Dispatcher
+
+    from .provenance import block_modules, closure_digest
+
+    modules = block_modules([cls])
+    helpers = [value for module in modules for value in vars(module).values()
+               if isinstance(value, Dispatcher) and not isinstance(value._cache, NullCache)
+               and not value.overloads]  # fmt: skip
+    if not helpers:
+        return
+    folder = cache_folder() / "user" / closure_digest(cls)
+    previous = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = str(folder)
+    try:
+        for helper in helpers:
+            helper.enable_caching()  # its cache locator reads CACHE_DIR now
+    finally:
+        numba.config.CACHE_DIR = previous
 
 
 _NOISE = ("Failed in ", "During:", "File ", "<source elided>", "^", "- Of which", "There are ",
