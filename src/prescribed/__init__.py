@@ -7,6 +7,7 @@ tools to reproduce and test the paper's Section IV claims.
 
 from importlib import metadata as _metadata
 
+from ._from_plant import from_plant
 from .control import (
     CONTROLLERS,
     AfterDeadline,
@@ -100,6 +101,7 @@ __all__ = [
     "compute_metrics",
     "controller",
     "deadline_of",
+    "from_plant",
     "kind_of",
     "law",
     "reference",

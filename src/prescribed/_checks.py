@@ -8,6 +8,8 @@ from typing import TypeAlias
 
 import numpy as np
 
+from ._from_plant import FromPlant
+
 #: The type of a vector or matrix field of a parameter dataclass: given as numbers (its
 #: default is a tuple) or an array, and held as a read-only float array once
 #: ``__post_init__`` has validated it.
@@ -100,5 +102,5 @@ def freeze_fields(obj, positive=(), non_negative=(), inertia=True) -> None:
         object.__setattr__(obj, name, positive_scalar(getattr(obj, name), name))
     for name in non_negative:
         object.__setattr__(obj, name, positive_scalar(getattr(obj, name), name, allow_zero=True))
-    if inertia:
+    if inertia and not isinstance(obj.inertia, FromPlant):  # a marker is set when bound
         object.__setattr__(obj, "inertia", inertia_matrix(obj.inertia, "inertia"))

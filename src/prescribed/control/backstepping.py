@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import ArrayField, freeze_fields
-from ..model.plant import PAPER_INERTIA
+from .._from_plant import from_plant
 from .law import law
 from .layout import enum_code
 from .paper_ppt import AfterTs, _after_ts, backstepping_torque
@@ -34,13 +34,14 @@ class Backstepping:
     after_ts : AfterTs or str
         The virtual law as printed or corrected.
     inertia : array_like
-        The controller's model of J, kg·m².
+        The controller's model of J, kg·m²; default the plant's (see
+        :func:`~prescribed.from_plant`).
     """
 
     c1: float = 5.0
     c2: float = 5.0
     after_ts: AfterTs = AfterTs.AS_PRINTED
-    inertia: ArrayField = PAPER_INERTIA
+    inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self) -> None:
         freeze_fields(self, positive=("c1", "c2"))

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import ArrayField, finite_vector, inertia_matrix, positive_scalar
+from .._from_plant import from_plant, is_from_plant
 from ..model.attitude import entries, matvec3, rate_matrix_inverse_entries
-from ..model.plant import PAPER_INERTIA
 from .law import law
 
 _RP, _YAW = 4.19 / 0.039, 1.28 / 0.071  # rad/s² per unit of normalised torque
@@ -58,7 +58,8 @@ class CascadePID:
     integrator_limit : (3,) rad/s²
     rate_max : (3,) rad/s
     torque_limit : (3,) N·m, assumed actuator limit used for clipping and anti-windup.
-    inertia : the controller's model of J, kg·m².
+    inertia : the controller's model of J, kg·m²; default the plant's (see
+        :func:`~prescribed.from_plant`).
     """
 
     attitude_p: ArrayField = (6.5, 6.5, 2.8)
@@ -69,7 +70,7 @@ class CascadePID:
     integrator_limit: ArrayField = (0.3 * _RP, 0.3 * _RP, 0.3 * _YAW)
     rate_max: ArrayField = (np.radians(220.0), np.radians(220.0), np.radians(200.0))
     torque_limit: ArrayField = (4.19, 4.19, 1.28)
-    inertia: ArrayField = PAPER_INERTIA
+    inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self):
         for name in ("attitude_p", "rate_p", "rate_i", "rate_d", "rate_ff", "integrator_limit",
@@ -78,7 +79,8 @@ class CascadePID:
             for x in v:
                 positive_scalar(x, name, allow_zero=name not in ("rate_max", "torque_limit"))
             object.__setattr__(self, name, v)
-        object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
+        if not is_from_plant(self.inertia):  # a marker is set when the law is bound
+            object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
 
     @staticmethod
     def torque(t, x, ref, p, memory, tau):

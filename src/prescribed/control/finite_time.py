@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 
 from .._checks import ArrayField, freeze_fields
+from .._from_plant import from_plant
 from .._jit import jit
-from ..model.plant import PAPER_INERTIA
 from .common import axis_torque, sig
 from .law import law
 
@@ -40,13 +40,14 @@ class FiniteTime:
         Gain on sig(ė)^a2, (rad/s)^(1−a2)/s.
     a2 : float
         Rate exponent in (0, 1); a1 = a2 / (2 − a2).
-    inertia : the controller's model of J, kg·m².
+    inertia : the controller's model of J, kg·m²; default the plant's (see
+        :func:`~prescribed.from_plant`).
     """
 
     k1: float = 25.0
     k2: float = 10.0
     a2: float = 0.7
-    inertia: ArrayField = PAPER_INERTIA
+    inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self) -> None:
         freeze_fields(self, positive=("k1", "k2", "a2"))

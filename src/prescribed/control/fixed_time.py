@@ -55,8 +55,8 @@ from typing import Any
 import numpy as np
 
 from .._checks import ArrayField, freeze_fields
+from .._from_plant import from_plant
 from .._jit import jit
-from ..model.plant import PAPER_INERTIA
 from .common import axis_torque, cascade_acceleration, sig
 from .law import law
 from .settling import least_fixed_time_bound, polyakov_bound
@@ -77,7 +77,8 @@ class FixedTime:
         Exponents, 1/2 ≤ p < 1 < q (p < 1/2 makes the ideal torque unbounded on z = 0).
     epsilon : float
         Regulariser of |e|^(p−1) in φ′, rad.
-    inertia : the controller's model of J, kg·m².
+    inertia : the controller's model of J, kg·m²; default the plant's (see
+        :func:`~prescribed.from_plant`).
     """
 
     alpha1: float = 2.0
@@ -87,7 +88,7 @@ class FixedTime:
     p: float = 0.7
     q: float = 1.5
     epsilon: float = 1e-3
-    inertia: ArrayField = PAPER_INERTIA
+    inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self) -> None:
         freeze_fields(self, positive=("alpha1", "beta1", "alpha2", "beta2", "p", "q", "epsilon"))

@@ -7,7 +7,9 @@ single-run, batch and sweep paths alike. Nobody writes offsets.
 Field values map to record fields as follows: ``bool`` → ``bool``, ``int`` →
 ``int64``, ``float`` → ``float64``, an :class:`enum.Enum` member → ``int64``
 (its position in the enum, see :func:`enum_code`), anything array-like of
-numbers → ``float64`` with the value's shape.
+numbers → ``float64`` with the value's shape. A field still holding a
+:func:`~prescribed.from_plant` marker (a law not bound to a vehicle) stores the
+default vehicle's value.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import numbers
 from dataclasses import dataclass
 
 import numpy as np
+
+from .._from_plant import is_from_plant, resolved
 
 _PLACEHOLDER = "_unused"
 
@@ -56,7 +60,7 @@ class Layout:
         for name, _, shape in self.fields:
             if name == _PLACEHOLDER:
                 continue
-            value = getattr(obj, name)
+            value = resolved(getattr(obj, name))
             if isinstance(value, enum.Enum):
                 value = enum_code(value)
             out[name][0] = np.asarray(value, dtype=float) if shape else value
@@ -68,6 +72,7 @@ class Layout:
 
 
 def _field_format(cls, name, value):
+    value = resolved(value)
     if isinstance(value, bool | np.bool_):
         return "?", ()
     if isinstance(value, enum.Enum):
@@ -115,17 +120,52 @@ _BY_SHAPE: dict[tuple, Layout] = {}  # the layout of each class and field shapes
 
 
 def default_of(f: dataclasses.Field):
-    """A dataclass field's default value (``dataclasses.MISSING`` without one)."""
+    """A dataclass field's default value (``dataclasses.MISSING`` without one).
+
+    A :func:`~prescribed.from_plant` default gives the default vehicle's value
+    (see :func:`plant_default` for the marker itself).
+    """
     if f.default is not dataclasses.MISSING:
-        return f.default
+        return resolved(f.default)
     if f.default_factory is not dataclasses.MISSING:
         return f.default_factory()
     return dataclasses.MISSING
 
 
+@functools.cache
+def default_shapes(cls) -> dict:
+    """The shape of each array field's default, as the class holds it once built.
+
+    A class that normalises a field in ``__post_init__`` (a diagonal inertia
+    held as 3×3, say) gives the normalised shape; a class that cannot be built
+    from its defaults gives its declared defaults' shapes.
+    """
+    try:
+        built = cls()
+    except Exception:  # required fields, or defaults the class itself refuses
+        built = None
+    shapes = {}
+    for f in dataclasses.fields(cls):
+        default = default_of(f) if built is None else resolved(getattr(built, f.name, None))
+        if default is not dataclasses.MISSING and not np.isscalar(default) and not isinstance(
+                default, enum.Enum):  # fmt: skip
+            try:
+                shapes[f.name] = np.shape(np.asarray(default, dtype=float))
+            except (TypeError, ValueError):
+                continue
+    return shapes
+
+
+def plant_default(f: dataclasses.Field):
+    """The field's :func:`~prescribed.from_plant` marker, or None if its default is none."""
+    return f.default if is_from_plant(f.default) else None
+
+
 def check_defaults(cls) -> None:
     """Raise TypeError if a field's default cannot be a record field (at registration)."""
     for f in dataclasses.fields(cls):
+        if is_from_plant(f.default):  # a number or the 3×3 inertia, by construction
+            continue
         default = default_of(f)
         if f.metadata.get("record", True) and default is not dataclasses.MISSING:
             _field_format(cls, f.name, default)
@@ -138,11 +178,8 @@ def _layout_of(obj) -> Layout:
         if not f.metadata.get("record", True):
             continue
         fmt, shape = _field_format(cls, f.name, getattr(obj, f.name))
-        default = default_of(f) if f.init else dataclasses.MISSING
-        if shape and default is not dataclasses.MISSING:  # compiled code reads the default's shape
-            expected = np.shape(default)
-            inertia = f.name == "inertia" or f.name.endswith("_inertia")  # diagonal → 3×3
-            if expected and expected != shape and not (inertia and expected == (3,)):
+        expected = default_shapes(cls).get(f.name, ()) if f.init else ()
+        if shape and expected and expected != shape:  # compiled code reads the default's shape
                 raise ValueError(f"{f.name} must have shape {expected} like its default, got "
                                  f"{shape}")  # fmt: skip
         fields.append((f.name, fmt, shape))

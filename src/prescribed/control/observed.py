@@ -30,7 +30,7 @@ import numpy as np
 
 from .._checks import enum_member, inertia_matrix, positive_scalar
 from .._compile import jit_options
-from ..model.plant import PAPER_INERTIA
+from .._from_plant import from_plant, is_from_plant
 from .law import class_spec, law, torque_function
 from .observers import ESO_ORDERS, OBSERVER_MEMORY, ObserverKind, estimate, record
 
@@ -75,8 +75,9 @@ def with_observer(law_cls: type, observer: ObserverKind | str = "eso", *, name: 
         fields and ``observer`` (``"eso"`` or ``"ndo"``), ``observer_order``
         (ESO order 2-4, default 3), ``observer_bandwidth`` (rad/s, default 50)
         and ``observer_lag`` (s, the actuator lag the observer models, default
-        0). The observer's inertia model is the law's ``inertia`` when that is
-        a 3×3 matrix, else a field ``observer_inertia`` (kg·m²) of its own.
+        the actuator's, see :func:`~prescribed.from_plant`). The observer's
+        inertia model is the law's ``inertia`` when that is a 3×3 matrix, else
+        a field ``observer_inertia`` (kg·m², default the plant's) of its own.
     """
     spec = spec_of_class(law_cls)
     if _is_observed(law_cls):
@@ -95,9 +96,10 @@ def with_observer(law_cls: type, observer: ObserverKind | str = "eso", *, name: 
     if unknown:
         raise TypeError(f"{law_cls.__qualname__} has no field {sorted(unknown)[0]!r}")
     own = {"observer": (ObserverKind, kind), "observer_order": (int, 3),
-           "observer_bandwidth": (float, 50.0), "observer_lag": (float, 0.0)}  # fmt: skip
+           "observer_bandwidth": (float, 50.0),
+           "observer_lag": (float, from_plant("actuator_lag"))}  # fmt: skip
     if model not in fields:
-        own[model] = (np.ndarray, PAPER_INERTIA)
+        own[model] = (np.ndarray, from_plant("inertia"))
     types = {f.name: f.type for f in dataclasses.fields(law_cls)}
     extra: list = [(field, kind_, dataclasses.field(default=given.pop(field, value)))
                    for field, (kind_, value) in own.items()]  # fmt: skip
@@ -137,9 +139,12 @@ def _has_matrix_inertia(law_cls, fields) -> bool:
     if "inertia" not in fields:
         return False
     try:
-        return np.shape(law_cls().inertia) == (3, 3)
+        inertia = law_cls().inertia
     except Exception:  # the law needs arguments, or rejects its defaults: keep a model apart
         return False
+    if is_from_plant(inertia):
+        return inertia.quantity == "inertia"
+    return np.shape(inertia) == (3, 3)
 
 
 def _torque(law_cls, compiled: bool, shared_inertia: bool):
@@ -220,9 +225,10 @@ def check_observer(obj, added_model: str | None = "inertia") -> None:
     object.__setattr__(obj, "observer_order", int(order))
     object.__setattr__(obj, "observer_bandwidth",
                        positive_scalar(obj.observer_bandwidth, "observer_bandwidth"))
-    object.__setattr__(obj, "observer_lag", positive_scalar(obj.observer_lag, "observer_lag",
-                                                            allow_zero=True))
-    if added_model is not None:
+    if not is_from_plant(obj.observer_lag):  # a marker is set when the law is bound
+        object.__setattr__(obj, "observer_lag", positive_scalar(obj.observer_lag, "observer_lag",
+                                                                allow_zero=True))
+    if added_model is not None and not is_from_plant(getattr(obj, added_model)):
         object.__setattr__(obj, added_model, inertia_matrix(getattr(obj, added_model),
                                                             added_model))
 

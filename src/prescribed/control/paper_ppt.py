@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import ArrayField, enum_member, freeze_fields
+from .._from_plant import from_plant
 from .._jit import jit
 from ..model.attitude import (
     entries,
@@ -42,7 +43,6 @@ from ..model.attitude import (
     rate_matrix_inverse_dot_entries,
     rate_matrix_inverse_entries,
 )
-from ..model.plant import PAPER_INERTIA
 from .law import law
 from .layout import enum_code
 
@@ -77,12 +77,13 @@ class PaperPPT:
     after_ts : AfterTs or str
         The after-ts virtual law: as printed in eq. (17), or corrected.
     inertia : array_like, shape (3,) or (3, 3)
-        The controller's model of J in kg·m² (may differ from the plant's).
+        The controller's model of J in kg·m² (may differ from the plant's);
+        default the plant's (see :func:`~prescribed.from_plant`).
 
     Notes
     -----
     Defaults are the Section IV values: ts = 6 s, η1 = 1.76, η2 = 2.32,
-    c1 = c2 = 5, J = diag(0.039, 0.039, 0.071) kg·m².
+    c1 = c2 = 5, and J the plant's (diag(0.039, 0.039, 0.071) kg·m² by default).
     """
 
     ts: float = 6.0
@@ -91,7 +92,7 @@ class PaperPPT:
     c1: float = 5.0
     c2: float = 5.0
     after_ts: AfterTs = AfterTs.AS_PRINTED
-    inertia: ArrayField = PAPER_INERTIA
+    inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self) -> None:
         freeze_fields(self, positive=("ts", "eta1", "eta2", "c1", "c2"))

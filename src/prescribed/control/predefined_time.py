@@ -42,8 +42,8 @@ from typing import Any
 import numpy as np
 
 from .._checks import ArrayField, freeze_fields
+from .._from_plant import from_plant
 from .._jit import jit
-from ..model.plant import PAPER_INERTIA
 from .common import axis_torque, cascade_acceleration, sig
 from .law import law
 
@@ -61,14 +61,15 @@ class PredefinedTime:
         Exponent in (0, 1/2] (p > 1/2 makes the ideal torque unbounded on z = 0).
     epsilon : float
         Regulariser in φ′, rad.
-    inertia : the controller's model of J, kg·m².
+    inertia : the controller's model of J, kg·m²; default the plant's (see
+        :func:`~prescribed.from_plant`).
     """
 
     t1: float = 3.0
     t2: float = 1.0
     p: float = 0.5
     epsilon: float = 1e-3
-    inertia: ArrayField = PAPER_INERTIA
+    inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self) -> None:
         freeze_fields(self, positive=("t1", "t2", "p", "epsilon"))

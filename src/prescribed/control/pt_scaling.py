@@ -52,8 +52,8 @@ from typing import Any
 import numpy as np
 
 from .._checks import ArrayField, enum_member, freeze_fields
+from .._from_plant import from_plant
 from .._jit import jit
-from ..model.plant import PAPER_INERTIA
 from .common import axis_torque
 from .law import law
 from .layout import enum_code
@@ -92,7 +92,8 @@ class PTScaling:
         exceeds h/δ. 0 (the default) is the published, unbounded law.
     after_ts : AfterDeadline or str
         ``"switch"`` to k1, k2 at ts, or ``"keep"`` the final gain (needs δ > 0).
-    inertia : the controller's model of J, kg·m².
+    inertia : the controller's model of J, kg·m²; default the plant's (see
+        :func:`~prescribed.from_plant`).
     """
 
     ts: float = 6.0
@@ -101,7 +102,7 @@ class PTScaling:
     k2: float = 5.0
     min_time_to_go: float = 0.0
     after_ts: AfterDeadline = AfterDeadline.SWITCH
-    inertia: ArrayField = PAPER_INERTIA
+    inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self) -> None:
         freeze_fields(self, positive=("ts", "h", "k1", "k2"), non_negative=("min_time_to_go",))

@@ -55,9 +55,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import enum_member, positive_scalar
+from .._from_plant import from_plant, is_from_plant, resolved
 from .._jit import jit
 from ..model.quaternion import quaternion_from_euler
-from ..model.rotors import GRAVITY, RotorParams
+from ..model.rotors import GRAVITY
 from .law import law
 from .px4_allocation import (
     effectiveness,
@@ -86,8 +87,6 @@ class PX4Version(enum.Enum):
 
 #: MC_ROLL_P and MC_PITCH_P defaults per version, 1/s.
 ATTITUDE_P = {PX4Version.V1_15: 6.5, PX4Version.MAIN: 4.0}
-
-_ROTORS = RotorParams()
 
 # Memory: rate integral (3), previous measured rate (3), D-term filter delays (2 per axis),
 # yaw low-pass state, previous time, started flag, saturation flags of the last torque (3).
@@ -141,11 +140,12 @@ class PX4Attitude:
         Yaw torque and D-term low-pass cutoffs, Hz (0 disables).
     rotor_arm_length, rotor_lift_coefficient, rotor_drag_coefficient : float
         The rotors of eq. (3) the allocation is normalised for: l (m), c_v
-        (N·s²/rad²), c_τ (N·m·s²/rad²). Scenarios with rotors fill these in.
+        (N·s²/rad²), c_τ (N·m·s²/rad²). Default: the actuator's rotors (see
+        :func:`~prescribed.from_plant`; the default rotors with the ideal actuator).
     rotor_speed_min, rotor_speed_max : float
         Motor-speed range, rad/s.
     vehicle_mass : float
-        kg, for the hover thrust m·g the allocation holds.
+        kg, for the hover thrust m·g the allocation holds; default the rotors'.
     """
 
     px4_version: PX4Version = field(default=PX4Version.MAIN, metadata={"record": False})
@@ -176,12 +176,12 @@ class PX4Attitude:
     MC_YR_INT_LIM: float = 0.3
     MC_YAW_TQ_CUTOFF: float = 2.0
     IMU_DGYRO_CUTOFF: float = 20.0
-    rotor_arm_length: float = _ROTORS.arm_length
-    rotor_lift_coefficient: float = _ROTORS.lift_coefficient
-    rotor_drag_coefficient: float = _ROTORS.drag_coefficient
-    rotor_speed_min: float = _ROTORS.speed_min
-    rotor_speed_max: float = _ROTORS.speed_max
-    vehicle_mass: float = _ROTORS.mass
+    rotor_arm_length: float = from_plant("arm_length")
+    rotor_lift_coefficient: float = from_plant("lift_coefficient")
+    rotor_drag_coefficient: float = from_plant("drag_coefficient")
+    rotor_speed_min: float = from_plant("speed_min")
+    rotor_speed_max: float = from_plant("speed_max")
+    vehicle_mass: float = from_plant("mass")
 
     def __post_init__(self):
         version = enum_member(PX4Version, self.px4_version, "px4_version")
@@ -199,21 +199,14 @@ class PX4Attitude:
             non_negative += [f"MC_{axis}RATE_{g}" for g in _RATE_FIELDS if g != "K"]
             positive.append(f"MC_{axis}RATE_K")
         for name in non_negative + positive:
+            if is_from_plant(getattr(self, name)):  # set when the law is bound to a vehicle
+                continue
             value = positive_scalar(getattr(self, name), name, allow_zero=name in non_negative)
             object.__setattr__(self, name, value)
         if self.MC_YAW_WEIGHT != self.MC_YAW_WEIGHT or not 0.0 <= self.MC_YAW_WEIGHT <= 1.0:
             raise ValueError(f"MC_YAW_WEIGHT must be in [0, 1], got {self.MC_YAW_WEIGHT}")
-        if self.rotor_speed_min >= self.rotor_speed_max:
-            raise ValueError(f"rotor_speed_min must be < rotor_speed_max, got "
-                             f"{self.rotor_speed_min} ≥ {self.rotor_speed_max}")  # fmt: skip
-        hover = hover_thrust_above_min(self.vehicle_mass, self.rotor_lift_coefficient,
-                                       self.rotor_speed_min)  # fmt: skip
-        most = 4.0 * self.rotor_lift_coefficient * (self.rotor_speed_max**2
-                                                     - self.rotor_speed_min**2)  # fmt: skip
-        if not 0.0 < hover < most:
-            raise ValueError(f"vehicle_mass must be a mass the rotors can hover: m·g = "
-                             f"{self.vehicle_mass * GRAVITY:.4g} N is outside their thrust "
-                             "range")  # fmt: skip
+        _check_rotors(*(resolved(getattr(self, name)) for name in (
+            "rotor_speed_min", "rotor_speed_max", "rotor_lift_coefficient", "vehicle_mass")))
 
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
@@ -255,3 +248,14 @@ class PX4Attitude:
             memory[M_SATURATION + i] = flags[i]
         memory[M_PREV_T] = t
         memory[M_STARTED] = 1.0
+
+
+def _check_rotors(speed_min, speed_max, lift, mass):
+    """Raise ValueError unless the rotors' speed range can hover the mass (kg)."""
+    if speed_min >= speed_max:
+        raise ValueError(f"rotor_speed_min must be < rotor_speed_max, got "
+                         f"{speed_min} ≥ {speed_max}")  # fmt: skip
+    hover = hover_thrust_above_min(mass, lift, speed_min)
+    if not 0.0 < hover < 4.0 * lift * (speed_max**2 - speed_min**2):
+        raise ValueError(f"vehicle_mass must be a mass the rotors can hover: m·g = "
+                         f"{mass * GRAVITY:.4g} N is outside their thrust range")

@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from .._checks import ArrayField, enum_member, freeze_fields
+from .._from_plant import from_plant
 from .._jit import jit
-from ..model.plant import PAPER_INERTIA
 from .common import axis_torque
 from .law import law
 from .layout import enum_code
@@ -58,7 +58,8 @@ class SlidingMode:
         Boundary-layer width w, rad/s.
     boundary : Boundary or str
         ``"sat"`` or ``"tanh"``.
-    inertia : the controller's model of J, kg·m².
+    inertia : the controller's model of J, kg·m²; default the plant's (see
+        :func:`~prescribed.from_plant`).
     """
 
     lam: float = 5.0
@@ -66,7 +67,7 @@ class SlidingMode:
     eta: float = 0.5
     width: float = 0.05
     boundary: Boundary = Boundary.SAT
-    inertia: ArrayField = PAPER_INERTIA
+    inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self) -> None:
         freeze_fields(self, positive=("lam", "eta", "width"), non_negative=("delta",))

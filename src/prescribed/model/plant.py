@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._checks import ArrayField, enum_member, inertia_matrix, positive_scalar
+from .._from_plant import define_default
 
 
 class PlantModel(enum.Enum):
@@ -83,3 +84,6 @@ class Plant:
     def state_size(self) -> int:
         """Length of the integrated state: 6 (Θ, ω) or 7 (q, ω)."""
         return 7 if self.model is PlantModel.QUATERNION else 6
+
+
+define_default("inertia", lambda: Plant().inertia)  # what from_plant("inertia") reads unbound

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._checks import positive_scalar
+from .._from_plant import define_default
 
 GRAVITY = 9.81  # m/s²
 
@@ -136,3 +137,8 @@ class RotorParams:
         f, tau = self.forward(clipped)
         saturated = np.any(clipped != w2, axis=-1)
         return np.sqrt(clipped), f, tau, saturated
+
+
+for _name in ("arm_length", "lift_coefficient", "drag_coefficient", "speed_min", "speed_max",
+              "mass"):  # what from_plant(<name>) reads unbound or with the ideal actuator
+    define_default(_name, lambda name=_name: float(getattr(RotorParams(), name)))

@@ -3,9 +3,9 @@
 One path for built-in and user laws: the keys are the law dataclass's fields,
 checked strictly (numbers must be TOML numbers, never strings or booleans;
 enums take their string values), then the class validates its own values.
-A field ``inertia`` left out takes the plant's inertia (the controller's model
-is then exact), and a field ``observer_lag`` left out takes the motors' time
-constant (0 with the ideal actuator).
+A field left out keeps its default; a default :func:`~prescribed.from_plant`
+marker then takes the scenario's plant or actuator value, as it does from
+Python (see :func:`prescribed._from_plant.bind`).
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ import numbers
 
 import numpy as np
 
+from .._from_plant import bind, is_from_plant
 from ..control.law import deadline_of
-from ..control.layout import default_of
+from ..control.layout import default_of, default_shapes, plant_default
 from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
 
@@ -45,8 +46,13 @@ def _numbers(value, key):
         raise ScenarioError(key, f"must be a list of numbers of one shape, got {value!r}") from None
 
 
-def convert(field: dataclasses.Field, value, key: str):
-    """A TOML value for a law field, checked against the field's default (or annotation)."""
+def convert(field: dataclasses.Field, value, key: str, held_shape=None):
+    """A TOML value for a law field, checked against the field's default (or annotation).
+
+    ``held_shape`` is the shape the class holds the default in once built (see
+    :func:`~prescribed.control.layout.default_shapes`); where it differs from
+    the declared default's, the class reshapes the value itself and checks it.
+    """
     default = default_of(field)
     annotation = str(field.type)
     if isinstance(default, enum.Enum):
@@ -72,8 +78,10 @@ def convert(field: dataclasses.Field, value, key: str):
             raise ScenarioError(key, f"must be finite, got {value!r}")
         return float(value)
     expected = np.shape(default) if default is not dataclasses.MISSING else ()
-    inertia = key.endswith("inertia")  # inertia, observer_inertia: diagonal or 3×3
-    if expected and not (inertia and expected == (3,)):
+    marker = plant_default(field)
+    inertia = marker is not None and marker.quantity == "inertia"  # diagonal or 3×3
+    reshaped = held_shape is not None and held_shape != expected
+    if expected and not (inertia or reshaped):
         if not isinstance(value, list):  # an array field takes a list of its default's shape
             raise ScenarioError(key, f"must be a list of shape {expected}, got {value!r}")
         arr = _numbers(value, key)
@@ -93,6 +101,7 @@ def build_block(cls, table: dict, section: str, defaults: dict):
     ``defaults`` fill fields the table leaves out. Errors name ``<section>.<field>``.
     """
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    shapes = default_shapes(cls)
     kwargs = {}
     for key, value in table.items():
         if key == "kind":
@@ -101,7 +110,7 @@ def build_block(cls, table: dict, section: str, defaults: dict):
             known = ", ".join(fields) or "none"
             raise ScenarioError(f"{section}.{key}", f"unknown key for kind {table.get('kind')!r} "
                                 f"(its keys: {known})")  # fmt: skip
-        kwargs[key] = convert(fields[key], value, f"{section}.{key}")
+        kwargs[key] = convert(fields[key], value, f"{section}.{key}", shapes.get(key))
     for key, value in defaults.items():
         if key in fields and key not in kwargs:
             kwargs[key] = value
@@ -121,26 +130,6 @@ def build_block(cls, table: dict, section: str, defaults: dict):
         raise ScenarioError(section, text) from None
 
 
-def model_defaults(plant, actuator=None) -> dict:
-    """What a law's model takes from the vehicle when a scenario leaves it out.
-
-    ``inertia`` and ``observer_inertia``: the plant's; ``observer_lag``: the
-    motors' time constant, s (0 for the ideal actuator); with rotors in the
-    loop, ``rotor_arm_length``, ``rotor_lift_coefficient``,
-    ``rotor_drag_coefficient``, ``rotor_speed_min``, ``rotor_speed_max`` and
-    ``vehicle_mass``: the rotors' (for a law that allocates, as ``px4`` does).
-    """
-    lag = float(getattr(actuator, "time_constant", 0.0)) if actuator is not None else 0.0
-    defaults = {"inertia": plant.inertia, "observer_inertia": plant.inertia, "observer_lag": lag}
-    rotors = getattr(actuator, "rotors", None)
-    if rotors is not None:
-        for name in ("arm_length", "lift_coefficient", "drag_coefficient", "speed_min",
-                     "speed_max"):  # fmt: skip
-            defaults[f"rotor_{name}"] = float(getattr(rotors, name))
-        defaults["vehicle_mass"] = float(rotors.mass)
-    return defaults
-
-
 def build_controller(table, plant, duration=None, search=(), actuator=None):
     """The law instance of a ``[controller]`` table.
 
@@ -149,9 +138,9 @@ def build_controller(table, plant, duration=None, search=(), actuator=None):
     table : dict
         The TOML table; ``kind`` names the law (see :mod:`prescribed.control.registry`).
     plant : Plant
-        Gives the default model inertia.
     actuator : IdealActuator or RotorActuator, optional
-        Gives the default ``observer_lag`` (see :func:`model_defaults`).
+        The vehicle the law is bound to: they give the fields whose default is
+        a :func:`~prescribed.from_plant` marker and that the table leaves out.
     duration : float, optional
         The scenario's duration; a law's ts must not exceed it.
     search : sequence of path
@@ -170,7 +159,14 @@ def build_controller(table, plant, duration=None, search=(), actuator=None):
         cls = law_class(table["kind"], search)
     except UnknownLawError as exc:
         raise ScenarioError("controller.kind", str(exc)) from None
-    law = build_block(cls, table, "controller", model_defaults(plant, actuator))
+    law = build_block(cls, table, "controller", {})
+    try:
+        law = bind(law, plant, actuator)
+    except (ValueError, TypeError) as exc:  # the vehicle's value breaks the law's own rule
+        name, _, rule = str(exc).partition(" ")
+        if name not in {f.name for f in dataclasses.fields(cls)}:
+            name, rule = "", str(exc)
+        raise ScenarioError(f"controller.{name}".rstrip("."), rule) from None
     ts = deadline_of(law)
     if duration is not None and ts is not None and ts > duration:
         fields = {f.name for f in dataclasses.fields(cls)}
@@ -186,6 +182,8 @@ def controller_table(law) -> dict:
     table = {"kind": kind_of(law)}
     for f in dataclasses.fields(law):
         value = getattr(law, f.name)
+        if is_from_plant(value):  # left out: the plant's value again when rebuilt
+            continue
         if isinstance(value, enum.Enum):
             value = value.value
         elif isinstance(value, np.ndarray):

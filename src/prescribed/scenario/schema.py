@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from .._checks import inertia_matrix
+from .._from_plant import bind
 from ..control.law import deadline_of
 from ..errors import ScenarioError
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
@@ -179,7 +180,11 @@ class ScenarioFile(Table):
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """A validated scenario as parameter objects, ready to simulate."""
+    """A validated scenario as parameter objects, ready to simulate.
+
+    The controller's :func:`~prescribed.from_plant` fields take this plant's and
+    actuator's values.
+    """
 
     duration: float
     plant: Plant
@@ -193,6 +198,10 @@ class Scenario:
     actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR
     sensors: Sensors = PERFECT_SENSORS
     folder: Path | None = None
+
+    def __post_init__(self):
+        bound = bind(self.controller, self.plant, self.actuator)  # see prescribed.from_plant
+        object.__setattr__(self, "controller", bound)
 
     @property
     def deadline(self):

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._from_plant import bind
 from ..control.law import CompiledLaw, class_spec, compiled_law, deadline_of, require_law
 from ..control.layout import enum_code, records, stack_rows
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
@@ -240,7 +241,7 @@ def pack(plant: Plant, controller: object, reference: object, disturbance: Distu
 
     Run i of the batch gets the sensor-noise seed of run index ``first_run + i``.
     """
-    require_law(controller)
+    controller = bind(require_law(controller), plant, actuator)  # see prescribed.from_plant
     require_reference(reference)
     x0 = as_initial_batch(initial, plant.model)
     n = x0.shape[0]

@@ -2,9 +2,10 @@
 
 Every controller sees the same plant, reference, disturbance, actuator and
 sensors. The scenario's own controller keeps its gains; the others take their
-documented defaults with the plant's inertia as their model (and the
-scenario's ts where they have one). ``error_at_ts`` is read at the scenario
-controller's ts for every law, so the columns compare like with like.
+documented defaults, bound to the scenario's plant and actuator (see
+:func:`~prescribed.from_plant`), and the scenario's ts where they have one.
+``error_at_ts`` is read at the scenario controller's ts for every law, so the
+columns compare like with like.
 """
 
 from __future__ import annotations
@@ -16,10 +17,10 @@ import json
 import math
 from pathlib import Path
 
+from .._from_plant import bind
 from ..control.registry import UnknownLawError, kind_of, law_class
 from ..output.files import atomic_write_text, save_figure
 from ..output.text import format_value, progress
-from ..scenario.laws import model_defaults
 from ..sim.simulate import FixedStep
 
 COLUMNS = (
@@ -48,11 +49,10 @@ def controller_for(name: str, scenario):
     except UnknownLawError as exc:
         raise ValueError(str(exc)) from None
     fields = {f.name for f in dataclasses.fields(cls)}
-    defaults = model_defaults(scenario.plant, scenario.actuator)
-    kwargs = {key: value for key, value in defaults.items() if key in fields}
+    kwargs = {}
     if "ts" in fields and scenario.deadline is not None:
         kwargs["ts"] = scenario.deadline
-    return cls(**kwargs)
+    return bind(cls(**kwargs), scenario.plant, scenario.actuator)
 
 
 def folder_name(name: str) -> str:

@@ -1,0 +1,112 @@
+"""Law fields that read the vehicle a law runs on: ``from_plant(quantity)``.
+
+A field declared ``inertia: ArrayField = from_plant("inertia")`` takes the
+plant's inertia when the law is bound to a plant and actuator (a scenario, a
+simulation, a sweep, a comparison), on every path alike; a value given
+explicitly is kept. A law that is not bound (checked, evaluated or exported on
+its own) reads the default vehicle: ``Plant()`` and ``RotorParams()``. No field
+name means anything by itself; only this marker does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+#: What a field can read, and from where.
+QUANTITIES = {
+    "inertia": "the plant's inertia J, kg·m², shape (3, 3)",
+    "actuator_lag": "the motors' time constant, s (0 with the ideal actuator)",
+    "arm_length": "the rotors' arm length, m",
+    "lift_coefficient": "the rotors' lift coefficient, N·s²",
+    "drag_coefficient": "the rotors' drag coefficient, N·m·s²",
+    "speed_min": "the rotors' least speed, rad/s",
+    "speed_max": "the rotors' greatest speed, rad/s",
+    "mass": "the vehicle's mass, kg",
+}
+
+
+@dataclass(frozen=True)
+class FromPlant:
+    """A law field's default that reads ``quantity`` of the vehicle (see :data:`QUANTITIES`)."""
+
+    quantity: str
+
+    def __repr__(self) -> str:
+        return f"from_plant({self.quantity!r})"
+
+    def value(self, plant=None, actuator=None):
+        """The quantity of ``plant`` and ``actuator`` (None: the default vehicle's)."""
+        if plant is None and actuator is None:
+            return _default_value(self.quantity)
+        if self.quantity == "inertia":
+            return plant.inertia if plant is not None else _default_value("inertia")
+        if self.quantity == "actuator_lag":
+            return float(getattr(actuator, "time_constant", 0.0))
+        rotors = getattr(actuator, "rotors", None)
+        if rotors is None:  # the ideal actuator: the default rotors
+            return _default_value(self.quantity)
+        return float(getattr(rotors, self.quantity))
+
+
+def from_plant(quantity: str) -> Any:
+    """A field default that takes ``quantity`` of the vehicle the law is bound to.
+
+    Parameters
+    ----------
+    quantity : str
+        One of :data:`QUANTITIES`: ``"inertia"`` (kg·m², 3×3), ``"actuator_lag"``
+        (s), or a rotor parameter of :class:`~prescribed.RotorParams`
+        (``"arm_length"``, ``"lift_coefficient"``, ``"drag_coefficient"``,
+        ``"speed_min"``, ``"speed_max"``, ``"mass"``).
+    """
+    if quantity not in QUANTITIES:
+        known = ", ".join(repr(q) for q in QUANTITIES)
+        raise ValueError(f"from_plant takes one of {known}, got {quantity!r}")
+    return FromPlant(quantity)
+
+
+def is_from_plant(value) -> bool:
+    """Whether ``value`` is a :func:`from_plant` marker."""
+    return isinstance(value, FromPlant)
+
+
+def resolved(value, plant=None, actuator=None):
+    """``value``, or the quantity it marks of ``plant`` and ``actuator`` (default vehicle)."""
+    return value.value(plant, actuator) if isinstance(value, FromPlant) else value
+
+
+def bind(law, plant=None, actuator=None):
+    """``law`` with every field still holding a marker set from ``plant`` and ``actuator``.
+
+    A law without markers is returned as it is; the others are rebuilt (so
+    their ``__post_init__`` checks the vehicle's values).
+    """
+    if not dataclasses.is_dataclass(law) or isinstance(law, type):
+        return law
+    values = {f.name: getattr(law, f.name).value(plant, actuator)
+              for f in dataclasses.fields(law)
+              if f.init and isinstance(getattr(law, f.name, None), FromPlant)}  # fmt: skip
+    return dataclasses.replace(law, **values) if values else law
+
+
+#: How to make the default vehicle's value of each quantity (the model modules add theirs).
+_DEFAULTS: dict[str, Callable[[], Any]] = {"actuator_lag": lambda: 0.0}
+
+
+def define_default(quantity: str, make: Callable[[], Any]) -> None:
+    """Declare how to make the default vehicle's ``quantity`` (for the model modules)."""
+    _DEFAULTS[quantity] = make
+    _default_value.cache_clear()
+
+
+@functools.cache
+def _default_value(quantity: str):
+    return _DEFAULTS[quantity]()
+
+
+__all__ = ["QUANTITIES", "FromPlant", "bind", "define_default", "from_plant", "is_from_plant",
+           "resolved"]
