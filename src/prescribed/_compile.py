@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 import numba
 
 from ._jit import JIT_OPTIONS, cache_folder
+from ._messages import numba_reason
 
 if TYPE_CHECKING:
     from .control.layout import Layout
@@ -108,26 +109,13 @@ def compile_entry(cls, template: str, key: str, function):
                 except OSError:  # no writable cache folder
                     return _compile_in_memory(cls, template)
             return _MODULES[name].entry
-        except numba.core.errors.NumbaError as exc:
-            detail = _reason(str(exc))
+        except (numba.core.errors.NumbaError, KeyError) as exc:  # KeyError: a record's field
+            detail = numba_reason(exc)
             raise BlockCompileError(
                 f"{cls.__qualname__}.{function.__name__} ({where(function)}) cannot be compiled "
                 f"by Numba: {detail.strip()}. Write it in Numba's nopython subset, or register "
                 "the class with compiled=False to run it as plain Python (slowly)."
             ) from exc
-
-
-_NOISE = ("Failed in ", "During:", "File ", "<source elided>", "^", "- Of which", "There are ",
-          "Traceback", "Please", "For more information")
-
-
-def _reason(message: str) -> str:
-    """The informative line of a Numba error (not its pipeline banner), at most 200 characters."""
-    for line in message.splitlines():
-        text = line.strip().lstrip(">").strip()
-        if text and not text.startswith(_NOISE):
-            return text[:200]
-    return message.strip().splitlines()[0][:200] if message.strip() else "unknown reason"
 
 
 def _header(cls) -> str:
