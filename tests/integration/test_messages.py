@@ -76,3 +76,58 @@ def test_numba_reason_strips_the_colours_and_the_banner():
               "'k' is not defined\x1b[0m\n\x1b[0m\x1b[1mDuring: Pass nopython_type_inference"
               "\x1b[0m")
     assert numba_reason(report) == "NameError: name 'k' is not defined"
+
+
+def _validate(path: Path):
+    return subprocess.run([*CLI, "validate", str(path)], capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+
+
+def test_a_kind_whose_module_exits_while_importing_is_refused_with_exit_2(tmp_path):
+    (tmp_path / "quitter.py").write_text("raise SystemExit(3)\n", encoding="utf-8")
+    line = error_line(_validate(_scenario(tmp_path, "quitter:Law")))
+    assert "controller.kind" in line and "SystemExit" in line and "quitter" in line, line
+
+
+WAYPOINTS = (EXAMPLES / "waypoints.toml").read_text(encoding="utf-8")
+
+
+def _waypoints(folder: Path, reference: str) -> Path:
+    path = folder / "w.toml"
+    path.write_text(WAYPOINTS.replace('file = "waypoints.csv"', reference), encoding="utf-8")
+    return path
+
+
+def test_a_waypoint_too_large_for_the_spline_is_refused_naming_it(tmp_path):
+    inline = 'times = [0.0, 2.0]\nattitudes = [[0.0, 0.0, 0.0], [1e308, 0.1, 0.0]]\n#'
+    proc = _validate(_waypoints(tmp_path, inline))
+    line = error_line(proc)
+    assert "reference.attitudes" in line and "RuntimeWarning" not in proc.stderr, line
+    (tmp_path / "huge.csv").write_text("t,phi,theta,psi\n0,0,0,0\n2,1e308,0.1,0\n")
+    line = error_line(_validate(_waypoints(tmp_path, 'file = "huge.csv"')))
+    assert "reference.file" in line and "huge.csv" in line and "attitudes" in line, line
+    crowded = 'times = [0.0, 1e-310]\nattitudes = [[0.0, 0.0, 0.0], [1.0, 0.1, 0.0]]\n#'
+    assert "reference.times" in error_line(_validate(_waypoints(tmp_path, crowded)))
+
+
+def test_a_waypoints_file_with_an_overlong_field_is_refused_in_one_line(tmp_path):
+    (tmp_path / "long.csv").write_text("t,phi,theta,psi\n0,0,0,0\n2," + "1" * 140_000 + ",0,0\n")
+    line = error_line(_validate(_waypoints(tmp_path, 'file = "long.csv"')))
+    assert "reference.file" in line and "long.csv" in line and "line 3" in line, line
+    assert len(line) < 400
+
+
+def test_compare_without_a_scenario_ts_says_where_it_reads_the_error(tmp_path, capsys):
+    from prescribed.cli import main
+
+    text = (EXAMPLES.parent / "src" / "prescribed" / "scenarios" / "paper-ts6.toml").read_text()
+    text = text.replace('kind = "paper-ppt"', 'kind = "smc"').replace("duration = 30.0",
+                                                                       "duration = 6.5")
+    body = text.split("[controller]")
+    path = tmp_path / "smc.toml"
+    path.write_text(body[0] + '[controller]\nkind = "smc"\n\n[simulation]' +
+                    body[1].split("[simulation]")[1], encoding="utf-8")  # fmt: skip
+    assert main(["compare", str(path), "--controllers", "smc,paper-ppt",
+                 "--out", str(tmp_path / "cmp")]) == 0  # fmt: skip
+    page = (tmp_path / "cmp" / "comparison.md").read_text(encoding="utf-8")
+    assert "None" not in page and "each law's own ts" in page

@@ -19,6 +19,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from .._messages import one_line
 from .backstepping import Backstepping
 from .cascade_pid import CascadePID
 from .finite_time import FiniteTime
@@ -109,9 +110,9 @@ def block_class(kind: str, search: Iterable[str | os.PathLike[str]] = (),
         where = ", ".join(str(f) for f in folders)
         raise UnknownLawError(f"cannot import module {module_name!r} (looked in {where}): "
                               f"{exc}") from None  # fmt: skip
-    except Exception as exc:  # the user's module raised while importing
-        raise UnknownLawError(f"importing {module_name!r} raised {type(exc).__name__}: "
-                              f"{exc}") from None  # fmt: skip
+    except (Exception, SystemExit) as exc:  # the user's module raised (or exited) importing
+        raise UnknownLawError(one_line(f"importing {module_name!r} raised "
+                                       f"{type(exc).__name__}: {exc}")) from None  # fmt: skip
     target: object = module
     for part in qualname.split("."):
         target = getattr(target, part, None)
@@ -156,9 +157,9 @@ def law_class(kind: str, search: Iterable[str | os.PathLike[str]] = ()) -> type:
             return _law_class(found.load(), kind)
         except UnknownLawError:
             raise
-        except Exception as exc:
-            raise UnknownLawError(f"plugin {kind!r} ({found.value}) failed to load: "
-                                  f"{exc}") from None  # fmt: skip
+        except (Exception, SystemExit) as exc:
+            raise UnknownLawError(one_line(f"plugin {kind!r} ({found.value}) failed to load: "
+                                           f"{type(exc).__name__}: {exc}")) from None  # fmt: skip
     if ":" not in kind:
         raise UnknownLawError(f"unknown kind {kind!r}; use one of {', '.join(known_kinds())} "
                               "or 'module:Class'")  # fmt: skip

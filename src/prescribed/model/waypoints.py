@@ -22,6 +22,10 @@ import numpy as np
 from .._jit import jit
 from .reference_protocol import reference
 
+#: The largest attitude a waypoint or level may have, rad: some 160,000 turns, far beyond any
+#: manoeuvre and far below where the steps between them or the spline's coefficients overflow.
+MAX_ANGLE = 1e6
+
 
 def _matrix(value, name, columns=3):
     arr = np.array(value, dtype=float)
@@ -30,6 +34,9 @@ def _matrix(value, name, columns=3):
                          f"{arr.shape}")  # fmt: skip
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite")
+    if np.abs(arr).max() > MAX_ANGLE:
+        raise ValueError(f"{name} must be at most {MAX_ANGLE:g} rad in magnitude, got "
+                         f"{np.abs(arr).max():g}")  # fmt: skip
     arr.setflags(write=False)
     return arr
 
@@ -129,10 +136,14 @@ class Waypoints:
         if attitudes.shape[0] < 2:
             raise ValueError("attitudes must have at least 2 waypoints")
         times = _increasing(self.times, "times", attitudes.shape[0])
-        spline = CubicSpline(times, attitudes, bc_type="clamped")
+        with np.errstate(all="ignore"):  # an overflow is refused below, not warned about
+            spline = CubicSpline(times, attitudes, bc_type="clamped")
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "attitudes", attitudes)
         coefficients = np.ascontiguousarray(spline.c)  # (4, K − 1, 3), highest power first
+        if not np.all(np.isfinite(coefficients)):
+            raise ValueError("times must be spaced so that the spline through the attitudes "
+                             f"stays finite, got steps down to {np.diff(times).min():g} s")
         coefficients.setflags(write=False)
         object.__setattr__(self, "coefficients", coefficients)
 
@@ -141,7 +152,11 @@ class Waypoints:
         """Waypoints from a CSV file with a header ``t, phi, theta, psi`` (s, rad)."""
         path = Path(path)
         with path.open(newline="", encoding="utf-8") as handle:
-            rows = list(csv.reader(handle))
+            reader = csv.reader(handle)
+            try:
+                rows = list(reader)
+            except csv.Error as exc:  # a field over the csv module's limit, a stray NUL
+                raise ValueError(f"file {path} line {reader.line_num}: {exc}") from None
         if not rows or [c.strip() for c in rows[0]] != ["t", "phi", "theta", "psi"]:
             raise ValueError(f"file {path} must start with the header t,phi,theta,psi")
         try:
@@ -150,7 +165,10 @@ class Waypoints:
             raise ValueError(f"file {path} holds a value that is not a number: {exc}") from None
         if data.ndim != 2 or data.shape[1] != 4:
             raise ValueError(f"file {path} must have 4 columns on every row")
-        return cls(times=data[:, 0], attitudes=data[:, 1:])
+        try:
+            return cls(times=data[:, 0], attitudes=data[:, 1:])
+        except ValueError as exc:
+            raise ValueError(f"file {path}: {exc}") from None
 
     @staticmethod
     def evaluate(t, p, out):

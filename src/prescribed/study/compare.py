@@ -5,7 +5,8 @@ sensors. The scenario's own controller keeps its gains; the others take their
 documented defaults, bound to the scenario's plant and actuator (see
 :func:`~prescribed.from_plant`), and the scenario's ts where they have one.
 ``error_at_ts`` is read at the scenario controller's ts for every law, so the
-columns compare like with like.
+columns compare like with like (at each law's own ts when the scenario's law
+has none, as ``comparison.md`` then says).
 """
 
 from __future__ import annotations
@@ -155,8 +156,8 @@ def render(records, scenario) -> str:
         f"# Controller comparison: {scenario.title or 'scenario'}",
         "",
         f"Actuator: {actuator}. Control period {dt * 1e3:g} ms, {scenario.duration:g} s. "
-        f"Tolerance {scenario.tol} rad. `max|z1| at ts` is read at "
-        f"t = {scenario.deadline} s for every law; `bound` is a law's own settling-time "
+        f"Tolerance {scenario.tol} rad. {_read_at(scenario.deadline)}; "
+        "`bound` is a law's own settling-time "
         "bound where it has one, which holds only for the disturbance-free double integrator "
         "with an exact inertia model (so a disturbed run's settling time does not test it; "
         "for `fixed-time` it is Polyakov's conservative estimate); `saturated` is the time "
@@ -169,6 +170,15 @@ def render(records, scenario) -> str:
         "[error_norms.png](error_norms.png).",
         "",
     ])  # fmt: skip
+
+
+def _read_at(deadline) -> str:
+    """Where ``max|z1| at ts`` is read: the scenario law's ts, or each law's own."""
+    if deadline is not None:
+        return f"`max|z1| at ts` is read at t = {deadline:g} s for every law"
+    return ("`max|z1| at ts` and `after ts` are read at each law's own ts (the scenario's law "
+            "has none, so these columns do not compare like with like; — for a law "
+            "without a ts)")
 
 
 RATE_COLUMNS = (("rate_hz", "rate (Hz)", "g"), *COLUMNS[1:])
