@@ -16,6 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 #: What a field can read, and from where.
 QUANTITIES = {
     "inertia": "the plant's inertia J, kg·m², shape (3, 3)",
@@ -31,12 +33,22 @@ QUANTITIES = {
 
 @dataclass(frozen=True)
 class FromPlant:
-    """A law field's default that reads ``quantity`` of the vehicle (see :data:`QUANTITIES`)."""
+    """A law field's default that reads ``quantity`` of the vehicle (see :data:`QUANTITIES`).
+
+    Read as a number or an array where the law is not bound (a C export of the
+    law alone, say), it is the default vehicle's value, as in the law's record.
+    """
 
     quantity: str
 
     def __repr__(self) -> str:
         return f"from_plant({self.quantity!r})"
+
+    def __float__(self) -> float:  # read as a number by a law not bound (an export, a form)
+        return float(self.value())
+
+    def __array__(self, dtype=None, copy=None):  # read as an array, likewise
+        return np.array(self.value(), dtype=dtype)
 
     def value(self, plant=None, actuator=None):
         """The quantity of ``plant`` and ``actuator`` (None: the default vehicle's)."""

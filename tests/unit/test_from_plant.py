@@ -160,3 +160,16 @@ def test_enum_fields_are_not_mistaken_for_markers():
     assert isinstance(member, enum.Enum)
     law = _python_scenario(ps.PaperPPT(after_ts=member), ps.Plant(), ps.IdealActuator())
     assert law.controller.after_ts is member
+
+
+def test_simulate_binds_a_law_to_the_plant_and_actuator_it_is_given():
+    from prescribed.sim.metrics import MetricSpec
+    from prescribed.sim.simulate import pack
+
+    plant = ps.Plant(inertia=(0.05, 0.06, 0.07))
+    rotors = ps.RotorActuator(time_constant=0.03)
+    batch = pack(plant, ps.PTObserver(), ps.PAPER_REFERENCE, ps.NO_DISTURBANCE, np.zeros(6),
+                 MetricSpec(), rotors)  # fmt: skip
+    bound = _python_scenario(ps.PTObserver(), plant, rotors).controller
+    assert batch.inputs.law[0].tobytes() == _row(bound)
+    assert bound.observer_lag == 0.03
