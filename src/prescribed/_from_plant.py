@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -91,18 +92,30 @@ def resolved(value, plant=None, actuator=None):
     return value.value(plant, actuator) if isinstance(value, FromPlant) else value
 
 
+def vehicle_values(cls, plant=None, actuator=None) -> dict:
+    """The values of ``plant`` and ``actuator`` for the fields of ``cls`` whose default is a
+    :func:`from_plant` marker, by field name."""
+    return {f.name: f.default.value(plant, actuator) for f in dataclasses.fields(cls)
+            if f.init and isinstance(f.default, FromPlant)}  # fmt: skip
+
+
 def bind(law, plant=None, actuator=None):
     """``law`` with every field still holding a marker set from ``plant`` and ``actuator``.
 
-    A law without markers is returned as it is; the others are rebuilt (so
-    their ``__post_init__`` checks the vehicle's values).
+    A law without markers is returned as it is; the others are rebuilt, so
+    that their ``__post_init__`` checks the vehicle's values (its warnings were
+    given when the law was first built, and are not repeated).
     """
     if not dataclasses.is_dataclass(law) or isinstance(law, type):
         return law
     values = {f.name: getattr(law, f.name).value(plant, actuator)
               for f in dataclasses.fields(law)
               if f.init and isinstance(getattr(law, f.name, None), FromPlant)}  # fmt: skip
-    return dataclasses.replace(law, **values) if values else law
+    if not values:
+        return law
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return dataclasses.replace(law, **values)
 
 
 #: How to make the default vehicle's value of each quantity (the model modules add theirs).
@@ -121,4 +134,4 @@ def _default_value(quantity: str):
 
 
 __all__ = ["QUANTITIES", "FromPlant", "bind", "define_default", "from_plant", "is_from_plant",
-           "resolved"]
+           "resolved", "vehicle_values"]

@@ -5,7 +5,7 @@ checked strictly (numbers must be TOML numbers, never strings or booleans;
 enums take their string values), then the class validates its own values.
 A field left out keeps its default; a default :func:`~prescribed.from_plant`
 marker then takes the scenario's plant or actuator value, as it does from
-Python (see :func:`prescribed._from_plant.bind`).
+Python (see :mod:`prescribed._from_plant`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numbers
 
 import numpy as np
 
-from .._from_plant import bind, is_from_plant
+from .._from_plant import is_from_plant, vehicle_values
 from ..control.law import deadline_of
 from ..control.layout import default_of, default_shapes, plant_default
 from ..control.registry import UnknownLawError, law_class
@@ -159,14 +159,7 @@ def build_controller(table, plant, duration=None, search=(), actuator=None):
         cls = law_class(table["kind"], search)
     except UnknownLawError as exc:
         raise ScenarioError("controller.kind", str(exc)) from None
-    law = build_block(cls, table, "controller", {})
-    try:
-        law = bind(law, plant, actuator)
-    except (ValueError, TypeError) as exc:  # the vehicle's value breaks the law's own rule
-        name, _, rule = str(exc).partition(" ")
-        if name not in {f.name for f in dataclasses.fields(cls)}:
-            name, rule = "", str(exc)
-        raise ScenarioError(f"controller.{name}".rstrip("."), rule) from None
+    law = build_block(cls, table, "controller", vehicle_values(cls, plant, actuator))
     ts = deadline_of(law)
     if duration is not None and ts is not None and ts > duration:
         fields = {f.name for f in dataclasses.fields(cls)}
