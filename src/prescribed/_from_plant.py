@@ -92,6 +92,13 @@ def resolved(value, plant=None, actuator=None):
     return value.value(plant, actuator) if isinstance(value, FromPlant) else value
 
 
+def marked_fields(cls) -> dict:
+    """The quantity each field of ``cls`` whose default is a :func:`from_plant` marker reads,
+    by field name (for a study that varies the vehicle but keeps the law's model nominal)."""
+    return {f.name: f.default.quantity for f in dataclasses.fields(cls)
+            if f.init and isinstance(f.default, FromPlant)}  # fmt: skip
+
+
 def vehicle_values(cls, plant=None, actuator=None) -> dict:
     """The values of ``plant`` and ``actuator`` for the fields of ``cls`` whose default is a
     :func:`from_plant` marker, by field name."""
@@ -134,4 +141,4 @@ def _default_value(quantity: str):
 
 
 __all__ = ["QUANTITIES", "FromPlant", "bind", "define_default", "from_plant", "is_from_plant",
-           "resolved", "vehicle_values"]
+           "marked_fields", "resolved", "vehicle_values"]

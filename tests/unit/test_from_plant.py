@@ -173,3 +173,13 @@ def test_simulate_binds_a_law_to_the_plant_and_actuator_it_is_given():
     bound = _python_scenario(ps.PTObserver(), plant, rotors).controller
     assert batch.inputs.law[0].tobytes() == _row(bound)
     assert bound.observer_lag == 0.03
+
+
+def test_marked_fields_name_what_each_field_reads():
+    assert ps.PaperPPT.__dataclass_fields__["inertia"].default == ps.from_plant("inertia")
+    from prescribed._from_plant import marked_fields
+
+    assert marked_fields(ps.PaperPPT) == {"inertia": "inertia"}
+    assert marked_fields(ps.PTObserver)["observer_lag"] == "actuator_lag"
+    assert marked_fields(ps.PX4Attitude)["vehicle_mass"] == "mass"
+    assert marked_fields(ps.ZeroTorque) == {}
