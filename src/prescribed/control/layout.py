@@ -18,6 +18,7 @@ import dataclasses
 import enum
 import functools
 import numbers
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -132,7 +133,6 @@ def default_of(f: dataclasses.Field):
     return dataclasses.MISSING
 
 
-@functools.cache
 def default_shapes(cls) -> dict:
     """The shape of each array field's default, as the class holds it once built.
 
@@ -140,8 +140,13 @@ def default_shapes(cls) -> dict:
     held as 3×3, say) gives the normalised shape; a class that cannot be built
     from its defaults gives its declared defaults' shapes.
     """
+    shapes = _SHAPES.get(cls)
+    if shapes is not None:
+        return shapes
     try:
-        built = cls()
+        with warnings.catch_warnings():  # the class warns where its user builds it, not here
+            warnings.simplefilter("ignore")
+            built = cls()
     except Exception:  # required fields, or defaults the class itself refuses
         built = None
     shapes = {}
@@ -153,7 +158,10 @@ def default_shapes(cls) -> dict:
                 shapes[f.name] = np.shape(np.asarray(default, dtype=float))
             except (TypeError, ValueError):
                 continue
-    return shapes
+    return _SHAPES.setdefault(cls, shapes)
+
+
+_SHAPES: dict[type, dict] = {}  # each class's default shapes, computed once
 
 
 def plant_default(f: dataclasses.Field):
@@ -180,8 +188,8 @@ def _layout_of(obj) -> Layout:
         fmt, shape = _field_format(cls, f.name, getattr(obj, f.name))
         expected = default_shapes(cls).get(f.name, ()) if f.init else ()
         if shape and expected and expected != shape:  # compiled code reads the default's shape
-                raise ValueError(f"{f.name} must have shape {expected} like its default, got "
-                                 f"{shape}")  # fmt: skip
+            raise ValueError(f"{f.name} must have shape {expected} like its default, got "
+                             f"{shape}")  # fmt: skip
         fields.append((f.name, fmt, shape))
     if not fields:  # a record needs one field; a law without parameters gets a placeholder
         fields.append((_PLACEHOLDER, "f8", ()))

@@ -22,6 +22,7 @@ thrust constraint could one rotor pair reach c_v l W_max² ≈ 4.2 N·m.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,6 +140,11 @@ class RotorParams:
         return np.sqrt(clipped), f, tau, saturated
 
 
+def _default_rotor(name: str) -> float:
+    """The default rotors' ``name``: what ``from_plant(name)`` reads unbound or without rotors."""
+    return float(getattr(RotorParams(), name))
+
+
 for _name in ("arm_length", "lift_coefficient", "drag_coefficient", "speed_min", "speed_max",
-              "mass"):  # what from_plant(<name>) reads unbound or with the ideal actuator
-    define_default(_name, lambda name=_name: float(getattr(RotorParams(), name)))
+              "mass"):  # fmt: skip
+    define_default(_name, functools.partial(_default_rotor, _name))
