@@ -121,8 +121,7 @@ def test_compare_without_a_scenario_ts_says_where_it_reads_the_error(tmp_path, c
     from prescribed.cli import main
 
     text = (EXAMPLES.parent / "src" / "prescribed" / "scenarios" / "paper-ts6.toml").read_text()
-    text = text.replace('kind = "paper-ppt"', 'kind = "smc"').replace("duration = 30.0",
-                                                                       "duration = 6.5")
+    text = text.replace("duration = 30.0", "duration = 6.5").replace("dt = 0.001", "dt = 0.005")
     body = text.split("[controller]")
     path = tmp_path / "smc.toml"
     path.write_text(body[0] + '[controller]\nkind = "smc"\n\n[simulation]' +
