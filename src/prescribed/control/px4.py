@@ -79,9 +79,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import enum_member, positive_scalar
+from .._from_plant import from_plant, is_from_plant, resolved
 from .._jit import jit
 from ..model.quaternion import quaternion_from_euler
-from ..model.rotors import GRAVITY, RotorParams
+from ..model.rotors import GRAVITY
 from .law import law
 from .px4_allocation import (
     effectiveness,
@@ -127,8 +128,6 @@ RATE_DT_MIN, RATE_DT_MAX = 0.000125, 0.02
 GYRO_DT_MIN, GYRO_DT_MAX = 0.00002, 0.02
 #: The reference model's lowest natural frequency, rad/s (setRefModelFrequency).
 REF_W_N_MIN = 0.1
-
-_ROTORS = RotorParams()
 
 # Memory: rate integral (3), previous filtered rate (3), D-term filter state (3), gyro
 # low-pass delays (2 per axis), yaw low-pass state, previous time, calls so far (0, 1, then 2),
@@ -219,11 +218,12 @@ class PX4Attitude:
         per-axis limit, °/s (0: no limit).
     rotor_arm_length, rotor_lift_coefficient, rotor_drag_coefficient : float
         The rotors of eq. (3) the allocation is normalised for: l (m), c_v
-        (N·s²/rad²), c_τ (N·m·s²/rad²). Scenarios with rotors fill these in.
+        (N·s²/rad²), c_τ (N·m·s²/rad²). Default: the actuator's rotors (see
+        :func:`~prescribed.from_plant`; the default rotors with the ideal actuator).
     rotor_speed_min, rotor_speed_max : float
         Motor-speed range, rad/s.
     vehicle_mass : float
-        kg, for the hover thrust m·g the allocation holds.
+        kg, for the hover thrust m·g the allocation holds; default the rotors'.
     """
 
     px4_version: PX4Version = field(default=PX4Version.MAIN, metadata={"record": False})
@@ -258,12 +258,12 @@ class PX4Attitude:
     MC_REF_W_N: float = math.nan
     MC_REF_FF: float = 0.0
     MC_REF_FF_MAX: float = 100.0
-    rotor_arm_length: float = _ROTORS.arm_length
-    rotor_lift_coefficient: float = _ROTORS.lift_coefficient
-    rotor_drag_coefficient: float = _ROTORS.drag_coefficient
-    rotor_speed_min: float = _ROTORS.speed_min
-    rotor_speed_max: float = _ROTORS.speed_max
-    vehicle_mass: float = _ROTORS.mass
+    rotor_arm_length: float = from_plant("arm_length")
+    rotor_lift_coefficient: float = from_plant("lift_coefficient")
+    rotor_drag_coefficient: float = from_plant("drag_coefficient")
+    rotor_speed_min: float = from_plant("speed_min")
+    rotor_speed_max: float = from_plant("speed_max")
+    vehicle_mass: float = from_plant("mass")
 
     def __post_init__(self):
         version = enum_member(PX4Version, self.px4_version, "px4_version")
@@ -282,23 +282,16 @@ class PX4Attitude:
             non_negative += [f"MC_{axis}RATE_{g}" for g in _RATE_FIELDS if g != "K"]
             positive.append(f"MC_{axis}RATE_K")
         for name in non_negative + positive:
+            if is_from_plant(getattr(self, name)):  # set when the law is bound to a vehicle
+                continue
             value = positive_scalar(getattr(self, name), name, allow_zero=name in non_negative)
             object.__setattr__(self, name, value)
         if self.MC_YAW_WEIGHT != self.MC_YAW_WEIGHT or not 0.0 <= self.MC_YAW_WEIGHT <= 1.0:
             raise ValueError(f"MC_YAW_WEIGHT must be in [0, 1], got {self.MC_YAW_WEIGHT}")
         if self.MC_REF_FF != self.MC_REF_FF or not 0.0 <= self.MC_REF_FF <= 1.0:
             raise ValueError(f"MC_REF_FF must be in [0, 1], got {self.MC_REF_FF}")
-        if self.rotor_speed_min >= self.rotor_speed_max:
-            raise ValueError(f"rotor_speed_min must be < rotor_speed_max, got "
-                             f"{self.rotor_speed_min} ≥ {self.rotor_speed_max}")  # fmt: skip
-        hover = hover_thrust_above_min(self.vehicle_mass, self.rotor_lift_coefficient,
-                                       self.rotor_speed_min)  # fmt: skip
-        most = 4.0 * self.rotor_lift_coefficient * (self.rotor_speed_max**2
-                                                     - self.rotor_speed_min**2)  # fmt: skip
-        if not 0.0 < hover < most:
-            raise ValueError(f"vehicle_mass must be a mass the rotors can hover: m·g = "
-                             f"{self.vehicle_mass * GRAVITY:.4g} N is outside their thrust "
-                             "range")  # fmt: skip
+        _check_rotors(*(resolved(getattr(self, name)) for name in (
+            "rotor_speed_min", "rotor_speed_max", "rotor_lift_coefficient", "vehicle_mass")))
 
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
@@ -372,3 +365,14 @@ class PX4Attitude:
             memory[M_SATURATION + i] = flags[i]
         memory[M_PREV_T] = t
         memory[M_CALLS] = min(calls + 1.0, 2.0)
+
+
+def _check_rotors(speed_min, speed_max, lift, mass):
+    """Raise ValueError unless the rotors' speed range can hover the mass (kg)."""
+    if speed_min >= speed_max:
+        raise ValueError(f"rotor_speed_min must be < rotor_speed_max, got "
+                         f"{speed_min} ≥ {speed_max}")  # fmt: skip
+    hover = hover_thrust_above_min(mass, lift, speed_min)
+    if not 0.0 < hover < 4.0 * lift * (speed_max**2 - speed_min**2):
+        raise ValueError(f"vehicle_mass must be a mass the rotors can hover: m·g = "
+                         f"{mass * GRAVITY:.4g} N is outside their thrust range")

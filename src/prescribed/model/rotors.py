@@ -22,12 +22,14 @@ thrust constraint could one rotor pair reach c_v l W_max² ≈ 4.2 N·m.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._checks import positive_scalar
+from .._from_plant import define_default
 
 GRAVITY = 9.81  # m/s²
 
@@ -136,3 +138,13 @@ class RotorParams:
         f, tau = self.forward(clipped)
         saturated = np.any(clipped != w2, axis=-1)
         return np.sqrt(clipped), f, tau, saturated
+
+
+def _default_rotor(name: str) -> float:
+    """The default rotors' ``name``: what ``from_plant(name)`` reads unbound or without rotors."""
+    return float(getattr(RotorParams(), name))
+
+
+for _name in ("arm_length", "lift_coefficient", "drag_coefficient", "speed_min", "speed_max",
+              "mass"):  # fmt: skip
+    define_default(_name, functools.partial(_default_rotor, _name))
