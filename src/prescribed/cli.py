@@ -163,7 +163,8 @@ def _cmd_run(args) -> int:
     if lock is None:
         return code
     from ._compile import BlockError
-    from .provenance import scenario_provenance, write_provenance
+    from .provenance import write_provenance
+    from .scenario.provenance import scenario_provenance
 
     with lock:
         record = scenario_provenance(scenario, args.scenario)  # the code about to run
@@ -303,7 +304,8 @@ def _remove_stale_compare_folders(out: Path, written: set[str]) -> list[str]:
 def _compare_locked(args, scenario, names, rates) -> int:
     from ._compile import BlockCompileError
     from .control.registry import law_class
-    from .provenance import scenario_provenance, write_provenance
+    from .provenance import write_provenance
+    from .scenario.provenance import scenario_provenance
     from .study.compare import compare, compare_rates
 
     out = Path(args.out)

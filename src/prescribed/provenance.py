@@ -243,11 +243,10 @@ def provenance(blocks: Iterable = (), files: Iterable = (), backend: str | None 
     import numba
     import numpy
 
-    from . import __version__
     from ._jit import source_digest
 
     roots = list(roots)
-    out = {"prescribed": __version__, "numba": numba.__version__, "numpy": numpy.__version__,
+    out = {"prescribed": package_version(), "numba": numba.__version__, "numpy": numpy.__version__,
            "python": platform.python_version()}  # fmt: skip
     if backend is not None:
         out["backend"] = str(backend)
@@ -257,20 +256,14 @@ def provenance(blocks: Iterable = (), files: Iterable = (), backend: str | None 
     return out
 
 
-def scenario_provenance(scenario, path, controllers=()) -> dict[str, str]:
-    """:func:`provenance` of running the scenario file ``path`` (parsed as ``scenario``):
-    its blocks, or ``controllers`` (classes or instances) in place of its controller."""
-    from .errors import ScenarioError
-    from .scenario.document import read_document
+def package_version() -> str:
+    """The installed version of ``prescribed`` ("0+unknown" when it is not installed)."""
+    from importlib import metadata
 
-    folder = Path(path).resolve().parent
     try:
-        files = scenario_files(read_document(path), [folder])
-    except (ScenarioError, OSError):  # read once already: the scenario holds what it read
-        files = []
-    blocks = scenario_blocks(scenario)[1:] + list(controllers or [scenario.controller])
-    backend = getattr(scenario.method, "backend", "adaptive")
-    return provenance(blocks, files, backend=backend, roots=[folder])
+        return metadata.version("prescribed")
+    except metadata.PackageNotFoundError:
+        return "0+unknown"
 
 
 def write_provenance(folder, record: dict) -> None:
@@ -309,6 +302,19 @@ def changed(recorded: dict, now: dict) -> str | None:
     return None
 
 
-__all__ = ["PROVENANCE_FILE", "block_files", "block_modules", "changed", "closure_digest",
-           "file_digest", "module_files", "provenance", "scenario_blocks", "scenario_files",
-           "scenario_provenance", "user_file", "user_modules", "write_provenance"]
+__all__ = [
+    "PROVENANCE_FILE",
+    "block_files",
+    "block_modules",
+    "changed",
+    "closure_digest",
+    "file_digest",
+    "module_files",
+    "package_version",
+    "provenance",
+    "scenario_blocks",
+    "scenario_files",
+    "user_file",
+    "user_modules",
+    "write_provenance",
+]

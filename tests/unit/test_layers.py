@@ -2,7 +2,7 @@
 
 model ← control ← output ← sim ← scenario ← study ← (cli, testing, the package root).
 ``_jit``, ``_checks``, ``_compile``, ``_from_plant``, ``_messages``, ``errors``,
-``control.layout``, ``output.files`` and ``output.text`` are base utilities that import
+``provenance``, ``control.layout``, ``output.files`` and ``output.text`` are base utilities that import
 nothing of the package above them. Lazy imports inside functions count too.
 """
 
@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2] / "src" / "prescribed"
-BASE = {"_jit", "_checks", "_compile", "_from_plant", "_messages", "errors", "output.files",
+BASE = {"_jit", "_checks", "_compile", "_from_plant", "_messages", "errors", "provenance",
+        "output.files",
         "output.text", "control.layout"}
 ORDER = ["base", "model", "control", "output", "sim", "scenario", "study", "top"]
 
