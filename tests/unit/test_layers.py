@@ -2,8 +2,8 @@
 
 model ← control ← output ← sim ← scenario ← study ← (cli, testing, the package root).
 ``_jit``, ``_checks``, ``_compile``, ``_from_plant``, ``_messages``, ``errors``,
-``provenance``, ``control.layout``, ``output.files`` and ``output.text`` are base utilities that import
-nothing of the package above them. Lazy imports inside functions count too.
+``provenance``, ``control.layout``, ``output.files`` and ``output.text`` are base utilities
+that import nothing of the package above them. Lazy imports inside functions count too.
 """
 
 import ast
