@@ -185,18 +185,23 @@ from prescribed.control.law import torque_function
 _torque = torque_function(_block)
 _record = from_dtype(np.dtype({fields}, align=True))
 _double_p = types.CPointer(types.float64)
-_signature = types.void(types.float64, _double_p, _double_p, types.CPointer(_record), _double_p,
-                        _double_p)
+_signature = types.int64(types.float64, _double_p, _double_p, types.CPointer(_record),
+                         _double_p, _double_p)
 
 
 @cfunc(_signature, cache={cache}, error_model="numpy", fastmath={"contract"})
 def entry(t, x, ref, p, memory, tau):
-    _torque(t, carray(x, 6), carray(ref, 9), carray(p, 1)[0], carray(memory, {memory}),
-            carray(tau, 3))
+    try:
+        _torque(t, carray(x, 6), carray(ref, 9), carray(p, 1)[0], carray(memory, {memory}),
+                carray(tau, 3))
+    except Exception:  # the caller ends the run; its message is recovered from Python
+        return 1
+    return 0
 '''
 
-#: The C signature of a law's entry point: void(double, double*, double*, void*, double*, double*).
-ENTRY_TYPE = ctypes.CFUNCTYPE(None, ctypes.c_double, *(ctypes.c_void_p,) * 5)
+#: The C signature of a law's entry point: int64(double, double*, double*, void*, double*,
+#: double*), returning 0, or 1 when the law raised an exception.
+ENTRY_TYPE = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_double, *(ctypes.c_void_p,) * 5)
 
 
 #: A law compiled for one parameter layout (see :class:`prescribed._compile.CompiledBlock`).
@@ -217,11 +222,30 @@ def compiled_law(obj: object) -> CompiledLaw:
     first needs its entry point (see :func:`prescribed._compile.compiled_block`).
     """
     spec = spec_of(obj)
-    return compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
-                          entry_type=ENTRY_TYPE, memory_size=spec.memory_size,
-                          arrays=(("x", 6), ("ref", 9), ("p", 0), ("memory", None), ("tau", 3)),
-                          error_type=LawError,
-                          check=lambda made: _check_bounds(made, obj))  # fmt: skip
+    made: list[CompiledLaw] = []  # the block, once made, for its Python entry point's errors
+    block = compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
+                           entry_type=_python_entry(made), memory_size=spec.memory_size,
+                           arrays=(("x", 6), ("ref", 9), ("p", 0), ("memory", None), ("tau", 3)),
+                           error_type=LawError,
+                           check=lambda made: _check_bounds(made, obj))  # fmt: skip
+    made.append(block)
+    return block
+
+
+def _python_entry(made: list):
+    """The ``ENTRY_TYPE`` of a law run as Python: it returns 1 when the law raised (the
+    callback keeps the exception in the block's ``errors``), as a compiled entry does."""
+
+    def entry_type(callback):
+        def entry(t, *pointers):
+            errors = made[0].errors if made else []
+            before = len(errors)
+            callback(t, *pointers)
+            return int(len(errors) > before)
+
+        return ENTRY_TYPE(entry)
+
+    return entry_type
 
 
 _GUARD, _SENTINEL = 64, -7.25e300
@@ -253,7 +277,7 @@ def _call_law_interpreted(address, t, x, ref, p, memory, tau):
     function = _INTERPRETED.get(address)
     if function is None:
         function = _INTERPRETED.setdefault(address, ENTRY_TYPE(address))
-    function(float(t), *(ctypes.c_void_p(a.ctypes.data) for a in (x, ref, p, memory, tau)))
+    return function(float(t), *(ctypes.c_void_p(a.ctypes.data) for a in (x, ref, p, memory, tau)))
 
 
 _INTERPRETED: dict[int, object] = {}
@@ -264,21 +288,21 @@ def call_law(typingctx, address, t, x, ref, p, memory, tau):
     """Call the law entry point at ``address`` from compiled code (arrays by data pointer).
 
     ``x``, ``ref``, ``memory`` and ``tau`` are contiguous float64 arrays, ``p``
-    the run's parameter record as a uint8 array.
+    the run's parameter record as a uint8 array. Returns the entry's code: 0, or 1 when
+    the law raised an exception.
     """
-    signature = types.void(address, t, x, ref, p, memory, tau)
+    signature = types.int64(address, t, x, ref, p, memory, tau)
 
     def codegen(context, builder, sig, args):
         double = ir.DoubleType()
         void_p = ir.IntType(8).as_pointer()
-        fnty = ir.FunctionType(ir.VoidType(), [double, *(void_p,) * 5])
+        fnty = ir.FunctionType(ir.IntType(64), [double, *(void_p,) * 5])
         function = builder.inttoptr(args[0], fnty.as_pointer())
         pointers = []
         for value, ty in zip(args[2:], sig.args[2:], strict=True):
             data = context.make_array(ty)(context, builder, value).data
             pointers.append(builder.bitcast(data, void_p))
-        builder.call(function, [args[1], *pointers])
-        return context.get_dummy_value()
+        return builder.call(function, [args[1], *pointers])
 
     return signature, codegen
 

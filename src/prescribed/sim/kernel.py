@@ -42,6 +42,7 @@ from .result import Status
 
 _OK, _DIVERGED, _GIMBAL = int(Status.OK), int(Status.DIVERGED), int(Status.GIMBAL_LOCK)
 _SINGULAR = int(Status.LAW_SINGULAR)
+_LAW_ERROR, _TIMEOUT = int(Status.LAW_ERROR), int(Status.TIMEOUT)
 _QUATERNION = enum_code(PlantModel.QUATERNION)
 
 #: One recorded row, in order: (name, width). The only place this layout is written.
@@ -70,8 +71,23 @@ Entries = namedtuple("Entries", "law reference disturbance law_singular")
 #: The time grid and integrator: tableau (a, b, c), control period dt (s), plant sub-steps
 #: per period, number of periods, and every how many instants a row is recorded (0: none).
 Grid = namedtuple("Grid", "a b c dt substeps steps record_every")
-#: Outputs: recorded rows (N, R, RECORD_WIDTH), metrics (N, M), status (N,), rows (N,).
-Outputs = namedtuple("Outputs", "record metrics status rows")
+#: Outputs: recorded rows (N, R, RECORD_WIDTH), metrics (N, M), status (N,), rows (N,), and
+#: what a run that ended ``law_error`` saw (N, FAULT_WIDTH), see :data:`FAULT_FIELDS`.
+Outputs = namedtuple("Outputs", "record metrics status rows fault")
+#: ``stop`` (int64, (1,)): set non-zero from another thread, it ends every run still going at
+#: its next control instant with status ``timeout``.
+Control = namedtuple("Control", "stop")
+
+#: A law's fault, the first column of :data:`FAULT_FIELDS`: it raised an exception, or wrote
+#: outside ``tau`` or outside its memory.
+FAULT_RAISED, FAULT_TAU, FAULT_MEMORY = 1, 2, 3
+#: One run's fault record, in order: (name, width): the kind, the time (s), the index written
+#: (relative to the array's start; 0 for a raise), and the law's inputs x and ref.
+FAULT_FIELDS = (("kind", 1), ("t", 1), ("index", 1), ("x", 6), ("ref", 9))
+FAULT_WIDTH = sum(w for _, w in FAULT_FIELDS)
+#: Guard values on either side of ``tau`` and of the memory, checked after every call.
+GUARD, SENTINEL = 16, -7.25e300
+_NO_BREACH = -(1 << 62)
 
 
 @jit(inline="always")
@@ -157,8 +173,39 @@ def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, inertia, dist, a, b,
         renormalise(y)
 
 
+@jit(inline="always")
+def _guarded(values, size):
+    """A buffer of ``size`` floats between :data:`GUARD` guard values on either side; the
+    buffer and its middle (the array the law is given)."""
+    buffer = np.full(size + 2 * GUARD, SENTINEL)
+    for j in range(size):
+        buffer[GUARD + j] = values[j]
+    return buffer, buffer[GUARD : GUARD + size]
+
+
+@jit(inline="always")
+def _breach(buffer, size):
+    """The index (relative to the middle's start) of the first guard value overwritten, or
+    :data:`_NO_BREACH`."""
+    for j in range(GUARD):
+        if buffer[GUARD - 1 - j] != SENTINEL:
+            return -1 - j
+        if buffer[GUARD + size + j] != SENTINEL:
+            return size + j
+    return _NO_BREACH
+
+
+@jit(inline="always")
+def _record_fault(fault, kind, t, index, x, ref):
+    fault[0], fault[1], fault[2] = kind, t, index
+    for j in range(6):
+        fault[3 + j] = x[j]
+    for j in range(9):
+        fault[9 + j] = ref[j]
+
+
 @jit
-def run_one(inputs, i, entries, grid, outputs):
+def run_one(inputs, i, entries, grid, outputs, control):
     """Simulate run ``i`` of ``inputs``; writes its rows, metrics, status and row count.
 
     ``entries`` holds the compiled entry points of the law and the reference
@@ -167,17 +214,17 @@ def run_one(inputs, i, entries, grid, outputs):
     the Euler plant's loop carries nothing of the quaternion's.
     """
     if inputs.plant[i].model == _QUATERNION:
-        _run_one(inputs, i, entries, grid, outputs, True, 7)
+        _run_one(inputs, i, entries, grid, outputs, control, True, 7)
     else:
-        _run_one(inputs, i, entries, grid, outputs, False, 6)
+        _run_one(inputs, i, entries, grid, outputs, control, False, 6)
 
 
 @jit(inline="always")
-def _run_one(inputs, i, entries, grid, outputs, quaternion, n):
+def _run_one(inputs, i, entries, grid, outputs, control, quaternion, n):
     """:func:`run_one` for one plant: ``quaternion`` and the state size ``n`` are constants."""
     x0, plant_p = inputs.initial[i], inputs.plant[i]
     dist = (entries.disturbance, inputs.disturbance[i], inputs.disturbance_input[i], np.empty(9))
-    ref_p, law_p, memory = inputs.reference[i], inputs.law[i], inputs.memory[i]
+    ref_p, law_p, memory_row = inputs.reference[i], inputs.law[i], inputs.memory[i]
     act_p, sensor_p, spec = inputs.actuator[i], inputs.sensors[i], inputs.spec[i]
     a, b, c, dt = grid.a, grid.b, grid.c, grid.dt
     substeps, steps, record_every = grid.substeps, grid.steps, grid.record_every
@@ -187,7 +234,9 @@ def _run_one(inputs, i, entries, grid, outputs, quaternion, n):
     x_true = np.empty(6)
     y_meas = np.empty(6)
     ref = np.empty(9)
-    tau = np.empty(3)
+    memory_size = memory_row.shape[0]
+    memory_buffer, memory = _guarded(memory_row, memory_size)  # the law's writes outside, caught
+    tau_buffer, tau = _guarded(np.zeros(3), 3)
     work = (np.empty((b.shape[0], n)), np.empty(n), np.full(4, np.nan), np.empty(4), np.empty(3))
     acc = np.empty(ACC_SIZE)
     metrics_start(acc)
@@ -210,8 +259,12 @@ def _run_one(inputs, i, entries, grid, outputs, quaternion, n):
     inertia = (matrix_entries(plant_p.inertia), matrix_entries(plant_p.inertia_inverse))
     status = _OK
     rows = 0
+    stop = control.stop
     for k in range(steps + 1):
         t = k * dt
+        if stop[0] != 0:
+            status = _TIMEOUT
+            break
         finite = True
         for j in range(n):
             if not np.isfinite(y[j]):
@@ -229,7 +282,17 @@ def _run_one(inputs, i, entries, grid, outputs, quaternion, n):
             status = _SINGULAR  # the law cannot be evaluated here; the plant could go on
             break
         call_reference(entries.reference, t, ref_p, ref)
-        call_law(entries.law, t, y_meas, ref, law_p, memory, tau)
+        raised = call_law(entries.law, t, y_meas, ref, law_p, memory, tau) != 0
+        outside_tau, outside_memory = _breach(tau_buffer, 3), _breach(memory_buffer, memory_size)
+        if raised or outside_tau != _NO_BREACH or outside_memory != _NO_BREACH:
+            kind, index = FAULT_RAISED, 0
+            if outside_tau != _NO_BREACH:
+                kind, index = FAULT_TAU, outside_tau
+            elif outside_memory != _NO_BREACH:
+                kind, index = FAULT_MEMORY, outside_memory
+            _record_fault(outputs.fault[i], kind, t, index, y_meas, ref)
+            status = _LAW_ERROR
+            break
         if not (np.isfinite(tau[0]) and np.isfinite(tau[1]) and np.isfinite(tau[2])):
             status = _DIVERGED
             break
@@ -269,13 +332,15 @@ def _run_one(inputs, i, entries, grid, outputs, quaternion, n):
                      a, b, c, work, quaternion, n)  # fmt: skip
         if rotors:
             speeds_at(act_p, speed_cmd, speed0, dt, speed)
+    for j in range(memory_size):
+        memory_row[j] = memory[j]
     metrics_finish(acc, status == _OK, dt, steps, outputs.metrics[i])
     outputs.status[i] = status
     outputs.rows[i] = rows
 
 
 @jit(parallel=True, nogil=True)
-def run_batch(inputs, entries, grid, outputs):
+def run_batch(inputs, entries, grid, outputs, control):
     """Run every row of the batch (leading axis N) in parallel; see :func:`run_one`."""
     for i in prange(inputs.initial.shape[0]):
-        run_one(inputs, i, entries, grid, outputs)
+        run_one(inputs, i, entries, grid, outputs, control)

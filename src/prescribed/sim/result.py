@@ -5,7 +5,7 @@ from __future__ import annotations
 import enum
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -40,6 +40,8 @@ class Status(enum.IntEnum):
     STEP_FAILED = 3  #: the adaptive solver failed to take a step
     INVALID = 4  #: a sweep's sampled scenario was invalid (never simulated)
     LAW_SINGULAR = 5  #: the law is undefined at the measured attitude (|θ| near π/2)
+    LAW_ERROR = 6  #: the law raised, or wrote outside ``tau`` or its memory (see ``messages``)
+    TIMEOUT = 7  #: the wall-clock limit passed before the run ended
 
     @property
     def label(self) -> str:
@@ -79,6 +81,9 @@ class SimResult:
         Whether the plant integrated a quaternion (then Θ in ``state`` is
         extracted from it, φ, ψ ∈ (−π, π], ``error`` is wrapped into (−π, π], and
         files gain :data:`QUATERNION_COLUMNS`).
+    messages : dict of int to str
+        Why run i ended as it did, one line, for the runs that ended ``law_error`` or
+        ``timeout`` (the exception a law raised, the index it wrote, the limit).
     """
 
     time: np.ndarray
@@ -93,6 +98,7 @@ class SimResult:
     has_rotors: bool = False
     recorded_quaternion: np.ndarray | None = None
     quaternion_plant: bool = False
+    messages: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = self.status.shape[0]
@@ -172,12 +178,15 @@ class SimResult:
             self.status[sl], self.rows[sl], self.metrics[sl], self.applied_torque[sl],
             self.motor_speed[sl], self.has_rotors,
             None if self.recorded_quaternion is None else self.recorded_quaternion[sl],
-            self.quaternion_plant,
+            self.quaternion_plant, {0: self.messages[j] for j in range(self.runs)[sl]
+                                    if j in self.messages},
         )  # fmt: skip
 
     def metrics_of(self, i: int = 0) -> dict[str, Any]:
         """Metrics of run ``i`` as a JSON-ready dict (``status`` included; NaN → None)."""
         out: dict[str, Any] = {"status": Status(int(self.status[i])).label}
+        if i % self.runs in self.messages:
+            out["message"] = self.messages[i % self.runs]
         out.update(metrics_dict(self.metrics[i]))
         return out
 
@@ -248,7 +257,9 @@ class SimResult:
             self.write_csv(handles["trajectory.csv"])
             arrays = {name: getattr(self, name) for name in (*_ARRAYS, "quaternion")}
             np.savez(handles["result.npz"], has_rotors=self.has_rotors,
-                     quaternion_plant=self.quaternion_plant, **arrays)  # fmt: skip
+                     quaternion_plant=self.quaternion_plant,
+                     messages=json.dumps({str(k): v for k, v in self.messages.items()}),
+                     **arrays)  # fmt: skip
             handles["metrics.json"].write((json.dumps(metrics, indent=2) + "\n").encode())
 
     def write_csv(self, handle: IO[bytes]) -> None:
@@ -281,8 +292,10 @@ class SimResult:
             fields = {name: np.array(data[name]) for name in _ARRAYS if name in data}
             quaternion_plant = "quaternion_plant" in data and bool(data["quaternion_plant"])
             recorded = np.array(data["quaternion"]) if quaternion_plant else None
+            messages = json.loads(str(data["messages"])) if "messages" in data else {}
             return cls(**fields, has_rotors=bool(data["has_rotors"]), recorded_quaternion=recorded,
-                       quaternion_plant=quaternion_plant)  # fmt: skip
+                       quaternion_plant=quaternion_plant,
+                       messages={int(k): v for k, v in messages.items()})  # fmt: skip
 
 
 _ARRAYS = ("time", "state", "reference", "torque", "status", "rows", "metrics",

@@ -38,7 +38,17 @@ from ..model.reference_protocol import (
 )
 from ..model.sensors import PERFECT_SENSORS, Sensors, run_seeds
 from .integrators import RK4, Tableau
-from .kernel import RECORD_SLICES, RECORD_WIDTH, Entries, Grid, Inputs, Outputs, run_batch
+from .faults import fault_messages, run_stoppable
+from .kernel import (
+    FAULT_WIDTH,
+    RECORD_SLICES,
+    RECORD_WIDTH,
+    Entries,
+    Grid,
+    Inputs,
+    Outputs,
+    run_batch,
+)
 from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .result import SimResult
 
@@ -302,6 +312,7 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
         metrics=np.empty((n, len(METRIC_NAMES))),
         status=np.empty(n, dtype=np.int64),
         rows=np.empty(n, dtype=np.int64),
+        fault=np.zeros((n, FAULT_WIDTH)),
     )
     tab = method.tableau
     grid = Grid(np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b),
@@ -309,10 +320,13 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
                 int(method.record_every))  # fmt: skip
     inputs = batch.inputs._replace(memory=batch.inputs.memory.copy())
     if backend_for(batch, method)[0] == "lanes":
-        metrics, status, _ = _BACKENDS["lanes"].run(batch, steps, method)
+        lanes = _BACKENDS["lanes"].run
+        metrics, status, _ = run_stoppable(lambda control: lanes(batch, steps, method,
+                                                                 control=control))
         outputs.metrics[:], outputs.status[:], outputs.rows[:] = metrics, status, 0
     else:
-        _run(inputs, batch, grid, outputs)
+        run_stoppable(lambda control: _run(inputs, batch, grid, outputs, control))
+    messages = fault_messages(batch, outputs, inputs.memory)
     out, rows = outputs.record, outputs.rows
     for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
         out[i, rows[i] :] = np.nan
@@ -322,7 +336,7 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
     return SimResult(time=time, status=outputs.status, rows=rows, metrics=outputs.metrics,
                      has_rotors=batch.has_rotors, quaternion_plant=batch.quaternion_plant,
                      recorded_quaternion=recorded if batch.quaternion_plant else None,
-                     **parts)  # fmt: skip
+                     messages=messages, **parts)  # fmt: skip
 
 
 #: A batch loop besides the numba kernel: runs per block, ``support(batch, method)`` (None
@@ -360,20 +374,24 @@ def backend_for(batch: PackedBatch, method: FixedStep) -> tuple[str, str | None]
     return "numba", reason
 
 
-def _run(inputs, batch: PackedBatch, grid, outputs):
-    """The kernel call; a law or reference that calls back into Python runs on one thread."""
+def _run(inputs, batch: PackedBatch, grid, outputs, control):
+    """The kernel call; a law or reference that calls back into Python runs on one thread.
+
+    A law's exceptions end its runs ``law_error`` (:func:`.faults.fault_messages` reads
+    them); a reference's or disturbance's are raised once the batch is done.
+    """
     if not any(block.python for block in batch.blocks):
-        run_batch(inputs, batch.entries, grid, outputs)
+        run_batch(inputs, batch.entries, grid, outputs, control)
         return
     import numba
 
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        run_batch(inputs, batch.entries, grid, outputs)
+        run_batch(inputs, batch.entries, grid, outputs, control)
     finally:
         numba.set_num_threads(threads)
-    for block in batch.blocks:
+    for block in batch.blocks[1:]:
         block.raise_errors()
 
 
