@@ -3,7 +3,8 @@ studio``.
 
 Exit codes: 0 success (whatever the run's status, unless ``--strict``),
 1 a run ended with a status other than ``ok`` under ``--strict``,
-2 invalid input (the offending field is named; no traceback).
+2 invalid input (the offending field is named; no traceback),
+3 the wall-clock limit of ``--timeout`` passed, 130 interrupted (Ctrl-C).
 
 Every command that writes takes the output folder's lock first, before any
 simulation: a second writer into the same ``--out`` exits 2 naming the
@@ -20,7 +21,7 @@ import re
 import sys
 from pathlib import Path
 
-EXIT_OK, EXIT_STATUS, EXIT_INPUT = 0, 1, 2
+EXIT_OK, EXIT_STATUS, EXIT_INPUT, EXIT_TIMEOUT, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 def _fail(message: str) -> int:
@@ -103,6 +104,30 @@ def _over_budget(args, estimate, what, advice=None):
     return None
 
 
+def _add_timeout(parser) -> None:
+    parser.add_argument("--timeout", type=float, metavar="SECONDS",
+                        help="wall-clock limit: runs still going then end with status timeout")
+
+
+def _timeout_problem(args) -> str | None:
+    import math
+
+    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
+        return f"--timeout: must be a finite number of seconds > 0, got {args.timeout:g}"
+    return None
+
+
+def _faults(what: str, statuses, messages) -> int | None:
+    """One line per kind of fault among the runs (the first run's message), on stderr; the
+    exit code when the time limit passed."""
+    for label in ("law_error", "timeout"):
+        hit = [m for s, m in zip(statuses, messages, strict=True) if s == label]
+        if hit:
+            runs = f"{len(hit)} run{'s' if len(hit) != 1 else ''} ended {label}"
+            print(f"prescribed: {what}: {runs}: {hit[0]}", file=sys.stderr)
+    return EXIT_TIMEOUT if "timeout" in statuses else None
+
+
 def _add_overwrite(parser) -> None:
     parser.add_argument("--overwrite", action="store_true",
                         help="write into a folder that holds another command's output")
@@ -153,6 +178,8 @@ def _cmd_validate(args) -> int:
 def _cmd_run(args) -> int:
     from .study.budget import run_estimate
 
+    if _timeout_problem(args):
+        return _fail(_timeout_problem(args))
     scenario, code = _load(args.scenario, args)
     if scenario is None:
         return code
@@ -163,10 +190,12 @@ def _cmd_run(args) -> int:
     if lock is None:
         return code
     from ._compile import BlockError
+    from .sim.faults import time_limit
 
     with lock:
         try:
-            result = scenario.simulate()
+            with time_limit(args.timeout):
+                result = scenario.simulate()
         except BlockError as exc:  # a law or signal written in Python raised
             return _fail(f"{args.scenario}: controller.kind: {exc}")
         try:
@@ -177,6 +206,9 @@ def _cmd_run(args) -> int:
     status = metrics["status"]
     print(f"{args.scenario}: status {status}; wrote {Path(args.out) / 'trajectory.csv'}, "
           f"metrics.json and result.npz")  # fmt: skip
+    code = _faults(args.scenario, [status], [metrics.get("message", "")])
+    if code is not None:
+        return code
     if args.strict and status != "ok":
         return EXIT_STATUS
     return EXIT_OK
@@ -351,6 +383,8 @@ def _cmd_sweep(args) -> int:
     cap = _input_cap(args)
     if cap is None:
         return EXIT_INPUT
+    if _timeout_problem(args):
+        return _fail(_timeout_problem(args))
     try:
         sweep = load_sweep(args.sweep, cap)
     except ScenarioError as exc:
@@ -409,6 +443,7 @@ def _load_compiled(sweep) -> None:
 def _sweep_locked(args, sweep) -> int:
     import time
 
+    from .sim.faults import TimeLimitError, time_limit
     from .study.certificate import write_certificate
     from .study.sweep_exec import SweepError, run_sweep
 
@@ -420,7 +455,9 @@ def _sweep_locked(args, sweep) -> int:
     warm = time.perf_counter() - warm
     started = time.perf_counter()
     try:
-        table = run_sweep(sweep, out, resume=args.resume, workers=args.workers, dask=args.dask)
+        with time_limit(args.timeout, raise_on_stop=True):  # no chunk of timed-out runs kept
+            table = run_sweep(sweep, out, resume=args.resume, workers=args.workers,
+                              dask=args.dask)  # fmt: skip
         elapsed = time.perf_counter() - started
         write_certificate(table, sweep, out)
         _keep_trajectories(sweep, out)
@@ -430,6 +467,12 @@ def _sweep_locked(args, sweep) -> int:
         return _fail(str(exc))
     except OSError as exc:
         return _fail(f"--out {args.out}: {exc.strerror or exc}")
+    except TimeLimitError as exc:
+        print(f"prescribed: {args.sweep}: {exc}; the chunks done are kept: run again with "
+              "--resume to finish", file=sys.stderr)  # fmt: skip
+        return EXIT_TIMEOUT
+    _faults(args.sweep, list(table["status"]),
+            list(table["message"]) if "message" in table else [""] * len(table))
     print(f"simulated in {elapsed:.1f} s ({len(table) / max(elapsed, 1e-9):.0f} runs/s, this "
           f"session; compiling or loading the code took {warm:.1f} s before that); wrote "
           f"{out / 'runs.parquet'} ({len(table)} runs) and {out / 'certificate.md'}")  # fmt: skip
@@ -642,6 +685,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="scenario TOML file")
     run.add_argument("--out", required=True, help="output folder")
     run.add_argument("--strict", action="store_true", help="exit 1 unless the status is ok")
+    _add_timeout(run)
     _add_budget(run)
     _add_input_cap(run)
     _add_overwrite(run)
@@ -670,6 +714,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
     sw.add_argument("--workers", type=int, help="threads (local) or worker processes (Dask)")
     sw.add_argument("--dask", help='"local" for a LocalCluster, or a scheduler address')
+    _add_timeout(sw)
     _add_budget(sw)
     _add_input_cap(sw)
     _add_overwrite(sw)
@@ -725,11 +770,28 @@ def main(argv=None) -> int:
         extra = [e for e in extra if not ("=" in e and not e.startswith("-"))]
     if extra:
         parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    from .sim.faults import AbandonedError, stop_all, wait_stopped
+
     try:
         return args.func(args)
     except KeyboardInterrupt:
         print("prescribed: interrupted", file=sys.stderr)
-        return 130
+        stop_all()
+        if not wait_stopped():  # a law that never returns holds a thread: leave at once
+            _leave(EXIT_INTERRUPTED)
+        return EXIT_INTERRUPTED
+    except AbandonedError as exc:
+        print(f"prescribed: {exc}; stopped", file=sys.stderr)
+        _leave(EXIT_INTERRUPTED if "interrupted" in str(exc) else EXIT_TIMEOUT)
+
+
+def _leave(code: int):
+    """Exit now, without waiting for the threads still running compiled code."""
+    import os
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -80,7 +80,8 @@ class _Job(ctypes.Structure):
                  "ref", "dist", "metrics", "final", "status", "delay", "attitude_noise",
                  "rate_noise", "seeds", "mixer", "mixer_inverse", "rotor")] + [
         ("dt", ctypes.c_double), ("substeps", ctypes.c_long), ("steps", ctypes.c_long),
-        ("history", ctypes.c_long)]  # fmt: skip
+        ("history", ctypes.c_long), ("stop", ctypes.c_void_p),
+        ("fault", ctypes.c_void_p)]  # fmt: skip
 
 
 def compiler() -> str | None:
@@ -247,8 +248,15 @@ def _c_records(rows, layout):
     return out
 
 
-def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool = False):
+def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool = False,
+              control=None, faults=None):  # fmt: skip
     """Run ``batch`` on the lanes for ``steps`` periods of ``method``.
+
+    ``control`` (:data:`prescribed.sim.kernel.Control`) is read at every control instant:
+    its ``stop`` set ends the runs still going ``timeout``. ``faults``, (N, 2) floats, gets
+    for each run that ended ``law_error`` what its law did (1: wrote outside ``tau``, 2:
+    outside its memory; the guard values around both are checked after every call) and when
+    (s).
 
     ``floor=True`` runs the SIMD C floor instead, for benchmarks: the same vectorised
     lane loops without the checks that end a run and without the metrics (statuses
@@ -297,17 +305,22 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
         "mixer_inverse": np.ascontiguousarray(act["mixer_inverse"].reshape(n, 16), dtype=float),
         "rotor": np.ascontiguousarray(np.column_stack([act[name] for name in ROTOR_FIELDS]),
                                       dtype=float),
+        "fault": np.zeros((n, 2)),
     }
+    stop = np.zeros(1, dtype=np.int64) if control is None else control.stop
     history = int(np.max(sensors["delay"], initial=0)) + 1
     partitions = _partitions(batch)
     for constants, rows in partitions:
         lib = _library(*_key(batch, method, constants), floor)
         part = arrays if len(partitions) == 1 else {k: v[rows] for k, v in arrays.items()}
         job = _Job(**{k: v.ctypes.data for k, v in part.items()}, dt=float(method.dt),
-                   substeps=int(method.substeps), steps=int(steps), history=history)  # fmt: skip
+                   substeps=int(method.substeps), steps=int(steps), history=history,
+                   stop=stop.ctypes.data)  # fmt: skip
         lib.pr_lanes(ctypes.byref(job), len(rows), int(threads))
-        for name in ("metrics", "status", "final"):
+        for name in ("metrics", "status", "final", "fault"):
             arrays[name][rows] = part[name]
+    if faults is not None:
+        faults[:] = arrays["fault"]
     if np.any(arrays["status"] < 0):
         raise MemoryError(f"the lanes could not allocate {history} rows of sensor history")
     return arrays["metrics"], arrays["status"], arrays["final"]

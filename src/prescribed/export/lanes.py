@@ -305,5 +305,6 @@ def _codes() -> str:
              "AFTER": m.M_AFTER, "LAST_ABOVE": m.ACC_LAST_ABOVE, "PREV_TAU": m.ACC_PREV_TAU,
              "ACC": m.ACC_SIZE, "N_METRICS": m.N_METRICS, "OK": int(Status.OK),
              "DIVERGED": int(Status.DIVERGED), "GIMBAL": int(Status.GIMBAL_LOCK),
-             "LAW_SINGULAR": int(Status.LAW_SINGULAR)}  # fmt: skip
+             "LAW_SINGULAR": int(Status.LAW_SINGULAR), "LAW_ERROR": int(Status.LAW_ERROR),
+             "TIMEOUT": int(Status.TIMEOUT)}  # fmt: skip
     return "\n".join(f"#define PR_{k} {v}" for k, v in slots.items())

@@ -27,7 +27,15 @@ typedef struct {
     const double *mixer, *mixer_inverse, *rotor;
     double dt;
     long substeps, steps, history;
+    /* set non-zero by the caller: every run still going ends PR_TIMEOUT at its next instant */
+    const volatile long *stop;
+    /* per run: the law's fault (1: wrote outside tau, 2: outside its memory) and its time */
+    double *fault;
 } pr_job;
+
+/* Guard values on either side of each lane's tau and memory, checked after every call. */
+#define PR_GUARD 8
+#define PR_SENTINEL (-7.25e300)
 
 #if PR_SENSORS
 /* prescribed.model.sensors: SplitMix64, a uniform in (0, 1) and a Box-Muller draw. */
@@ -309,13 +317,18 @@ static __attribute__((noinline)) void pr_noise_lanes(double (*restrict xm)[PR_W]
 
 /* Reference and law for lane l of a block, from the measured state. `vector` (a constant
  * where it is inlined) picks the law's copy: the vector pass's, which raises *deferred
- * where the full code must run the step (PR_DEFERRED), or the full scalar code. */
+ * where the full code must run the step (PR_DEFERRED), or the full scalar code. tau and
+ * the memory lie between guard values; *fault is 1 when the law wrote outside tau, 2
+ * outside its memory, else 0. */
 static inline __attribute__((always_inline)) void pr_law_lane(
     int l, int vector, double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
     double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
-    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W], double *deferred)
+    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W], double *deferred,
+    double *fault)
 {
-    double x[6], r[9], u[3], m[PR_MS];
+    double x[6], r[9], ug[3 + 2 * PR_GUARD], mg[PR_MS + 2 * PR_GUARD];
+    double *const u = ug + PR_GUARD, *const m = mg + PR_GUARD;
+    long outside_tau = 0, outside_memory = 0;
     law_params q;
     reference_params rq;
     int j;
@@ -329,6 +342,10 @@ static inline __attribute__((always_inline)) void pr_law_lane(
         m[j] = mem[j][l];
     }
 #pragma GCC unroll 128
+    for (j = 0; j < PR_GUARD; ++j) {
+        ug[j] = ug[PR_GUARD + 3 + j] = mg[j] = mg[PR_GUARD + PR_MEMORY + j] = PR_SENTINEL;
+    }
+#pragma GCC unroll 128
     for (j = 0; j < 6; ++j) {
         x[j] = xm[j][l];
     }
@@ -338,6 +355,12 @@ static inline __attribute__((always_inline)) void pr_law_lane(
     } else {
         PR_TORQUE(t, x, r, &q, m, u);
     }
+#pragma GCC unroll 128
+    for (j = 0; j < PR_GUARD; ++j) {
+        outside_tau |= (ug[j] != PR_SENTINEL) | (ug[PR_GUARD + 3 + j] != PR_SENTINEL);
+        outside_memory |= (mg[j] != PR_SENTINEL) | (mg[PR_GUARD + PR_MEMORY + j] != PR_SENTINEL);
+    }
+    *fault = outside_tau ? 1.0 : outside_memory ? 2.0 : 0.0;
 #pragma GCC unroll 128
     for (j = 0; j < PR_MS; ++j) {
         mem[j][l] = m[j];
@@ -370,15 +393,16 @@ static PR_VECTOR_PASS void pr_law_lanes_vector(
     double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
     double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
     const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W],
-    double *restrict deferred)
+    double *restrict deferred, double *restrict fault)
 {
     int l;
 #pragma GCC unroll 1
 #pragma GCC ivdep
     for (l = 0; l < PR_W; ++l) {
-        double flag = 0.0;
-        pr_law_lane(l, 1, t, xm, rf, tq, lT, rT, mem, &flag);
+        double flag = 0.0, outside = 0.0;
+        pr_law_lane(l, 1, t, xm, rf, tq, lT, rT, mem, &flag, &outside);
         deferred[l] = flag;
+        fault[l] = outside;
     }
 }
 
@@ -387,9 +411,9 @@ static PR_VECTOR_PASS void pr_law_lanes_vector(
 static __attribute__((noinline)) void pr_law_lane_scalar(
     int l, double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
     double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
-    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W])
+    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W], double *fault)
 {
-    pr_law_lane(l, 0, t, xm, rf, tq, lT, rT, mem, NULL);
+    pr_law_lane(l, 0, t, xm, rf, tq, lT, rT, mem, NULL, fault);
 }
 #endif
 
@@ -399,7 +423,7 @@ static __attribute__((noinline)) void pr_law_lane_scalar(
 static void pr_law_lanes(
     double t, const double (*restrict xm)[PR_W], double (*restrict rf)[PR_W],
     double (*restrict tq)[PR_W], const double (*restrict lT)[PR_W],
-    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W])
+    const double (*restrict rT)[PR_W], double (*restrict mem)[PR_W], double *restrict fault)
 {
     double deferred[PR_W];
 #if PR_DEFERRED
@@ -411,14 +435,14 @@ static void pr_law_lanes(
         }
     }
 #endif
-    pr_law_lanes_vector(t, xm, rf, tq, lT, rT, mem, deferred);
+    pr_law_lanes_vector(t, xm, rf, tq, lT, rT, mem, deferred, fault);
 #if PR_DEFERRED
     for (l = 0; l < PR_W; ++l) {
         if (deferred[l] != 0.0) {
             for (j = 0; j < PR_MS; ++j) {
                 mem[j][l] = saved[j][l];
             }
-            pr_law_lane_scalar(l, t, xm, rf, tq, lT, rT, mem);
+            pr_law_lane_scalar(l, t, xm, rf, tq, lT, rT, mem, fault + l);
         }
     }
 #endif
@@ -468,6 +492,7 @@ static void pr_block(const pr_job *job, long first, int used)
     /* rotors: commanded speeds, speeds at the command, speeds now (rad/s), M, T_m */
     double cmd[4][PR_W], s0[4][PR_W], speed[4][PR_W], MT[16][PR_W], tc[PR_W];
     long idx[PR_W], status[PR_W], stop[PR_W], alive[PR_W], saturated[PR_W];
+    double fault[PR_W];
     int l, j, live = used;
 #if PR_SENSORS
     /* ring buffers of the true state, (delay + 1) rows per lane, and each run's stream */
@@ -549,6 +574,16 @@ static void pr_block(const pr_job *job, long first, int used)
     for (k = 0; k <= steps && live > 0; ++k) {
         const double t = k * dt;
         long m;
+        if (*job->stop != 0) { /* told to stop: the runs still going end here */
+            for (l = 0; l < PR_W; ++l) {
+                if (alive[l]) {
+                    status[l] = PR_TIMEOUT;
+                    alive[l] = 0;
+                    pr_park(y, tq, mem, cmd, s0, speed, l, job->final + PR_NS * idx[l]);
+                }
+            }
+            break;
+        }
         pr_observe_lanes((const double (*)[PR_W])y, xt);
 #if PR_SENSORS
         for (l = 0; l < PR_W; ++l) { /* the state of t_{k-delay}, in measure's ring buffer */
@@ -563,7 +598,17 @@ static void pr_block(const pr_job *job, long first, int used)
         pr_noise_lanes(xm, rng, sa, sr);
 #endif
         pr_law_lanes(t, (const double (*)[PR_W])obs, rf, tq, (const double (*)[PR_W])lT,
-                     (const double (*)[PR_W])rT, mem);
+                     (const double (*)[PR_W])rT, mem, fault);
+        for (l = 0; l < PR_W; ++l) { /* a law that wrote outside tau or its memory: law_error */
+            if (alive[l] && fault[l] != 0.0) {
+                status[l] = PR_LAW_ERROR;
+                alive[l] = 0;
+                --live;
+                job->fault[2 * idx[l]] = fault[l];
+                job->fault[2 * idx[l] + 1] = t;
+                pr_park(y, tq, mem, cmd, s0, speed, l, job->final + PR_NS * idx[l]);
+            }
+        }
         for (l = 0; l < PR_W; ++l) { /* a parked lane's law has no say over its plant */
             for (j = 0; j < 3; ++j) {
                 tq[j][l] = alive[l] ? tq[j][l] : 0.0;

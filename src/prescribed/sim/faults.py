@@ -27,27 +27,33 @@ GRACE_SECONDS = 0.5
 _STATE_LOCK = threading.Lock()
 _ACTIVE: set[int] = set()  # ids of the running batches' stop flags
 _FLAGS: dict[int, np.ndarray] = {}
-_LIMIT: dict[str, float | None] = {"deadline": None, "seconds": None}
+_LIMIT: dict[str, object] = {"deadline": None, "seconds": None, "raise_": False}
 _STARTS = {name: sum(w for _, w in FAULT_FIELDS[:i]) for i, (name, _) in enumerate(FAULT_FIELDS)}
 
 
-class Abandoned(RuntimeError):
+class AbandonedError(RuntimeError):
     """A batch told to stop did not return (a law that never returns): its thread is left
     running, so the process should exit."""
 
 
+class TimeLimitError(RuntimeError):
+    """The limit of ``time_limit(..., raise_on_stop=True)`` stopped a batch."""
+
+
 @contextlib.contextmanager
-def time_limit(seconds: float | None) -> Iterator[None]:
+def time_limit(seconds: float | None, raise_on_stop: bool = False) -> Iterator[None]:
     """Give every batch run inside the block a wall-clock limit of ``seconds`` from now.
 
     Runs still going when it passes end with status ``timeout``; batches started after it
-    end all their runs so at once. ``None``: no limit.
+    end all their runs so at once. ``None``: no limit. With ``raise_on_stop`` a batch the
+    limit stopped raises :class:`TimeLimitError` instead of returning (a sweep then
+    writes no chunk of timed-out runs, and ``--resume`` computes them).
     """
     if seconds is not None and not (np.isfinite(seconds) and seconds > 0):
         raise ValueError(f"the time limit must be finite and > 0 s, got {seconds!r}")
     before = dict(_LIMIT)
     _LIMIT.update(deadline=None if seconds is None else time.monotonic() + seconds,
-                  seconds=seconds)  # fmt: skip
+                  seconds=seconds, raise_=raise_on_stop)  # fmt: skip
     try:
         yield
     finally:
@@ -81,14 +87,16 @@ def wait_stopped(seconds: float = GRACE_SECONDS) -> bool:
         return not _FLAGS
 
 
-def run_stoppable(run: Callable[[Control], object]) -> object:
+def run_stoppable(run: Callable[[Control], object],
+                  prepare: Callable[[Control], object] | None = None) -> object:  # fmt: skip
     """``run(control)`` on a worker thread, watched from this one; returns its result.
 
     The loop reads ``control.stop`` at every control instant. It is set when the
     limit of :func:`time_limit` passes and when this thread is interrupted (Ctrl-C:
     the KeyboardInterrupt is raised again once the batch has returned). A batch that
     does not return within :data:`GRACE_SECONDS` of being told raises
-    :class:`Abandoned`.
+    :class:`AbandonedError`; for the limit, counted from the end of ``prepare(control)``
+    (compiling the loop, which cannot be stopped and may take minutes the first time).
     """
     import numba
 
@@ -97,10 +105,14 @@ def run_stoppable(run: Callable[[Control], object]) -> object:
         control.stop[0] = 1
     threads = numba.get_num_threads()
     outcome: dict[str, object] = {}
+    ready = threading.Event()
 
     def work():
         numba.set_num_threads(threads)
         try:
+            if prepare is not None:
+                prepare(control)
+            ready.set()
             outcome["value"] = run(control)
         except BaseException as exc:  # raised again on the calling thread
             outcome["error"] = exc
@@ -122,14 +134,18 @@ def run_stoppable(run: Callable[[Control], object]) -> object:
         if stopped_at is None and (interrupted is not None or limit_passed()):
             control.stop[0] = 1
             stopped_at = time.monotonic()
+        if stopped_at is not None and interrupted is None and not ready.is_set():
+            stopped_at = time.monotonic()  # the limit: the grace starts once the loop runs
         if stopped_at is not None and time.monotonic() - stopped_at > GRACE_SECONDS:
             why = "was interrupted" if interrupted is not None else "passed its time limit"
-            raise Abandoned(f"the law did not return within {GRACE_SECONDS:g} s after the "
+            raise AbandonedError(f"the law did not return within {GRACE_SECONDS:g} s after the "
                             f"batch {why}")  # fmt: skip
     if interrupted is not None:
         raise interrupted
     if "error" in outcome:
         raise outcome["error"]
+    if control.stop[0] != 0 and _LIMIT["raise_"] and limit_passed():
+        raise TimeLimitError(f"stopped at the wall-clock limit of {_LIMIT['seconds']:g} s")
     return outcome.get("value")
 
 
@@ -157,11 +173,12 @@ def fault_messages(batch, outputs, memory: np.ndarray) -> dict[int, str]:
     law.errors.clear()
     for k, i in enumerate(failed):
         fault = outputs.fault[i] if outputs.fault is not None else np.zeros(18)
-        kind, t, index = int(fault[0]), float(fault[1]), int(fault[2])
+        kind, t = int(fault[0]), float(fault[1])
+        index = f"[{int(fault[2])}]" if np.isfinite(fault[2]) else ""  # the lanes know none
         if kind == FAULT_TAU:
-            text = f"{name} wrote tau[{index}], outside tau[0:3]"
+            text = f"{name} wrote tau{index}, outside tau[0:3]"
         elif kind == FAULT_MEMORY:
-            text = (f"{name} wrote memory[{index}], outside its memory of {law.memory_size} "
+            text = (f"{name} wrote memory{index}, outside its memory of {law.memory_size} "
                     "floats: declare memory_size in @law")  # fmt: skip
         elif kind == FAULT_RAISED and law.python and k < len(python_errors):
             text = f"{name} raised {_one_line(python_errors[k])}"
@@ -189,10 +206,10 @@ def _raised_again(batch, i: int, fault: np.ndarray, memory: np.ndarray) -> str:
     try:
         torque_function(law.cls)(float(fault[1]), x, ref, record, np.array(memory, dtype=float),
                                  np.zeros(3))  # fmt: skip
-    except Exception as exc:  # noqa: BLE001 -- any exception is the law's message
+    except Exception as exc:  # any exception is the law's message
         return _one_line(exc)
     return "an exception (not raised again from Python, with the memory as it was left)"
 
 
-__all__ = ["Abandoned", "fault_messages", "limit_passed", "run_stoppable", "stop_all",
-           "time_limit", "wait_stopped"]  # fmt: skip
+__all__ = ["AbandonedError", "TimeLimitError", "fault_messages", "limit_passed", "run_stoppable",
+           "stop_all", "time_limit", "wait_stopped"]  # fmt: skip

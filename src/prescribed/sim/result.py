@@ -178,8 +178,7 @@ class SimResult:
             self.status[sl], self.rows[sl], self.metrics[sl], self.applied_torque[sl],
             self.motor_speed[sl], self.has_rotors,
             None if self.recorded_quaternion is None else self.recorded_quaternion[sl],
-            self.quaternion_plant, {0: self.messages[j] for j in range(self.runs)[sl]
-                                    if j in self.messages},
+            self.quaternion_plant, _message_of(self.messages, i % self.runs),
         )  # fmt: skip
 
     def metrics_of(self, i: int = 0) -> dict[str, Any]:
@@ -296,6 +295,11 @@ class SimResult:
             return cls(**fields, has_rotors=bool(data["has_rotors"]), recorded_quaternion=recorded,
                        quaternion_plant=quaternion_plant,
                        messages={int(k): v for k, v in messages.items()})  # fmt: skip
+
+
+def _message_of(messages: dict, i: int) -> dict:
+    """Run ``i``'s message as that of run 0 of a batch of one."""
+    return {0: messages[i]} if i in messages else {}
 
 
 _ARRAYS = ("time", "state", "reference", "torque", "status", "rows", "metrics",

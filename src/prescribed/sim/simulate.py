@@ -37,9 +37,11 @@ from ..model.reference_protocol import (
     require_reference,
 )
 from ..model.sensors import PERFECT_SENSORS, Sensors, run_seeds
-from .integrators import RK4, Tableau
 from .faults import fault_messages, run_stoppable
+from .integrators import RK4, Tableau
 from .kernel import (
+    FAULT_MEMORY,
+    FAULT_TAU,
     FAULT_WIDTH,
     RECORD_SLICES,
     RECORD_WIDTH,
@@ -320,12 +322,16 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
                 int(method.record_every))  # fmt: skip
     inputs = batch.inputs._replace(memory=batch.inputs.memory.copy())
     if backend_for(batch, method)[0] == "lanes":
-        lanes = _BACKENDS["lanes"].run
+        lanes, faults = _BACKENDS["lanes"].run, np.zeros((n, 2))
         metrics, status, _ = run_stoppable(lambda control: lanes(batch, steps, method,
-                                                                 control=control))
+                                                                 control=control, faults=faults))
         outputs.metrics[:], outputs.status[:], outputs.rows[:] = metrics, status, 0
+        outputs.fault[:, 0] = np.select([faults[:, 0] == 1, faults[:, 0] == 2],
+                                        [FAULT_TAU, FAULT_MEMORY], 0)
+        outputs.fault[:, 1], outputs.fault[:, 2] = faults[:, 1], np.nan  # no index known
     else:
-        run_stoppable(lambda control: _run(inputs, batch, grid, outputs, control))
+        run_stoppable(lambda control: _run(inputs, batch, grid, outputs, control),
+                      lambda control: _compile_loop(inputs, batch, grid, outputs, control))
     messages = fault_messages(batch, outputs, inputs.memory)
     out, rows = outputs.record, outputs.rows
     for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
@@ -372,6 +378,16 @@ def backend_for(batch: PackedBatch, method: FixedStep) -> tuple[str, str | None]
     if method.backend == "lanes":
         raise ValueError(f"the lane backend cannot run this batch: {reason}")
     return "numba", reason
+
+
+def _compile_loop(inputs, batch: PackedBatch, grid, outputs, control) -> None:
+    """Compile (or load) the kernel for these arguments' types, and the blocks' entry points."""
+    import numba
+
+    entries = batch.entries
+    if not hasattr(run_batch, "compile"):  # NUMBA_DISABLE_JIT: nothing to compile
+        return
+    run_batch.compile(tuple(numba.typeof(a) for a in (inputs, entries, grid, outputs, control)))
 
 
 def _run(inputs, batch: PackedBatch, grid, outputs, control):
