@@ -174,12 +174,14 @@ def fault_messages(batch, outputs, memory: np.ndarray) -> dict[int, str]:
     for k, i in enumerate(failed):
         fault = outputs.fault[i] if outputs.fault is not None else np.zeros(18)
         kind, t = int(fault[0]), float(fault[1])
-        index = f"[{int(fault[2])}]" if np.isfinite(fault[2]) else ""  # the lanes know none
+        known = np.isfinite(fault[2])  # the lanes know no index
         if kind == FAULT_TAU:
-            text = f"{name} wrote tau{index}, outside tau[0:3]"
+            where = f"tau[{int(fault[2])}], " if known else ""
+            text = f"{name} wrote {where}outside tau[0:3]"
         elif kind == FAULT_MEMORY:
-            text = (f"{name} wrote memory{index}, outside its memory of {law.memory_size} "
-                    "floats: declare memory_size in @law")  # fmt: skip
+            where = f"memory[{int(fault[2])}], " if known else ""
+            text = (f"{name} wrote {where}outside its memory of {law.memory_size} floats: "
+                    "declare memory_size in @law")  # fmt: skip
         elif kind == FAULT_RAISED and law.python and k < len(python_errors):
             text = f"{name} raised {_one_line(python_errors[k])}"
         elif kind == FAULT_RAISED:

@@ -1,0 +1,240 @@
+"""A law's faults end its runs with a status and a message, never as a success or a crash.
+
+A law that raises, or writes outside ``tau`` or its memory, ends its run ``law_error``
+with one line saying what it did, on ``prescribed run`` and on ``prescribed sweep`` with
+either backend; ``--timeout`` ends the runs still going ``timeout``; Ctrl-C stops a law
+that never returns.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import prescribed as ps
+from prescribed.sim.faults import time_limit
+from prescribed.sim.result import Status
+
+LAWS = '''
+from dataclasses import dataclass
+
+import prescribed as ps
+
+
+@ps.law
+@dataclass(frozen=True)
+class Raises:
+    kp: float = 2.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        if t >= 0.05:
+            raise ValueError("gain schedule has no entry here")
+        for i in range(3):
+            tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
+
+
+@ps.law
+@dataclass(frozen=True)
+class WritesPastTau:
+    kp: float = 2.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
+        if t >= 1.0:
+            tau[5] = 1.0
+
+
+@ps.law(memory_size=2)
+@dataclass(frozen=True)
+class WritesPastMemory:
+    kp: float = 2.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
+        memory[0] += 1.0
+        if t >= 0.05:
+            memory[2] = 1.0
+
+
+@ps.law
+@dataclass(frozen=True)
+class NeverReturns:
+    kp: float = 2.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
+        if t >= 0.05:
+            while tau[0] == tau[0]:
+                tau[1] += 1.0
+
+
+@ps.law(compiled=False)
+@dataclass(frozen=True)
+class PythonRaises:
+    kp: float = 2.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        if t >= 0.05:
+            raise KeyError("no such mode")
+        for i in range(3):
+            tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
+'''
+
+SCENARIO = """
+duration = {duration}
+[plant]
+inertia = [0.039, 0.039, 0.071]
+[initial]
+attitude = [0.3, 0.2, -0.4]
+rate = [0.0, 0.0, 0.0]
+[reference]
+kind = "constant"
+value = [0.0, 0.0, 0.0]
+[simulation]
+method = "rk4"
+dt = 0.01
+[controller]
+kind = "faulty_laws:{law}"
+"""
+
+SWEEP = """
+runs = 4
+seed = 3
+chunk = 4
+backend = "{backend}"
+scenario = "{scenario}"
+[vary]
+"initial.attitude" = {{ uniform = [[-0.3, -0.3, -0.3], [0.3, 0.3, 0.3]] }}
+"""
+
+
+@pytest.fixture(scope="module")
+def laws(tmp_path_factory):
+    """The folder of ``faulty_laws.py``, importable."""
+    folder = tmp_path_factory.mktemp("faulty")
+    (folder / "faulty_laws.py").write_text(LAWS)
+    sys.path.insert(0, str(folder))
+    import faulty_laws
+
+    yield folder, faulty_laws
+    sys.path.remove(str(folder))
+
+
+def _scenario(folder: Path, law: str, duration: float = 1.2) -> Path:
+    path = folder / f"{law}.toml"
+    path.write_text(SCENARIO.format(law=law, duration=duration))
+    return path
+
+
+def _cli(*args, cwd=None, timeout=600):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    return subprocess.run([sys.executable, "-m", "prescribed.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=timeout,
+                          env=env)  # fmt: skip
+
+
+def _simulate(law, backend="numba", runs=2, duration=0.1):
+    return ps.simulate(plant=ps.Plant(), controller=law, reference=ps.Constant(np.zeros(3)),
+                       initial=np.tile([0.3, 0.2, -0.4, 0.0, 0.0, 0.0], (runs, 1)),
+                       duration=duration, method=ps.FixedStep(
+                           dt=0.01, backend=backend, record_every=0 if backend == "lanes" else 1))
+
+
+def test_a_compiled_law_that_raises_ends_law_error_with_its_message(laws, capfd):
+    result = _simulate(laws[1].Raises())
+    assert result.statuses() == [Status.LAW_ERROR] * 2
+    assert "Raises.torque raised ValueError: gain schedule has no entry here" in result.messages[0]
+    assert "t = 0.05 s" in result.messages[0]
+    assert result.metrics_of(1)["message"] == result.messages[1]
+    assert result.rows[0] == 5  # t = 0 … 0.04 s recorded, the failing instant not
+    assert "Exception ignored" not in capfd.readouterr().err
+
+
+def test_a_python_law_that_raises_ends_law_error_with_its_message(laws):
+    result = _simulate(laws[1].PythonRaises())
+    assert result.statuses() == [Status.LAW_ERROR] * 2
+    assert "PythonRaises.torque raised KeyError: 'no such mode'" in result.messages[1]
+
+
+@pytest.mark.parametrize("backend", ["numba", "lanes"])
+def test_writes_outside_the_memory_end_law_error(laws, backend):
+    result = _simulate(laws[1].WritesPastMemory(), backend)
+    assert result.statuses() == [Status.LAW_ERROR] * 2
+    assert "outside its memory of 2 floats" in result.messages[0]
+    assert "t = 0.05 s" in result.messages[0]
+
+
+def test_a_law_that_writes_past_tau_after_1_s_ends_law_error_on_every_path(laws):
+    folder, _ = laws
+    scenario = _scenario(folder, "WritesPastTau")
+    run = _cli("run", scenario, "--out", folder / "run")
+    assert run.returncode == 0, run.stderr
+    assert "realloc" not in run.stderr
+    metrics = json.loads((folder / "run" / "metrics.json").read_text())
+    assert metrics["status"] == "law_error"
+    assert "tau[5], outside tau[0:3] at t = 1 s" in metrics["message"]
+    assert run.stderr.count("outside tau[0:3]") == 1
+    for backend in ("numba", "lanes"):
+        sweep = folder / f"sweep-{backend}.toml"
+        sweep.write_text(SWEEP.format(backend=backend, scenario=scenario.name))
+        done = _cli("sweep", sweep, "--out", folder / backend)
+        assert done.returncode == 0, done.stderr
+        rows = pd.read_parquet(folder / backend / "runs.parquet")
+        assert list(rows["status"]) == ["law_error"] * 4, backend
+        assert rows["message"].str.contains("outside tau").all(), backend
+        assert done.stderr.count("4 runs ended law_error") == 1, done.stderr
+
+
+def test_a_time_limit_ends_the_runs_still_going_timeout(laws):
+    started = time.monotonic()
+    with time_limit(0.5):  # 10⁷ periods a run: far more than 0.5 s
+        result = ps.simulate(plant=ps.Plant(), controller=ps.controller("paper-ppt"),
+                             reference=ps.Constant(np.zeros(3)), initial=np.full((2, 6), 0.1),
+                             duration=1e5, method=ps.FixedStep(dt=0.01, record_every=0,
+                                                               backend="numba"))  # fmt: skip
+    assert result.statuses() == [Status.TIMEOUT] * 2
+    assert "wall-clock limit of 0.5 s" in result.messages[0]
+    assert time.monotonic() - started < 60
+
+
+def test_a_law_that_never_returns_is_stopped_by_timeout_and_by_ctrl_c(laws):
+    folder, _ = laws
+    scenario = _scenario(folder, "NeverReturns")
+    started = time.monotonic()
+    run = _cli("run", scenario, "--out", folder / "never", "--timeout", 3)
+    assert run.returncode == 3, run.stderr
+    assert "did not return" in run.stderr
+    assert time.monotonic() - started < 120
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    child = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "run", str(scenario),
+                              "--out", str(folder / "never-2")], stderr=subprocess.PIPE,
+                             text=True, env=env)  # fmt: skip
+    time.sleep(8.0)  # caches are warm: by now the law spins
+    child.send_signal(signal.SIGINT)
+    sent = time.monotonic()
+    assert child.wait(timeout=10) == 130
+    assert time.monotonic() - sent < 2.0
+    assert "interrupted" in child.stderr.read()
+
+
+def test_timeout_must_be_a_positive_number_of_seconds(laws):
+    folder, _ = laws
+    bad = _cli("run", _scenario(folder, "Raises"), "--out", folder / "bad", "--timeout", -1)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "prescribed: error: --timeout: must be a finite number of seconds > 0, got -1"]
