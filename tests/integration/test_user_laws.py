@@ -108,9 +108,10 @@ def test_a_python_law_that_raises_is_reported():
         def torque(t, x, ref, p, memory, tau):
             raise ZeroDivisionError("on purpose")
 
-    with pytest.raises(ps.LawError, match=r"Broken\.torque raised ZeroDivisionError: on purpose"):
-        ps.simulate(plant=ps.Plant(), controller=Broken(), reference=ps.PAPER_REFERENCE,
-                    initial=np.zeros(6), duration=0.1)  # fmt: skip
+    result = ps.simulate(plant=ps.Plant(), controller=Broken(), reference=ps.PAPER_REFERENCE,
+                         initial=np.zeros(6), duration=0.1)  # fmt: skip
+    assert result.metrics_of(0)["status"] == "law_error"
+    assert result.messages[0] == "Broken.torque raised ZeroDivisionError: on purpose at t = 0 s"
 
 
 def test_a_law_numba_cannot_compile_names_the_function_and_the_switch():

@@ -168,7 +168,7 @@ def fault_messages(batch, outputs, memory: np.ndarray) -> dict[int, str]:
     if failed.size == 0:
         return messages
     law = batch.law
-    name = f"{law.cls.__qualname__}.torque"
+    name = f"{law.cls.__name__}.torque"
     python_errors = list(law.errors) if law.python else []
     law.errors.clear()
     for k, i in enumerate(failed):
