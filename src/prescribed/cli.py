@@ -444,6 +444,7 @@ def _sweep_locked(args, sweep) -> int:
     import time
 
     from .sim.faults import TimeLimitError, time_limit
+    from .sim.simulate import BackendError
     from .study.certificate import write_certificate
     from .study.sweep_exec import SweepError, run_sweep
 
@@ -467,6 +468,8 @@ def _sweep_locked(args, sweep) -> int:
         return _fail(str(exc))
     except OSError as exc:
         return _fail(f"--out {args.out}: {exc.strerror or exc}")
+    except BackendError as exc:  # backend = "lanes" for a batch the lanes cannot run
+        return _fail(f"{args.sweep}: backend: {exc}")
     except TimeLimitError as exc:
         print(f"prescribed: {args.sweep}: {exc}; the chunks done are kept: run again with "
               "--resume to finish", file=sys.stderr)  # fmt: skip

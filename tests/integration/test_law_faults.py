@@ -238,3 +238,22 @@ def test_timeout_must_be_a_positive_number_of_seconds(laws):
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines() == [
         "prescribed: error: --timeout: must be a finite number of seconds > 0, got -1"]
+
+
+def test_a_law_that_raises_in_a_sweep_ends_law_error_or_leaves_the_lanes(laws):
+    folder, _ = laws
+    scenario = _scenario(folder, "Raises", duration=0.5)
+    (folder / "raises-auto.toml").write_text(SWEEP.format(backend="auto",
+                                                          scenario=scenario.name))  # fmt: skip
+    done = _cli("sweep", folder / "raises-auto.toml", "--out", folder / "raises-auto")
+    assert done.returncode == 0, done.stderr
+    rows = pd.read_parquet(folder / "raises-auto" / "runs.parquet")
+    assert list(rows["status"]) == ["law_error"] * 4
+    assert rows["message"].str.contains("raised ValueError: gain schedule").all()
+    assert "Exception ignored" not in done.stderr
+    (folder / "raises-lanes.toml").write_text(SWEEP.format(backend="lanes",
+                                                           scenario=scenario.name))  # fmt: skip
+    lanes = _cli("sweep", folder / "raises-lanes.toml", "--out", folder / "raises-lanes")
+    assert lanes.returncode == 2
+    assert len(lanes.stderr.strip().splitlines()) == 1
+    assert "backend: the lane backend cannot run this batch" in lanes.stderr

@@ -56,7 +56,8 @@ def closed_loop_rhs(t, y, plant_p, dist, ref_p, entries, law_p, memory, quaterni
     ref = np.empty(9)
     tau = np.empty(3)
     call_reference(entries.reference, t, ref_p, ref)
-    call_law(entries.law, t, _law_state(y, quaternion), ref, law_p, memory, tau)
+    if call_law(entries.law, t, _law_state(y, quaternion), ref, law_p, memory, tau) != 0:
+        tau[:] = np.nan  # the law raised: the solve stops as diverged
     plant_rhs(t, y, tau, plant_p, entries.disturbance, dist[0], dist[1], np.empty(9), out)
 
 
@@ -69,7 +70,8 @@ def _torques_at(time, states, ref_p, entries, law_p, memory, quaternion, refs, t
         call_reference(entries.reference, time[k], ref_p, ref)
         refs[k] = ref[:3]
         x = _law_state(np.ascontiguousarray(states[k]), quaternion)
-        call_law(entries.law, time[k], x, ref, law_p, memory, tau)
+        if call_law(entries.law, time[k], x, ref, law_p, memory, tau) != 0:
+            tau[:] = np.nan
         taus[k] = tau
 
 

@@ -345,6 +345,10 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
                      messages=messages, **parts)  # fmt: skip
 
 
+class BackendError(ValueError):
+    """The backend asked for (``backend="lanes"``) cannot run the batch; the message says why."""
+
+
 #: A batch loop besides the numba kernel: runs per block, ``support(batch, method)`` (None
 #: when it can run them, else why not) and ``run(batch, steps, method)`` → (metrics, status, _).
 BatchBackend = namedtuple("BatchBackend", "width support run")
@@ -376,7 +380,7 @@ def backend_for(batch: PackedBatch, method: FixedStep) -> tuple[str, str | None]
     if reason is None:
         return "lanes", None
     if method.backend == "lanes":
-        raise ValueError(f"the lane backend cannot run this batch: {reason}")
+        raise BackendError(f"the lane backend cannot run this batch: {reason}")
     return "numba", reason
 
 
@@ -478,6 +482,7 @@ def simulate(
 __all__ = [
     "BACKENDS",
     "Adaptive",
+    "BackendError",
     "FixedStep",
     "PackedBatch",
     "backend_for",
