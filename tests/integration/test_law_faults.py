@@ -257,3 +257,19 @@ def test_a_law_that_raises_in_a_sweep_ends_law_error_or_leaves_the_lanes(laws):
     assert lanes.returncode == 2
     assert len(lanes.stderr.strip().splitlines()) == 1
     assert "backend: the lane backend cannot run this batch" in lanes.stderr
+
+
+def test_a_sweep_past_its_time_limit_stops_and_keeps_its_chunks_for_resume(laws):
+    folder, _ = laws
+    scenario = folder / "long.toml"
+    scenario.write_text(SCENARIO.format(law="x", duration=1e5).replace(
+        'kind = "faulty_laws:x"', 'kind = "paper-ppt"'))  # 10⁷ periods a run
+    sweep = folder / "long-sweep.toml"
+    sweep.write_text(SWEEP.format(backend="numba", scenario=scenario.name).replace(
+        "chunk = 4", "chunk = 2"))  # fmt: skip
+    started = time.monotonic()
+    done = _cli("sweep", sweep, "--out", folder / "long", "--timeout", 2)
+    assert done.returncode == 3, done.stderr
+    assert "wall-clock limit of 2 s" in done.stderr and "--resume" in done.stderr
+    assert not (folder / "long" / "runs.parquet").exists()
+    assert time.monotonic() - started < 120
