@@ -175,7 +175,7 @@ def test_a_python_law_that_raises_ends_law_error_with_its_message(laws):
 def test_writes_outside_the_memory_end_law_error(laws, backend):
     result = _simulate(laws[1].WritesPastMemory(), backend)
     assert result.statuses() == [Status.LAW_ERROR] * 2
-    assert "outside its memory of 2 floats" in result.messages[0]
+    assert "its memory of 2 floats" in result.messages[0]
     assert "t = 0.05 s" in result.messages[0]
 
 
@@ -187,8 +187,10 @@ def test_a_law_that_writes_past_tau_after_1_s_ends_law_error_on_every_path(laws)
     assert "realloc" not in run.stderr
     metrics = json.loads((folder / "run" / "metrics.json").read_text())
     assert metrics["status"] == "law_error"
-    assert "tau[5], outside tau[0:3] at t = 1 s" in metrics["message"]
-    assert run.stderr.count("outside tau[0:3]") == 1
+    # compiled with bounds checks, the law raises before it writes
+    assert "IndexError" in metrics["message"] and "tau[0:3]" in metrics["message"]
+    assert metrics["message"].endswith("at t = 1 s")
+    assert run.stderr.count("tau[0:3]") == 1
     for backend in ("numba", "lanes"):
         sweep = folder / f"sweep-{backend}.toml"
         sweep.write_text(SWEEP.format(backend=backend, scenario=scenario.name))
@@ -196,7 +198,9 @@ def test_a_law_that_writes_past_tau_after_1_s_ends_law_error_on_every_path(laws)
         assert done.returncode == 0, done.stderr
         rows = pd.read_parquet(folder / backend / "runs.parquet")
         assert list(rows["status"]) == ["law_error"] * 4, backend
-        assert rows["message"].str.contains("outside tau").all(), backend
+        what = "IndexError" if backend == "numba" else "wrote outside tau"  # the lanes: guards
+        assert rows["message"].str.contains(what).all(), backend
+        assert rows["message"].str.endswith("at t = 1 s").all(), backend
         assert done.stderr.count("4 runs ended law_error") == 1, done.stderr
 
 

@@ -170,10 +170,17 @@ def deadline_of(obj: Any) -> float | None:
 
 
 def torque_function(cls: type) -> Any:
-    """The law's ``torque`` compiled with the project's Numba options (not yet specialised)."""
+    """The law's ``torque`` compiled with the project's Numba options (not yet specialised).
+
+    A user's law is compiled with bounds checks: an index outside ``x``, ``ref``, ``tau``
+    or its memory raises IndexError, which ends the run ``law_error``, instead of reading
+    or writing memory that is not the law's. The package's own laws are compiled without.
+    """
     from numba import njit
 
-    return njit(**jit_options())(inspect.getattr_static(cls, "torque").__func__)
+    checked = not cls.__module__.startswith("prescribed.")
+    function = inspect.getattr_static(cls, "torque").__func__
+    return njit(**jit_options(), boundscheck=checked)(function)
 
 
 _ENTRY_TEMPLATE = '''

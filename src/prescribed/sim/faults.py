@@ -208,6 +208,9 @@ def _raised_again(batch, i: int, fault: np.ndarray, memory: np.ndarray) -> str:
     try:
         torque_function(law.cls)(float(fault[1]), x, ref, record, np.array(memory, dtype=float),
                                  np.zeros(3))  # fmt: skip
+    except IndexError as exc:  # a user's law is compiled with bounds checks
+        return (f"{_one_line(exc)} (an index outside x[0:6], ref[0:9], tau[0:3] or its memory "
+                f"of {law.memory_size} floats)")  # fmt: skip
     except Exception as exc:  # any exception is the law's message
         return _one_line(exc)
     return "an exception (not raised again from Python, with the memory as it was left)"
