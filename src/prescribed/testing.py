@@ -15,7 +15,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .control.law import ENTRY_TYPE, compiled_law, deadline_of, describe, require_law, spec_of
+from .control.law import (
+    ENTRY_TYPE,
+    LawError,
+    compiled_law,
+    deadline_of,
+    describe,
+    law_exception,
+    require_law,
+    spec_of,
+)
 from .model.disturbances import NO_DISTURBANCE
 from .model.plant import Plant
 from .model.references import PAPER_REFERENCE
@@ -69,9 +78,15 @@ def _call(compiled: Any, t: float, x: np.ndarray, ref: np.ndarray, row: np.ndarr
           memory: np.ndarray, tau: np.ndarray) -> None:
     function = ENTRY_TYPE(compiled.address)
     pointer = ctypes.c_void_p
-    function(float(t), pointer(x.ctypes.data), pointer(ref.ctypes.data), pointer(row.ctypes.data),
-             pointer(memory.ctypes.data), pointer(tau.ctypes.data))  # fmt: skip
+    before = memory.copy()
+    raised = function(float(t), pointer(x.ctypes.data), pointer(ref.ctypes.data),
+                      pointer(row.ctypes.data), pointer(memory.ctypes.data),
+                      pointer(tau.ctypes.data))  # fmt: skip
     compiled.raise_errors()
+    if raised:  # a compiled law raised: its exception, raised again from Python
+        exc = law_exception(compiled, t, x, ref, row, before)
+        what = f"{type(exc).__name__}: {exc}" if exc is not None else "an exception"
+        raise LawError(f"{compiled.cls.__qualname__}.torque raised {what}")
 
 
 def _states(rng: np.random.Generator, n: int) -> np.ndarray:

@@ -18,8 +18,10 @@ The simulator calls every law through one C function pointer (see
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import dataclasses
+import functools
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -169,6 +171,7 @@ def deadline_of(obj: Any) -> float | None:
     return None if value is None else float(value)
 
 
+@functools.cache
 def torque_function(cls: type) -> Any:
     """The law's ``torque`` compiled with the project's Numba options (not yet specialised).
 
@@ -267,9 +270,16 @@ def _check_bounds(made: CompiledLaw, obj: object) -> None:
     ref = np.zeros(9)
     row = made.layout.row(obj)
     pointer = ctypes.c_void_p
-    ENTRY_TYPE(made.address)(0.0, pointer(x.ctypes.data), pointer(ref.ctypes.data),
-                             pointer(row.ctypes.data), pointer(memory_buf.ctypes.data + 8 * _GUARD),
-                             pointer(tau_buf.ctypes.data + 8 * _GUARD))  # fmt: skip
+    raised = ENTRY_TYPE(made.address)(0.0, pointer(x.ctypes.data), pointer(ref.ctypes.data),
+                                      pointer(row.ctypes.data),
+                                      pointer(memory_buf.ctypes.data + 8 * _GUARD),
+                                      pointer(tau_buf.ctypes.data + 8 * _GUARD))  # fmt: skip
+    if raised and isinstance(law_exception(made, 0.0, x, ref, row, np.zeros(m)), IndexError):
+        # a user's law stopped by its bounds checks: where it indexes, without them
+        record = np.frombuffer(row.tobytes(), dtype=made.layout.dtype)[0]
+        with contextlib.suppress(IndexError):  # a user's law inside a built-in one: checked
+            _unchecked_torque(made.cls)(0.0, x, ref, record, memory_buf[_GUARD : _GUARD + m],
+                                        tau_buf[_GUARD : _GUARD + 3])  # fmt: skip
     outside_tau = np.concatenate([tau_buf[:_GUARD], tau_buf[_GUARD + 3 :]])
     outside_memory = np.concatenate([memory_buf[:_GUARD], memory_buf[_GUARD + m :]])
     if np.any(outside_tau != _SENTINEL):
@@ -277,6 +287,31 @@ def _check_bounds(made: CompiledLaw, obj: object) -> None:
     if np.any(outside_memory != _SENTINEL):
         raise TypeError(f"{made.cls.__qualname__}.torque writes outside its memory of {m} "
                         "floats: declare memory_size in @law")  # fmt: skip
+    if raised and isinstance(law_exception(made, 0.0, x, ref, row, np.zeros(m)), IndexError):
+        raise TypeError(f"{made.cls.__qualname__}.torque writes outside tau[0:3] or its memory "
+                        f"of {m} floats, or reads outside x[0:6] or ref[0:9] (IndexError)")
+
+
+def _unchecked_torque(cls: type) -> Any:
+    """The law's ``torque`` compiled without bounds checks (for :func:`_check_bounds`)."""
+    from numba import njit
+
+    return njit(**jit_options())(inspect.getattr_static(cls, "torque").__func__)
+
+
+def law_exception(made: CompiledLaw, t: float, x, ref, row, memory) -> Exception | None:
+    """The exception law ``made`` raises on these inputs, called from Python (its compiled
+    entry point only says that it raised); None if it raises none this time.
+
+    ``row`` is the law's parameter record as bytes, ``memory`` its memory (copied).
+    """
+    record = np.frombuffer(np.ascontiguousarray(row).tobytes(), dtype=made.layout.dtype)[0]
+    arrays = [np.array(a, dtype=float) for a in (x, ref, memory)]
+    try:
+        torque_function(made.cls)(float(t), arrays[0], arrays[1], record, arrays[2], np.zeros(3))
+    except Exception as exc:  # any exception is the law's answer
+        return exc
+    return None
 
 
 def _call_law_interpreted(address, t, x, ref, p, memory, tau):

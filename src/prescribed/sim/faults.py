@@ -199,21 +199,18 @@ def _one_line(exc: BaseException) -> str:
 
 def _raised_again(batch, i: int, fault: np.ndarray, memory: np.ndarray) -> str:
     """The exception the law raises when called from Python on run ``i``'s failing inputs."""
-    from ..control.law import torque_function
+    from ..control.law import law_exception
 
     law = batch.law
-    x = np.array(fault[_STARTS["x"] : _STARTS["x"] + 6])
-    ref = np.array(fault[_STARTS["ref"] : _STARTS["ref"] + 9])
-    record = np.frombuffer(batch.inputs.law[i].tobytes(), dtype=law.layout.dtype)[0]
-    try:
-        torque_function(law.cls)(float(fault[1]), x, ref, record, np.array(memory, dtype=float),
-                                 np.zeros(3))  # fmt: skip
-    except IndexError as exc:  # a user's law is compiled with bounds checks
+    x = fault[_STARTS["x"] : _STARTS["x"] + 6]
+    ref = fault[_STARTS["ref"] : _STARTS["ref"] + 9]
+    exc = law_exception(law, float(fault[1]), x, ref, batch.inputs.law[i], memory)
+    if exc is None:
+        return "an exception (not raised again from Python, with the memory as it was left)"
+    if isinstance(exc, IndexError):  # a user's law is compiled with bounds checks
         return (f"{_one_line(exc)} (an index outside x[0:6], ref[0:9], tau[0:3] or its memory "
                 f"of {law.memory_size} floats)")  # fmt: skip
-    except Exception as exc:  # any exception is the law's message
-        return _one_line(exc)
-    return "an exception (not raised again from Python, with the memory as it was left)"
+    return _one_line(exc)
 
 
 __all__ = ["AbandonedError", "TimeLimitError", "fault_messages", "limit_passed", "run_stoppable",
