@@ -171,7 +171,6 @@ def deadline_of(obj: Any) -> float | None:
     return None if value is None else float(value)
 
 
-@functools.cache
 def torque_function(cls: type) -> Any:
     """The law's ``torque`` compiled with the project's Numba options (not yet specialised).
 
@@ -308,10 +307,14 @@ def law_exception(made: CompiledLaw, t: float, x, ref, row, memory) -> Exception
     record = np.frombuffer(np.ascontiguousarray(row).tobytes(), dtype=made.layout.dtype)[0]
     arrays = [np.array(a, dtype=float) for a in (x, ref, memory)]
     try:
-        torque_function(made.cls)(float(t), arrays[0], arrays[1], record, arrays[2], np.zeros(3))
+        _python_torque(made.cls)(float(t), arrays[0], arrays[1], record, arrays[2], np.zeros(3))
     except Exception as exc:  # any exception is the law's answer
         return exc
     return None
+
+
+#: :func:`torque_function` once per class, for :func:`law_exception`.
+_python_torque = functools.cache(torque_function)
 
 
 def _call_law_interpreted(address, t, x, ref, p, memory, tau):
