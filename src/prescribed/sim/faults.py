@@ -129,17 +129,19 @@ def run_stoppable(run: Callable[[Control], object],
     while worker.is_alive():
         try:
             worker.join(0.05)
-        except KeyboardInterrupt as exc:
+            if stopped_at is None and (interrupted is not None or limit_passed()):
+                control.stop[0] = 1
+                stopped_at = time.monotonic()
+            if stopped_at is not None and interrupted is None and not ready.is_set():
+                stopped_at = time.monotonic()  # the limit: the grace starts once the loop runs
+            if stopped_at is not None and time.monotonic() - stopped_at > GRACE_SECONDS:
+                why = "was interrupted" if interrupted is not None else "passed its time limit"
+                raise AbandonedError(f"the law did not return within {GRACE_SECONDS:g} s after "
+                                     f"the batch {why}")  # fmt: skip
+        except KeyboardInterrupt as exc:  # wherever it lands in the loop: stop, wait, re-raise
             interrupted = exc
-        if stopped_at is None and (interrupted is not None or limit_passed()):
             control.stop[0] = 1
-            stopped_at = time.monotonic()
-        if stopped_at is not None and interrupted is None and not ready.is_set():
-            stopped_at = time.monotonic()  # the limit: the grace starts once the loop runs
-        if stopped_at is not None and time.monotonic() - stopped_at > GRACE_SECONDS:
-            why = "was interrupted" if interrupted is not None else "passed its time limit"
-            raise AbandonedError(f"the law did not return within {GRACE_SECONDS:g} s after the "
-                            f"batch {why}")  # fmt: skip
+            stopped_at = stopped_at or time.monotonic()
     if interrupted is not None:
         raise interrupted
     if "error" in outcome:
