@@ -20,6 +20,7 @@ import argparse
 import re
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 EXIT_OK, EXIT_STATUS, EXIT_INPUT, EXIT_TIMEOUT, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -178,8 +179,9 @@ def _cmd_validate(args) -> int:
 def _cmd_run(args) -> int:
     from .study.budget import run_estimate
 
-    if _timeout_problem(args):
-        return _fail(_timeout_problem(args))
+    problem = _timeout_problem(args)
+    if problem is not None:
+        return _fail(problem)
     scenario, code = _load(args.scenario, args)
     if scenario is None:
         return code
@@ -383,8 +385,9 @@ def _cmd_sweep(args) -> int:
     cap = _input_cap(args)
     if cap is None:
         return EXIT_INPUT
-    if _timeout_problem(args):
-        return _fail(_timeout_problem(args))
+    problem = _timeout_problem(args)
+    if problem is not None:
+        return _fail(problem)
     try:
         sweep = load_sweep(args.sweep, cap)
     except ScenarioError as exc:
@@ -788,7 +791,7 @@ def main(argv=None) -> int:
         _leave(EXIT_INTERRUPTED if "interrupted" in str(exc) else EXIT_TIMEOUT)
 
 
-def _leave(code: int):
+def _leave(code: int) -> NoReturn:
     """Exit now, without waiting for the threads still running compiled code."""
     import os
 

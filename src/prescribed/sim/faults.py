@@ -15,6 +15,7 @@ import contextlib
 import threading
 import time
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -87,8 +88,8 @@ def wait_stopped(seconds: float = GRACE_SECONDS) -> bool:
         return not _FLAGS
 
 
-def run_stoppable(run: Callable[[Control], object],
-                  prepare: Callable[[Control], object] | None = None) -> object:  # fmt: skip
+def run_stoppable(run: Callable[[Control], Any],
+                  prepare: Callable[[Control], object] | None = None) -> Any:  # fmt: skip
     """``run(control)`` on a worker thread, watched from this one; returns its result.
 
     The loop reads ``control.stop`` at every control instant. It is set when the
