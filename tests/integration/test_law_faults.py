@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -277,3 +278,30 @@ def test_a_sweep_past_its_time_limit_stops_and_keeps_its_chunks_for_resume(laws)
     assert "wall-clock limit of 2 s" in done.stderr and "--resume" in done.stderr
     assert not (folder / "long" / "runs.parquet").exists()
     assert time.monotonic() - started < 120
+
+
+@pytest.mark.parametrize(("past", "said"), [
+    ("tau", "wrote tau[4], outside tau[0:3]"),
+    ("memory", "wrote memory[1], outside its memory of 1 floats"),
+])  # fmt: skip
+def test_the_loop_guards_tau_and_the_memory_of_a_law_compiled_without_bounds_checks(past, said):
+    @ps.law(memory_size=1)
+    @dataclass(frozen=True)
+    class Unchecked:
+        into_memory: bool = False
+
+        @staticmethod
+        def torque(t, x, ref, p, memory, tau):
+            for i in range(3):
+                tau[i] = 0.0
+            if t >= 0.05:  # past the array, into the loop's guard values
+                if p.into_memory:
+                    memory[1] = 1.0
+                else:
+                    tau[4] = 1.0
+
+    Unchecked.__module__ = "prescribed.unchecked"  # compiled as the package's laws are
+    result = _simulate(Unchecked(into_memory=past == "memory"))
+    assert result.statuses() == [Status.LAW_ERROR] * 2
+    assert result.messages[0].startswith(f"Unchecked.torque {said}")
+    assert result.messages[0].endswith("at t = 0.05 s")

@@ -43,7 +43,8 @@ class TimeLimitError(RuntimeError):
 
 @contextlib.contextmanager
 def time_limit(seconds: float | None, raise_on_stop: bool = False) -> Iterator[None]:
-    """Give every batch run inside the block a wall-clock limit of ``seconds`` from now.
+    """Give every batch run inside the block a wall-clock limit of ``seconds`` from now
+    (process-wide: one limit at a time, as a command sets it).
 
     Runs still going when it passes end with status ``timeout``; batches started after it
     end all their runs so at once. ``None``: no limit. With ``raise_on_stop`` a batch the
