@@ -18,8 +18,10 @@ The simulator calls every law through one C function pointer (see
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import dataclasses
+import functools
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -170,10 +172,17 @@ def deadline_of(obj: Any) -> float | None:
 
 
 def torque_function(cls: type) -> Any:
-    """The law's ``torque`` compiled with the project's Numba options (not yet specialised)."""
+    """The law's ``torque`` compiled with the project's Numba options (not yet specialised).
+
+    A user's law is compiled with bounds checks: an index outside ``x``, ``ref``, ``tau``
+    or its memory raises IndexError, which ends the run ``law_error``, instead of reading
+    or writing memory that is not the law's. The package's own laws are compiled without.
+    """
     from numba import njit
 
-    return njit(**jit_options())(inspect.getattr_static(cls, "torque").__func__)
+    checked = not cls.__module__.startswith("prescribed.")
+    function = inspect.getattr_static(cls, "torque").__func__
+    return njit(**jit_options(), boundscheck=checked)(function)
 
 
 _ENTRY_TEMPLATE = '''
@@ -185,18 +194,23 @@ from prescribed.control.law import torque_function
 _torque = torque_function(_block)
 _record = from_dtype(np.dtype({fields}, align=True))
 _double_p = types.CPointer(types.float64)
-_signature = types.void(types.float64, _double_p, _double_p, types.CPointer(_record), _double_p,
-                        _double_p)
+_signature = types.int64(types.float64, _double_p, _double_p, types.CPointer(_record),
+                         _double_p, _double_p)
 
 
 @cfunc(_signature, cache={cache}, error_model="numpy", fastmath={"contract"})
 def entry(t, x, ref, p, memory, tau):
-    _torque(t, carray(x, 6), carray(ref, 9), carray(p, 1)[0], carray(memory, {memory}),
-            carray(tau, 3))
+    try:
+        _torque(t, carray(x, 6), carray(ref, 9), carray(p, 1)[0], carray(memory, {memory}),
+                carray(tau, 3))
+    except Exception:  # the caller ends the run; its message is recovered from Python
+        return 1
+    return 0
 '''
 
-#: The C signature of a law's entry point: void(double, double*, double*, void*, double*, double*).
-ENTRY_TYPE = ctypes.CFUNCTYPE(None, ctypes.c_double, *(ctypes.c_void_p,) * 5)
+#: The C signature of a law's entry point: int64(double, double*, double*, void*, double*,
+#: double*), returning 0, or 1 when the law raised an exception.
+ENTRY_TYPE = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_double, *(ctypes.c_void_p,) * 5)
 
 
 #: A law compiled for one parameter layout (see :class:`prescribed._compile.CompiledBlock`).
@@ -217,11 +231,30 @@ def compiled_law(obj: object) -> CompiledLaw:
     first needs its entry point (see :func:`prescribed._compile.compiled_block`).
     """
     spec = spec_of(obj)
-    return compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
-                          entry_type=ENTRY_TYPE, memory_size=spec.memory_size,
-                          arrays=(("x", 6), ("ref", 9), ("p", 0), ("memory", None), ("tau", 3)),
-                          error_type=LawError,
-                          check=lambda made: _check_bounds(made, obj))  # fmt: skip
+    made: list[CompiledLaw] = []  # the block, once made, for its Python entry point's errors
+    block = compiled_block(obj, method="torque", compiled=spec.compiled, template=_ENTRY_TEMPLATE,
+                           entry_type=_python_entry(made), memory_size=spec.memory_size,
+                           arrays=(("x", 6), ("ref", 9), ("p", 0), ("memory", None), ("tau", 3)),
+                           error_type=LawError,
+                           check=lambda made: _check_bounds(made, obj))  # fmt: skip
+    made.append(block)
+    return block
+
+
+def _python_entry(made: list):
+    """The ``ENTRY_TYPE`` of a law run as Python: it returns 1 when the law raised (the
+    callback keeps the exception in the block's ``errors``), as a compiled entry does."""
+
+    def entry_type(callback):
+        def entry(t, *pointers):
+            errors = made[0].errors if made else []
+            before = len(errors)
+            callback(t, *pointers)
+            return int(len(errors) > before)
+
+        return ENTRY_TYPE(entry)
+
+    return entry_type
 
 
 _GUARD, _SENTINEL = 64, -7.25e300
@@ -236,9 +269,16 @@ def _check_bounds(made: CompiledLaw, obj: object) -> None:
     ref = np.zeros(9)
     row = made.layout.row(obj)
     pointer = ctypes.c_void_p
-    ENTRY_TYPE(made.address)(0.0, pointer(x.ctypes.data), pointer(ref.ctypes.data),
-                             pointer(row.ctypes.data), pointer(memory_buf.ctypes.data + 8 * _GUARD),
-                             pointer(tau_buf.ctypes.data + 8 * _GUARD))  # fmt: skip
+    raised = ENTRY_TYPE(made.address)(0.0, pointer(x.ctypes.data), pointer(ref.ctypes.data),
+                                      pointer(row.ctypes.data),
+                                      pointer(memory_buf.ctypes.data + 8 * _GUARD),
+                                      pointer(tau_buf.ctypes.data + 8 * _GUARD))  # fmt: skip
+    if raised and isinstance(law_exception(made, 0.0, x, ref, row, np.zeros(m)), IndexError):
+        # a user's law stopped by its bounds checks: where it indexes, without them
+        record = np.frombuffer(row.tobytes(), dtype=made.layout.dtype)[0]
+        with contextlib.suppress(IndexError):  # a user's law inside a built-in one: checked
+            _unchecked_torque(made.cls)(0.0, x, ref, record, memory_buf[_GUARD : _GUARD + m],
+                                        tau_buf[_GUARD : _GUARD + 3])  # fmt: skip
     outside_tau = np.concatenate([tau_buf[:_GUARD], tau_buf[_GUARD + 3 :]])
     outside_memory = np.concatenate([memory_buf[:_GUARD], memory_buf[_GUARD + m :]])
     if np.any(outside_tau != _SENTINEL):
@@ -246,6 +286,35 @@ def _check_bounds(made: CompiledLaw, obj: object) -> None:
     if np.any(outside_memory != _SENTINEL):
         raise TypeError(f"{made.cls.__qualname__}.torque writes outside its memory of {m} "
                         "floats: declare memory_size in @law")  # fmt: skip
+    if raised and isinstance(law_exception(made, 0.0, x, ref, row, np.zeros(m)), IndexError):
+        raise TypeError(f"{made.cls.__qualname__}.torque writes outside tau[0:3] or its memory "
+                        f"of {m} floats, or reads outside x[0:6] or ref[0:9] (IndexError)")
+
+
+def _unchecked_torque(cls: type) -> Any:
+    """The law's ``torque`` compiled without bounds checks (for :func:`_check_bounds`)."""
+    from numba import njit
+
+    return njit(**jit_options())(inspect.getattr_static(cls, "torque").__func__)
+
+
+def law_exception(made: CompiledLaw, t: float, x, ref, row, memory) -> Exception | None:
+    """The exception law ``made`` raises on these inputs, called from Python (its compiled
+    entry point only says that it raised); None if it raises none this time.
+
+    ``row`` is the law's parameter record as bytes, ``memory`` its memory (copied).
+    """
+    record = np.frombuffer(np.ascontiguousarray(row).tobytes(), dtype=made.layout.dtype)[0]
+    arrays = [np.array(a, dtype=float) for a in (x, ref, memory)]
+    try:
+        _python_torque(made.cls)(float(t), arrays[0], arrays[1], record, arrays[2], np.zeros(3))
+    except Exception as exc:  # any exception is the law's answer
+        return exc
+    return None
+
+
+#: :func:`torque_function` once per class, for :func:`law_exception`.
+_python_torque = functools.cache(torque_function)
 
 
 def _call_law_interpreted(address, t, x, ref, p, memory, tau):
@@ -253,7 +322,7 @@ def _call_law_interpreted(address, t, x, ref, p, memory, tau):
     function = _INTERPRETED.get(address)
     if function is None:
         function = _INTERPRETED.setdefault(address, ENTRY_TYPE(address))
-    function(float(t), *(ctypes.c_void_p(a.ctypes.data) for a in (x, ref, p, memory, tau)))
+    return function(float(t), *(ctypes.c_void_p(a.ctypes.data) for a in (x, ref, p, memory, tau)))
 
 
 _INTERPRETED: dict[int, object] = {}
@@ -264,21 +333,21 @@ def call_law(typingctx, address, t, x, ref, p, memory, tau):
     """Call the law entry point at ``address`` from compiled code (arrays by data pointer).
 
     ``x``, ``ref``, ``memory`` and ``tau`` are contiguous float64 arrays, ``p``
-    the run's parameter record as a uint8 array.
+    the run's parameter record as a uint8 array. Returns the entry's code: 0, or 1 when
+    the law raised an exception.
     """
-    signature = types.void(address, t, x, ref, p, memory, tau)
+    signature = types.int64(address, t, x, ref, p, memory, tau)
 
     def codegen(context, builder, sig, args):
         double = ir.DoubleType()
         void_p = ir.IntType(8).as_pointer()
-        fnty = ir.FunctionType(ir.VoidType(), [double, *(void_p,) * 5])
+        fnty = ir.FunctionType(ir.IntType(64), [double, *(void_p,) * 5])
         function = builder.inttoptr(args[0], fnty.as_pointer())
         pointers = []
         for value, ty in zip(args[2:], sig.args[2:], strict=True):
             data = context.make_array(ty)(context, builder, value).data
             pointers.append(builder.bitcast(data, void_p))
-        builder.call(function, [args[1], *pointers])
-        return context.get_dummy_value()
+        return builder.call(function, [args[1], *pointers])
 
     return signature, codegen
 

@@ -38,8 +38,20 @@ from ..model.reference_protocol import (
     require_reference,
 )
 from ..model.sensors import PERFECT_SENSORS, Sensors, run_seeds
+from .faults import fault_messages, run_stoppable
 from .integrators import RK4, Tableau
-from .kernel import RECORD_SLICES, RECORD_WIDTH, Entries, Grid, Inputs, Outputs, run_batch
+from .kernel import (
+    FAULT_MEMORY,
+    FAULT_TAU,
+    FAULT_WIDTH,
+    RECORD_SLICES,
+    RECORD_WIDTH,
+    Entries,
+    Grid,
+    Inputs,
+    Outputs,
+    run_batch,
+)
 from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .result import SimResult
 
@@ -303,6 +315,7 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
         metrics=np.empty((n, len(METRIC_NAMES))),
         status=np.empty(n, dtype=np.int64),
         rows=np.empty(n, dtype=np.int64),
+        fault=np.zeros((n, FAULT_WIDTH)),
     )
     tab = method.tableau
     grid = Grid(np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b),
@@ -310,10 +323,17 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
                 int(method.record_every))  # fmt: skip
     inputs = batch.inputs._replace(memory=batch.inputs.memory.copy())
     if backend_for(batch, method)[0] == "lanes":
-        metrics, status, _ = _BACKENDS["lanes"].run(batch, steps, method)
+        lanes, faults = _BACKENDS["lanes"].run, np.zeros((n, 2))
+        metrics, status, _ = run_stoppable(lambda control: lanes(batch, steps, method,
+                                                                 control=control, faults=faults))
         outputs.metrics[:], outputs.status[:], outputs.rows[:] = metrics, status, 0
+        outputs.fault[:, 0] = np.select([faults[:, 0] == 1, faults[:, 0] == 2],
+                                        [FAULT_TAU, FAULT_MEMORY], 0)
+        outputs.fault[:, 1], outputs.fault[:, 2] = faults[:, 1], np.nan  # no index known
     else:
-        _run(inputs, batch, grid, outputs)
+        run_stoppable(lambda control: _run(inputs, batch, grid, outputs, control),
+                      lambda control: _compile_loop(inputs, batch, grid, outputs, control))
+    messages = fault_messages(batch, outputs, inputs.memory)
     out, rows = outputs.record, outputs.rows
     for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
         out[i, rows[i] :] = np.nan
@@ -323,7 +343,11 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
     return SimResult(time=time, status=outputs.status, rows=rows, metrics=outputs.metrics,
                      has_rotors=batch.has_rotors, quaternion_plant=batch.quaternion_plant,
                      recorded_quaternion=recorded if batch.quaternion_plant else None,
-                     **parts)  # fmt: skip
+                     messages=messages, **parts)  # fmt: skip
+
+
+class BackendError(ValueError):
+    """The backend asked for (``backend="lanes"``) cannot run the batch; the message says why."""
 
 
 #: A batch loop besides the numba kernel: runs per block, ``support(batch, method)`` (None
@@ -357,24 +381,38 @@ def backend_for(batch: PackedBatch, method: FixedStep) -> tuple[str, str | None]
     if reason is None:
         return "lanes", None
     if method.backend == "lanes":
-        raise ValueError(f"the lane backend cannot run this batch: {reason}")
+        raise BackendError(f"the lane backend cannot run this batch: {reason}")
     return "numba", reason
 
 
-def _run(inputs, batch: PackedBatch, grid, outputs):
-    """The kernel call; a law or reference that calls back into Python runs on one thread."""
+def _compile_loop(inputs, batch: PackedBatch, grid, outputs, control) -> None:
+    """Compile (or load) the kernel for these arguments' types, and the blocks' entry points."""
+    import numba
+
+    entries = batch.entries
+    if not hasattr(run_batch, "compile"):  # NUMBA_DISABLE_JIT: nothing to compile
+        return
+    run_batch.compile(tuple(numba.typeof(a) for a in (inputs, entries, grid, outputs, control)))
+
+
+def _run(inputs, batch: PackedBatch, grid, outputs, control):
+    """The kernel call; a law or reference that calls back into Python runs on one thread.
+
+    A law's exceptions end its runs ``law_error`` (:func:`.faults.fault_messages` reads
+    them); a reference's or disturbance's are raised once the batch is done.
+    """
     if not any(block.python for block in batch.blocks):
-        run_batch(inputs, batch.entries, grid, outputs)
+        run_batch(inputs, batch.entries, grid, outputs, control)
         return
     import numba
 
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        run_batch(inputs, batch.entries, grid, outputs)
+        run_batch(inputs, batch.entries, grid, outputs, control)
     finally:
         numba.set_num_threads(threads)
-    for block in batch.blocks:
+    for block in batch.blocks[1:]:
         block.raise_errors()
 
 
@@ -445,6 +483,7 @@ def simulate(
 __all__ = [
     "BACKENDS",
     "Adaptive",
+    "BackendError",
     "FixedStep",
     "PackedBatch",
     "backend_for",
