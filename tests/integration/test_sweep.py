@@ -1,6 +1,7 @@
 """Sweeps: determinism across workers and chunking, resume after a kill, Dask, statuses."""
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -159,6 +160,61 @@ def test_varying_the_plant_inertia_keeps_the_controller_model_nominal(tmp_path):
     sc = parse_scenario(sweep.document(0)[0])
     assert np.allclose(np.diag(sc.plant.inertia), [0.05, 0.05, 0.09])
     assert np.allclose(np.diag(sc.controller.inertia), [0.039, 0.039, 0.071])
+
+
+USER_LAWS = """
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import prescribed as ps
+
+
+@ps.law
+@dataclass(frozen=True)
+class PlainInertia:
+    inertia: np.ndarray = field(default_factory=lambda: np.array([1.0, 2.0, 3.0]))
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -p.inertia[i] * (x[i] - ref[i]) - x[3 + i]
+
+
+@ps.law
+@dataclass(frozen=True)
+class MarkedModel:
+    model: np.ndarray = ps.from_plant("inertia")
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -p.model[i, i] * (x[i] - ref[i]) - x[3 + i]
+"""
+
+
+@pytest.mark.parametrize(("kind", "field", "expected"), [
+    ("user_sweep_laws:PlainInertia", "inertia", [1.0, 2.0, 3.0]),  # its own default
+    ("user_sweep_laws:MarkedModel", "model", [0.039, 0.039, 0.071]),  # the nominal plant
+])  # fmt: skip
+def test_only_from_plant_fields_keep_the_nominal_vehicle_in_a_sweep(tmp_path, kind, field,
+                                                                    expected):
+    """No field name is special: a varied plant inertia leaves a plain field named ``inertia``
+    at its own default, and a field of any name that reads ps.from_plant("inertia") at the
+    base scenario's inertia (the law's model stays nominal)."""
+    (tmp_path / "user_sweep_laws.py").write_text(USER_LAWS)
+    path = _sweep_file(tmp_path, runs=2, chunk=4)
+    base = (tmp_path / "base.toml").read_text()
+    base = re.sub(r"\[controller\][^\[]*", f'[controller]\nkind = "{kind}"\n\n', base)
+    (tmp_path / "base.toml").write_text(base)
+    path.write_text(path.read_text() + '"plant.inertia" = [[0.05, 0.05, 0.09]]\n')
+    from prescribed.scenario import parse_scenario
+
+    sweep = load_sweep(path)
+    sc = parse_scenario(sweep.document(0)[0], folder=tmp_path)
+    assert np.allclose(np.diag(sc.plant.inertia), [0.05, 0.05, 0.09])
+    value = np.asarray(getattr(sc.controller, field))
+    assert np.allclose(np.diag(value) if value.ndim == 2 else value, expected)
 
 
 def test_shipped_sweeps_load():

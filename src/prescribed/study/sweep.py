@@ -38,10 +38,12 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .._from_plant import marked_fields
 from ..control.law import compiled_law
 from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
 from ..model.actuators import RotorActuator
+from ..model.plant import Plant
 from ..model.quaternion import uniform_quaternions
 from ..model.reference_protocol import compiled_reference
 from ..scenario.document import MAX_DOCUMENT_BYTES
@@ -323,24 +325,20 @@ class Sweep:
         if "controller.kind" in values and fields is not None:  # keep the keys the kind has
             for key in [k for k in controller if k != "kind" and k not in fields]:
                 del controller[key]
-        mismatch = "plant.inertia" in values and "controller.inertia" not in values
-        if mismatch and fields is not None and "inertia" in fields:  # the model stays nominal
-            controller.setdefault("inertia", self.base["plant"]["inertia"])
-        lag_varies = "actuator.time_constant" in values and "controller.observer_lag" not in values
-        if lag_varies and fields is not None and "observer_lag" in fields:  # so does the lag's
-            base_actuator = self.base.get("actuator", {})
-            if base_actuator.get("model") == "rotors":
-                nominal = base_actuator.get("time_constant", RotorActuator().time_constant)
-                controller.setdefault("observer_lag", nominal)
+        if fields is not None:  # a varied vehicle leaves the law's model of it nominal
+            _keep_model_nominal(controller, fields, values, self.base)
         return doc
 
     def _fields_of(self, kind):
-        """Field names of the law ``kind`` names (None if it names none)."""
+        """The field names of the law ``kind`` names, each with the quantity its
+        :func:`~prescribed.from_plant` default reads (None for a plain field), or None if
+        ``kind`` names no law."""
         cache = self.__dict__.setdefault("_field_cache", {})
         if kind not in cache:
             try:
                 cls = law_class(kind, self.folders)
-                cache[kind] = {f.name for f in dataclasses.fields(cls)}
+                marked = marked_fields(cls)
+                cache[kind] = {f.name: marked.get(f.name) for f in dataclasses.fields(cls)}
             except (UnknownLawError, TypeError):
                 cache[kind] = None
         return cache[kind]
@@ -578,4 +576,23 @@ _PARSE_CACHE_SIZE = 8
 def chunk_bounds(total: int, chunk: int) -> list[tuple[int, int]]:
     """[(start, stop), …] covering range(total) in pieces of ``chunk`` runs."""
     return [(a, min(a + chunk, total)) for a in range(0, total, chunk)]
+
+
+def _keep_model_nominal(controller: dict, fields: dict, values: dict, base: dict) -> None:
+    """Set the law's fields that read the vehicle (:func:`~prescribed.from_plant`) to the
+    base scenario's vehicle where a sweep varies it (``plant.inertia``,
+    ``actuator.time_constant``) and the sweep does not set the field itself: the law keeps
+    its nominal model while the plant it flies changes."""
+    for name, quantity in fields.items():
+        if f"controller.{name}" in values:
+            continue
+        if quantity == "inertia" and "plant.inertia" in values:
+            nominal = base.get("plant", {}).get("inertia")
+            plant = Plant() if nominal is None else Plant(inertia=nominal)
+            controller.setdefault(name, plant.inertia.tolist())  # 3×3, as from_plant reads it
+        elif quantity == "actuator_lag" and "actuator.time_constant" in values:
+            actuator = base.get("actuator", {})
+            if actuator.get("model") == "rotors":
+                controller.setdefault(name, actuator.get("time_constant",
+                                                         RotorActuator().time_constant))
 
