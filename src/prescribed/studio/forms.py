@@ -19,7 +19,7 @@ import re
 
 import numpy as np
 
-from ..control.layout import default_of
+from ..control.layout import default_of, plant_default
 
 
 def nice_step(span: float, divisions: int = 200) -> float:
@@ -71,7 +71,9 @@ def field_docs(cls) -> dict[str, str]:
     return {k: v.split(". ")[0].rstrip(".") for k, v in docs.items()}
 
 
-def _spec(name: str, default, value, doc: str = "") -> dict:
+def _spec(name: str, default, value, doc: str = "", diagonal: bool = False) -> dict:
+    """The page field of one law field; ``diagonal``: a diagonal 3×3 value is shown as its
+    diagonal (a field that reads the plant's inertia, which the scenario file gives so)."""
     spec = {"name": name, "label": name, "doc": doc}
     member = value if isinstance(value, enum.Enum) else default
     if isinstance(member, enum.Enum):
@@ -86,9 +88,9 @@ def _spec(name: str, default, value, doc: str = "") -> dict:
         return {**spec, "type": "number", "value": _number(value),
                 **number_range(default, value)}  # fmt: skip
     arr = np.asarray(value if value is not None else default, dtype=float)
-    if arr.shape == (3, 3) and name.endswith("inertia") and np.allclose(arr, np.diag(np.diag(arr)),
-                                                                     rtol=0, atol=0):
-        arr = np.diag(arr)
+    if arr.shape == (3, 3) and diagonal and np.allclose(arr, np.diag(np.diag(arr)), rtol=0,
+                                                             atol=0):  # fmt: skip
+        arr = np.diag(arr)  # shown as the diagonal the scenario file gives
     if arr.shape == (3,):
         ref = np.asarray(default, dtype=float) if default is not dataclasses.MISSING else arr
         ref = ref if ref.shape == (3,) else arr
@@ -109,7 +111,9 @@ def law_form(cls, law=None) -> list[dict]:
         value = getattr(law, f.name) if law is not None else default
         if value is dataclasses.MISSING:
             value = None
-        specs.append(_spec(f.name, default, value, docs.get(f.name, "")))
+        marker = plant_default(f)
+        specs.append(_spec(f.name, default, value, docs.get(f.name, ""),
+                           diagonal=marker is not None and marker.quantity == "inertia"))
     return specs
 
 
