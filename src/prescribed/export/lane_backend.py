@@ -108,11 +108,71 @@ def lane_support(batch, method) -> str | None:
     if compiler() is None:
         return "no C compiler (cc or $CC) to build the lanes"
     try:
-        for constants, _ in _partitions(batch):
-            _library(*_key(batch, method, constants))
+        for constants, rows in _partitions(batch):
+            key = _key(batch, method, constants)
+            _library(*key)
+            why = _disagreement(batch, key, rows)
+            if why is not None:
+                return why
     except LaneError as exc:
         return str(exc)
     return None
+
+
+#: Calls of the translation check: segments of a few steps, memory carried within each.
+CHECK_SEGMENTS, CHECK_STEPS = 16, 4
+#: Parameter records of a partition the check calls the law with (the first, the last and
+#: some between, each distinct record once).
+CHECK_ROWS = 4
+_VERDICTS: dict = {}
+
+
+def _disagreement(batch, key, rows) -> str | None:
+    """None when the law's lane translation in the library of ``key`` computes what its
+    numba entry computes for a few of the parameter records ``rows`` of ``batch`` (on
+    random states and times both sides of the deadline, memory carried over a few steps);
+    else why the batch runs on the numba kernel, in one line, also given as a warning.
+    The verdict is kept per library and records."""
+    law = batch.law
+    picked = rows[np.unique(np.linspace(0, len(rows) - 1, CHECK_ROWS).round().astype(int))]
+    records = [bytes(batch.inputs.law[i]) for i in picked]
+    deadlines = [float(batch.inputs.spec["deadline_time"][i]) for i in picked]
+    verdict_key = (key, tuple(dict.fromkeys(zip(records, deadlines, strict=True))))
+    if verdict_key not in _VERDICTS:
+        _VERDICTS[verdict_key] = _check(law, _library(*key), verdict_key[1])
+        if _VERDICTS[verdict_key] is not None:
+            import warnings
+
+            warnings.warn(_VERDICTS[verdict_key], RuntimeWarning, stacklevel=2)
+    return _VERDICTS[verdict_key]
+
+
+def _check(law, lib, cases) -> str | None:
+    from .agreement import check_inputs, describe_difference, numba_steps
+
+    rng = np.random.default_rng(20261220)
+    for record, deadline in cases:
+        row = np.frombuffer(record, dtype=np.uint8).copy()
+        t, x, ref = check_inputs(rng, CHECK_SEGMENTS, CHECK_STEPS, deadline)
+        expected = numba_steps(law, row, t, x, ref, CHECK_STEPS)
+        got = lane_steps(lib, law, row, t, x, ref, CHECK_STEPS)
+        why = describe_difference(got, expected, t)
+        if why is not None:
+            return (f"the lanes' translation of {law.cls.__qualname__} disagrees with its numba "
+                    f"entry ({why}): the batch runs on the numba kernel")  # fmt: skip
+    return None
+
+
+def lane_steps(lib, law, row, t, x, ref, every: int) -> np.ndarray:
+    """τ and memory after each call of the law as lane library ``lib`` computes it (record
+    ``row``, memory zero at every ``every``-th call); shape (n, 3 + memory_size)."""
+    n, m = len(t), law.memory_size
+    records = _c_records(np.repeat(row[None, :], n, axis=0), law.layout)
+    out = np.zeros((n, max(m, 1) + 3))
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (t, x, ref)]
+    lib.pr_law_steps(n, *(a.ctypes.data for a in arrays), records.ctypes.data, every,
+                     out.ctypes.data)
+    return out[:, : 3 + m]
 
 
 class LaneError(RuntimeError):
@@ -232,6 +292,9 @@ def _build(source: str):
         raise LaneError(f"the lane library could not be loaded: {exc}") from None
     lib.pr_lanes.argtypes = [ctypes.POINTER(_Job), ctypes.c_long, ctypes.c_int]
     lib.pr_lanes.restype = None
+    lib.pr_law_steps.argtypes = [ctypes.c_long, *(ctypes.c_void_p,) * 4, ctypes.c_long,
+                                 ctypes.c_void_p]
+    lib.pr_law_steps.restype = None
     return lib
 
 

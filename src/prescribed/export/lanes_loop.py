@@ -668,4 +668,52 @@ void pr_lanes(const pr_job *job, long n, int threads)
         pr_block(job, first, (int)(rest < PR_W ? rest : PR_W));
     }
 }
+
+/* The law alone, as the lanes compute it, over n calls, its memory zero at every call k
+ * with k % every == 0 and carried from one call to the next otherwise (the check of the
+ * translation against the law's numba entry): call k reads
+ * t[k], x[6k..], ref[9k..] and the parameter record p[k] (through the columns, as the lane
+ * loop reads it) and writes row k of out (PR_MS + 3 doubles): tau, then the memory. The
+ * vector copy runs first and a step it flags is run again with the full code, from the
+ * memory it started with, as pr_law_lanes does. */
+void pr_law_steps(long n, const double *t, const double *x, const double *ref,
+                  const law_params *p, long every, double *out)
+{
+    double lT[PR_LAW_F][PR_W], m[PR_MS], saved[PR_MS], xs[6], rs[9], u[3];
+    law_params q;
+    long k;
+    int j;
+    for (k = 0; k < n; ++k) {
+        double flag = 0.0;
+        if (k % every == 0) {
+            for (j = 0; j < PR_MS; ++j) {
+                m[j] = 0.0;
+            }
+        }
+        law_pack(&p[k], lT, 0);
+        law_unpack((const double (*)[PR_W])lT, 0, &q);
+        for (j = 0; j < 6; ++j) {
+            xs[j] = x[6 * k + j];
+        }
+        for (j = 0; j < 9; ++j) {
+            rs[j] = ref[9 * k + j];
+        }
+        for (j = 0; j < PR_MS; ++j) {
+            saved[j] = m[j];
+        }
+        PR_TORQUE_VECTOR(t[k], xs, rs, &q, m, u, &flag);
+        if (flag != 0.0) {
+            for (j = 0; j < PR_MS; ++j) {
+                m[j] = saved[j];
+            }
+            PR_TORQUE(t[k], xs, rs, &q, m, u);
+        }
+        for (j = 0; j < 3; ++j) {
+            out[(PR_MS + 3) * k + j] = u[j];
+        }
+        for (j = 0; j < PR_MS; ++j) {
+            out[(PR_MS + 3) * k + 3 + j] = m[j];
+        }
+    }
+}
 """

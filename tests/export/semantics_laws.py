@@ -1,0 +1,137 @@
+"""Laws whose Python meaning a literal C translation gets wrong (one construct each)."""
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+import prescribed as ps
+
+
+@ps.law(memory_size=1)
+@dataclass(frozen=True)
+class IntWidened:
+    """``s = 0`` then ``s += <real>``: s is a real number from then on."""
+
+    kp: float = 2.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        s = 0
+        for i in range(3):
+            s += x[i] - ref[i]
+        n = 1
+        if x[3] > 0.0:
+            n = 0.5
+        memory[0] += s
+        for i in range(3):
+            tau[i] = -p.kp * s * n - x[3 + i] + 0.01 * memory[0]
+
+
+@ps.law
+@dataclass(frozen=True)
+class OrOperand:
+    """``a or b`` and ``a and b`` are one of their operands, not a boolean."""
+
+    kp: float = 2.0
+    kd: float = 0.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        g = p.kp or 1.0
+        h = p.kd or 0.5
+        z = p.kd and 3.0
+        w = x[0] > 0.0 or 0.25
+        for i in range(3):
+            tau[i] = -g * (x[i] - ref[i]) - h * x[3 + i] + z + w
+
+
+@ps.law
+@dataclass(frozen=True)
+class NegativeIndex:
+    """``ref[i - 1]`` with i = 0 reads ``ref[8]``; ``x[-1]`` reads ``x[5]``."""
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        v = (x[0], x[1], x[2])
+        for i in range(3):
+            tau[i] = -(x[i] - ref[i - 1]) - x[-1] + v[-1] + v[i - 2]
+
+
+@ps.law
+@dataclass(frozen=True)
+class LoopVariable:
+    """A loop variable read after its loop keeps its last value (2 after range(3))."""
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = 0.0
+        tau[i] = x[i] - ref[i]
+        k = 0
+        for k in range(3):
+            if x[k] > 0.5:
+                break
+        tau[0] += k
+        for j in range(0):
+            tau[1] += 100.0
+        tau[1] += 0.5 * i
+
+
+@ps.law
+@dataclass(frozen=True)
+class GeneratedName:
+    """A local named like the translator's own names (``a_n0``, ``tmp1``)."""
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        a_n0 = 0.5
+        tmp1 = 0.25
+        a = np.zeros(3)
+        for i in range(3):
+            a[i] = x[i] - ref[i]
+        for i in range(3):
+            tau[i] = -a_n0 * a[i] - tmp1 * x[3 + i]
+
+
+@ps.law
+@dataclass(frozen=True)
+class NegativeRange:
+    """``for j in range(-3, 0): tau[j] = …`` writes tau[0..2]."""
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for j in range(-3, 0):
+            tau[j] = -(x[j + 3] - ref[j + 3]) - x[j]
+
+
+@njit
+def step(a):
+    return 2.0 * a
+
+
+@njit
+def init(a):
+    return a + 1.0
+
+
+@ps.law
+@dataclass(frozen=True)
+class CNames:
+    """Helpers named like the interface's functions, fields and locals named like C's
+    keywords and macros."""
+
+    EOF: float = 2.0
+    NULL: float = 0.5
+    stdin: float = 0.25
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        sinf = np.sin(x[0])
+        expf = np.exp(-x[1] * x[1])
+        double = 0.5
+        errno = 1.0
+        law_step = 0.125
+        for i in range(3):
+            tau[i] = (-step(p.EOF) * (x[i] - ref[i]) - init(p.NULL) * x[3 + i]
+                      + sinf * expf * double * errno * p.stdin + law_step)

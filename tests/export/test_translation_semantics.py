@@ -1,0 +1,116 @@
+"""The C of the export and of the lanes computes what the law's Python (its numba entry)
+computes, construct by construct, or the translation refuses in one line naming the file,
+the line and the construct."""
+
+import importlib
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import prescribed as ps
+from prescribed.control.law import compiled_law
+from prescribed.export import ExportError, export_law
+from prescribed.export.agreement import check_inputs, describe_difference, numba_steps
+from prescribed.export.build import build, compiler, sample_driver
+from prescribed.export.lane_backend import _key, _library, lane_steps, lane_support
+from prescribed.scenario import load_scenario
+from prescribed.sim.simulate import pack
+from prescribed.study.report import packaged_scenario
+
+from . import semantics_laws
+
+pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler")
+
+LAWS = ["IntWidened", "OrOperand", "NegativeIndex", "LoopVariable", "GeneratedName",
+        "NegativeRange", "CNames"]  # fmt: skip
+LANES = ps.FixedStep(record_every=0, backend="lanes")
+
+
+def _inputs(seed=3):
+    return check_inputs(np.random.default_rng(seed), segments=12, steps=5, deadline=6.0)
+
+
+def exported_steps(law, t, x, ref, folder: Path, real="double"):
+    """τ and memory after each call of the exported C of ``law``, memory carried."""
+    import ctypes
+
+    exported = export_law(law, type(law).__name__)
+    exported.write(folder)
+    m = compiled_law(law).memory_size
+    (folder / "driver.c").write_text(sample_driver(exported.prefix, m))
+    lib = ctypes.CDLL(str(build([folder / f"{exported.prefix}.c", folder / "driver.c"],
+                                folder / f"samples_{real}.so", real=real)))  # fmt: skip
+    tau, memory = np.zeros((len(t), 3)), np.zeros((len(t), max(m, 1)))
+    lib.pr_samples.argtypes = [ctypes.c_long, *(ctypes.c_void_p,) * 5]
+    lib.pr_samples(len(t), *(np.ascontiguousarray(a).ctypes.data for a in (t, x, ref)),
+                   tau.ctypes.data, memory.ctypes.data)
+    return np.column_stack([tau, memory[:, :m]])
+
+
+def lanes_batch(law, runs=3):
+    sc = load_scenario(packaged_scenario("paper-ts6-accel"))
+    return pack(sc.plant, law, sc.reference, sc.disturbance, np.tile(sc.initial, (runs, 1)),
+                ps.MetricSpec(deadline=6.0))  # fmt: skip
+
+
+def lanes_steps(law, t, x, ref, every):
+    batch = lanes_batch(law)
+    return lane_steps(_library(*_key(batch, LANES)), batch.law, batch.inputs.law[0], t, x, ref,
+                      every)  # fmt: skip
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_the_exported_c_computes_what_python_computes(name, tmp_path):
+    law = getattr(semantics_laws, name)()
+    t, x, ref = _inputs()
+    expected = numba_steps(compiled_law(law), compiled_law(law).layout.row(law), t, x, ref,
+                           len(t))  # fmt: skip
+    for real in ("double", "float"):
+        got = exported_steps(law, t, x, ref, tmp_path, real)
+        if real == "double":
+            assert describe_difference(got, expected, t) is None, name
+    program = build([tmp_path / "main.c", tmp_path / f"{name.lower()}.c"], tmp_path / "main",
+                    shared=False)  # the example includes <stdio.h> (EOF, NULL, stdin)
+    assert program.exists()
+
+
+@pytest.mark.parametrize("name", LAWS)
+def test_the_lanes_compute_what_python_computes(name):
+    law = getattr(semantics_laws, name)()
+    t, x, ref = _inputs()
+    made = compiled_law(law)
+    expected = numba_steps(made, made.layout.row(law), t, x, ref, 5)
+    assert describe_difference(lanes_steps(law, t, x, ref, 5), expected, t) is None, name
+    assert lane_support(lanes_batch(law), LANES) is None
+
+
+def _module(tmp_path, monkeypatch, name, body):
+    (tmp_path / f"{name}.py").write_text(textwrap.dedent(body))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    sys.modules.pop(name, None)
+    return importlib.import_module(name)
+
+
+def test_a_power_python_makes_complex_is_refused_in_one_line(tmp_path, monkeypatch):
+    module = _module(tmp_path, monkeypatch, "semantics_complex_power", """
+        from dataclasses import dataclass
+        import prescribed as ps
+
+        @ps.law
+        @dataclass(frozen=True)
+        class CubeRoot:
+            @staticmethod
+            def torque(t, x, ref, p, memory, tau):
+                c = (-8.0) ** (1.0 / 3.0)
+                for i in range(3):
+                    tau[i] = -c * (x[i] - ref[i])
+        """)
+    with pytest.raises(ExportError) as info:
+        export_law(module.CubeRoot(), "semantics_complex_power:CubeRoot")
+    message = str(info.value)
+    assert len(message.splitlines()) == 1
+    assert message.startswith("cannot export CubeRoot: ")
+    assert "semantics_complex_power.py:10: " in message and "complex" in message
