@@ -73,7 +73,7 @@ class LoopVariable:
             if x[k] > 0.5:
                 break
         tau[0] += k
-        for j in range(0):
+        for _unused in range(0):
             tau[1] += 100.0
         tau[1] += 0.5 * i
 

@@ -6,6 +6,7 @@ import ast
 import enum
 import math
 import numbers
+import re
 
 import numpy as np
 
@@ -35,10 +36,14 @@ _FOLDABLE_MODULES = ("numpy", "math")
 def literal(value) -> Val:
     """A Python number known at translation time, as a C value."""
     if isinstance(value, bool | np.bool_):
-        return Val(BOOL_T, "1" if value else "0", const=bool(value))
+        return Val(BOOL_T, "1" if value else "0", const=bool(value), bounds=(int(value),) * 2)
     if isinstance(value, numbers.Integral):
         v = int(value)
-        return Val(INT_T, f"{v}L" if abs(v) > 2**31 - 1 else str(v), const=v)
+        if not -(2**63) <= v < 2**63:
+            raise ValueError(f"the integer {v}, beyond 64 bits")
+        return Val(INT_T, f"{v}L" if abs(v) > 2**31 - 1 else str(v), const=v, bounds=(v, v))
+    if isinstance(value, complex):
+        raise ValueError(f"the complex number {value!r}")
     v = float(value)
     if math.isinf(v):
         text = f"(({REAL})HUGE_VAL)" if v > 0 else f"(-({REAL})HUGE_VAL)"
@@ -78,7 +83,10 @@ class ExpressionMixin:
             raise SubsetError(node, f"the enum member {value!r} (compare with its code, "
                               "prescribed.control.layout.enum_code)")  # fmt: skip
         if isinstance(value, numbers.Real | np.bool_) and not isinstance(value, np.ndarray):
-            return literal(value)
+            try:
+                return literal(value)
+            except ValueError as exc:
+                raise SubsetError(node, str(exc)) from None
         return Val(Py(value), const=value)
 
     # -- dispatch ------------------------------------------------------------------------
@@ -147,9 +155,17 @@ class ExpressionMixin:
         op = type(node.op)
         if a.known and b.known and op in _FOLD:
             try:
-                return literal(_FOLD[op](a.const, b.const))
+                folded = _FOLD[op](a.const, b.const)
             except (ArithmeticError, ValueError):
-                pass
+                folded = None
+            if isinstance(folded, complex):
+                raise SubsetError(node, f"{a.const!r} ** {b.const!r}, a complex number in "
+                                  "Python")  # fmt: skip
+            if folded is not None:
+                try:
+                    return literal(folded)
+                except ValueError as exc:
+                    raise SubsetError(node, str(exc)) from None
         if op is ast.Pow:
             return self.power(a, b, node)
         if op not in _BINARY:
@@ -159,7 +175,8 @@ class ExpressionMixin:
             right = b.c if b.type == REAL_T else f"({REAL})({b.c})"
             return Val(REAL_T, f"({left} / {right})")
         kind = REAL_T if REAL_T in (a.type, b.type) else INT_T
-        return Val(kind, f"({a.c} {_BINARY[op]} {b.c})")
+        bounds = _interval(op, _bounds(a), _bounds(b)) if kind == INT_T else None
+        return Val(kind, f"({a.c} {_BINARY[op]} {b.c})", bounds=bounds)
 
     def power(self, a, b, node):
         if b.type != REAL_T:  # an integer exponent: repeated squaring, as the simulator does
@@ -180,15 +197,41 @@ class ExpressionMixin:
         if isinstance(node.op, ast.USub):
             if v.known:
                 return literal(-v.const)
-            return Val(INT_T if v.type == BOOL_T else v.type, f"(-{v.c})")
+            b = _bounds(v)
+            return Val(INT_T if v.type == BOOL_T else v.type, f"(-{v.c})",
+                       bounds=(-b[1], -b[0]) if b is not None else None)  # fmt: skip
         if isinstance(node.op, ast.UAdd):
             return v
         raise SubsetError(node, "the operator ~")
 
     def expr_boolop(self, node):
-        parts = [self.scalar(v, "a condition").c for v in node.values]
+        values = [self.scalar(v, "a condition") for v in node.values]
+        if any(v.type != BOOL_T for v in values):
+            return self.operand_boolop(node, values)
         joiner = " && " if isinstance(node.op, ast.And) else " || "
-        return Val(BOOL_T, f"({joiner.join(parts)})")
+        return Val(BOOL_T, f"({joiner.join(v.c for v in values)})")
+
+    def operand_boolop(self, node, values):
+        """``a or b`` is ``a`` if ``a`` is true, else ``b``; ``a and b`` is ``a`` if ``a`` is
+        false, else ``b``: a value of the operands' joined type, not a boolean (Python's
+        and Numba's meaning, e.g. ``p.kp or 1.0``). Each operand but the last is read twice
+        (tested, then taken), so it may not be a call."""
+        kind = values[0].type
+        for v in values[1:]:
+            kind = unify(kind, v.type)
+        for operand in node.values[:-1]:
+            if any(isinstance(n, ast.Call) for n in ast.walk(operand)):
+                raise SubsetError(operand, "a call as an operand of and / or whose value is "
+                                  "not a boolean (assign it to a name first)")  # fmt: skip
+        result = values[-1].c
+        for v in reversed(values[:-1]):
+            if isinstance(node.op, ast.Or):
+                result = f"({v.c} ? {v.c} : {result})"
+            else:
+                result = f"({v.c} ? {result} : {v.c})"
+        if kind == REAL_T:
+            result = f"(({REAL}){result})"
+        return Val(kind, result)
 
     def expr_compare(self, node):
         terms = [self.scalar(node.left)]
@@ -236,8 +279,8 @@ class ExpressionMixin:
         if not (isinstance(base.type, Arr) and index.known and isinstance(index.const, int)):
             raise SubsetError(node, "a .shape that is not an array's, with a constant index")
         k = index.const
-        if base.type.local:
-            return Val(INT_T, base.dims[k])
+        if base.type.local or (base.dims and k == 0):
+            return Val(INT_T, base.dims[k], bounds=(0, math.inf))
         if k < len(base.type.shape) and base.type.shape[k] is not None:
             return literal(base.type.shape[k])
         raise SubsetError(node, "the shape of an array whose length only the caller knows")
@@ -246,17 +289,39 @@ class ExpressionMixin:
         v = self.expr(node)
         if not (isinstance(v.type, Scalar) and v.type != REAL_T):
             raise SubsetError(node, f"{_kind(v)} used as an index")
-        if v.known and v.const < 0:
-            raise SubsetError(node, "a negative index")
         return v
+
+    def wrapped(self, v: Val, n, node) -> str:
+        """Index ``v`` into an axis of length ``n`` (an int, a C expression, or None when
+        unknown) as Python reads it: a negative index counts from the end. Where the
+        index's bounds are known this is decided here (an index out of the axis either
+        way is refused); where not, in the C (``i < 0 ? i + n : i``)."""
+        b = _bounds(v)
+        if isinstance(n, str):
+            self.root.reads.update(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", n))
+        if isinstance(n, int) and b is not None and (b[0] >= n or b[1] < -n):
+            what = f"index {b[0]}" if b[0] == b[1] else f"an index from {b[0]} to {b[1]}"
+            raise SubsetError(node, f"{what} into an axis of length {n}")
+        if b is not None and b[0] >= 0:
+            return v.c
+        if n is None:
+            raise SubsetError(node, "an index that may be negative into an array whose "
+                              "length is not known here")  # fmt: skip
+        if b is not None and b[1] < 0:
+            return str(v.const + n) if v.known and isinstance(n, int) else f"({v.c} + {n})"
+        if _CALL.search(v.c):
+            raise SubsetError(node, "an index that may be negative, computed by a call "
+                              "(assign it to a name first)")  # fmt: skip
+        return f"({v.c} < 0 ? {v.c} + {n} : {v.c})"
 
     def tuple_item(self, base, index_node, node):
         index = self.index(index_node)
         t = base.type
         if index.known:
             k = int(index.const)
-            if k >= len(t.items):
-                raise SubsetError(node, f"index {k} of a tuple of {len(t.items)}")
+            k = k + len(t.items) if k < 0 else k
+            if not 0 <= k < len(t.items):
+                raise SubsetError(node, f"index {index.const} of a tuple of {len(t.items)}")
             if base.items is not None:
                 return base.items[k]
             item = t.items[k]
@@ -267,21 +332,44 @@ class ExpressionMixin:
         if not t.flat:
             raise SubsetError(node, "a tuple of tuples indexed by a variable")
         pointer = self.tuple_pointer(base)
-        return Val(REAL_T, f"{pointer}[{index.c}]")
+        return Val(REAL_T, f"{pointer}[{self.wrapped(index, len(t.items), index_node)}]")
 
     def array_slice(self, base, s, node):
+        """``a[start:stop]`` of a 1-d argument array: a pointer into it, with the slice's
+        length where it is known (a number here, else a C variable set where the slice is
+        taken), so that an index into the slice can be read as Python reads it."""
         if s.step is not None or base.type.ndim != 1 or base.type.local:
             raise SubsetError(node, "a slice other than a[start:stop] of a 1-d argument array")
         start = self.index(s.lower) if s.lower is not None else literal(0)
+        if _bounds(start) is None or _bounds(start)[0] < 0:
+            raise SubsetError(node, "a slice whose start may be negative")
+        stop = self.index(s.upper) if s.upper is not None else None
         c = base.c if start.known and start.const == 0 else f"({base.c} + {start.c})"
-        return Val(Arr(1, (), base.type.writable), c)
+        shape = base.type.shape
+        n = shape[0] if shape and isinstance(shape[0], int) else (base.dims or (None,))[0]
+        writable = base.type.writable
+        if isinstance(n, int) and start.known and (stop is None or stop.known):
+            end = n if stop is None else stop.const + n if stop.const < 0 else stop.const
+            length = max(0, max(0, min(end, n)) - min(start.const, n))
+            return Val(Arr(1, (length,), writable), c)
+        if n is None:
+            return Val(Arr(1, (), writable), c)
+        length = self.temp("long")
+        end = stop.c if stop is not None else str(n)
+        self.emit(f"{length} = {self.helper_call('slice_length', [start.c, end, str(n)])};")
+        return Val(Arr(1, (), writable), c, dims=(length,))
 
     def element(self, base, index_node, node) -> str:
         t = base.type
         parts = index_node.elts if isinstance(index_node, ast.Tuple) else [index_node]
         if len(parts) != t.ndim:
             raise SubsetError(node, f"{len(parts)} indices into a {t.ndim}-d array")
-        idx = [self.index(p).c for p in parts]
+        if t.local or base.dims:
+            lengths = list(base.dims)
+        else:
+            lengths = [d if isinstance(d, int) else None for d in t.shape]
+            lengths += [None] * (len(parts) - len(lengths))
+        idx = [self.wrapped(self.index(p), n, p) for p, n in zip(parts, lengths, strict=False)]
         if t.local:
             flat = idx[0]
             for dim, i in zip(base.dims[1:], idx[1:], strict=True):
@@ -379,6 +467,32 @@ class ExpressionMixin:
         for item in v.items:
             out.extend(self.leaves(item))
         return out
+
+
+_CALL = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\s*\(")
+
+
+def _bounds(v: Val):
+    """The least and largest value of integer ``v`` where known (booleans are 0 or 1)."""
+    if v.bounds is not None:
+        return v.bounds
+    return (0, 1) if v.type == BOOL_T else None
+
+
+def _interval(op, a, b):
+    """The bounds of ``a op b`` for + − × of integers with bounds ``a`` and ``b``."""
+    if a is None or b is None:
+        return None
+    if op is ast.Add:
+        return a[0] + b[0], a[1] + b[1]
+    if op is ast.Sub:
+        return a[0] - b[1], a[1] - b[0]
+    if op is ast.Mult:
+        products = [x * y for x in a for y in b]
+        if any(math.isnan(x) for x in products):
+            return None
+        return min(products), max(products)
+    return None
 
 
 def _foldable(obj) -> bool:

@@ -96,7 +96,8 @@ class Val:
     ``c`` is a C expression (scalars), a pointer expression (arrays and tuple
     views); ``items`` are the elements of a tuple written out in the source;
     ``const`` the Python value when it is known at translation time; ``dims``
-    the C expressions of a local array's extents.
+    the C expressions of a local array's extents; ``bounds`` the least and the largest
+    value an integer can take, where the translation knows them (None otherwise).
     """
 
     type: object
@@ -105,6 +106,7 @@ class Val:
     const: object = _NOTHING
     offset: int = 0
     dims: tuple = field(default_factory=tuple)
+    bounds: tuple | None = None
 
     @property
     def known(self) -> bool:

@@ -45,6 +45,14 @@ HELPERS = {
     }
     return n < 0 ? PR_C(1.0) / r : r;
 }""",
+    "slice_length": """static long PR_PREFIX_slice_length(long start, long stop, long n)
+{
+    /* len(a[start:stop]) of an array of n, start >= 0 (Python's clamping) */
+    stop = stop < 0 ? stop + n : stop;
+    stop = stop < 0 ? 0 : (stop > n ? n : stop);
+    start = start > n ? n : start;
+    return stop > start ? stop - start : 0;
+}""",
     "iabs": """static long PR_PREFIX_iabs(long x)
 {
     return x < 0 ? -x : x;
@@ -61,16 +69,45 @@ HELPERS = {
 }""",
 }
 
-#: Names a translated Python name must not take in C (keywords, <math.h>, the macros used).
-RESERVED = frozenset("""
+_MATH_NAMES = """
+acos asin atan atan2 ceil cos cosh exp fabs floor fmod frexp ldexp log log10 modf pow sin sinh
+sqrt tan tanh acosh asinh atanh cbrt copysign erf erfc exp2 expm1 fdim fma fmax fmin hypot ilogb
+lgamma llrint llround log1p log2 logb lrint lround nan nearbyint nextafter nexttoward remainder
+remquo rint round scalbln scalbn tgamma trunc gamma y0 y1 yn j0 j1 jn
+""".split()
+
+#: Names a translated Python name must not take in C: C99's keywords (and GNU C's), the
+#: functions and macros of <math.h> (each with its float and long double variant) and of
+#: <stdio.h> (which the example program includes before the header), and the generated
+#: code's own types. A name here gets a ``_`` appended.
+RESERVED = frozenset(
+    """
 auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union
-unsigned void volatile while _Bool _Complex _Imaginary main
-acos asin atan atan2 ceil cos cosh exp fabs floor fmod frexp ldexp log log10 modf pow sin sinh
-sqrt tan tanh isfinite isnan isinf signbit fpclassify isnormal gamma lgamma tgamma y0 y1 yn j0 j1
-jn erf erfc expm1 log1p log2 exp2 cbrt hypot fmin fmax fma round trunc rint nan remainder
-copysign nextafter scalbn ilogb logb fdim nearbyint lrint lround llrint llround remquo
-INFINITY NAN HUGE_VAL HUGE_VALF HUGE_VALL M_PI EDOM ERANGE math_errhandling errno
-""".split())
+unsigned void volatile while _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic
+_Noreturn _Static_assert _Thread_local asm typeof bool true false main
+isfinite isnan isinf signbit fpclassify isnormal isgreater isgreaterequal isless islessequal
+islessgreater isunordered INFINITY NAN HUGE_VAL HUGE_VALF HUGE_VALL FP_NAN FP_INFINITE FP_ZERO
+FP_NORMAL FP_SUBNORMAL FP_FAST_FMA FP_FAST_FMAF FP_FAST_FMAL FP_ILOGB0 FP_ILOGBNAN MATH_ERRNO
+MATH_ERREXCEPT math_errhandling float_t double_t M_E M_LOG2E M_LOG10E M_LN2 M_LN10 M_PI
+M_PI_2 M_PI_4 M_1_PI M_2_PI M_2_SQRTPI M_SQRT2 M_SQRT1_2 EDOM ERANGE EILSEQ errno
+EOF NULL BUFSIZ FILENAME_MAX FOPEN_MAX L_tmpnam SEEK_CUR SEEK_END SEEK_SET TMP_MAX _IOFBF
+_IOLBF _IONBF FILE fpos_t size_t stdin stdout stderr printf fprintf sprintf snprintf scanf
+fscanf sscanf getc putc getchar putchar fgetc fputc fgets fputs puts fopen fclose fflush
+fread fwrite remove rename feof ferror perror offsetof ptrdiff_t wchar_t
+prescribed_real PRESCRIBED_REAL PRESCRIBED_REAL_DEFINED
+""".split()
+    + _MATH_NAMES
+    + [f"{name}f" for name in _MATH_NAMES]
+    + [f"{name}l" for name in _MATH_NAMES]
+)
+
+
+def reserved(name: str) -> bool:
+    """Whether C name ``name`` is taken: :data:`RESERVED`, or reserved to the implementation
+    (a leading underscore and a capital, or two underscores)."""
+    return name in RESERVED or name.startswith("__") or (
+        len(name) > 1 and name[0] == "_" and name[1].isupper())  # fmt: skip
+
 
 PYTHON_BUILTINS = vars(builtins)

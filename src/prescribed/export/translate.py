@@ -18,12 +18,13 @@ from __future__ import annotations
 
 import ast
 import inspect
+import math
 import re
 import textwrap
 
 from .expressions import ExpressionMixin, SubsetError, kind_name, literal
 from .kinds import BOOL_T, INT_T, REAL, REAL_T, Arr, Py, Record, Scalar, Tup, Val, tuple_of, unify
-from .library import RESERVED
+from .library import reserved
 
 _ALLOC_NAMES = ("empty", "zeros", "ones", "eye")
 
@@ -51,12 +52,28 @@ class Program:
         self.definitions: list[str] = []  # in dependency order
         self.sources: dict = {}  # C name → (Python function, definition)
         self.helpers: dict[str, str] = {}
-        self.names: set[str] = set()
+        # the interface's own names and the struct's: no translated function takes them
+        self.names: set[str] = {f"{p}_{n}" for p in {prefix, self.record}
+                                for n in _INTERFACE} | {"prescribed_real"}  # fmt: skip
         self.active: list = []
+        self.hints: dict = {}  # (function, argument types, Python name) → widest scalar type
+        self.members: dict[str, str] = {}
+        for name, _, _ in fields:
+            c = name
+            if reserved(c):
+                c = f"f{c}" if c.startswith("_") else f"{c}_"
+            while c in self.members.values():
+                c = f"{c}_"
+            self.members[name] = c
 
     def member(self, name: str) -> str:
-        """The C struct member of parameter ``name``."""
-        return f"{name}_" if name in RESERVED else name
+        """The C struct member of parameter ``name`` (a C keyword or macro gets a ``_``)."""
+        return self.members.get(name, name)
+
+    def local_prefixes(self) -> tuple:
+        """Beginnings a translated local's C name may not have: the generated code's
+        (``pr_``, ``tmp``) and those of this program's functions and types."""
+        return ("pr_", "PR_", "tmp", f"{self.prefix}_", f"{self.record}_")
 
     def helper(self, name: str, source: str | None = None) -> None:
         from .library import HELPERS
@@ -66,7 +83,7 @@ class Program:
 
     def unique(self, base: str) -> str:
         name, k = base, 2
-        while name in self.names:
+        while name in self.names or reserved(name):
             name, k = f"{base}_{k}", k + 1
         self.names.add(name)
         return name
@@ -97,15 +114,31 @@ class Program:
             self.fail(function, node, f"recursion into {function.__qualname__}")
         self.active.append(function)
         try:
-            translator = FunctionTranslator(self, function, args)
-            made = translator.static(name or self.unique(f"{self.prefix}_"
-                                                         f"{function.__name__.strip('_')}"))
+            for _ in range(_WIDENINGS):
+                saved = self.snapshot()
+                translator = FunctionTranslator(self, function, args)
+                made = translator.static(name or self.unique(f"{self.prefix}_"
+                                                             f"{function.__name__.strip('_')}"))
+                if not translator.widened:
+                    break
+                self.restore(saved)  # a local widened after it was read: again, typed widest
+            else:
+                self.fail(function, node, "locals whose types do not settle")
         finally:
             self.active.pop()
         self.functions[key] = made[:2]
         self.definitions.append(made[2])
         self.sources[made[0]] = (function, made[2])
         return made[:2]
+
+    def snapshot(self):
+        return (dict(self.functions), list(self.definitions), dict(self.helpers),
+                set(self.names), dict(self.sources))  # fmt: skip
+
+    def restore(self, saved) -> None:
+        (self.functions, self.definitions, self.helpers, self.names,
+         self.sources) = (dict(saved[0]), list(saved[1]), dict(saved[2]), set(saved[3]),
+                          dict(saved[4]))  # fmt: skip
 
     def looping(self, entry: str) -> frozenset:
         """The Python functions, other than ``entry`` (a C name), translated as C functions
@@ -117,9 +150,17 @@ class Program:
                          and re.search(r"^\s*while \(", text, flags=re.M))  # fmt: skip
 
 
+#: Names of the exported interface, after the law's prefix (``<prefix>_step``, …).
+_INTERFACE = ("step", "init", "defaults", "params", "state", "pack", "unpack")
+#: Translations of one function before its locals' types must have settled.
+_WIDENINGS = 8
+
+
 def _key(v: Val):
     if isinstance(v.type, Tup):
         return tuple_of(v.type)
+    if isinstance(v.type, Arr) and v.dims and not v.type.local:
+        return v.type, "length"  # a slice whose length the C knows: passed beside it
     return v.type if not isinstance(v.type, Py) else Py(v.const)
 
 
@@ -184,7 +225,9 @@ class FunctionTranslator(ExpressionMixin):
         self.fresh_ok = False
         self.result = None
         self.node = None
+        self.hint_key = (self.function, tuple(_key(a) for a in args))
         if parent is None:
+            self.widened = False
             self.lines: list = []
             self.decls: dict[str, str] = {}
             self.reads: set[str] = set()
@@ -213,23 +256,45 @@ class FunctionTranslator(ExpressionMixin):
         self.program.fail(self.function, node, what)
 
     def cname(self, python_name: str) -> str:
-        root = self.root
         base = python_name if self.parent is None else f"{self.function.__name__.strip('_')}_" \
             f"{python_name}"  # fmt: skip
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", base):
             self.fail(self.node, f"the name {python_name!r} (C names are ASCII)")
-        if base in RESERVED or base.startswith(("pr_", "PR_", "tmp")):
-            base = f"{base}_"
+        if reserved(base):
+            base = f"v{base}" if base.startswith("_") else f"{base}_"
+        while base.startswith(self.program.local_prefixes()):
+            base = f"v{base}"
+        return self.fresh(base)
+
+    def fresh(self, base: str) -> str:
+        """A C name of this function no other has taken: ``base``, else ``base`` numbered."""
+        root = self.root
         name, k = base, 2
         while name in root.cnames:
             name, k = f"{base}{k}", k + 1
         root.cnames.add(name)
         return name
 
+    def hint(self, name):
+        """The widest scalar type a previous translation gave local ``name`` (or None)."""
+        return self.program.hints.get((*self.hint_key, name))
+
+    def widen(self, name, current, t):
+        """Give local ``name`` (its value ``current``) the type joining its own and ``t``; the
+        function is then translated again with it from the start (Numba types a local once
+        for the whole function: ``s = 0`` then ``s += 0.5`` makes s a real throughout)."""
+        joined = unify(current.type, t)
+        if joined is None or joined == current.type:
+            return joined
+        self.program.hints[(*self.hint_key, name)] = joined
+        self.root.widened = True
+        self.declare(current.c, joined.c_type)
+        current.type = joined
+        return joined
+
     def temp(self, ctype: str, size: int | None = None) -> str:
         self.root.temps += 1
-        name = f"tmp{self.root.temps}"
-        self.root.cnames.add(name)
+        name = self.fresh(f"tmp{self.root.temps}")
         self.root.reads.add(name)
         self.declare(name, ctype, size)
         return name
@@ -276,6 +341,10 @@ class FunctionTranslator(ExpressionMixin):
                 params.append(f"{const}{REAL} {c}[{t.shape[0]}]{dims}" if t.ndim > 1
                               else f"{const}{REAL} *{c}")  # fmt: skip
                 self.scope[pname] = Val(t, c)
+                if v.dims:  # a slice: its length comes beside it
+                    length = self.fresh(f"{c}_n")
+                    params.append(f"long {length}")
+                    self.scope[pname] = Val(t, c, dims=(length,))
             elif isinstance(t, Record):
                 params.append(f"const {self.program.record}_params *{c}")
                 self.scope[pname] = Val(t, c)
@@ -342,6 +411,8 @@ class FunctionTranslator(ExpressionMixin):
         if not self.program.lanes:
             return super().expr_boolop(node)
         parts = [self.scalar(v, "a condition") for v in node.values]
+        if any(v.type != BOOL_T for v in parts):
+            return self.operand_boolop(node, parts)
         guarded = _always_read(node.values[0])
         eager = all(v.type == BOOL_T for v in parts) and all(
             _plain(operand, guarded) for operand in node.values[1:])  # fmt: skip
@@ -368,6 +439,8 @@ class FunctionTranslator(ExpressionMixin):
                 cargs.append(self.tuple_pointer(a))
             elif isinstance(t, Arr | Record):
                 cargs.append(a.c)
+                if isinstance(t, Arr) and a.dims and not t.local:
+                    cargs.append(a.dims[0])
         if self.program.deferred:
             self.root.reads.add("pr_defer")
             cargs.append("pr_defer")
@@ -498,9 +571,19 @@ class FunctionTranslator(ExpressionMixin):
             fixed = self.temp("long")
             self.emit(f"{fixed} = {stop.c};")
             stop = Val(INT_T, fixed)
-        var = self.assign_name(stmt.target.id, Val(INT_T, start.c), stmt, emit=False)
+        name = stmt.target.id
+        var = self.assign_name(name, Val(INT_T, start.c), stmt, emit=False)
+        if self.stores.get(name) == 1 and name not in self.params:
+            self.scope[name].bounds = _range_bounds(start, stop, step.const)
         cmp = "<" if step.const > 0 else ">"
-        self.emit(f"for ({var} = {start.c}; {var} {cmp} {stop.c}; {var} += {step.c}) {{")
+        if _read_outside(self.tree, stmt, name):
+            # Python's loop variable keeps the last value it took (none: its value before)
+            counter = self.temp("long")
+            self.emit(f"for ({counter} = {start.c}; {counter} {cmp} {stop.c}; "
+                      f"{counter} += {step.c}) {{")  # fmt: skip
+            self.emit(f"    {var} = {counter};")
+        else:
+            self.emit(f"for ({var} = {start.c}; {var} {cmp} {stop.c}; {var} += {step.c}) {{")
         self.block(stmt.body)
         self.emit("}")
 
@@ -578,8 +661,15 @@ class FunctionTranslator(ExpressionMixin):
             current = self.lookup(target.id, target)
             if current is None or target.id not in self.owned:
                 raise SubsetError(stmt, f"{target.id} {op}= … before {target.id} is assigned")
-            if op == "/" and current.type != REAL_T:
-                raise SubsetError(stmt, "/= on an integer")
+            if not isinstance(current.type, Scalar):
+                raise SubsetError(stmt, f"{target.id} {op}= … on {kind_name(current)}")
+            result = REAL_T if op == "/" else unify(current.type, value.type)
+            if result == BOOL_T:
+                result = INT_T  # True + True is 2
+            self.widen(target.id, current, result)
+            current.bounds = None
+            if op == "/" and value.type != REAL_T:
+                value = Val(REAL_T, f"(({REAL})({value.c}))")
             self.emit(f"{current.c} {op}= {value.c};")
         elif isinstance(target, ast.Subscript):
             self.emit(f"{self.store_element(target)} {op}= {value.c};")
@@ -631,9 +721,9 @@ class FunctionTranslator(ExpressionMixin):
             if joined is None or (isinstance(t, Tup) and t.size != current.type.size):
                 raise SubsetError(stmt, f"{name} given {kind_name(value)} after "
                                   f"{kind_name(current)}")  # fmt: skip
-            if isinstance(joined, Scalar) and joined != current.type:
-                self.declare(current.c, joined.c_type)
-                current.type = joined
+            if isinstance(joined, Scalar):
+                self.widen(name, current, t)
+            current.bounds = None
             c = current.c
         elif isinstance(t, Scalar | Tup):
             c = self.cname(name)
@@ -645,6 +735,8 @@ class FunctionTranslator(ExpressionMixin):
                     return c
                 self.declare(c, REAL, t.size)
             else:
+                hint = self.hint(name)
+                t = unify(t, hint) if hint is not None else t
                 self.declare(c, t.c_type)
             self.scope[name] = Val(t, c)
             self.owned[name] = list(self.blocks)
@@ -705,8 +797,7 @@ class FunctionTranslator(ExpressionMixin):
         dims = []
         for k, part in enumerate(parts):
             d = self.index_bound(part)
-            dims.append(f"{c}_n{k}")
-            self.root.cnames.add(dims[-1])
+            dims.append(self.fresh(f"{c}_n{k}"))
             self.emit(f"const long {dims[-1]} = {d.c};")
         size = " * ".join(dims)
         line = self.emit(f"{REAL} {c}[{size} > 0 ? {size} : 1];")
@@ -777,6 +868,25 @@ def _plain(node, guarded: set) -> bool:
     return all(isinstance(n, _PLAIN) and (not isinstance(n, ast.Subscript)
                                           or ast.dump(n) in guarded)
                for n in ast.walk(node))  # fmt: skip
+
+
+def _range_bounds(start, stop, step: int):
+    """The least and largest value of ``range(start, stop, step)``'s variable (None where a
+    bound is not known)."""
+    unknown = (-math.inf, math.inf)
+    first, last = start.bounds or unknown, stop.bounds or unknown
+    if step > 0:
+        found = first[0], last[1] - 1
+    else:
+        found = last[0] + 1, first[1]
+    return None if found == unknown else found
+
+
+def _read_outside(tree, loop, name: str) -> bool:
+    """Whether function ``tree`` reads ``name`` anywhere but in the body of ``loop``."""
+    inside = {id(n) for stmt in loop.body for n in ast.walk(stmt)}
+    return any(isinstance(n, ast.Name) and n.id == name and isinstance(n.ctx, ast.Load)
+               and id(n) not in inside for n in ast.walk(tree))  # fmt: skip
 
 
 def _unrolled_power(name: str, exponent: int) -> str:
