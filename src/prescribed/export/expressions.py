@@ -220,9 +220,10 @@ class ExpressionMixin:
         for v in values[1:]:
             kind = unify(kind, v.type)
         for operand in node.values[:-1]:
-            if any(isinstance(n, ast.Call) for n in ast.walk(operand)):
-                raise SubsetError(operand, "a call as an operand of and / or whose value is "
-                                  "not a boolean (assign it to a name first)")  # fmt: skip
+            if any(isinstance(n, ast.Call) and _translated_function(self.expr(n.func).const)
+                   for n in ast.walk(operand)):  # fmt: skip
+                raise SubsetError(operand, "a call of a function as an operand of and / or "
+                                  "whose value is not a boolean (assign it to a name first)")
         result = values[-1].c
         for v in reversed(values[:-1]):
             if isinstance(node.op, ast.Or):
@@ -356,7 +357,8 @@ class ExpressionMixin:
             return Val(Arr(1, (), writable), c)
         length = self.temp("long")
         end = stop.c if stop is not None else str(n)
-        self.emit(f"{length} = {self.helper_call('slice_length', [start.c, end, str(n)])};")
+        self.emit(f"{length} = {self.helper_call('slice_length', [start.c, end, str(n)])}; "
+                  f"(void){length};")  # read only by an index that may be negative
         return Val(Arr(1, (), writable), c, dims=(length,))
 
     def element(self, base, index_node, node) -> str:
@@ -385,10 +387,7 @@ class ExpressionMixin:
         obj = fn.const
         if obj in _ALLOCATE:
             raise SubsetError(node, f"{describe(obj)}() other than as the value of an assignment")
-        if callable(getattr(obj, "py_func", None)) or (
-            hasattr(obj, "__code__") and not hasattr(obj, "__self__")
-            and getattr(obj, "__module__", "") not in _FOLDABLE_MODULES
-        ):  # fmt: skip
+        if _translated_function(obj):
             return self.call_function(obj, node)
         if node.keywords:
             raise SubsetError(node, f"keyword arguments to {describe(obj)}")
@@ -493,6 +492,14 @@ def _interval(op, a, b):
             return None
         return min(products), max(products)
     return None
+
+
+def _translated_function(obj) -> bool:
+    """Whether a call of ``obj`` is translated from its Python source (a user's function,
+    which may write into arrays) rather than written as a C function of numbers."""
+    return callable(getattr(obj, "py_func", None)) or (
+        hasattr(obj, "__code__") and not hasattr(obj, "__self__")
+        and getattr(obj, "__module__", "") not in _FOLDABLE_MODULES)  # fmt: skip
 
 
 def _foldable(obj) -> bool:

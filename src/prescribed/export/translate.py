@@ -156,11 +156,17 @@ _INTERFACE = ("step", "init", "defaults", "params", "state", "pack", "unpack")
 _WIDENINGS = 8
 
 
+def _nonnegative(v: Val) -> bool:
+    return v.type == INT_T and v.bounds is not None and v.bounds[0] >= 0
+
+
 def _key(v: Val):
     if isinstance(v.type, Tup):
         return tuple_of(v.type)
     if isinstance(v.type, Arr) and v.dims and not v.type.local:
         return v.type, "length"  # a slice whose length the C knows: passed beside it
+    if _nonnegative(v):
+        return v.type, "nonnegative"  # an index into the caller's arrays, say
     return v.type if not isinstance(v.type, Py) else Py(v.const)
 
 
@@ -329,7 +335,7 @@ class FunctionTranslator(ExpressionMixin):
             t = v.type
             if isinstance(t, Scalar):
                 params.append(f"{t.c_type} {c}")
-                self.scope[pname] = Val(t, c)
+                self.scope[pname] = Val(t, c, bounds=(0, math.inf) if _nonnegative(v) else None)
             elif isinstance(t, Tup):
                 params.append(f"const {REAL} *{c}")
                 self.scope[pname] = Val(tuple_of(t), c)
@@ -573,8 +579,8 @@ class FunctionTranslator(ExpressionMixin):
             stop = Val(INT_T, fixed)
         name = stmt.target.id
         var = self.assign_name(name, Val(INT_T, start.c), stmt, emit=False)
-        if self.stores.get(name) == 1 and name not in self.params:
-            self.scope[name].bounds = _range_bounds(start, stop, step.const)
+        loop_var = self.scope[name]
+        loop_var.bounds = _range_bounds(start, stop, step.const)  # in the body (never assigned)
         cmp = "<" if step.const > 0 else ">"
         if _read_outside(self.tree, stmt, name):
             # Python's loop variable keeps the last value it took (none: its value before)
@@ -586,6 +592,8 @@ class FunctionTranslator(ExpressionMixin):
             self.emit(f"for ({var} = {start.c}; {var} {cmp} {stop.c}; {var} += {step.c}) {{")
         self.block(stmt.body)
         self.emit("}")
+        if self.stores.get(name) != 1 or name in self.params:  # after: maybe an older value
+            loop_var.bounds = None
 
     def index_bound(self, node):
         v = self.scalar(node, "an integer")
@@ -738,7 +746,8 @@ class FunctionTranslator(ExpressionMixin):
                 hint = self.hint(name)
                 t = unify(t, hint) if hint is not None else t
                 self.declare(c, t.c_type)
-            self.scope[name] = Val(t, c)
+            single = self.stores.get(name) == 1 and name not in self.params and t == INT_T
+            self.scope[name] = Val(t, c, bounds=value.bounds if single else None)
             self.owned[name] = list(self.blocks)
         else:  # arrays, the record, Python objects: the name stands for the value
             if name in self.params and name not in self.owned and current is not None:
