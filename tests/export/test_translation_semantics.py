@@ -114,3 +114,35 @@ def test_a_power_python_makes_complex_is_refused_in_one_line(tmp_path, monkeypat
     assert len(message.splitlines()) == 1
     assert message.startswith("cannot export CubeRoot: ")
     assert "semantics_complex_power.py:10: " in message and "complex" in message
+
+
+def test_a_lane_translation_that_disagrees_runs_the_batch_on_numba_and_says_why(monkeypatch):
+    """The check before a batch: were ``p.kp or 1.0`` written ``p->kp || 1.0`` again, the
+    batch would run on the numba kernel, with one line naming the law and the difference."""
+    from prescribed.export import lane_backend
+    from prescribed.export.expressions import ExpressionMixin
+    from prescribed.export.kinds import BOOL_T, Val
+    from prescribed.sim.simulate import backend_for, run_packed
+
+    def as_c(self, node, values):  # C's || and &&: 1 or 0, not an operand
+        joiner = " || " if type(node.op).__name__ == "Or" else " && "
+        return Val(BOOL_T, f"({joiner.join(v.c for v in values)})")
+
+    monkeypatch.setattr(ExpressionMixin, "operand_boolop", as_c)
+    monkeypatch.setattr(lane_backend, "_VERDICTS", {})
+    lane_backend._library.cache_clear()
+    try:
+        batch = lanes_batch(semantics_laws.OrOperand())
+        with pytest.warns(lane_backend.LaneFallbackWarning) as caught:
+            assert backend_for(batch, ps.FixedStep(record_every=0))[0] == "numba"
+        message = str(caught[0].message)
+        assert len(message.splitlines()) == 1
+        assert "translation of OrOperand disagrees with its numba entry" in message
+        assert "worst difference" in message and "numba kernel" in message
+        with pytest.raises(ValueError, match="OrOperand"):
+            backend_for(batch, LANES)
+        auto = run_packed(batch, 0.2, ps.FixedStep(record_every=0))
+        numba = run_packed(batch, 0.2, ps.FixedStep(record_every=0, backend="numba"))
+        np.testing.assert_array_equal(auto.metrics, numba.metrics)
+    finally:
+        lane_backend._library.cache_clear()

@@ -22,6 +22,14 @@ accepts and that run compiled (not calling back into Python). Everything else,
 and any machine without a C compiler, runs on the Numba kernel;
 :func:`lane_support` says why in one line.
 
+Before a batch runs on the lanes, the law's lane translation is checked against its
+numba entry (:func:`lane_support`): the same calls, through ``pr_law_steps`` of the
+library the batch would run, for a few of the batch's parameter records, on random
+states and times both sides of the deadline, memory carried over a few steps
+(:mod:`.agreement`). Where they disagree the batch runs on the numba kernel and a
+:class:`LaneFallbackWarning` says why, in one line naming the law and the worst
+difference. The verdict is kept per library and records, so the check runs once.
+
 Accuracy: the arithmetic is the kernel's, operation for operation; only the
 vector math differs from the scalar libm by a few ulp, so results are not
 bit-identical to the Numba kernel. Over the paper scenario and 1,000 random
@@ -143,8 +151,15 @@ def _disagreement(batch, key, rows) -> str | None:
         if _VERDICTS[verdict_key] is not None:
             import warnings
 
-            warnings.warn(_VERDICTS[verdict_key], RuntimeWarning, stacklevel=2)
+            # one line: no source line under it (the reason is the law's, not the caller's)
+            warnings.warn_explicit(_VERDICTS[verdict_key], LaneFallbackWarning,
+                                   "prescribed.lanes", 0)  # fmt: skip
     return _VERDICTS[verdict_key]
+
+
+class LaneFallbackWarning(RuntimeWarning):
+    """A batch the lanes would run runs on the numba kernel: the law's lane translation
+    disagrees with its numba entry (the message names the law and the worst difference)."""
 
 
 def _check(law, lib, cases) -> str | None:
@@ -376,8 +391,8 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
     return arrays["metrics"], arrays["status"], arrays["final"]
 
 
-__all__ = ["FLAGS", "WIDTH", "LaneError", "cache_folder", "compiler", "lane_support",
-           "run_lanes"]  # fmt: skip
+__all__ = ["FLAGS", "WIDTH", "LaneError", "LaneFallbackWarning", "cache_folder", "compiler",
+           "lane_steps", "lane_support", "run_lanes"]  # fmt: skip
 
 
 register_backend("lanes", WIDTH, lane_support, run_lanes)
