@@ -166,6 +166,29 @@ def _closed_loop(law: object, plant: Plant, rng: np.random.Generator, duration: 
                             f"reference from Θ(0) = [0.3, 0.2, −0.4] ended {status.label}")
 
 
+def _lanes_agree(law: object, plant: Plant) -> None:
+    """The law's lane translation computes what its numba entry computes (the check run
+    before a batch goes on the lanes); skipped without a C compiler, or when the law is
+    outside what the lanes translate (its batches then run on the numba kernel)."""
+    from .export import lane_backend
+    from .sim.metrics import MetricSpec
+    from .sim.simulate import FixedStep, pack
+
+    if lane_backend.compiler() is None:
+        return
+    batch = pack(plant, law, PAPER_REFERENCE, NO_DISTURBANCE, np.zeros(6),
+                 MetricSpec(deadline=deadline_of(law)))  # fmt: skip
+    key = lane_backend._key(batch, FixedStep(record_every=0))
+    try:
+        lib = lane_backend._library(*key)
+    except lane_backend.LaneError:
+        return
+    record = bytes(batch.inputs.law[0])
+    why = lane_backend._check(batch.law, lib, [(record, deadline_of(law) or 6.0)])
+    if why is not None:
+        raise LawCheckError(law, "lanes agree with numba", why)
+
+
 def check_law(law: object, *, plant: Plant | None = None, seed: int = 0, samples: int = 200,
               duration: float = 2.0, rest_atol: float = 1e-9) -> None:  # fmt: skip
     """Check that ``law`` satisfies the law protocol; raise on the first property that fails.
@@ -175,7 +198,10 @@ def check_law(law: object, *, plant: Plant | None = None, seed: int = 0, samples
     deadline); the law writes only inside its memory and ``tau``;
     evaluation is deterministic; zero error at rest gives zero torque (within
     ``rest_atol`` N·m); a batch equals its single runs bit for bit; a short
-    closed-loop run of the paper's reference ends ``ok``.
+    closed-loop run of the paper's reference ends ``ok``; where a C compiler is installed
+    and the lanes translate the law, its lane translation computes what its numba entry
+    computes (random states and times both sides of the deadline, memory carried over a
+    few steps: the check a batch passes before it runs on the lanes).
 
     Parameters
     ----------
@@ -212,6 +238,7 @@ def check_law(law: object, *, plant: Plant | None = None, seed: int = 0, samples
     _rest(law, compiled, row, rng, samples // 4 or 1, rest_atol)
     ts = deadline_of(law)
     _closed_loop(law, plant or Plant(), rng, max(duration, ts + 1.0) if ts else duration)
+    _lanes_agree(law, plant or Plant())
 
 
 __all__ = ["LawCheckError", "check_law", "describe", "evaluate"]

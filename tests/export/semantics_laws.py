@@ -135,3 +135,19 @@ class CNames:
         for i in range(3):
             tau[i] = (-step(p.EOF) * (x[i] - ref[i]) - init(p.NULL) * x[3 + i]
                       + sinf * expf * double * errno * p.stdin + law_step)
+
+
+@ps.law
+@dataclass(frozen=True)
+class OrGain:
+    """A PD law whose gains default through ``or`` (zero at rest, stable)."""
+
+    kp: float = 2.0
+    kd: float = 0.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        g = p.kp or 1.0
+        h = p.kd or 0.5
+        for i in range(3):
+            tau[i] = -g * (x[i] - ref[i]) - h * (x[3 + i] - ref[3 + i])

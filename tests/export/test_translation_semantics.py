@@ -146,3 +146,27 @@ def test_a_lane_translation_that_disagrees_runs_the_batch_on_numba_and_says_why(
         np.testing.assert_array_equal(auto.metrics, numba.metrics)
     finally:
         lane_backend._library.cache_clear()
+
+
+def test_check_law_holds_the_lane_translation_against_numba(monkeypatch):
+    from prescribed.export import lane_backend
+    from prescribed.export.expressions import ExpressionMixin
+    from prescribed.export.kinds import BOOL_T, Val
+    from prescribed.testing import LawCheckError, check_law
+
+    law = semantics_laws.OrGain()
+    check_law(law, samples=8, duration=0.5)
+
+    def as_c(self, node, values):
+        return Val(BOOL_T, f"({' || '.join(v.c for v in values)})")
+
+    monkeypatch.setattr(ExpressionMixin, "operand_boolop", as_c)
+    lane_backend._library.cache_clear()
+    try:
+        with pytest.raises(LawCheckError, match="lanes agree with numba: the lanes' translation "
+                           "of OrGain disagrees") as info:  # fmt: skip
+            with pytest.warns(lane_backend.LaneFallbackWarning):  # its closed-loop run
+                check_law(law, samples=8, duration=0.5)
+        assert info.value.prop == "lanes agree with numba"
+    finally:
+        lane_backend._library.cache_clear()

@@ -80,10 +80,10 @@ def worst_difference(c: np.ndarray, py: np.ndarray) -> tuple[float, int, int]:
 
 def describe_difference(c: np.ndarray, py: np.ndarray, t: np.ndarray) -> str | None:
     """None when ``c`` agrees with ``py`` within :data:`TOLERANCE`, else where they differ
-    most, in a few words (``tau[0] 0.8 against 0.75 at t = 1.2 s``)."""
+    most, in a few words (``worst difference 0.05: tau[0] = 0.8 against 0.75 at t = 1.2 s``)."""
     worst, row, col = worst_difference(c, py)
     if worst <= TOLERANCE:
         return None
     what = f"tau[{col}]" if col < 3 else f"memory[{col - 3}]"
-    return (f"worst difference {worst:.3g} ({what} {c[row, col]:.6g} against "
-            f"{py[row, col]:.6g} at t = {t[row]:.6g} s)")
+    return (f"worst difference {worst:.3g}: {what} = {c[row, col]:.6g} against "
+            f"{py[row, col]:.6g} at t = {t[row]:.6g} s")

@@ -174,7 +174,7 @@ def _check(law, lib, cases) -> str | None:
         why = describe_difference(got, expected, t)
         if why is not None:
             return (f"the lanes' translation of {law.cls.__qualname__} disagrees with its numba "
-                    f"entry ({why}): the batch runs on the numba kernel")  # fmt: skip
+                    f"entry ({why}); the batch runs on the numba kernel")  # fmt: skip
     return None
 
 
