@@ -159,8 +159,8 @@ class ExpressionMixin:
             except (ArithmeticError, ValueError):
                 folded = None
             if isinstance(folded, complex):
-                raise SubsetError(node, f"{a.const!r} ** {b.const!r}, a complex number in "
-                                  "Python")  # fmt: skip
+                raise SubsetError(node, f"({a.const!r}) ** ({b.const!r}), a complex number "
+                                  "in Python")  # fmt: skip
             if folded is not None:
                 try:
                     return literal(folded)

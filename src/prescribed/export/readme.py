@@ -50,10 +50,18 @@ def _value(value) -> str:
     return repr(value.item() if hasattr(value, "item") else value)
 
 
+def _renamed(name: str, member: str) -> str:
+    """How the table names a field whose C member differs (a C keyword or macro)."""
+    return f" (C member `{member}`)" if member != name else ""
+
+
 def readme(law, kind, prefix, layout, spec) -> str:
     """The README text."""
+    from .translate import Program
+
     cls = type(law)
-    rows = "\n".join(f"| `{name}` | {_value(getattr(law, name))} |"
+    member = Program(prefix, cls.__qualname__, layout.fields).member
+    rows = "\n".join(f"| `{name}`{_renamed(name, member(name))} | {_value(getattr(law, name))} |"
                      for name, _, _ in layout.fields if hasattr(law, name)) or "| — | — |"
     memory = (f"`{prefix}_state` holds `memory[{spec.memory_size}]`, the law's internal state "
               "exactly as the simulator keeps it; `init` zeroes it."
