@@ -170,3 +170,62 @@ def test_check_law_holds_the_lane_translation_against_numba(monkeypatch):
         assert info.value.prop == "lanes agree with numba"
     finally:
         lane_backend._library.cache_clear()
+
+
+REFUSED = """
+from dataclasses import dataclass
+
+from numba import njit
+
+import prescribed as ps
+
+
+@njit
+def bump(memory):
+    memory[0] += 1.0
+    return memory[0]
+
+
+@ps.law(memory_size=1)
+@dataclass(frozen=True)
+class TwiceOr:
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        g = bump(memory) or 1.0
+        for i in range(3):
+            tau[i] = -g * (x[i] - ref[i])
+
+
+@ps.law(memory_size=1)
+@dataclass(frozen=True)
+class TwiceChain:
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -(x[i] - ref[i]) if 0.0 < bump(memory) < 5.0 else 0.0
+
+
+@ps.law
+@dataclass(frozen=True)
+class PastTheEnd:
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -(x[i + 6] - ref[i])
+"""
+
+
+@pytest.mark.parametrize(("name", "line", "what"), [
+    ("TwiceOr", 20, "a call of a function as an operand of and / or"),
+    ("TwiceChain", 31, "a call of a function inside a chained comparison"),
+    ("PastTheEnd", 40, "an index from 6 to 8 into an axis of length 6"),
+])  # fmt: skip
+def test_what_c_would_evaluate_otherwise_is_refused_in_one_line(name, line, what, tmp_path,
+                                                                 monkeypatch):
+    module = _module(tmp_path, monkeypatch, "semantics_refused", REFUSED)
+    with pytest.raises(ExportError) as info:
+        export_law(getattr(module, name)(), f"semantics_refused:{name}")
+    message = str(info.value)
+    assert len(message.splitlines()) == 1
+    assert message.startswith(f"cannot export {name}: ")
+    assert f"semantics_refused.py:{line}: {what}" in message

@@ -237,6 +237,11 @@ class ExpressionMixin:
     def expr_compare(self, node):
         terms = [self.scalar(node.left)]
         parts = []
+        for right in node.comparators[:-1]:  # each is read twice: (a < b) && (b < c)
+            if any(isinstance(n, ast.Call) and _translated_function(self.expr(n.func).const)
+                   for n in ast.walk(right)):  # fmt: skip
+                raise SubsetError(right, "a call of a function inside a chained comparison "
+                                  "(Python evaluates it once; assign it to a name first)")
         for op, right in zip(node.ops, node.comparators, strict=True):
             if type(op) not in _COMPARE:
                 raise SubsetError(node, f"the comparison {type(op).__name__}")
