@@ -144,7 +144,7 @@ def _disagreement(batch, key, rows) -> str | None:
     law = batch.law
     picked = rows[np.unique(np.linspace(0, len(rows) - 1, CHECK_ROWS).round().astype(int))]
     records = [bytes(batch.inputs.law[i]) for i in picked]
-    deadlines = [float(batch.inputs.spec["deadline_time"][i]) for i in picked]
+    deadlines = [_deadline(batch, i) for i in picked]
     verdict_key = (key, tuple(dict.fromkeys(zip(records, deadlines, strict=True))))
     if verdict_key not in _VERDICTS:
         _VERDICTS[verdict_key] = _check(law, _library(*key), verdict_key[1])
@@ -160,6 +160,15 @@ def _disagreement(batch, key, rows) -> str | None:
 class LaneFallbackWarning(RuntimeWarning):
     """A batch the lanes would run runs on the numba kernel: the law's lane translation
     disagrees with its numba entry (the message names the law and the worst difference)."""
+
+
+def _deadline(batch, i: int) -> float:
+    """Run ``i``'s deadline for the check: its law's ``ts`` field where it has one, else the
+    metrics' deadline (NaN when neither: the check then draws times around 6 s)."""
+    layout = batch.law.layout
+    if any(name == "ts" and not shape for name, _, shape in layout.fields):
+        return float(np.ascontiguousarray(batch.inputs.law[i]).view(layout.dtype)["ts"].ravel()[0])
+    return float(batch.inputs.spec["deadline_time"][i])
 
 
 def _check(law, lib, cases) -> str | None:

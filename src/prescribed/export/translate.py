@@ -153,7 +153,7 @@ class Program:
 #: Names of the exported interface, after the law's prefix (``<prefix>_step``, …).
 _INTERFACE = ("step", "init", "defaults", "params", "state", "pack", "unpack")
 #: Translations of one function before its locals' types must have settled.
-_WIDENINGS = 8
+_WIDENINGS = 32
 
 
 def _nonnegative(v: Val) -> bool:
