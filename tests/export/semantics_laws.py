@@ -76,6 +76,7 @@ class LoopVariable:
         for _unused in range(0):
             tau[1] += 100.0
         tau[1] += 0.5 * i
+        tau[2] += 0.1 * i**2  # an integer, 4
 
 
 @ps.law

@@ -181,7 +181,10 @@ class ExpressionMixin:
     def power(self, a, b, node):
         if b.type != REAL_T:  # an integer exponent: repeated squaring, as the simulator does
             if a.type != REAL_T:
-                raise SubsetError(node, "an integer raised to an integer power")
+                if not (b.known and b.const >= 0):
+                    raise SubsetError(node, "an integer raised to an integer power other than "
+                                      "a constant of at least 0")  # fmt: skip
+                return Val(INT_T, self.helper_call("ipow", [a.c, b.c]))  # Python: an integer
             self.program.helper("powi")
             return Val(REAL_T, f"pr_powi({a.c}, {b.c})")
         return Val(REAL_T, f"PR_POW({a.c}, {b.c})")

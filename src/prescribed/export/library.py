@@ -53,6 +53,22 @@ HELPERS = {
     start = start > n ? n : start;
     return stop > start ? stop - start : 0;
 }""",
+    "ipow": """static long PR_PREFIX_ipow(long x, long n)
+{
+    /* x ** n for integers, n >= 0 (an integer, as in Python) */
+    long r = 1;
+    for (;;) {
+        if (n & 1) {
+            r *= x;
+        }
+        n >>= 1;
+        if (n == 0) {
+            break;
+        }
+        x *= x;
+    }
+    return r;
+}""",
     "iabs": """static long PR_PREFIX_iabs(long x)
 {
     return x < 0 ? -x : x;
