@@ -147,6 +147,8 @@ def _disagreement(batch, key, rows) -> str | None:
     deadlines = [_deadline(batch, i) for i in picked]
     verdict_key = (key, tuple(dict.fromkeys(zip(records, deadlines, strict=True))))
     if verdict_key not in _VERDICTS:
+        if len(_VERDICTS) >= 4096:  # a long sweep's chunks: keep the memory bounded
+            _VERDICTS.clear()
         _VERDICTS[verdict_key] = _check(law, _library(*key), verdict_key[1])
         if _VERDICTS[verdict_key] is not None:
             import warnings
