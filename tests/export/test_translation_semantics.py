@@ -212,6 +212,18 @@ class PastTheEnd:
     def torque(t, x, ref, p, memory, tau):
         for i in range(3):
             tau[i] = -(x[i + 6] - ref[i])
+
+
+import numpy as np
+
+
+@ps.law
+@dataclass(frozen=True)
+class BoolTanh:
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = np.tanh(x[i] > 0.0) - x[i]
 """
 
 
@@ -219,6 +231,7 @@ class PastTheEnd:
     ("TwiceOr", 20, "a call of a function as an operand of and / or"),
     ("TwiceChain", 31, "a call of a function inside a chained comparison"),
     ("PastTheEnd", 40, "an index from 6 to 8 into an axis of length 6"),
+    ("BoolTanh", 52, "numpy.tanh of a boolean (NumPy computes it in reduced precision"),
 ])  # fmt: skip
 def test_what_c_would_evaluate_otherwise_is_refused_in_one_line(name, line, what, tmp_path,
                                                                  monkeypatch):

@@ -413,6 +413,9 @@ class ExpressionMixin:
                 raise SubsetError(n, f"{_kind(a)} passed to {describe(obj)}")
         name = describe(obj)
         reals = [a.c for a in args]
+        if isinstance(obj, np.ufunc) and any(a.type == BOOL_T for a in args):
+            raise SubsetError(node, f"{name} of a boolean (NumPy computes it in reduced "
+                              "precision; write 1.0 if c else 0.0)")  # fmt: skip
         if obj in MATH:
             return Val(REAL_T, f"PR_{MATH[obj].upper()}({', '.join(reals)})")
         if obj is abs:
