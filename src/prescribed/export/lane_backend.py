@@ -22,6 +22,14 @@ accepts and that run compiled (not calling back into Python). Everything else,
 and any machine without a C compiler, runs on the Numba kernel;
 :func:`lane_support` says why in one line.
 
+Before a batch runs on the lanes, the law's lane translation is checked against its
+numba entry (:func:`lane_support`): the same calls, through ``pr_law_steps`` of the
+library the batch would run, for a few of the batch's parameter records, on random
+states and times both sides of the deadline, memory carried over a few steps
+(:mod:`.agreement`). Where they disagree the batch runs on the numba kernel and a
+:class:`LaneFallbackWarning` says why, in one line naming the law and the worst
+difference. The verdict is kept per library and records, so the check runs once.
+
 Accuracy: the arithmetic is the kernel's, operation for operation; only the
 vector math differs from the scalar libm by a few ulp, so results are not
 bit-identical to the Numba kernel. Over the paper scenario and 1,000 random
@@ -109,11 +117,89 @@ def lane_support(batch, method) -> str | None:
     if compiler() is None:
         return "no C compiler (cc or $CC) to build the lanes"
     try:
-        for constants, _ in _partitions(batch):
-            _library(*_key(batch, method, constants))
+        for constants, rows in _partitions(batch):
+            key = _key(batch, method, constants)
+            _library(*key)
+            why = _disagreement(batch, key, rows)
+            if why is not None:
+                return why
     except LaneError as exc:
         return str(exc)
     return None
+
+
+#: Calls of the translation check: segments of a few steps, memory carried within each.
+CHECK_SEGMENTS, CHECK_STEPS = 16, 4
+#: Parameter records of a partition the check calls the law with (the first, the last and
+#: some between, each distinct record once).
+CHECK_ROWS = 4
+_VERDICTS: dict = {}
+
+
+def _disagreement(batch, key, rows) -> str | None:
+    """None when the law's lane translation in the library of ``key`` computes what its
+    numba entry computes for a few of the parameter records ``rows`` of ``batch`` (on
+    random states and times both sides of the deadline, memory carried over a few steps);
+    else why the batch runs on the numba kernel, in one line, also given as a warning.
+    The verdict is kept per library and records."""
+    law = batch.law
+    picked = rows[np.unique(np.linspace(0, len(rows) - 1, CHECK_ROWS).round().astype(int))]
+    records = [bytes(batch.inputs.law[i]) for i in picked]
+    deadlines = [_deadline(batch, i) for i in picked]
+    verdict_key = (key, tuple(dict.fromkeys(zip(records, deadlines, strict=True))))
+    if verdict_key not in _VERDICTS:
+        if len(_VERDICTS) >= 4096:  # a long sweep's chunks: keep the memory bounded
+            _VERDICTS.clear()
+        _VERDICTS[verdict_key] = _check(law, _library(*key), verdict_key[1])
+        if _VERDICTS[verdict_key] is not None:
+            import warnings
+
+            # one line: no source line under it (the reason is the law's, not the caller's)
+            warnings.warn_explicit(_VERDICTS[verdict_key], LaneFallbackWarning,
+                                   "prescribed.lanes", 0)  # fmt: skip
+    return _VERDICTS[verdict_key]
+
+
+class LaneFallbackWarning(RuntimeWarning):
+    """A batch the lanes would run runs on the numba kernel: the law's lane translation
+    disagrees with its numba entry (the message names the law and the worst difference)."""
+
+
+def _deadline(batch, i: int) -> float:
+    """Run ``i``'s deadline for the check: its law's ``ts`` field where it has one, else the
+    metrics' deadline (NaN when neither: the check then draws times around 6 s)."""
+    layout = batch.law.layout
+    if any(name == "ts" and not shape for name, _, shape in layout.fields):
+        return float(np.ascontiguousarray(batch.inputs.law[i]).view(layout.dtype)["ts"].ravel()[0])
+    return float(batch.inputs.spec["deadline_time"][i])
+
+
+def _check(law, lib, cases) -> str | None:
+    from .agreement import check_inputs, describe_difference, numba_steps
+
+    rng = np.random.default_rng(20261220)
+    for record, deadline in cases:
+        row = np.frombuffer(record, dtype=np.uint8).copy()
+        t, x, ref = check_inputs(rng, CHECK_SEGMENTS, CHECK_STEPS, deadline)
+        expected = numba_steps(law, row, t, x, ref, CHECK_STEPS)
+        got = lane_steps(lib, law, row, t, x, ref, CHECK_STEPS)
+        why = describe_difference(got, expected, t)
+        if why is not None:
+            return (f"the lanes' translation of {law.cls.__qualname__} disagrees with its numba "
+                    f"entry ({why}); the batch runs on the numba kernel")  # fmt: skip
+    return None
+
+
+def lane_steps(lib, law, row, t, x, ref, every: int) -> np.ndarray:
+    """τ and memory after each call of the law as lane library ``lib`` computes it (record
+    ``row``, memory zero at every ``every``-th call); shape (n, 3 + memory_size)."""
+    n, m = len(t), law.memory_size
+    records = _c_records(np.repeat(row[None, :], n, axis=0), law.layout)
+    out = np.zeros((n, max(m, 1) + 3))
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (t, x, ref)]
+    lib.pr_law_steps(n, *(a.ctypes.data for a in arrays), records.ctypes.data, every,
+                     out.ctypes.data)
+    return out[:, : 3 + m]
 
 
 class LaneError(RuntimeError):
@@ -233,6 +319,9 @@ def _build(source: str):
         raise LaneError(f"the lane library could not be loaded: {exc}") from None
     lib.pr_lanes.argtypes = [ctypes.POINTER(_Job), ctypes.c_long, ctypes.c_int]
     lib.pr_lanes.restype = None
+    lib.pr_law_steps.argtypes = [ctypes.c_long, *(ctypes.c_void_p,) * 4, ctypes.c_long,
+                                 ctypes.c_void_p]
+    lib.pr_law_steps.restype = None
     return lib
 
 
@@ -326,8 +415,8 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
     return arrays["metrics"], arrays["status"], arrays["final"]
 
 
-__all__ = ["FLAGS", "WIDTH", "LaneError", "cache_folder", "compiler", "lane_support",
-           "run_lanes"]  # fmt: skip
+__all__ = ["FLAGS", "WIDTH", "LaneError", "LaneFallbackWarning", "cache_folder", "compiler",
+           "lane_steps", "lane_support", "run_lanes"]  # fmt: skip
 
 
 register_backend("lanes", WIDTH, lane_support, run_lanes)
