@@ -6,7 +6,6 @@ where a missing compiler fails.
 """
 
 import ctypes
-import os
 import subprocess
 import textwrap
 
@@ -21,6 +20,7 @@ from prescribed.export.build import build, compiler, sample_driver
 from prescribed.export.loop import loop_source
 from prescribed.scenario import load_scenario
 from prescribed.study.report import packaged_scenario
+from tests.requirements import require
 
 #: Every built-in kind (discovered, so new laws are checked too) and two observed laws.
 KINDS = [*BUILTIN, "backstepping+eso", "smc+ndo"]
@@ -31,10 +31,8 @@ MARGIN = 0.01  # the plant's default gimbal margin, rad
 @pytest.fixture(scope="module")
 def cc():
     found = compiler()
-    if found is None:
-        if os.environ.get("CI"):
-            pytest.fail("no C compiler in CI: .ci/run installs gcc when cc is absent")
-        pytest.skip("no C compiler (cc or $CC) is installed, so the exported C is not checked")
+    require(found is not None, "no C compiler (cc or $CC) is installed, so the exported C is "
+                               "not checked: apt-get install gcc")  # fmt: skip
     return found
 
 

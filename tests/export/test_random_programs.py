@@ -20,10 +20,14 @@ from hypothesis import strategies as st
 from prescribed.control.law import compiled_law
 from prescribed.export.agreement import check_inputs, describe_difference, numba_steps
 from prescribed.export.build import compiler
+from tests.requirements import require
 
 from .test_translation_semantics import exported_steps
 
-pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler")
+
+@pytest.fixture(autouse=True)
+def _needs_a_compiler():
+    require(compiler() is not None, "no C compiler (cc or $CC) is installed: apt-get install gcc")
 
 LOCALS = ("a", "b", "c")
 _COUNTER = itertools.count()

@@ -19,10 +19,14 @@ from prescribed.export.lane_backend import _key, _library, lane_steps, lane_supp
 from prescribed.scenario import load_scenario
 from prescribed.sim.simulate import pack
 from prescribed.study.report import packaged_scenario
+from tests.requirements import require
 
 from . import semantics_laws
 
-pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler")
+
+@pytest.fixture(autouse=True)
+def _needs_a_compiler():
+    require(compiler() is not None, "no C compiler (cc or $CC) is installed: apt-get install gcc")
 
 LAWS = ["IntWidened", "OrOperand", "NegativeIndex", "LoopVariable", "GeneratedName",
         "NegativeRange", "CNames"]  # fmt: skip

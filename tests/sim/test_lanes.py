@@ -24,8 +24,12 @@ from prescribed.scenario import load_scenario
 from prescribed.sim.metrics import METRIC_NAMES
 from prescribed.sim.simulate import backend_for, pack, run_packed
 from prescribed.study.report import packaged_scenario
+from tests.requirements import require
 
-pytestmark = pytest.mark.skipif(compiler() is None, reason="no C compiler")
+
+@pytest.fixture(autouse=True)
+def _needs_a_compiler():
+    require(compiler() is not None, "no C compiler (cc or $CC) is installed: apt-get install gcc")
 
 #: The stated accuracy of the lanes against the kernel (measured: about 1e-11 to 1e-10).
 RELATIVE = 1e-9
@@ -313,8 +317,7 @@ def test_a_compiler_that_refuses_gccs_flags_builds_the_portable_lanes(tmp_path, 
     import prescribed.export.lane_backend as lanes
 
     gcc = shutil.which("gcc")
-    if gcc is None:
-        pytest.skip("the wrapper needs gcc")
+    require(gcc is not None, "the wrapper needs gcc: apt-get install gcc")
     wrapper = tmp_path / "strict-cc"
     wrapper.write_text("#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in -fdisable-tree-sincos|"
                        f"-fopenmp) echo \"error: unknown option $a\" >&2; exit 1;; esac; done\n"
