@@ -22,6 +22,7 @@ import pytest
 import prescribed as ps
 from prescribed.sim.faults import time_limit
 from prescribed.sim.result import Status
+from prescribed.sim.simulate import BackendError
 
 LAWS = '''
 from dataclasses import dataclass
@@ -52,7 +53,8 @@ class WritesPastTau:
         for i in range(3):
             tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
         if t >= 1.0:
-            tau[5] = 1.0
+            k = 5 if t > 0.0 else 0  # in range or not by the time: no translation refuses it
+            tau[k] = 1.0
 
 
 @ps.law(memory_size=2)
@@ -65,6 +67,20 @@ class WritesPastMemory:
         for i in range(3):
             tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
         memory[0] += 1.0
+        if t >= 0.05:
+            k = 2 if t > 0.0 else 1  # in range or not by the time: no translation refuses it
+            memory[k] = 1.0
+
+
+@ps.law(memory_size=2)
+@dataclass(frozen=True)
+class WritesPastMemoryConstant:
+    kp: float = 2.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
         if t >= 0.05:
             memory[2] = 1.0
 
@@ -178,6 +194,16 @@ def test_writes_outside_the_memory_end_law_error(laws, backend):
     assert result.statuses() == [Status.LAW_ERROR] * 2
     assert "its memory of 2 floats" in result.messages[0]
     assert "t = 0.05 s" in result.messages[0]
+
+
+def test_a_constant_index_past_the_memory_is_refused_by_the_lanes_and_caught_by_numba(laws):
+    """The translation refuses an index it can prove out of range, so "auto" runs the batch on
+    the numba kernel, where the write ends the runs law_error."""
+    law = laws[1].WritesPastMemoryConstant()
+    with pytest.raises(BackendError, match="index 2 into an axis of length 2"):
+        _simulate(law, "lanes")
+    result = _simulate(law, "auto")
+    assert result.statuses() == [Status.LAW_ERROR] * 2
 
 
 def test_a_law_that_writes_past_tau_after_1_s_ends_law_error_on_every_path(laws):

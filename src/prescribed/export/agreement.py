@@ -41,7 +41,8 @@ def check_inputs(rng: np.random.Generator, segments: int, steps: int,
 def numba_steps(block, row: np.ndarray, t, x, ref, every: int) -> np.ndarray:
     """τ and memory after each call of the compiled law ``block`` (a CompiledBlock) with
     parameter record ``row`` (bytes), memory zero at every ``every``-th call and carried
-    otherwise. Returns shape (n, 3 + memory_size)."""
+    otherwise. Returns shape (k, 3 + memory_size), k < n the call at which the law faulted
+    (raised, or wrote outside tau or its memory), else n."""
     from ..control.law import ENTRY_TYPE
 
     entry = ENTRY_TYPE(block.address)
@@ -56,7 +57,8 @@ def numba_steps(block, row: np.ndarray, t, x, ref, every: int) -> np.ndarray:
         if k % every == 0:
             memory[:] = 0.0
         xb[:], rb[:] = x[k], ref[k]
-        entry(float(t[k]), *pointers)
+        if entry(float(t[k]), *pointers) != 0:
+            return out[:k]
         out[k, :3], out[k, 3:] = tb, memory[:m]
     block.raise_errors()
     return out

@@ -183,7 +183,11 @@ def _check(law, lib, cases) -> str | None:
         t, x, ref = check_inputs(rng, CHECK_SEGMENTS, CHECK_STEPS, deadline)
         expected = numba_steps(law, row, t, x, ref, CHECK_STEPS)
         got = lane_steps(lib, law, row, t, x, ref, CHECK_STEPS)
-        why = describe_difference(got, expected, t)
+        if len(got) != len(expected):  # a fault (a raise, a write outside) at another call
+            return (f"the lanes' translation of {law.cls.__qualname__} faults at call "
+                    f"{len(got)} of the check where its numba entry faults at call "
+                    f"{len(expected)}; the batch runs on the numba kernel")  # fmt: skip
+        why = describe_difference(got, expected, t[: len(got)])
         if why is not None:
             return (f"the lanes' translation of {law.cls.__qualname__} disagrees with its numba "
                     f"entry ({why}); the batch runs on the numba kernel")  # fmt: skip
@@ -192,14 +196,16 @@ def _check(law, lib, cases) -> str | None:
 
 def lane_steps(lib, law, row, t, x, ref, every: int) -> np.ndarray:
     """τ and memory after each call of the law as lane library ``lib`` computes it (record
-    ``row``, memory zero at every ``every``-th call); shape (n, 3 + memory_size)."""
+    ``row``, memory zero at every ``every``-th call); shape (k, 3 + memory_size), k < n the
+    call at which the law wrote outside tau or its memory (guard values around both), else
+    n."""
     n, m = len(t), law.memory_size
     records = _c_records(np.repeat(row[None, :], n, axis=0), law.layout)
     out = np.zeros((n, max(m, 1) + 3))
     arrays = [np.ascontiguousarray(a, dtype=float) for a in (t, x, ref)]
-    lib.pr_law_steps(n, *(a.ctypes.data for a in arrays), records.ctypes.data, every,
-                     out.ctypes.data)
-    return out[:, : 3 + m]
+    done = lib.pr_law_steps(n, *(a.ctypes.data for a in arrays), records.ctypes.data, every,
+                            out.ctypes.data)  # fmt: skip
+    return out[:done, : 3 + m]
 
 
 class LaneError(RuntimeError):
@@ -321,7 +327,7 @@ def _build(source: str):
     lib.pr_lanes.restype = None
     lib.pr_law_steps.argtypes = [ctypes.c_long, *(ctypes.c_void_p,) * 4, ctypes.c_long,
                                  ctypes.c_void_p]
-    lib.pr_law_steps.restype = None
+    lib.pr_law_steps.restype = ctypes.c_long
     return lib
 
 

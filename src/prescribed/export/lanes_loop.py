@@ -721,17 +721,22 @@ void pr_lanes(const pr_job *job, long n, int threads)
  * loop reads it) and writes row k of out (PR_MS + 3 doubles): tau, then the memory. The
  * vector copy runs first and a step it flags is run again with the full code, from the
  * memory it started with, as pr_law_lanes does. */
-void pr_law_steps(long n, const double *t, const double *x, const double *ref,
+long pr_law_steps(long n, const double *t, const double *x, const double *ref,
                   const law_params *p, long every, double *out)
 {
-    double lT[PR_LAW_F][PR_W], m[PR_MS], saved[PR_MS], xs[6], rs[9], u[3];
+    double lT[PR_LAW_F][PR_W], mg[PR_MS + 2 * PR_GUARD], saved[PR_MS], xs[6], rs[9];
+    double ug[3 + 2 * PR_GUARD];
+    double *const u = ug + PR_GUARD, *const m = mg + PR_GUARD;
     law_params q;
-    long k;
+    long k, outside;
     int j;
+    for (j = 0; j < PR_GUARD; ++j) {
+        ug[j] = ug[PR_GUARD + 3 + j] = mg[j] = mg[PR_GUARD + PR_MEMORY + j] = PR_SENTINEL;
+    }
     for (k = 0; k < n; ++k) {
         double flag = 0.0;
         if (k % every == 0) {
-            for (j = 0; j < PR_MS; ++j) {
+            for (j = 0; j < PR_MEMORY; ++j) {  /* (without memory, m[0] is the upper guard) */
                 m[j] = 0.0;
             }
         }
@@ -753,6 +758,14 @@ void pr_law_steps(long n, const double *t, const double *x, const double *ref,
             }
             PR_TORQUE(t[k], xs, rs, &q, m, u);
         }
+        outside = 0;
+        for (j = 0; j < PR_GUARD; ++j) {
+            outside |= (ug[j] != PR_SENTINEL) | (ug[PR_GUARD + 3 + j] != PR_SENTINEL)
+                | (mg[j] != PR_SENTINEL) | (mg[PR_GUARD + PR_MEMORY + j] != PR_SENTINEL);
+        }
+        if (outside) {  /* the law wrote outside tau or its memory: the calls before count */
+            return k;
+        }
         for (j = 0; j < 3; ++j) {
             out[(PR_MS + 3) * k + j] = u[j];
         }
@@ -760,5 +773,6 @@ void pr_law_steps(long n, const double *t, const double *x, const double *ref,
             out[(PR_MS + 3) * k + 3 + j] = m[j];
         }
     }
+    return n;
 }
 """
