@@ -37,3 +37,14 @@ def require_compiler() -> None:
     """Require a C compiler (``$CC``, else ``cc``)."""
     require(shutil.which(os.environ.get("CC") or "cc") is not None,
             "no C compiler (cc or $CC) is installed: apt-get install gcc")  # fmt: skip
+
+
+def require_extra_here(extra: str, *modules: str) -> None:
+    """:func:`require_extra` for a whole test module, called before it imports them: the
+    module is skipped (or, under CI, fails to collect) when they are missing."""
+    if have(*modules):
+        return
+    reason = f"needs the [{extra}] extra ({', '.join(modules)}): pip install -e \".[{extra}]\""
+    if os.environ.get("CI"):
+        pytest.fail(f"{reason} (CI is set, so this fails instead of skipping)", pytrace=False)
+    pytest.skip(reason, allow_module_level=True)

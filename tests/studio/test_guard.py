@@ -2,7 +2,16 @@
 
 import pytest
 
-from prescribed.studio.guard import cookie_name, host_allowed, new_token, split_host
+from tests.requirements import require_extra_here
+
+require_extra_here("studio", "starlette", "uvicorn", "plotly")
+
+from prescribed.studio.guard import (  # noqa: E402
+    cookie_name,
+    host_allowed,
+    new_token,
+    split_host,
+)
 
 
 @pytest.mark.parametrize(("value", "expected"), [

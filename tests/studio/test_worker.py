@@ -4,12 +4,16 @@ import time
 
 import pytest
 
-from prescribed.studio import catalogue
-from prescribed.studio.app import json_depth
-from prescribed.studio.documents import PageError
-from prescribed.studio.worker import StoppedError, Worker, _resident_bytes
+from tests.requirements import require_extra_here
 
-from .conftest import have, require
+require_extra_here("studio", "starlette", "uvicorn", "plotly")
+
+from prescribed.studio import catalogue  # noqa: E402
+from prescribed.studio.app import json_depth  # noqa: E402
+from prescribed.studio.documents import PageError  # noqa: E402
+from prescribed.studio.worker import StoppedError, Worker, _resident_bytes  # noqa: E402
+
+from .conftest import have, require  # noqa: E402
 
 STATE = {"base": {"scenario": "paper-ts6-accel"}}
 
