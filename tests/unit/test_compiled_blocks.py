@@ -83,9 +83,10 @@ method = ps.FixedStep(record_every=0)
 initial = np.tile(sc.initial, (3, 1))
 batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, initial, MetricSpec())
 backend = backend_for(batch, method)[0]
-assert not block.loaded, "choosing the loop loaded the law"
+# choosing the lanes holds the law's translation against its numba entry, which loads it
+assert block.loaded == (backend == "lanes"), backend
 res = sc.simulate(initial=initial, method=method)
-assert block.loaded == (backend == "numba"), backend
+assert block.loaded, backend
 kernel = sc.simulate(initial=initial, method=ps.FixedStep(record_every=0, backend="numba"))
 assert block.loaded and block.address != 0
 assert np.allclose(res.metrics_frame()["error_at_ts"], kernel.metrics_frame()["error_at_ts"],
@@ -94,7 +95,7 @@ print(backend)
 """
 
 
-def test_a_built_in_law_loads_only_when_the_kernel_needs_it():
+def test_a_built_in_law_loads_only_when_the_kernel_or_the_lanes_check_needs_it():
     done = subprocess.run([sys.executable, "-c", _LAZY], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.strip() in ("lanes", "numba")
