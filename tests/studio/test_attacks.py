@@ -87,11 +87,10 @@ def write_laws(folder, gain: float) -> None:
     (folder / "userlaws.py").write_text(LAWS.replace("GAIN", repr(gain)))
 
 
-@pytest.fixture(scope="module")
-def studio(tmp_path_factory):
+def _serve(folder):
+    """Start a studio serving ``folder`` (with the files the attacks need); its handles."""
     require(have("starlette", "uvicorn", "plotly"),
             'the studio extra is not installed: pip install -e ".[studio]"')
-    folder = tmp_path_factory.mktemp("served")
     (folder / "evil.py").write_text(EVIL)
     write_laws(folder, 0.5)
     (folder / "points.csv").write_text("t,phi,theta,psi\n0,0,0,0\n1,0.1,0,0\n2,0.1,0,0\n")
@@ -113,9 +112,25 @@ def studio(tmp_path_factory):
     address = lines[0].split("serving ")[1].split()[0]
     url, _, token = address.partition("?token=")
     port = int(url.rsplit(":", 1)[1].strip("/"))
-    yield {"port": port, "token": token, "folder": folder, "process": process, "lines": lines}
-    if process.poll() is None:
-        process.kill()
+    return {"port": port, "token": token, "folder": folder, "process": process, "lines": lines}
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    """One studio for the attacks that leave it serving."""
+    served = _serve(tmp_path_factory.mktemp("served"))
+    yield served
+    if served["process"].poll() is None:
+        served["process"].kill()
+
+
+@pytest.fixture
+def own_studio(tmp_path_factory):
+    """A studio of the test's own, for a test that stops it."""
+    served = _serve(tmp_path_factory.mktemp("own"))
+    yield served
+    if served["process"].poll() is None:
+        served["process"].kill()
 
 
 def ask(studio, method, path, body=None, headers=None, token=True):
@@ -300,7 +315,8 @@ def test_an_edited_law_is_served_fresh_and_the_download_reproduces_the_page(stud
     sys.modules.pop("userlaws", None)
 
 
-def test_sigterm_stops_the_studio_within_2_s_while_a_law_never_returns(studio):
+def test_sigterm_stops_the_studio_within_2_s_while_a_law_never_returns(own_studio):
+    studio = own_studio
     process, port = studio["process"], studio["port"]
     stuck = threading.Thread(target=ask, args=(studio, "POST", "/api/simulate",
                                                run_state("userlaws:Forever")), daemon=True)
