@@ -199,6 +199,7 @@ def test_a_broken_upload_shows_the_command_lines_line(page, tmp_path, monkeypatc
 
 def test_the_downloaded_toml_gives_the_pages_metrics(page, tmp_path):
     metrics = page_metrics(page, "paper-ppt")
+    shown = float(page.locator('[data-field="controller.ts"] input[type=number]').input_value())
     with page.expect_download() as download:
         page.click("#download-toml")
     path = tmp_path / "scenario.toml"
@@ -206,7 +207,7 @@ def test_the_downloaded_toml_gives_the_pages_metrics(page, tmp_path):
     scenario = parse_scenario(tomllib.loads(path.read_text()))
     expected = json.loads(json.dumps(scenario.simulate().metrics_of(0)))
     assert metrics == {k: expected[k] for k in metrics}
-    assert scenario.controller.ts == pytest.approx(6.6)
+    assert scenario.controller.ts == pytest.approx(shown)  # whatever the other tests moved
 
 
 def test_pin_monte_carlo_and_screenshot(page, tmp_path):
