@@ -44,6 +44,8 @@ plugins:
             docstring_style: numpy
             show_source: false
             members_order: source
+            show_root_full_path: false
+            show_attribute_values: false
 exclude_docs: |
   make_docs.sh
 markdown_extensions:

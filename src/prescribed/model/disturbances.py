@@ -72,6 +72,7 @@ class Disturbance:
 
 
 NO_DISTURBANCE = Disturbance()
+"""d = 0: no disturbance, the default of a scenario."""
 
 
 @reference

@@ -25,8 +25,8 @@ class PlantModel(enum.Enum):
     EULER = "euler"
     QUATERNION = "quaternion"
 
-#: The seed paper's nominal inertia, Section IV (kg·m²).
 PAPER_INERTIA = (0.039, 0.039, 0.071)
+"""The seed paper's nominal inertia diag(J), Section IV (kg·m²); :class:`Plant`'s default."""
 
 
 @dataclass(frozen=True, eq=False)

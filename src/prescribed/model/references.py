@@ -13,9 +13,9 @@ from .signals import Constant, Sinusoid
 
 Reference = Sinusoid | Constant
 
-#: Θd = [0.3 sin t, 0.3 cos t, 0]ᵀ rad, Section IV of the seed paper.
 PAPER_REFERENCE = Sinusoid(
     amplitude=(0.3, 0.3, 0.0), frequency=(1.0, 1.0, 0.0), phase=(0.0, np.pi / 2, 0.0)
 )
+"""Θd = [0.3 sin t, 0.3 cos t, 0]ᵀ rad, Section IV of the seed paper."""
 
 __all__ = ["PAPER_REFERENCE", "Constant", "Reference", "Sinusoid"]

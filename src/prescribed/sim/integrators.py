@@ -66,5 +66,8 @@ RK4 = Tableau(
     [[0.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
     [1 / 6, 1 / 3, 1 / 3, 1 / 6], [0.0, 0.5, 0.5, 1.0],
 )  # fmt: skip
+"""The classical fourth-order Runge-Kutta tableau, the default method."""
 
 TABLEAUS = {t.name: t for t in (EULER, MIDPOINT, RK3, RK4)}
+"""The built-in tableaux by name: ``"euler"``, ``"midpoint"``, ``"rk3"``, ``"rk4"``, the values
+``[simulation] method`` accepts besides the adaptive SciPy methods."""

@@ -42,6 +42,8 @@ METRIC_NAMES = (
     "peak_torque_1", "peak_torque_2", "peak_torque_3", "torque_energy", "iae", "end_time",
     "saturation_time", "chattering", "reach_time", "error_after_ts",
 )  # fmt: skip
+"""The metrics every run reports, in the order of ``metrics.csv`` and of a sweep's
+``runs.parquet``; each is defined in :func:`compute_metrics`."""
 M_SETTLING, M_AT_TS, M_STEADY, M_PEAK = 0, 1, 2, 3
 M_PEAK_AXIS = 4
 M_ENERGY, M_IAE, M_END, M_SATURATION, M_CHATTER, M_REACH, M_AFTER = 7, 8, 9, 10, 11, 12, 13

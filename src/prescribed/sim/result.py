@@ -23,6 +23,8 @@ TRAJECTORY_COLUMNS = (
     "t", "phi", "theta", "psi", "p", "q", "r",
     "phi_d", "theta_d", "psi_d", "tau_1", "tau_2", "tau_3",
 )  # fmt: skip
+"""The columns of ``trajectory.csv`` (s, rad, rad/s, N·m): time, Θ, ω, Θd and the commanded τ;
+the rotors' and the quaternion plant's columns follow them when present."""
 #: Columns added after :data:`TRAJECTORY_COLUMNS` when rotors are in the loop.
 #: Rows of trajectory.csv formatted at a time by :meth:`SimResult.save`.
 CSV_CHUNK_ROWS = 65_536
