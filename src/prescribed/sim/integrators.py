@@ -1,7 +1,8 @@
-"""Explicit Runge-Kutta methods as Butcher tableaus: data plus one generic stepper.
+"""Explicit Runge-Kutta methods as Butcher tableaus (data only).
 
-The simulator's fixed-step path integrates with any tableau here; tests check
-each method's observed order on a problem with a known solution.
+The loop's stepper (:func:`prescribed.sim.kernel._rk_step`, and the lanes' C
+loop) integrates with any tableau here; tests check each method's observed
+order on a problem with a known solution.
 """
 
 from __future__ import annotations
