@@ -1,9 +1,10 @@
-"""Output files and folders.
+"""Output files and folders, and the capped read of an input file.
 
 Atomic files: a temporary file in the same folder, then a rename. Folders: an
 exclusive lock held by the one process writing into a folder
 (:class:`FolderLock`), and removal of the temporaries a killed write left
-behind (:func:`remove_stale_temporaries`).
+behind (:func:`remove_stale_temporaries`). Inputs (a scenario, a trajectory's
+CSV file) are read with :func:`read_capped`: a regular file only, of bounded size.
 """
 
 from __future__ import annotations
@@ -11,8 +12,11 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import stat
 import tempfile
 from pathlib import Path
+
+from ..errors import ScenarioError
 
 
 def _file_mode() -> int:
@@ -224,3 +228,70 @@ def remove_stale_temporaries(folder, depth: int = 2) -> list[Path]:
             except OSError:
                 continue
     return removed
+
+
+_KINDS = {
+    stat.S_IFDIR: "a directory",
+    stat.S_IFIFO: "a FIFO (named pipe)",
+    stat.S_IFCHR: "a character device",
+    stat.S_IFBLK: "a block device",
+    stat.S_IFSOCK: "a socket",
+}
+
+
+def _not_regular(path: Path, mode: int) -> ScenarioError:
+    kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
+    return ScenarioError("", f"cannot read {path}: {kind}, not a regular file")
+
+
+def read_capped(path, limit: int, hint: str = "--max-input MiB raises it") -> bytes:
+    """The bytes of the regular file ``path``, refusing one larger than ``limit`` bytes.
+
+    A directory, FIFO, socket or device is refused after an ``os.stat``, and the
+    file is opened non-blocking and checked again, so nothing can block or
+    stream for ever; one byte over ``limit`` is enough to refuse a file.
+
+    Raises
+    ------
+    ScenarioError
+        With an empty field and a one-line message (``hint`` says how to raise the
+        limit).
+    """
+    path = Path(path)
+    try:
+        before = os.stat(path)
+    except FileNotFoundError:
+        raise ScenarioError("", f"no such file: {path}") from None
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
+    if not stat.S_ISREG(before.st_mode):
+        raise _not_regular(path, before.st_mode)
+    if before.st_size > limit:
+        raise _too_large(path, limit, hint)
+    try:  # non-blocking: a FIFO swapped in after the stat cannot hang the open
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise _not_regular(path, mode)
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, limit + 1 - size)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
+    finally:
+        os.close(fd)
+    if size > limit:
+        raise _too_large(path, limit, hint)
+    return b"".join(chunks)
+
+
+def _too_large(path: Path, limit: int, hint: str) -> ScenarioError:
+    return ScenarioError("", f"{path} is larger than the {limit} byte limit on input files "
+                         f"({hint})")

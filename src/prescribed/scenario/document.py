@@ -19,13 +19,12 @@ above any real file.
 
 from __future__ import annotations
 
-import os
 import re
-import stat
 import tomllib
 from pathlib import Path
 
 from ..errors import ScenarioError
+from ..output.files import read_capped
 
 MAX_DOCUMENT_BYTES = 1 << 20
 """Largest scenario or sweep file read, in bytes (1 MiB)."""
@@ -43,61 +42,6 @@ _TOKENS = re.compile(
     r"|[\[\]{}]",
     re.DOTALL,
 )
-
-_KINDS = {
-    stat.S_IFDIR: "a directory",
-    stat.S_IFIFO: "a FIFO (named pipe)",
-    stat.S_IFCHR: "a character device",
-    stat.S_IFBLK: "a block device",
-    stat.S_IFSOCK: "a socket",
-}
-
-
-def _not_regular(path: Path, mode: int) -> ScenarioError:
-    kind = _KINDS.get(stat.S_IFMT(mode), "not a regular file")
-    return ScenarioError("", f"cannot read {path}: {kind}, not a regular file")
-
-
-def _read_capped(path: Path, limit: int) -> bytes:
-    """The bytes of the regular file ``path``, refusing one larger than ``limit`` bytes."""
-    try:
-        before = os.stat(path)
-    except FileNotFoundError:
-        raise ScenarioError("", f"no such file: {path}") from None
-    except OSError as exc:
-        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
-    if not stat.S_ISREG(before.st_mode):
-        raise _not_regular(path, before.st_mode)
-    if before.st_size > limit:
-        raise _too_large(path, limit)
-    try:  # non-blocking: a FIFO swapped in after the stat cannot hang the open
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
-    except OSError as exc:
-        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if not stat.S_ISREG(mode):
-            raise _not_regular(path, mode)
-        chunks, size = [], 0
-        while size <= limit:
-            chunk = os.read(fd, limit + 1 - size)
-            if not chunk:
-                break
-            chunks.append(chunk)
-            size += len(chunk)
-    except OSError as exc:
-        raise ScenarioError("", f"cannot read {path}: {exc.strerror}") from None
-    finally:
-        os.close(fd)
-    if size > limit:
-        raise _too_large(path, limit)
-    return b"".join(chunks)
-
-
-def _too_large(path: Path, limit: int) -> ScenarioError:
-    return ScenarioError("", f"{path} is larger than the {limit} byte limit on input files "
-                         "(--max-input MiB raises it)")
-
 
 def _check_text_nesting(text: str, limit: int) -> None:
     """Refuse arrays or inline tables nested deeper than ``limit`` (before parsing)."""
@@ -146,7 +90,7 @@ def read_document(path, max_bytes: int = MAX_DOCUMENT_BYTES, max_nesting: int = 
     max_nesting : int
         Nesting limit (default :data:`MAX_NESTING`).
     """
-    return parse_document(_read_capped(Path(path), max_bytes), max_nesting)
+    return parse_document(read_capped(Path(path), max_bytes), max_nesting)
 
 
 def parse_document(raw: bytes, max_nesting: int = MAX_NESTING) -> dict:
