@@ -195,5 +195,54 @@ class Circle:
         out[17] = 0.0
 
 
-__all__ = ["TRAJECTORY", "Circle", "Hover", "call_trajectory", "compiled_trajectory",
+@trajectory
+@dataclass(frozen=True, eq=False)
+class Lissajous:
+    """A Lissajous curve: r_i = c_i + A_i sin(2π f_i t + φ_i) per axis, c = (0, 0, height).
+
+    The default, x at 0.1 Hz and y at 0.2 Hz, is a figure of eight at 1 m height.
+
+    Parameters
+    ----------
+    amplitude : array_like, shape (3,)
+        A per axis, m.
+    frequency : array_like, shape (3,)
+        f per axis, Hz.
+    phase : array_like, shape (3,)
+        φ per axis, rad.
+    height : float
+        z of the centre, m.
+    yaw : float
+        ψ, held constant, rad.
+    """
+
+    amplitude: ArrayField = (1.0, 0.5, 0.0)
+    frequency: ArrayField = (0.1, 0.2, 0.0)
+    phase: ArrayField = (0.0, 0.0, 0.0)
+    height: float = 1.0
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("amplitude", "frequency", "phase"):
+            object.__setattr__(self, name, finite_vector(getattr(self, name), name))
+        object.__setattr__(self, "height", _finite_scalar(self.height, "height"))
+        object.__setattr__(self, "yaw", _finite_scalar(self.yaw, "yaw"))
+
+    @staticmethod
+    def evaluate(t, p, out):
+        """r and its derivatives to snap, ψ, into ``out`` (18,)."""
+        for i in range(3):
+            w = 2.0 * np.pi * p.frequency[i]
+            arg = w * t + p.phase[i]
+            value, rate = p.amplitude[i] * np.sin(arg), p.amplitude[i] * np.cos(arg)
+            for k in range(5):  # d/dt (sin, cos) = ω·(cos, −sin)
+                out[3 * k + i] = value
+                value, rate = w * rate, -w * value
+        out[2] += p.height
+        out[15] = p.yaw
+        out[16] = 0.0
+        out[17] = 0.0
+
+
+__all__ = ["TRAJECTORY", "Circle", "Hover", "Lissajous", "call_trajectory", "compiled_trajectory",
            "evaluate", "require_trajectory", "trajectory"]  # fmt: skip
