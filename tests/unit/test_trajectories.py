@@ -5,6 +5,7 @@ import itertools
 import os
 import re
 
+import numba
 import numpy as np
 import pytest
 
@@ -73,7 +74,7 @@ def _python_twin(traj):
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "python"])
 def test_every_derivative_matches_central_differences_of_evaluate(rng, traj, compiled):
     block = traj if compiled else _python_twin(traj)
-    assert compiled_trajectory(block).python is not compiled
+    assert compiled_trajectory(block).python is (not compiled or bool(numba.config.DISABLE_JIT))
     h = 1e-5
     for t in rng.uniform(*_span(traj), 40):
         plus, minus, here = evaluate(block, t + h), evaluate(block, t - h), evaluate(block, t)

@@ -3,6 +3,7 @@
 import ctypes
 import itertools
 
+import numba
 import numpy as np
 import pytest
 
@@ -34,7 +35,7 @@ WINDS = [
 @pytest.mark.parametrize("block", WINDS, ids=lambda w: type(w).__name__)
 def test_the_winds_compile_and_run_through_the_protocols_entry_point(block):
     made = WIND.compile(block)
-    assert not made.python
+    assert made.python is bool(numba.config.DISABLE_JIT)
     row, out = made.layout.row(block), np.full(3, np.nan)
     WIND.entry_type(made.address)(1.7, ctypes.c_void_p(row.ctypes.data),
                                   ctypes.c_void_p(out.ctypes.data))  # fmt: skip

@@ -82,7 +82,13 @@ def trajectory(cls=None, *, compiled: bool = True):
 def _samples(self, t):
     """The 18 outputs at times ``t`` (s), shape ``np.shape(t) + (18,)``."""
     t = np.asarray(t, dtype=float)
-    return np.array([evaluate(self, float(s)) for s in t.ravel()]).reshape(*t.shape, 18)
+    compiled = compiled_trajectory(self)
+    entry, row = ENTRY_TYPE(compiled.address), compiled.layout.row(self)
+    record, out = ctypes.c_void_p(row.ctypes.data), np.zeros((t.size, 18))
+    for k, s in enumerate(t.ravel()):
+        entry(float(s), record, ctypes.c_void_p(out[k].ctypes.data))
+    compiled.raise_errors()
+    return out.reshape(*t.shape, 18)
 
 
 def require_trajectory(obj):
@@ -101,13 +107,7 @@ def compiled_trajectory(obj) -> CompiledBlock:
 
 def evaluate(obj, t) -> np.ndarray:
     """The 18 outputs of trajectory ``obj`` at time ``t`` (s) through its entry point."""
-    compiled = compiled_trajectory(obj)
-    row = compiled.layout.row(obj)
-    out = np.zeros(18)
-    ENTRY_TYPE(compiled.address)(float(t), ctypes.c_void_p(row.ctypes.data),
-                                 ctypes.c_void_p(out.ctypes.data))  # fmt: skip
-    compiled.raise_errors()
-    return out
+    return _samples(obj, float(t))
 
 
 #: Call the trajectory entry point at ``address`` from compiled code:
