@@ -305,3 +305,19 @@ def test_only_a_regular_csv_file_of_bounded_size_is_read(tmp_path):
     os.mkfifo(fifo)
     _expect_one_line(lambda: CsvTrajectory(fifo), f"path: cannot read {fifo}: a FIFO")
     _expect_one_line(lambda: CsvTrajectory(path, max_bytes=0), "max_bytes must be an integer ≥ 1")
+
+
+def test_a_compiled_loop_calls_a_trajectory_by_address(tmp_path):
+    from prescribed.model.trajectories import call_trajectory
+
+    @numba.njit
+    def sample(address, times, record, out):
+        for k in range(times.shape[0]):
+            call_trajectory(address, times[k], record, out[k])
+
+    for name in ("Circle", "MinimumSnap"):
+        traj = BUILDERS[name](tmp_path)
+        made = compiled_trajectory(traj)
+        times, out = np.linspace(0.0, 5.0, 11), np.zeros((11, 18))
+        sample(made.address, times, made.layout.row(traj), out)
+        np.testing.assert_array_equal(out, traj(times))

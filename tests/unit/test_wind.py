@@ -179,3 +179,18 @@ def _expect_one_line(build, message):
 ])  # fmt: skip
 def test_bad_parameters_are_refused_naming_the_field(build, message):
     _expect_one_line(build, message)
+
+
+def test_a_compiled_loop_calls_a_wind_by_address():
+    from prescribed.model.wind import call_wind
+
+    @numba.njit
+    def sample(address, times, record, out):
+        for k in range(times.shape[0]):
+            call_wind(address, times[k], record, out[k])
+
+    for block in WINDS:
+        made = compiled_wind(block)
+        times, out = np.linspace(0.0, 5.0, 11), np.zeros((11, 3))
+        sample(made.address, times, made.layout.row(block), out)
+        np.testing.assert_array_equal(out, block(times))

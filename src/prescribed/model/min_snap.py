@@ -1,7 +1,7 @@
 """Piecewise-polynomial trajectories: minimum snap through waypoints, and a CSV file's samples.
 
 Minimum snap (Mellinger & Kumar 2011, "Minimum snap trajectory generation and
-control for quadrotors", ICRA, Sec. IV). Through waypoints P_0 … P_M (m) with
+control for quadrotors", ICRA). Through waypoints P_0 … P_M (m) with
 yaws ψ_0 … ψ_M (rad), each flat output σ ∈ {x, y, z, ψ} is, on segment i of
 duration T_i, a polynomial of degree 7 in the segment's normalised time
 τ = (t − t_i)/T_i ∈ [0, 1]:
@@ -33,9 +33,11 @@ unwrapped, so give the yaws as the angles to pass through.
 
 :class:`CsvTrajectory` interpolates samples (t_k, x, y, z[, ψ]) with the
 natural septic spline: degree 7, C⁶, the 4th to 6th derivatives zero at both
-ends. Of all C⁴ interpolants of the samples it has the least ∫ (d⁴σ/dt⁴)² dt
-(Holladay's theorem for degree 2·4 − 1), so it too is a minimum-snap curve,
-through given times and with free end velocities.
+ends. Of all interpolants of the samples with a square-integrable 4th
+derivative it has the least ∫ (d⁴σ/dt⁴)² dt (the least-norm property of the
+natural splines of degree 2m − 1, here m = 4; Holladay's theorem is m = 2), so
+it too is a minimum-snap curve, through given times and with free end
+velocities, and it reproduces any cubic exactly.
 
 Both store their breakpoints and local-time coefficients (highest power first,
 shape (8, segments, 4)) as fields of the record; :func:`piecewise_polynomial`
@@ -52,7 +54,7 @@ from math import factorial
 
 import numpy as np
 
-from .._checks import positive_scalar
+from .._checks import ArrayField, positive_scalar
 from .._jit import jit
 from ..output.files import read_capped
 from .trajectories import trajectory
@@ -242,7 +244,7 @@ class MinimumSnap:
 
     waypoints: np.ndarray
     speed: float = 1.0
-    yaw: object = 0.0
+    yaw: ArrayField | float = 0.0
     knots: np.ndarray = field(init=False, repr=False)
     coefficients: np.ndarray = field(init=False, repr=False)
 

@@ -337,12 +337,14 @@ class Dryden:
 
     def __post_init__(self) -> None:
         _steady(self)
-        for name in ("sigma", "length_scale"):
-            object.__setattr__(self, name, finite_vector(getattr(self, name), name))
-        if np.any(self.sigma < 0):
-            raise ValueError(f"sigma must be ≥ 0, got {self.sigma.tolist()}")
-        if np.any(self.length_scale <= 0):
-            raise ValueError(f"length_scale must be > 0, got {self.length_scale.tolist()}")
+        sigma = finite_vector(self.sigma, "sigma")
+        if np.any(sigma < 0):
+            raise ValueError(f"sigma must be ≥ 0, got {sigma.tolist()}")
+        length_scale = finite_vector(self.length_scale, "length_scale")
+        if np.any(length_scale <= 0):
+            raise ValueError(f"length_scale must be > 0, got {length_scale.tolist()}")
+        object.__setattr__(self, "sigma", sigma)
+        object.__setattr__(self, "length_scale", length_scale)
         for name in ("airspeed", "bandwidth"):
             object.__setattr__(self, name, positive_scalar(getattr(self, name), name))
         for name, low in (("seed", 0), ("components", 1), ("run", 0)):
@@ -351,9 +353,9 @@ class Dryden:
         band = self.band_fraction
         strata = (np.arange(self.components)[:, None] + rng.random((self.components, 3)))
         fractions = band * strata / self.components
-        frequencies = _inverse_fraction(fractions, self.length_scale, self.airspeed)
+        frequencies = _inverse_fraction(fractions, length_scale, self.airspeed)
         phases = rng.uniform(0.0, 2 * np.pi, (self.components, 3))
-        amplitude = self.sigma * np.sqrt(2.0 * band / self.components)
+        amplitude = sigma * np.sqrt(2.0 * band / self.components)
         for name, arr in (("frequencies", frequencies), ("phases", phases),
                           ("amplitude", amplitude)):  # fmt: skip
             arr = np.ascontiguousarray(arr)
@@ -389,7 +391,7 @@ class Dryden:
     @property
     def band_variance(self) -> np.ndarray:
         """The realisation's variance per axis, σ² F(ω_max), (m/s)², shape (3,)."""
-        return self.sigma**2 * self.band_fraction
+        return np.asarray(self.sigma) ** 2 * self.band_fraction
 
     def psd(self, omega) -> np.ndarray:
         """Φ_u, Φ_v, Φ_w (eqs. 1–2) at ``omega`` (rad/s), shape ``np.shape(omega) + (3,)``."""
