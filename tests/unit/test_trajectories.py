@@ -253,6 +253,7 @@ def _expect_one_line(build, message):
     (lambda: Circle(center=(0.0, 0.0)), "center must have 3 entries"),
     (lambda: Hover(position=(0.0, np.inf, 0.0)), "position must be finite"),
     (lambda: Hover(yaw=np.nan), "yaw must be finite"),
+    (lambda: Circle(yaw="north"), "yaw must be a number, got 'north'"),
     (lambda: Lissajous(amplitude=(1.0, 2.0)), "amplitude must have 3 entries"),
     (lambda: Lissajous(height=np.inf), "height must be finite"),
     (lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0], [1, 0, 0]]),

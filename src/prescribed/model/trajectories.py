@@ -116,7 +116,10 @@ call_trajectory = TRAJECTORY.call
 
 
 def _finite_scalar(value, name: str) -> float:
-    x = float(value)
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
     if not np.isfinite(x):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return x
