@@ -138,38 +138,36 @@ def minimum_snap_coefficients(values: np.ndarray, durations: np.ndarray) -> np.n
     Returns the local-time coefficients, highest power first, shape (8, M, d): piece i
     is Σ_n c[7 − n, i]·(t − t_i)ⁿ. See the module for the QP and its constraints.
     """
-    from scipy.sparse import bmat, lil_matrix
+    from scipy.sparse import block_diag, bmat, coo_matrix
     from scipy.sparse.linalg import splu
 
     segments = durations.size
     scaled = durations / durations.mean()  # the optimum in τ is the same in any time unit
     size = COEFFICIENTS * segments
-    rows = 6 * segments + 2
-    a = lil_matrix((rows, size))
-    b = np.zeros((rows, values.shape[1]))
+    entries: list = []  # (row, first column, 8 values) of each constraint's nonzero blocks
+    b = np.zeros((6 * segments + 2, values.shape[1]))
     row = 0
     for i in range(segments):
-        block = slice(COEFFICIENTS * i, COEFFICIENTS * (i + 1))
         for tau, point in ((0.0, values[i]), (1.0, values[i + 1])):
-            a[row, block] = _derivative_row(0, tau)
+            entries.append((row, COEFFICIENTS * i, _derivative_row(0, tau)))
             b[row] = point
             row += 1
     for i in range(1, segments):  # derivatives 1 … 4 continuous at interior waypoint i
-        before = slice(COEFFICIENTS * (i - 1), COEFFICIENTS * i)
-        after = slice(COEFFICIENTS * i, COEFFICIENTS * (i + 1))
+        before, after = COEFFICIENTS * (i - 1), COEFFICIENTS * i
         for k in range(1, 5):
-            a[row, before] = _derivative_row(k, 1.0) / scaled[i - 1] ** k
-            a[row, after] = -_derivative_row(k, 0.0) / scaled[i] ** k
+            entries.append((row, before, _derivative_row(k, 1.0) / scaled[i - 1] ** k))
+            entries.append((row, after, -_derivative_row(k, 0.0) / scaled[i] ** k))
             row += 1
     for k in range(1, 4):  # rest at both ends
-        a[row, 0:COEFFICIENTS] = _derivative_row(k, 0.0)
-        a[row + 1, size - COEFFICIENTS:size] = _derivative_row(k, 1.0)
+        entries.append((row, 0, _derivative_row(k, 0.0)))
+        entries.append((row + 1, size - COEFFICIENTS, _derivative_row(k, 1.0)))
         row += 2
-    q = lil_matrix((size, size))
-    for i, s in enumerate(scaled):
-        q[COEFFICIENTS * i:COEFFICIENTS * (i + 1), COEFFICIENTS * i:COEFFICIENTS * (i + 1)] = (
-            2.0 * snap_cost_matrix(s))
-    kkt = bmat([[q.tocsc(), a.T.tocsc()], [a.tocsc(), None]], format="csc")
+    rows = np.repeat([r for r, _, _ in entries], COEFFICIENTS)
+    columns = np.concatenate([c + np.arange(COEFFICIENTS) for _, c, _ in entries])
+    a = coo_matrix((np.concatenate([v for _, _, v in entries]), (rows, columns)),
+                   shape=(row, size)).tocsc()  # fmt: skip
+    q = block_diag([2.0 * snap_cost_matrix(s) for s in scaled], format="csc")
+    kkt = bmat([[q, a.T], [a, None]], format="csc")
     rhs = np.vstack([np.zeros((size, values.shape[1])), b])
     solution = splu(kkt).solve(rhs)[:size]
     tau_coefficients = solution.reshape(segments, COEFFICIENTS, -1)  # (M, n, d), power n
