@@ -5,10 +5,12 @@ import json
 import math
 import re
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import prescribed
 from prescribed import cli
 from prescribed.scenario import load_scenario, parse_scenario, shipped_scenarios
 from prescribed.studio.runs import MAX_POINTS, initial_states
@@ -20,7 +22,7 @@ BASE = {"scenario": "paper-ts6-accel"}
 
 @pytest.fixture(scope="module")
 def client():
-    require(have("starlette", "uvicorn", "plotly", "httpx"),
+    require(have("starlette", "uvicorn", "httpx"),
             'the studio extra is not installed: pip install -e ".[studio,test]"')
     from starlette.testclient import TestClient
 
@@ -36,13 +38,32 @@ def client():
 
 
 def test_the_page_and_its_scripts_are_served_from_here(client):
-    page = client.get("/").text
+    answer = client.get("/", params={"token": client.headers["x-studio-token"]})
+    assert answer.status_code == 200 and answer.history[0].status_code == 303
+    page = answer.text
     assert re.findall(r"(?:src|href)=\"(https?:)?//", page) == []
-    assert client.get("/static/plotly.min.js").text.startswith("/**")
-    for name in ("studio.js", "studio.css"):
-        assert client.get(f"/static/{name}").status_code == 200
+    loaded = re.findall(r"(?:src|href)=\"(/static/[^\"]+)\"", page)
+    assert set(loaded) == {"/static/vendor/uPlot.iife.min.js", "/static/vendor/uPlot.min.css",
+                           "/static/studio.js", "/static/studio.css"}
+    for path in loaded:
+        assert client.get(path).status_code == 200
+    assert client.get("/static/vendor/uPlot.iife.min.js").text.startswith(
+        "/*! https://github.com/leeoniya/uPlot (v1.6.32) */")
     kinds = client.get("/api/options").json()["kinds"]
     assert {"paper-ppt", "px4", "pt-observer", "cascade-pid"} <= set(kinds)
+
+
+def test_every_file_the_page_loads_is_package_data():
+    """Every file of static/ (uPlot's in vendor/ too) matches a package-data glob of pyproject."""
+    package = Path(prescribed.__file__).parent
+    static = package / "studio" / "static"
+    globs = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())[
+        "tool"]["setuptools"]["package-data"]["prescribed"]
+    packaged = {p for g in globs for p in package.glob(g) if p.is_file()}
+    files = {p for p in static.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+    vendored = ("uPlot.iife.min.js", "uPlot.min.css", "LICENSE")
+    assert {static / "vendor" / name for name in vendored} <= files
+    assert files - packaged == set()
 
 
 def test_simulate_gives_the_metrics_and_points_of_the_same_run_from_python(client):
@@ -161,7 +182,7 @@ def test_studio_without_its_extra_exits_2_naming_the_install(monkeypatch, capsys
 
 
 def test_studio_refuses_a_bad_port_or_file(tmp_path, capsys):
-    require(have("starlette", "uvicorn", "plotly"), "the studio extra is not installed")
+    require(have("starlette", "uvicorn"), "the studio extra is not installed")
     assert cli.main(["studio", "--port", "70000"]) == 2
     (tmp_path / "bad.toml").write_text("duration = 500.0\n")
     assert cli.main(["studio", str(tmp_path / "bad.toml")]) == 2

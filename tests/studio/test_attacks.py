@@ -90,7 +90,7 @@ def write_laws(folder, gain: float) -> None:
 
 def _serve(folder):
     """Start a studio serving ``folder`` (with the files the attacks need); its handles."""
-    require(have("starlette", "uvicorn", "plotly"),
+    require(have("starlette", "uvicorn"),
             'the studio extra is not installed: pip install -e ".[studio]"')
     (folder / "evil.py").write_text(EVIL)
     write_laws(folder, 0.5)
@@ -355,7 +355,7 @@ def test_sigterm_stops_the_studio_within_2_s_while_a_law_never_returns(own_studi
 
 
 def test_sigterm_stops_the_command_within_2_s_while_it_warms_up(tmp_path):
-    require(have("starlette", "uvicorn", "plotly"), "the studio extra is not installed")
+    require(have("starlette", "uvicorn"), "the studio extra is not installed")
     process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", "--port", "0"],
                                cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True)  # fmt: skip
@@ -374,7 +374,7 @@ def test_sigterm_stops_the_command_within_2_s_while_it_warms_up(tmp_path):
 
 
 def test_beyond_loopback_the_token_stays_and_a_warning_is_printed(tmp_path):
-    require(have("starlette", "uvicorn", "plotly"), "the studio extra is not installed")
+    require(have("starlette", "uvicorn"), "the studio extra is not installed")
     process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", "--port", "0",
                                 "--host", "0.0.0.0"], cwd=tmp_path, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)  # fmt: skip

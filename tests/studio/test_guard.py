@@ -4,7 +4,7 @@ import pytest
 
 from tests.requirements import require_extra_here
 
-require_extra_here("studio", "starlette", "uvicorn", "plotly")
+require_extra_here("studio", "starlette", "uvicorn")
 
 from prescribed.studio.guard import (  # noqa: E402
     cookie_name,

@@ -41,7 +41,7 @@ REDRAW_TIMEOUT_MS = 60_000
 
 @pytest.fixture(scope="module")
 def server():
-    require(have("starlette", "uvicorn", "plotly"),
+    require(have("starlette", "uvicorn"),
             'the studio extra is not installed: pip install -e ".[studio]"')
     process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", "--port", "0"],
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -93,6 +93,8 @@ def page(server, tmp_path_factory):
         tab = context.new_page()
         errors: list[str] = []
         tab.on("pageerror", lambda e: errors.append(str(e)))
+        tab.on("console", lambda m: errors.append(m.text)  # what the page's policy refused
+               if "Content Security Policy" in m.text else None)
         tab.on("request", lambda r: errors.append(f"left the server: {r.url}")
                if not r.url.startswith((server[0], "data:", "blob:")) else None)
         assert tab.goto(server[0]).status == 403  # without the token: refused
@@ -127,9 +129,29 @@ def page_metrics(tab, kind: str) -> dict:
 
 
 def plotted(tab, plot: str, kind: str, axis) -> list:
-    return tab.evaluate(f"""document.getElementById('{plot}').data.filter(d => d.meta &&
-        d.meta.kind === '{kind}' && d.meta.pin === null && d.meta.axis === {json.dumps(axis)})
-        .map(d => Array.from(d.y))[0]""")
+    """The y values of ``kind``'s current curve (``axis``: its row or None) in the page's model
+    of figure ``plot``, checked to be the very array its uPlot chart holds."""
+    return tab.evaluate(f"""(() => {{
+        const match = (s) => s.meta.kind === {json.dumps(kind)} && s.meta.pin === null &&
+                             s.meta.axis === {json.dumps(axis)};
+        const model = window.studio.plots[{json.dumps(plot)}].series.filter(match);
+        const holder = window.studio.charts[{json.dumps(plot)}];
+        const drawn = holder.fig.rows.flatMap((row, r) => row.series.flatMap((s, i) =>
+            match(s) ? [holder.charts[r].data[i + 1]] : []));
+        if (model.length !== 1 || drawn.length !== 1 || drawn[0] !== model[0].y) return null;
+        return Array.from(model[0].y);
+    }})()""")
+
+
+def marks(tab, plot: str) -> dict:
+    """The vertical lines (``x``) and horizontal lines (``y``) drawn on figure ``plot``, and
+    the x range of its charts."""
+    return tab.evaluate(f"""(() => {{
+        const id = {json.dumps(plot)}, holder = window.studio.charts[id];
+        const model = window.studio.plots[id].marks;
+        return {{ ...model, drawn: holder.fig.marks === model,
+                  x_ranges: holder.charts.map((u) => [u.scales.x.min, u.scales.x.max]) }};
+    }})()""")
 
 
 def python_run(ts: float, every: int | None = None):
@@ -164,8 +186,11 @@ def test_moving_ts_redraws_what_python_computes(page):
     expected = json.loads(json.dumps(full.metrics_of(0)))
     assert metrics == {k: expected[k] for k in metrics}
     assert metrics["error_at_ts"] != before_metrics["error_at_ts"]
-    shapes = page.evaluate("document.getElementById('plot-z1').layout.shapes")
-    assert shapes[0]["x0"] == ts  # ts is marked where it now is
+    for plot in ("plot-attitude", "plot-z1", "plot-z1-log", "plot-torque"):
+        drawn = marks(page, plot)  # ts is marked where it now is, inside every row's x range
+        assert drawn["drawn"] and [(m["at"], m["label"]) for m in drawn["x"]] == [(ts, "ts")]
+        assert all(low <= ts <= high for low, high in drawn["x_ranges"])
+    assert [m["at"] for m in marks(page, "plot-z1-log")["y"]] == [sc.tol]
     print(f"\nslider input → redraw (30 s scenario, 1 kHz, {len(norm)} points per curve): "
           f"median {statistics.median(timings):.0f} ms, max {max(timings):.0f} ms over "
           f"{len(timings)} moves: {', '.join(f'{t:.0f}' for t in timings)}")
@@ -211,13 +236,24 @@ def test_the_downloaded_toml_gives_the_pages_metrics(page, tmp_path):
 
 def test_pin_monte_carlo_and_screenshot(page, tmp_path):
     page.click("#pin")
-    wait_until(page, "document.getElementById('plot-z1').data.some(d => d.meta && "
-               "d.meta.pin === 0)", REDRAW_TIMEOUT_MS)  # fmt: skip
+    wait_until(page, "window.studio.plots['plot-z1'].series.some(s => s.meta.pin === 0)",
+               REDRAW_TIMEOUT_MS)
     page.fill("#mc-runs", "20")
     page.click("#mc-run")
     wait_until(page, "window.studio.monteCarlo && window.studio.monteCarlo.runs === 20",
                REDRAW_TIMEOUT_MS)
     assert page.locator("#mc-result").inner_text().startswith("success 20 / 20")
+    pinned = page.evaluate("""window.studio.plots['plot-z1'].series.filter(s => s.meta.axis === 0)
+        .map(s => [s.meta.pin, s.name, Array.from(s.y)])""")
+    assert [(p, name) for p, name, _ in pinned] == [(0, "pin 1 paper-ppt"), (None, "paper-ppt")]
+    assert pinned[0][2] == pinned[1][2]  # the pinned run is the run it pinned
+    errors = [e for e in page.evaluate("window.studio.monteCarlo.errors") if e and e > 0]
+    bars = page.evaluate("window.studio.plots['plot-mc'].series[0]")
+    width = bars["x"][1] - bars["x"][0]
+    assert sum(bars["y"]) == len(errors) == 20
+    for e in errors:  # each run's log10 error is in a bin, the first and last hold the extremes
+        assert bars["x"][0] - width / 2 - 1e-9 <= math.log10(e) <= bars["x"][-1] + width / 2 + 1e-9
+    assert bars["y"][0] > 0 and bars["y"][-1] > 0
     shot = tmp_path / "studio.png"
     page.screenshot(path=str(shot))
     assert shot.stat().st_size > 10_000

@@ -6,7 +6,7 @@ import pytest
 
 from tests.requirements import require_extra_here
 
-require_extra_here("studio", "starlette", "uvicorn", "plotly")
+require_extra_here("studio", "starlette", "uvicorn")
 
 from prescribed.studio import catalogue  # noqa: E402
 from prescribed.studio.app import json_depth  # noqa: E402

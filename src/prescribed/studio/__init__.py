@@ -9,7 +9,7 @@ the Starlette app and :mod:`.server` starts it.
 """
 
 #: The modules the studio needs beyond the core install (``pip install -e ".[studio]"``).
-REQUIRED = ("starlette", "uvicorn", "plotly")
+REQUIRED = ("starlette", "uvicorn")
 
 
 def missing_requirements() -> list[str]:

@@ -1,11 +1,11 @@
-"""The studio's web app: a small Starlette (ASGI) app served by uvicorn, Plotly drawn locally.
+"""The studio's web app: a small Starlette (ASGI) app served by uvicorn, plots drawn by uPlot.
 
-Routes: ``/`` the page; ``/static/…`` its script and style, and
-``/static/plotly.min.js`` from the installed ``plotly`` package (nothing is
-loaded from another host). ``POST /api/form``, ``/api/simulate``,
-``/api/scenario.toml`` (the first controller's file), ``/api/scenarios.zip`` (every
-controller's), ``/api/trajectory.csv`` and ``/api/monte-carlo`` take
-the page state (see :mod:`prescribed.studio.documents`) as JSON.
+Routes: ``/`` the page; ``/static/…`` its script and style, and uPlot's
+(``static/vendor/``, uPlot 1.6.32, MIT; nothing is loaded from another host).
+``POST /api/form``, ``/api/simulate``, ``/api/scenario.toml`` (the first
+controller's file), ``/api/scenarios.zip`` (every controller's),
+``/api/trajectory.csv`` and ``/api/monte-carlo`` take the page state (see
+:mod:`prescribed.studio.documents`) as JSON.
 
 Only the page the studio served may call the API (:mod:`.guard`: token,
 ``Host``, ``Origin``, JSON only). A request may name only the laws, signal
@@ -35,7 +35,7 @@ import anyio
 from starlette.applications import Starlette
 from starlette.concurrency import run_in_threadpool
 from starlette.requests import Request
-from starlette.responses import FileResponse, HTMLResponse, JSONResponse, Response
+from starlette.responses import HTMLResponse, JSONResponse, Response
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
@@ -72,12 +72,6 @@ class _RefusedError(Exception):
     def __init__(self, status: int, field: str, message: str):
         super().__init__(message)
         self.status, self.field, self.message = status, field, message
-
-
-def _plotly_js() -> Path:
-    import plotly
-
-    return Path(plotly.__file__).with_name("package_data") / "plotly.min.js"
 
 
 def json_depth(body: bytes) -> int:
@@ -242,9 +236,6 @@ def create_app(served: dict[str, documents.Base], initial: str, folder: Path | N
                                         "monte_carlo_seconds": monte_carlo_limit}},
                             headers={"cache-control": "no-store"})  # fmt: skip
 
-    async def plotly_js(request: Request) -> Response:
-        return FileResponse(_plotly_js(), media_type="text/javascript")
-
     def warm_up():
         try:
             locked("warm", {"base": {"scenario": initial}}, WARM_LIMIT)
@@ -263,7 +254,6 @@ def create_app(served: dict[str, documents.Base], initial: str, folder: Path | N
         Route("/api/trajectory.csv", endpoint("trajectory", csv_answer), methods=["POST"]),
         Route("/api/monte-carlo", endpoint("monte_carlo", JSONResponse, monte_carlo_limit),
               methods=["POST"]),
-        Route("/static/plotly.min.js", plotly_js),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
     app = Guard(Starlette(routes=routes), token or new_token(), bound)

@@ -37,8 +37,8 @@ SECURITY_HEADERS = {
     "x-frame-options": "DENY",
     "referrer-policy": "no-referrer",
     "cross-origin-resource-policy": "same-origin",
-    "content-security-policy": ("default-src 'self'; script-src 'self'; style-src 'self' "
-                                "'unsafe-inline'; img-src 'self' data: blob:; "
+    "content-security-policy": ("default-src 'self'; script-src 'self'; style-src 'self'; "
+                                "img-src 'self' data: blob:; "
                                 "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; "
                                 "form-action 'none'"),
 }

@@ -1,5 +1,5 @@
 // prescribed studio: the page. Fields come from /api/form (generated from the laws'
-// dataclasses); every change is sent, debounced, to /api/simulate and redrawn with Plotly.
+// dataclasses); every change is sent, debounced, to /api/simulate and redrawn with uPlot.
 "use strict";
 
 const DEBOUNCE_MS = 10;
@@ -274,30 +274,17 @@ async function download(path, name) {
 }
 
 // ----------------------------------------------------------------------------- drawing
+// Each figure is a model, S.plots[id] = { series: [{ meta, name, x, y }], marks }, drawn by
+// one small uPlot chart per row (S.charts[id]). marks.x: vertical lines [{ at, label, color }]
+// on every row (ts); marks.y: horizontal lines [{ row, at, color }] (tol, the rotors'
+// authority). A redraw with the same series only hands uPlot the new arrays (setData); the
+// charts are built again when the series change (pins, controllers, motors). null is a gap.
 
-function tsShapes(ts) {
-  if (ts === null || ts === undefined) return { shapes: [], annotations: [] };
-  return {
-    shapes: [{ type: "line", xref: "x", yref: "paper", x0: ts, x1: ts, y0: 0, y1: 1,
-               line: { dash: "dash", color: "#888", width: 1 } }],
-    annotations: [{ x: ts, y: 1, xref: "x", yref: "paper", text: "ts", showarrow: false,
-                    yanchor: "bottom" }],
-  };
-}
-
-function rowsLayout(title, units, ts, rows = 3, names = AXES) {
-  const gap = 0.04, h = (1 - gap * (rows - 1)) / rows;
-  const layout = { title: { text: `${title} against t (s)`, font: { size: 13 } },
-                   margin: { l: 60, r: 10, t: 30, b: 20 }, showlegend: true,
-                   legend: { orientation: "h", y: -0.08 }, xaxis: { anchor: `y${rows}` },
-                   ...tsShapes(ts) };
-  for (let r = 0; r < rows; r++) {
-    const name = r === 0 ? "yaxis" : `yaxis${r + 1}`;
-    const top = 1 - r * (h + gap);
-    layout[name] = { domain: [top - h, top], title: { text: `${names[r]} ${units}` } };
-  }
-  return layout;
-}
+const SYNC = uPlot.sync("t");  // the time charts share their cursor
+const ROW_HEIGHT = 112, SINGLE_HEIGHT = 280, AXIS_WIDTH = 64;
+const DASH = { dash: [6, 4], dot: [2, 3] };
+S.plots = {};
+S.charts = {};
 
 function runSets() {
   const sets = S.pins.map((pin, p) => ({ runs: pin.runs, pin: p, label: pin.label }));
@@ -306,7 +293,7 @@ function runSets() {
 }
 
 function lineStyle(set, i) {
-  if (set.pin === null) return { color: COLORS[i % COLORS.length], width: 1.5 };
+  if (set.pin === null) return { color: COLORS[i % COLORS.length], width: 1.5, dash: null };
   return { color: PIN_COLORS[set.pin % PIN_COLORS.length], width: 1, dash: "dot" };
 }
 
@@ -314,84 +301,257 @@ function traceName(set, run, extra) {
   return (set.pin === null ? run.kind : `pin ${set.pin + 1} ${run.kind}`) + (extra ? ` ${extra}` : "");
 }
 
-function axisTraces(key, rows = 3) {
-  const traces = [];
-  for (const set of runSets()) {
-    set.runs.forEach((run, i) => {
-      for (let a = 0; a < rows; a++) {
-        traces.push({ x: run.traces.t, y: run.traces[key][a], type: "scatter", mode: "lines",
-                      xaxis: "x", yaxis: a === 0 ? "y" : `y${a + 1}`, line: lineStyle(set, i),
-                      name: traceName(set, run), legendgroup: traceName(set, run),
-                      showlegend: a === 0,
-                      meta: { kind: run.kind, what: key, axis: a, pin: set.pin } });
+function sameValues(a, b) {
+  if (a === b) return true;
+  if (a.length !== b.length) return false;
+  for (let i = 0; i < a.length; i++) if (a[i] !== b[i]) return false;
+  return true;
+}
+
+// uPlot's aligned data [x, y1, y2, …]: one x when every series has it, else joined on the
+// union of the x values (uPlot.join leaves undefined, which uPlot spans, where a series has
+// no point; its nulls stay gaps).
+function aligned(series) {
+  if (series.every((s) => sameValues(s.x, series[0].x))) return [series[0].x, ...series.map((s) => s.y)];
+  return uPlot.join(series.map((s) => [s.x, s.y]));
+}
+
+function extendRange(min, max, levels) {
+  for (const v of levels) {
+    if (v === null || !Number.isFinite(v)) continue;
+    min = min === null ? v : Math.min(min, v);
+    max = max === null ? v : Math.max(max, v);
+  }
+  return [min, max];
+}
+
+function drawMarks(u, fig, row) {
+  const { ctx } = u, { left, top, width, height } = u.bbox, ratio = uPlot.pxRatio || 1;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(left, top, width, height);
+  ctx.clip();
+  ctx.lineWidth = ratio;
+  ctx.font = `${11 * ratio}px system-ui, sans-serif`;
+  for (const mark of fig.marks.x) {
+    const x = Math.round(u.valToPos(mark.at, "x", true));
+    ctx.strokeStyle = ctx.fillStyle = mark.color;
+    ctx.setLineDash(DASH[mark.dash || "dash"].map((d) => d * ratio));
+    ctx.beginPath();
+    ctx.moveTo(x, top);
+    ctx.lineTo(x, top + height);
+    ctx.stroke();
+    if (mark.label && row === 0) {  // beside the line, on its left near the right edge
+      const w = ctx.measureText(mark.label).width, gap = 3 * ratio;
+      ctx.fillText(mark.label, x + gap + w > left + width ? x - gap - w : x + gap, top + 11 * ratio);
+    }
+  }
+  for (const mark of fig.marks.y) {
+    if (mark.row !== row) continue;
+    const y = Math.round(u.valToPos(mark.at, "y", true));
+    ctx.strokeStyle = mark.color;
+    ctx.setLineDash(DASH.dot.map((d) => d * ratio));
+    ctx.beginPath();
+    ctx.moveTo(left, y);
+    ctx.lineTo(left + width, y);
+    ctx.stroke();
+  }
+  ctx.restore();
+}
+
+function decade(v) {
+  return v !== null && v > 0 && Math.abs(Math.log10(v) - Math.round(Math.log10(v))) < 1e-9;
+}
+
+function logTicks(u, splits) {
+  return splits.map((v) => (decade(v) ? `1e${Math.round(Math.log10(v))}` : ""));
+}
+
+function chartOptions(holder, fig, r, width) {
+  const row = fig.rows[r], last = r === fig.rows.length - 1;
+  const yRange = (u, min, max) => {
+    [min, max] = extendRange(min, max, holder.fig.marks.y.filter((m) => m.row === r).map((m) => m.at));
+    if (fig.bars) return [0, max === null ? 1 : 1.05 * max];
+    if (fig.log) return min === null ? [1e-6, 1] : uPlot.rangeLog(min, max, 10, true);
+    return min === null ? [-1, 1] : uPlot.rangeNum(min, max, 0.1, true);
+  };
+  const xRange = (u, min, max) => {
+    if (fig.bars && min !== null) {  // the bins' edges, not their centres
+      min -= holder.fig.binWidth / 2;
+      max += holder.fig.binWidth / 2;
+    }
+    [min, max] = extendRange(min, max, holder.fig.marks.x.map((m) => m.at));
+    return min === null ? [0, 1] : min === max ? [min - 0.5, max + 0.5] : [min, max];
+  };
+  return {
+    width, height: fig.rows.length > 1 ? ROW_HEIGHT + (last ? 30 : 0) : SINGLE_HEIGHT,
+    legend: { show: false },
+    cursor: fig.bars ? { drag: { x: false, y: false } } : { sync: { key: SYNC.key } },
+    scales: { x: { time: false, range: xRange },
+              y: fig.log ? { distr: 3, log: 10, range: yRange } : { range: yRange } },
+    axes: [
+      last ? { label: fig.xLabel, labelSize: 16, size: 30 }
+        : { values: (u, splits) => splits.map(() => ""), size: 4, ticks: { show: false } },
+      { label: row.label, labelSize: 16, size: AXIS_WIDTH - 16,
+        ...(fig.log ? { values: logTicks,
+                        grid: { filter: (u, splits) => splits.map((v) => (decade(v) ? v : null)) } }
+          : {}) },
+    ],
+    series: [{}, ...row.series.map((s) => ({
+      label: s.name, stroke: s.color, width: s.width, dash: s.dash ? DASH[s.dash] : undefined,
+      alpha: s.alpha === undefined ? 1 : s.alpha, points: { show: false }, spanGaps: false,
+      ...(fig.bars ? { fill: s.color, paths: uPlot.paths.bars({ size: [1, Infinity], gap: 1 }) } : {}),
+    }))],
+    hooks: { draw: [(u) => drawMarks(u, holder.fig, r)] },
+  };
+}
+
+function renderLegend(fig) {
+  const legend = el("div", { class: "legend" });
+  const seen = new Set();
+  for (const row of fig.rows) {
+    for (const s of row.series) {
+      if (seen.has(s.name)) continue;
+      seen.add(s.name);
+      const swatch = el("span", { class: "swatch" });
+      swatch.style.borderTopColor = s.color;
+      swatch.style.borderTopStyle = s.dash === "dot" ? "dotted" : s.dash ? "dashed" : "solid";
+      swatch.style.opacity = s.alpha === undefined ? 1 : s.alpha;
+      const item = el("button", { type: "button", class: "entry", "data-name": s.name }, swatch, s.name);
+      legend.append(item);
+    }
+  }
+  return legend;
+}
+
+function toggleSeries(holder, name, item) {
+  const show = item.classList.toggle("off") === false;
+  holder.charts.forEach((u, r) => holder.fig.rows[r].series.forEach((s, i) => {
+    if (s.name === name) u.setSeries(i + 1, { show });
+  }));
+}
+
+// Draw figure `fig` ({ rows: [{ label, series }], marks, log, bars, xLabel, title }) in the
+// div `id`: the model is kept in S.plots[id], what uPlot draws is read from it.
+function render(id, fig) {
+  const div = document.getElementById(id);
+  div.hidden = false;
+  S.plots[id] = { series: fig.rows.flatMap((row) => row.series.map((s) => ({
+    meta: s.meta, name: s.name, x: s.x, y: s.y }))), marks: fig.marks };
+  const key = JSON.stringify([fig.title, fig.log, fig.bars, fig.rows.map((row) => [row.label,
+    row.series.map((s) => [s.name, s.color, s.width, s.dash, s.alpha])])]);
+  let holder = S.charts[id];
+  if (holder && holder.key === key) {
+    holder.fig = fig;
+    holder.title.textContent = fig.title;
+    fig.rows.forEach((row, r) => holder.charts[r].setData(aligned(row.series)));
+    return;
+  }
+  if (holder) holder.charts.forEach((u) => u.destroy());
+  const title = el("div", { class: "title", text: fig.title });
+  holder = { key, fig, title, charts: [] };
+  S.charts[id] = holder;
+  const legend = renderLegend(fig);
+  legend.addEventListener("click", (e) => {
+    const item = e.target.closest(".entry");
+    if (item) toggleSeries(holder, item.dataset.name, item);
+  });
+  div.replaceChildren(title, legend);
+  const width = Math.max(200, div.clientWidth);
+  holder.charts = fig.rows.map((row, r) => new uPlot(chartOptions(holder, fig, r, width),
+                                                      aligned(row.series), div));
+  if (!div._observer) {
+    div._observer = new ResizeObserver(() => {
+      const now = S.charts[id], w = Math.max(200, div.clientWidth);
+      if (now && now.charts.length && w !== now.charts[0].width) {
+        now.charts.forEach((u) => u.setSize({ width: w, height: u.height }));
       }
     });
+    div._observer.observe(div);
   }
-  return traces;
+}
+
+function hide(id) {
+  const holder = S.charts[id];
+  if (holder) holder.charts.forEach((u) => u.destroy());
+  delete S.charts[id];
+  delete S.plots[id];
+  const div = document.getElementById(id);
+  div.replaceChildren();
+  div.hidden = true;
+}
+
+function tsMarks(ts) {
+  return ts === null || ts === undefined ? [] : [{ at: ts, label: "ts", color: "#888", dash: "dash" }];
+}
+
+function lineSeries(run, set, i, y, what, axis, extra = {}) {
+  return { x: run.traces.t, y, name: traceName(set, run, extra.suffix), ...lineStyle(set, i),
+           ...extra.style, meta: { kind: run.kind, what, axis, pin: set.pin } };
+}
+
+function axisRows(key, units, names = AXES) {
+  const rows = names.map((name) => ({ label: `${name} ${units}`, series: [] }));
+  for (const set of runSets()) {
+    set.runs.forEach((run, i) => rows.forEach((row, a) => row.series.push(
+      lineSeries(run, set, i, run.traces[key][a], key, a))));
+  }
+  return rows;
+}
+
+// The values a log axis can place: a value ≤ 0 is a gap there.
+function positive(y) {
+  return y.some((v) => v !== null && v <= 0) ? y.map((v) => (v !== null && v > 0 ? v : null)) : y;
 }
 
 async function draw(response) {
   S.last = response;
-  const ts = response.ts;
-  const config = { responsive: true, displaylogo: false };
-  const attitude = axisTraces("theta");
-  const first = response.runs[0];
-  for (let a = 0; a < 3; a++) {
-    attitude.push({ x: first.traces.t, y: first.traces.theta_d[a], type: "scatter", mode: "lines",
-                    xaxis: "x", yaxis: a === 0 ? "y" : `y${a + 1}`, name: "Θd",
-                    legendgroup: "Θd", showlegend: a === 0,
-                    line: { color: "#000", width: 1, dash: "dash" },
-                    meta: { kind: null, what: "theta_d", axis: a, pin: null } });
-  }
+  const ts = response.ts, first = response.runs[0];
+  const figure = (title, rows, more = {}) => ({
+    title, rows, xLabel: "t (s)", log: false, bars: false, marks: { x: tsMarks(ts), y: [] }, ...more });
+  const attitude = axisRows("theta", "(rad)");
+  attitude.forEach((row, a) => row.series.push({
+    x: first.traces.t, y: first.traces.theta_d[a], name: "Θd", color: "#000", width: 1,
+    dash: "dash", meta: { kind: null, what: "theta_d", axis: a, pin: null } }));
+  render("plot-attitude", figure("Θ and Θd against t (s)", attitude));
+  render("plot-z1", figure("z1 = Θ − Θd against t (s)", axisRows("z1", "(rad)")));
   const norms = [];
   for (const set of runSets()) {
-    set.runs.forEach((run, i) => norms.push({
-      x: run.traces.t, y: run.traces.z1_norm, type: "scatter", mode: "lines",
-      line: lineStyle(set, i), name: traceName(set, run),
-      meta: { kind: run.kind, what: "z1_norm", axis: null, pin: set.pin } }));
+    set.runs.forEach((run, i) => norms.push(
+      lineSeries(run, set, i, positive(run.traces.z1_norm), "z1_norm", null)));
   }
-  const logLayout = { title: { text: "max|z1| (rad), log scale", font: { size: 13 } },
-                      margin: { l: 60, r: 10, t: 30, b: 35 }, yaxis: { type: "log", exponentformat: "e" },
-                      xaxis: { title: { text: "t (s)" } }, legend: { orientation: "h", y: -0.2 },
-                      ...tsShapes(ts) };
-  logLayout.shapes.push({ type: "line", xref: "paper", x0: 0, x1: 1, y0: response.tol, y1: response.tol,
-                          line: { color: "#0a7a2f", width: 1, dash: "dot" } });
-  const torqueLayout = rowsLayout("τ commanded", "(N·m)", ts, 3, ["τ1", "τ2", "τ3"]);
-  if (response.authority) {
-    response.authority.forEach((a, r) => {
-      for (const y of [a, -a]) {
-        torqueLayout.shapes.push({ type: "line", xref: "paper", yref: r === 0 ? "y" : `y${r + 1}`,
-                                   x0: 0, x1: 1, y0: y, y1: y,
-                                   line: { color: "#b00020", width: 1, dash: "dot" } });
-      }
-    });
-  }
-  const jobs = [
-    Plotly.react("plot-attitude", attitude, rowsLayout("Θ and Θd", "(rad)", ts), config),
-    Plotly.react("plot-z1", axisTraces("z1"), rowsLayout("z1 = Θ − Θd", "(rad)", ts), config),
-    Plotly.react("plot-z1-log", norms, logLayout, config),
-    Plotly.react("plot-torque", axisTraces("tau"), torqueLayout, config),
-  ];
+  const tolMark = { row: 0, at: response.tol, color: "#0a7a2f" };
+  render("plot-z1-log", figure("max|z1| (rad), log scale", [{ label: "max|z1| (rad)", series: norms }],
+                               { log: true, marks: { x: tsMarks(ts), y: [tolMark] } }));
+  const authority = (response.authority || []).flatMap((a, row) => [a, -a].map(
+    (at) => ({ row, at, color: "#b00020" })));
+  render("plot-torque", figure("τ commanded against t (s)",
+                               axisRows("tau", "(N·m)", ["τ1", "τ2", "τ3"]),
+                               { marks: { x: tsMarks(ts), y: authority } }));
   const motors = [];
   for (const set of runSets()) {
     set.runs.forEach((run, i) => {
       if (!run.traces.motor_speed) return;
-      run.traces.motor_speed.forEach((w, m) => motors.push({
-        x: run.traces.t, y: w, type: "scatter", mode: "lines", name: `${traceName(set, run)} w${m + 1}`,
-        line: { ...lineStyle(set, i), width: 1 }, opacity: 0.5 + 0.5 * (m === 0),
-        meta: { kind: run.kind, what: "motor_speed", axis: m, pin: set.pin } }));
+      run.traces.motor_speed.forEach((w, m) => motors.push(lineSeries(run, set, i, w, "motor_speed", m, {
+        suffix: `w${m + 1}`, style: { width: 1, alpha: 0.5 + 0.5 * (m === 0) } })));
     });
   }
-  const motorDiv = $("#plot-motors");
-  motorDiv.hidden = motors.length === 0;
   if (motors.length) {
-    jobs.push(Plotly.react("plot-motors", motors, {
-      title: { text: "motor speeds (rad/s)", font: { size: 13 } }, margin: { l: 60, r: 10, t: 30, b: 35 },
-      xaxis: { title: { text: "t (s)" } }, ...tsShapes(ts) }, config));
-  }
+    render("plot-motors", figure("motor speeds (rad/s)", [{ label: "ω (rad/s)", series: motors }]));
+  } else hide("plot-motors");
   renderMetrics(response);
-  await Promise.all(jobs);
   await new Promise((resolve) => requestAnimationFrame(() => resolve()));
+}
+
+// A histogram of `values`: ⌈√n⌉ bins (5 to 40) of equal width over their range.
+function histogram(values) {
+  let lo = Math.min(...values), hi = Math.max(...values);
+  if (!(hi - lo > 1e-9)) { lo -= 0.05; hi += 0.05; }
+  const bins = Math.min(40, Math.max(5, Math.ceil(Math.sqrt(values.length))));
+  const width = (hi - lo) / bins;
+  const counts = new Array(bins).fill(0);
+  for (const v of values) counts[Math.min(bins - 1, Math.floor((v - lo) / width))] += 1;
+  return { centres: counts.map((_, b) => lo + (b + 0.5) * width), counts, width };
 }
 
 const METRICS = [
@@ -468,15 +628,18 @@ async function monteCarlo() {
   $("#mc-result").textContent = `success ${out.success} / ${out.runs} ` +
     `(${(100 * out.fraction).toFixed(1)} %: status ok and ${what} ≤ ${out.tol} rad); ${statuses}`;
   const logs = out.errors.filter((e) => e !== null && e > 0).map((e) => Math.log10(e));
-  const div = $("#plot-mc");
-  div.hidden = false;
-  await Plotly.react(div, [{ x: logs, type: "histogram", marker: { color: COLORS[0] },
-                             name: what }], {
-    title: { text: `log10 ${what} (rad), ${out.runs} initial states`, font: { size: 13 } },
-    margin: { l: 50, r: 10, t: 30, b: 35 },
-    shapes: [{ type: "line", xref: "x", yref: "paper", x0: Math.log10(out.tol),
-               x1: Math.log10(out.tol), y0: 0, y1: 1, line: { color: "#0a7a2f", dash: "dot" } }],
-  }, { responsive: true, displaylogo: false });
+  if (!logs.length) hide("plot-mc");
+  else {
+    const bins = histogram(logs);
+    render("plot-mc", {
+      title: `log10 ${what} (rad), ${out.runs} initial states`, xLabel: `log10 ${what} (rad)`,
+      log: false, bars: true, binWidth: bins.width,
+      marks: { x: [{ at: Math.log10(out.tol), label: "tol", color: "#0a7a2f", dash: "dot" }], y: [] },
+      rows: [{ label: "runs", series: [{
+        x: bins.centres, y: bins.counts, name: what, color: COLORS[0], width: 1,
+        meta: { kind: S.controllers[0].kind, what: out.metric, axis: null, pin: null } }] }],
+    });
+  }
   S.monteCarlo = out;
 }
 
