@@ -22,7 +22,7 @@ BASE = {"scenario": "paper-ts6-accel"}
 
 @pytest.fixture(scope="module")
 def client():
-    require(have("starlette", "uvicorn", "httpx"),
+    require(have("starlette", "uvicorn", "httpx2"),
             'the studio extra is not installed: pip install -e ".[studio,test]"')
     from starlette.testclient import TestClient
 

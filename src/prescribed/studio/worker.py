@@ -141,6 +141,10 @@ class Worker:
         process = self.process
         if process is not None:
             process.kill()
+            try:
+                process.wait(2)  # reaped, so no process outlives the studio
+            except subprocess.TimeoutExpired:
+                pass
 
     def call(self, name: str, state: dict, limit: float, generation=None):
         """The outcome of job ``name`` (a function of :mod:`.jobs`) on ``state``.
