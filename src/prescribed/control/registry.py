@@ -10,6 +10,7 @@ same law with a disturbance observer attached (:mod:`.observed`).
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.metadata
 import os
@@ -64,7 +65,16 @@ class UnknownLawError(LookupError):
 
 
 def plugins() -> dict[str, importlib.metadata.EntryPoint]:
-    """Laws registered by installed packages (entry-point group ``prescribed.controllers``)."""
+    """Laws registered by installed packages (entry-point group ``prescribed.controllers``).
+
+    Read once per import path (``sys.path``): scanning every installed package's metadata
+    takes about 0.1 s, and a scenario names its law several times while it is checked.
+    """
+    return dict(_plugins_on(tuple(sys.path)))
+
+
+@functools.lru_cache(maxsize=4)
+def _plugins_on(path: tuple[str, ...]) -> dict[str, importlib.metadata.EntryPoint]:
     return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
 
 
