@@ -8,7 +8,7 @@ law of :mod:`prescribed.control.paper_ppt` with ts = −∞.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -38,8 +38,9 @@ class Backstepping:
         :func:`~prescribed.from_plant`).
     """
 
-    c1: float = 5.0
-    c2: float = 5.0
+    # tune ranges (prescribed tune): the paper's c1 = c2 = 5 1/s, a decade each way
+    c1: float = field(default=5.0, metadata={"tune": (0.5, 50.0, "log")})
+    c2: float = field(default=5.0, metadata={"tune": (0.5, 50.0, "log")})
     after_ts: AfterTs = AfterTs.AS_PRINTED
     inertia: ArrayField = from_plant("inertia")
 

@@ -15,7 +15,7 @@ k1, k2 > 0. The settling time depends on the initial state.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -44,8 +44,10 @@ class FiniteTime:
         :func:`~prescribed.from_plant`).
     """
 
-    k1: float = 25.0
-    k2: float = 10.0
+    # tune ranges (prescribed tune): the defaults a decade each way; a2 is the exponent
+    # that makes the law finite-time and is left as designed
+    k1: float = field(default=25.0, metadata={"tune": (2.5, 250.0, "log")})
+    k2: float = field(default=10.0, metadata={"tune": (1.0, 100.0, "log")})
     a2: float = 0.7
     inertia: ArrayField = from_plant("inertia")
 

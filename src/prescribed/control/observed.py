@@ -99,9 +99,10 @@ def with_observer(law_cls: type, observer: ObserverKind | str = "eso", *, name: 
     if model not in fields:
         own[model] = (np.ndarray, from_plant("inertia"))
     types = {f.name: f.type for f in dataclasses.fields(law_cls)}
+    metadata = {f.name: f.metadata for f in dataclasses.fields(law_cls)}  # tune ranges, …
     extra: list = [(field, kind_, dataclasses.field(default=given.pop(field, value)))
                    for field, (kind_, value) in own.items()]  # fmt: skip
-    extra += [(field, types[field], dataclasses.field(default=value))
+    extra += [(field, types[field], dataclasses.field(default=value, metadata=metadata[field]))
               for field, value in given.items()]  # fmt: skip
     torque = _torque(law_cls, spec.compiled, model == "inertia")
     added = model if model not in fields else None

@@ -26,7 +26,7 @@ never evaluated at t ≥ ts.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -87,10 +87,11 @@ class PaperPPT:
     """
 
     ts: float = 6.0
-    eta1: float = 1.76
-    eta2: float = 2.32
-    c1: float = 5.0
-    c2: float = 5.0
+    # tune ranges (prescribed tune): Section IV's hand-set values, a decade each way
+    eta1: float = field(default=1.76, metadata={"tune": (0.176, 17.6, "log")})
+    eta2: float = field(default=2.32, metadata={"tune": (0.232, 23.2, "log")})
+    c1: float = field(default=5.0, metadata={"tune": (0.5, 50.0, "log")})
+    c2: float = field(default=5.0, metadata={"tune": (0.5, 50.0, "log")})
     after_ts: AfterTs = AfterTs.AS_PRINTED
     inertia: ArrayField = from_plant("inertia")
 

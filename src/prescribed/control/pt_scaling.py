@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import enum
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -97,9 +97,11 @@ class PTScaling:
     """
 
     ts: float = 6.0
-    h: float = 2.0
-    k1: float = 5.0
-    k2: float = 5.0
+    # tune ranges (prescribed tune): h and the paper's k1 = k2 = 5 1/s a decade each way
+    # (pt-observer's k1 = k2 = 1 lies inside); δ and the after-ts rule are design choices
+    h: float = field(default=2.0, metadata={"tune": (0.2, 20.0, "log")})
+    k1: float = field(default=5.0, metadata={"tune": (0.5, 50.0, "log")})
+    k2: float = field(default=5.0, metadata={"tune": (0.5, 50.0, "log")})
     min_time_to_go: float = 0.0
     after_ts: AfterDeadline = AfterDeadline.SWITCH
     inertia: ArrayField = from_plant("inertia")

@@ -18,7 +18,7 @@ paper's 0.5 in the acceleration reading.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -62,9 +62,12 @@ class SlidingMode:
         :func:`~prescribed.from_plant`).
     """
 
-    lam: float = 5.0
+    # tune ranges (prescribed tune): the surface slope λ = 5 1/s and the reaching rate
+    # η = 0.5 rad/s², a decade each way; δ (a bound on the disturbance) and the boundary
+    # layer are set by the vehicle and the sensors, not tuned
+    lam: float = field(default=5.0, metadata={"tune": (0.5, 50.0, "log")})
     delta: float = 0.6
-    eta: float = 0.5
+    eta: float = field(default=0.5, metadata={"tune": (0.05, 5.0, "log")})
     width: float = 0.05
     boundary: Boundary = Boundary.SAT
     inertia: ArrayField = from_plant("inertia")
