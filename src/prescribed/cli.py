@@ -1,5 +1,5 @@
-"""Command-line interface: ``prescribed run | validate | compare | sweep | bench | reproduce |
-export | studio``.
+"""Command-line interface: ``prescribed run | validate | compare | sweep | bench | tune |
+reproduce | export | studio``.
 
 Exit codes: 0 success (whatever the run's status, unless ``--strict``),
 1 a run ended with a status other than ``ok`` under ``--strict``,
@@ -36,6 +36,7 @@ OUTPUT_MARKERS = {
     "compare": ("comparison.md", "rates.md"),
     "sweep": ("runs.parquet", "sweep.json", "certificate.md"),
     "bench": ("leaderboard.md", "leaderboard.json", "leaderboard.html"),
+    "tune": ("tuning.parquet", "best.toml"),
     "reproduce": ("summary.md", "summary.json"),
     "large-angles": ("large_angles.md", "large_angles.json"),
     "export": ("main.c",),
@@ -528,6 +529,36 @@ def _bench_tracks(text, suite):
     return names, None
 
 
+def _chosen_suite(args, runs=None, seed=None):
+    """The suite of --suite with the tracks of --tracks, or (None, exit code) after one line."""
+    from .scenario.schema import ScenarioError
+
+    cap = _input_cap(args)
+    if cap is None:
+        return None, EXIT_INPUT
+    from .bench import load_suite
+
+    try:
+        suite = load_suite(args.suite, cap).with_runs(runs, seed)
+    except ScenarioError as exc:
+        return None, _fail(f"--suite {args.suite}: {exc}")
+    tracks, code = _bench_tracks(args.tracks, suite)
+    if code is not None:
+        return None, code
+    if tracks is not None:
+        import dataclasses
+
+        suite = dataclasses.replace(suite, tracks=tuple(t for t in suite.tracks
+                                                        if t.name in tracks))  # fmt: skip
+    return suite, None
+
+
+def _budget_problem(args) -> str | None:
+    if args.budget is not None and args.budget < 1:
+        return f"--budget: must be a whole number of evaluations ≥ 1, got {args.budget}"
+    return None
+
+
 def _cmd_bench(args) -> int:
     from .scenario.schema import ScenarioError
     from .study.sweep import MAX_RUNS
@@ -540,26 +571,21 @@ def _cmd_bench(args) -> int:
         return _fail(f"--runs: must be an integer in [1, {MAX_RUNS}], got {args.runs}")
     if args.seed is not None and not 0 <= args.seed < 2**63:
         return _fail(f"--seed: must be an integer in [0, 2**63), got {args.seed}")
-    cap = _input_cap(args)
-    if cap is None:
-        return EXIT_INPUT
-    from .bench import load_suite
+    if args.tuned != (args.budget is not None) or _budget_problem(args):
+        return _fail(_budget_problem(args) or "--tuned and --budget N go together")
+    if args.tuned:
+        from .bench.tuning import _cma
 
-    try:
-        suite = load_suite(args.suite, cap).with_runs(args.runs, args.seed)
-    except ScenarioError as exc:
-        return _fail(f"--suite {args.suite}: {exc}")
+        try:
+            _cma()
+        except ImportError as exc:
+            return _fail(str(exc))
+    suite, code = _chosen_suite(args, args.runs, args.seed)
+    if suite is None:
+        return code
     laws, code = _names(args.laws, "--laws", None)
     if laws is None:
         return code
-    tracks, code = _bench_tracks(args.tracks, suite)
-    if code is not None:
-        return code
-    if tracks is not None:
-        import dataclasses
-
-        suite = dataclasses.replace(suite, tracks=tuple(t for t in suite.tracks
-                                                        if t.name in tracks))  # fmt: skip
     lock, code = _lock_out(args.out, "bench", args.overwrite)
     if lock is None:
         return code
@@ -572,7 +598,7 @@ def _cmd_bench(args) -> int:
         for law_folder in (p for p in out.iterdir() if p.is_dir() and not p.is_symlink()):
             remove_stale_temporaries(law_folder)  # a killed bench's half-written pair files
         try:
-            made = run_bench(suite, laws, out)
+            made = run_bench(suite, laws, out, budget=args.budget)
         except BlockError as exc:  # a law written in Python raised
             return _fail(f"--laws: {exc}")
         except ScenarioError as exc:  # a law whose fields the suite's scenario refuses
@@ -581,10 +607,69 @@ def _cmd_bench(args) -> int:
             return _fail(f"--out {args.out}: {exc.strerror or exc}")
     reused = sum(len(v) for v in made["reused"].values())
     runs = len(suite.tracks) * suite.runs
-    print(f"benched {len(laws)} law(s) on {len(suite.tracks)} track(s) of suite "
+    tuned = f"tuned with a budget of {args.budget} evaluations, " if args.tuned else ""
+    print(f"{tuned}benched {len(laws)} law(s) on {len(suite.tracks)} track(s) of suite "
           f"{suite.title or args.suite}, {suite.runs} runs each ({runs} per law); "
           f"{reused} finished law/track pair(s) read back; wrote {out / 'leaderboard.md'}, "
           "leaderboard.html, leaderboard.json and a card.json per law")  # fmt: skip
+    return EXIT_OK
+
+
+def _cmd_tune(args) -> int:
+    from .bench.objective import DEFAULT_PEAK_TORQUE
+    from .bench.space import RangeError
+    from .bench.tuning import DEFAULT_RUNS, TuneError, check_tuning
+    from .control.registry import UnknownLawError
+    from .scenario.schema import ScenarioError
+
+    args.runs = DEFAULT_RUNS if args.runs is None else args.runs
+    limit = DEFAULT_PEAK_TORQUE if args.peak_torque is None else args.peak_torque
+    if not 1 <= args.runs <= 100_000:
+        return _fail(f"--runs: must be an integer in [1, 100000], got {args.runs}")
+    if not 0 <= args.seed < 2**32 - 1:
+        return _fail(f"--seed: must be an integer in [0, 2**32 - 1), got {args.seed}")
+    if not (limit > 0 and limit < float("inf")):
+        return _fail(f"--peak-torque: must be a finite number of N·m > 0, got {limit:g}")
+    problem = _budget_problem(args)
+    if problem is not None:
+        return _fail(problem)
+    suite, code = _chosen_suite(args)
+    if suite is None:
+        return code
+    try:
+        check_tuning(args.kind, suite, args.budget, limit, args.ranges, _input_cap(args))
+        from .bench.tuning import _cma
+
+        _cma()
+    except UnknownLawError as exc:
+        return _fail(f"{args.kind!r}: {exc}")
+    except TuneError as exc:
+        return _fail(str(exc))
+    except (RangeError, ScenarioError) as exc:
+        return _fail(f"--ranges {args.ranges}: {exc}" if args.ranges else str(exc))
+    except ImportError as exc:
+        return _fail(str(exc))
+    lock, code = _lock_out(args.out, "tune", args.overwrite)
+    if lock is None:
+        return code
+    from ._compile import BlockError
+    from .bench.tuning import tune
+
+    with lock:
+        try:
+            made = tune(args.kind, suite, args.out, args.budget, args.runs, args.seed, limit,
+                        args.ranges, max_bytes=_input_cap(args))  # fmt: skip
+        except TuneError as exc:
+            return _fail(f"--out {exc}")
+        except (BlockError, ScenarioError) as exc:  # a law that raised, or refuses the suite
+            return _fail(f"{args.kind}: {exc}")
+        except OSError as exc:
+            return _fail(f"--out {args.out}: {exc.strerror or exc}")
+    best, out = made["best"], Path(args.out)
+    print(f"tuned {args.kind}: {len(made['rows'])} evaluations ({made['reused']} read back), "
+          f"objective {made['rows'][0]['objective']:.4g} at the defaults, best "
+          f"{best['objective']:.4g} ({'feasible' if best['feasible'] else 'infeasible'}); "
+          f"wrote {out / 'best.toml'}, tuning.parquet and convergence.png")  # fmt: skip
     return EXIT_OK
 
 
@@ -853,9 +938,30 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--seed", type=int, help="root seed (default: the suite's)")
     bench.add_argument("--check", metavar="CARD",
                        help="rerun what DIR/<law>/card.json records; exit 1 naming what differs")
+    bench.add_argument("--tuned", action="store_true",
+                       help="tune every law alike first (see prescribed tune); needs --budget")
+    bench.add_argument("--budget", type=int, help="tuning evaluations per law, with --tuned")
     _add_input_cap(bench)
     _add_overwrite(bench)
     bench.set_defaults(func=_cmd_bench)
+
+    tune = sub.add_parser("tune", help="tune a law's declared fields by CMA-ES on a suite")
+    tune.add_argument("kind", help="the law: a built-in, plugin or module:Class kind")
+    tune.add_argument("--out", required=True, help="output folder (run again to resume)")
+    tune.add_argument("--budget", type=int, required=True, help="evaluations, the defaults' one "
+                      "included")  # fmt: skip
+    tune.add_argument("--suite", default="standard",
+                      help="a shipped suite's name (standard) or a suite TOML file")
+    tune.add_argument("--tracks", help="comma-separated tracks of the suite (default: all)")
+    tune.add_argument("--runs", type=int, help="tuning runs per track (default 20)")
+    tune.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
+    tune.add_argument("--peak-torque", type=float, metavar="N·m", help="limit on the p95 peak "
+                      "torque (default 1.28, the default rotors' yaw limit)")  # fmt: skip
+    tune.add_argument("--ranges", metavar="FILE", help="a TOML file whose [tune] table "
+                      "replaces the law's declared ranges")  # fmt: skip
+    _add_input_cap(tune)
+    _add_overwrite(tune)
+    tune.set_defaults(func=_cmd_tune)
 
     reproduce = sub.add_parser("reproduce", help="reproduce the seed paper's Section IV")
     reproduce.add_argument("--out", default="paper-results", help="output folder")

@@ -57,6 +57,12 @@ def summary_ranks(layers_by_track: dict) -> dict:
         1 for other in means.values() if other < means[law])} for law in laws if order}
 
 
+def setting(card: dict) -> str:
+    """How a card's law was set: ``"tuned, budget N"`` or ``"defaults"``."""
+    tuning = card.get("tuning") or {}
+    return f"tuned, budget {tuning['budget']}" if tuning.get("parameters") else "defaults"
+
+
 def build(cards: list[dict]) -> dict:
     """The leaderboard record of ``cards`` (one per law, all of the same suite)."""
     tracks: dict[str, dict] = {}
@@ -70,6 +76,7 @@ def build(cards: list[dict]) -> dict:
         "suite": {k: first.get(k) for k in ("title", "version", "deadline", "tol", "runs", "seed")},
         "package": cards[0]["package"] if cards else None,
         "laws": [card["law"] for card in cards],
+        "settings": {card["law"]: setting(card) for card in cards},
         "pareto": {"x": "accuracy: p95 of max|z1| at the deadline (rad), a run not ok = inf",
                    "y": "effort: p95 of peak |tau| over the ok runs (N·m)"},
         "tracks": {name: {"laws": laws, "pareto_layer": layers[name]}
@@ -135,10 +142,12 @@ def markdown(board: dict, figures: dict | None = None) -> str:
              "Each track's front: " + board["pareto"]["x"] + " against " + board["pareto"]["y"]
              + ", both minimised; layer 1 is the Pareto front.", "",
              "## Summary rank", "", f"Formula: {SUMMARY_FORMULA}.", "",
-             "| rank | law | mean layer |", "|---|---|---|"]  # fmt: skip
+             "| rank | law | mean layer | parameters |", "|---|---|---|---|"]  # fmt: skip
     ranks = board["summary_rank"]["laws"]
+    settings = board.get("settings", {})
     for law in sorted(ranks, key=lambda k: (ranks[k]["rank"], k)):
-        lines.append(f"| {ranks[law]['rank']} | {_md_cell(law)} | {ranks[law]['mean_layer']:.3g} |")
+        lines.append(f"| {ranks[law]['rank']} | {_md_cell(law)} | "
+                     f"{ranks[law]['mean_layer']:.3g} | {settings.get(law, 'defaults')} |")
     heads = ["law", *(h for h, _ in COLUMNS)]
     for track in board["tracks"]:
         lines += ["", f"## {track}", ""]
@@ -184,8 +193,9 @@ def html_page(board: dict, images: dict | None = None) -> str:
              f"<p>Fronts: {html.escape(board['pareto']['x'])} against "
              f"{html.escape(board['pareto']['y'])}, both minimised.</p>",
              "<h2>Summary rank</h2>", f"<p>Formula: {html.escape(SUMMARY_FORMULA)}.</p>",
-             _html_table(["rank", "law", "mean layer"],
-                         [[str(ranks[law]["rank"]), law, f"{ranks[law]['mean_layer']:.3g}"]
+             _html_table(["rank", "law", "mean layer", "parameters"],
+                         [[str(ranks[law]["rank"]), law, f"{ranks[law]['mean_layer']:.3g}",
+                           board.get("settings", {}).get(law, "defaults")]
                           for law in sorted(ranks, key=lambda k: (ranks[k]["rank"], k))])]
     heads = ["law", *(h for h, _ in COLUMNS)]
     for track in board["tracks"]:

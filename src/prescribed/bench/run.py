@@ -191,11 +191,14 @@ def cpu() -> dict:
     return {"model": model, "cores": os.cpu_count(), "simd": simd}
 
 
-def bench_law(suite: Suite, law: str, out, progress=True, tracks=None) -> dict:
+def bench_law(suite: Suite, law: str, out, progress=True, tracks=None, tuning=None) -> dict:
     """Run every track of ``suite`` (or those named in ``tracks``) for ``law``; write the
     runs, the summaries and ``card.json`` under ``out/<law>/``; return the card.
 
-    Pairs already finished in ``out`` by the same sweep are read back, not run again.
+    ``tuning``, from a tuned bench, is recorded in the card: ``{"budget": N, "parameters":
+    {field: value} or None (the law has no tunable field: its defaults), ...}``; the
+    parameters given are the law's. Pairs already finished in ``out`` by the same sweep
+    are read back, not run again.
     """
     out = Path(out)
     cls = law_class(law, suite.folders)
@@ -205,7 +208,7 @@ def bench_law(suite: Suite, law: str, out, progress=True, tracks=None) -> dict:
     for track in suite.tracks:
         if tracks is not None and track.name not in tracks:
             continue
-        sweep = suite.sweep(track, law, fields)
+        sweep = suite.sweep(track, law, fields, (tuning or {}).get("parameters"))
         folder = law_folder / track.name
         fingerprint = sweep.fingerprint()
         if parameters is None:
@@ -234,7 +237,10 @@ def bench_law(suite: Suite, law: str, out, progress=True, tracks=None) -> dict:
         "law_source": closure_digest(cls),
         "seeds": {"root": suite.seed,
                   "runs": "initial states and draws of run j: SeedSequence(root, spawn_key=(j,))",
-                  "sensor noise and random disturbances": "their own seed, stream of run j"},
+                  "sensor noise and random disturbances": "their own seed, stream of run j",
+                  "tuning": "runs j ≥ 100,000,000 of the same sweeps (prescribed.bench."
+                            "objective), none of them scored"},
+        "tuning": tuning,
         "backend": "auto",
         "cpu": cpu(),
         "provenance": provenance,
@@ -305,5 +311,6 @@ def check_card(path, workdir, progress=True) -> tuple[list[str], list[str]]:
     suite = suite_from_document(document, folders=(Path.cwd(),))
     suite = suite.with_runs(suite_record.get("runs"), suite_record.get("seed"))
     tracks = list(card.get("tracks") or {}) or None
-    rerun = bench_law(suite, law, workdir, progress=progress, tracks=tracks)
+    rerun = bench_law(suite, law, workdir, progress=progress, tracks=tracks,
+                      tuning=card.get("tuning"))  # a tuned law is rerun with its parameters
     return compare_cards(card, rerun), code_changes(card, rerun)

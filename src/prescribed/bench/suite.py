@@ -107,12 +107,13 @@ class Suite:
         return dataclasses.replace(self, runs=self.runs if runs is None else runs,
                                    seed=self.seed if seed is None else seed)  # fmt: skip
 
-    def sweep(self, track: Track, law: str, law_fields=()) -> BenchSweep:
+    def sweep(self, track: Track, law: str, law_fields=(), parameters=None) -> BenchSweep:
         """The sweep of ``track`` flown by ``law`` (a kind): its controller table is
-        ``{kind = law}``, with ``ts = deadline`` if the law has a ``ts`` field, and its
-        metrics read at the suite's deadline and tolerance."""
+        ``{kind = law}`` with ``parameters`` (a tuned law's fields, by name) and
+        ``ts = deadline`` if the law has a ``ts`` field, and its metrics read at the
+        suite's deadline and tolerance."""
         base = copy.deepcopy(track.scenario)
-        controller = {"kind": law}
+        controller = {"kind": law, **(parameters or {})}
         if "ts" in law_fields:
             controller["ts"] = self.deadline
         base["controller"] = controller
