@@ -95,7 +95,7 @@ def _replayed(old: list[dict], asked, names, generation: int, out: Path) -> None
 def _rows(generation: int, first: int, units, values, scores) -> list[dict]:
     rows = []
     for i, (unit, given, found) in enumerate(zip(units, values, scores, strict=True)):
-        row = {"generation": generation, "candidate": first + i}
+        row: dict = {"generation": generation, "candidate": first + i}
         row.update({f"u.{n}": float(u) for n, u in zip(given, unit, strict=True)})
         rows.append({**row, **given, **found})
     return rows
