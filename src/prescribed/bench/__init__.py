@@ -47,6 +47,10 @@ def tune_for_bench(suite: Suite, law: str, folder, budget: int, progress=True) -
         check_tuning(law, suite, budget)
     except RangeError as exc:  # no tunable field: scored with its defaults, as said
         return {"budget": budget, "parameters": None, "why": str(exc)}
+    from ..output.files import remove_stale_temporaries
+
+    if Path(folder).is_dir():  # a killed tuning's half-written files (the bench holds the lock)
+        remove_stale_temporaries(Path(folder))
     made = tune(law, suite, folder, budget, progress=progress)
     return {"budget": budget, "parameters": made["parameters"],
             "objective": made["best"]["objective"], "initial_objective":
