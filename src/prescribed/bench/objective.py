@@ -14,11 +14,12 @@ Score (minimised). Over the runs of all chosen tracks pooled, with e = max|z1| a
 deadline (rad) of a run ending ``ok`` and +∞ for any other end: E = p95 of e (a sample,
 inverted CDF); T = p95 of the peak torque of the ``ok`` runs (N·m); s = the success rate
 (``ok`` and max|z1| at the deadline ≤ tol). The constraints are T ≤ the limit and
-s ≥ :data:`MIN_SUCCESS`; their violation is v = max(0, T/limit − 1) (the torque's excess,
-a fraction of the limit) + max(0, MIN_SUCCESS − s)/(1 − MIN_SUCCESS) (the success deficit,
-in percentage points) + max(0, log10(min(A, 1e3)/tol)), A the p95 of max|z1| at the
-deadline (+∞ for a run not ``ok``), whose term leads a law that misses tol in every run
-towards it (:data:`NO_RUN_VIOLATION` when no run ended ``ok``, or the candidate's
+s ≥ :data:`MIN_SUCCESS`; their violation is v = max(0, log10(T/limit)) (the torque's
+excess in decades) + max(0, MIN_SUCCESS − s)/(1 − MIN_SUCCESS) (the success deficit in
+percentage points, which dominates: a run that fails weighs more than torque, and T is
+read over the ``ok`` runs only) + max(0, log10(min(A, 1e3)/tol)), A the p95 of max|z1|
+at the deadline (+∞ for a run not ``ok``), whose term leads a law that misses tol in
+every run towards it (:data:`NO_RUN_VIOLATION` when no run ended ``ok``, or the candidate's
 parameters are refused). The objective is log10(clip(E, 1e-15, 1e3)) when
 v = 0, and 3 + v otherwise: every feasible candidate ranks before every infeasible one,
 and those rank by how far they are from feasible.
@@ -127,7 +128,7 @@ def score(frames, tol: float, limit: float) -> dict:
         violation = NO_RUN_VIOLATION
     else:  # the last term leads a law that misses tol everywhere towards it
         at_p95 = float(np.percentile(np.where(ok, at, np.inf)[tested], 95, method="inverted_cdf"))
-        violation = max(0.0, torque / limit - 1.0)
+        violation = max(0.0, math.log10(max(torque, 1e-300) / limit))
         violation += max(0.0, MIN_SUCCESS - success) / (1.0 - MIN_SUCCESS)
         violation += max(0.0, math.log10(min(at_p95, 1e3) / tol))
     low, high = _LOG_ERROR_RANGE
