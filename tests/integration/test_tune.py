@@ -110,7 +110,7 @@ def test_the_search_improves_a_badly_set_gain_and_best_toml_runs(here, capsys):
     controller = tomllib.loads((here / "t" / "best.toml").read_text())["controller"]
     assert controller == {"kind": "my_laws:PD", "kp": best["kp"], "kd": best["kd"]}
     assert main(["run", "t/best.toml", "--out", "r"]) == 0
-    assert main(["compare", "t/best.toml", "--controllers", "my_laws:PD,paper-ppt",
+    assert main(["compare", "t/best.toml", "--controllers", "my_laws:PD,backstepping",
                  "--out", "c"]) == 0  # fmt: skip
     ran = json.loads((here / "r" / "metrics.json").read_text())
     assert ran["status"] == "ok"
