@@ -33,6 +33,7 @@ from .predefined_time import PredefinedTime
 from .pt_observer import PTObserver
 from .pt_scaling import PTScaling
 from .px4 import PX4Attitude
+from .se3_attitude import SE3Attitude
 from .sliding_mode import SlidingMode
 
 ENTRY_POINT_GROUP = "prescribed.controllers"
@@ -49,6 +50,7 @@ BUILTIN = {
     "pt-scaling": PTScaling,
     "predefined-time": PredefinedTime,
     "pt-observer": PTObserver,
+    "se3-attitude": SE3Attitude,
     "none": ZeroTorque,
 }
 
