@@ -42,6 +42,8 @@ class Status(enum.IntEnum):
     LAW_SINGULAR = 5  #: the law is undefined at the measured attitude (|θ| near π/2)
     LAW_ERROR = 6  #: the law raised, or wrote outside ``tau`` or its memory (see ``messages``)
     TIMEOUT = 7  #: the wall-clock limit passed before the run ended
+    CRASHED = 8  #: a flight went below its ground plane
+    FLYAWAY = 9  #: a flight's position error passed its bound
 
     @property
     def label(self) -> str:
