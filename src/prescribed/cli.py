@@ -167,6 +167,10 @@ def _cmd_validate(args) -> int:
     scenario, code = _load(args.scenario, args)
     if scenario is None:
         return code
+    if _is_flight(scenario):
+        print(f"{args.scenario}: valid (flight, {type(scenario.controller).__name__} inside "
+              f"{type(scenario.position).__name__}, {scenario.duration} s)")
+        return EXIT_OK
     estimate = run_estimate(scenario)
     code = _over_budget(args, estimate, f"{args.scenario}: run")
     if code is not None:
@@ -186,6 +190,8 @@ def _cmd_run(args) -> int:
     scenario, code = _load(args.scenario, args)
     if scenario is None:
         return code
+    if _is_flight(scenario):
+        return _run_flight(args, scenario)
     code = _over_budget(args, run_estimate(scenario), f"{args.scenario}: this run")
     if code is not None:
         return code
@@ -216,6 +222,43 @@ def _cmd_run(args) -> int:
     code = _faults(args.scenario, [status], [metrics.get("message", "")])
     if code is not None:
         return code
+    if args.strict and status != "ok":
+        return EXIT_STATUS
+    return EXIT_OK
+
+
+def _is_flight(scenario) -> bool:
+    from .scenario.flight import FlightScenario
+
+    return isinstance(scenario, FlightScenario)
+
+
+def _run_flight(args, scenario) -> int:
+    """``run`` of a flight scenario: trajectory.csv (t, x, y, z, …), metrics.json, result.npz."""
+    from .blocks.compile import BlockError
+    from .provenance import provenance, write_provenance
+
+    if args.timeout is not None:
+        return _fail(f"{args.scenario}: --timeout is not supported for flight scenarios")
+    lock, code = _lock_out(args.out, "run", args.overwrite)
+    if lock is None:
+        return code
+    with lock:
+        folder = Path(args.scenario).resolve().parent
+        record = provenance(scenario.blocks, [], backend="numba", roots=[folder])
+        try:
+            result = scenario.simulate()
+        except BlockError as exc:
+            return _fail(f"{args.scenario}: {exc}")
+        try:
+            result.save(args.out)
+            write_provenance(args.out, record)
+        except OSError as exc:
+            return _fail(f"--out {args.out}: {exc.strerror or exc}")
+    status = result.status
+    print(f"{args.scenario}: status {status}; position RMSE "
+          f"{result.metrics['position_rmse']:.4g} m; wrote "
+          f"{Path(args.out) / 'trajectory.csv'}, metrics.json, result.npz and provenance.json")
     if args.strict and status != "ok":
         return EXIT_STATUS
     return EXIT_OK

@@ -52,7 +52,7 @@ class PlantTable(Table):
     inertia: Inertia
     gimbal_margin: Annotated[float, Field(gt=0, lt=math.pi / 2, allow_inf_nan=False,
                                           strict=True)] = 0.01
-    model: Literal["euler", "quaternion"] = "euler"
+    model: Literal["euler", "quaternion", "rigid-body"] = "euler"
 
     @field_validator("inertia")
     @classmethod
@@ -322,7 +322,15 @@ def parse_scenario(document: dict, folder=None) -> Scenario:
     ------
     ScenarioError
         Naming the first offending field.
+
+    A document whose ``[plant]`` has ``model = "rigid-body"`` is a flight scenario
+    (:mod:`prescribed.scenario.flight`) and gives a
+    :class:`~prescribed.scenario.flight.FlightScenario`.
     """
+    from .flight import is_flight, parse_flight
+
+    if is_flight(document):
+        return parse_flight(document, folder)  # type: ignore[return-value]
     try:
         spec = ScenarioFile.model_validate(document)
     except ValidationError as exc:
