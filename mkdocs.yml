@@ -22,6 +22,7 @@ nav:
       - Rotors in the loop: comparison/rotors/comparison.md
       - Quaternion plant: comparison/quaternion/comparison.md
   - Large initial attitudes: large-angles/large_angles.md
+  - The vehicle as it flies: flight.md
   - Control rates:
       - d as acceleration: rate-sweep/paper-ts6-accel/rates.md
       - d as torque: rate-sweep/paper-ts6/rates.md

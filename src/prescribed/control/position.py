@@ -41,19 +41,26 @@ n̈ = u̇·ċ + u·c̈, applied to b₃d (c = F_des) and b₂d (c = b₃d × c�
 closed form (d/dt atan2(y, x) = (x ẏ − y ẋ)/(x² + y²)), and
 ω_d = (b₃d·ḃ₂d, b₁d·ḃ₃d, b₂d·ḃ₁d) = vee(R_dᵀ Ṙ_d). On the trajectory (zero
 position and velocity error) these are the exact derivatives of Θd(t).
+
+``yaw_rate = "trajectory"`` instead writes the trajectory's ψ̇_d and ψ̈_d as the
+third entries of Θ̇d and Θ̈d: with the attitude law's ``rate_feedforward =
+"yaw-only"`` the law then damps towards RotorPy's ω_des = (0, 0, ψ̇_d) exactly
+(the yaw rate of Lee's frame differs from ψ̇_d where the frame tilts).
 """
 
 from __future__ import annotations
 
 import ctypes
+import enum
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import ArrayField, finite_vector, positive_scalar
+from .._checks import ArrayField, enum_member, finite_vector, positive_scalar
 from .._jit import jit
 from ..blocks.compile import CompiledBlock
 from ..blocks.entry import RECORD
+from ..blocks.layout import enum_code
 from ..blocks.spec import BlockSpec, Protocol
 from ..model.rotors import GRAVITY
 
@@ -184,6 +191,16 @@ def desired_frame(force, force_d, force_dd, yaw, yaw_d, yaw_dd, out):
     out[9], out[10], out[11] = _dot(b3, b2d), _dot(b1, b3d), _dot(b2, b1d)
 
 
+class YawRate(enum.Enum):
+    """What the third entries of Θ̇d and Θ̈d hold."""
+
+    FRAME = "frame"  #: the ZYX yaw rate and acceleration of R_d (flatness)
+    TRAJECTORY = "trajectory"  #: the trajectory's ψ̇_d and ψ̈_d (RotorPy's ω_des)
+
+
+_TRAJECTORY_YAW = enum_code(YawRate.TRAJECTORY)
+
+
 @position
 @dataclass(frozen=True, eq=False)
 class SE3Position:
@@ -197,11 +214,14 @@ class SE3Position:
         Velocity gains k_d, 1/s; RotorPy's (4, 4, 9).
     mass : float
         The controller's model of m, kg (a scenario sets it to the vehicle's unless given).
+    yaw_rate : YawRate or str
+        ``"frame"`` (default) or ``"trajectory"``, see the module docstring.
     """
 
     kp: ArrayField = (6.5, 6.5, 15.0)
     kd: ArrayField = (4.0, 4.0, 9.0)
     mass: float = 0.03
+    yaw_rate: YawRate = YawRate.FRAME
 
     def __post_init__(self) -> None:
         for name in ("kp", "kd"):
@@ -210,6 +230,7 @@ class SE3Position:
                 raise ValueError(f"{name} must be ≥ 0, got {value.tolist()}")
             object.__setattr__(self, name, value)
         object.__setattr__(self, "mass", positive_scalar(self.mass, "mass"))
+        object.__setattr__(self, "yaw_rate", enum_member(YawRate, self.yaw_rate, "yaw_rate"))
 
     @staticmethod
     def command(t, state, traj, p, out):
@@ -225,3 +246,5 @@ class SE3Position:
         b3 = (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
         out[0] = f[0] * b3[0] + f[1] * b3[1] + f[2] * b3[2]
         desired_frame(f, fd, fdd, traj[15], traj[16], traj[17], out[1:])
+        if p.yaw_rate == _TRAJECTORY_YAW:
+            out[6], out[9] = traj[16], traj[17]
