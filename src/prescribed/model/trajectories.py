@@ -82,7 +82,13 @@ def trajectory(cls=None, *, compiled: bool = True):
 def _samples(self, t):
     """The 18 outputs at times ``t`` (s), shape ``np.shape(t) + (18,)``."""
     t = np.asarray(t, dtype=float)
-    return np.array([evaluate(self, float(s)) for s in t.ravel()]).reshape(*t.shape, 18)
+    compiled = compiled_trajectory(self)
+    entry, row = ENTRY_TYPE(compiled.address), compiled.layout.row(self)
+    record, out = ctypes.c_void_p(row.ctypes.data), np.zeros((t.size, 18))
+    for k, s in enumerate(t.ravel()):
+        entry(float(s), record, ctypes.c_void_p(out[k].ctypes.data))
+    compiled.raise_errors()
+    return out.reshape(*t.shape, 18)
 
 
 def require_trajectory(obj):
@@ -101,13 +107,7 @@ def compiled_trajectory(obj) -> CompiledBlock:
 
 def evaluate(obj, t) -> np.ndarray:
     """The 18 outputs of trajectory ``obj`` at time ``t`` (s) through its entry point."""
-    compiled = compiled_trajectory(obj)
-    row = compiled.layout.row(obj)
-    out = np.zeros(18)
-    ENTRY_TYPE(compiled.address)(float(t), ctypes.c_void_p(row.ctypes.data),
-                                 ctypes.c_void_p(out.ctypes.data))  # fmt: skip
-    compiled.raise_errors()
-    return out
+    return _samples(obj, float(t))
 
 
 #: Call the trajectory entry point at ``address`` from compiled code:
@@ -195,5 +195,54 @@ class Circle:
         out[17] = 0.0
 
 
-__all__ = ["TRAJECTORY", "Circle", "Hover", "call_trajectory", "compiled_trajectory",
+@trajectory
+@dataclass(frozen=True, eq=False)
+class Lissajous:
+    """A Lissajous curve: r_i = c_i + A_i sin(2π f_i t + φ_i) per axis, c = (0, 0, height).
+
+    The default, x at 0.1 Hz and y at 0.2 Hz, is a figure of eight at 1 m height.
+
+    Parameters
+    ----------
+    amplitude : array_like, shape (3,)
+        A per axis, m.
+    frequency : array_like, shape (3,)
+        f per axis, Hz.
+    phase : array_like, shape (3,)
+        φ per axis, rad.
+    height : float
+        z of the centre, m.
+    yaw : float
+        ψ, held constant, rad.
+    """
+
+    amplitude: ArrayField = (1.0, 0.5, 0.0)
+    frequency: ArrayField = (0.1, 0.2, 0.0)
+    phase: ArrayField = (0.0, 0.0, 0.0)
+    height: float = 1.0
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("amplitude", "frequency", "phase"):
+            object.__setattr__(self, name, finite_vector(getattr(self, name), name))
+        object.__setattr__(self, "height", _finite_scalar(self.height, "height"))
+        object.__setattr__(self, "yaw", _finite_scalar(self.yaw, "yaw"))
+
+    @staticmethod
+    def evaluate(t, p, out):
+        """r and its derivatives to snap, ψ, into ``out`` (18,)."""
+        for i in range(3):
+            w = 2.0 * np.pi * p.frequency[i]
+            arg = w * t + p.phase[i]
+            value, rate = p.amplitude[i] * np.sin(arg), p.amplitude[i] * np.cos(arg)
+            for k in range(5):  # d/dt (sin, cos) = ω·(cos, −sin)
+                out[3 * k + i] = value
+                value, rate = w * rate, -w * value
+        out[2] += p.height
+        out[15] = p.yaw
+        out[16] = 0.0
+        out[17] = 0.0
+
+
+__all__ = ["TRAJECTORY", "Circle", "Hover", "Lissajous", "call_trajectory", "compiled_trajectory",
            "evaluate", "require_trajectory", "trajectory"]  # fmt: skip
