@@ -327,6 +327,9 @@ def _cmd_compare(args) -> int:
     scenario, code = _load(args.scenario, args)
     if scenario is None:
         return code
+    if _is_flight(scenario):
+        return _fail(f"{args.scenario}: plant.model: compare runs attitude scenarios; fly a "
+                     '"rigid-body" scenario with prescribed run')  # fmt: skip
     names, code = _names(args.controllers, "--controllers", scenario)
     if names is None:
         return code

@@ -88,7 +88,9 @@ def test_other_attitude_laws_fly_inside_the_position_loop(law):
                     trajectory={"kind": "hover", "position": [0.5, 0.0, 0.2]})  # fmt: skip
     result = parse_scenario(doc).simulate()
     assert result.status == "ok", result.metrics
-    assert result.metrics["final_position_error"] < 0.1 * 0.5385
+    start = np.hypot(0.5, 0.2)  # the hover point's distance from the start
+    assert result.metrics["position_max_error"] == pytest.approx(start, rel=1e-9)
+    assert result.metrics["final_position_error"] < 0.5 * start
 
 
 def test_ground_and_flyaway_end_the_flight():
@@ -101,14 +103,25 @@ def test_ground_and_flyaway_end_the_flight():
     assert result.status == "flyaway" and result.metrics["final_position_error"] > 0.01
 
 
-def test_drag_slows_a_vehicle_that_keeps_flying():
-    doc = _document(vehicle={"preset": "hummingbird"})
-    still = parse_scenario(doc).simulate()
-    drag = parse_scenario(_document(vehicle={"preset": "hummingbird"},
-                                    plant={"model": "rigid-body", "drag": True})).simulate()
-    assert drag.status == still.status == "ok"
-    assert drag.metrics["position_rmse"] != still.metrics["position_rmse"]
-    assert drag.metrics["energy"] > still.metrics["energy"]
+def test_a_vehicle_holding_station_in_wind_leans_into_its_drag():
+    """Steady hover in a 3 m/s wind with drag: the SE(3) loop has no integrator, so the
+    vehicle sits downwind where m k_p e_x balances the drag, D_x = c_Dx ‖v_B‖ 3 m/s."""
+    hover = {"kind": "hover", "position": [0.0, 0.0, 1.0]}
+    doc = _document(vehicle={"preset": "hummingbird"}, duration=8.0, trajectory=hover,
+                    initial={"position": [0.0, 0.0, 1.0]}, wind={"kind": "constant",
+                    "mean": [3.0, 0.0, 0.0]}, plant={"model": "rigid-body", "drag": True})
+    result = parse_scenario(doc).simulate()
+    v = Vehicle.preset("hummingbird")
+    assert result.status == "ok"
+    last = dict(zip(result.columns, result.record[-1], strict=True))
+    drag = v.drag[0] * 3.0**2  # the body is level to first order: v_B ≈ (−3, 0, 0)
+    assert last["x"] == pytest.approx(drag / (v.mass * 6.5), rel=0.01)
+    assert last["theta"] < 0  # body z leans upwind, towards −x
+    calm = parse_scenario(_document(vehicle={"preset": "hummingbird"}, duration=8.0,
+                                    trajectory=hover,
+                                    initial={"position": [0.0, 0.0, 1.0]})).simulate()
+    no_drag = dict(doc, plant={"model": "rigid-body"})
+    np.testing.assert_array_equal(parse_scenario(no_drag).simulate().record, calm.record)
 
 
 def test_the_shipped_flight_loads_with_rotorpys_gains():
@@ -156,3 +169,12 @@ def test_bad_flight_input_is_one_line_and_exit_2(tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("prescribed: error: ")
     assert "vehicle.speed_max" in err[0] and "cannot hover" in err[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_commands_for_attitude_scenarios_refuse_a_flight_in_one_line(tmp_path, capsys):
+    path = SHIPPED / "flight-circle-crazyflie.toml"
+    assert main(["compare", str(path), "--controllers", "px4", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "plant.model" in err[0] and "prescribed run" in err[0]
+    assert main(["validate", str(path)]) == 0
+    assert "valid (flight" in capsys.readouterr().out

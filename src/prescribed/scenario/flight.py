@@ -41,6 +41,7 @@ from pydantic import Field, ValidationError, model_validator
 from ..control.position import SE3Position
 from ..control.registry import UnknownLawError, block_class
 from ..errors import ScenarioError
+from ..model import min_snap, wind
 from ..model import trajectories as trajectory_module
 from ..model.actuators import RotorActuator
 from ..model.plant import Plant
@@ -51,13 +52,26 @@ from ..model.vehicle import PRESETS, Vehicle
 from ..sim.flight import FlightResult, simulate_flight
 from ..sim.integrators import TABLEAUS
 from .laws import build_block, build_controller
-from .tables import Finite, NonNegative, Positive, SensorsTable, Table, Vec3, Vec4
+from .tables import (
+    Finite,
+    NonNegative,
+    Positive,
+    SensorsTable,
+    Table,
+    Vec3,
+    Vec4,
+    _build,
+    _folders,
+    describe_error,
+)
 
-#: Trajectory kinds by name (those the trajectory module defines).
-TRAJECTORY_KINDS = {name: getattr(trajectory_module, cls) for name, cls in (
-    ("hover", "Hover"), ("circle", "Circle"), ("lissajous", "Lissajous"),
-    ("minimum-snap", "MinimumSnap"), ("csv", "CsvTrajectory"))
-    if hasattr(trajectory_module, cls)}  # fmt: skip
+#: Trajectory kinds by name.
+TRAJECTORY_KINDS = {"hover": trajectory_module.Hover, "circle": trajectory_module.Circle,
+                    "lissajous": trajectory_module.Lissajous,
+                    "minimum-snap": min_snap.MinimumSnap, "csv": min_snap.CsvTrajectory}
+#: Wind kinds by name.
+WIND_KINDS = {"constant": wind.ConstantWind, "sinusoid": wind.SinusoidWind, "gust": wind.Gust,
+              "dryden": wind.Dryden}
 #: Position-controller kinds by name.
 POSITION_KINDS = {"se3": SE3Position}
 
@@ -239,13 +253,22 @@ def _kind_class(table, section: str, kinds: dict, search, marker: str, decorator
 def _wind(table, search):
     if table is None:
         return None
-    try:
-        from ..model import wind as wind_module
-    except ImportError:
-        raise ScenarioError("wind", "wind fields are not available in this version") from None
-    kinds = dict(getattr(wind_module, "WIND_KINDS", {}))
-    cls = _kind_class(table, "wind", kinds, search, "__prescribed_wind__", "wind")
+    cls = _kind_class(table, "wind", WIND_KINDS, search, "__prescribed_wind__", "wind")
     return build_block(cls, table, "wind", {})
+
+
+def _trajectory(table, search):
+    cls = _kind_class(table, "trajectory", TRAJECTORY_KINDS, search,
+                      "__prescribed_trajectory__", "trajectory")  # fmt: skip
+    defaults = {}
+    if cls is min_snap.CsvTrajectory:  # a file name, relative to the scenario's folder
+        table = dict(table)
+        name = table.pop("path", None)
+        if not isinstance(name, str) or not name:
+            raise ScenarioError("trajectory.path", "must name a CSV file (t,x,y,z[,yaw])")
+        path = Path(name)
+        defaults["path"] = path if path.is_absolute() or not search else search[0] / path
+    return build_block(cls, table, "trajectory", defaults)
 
 
 def parse_flight(document: dict, folder=None) -> FlightScenario:
@@ -256,8 +279,6 @@ def parse_flight(document: dict, folder=None) -> FlightScenario:
     ScenarioError
         Naming the first offending field.
     """
-    from .schema import _build, _folders, describe_error
-
     search = _folders(folder)
     try:
         spec = FlightScenarioFile.model_validate(document)
@@ -300,9 +321,7 @@ def parse_flight(document: dict, folder=None) -> FlightScenario:
     cls = _kind_class(table, "position", POSITION_KINDS, search, "__prescribed_position__",
                       "position")  # fmt: skip
     position = build_block(cls, table, "position", {"mass": vehicle.mass})
-    traj_cls = _kind_class(spec.trajectory, "trajectory", TRAJECTORY_KINDS, search,
-                           "__prescribed_trajectory__", "trajectory")  # fmt: skip
-    trajectory = build_block(traj_cls, spec.trajectory, "trajectory", {})
+    trajectory = _trajectory(spec.trajectory, search)
     plant, actuator = vehicle_plant(vehicle)
     controller = build_controller(spec.controller, plant, spec.duration, search=search,
                                   actuator=actuator)  # fmt: skip
@@ -327,11 +346,13 @@ def _compile_blocks(scenario: FlightScenario) -> None:
     from ..control.law import compiled_law
     from ..control.position import compiled_position
     from ..model.trajectories import compiled_trajectory
+    from ..model.wind import compiled_wind
 
     for section, compile_block in (
         ("controller", lambda: compiled_law(scenario.controller)),
         ("position", lambda: compiled_position(scenario.position)),
         ("trajectory", lambda: compiled_trajectory(scenario.trajectory)),
+        ("wind", lambda: scenario.wind is not None and compiled_wind(scenario.wind)),
     ):  # fmt: skip
         try:
             compile_block()

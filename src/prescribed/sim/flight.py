@@ -39,6 +39,7 @@ from ..model.rigid_body import ETA, Q, multirotor_rhs, renormalise_attitude, rot
 from ..model.sensors import PERFECT_SENSORS, measure, run_seeds
 from ..model.trajectories import call_trajectory, compiled_trajectory
 from ..model.vehicle import allocate_thrusts
+from ..model.wind import call_wind, compiled_wind
 from .kernel import _NO_BREACH, _breach, _guarded
 from .result import Status
 
@@ -185,7 +186,7 @@ def fly(inputs, entries, grid, options, record, metrics):
                         acc += h * a[s, q] * k_stage[q, j]
                     y_stage[j] = acc
                 if entries.wind != 0:
-                    call_trajectory(entries.wind, t0 + c[s] * h, inputs.wind, wind)
+                    call_wind(entries.wind, t0 + c[s] * h, inputs.wind, wind)
                 multirotor_rhs(y_stage, speed_cmd, vehicle, wind, options.drag, k_stage[s])
             for j in range(size):
                 acc = 0.0
@@ -309,8 +310,6 @@ def simulate_flight(vehicle, law, position, trajectory, initial, duration, *, wi
     wind_address, wind_row = 0, np.zeros(8, dtype=np.uint8)
     blocks = [made_law, made_pos, made_traj]
     if wind is not None:
-        from ..model.wind import compiled_wind
-
         made_wind = compiled_wind(wind)
         blocks.append(made_wind)
         wind_address, wind_row = made_wind.address, np.array(made_wind.layout.row(wind))

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ScenarioError
+from ..scenario.flight import is_flight
 from ..scenario.schema import Scenario, parse_scenario
 from ..sim.metrics import MetricSpec
 from ..sim.simulate import pack, run_packed, step_count
@@ -48,6 +49,9 @@ def prepare(state: dict, served: dict, folder=None) -> Prepared:
     scenarios: list[Scenario] = []
     deadline = None
     for i, doc in enumerate(docs):
+        if is_flight(doc):
+            raise PageError("plant.model", 'the studio draws attitude scenarios; fly a '
+                            '"rigid-body" scenario with prescribed run')  # fmt: skip
         if i == 1:
             share_deadline(docs, deadline, lambda kind: law_fields(kind, base.folder))
         try:

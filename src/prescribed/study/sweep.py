@@ -180,6 +180,11 @@ class Sweep:
 
     def parse(self, document: dict):
         """The :class:`~prescribed.scenario.Scenario` of a run's document (validated whole)."""
+        from ..scenario.flight import is_flight
+
+        if is_flight(document):
+            raise ScenarioError("scenario.plant.model", 'a sweep runs attitude scenarios; fly '
+                                'a "rigid-body" scenario with prescribed run')  # fmt: skip
         return parse_scenario(document, folder=self.folders)
 
     @property
