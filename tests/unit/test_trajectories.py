@@ -19,6 +19,7 @@ from prescribed.model.trajectories import (
     evaluate,
     trajectory,
 )
+from tests.requirements import require_extra
 
 CSV_TIMES = np.linspace(0.0, 6.0, 25)
 
@@ -99,7 +100,8 @@ def test_the_circle_is_rotorpys_formula_and_holds_its_height_and_yaw():
 
 
 def test_the_circle_equals_rotorpy_where_it_is_installed():
-    rotorpy = pytest.importorskip("rotorpy.trajectories.circular_traj")
+    require_extra("peer", "rotorpy")
+    from rotorpy.trajectories import circular_traj as rotorpy
     ours = Circle(center=(0.5, -1.0, 2.0), radius=1.5, frequency=0.3)
     theirs = rotorpy.ThreeDCircularTraj(center=np.array([0.5, -1.0, 2.0]),
                                         radius=np.array([1.5, 1.5, 0.0]),
