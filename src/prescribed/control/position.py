@@ -3,13 +3,16 @@
 A position controller is a frozen dataclass registered with :func:`position`,
 with a staticmethod::
 
-    command(t, state, traj, p, out)
+    command(t, state, traj, p, memory, out)
 
 ``state`` (13,) is the vehicle's (p, v, q, ω): world position (m), world
 velocity (m/s), the quaternion q = (w, x, y, z) body to world and body rates
 (rad/s); ``traj`` (18,) the trajectory's outputs at t
-(:mod:`prescribed.model.trajectories`); ``p`` the record of the dataclass fields.
-It writes ``out`` (13,):
+(:mod:`prescribed.model.trajectories`); ``p`` the record of the dataclass fields;
+``memory`` the controller's state (integrators, filters, previous samples),
+shape (memory_size,), declared with ``@position(memory_size=k)`` as a law
+declares its own, zero at the start of every run and kept between calls (the
+loop calls the controller only at its own rate). It writes ``out`` (13,):
 
 ==========  ==============================================  =======
 ``out``     quantity                                        unit
@@ -59,14 +62,15 @@ import numpy as np
 from .._checks import ArrayField, enum_member, finite_vector, positive_scalar
 from .._jit import jit
 from ..blocks.compile import CompiledBlock
-from ..blocks.entry import RECORD
+from ..blocks.entry import MEMORY, RECORD
 from ..blocks.layout import enum_code
 from ..blocks.spec import BlockSpec, Protocol
 from ..model.rotors import GRAVITY
 
-#: The position-controller protocol: ``command(t, state, traj, p, out)``.
+#: The position-controller protocol: ``command(t, state, traj, p, memory, out)``.
 POSITION = Protocol("position", "command", (("state", 13), ("traj", 18), ("p", RECORD),
-                                            ("out", 13)), outputs=("out",))  # fmt: skip
+                                            ("memory", MEMORY), ("out", 13)),
+                    outputs=("out",))  # fmt: skip
 
 #: The C signature of a position controller's entry point.
 ENTRY_TYPE = POSITION.entry_type
@@ -80,17 +84,28 @@ class PositionSpec(BlockSpec):
     """How a position controller class was registered."""
 
 
-def position(cls=None, *, compiled: bool = True):
-    """Register a frozen dataclass with a ``command(t, state, traj, p, out)`` staticmethod.
+def position(cls=None, *, memory_size: int = 0, compiled: bool = True):
+    """Register a frozen dataclass with a ``command(t, state, traj, p, memory, out)``
+    staticmethod as a position controller.
+
+    Parameters
+    ----------
+    memory_size : int
+        Floats of state the controller keeps between calls, zero at the start of a run.
+    compiled : bool
+        False runs ``command`` as plain Python.
 
     Raises
     ------
     TypeError
         If the class is not a frozen dataclass or has no suitable ``command``.
     """
+    if isinstance(memory_size, bool) or not isinstance(memory_size, int) or memory_size < 0:
+        raise TypeError(f"memory_size must be an integer ≥ 0, got {memory_size!r}")
 
     def register(target):
-        return POSITION.register(target, PositionSpec(compiled=bool(compiled)))
+        return POSITION.register(target, PositionSpec(memory_size=memory_size,
+                                                      compiled=bool(compiled)))
 
     return register if cls is None else register(cls)
 
@@ -100,7 +115,7 @@ def require_position(obj):
     if POSITION.is_block(obj):
         return obj
     raise TypeError("position controller must be an instance of a class registered with "
-                    f"@position (SE3Position), got {type(obj).__name__}")  # fmt: skip
+                    f"@position (SE3Position, PX4Position), got {type(obj).__name__}")  # fmt: skip
 
 
 def compiled_position(obj) -> CompiledBlock:
@@ -108,22 +123,34 @@ def compiled_position(obj) -> CompiledBlock:
     return POSITION.compile(require_position(obj))
 
 
-def command(obj, t, state, traj) -> np.ndarray:
-    """``out`` (13,) of position controller ``obj`` at time t through its entry point."""
+def command(obj, t, state, traj, memory=None) -> np.ndarray:
+    """``out`` (13,) of position controller ``obj`` at time t through its entry point.
+
+    ``memory`` (float64, C-contiguous, the class's ``memory_size`` entries) is the controller's
+    state, advanced in place; None: a fresh memory of zeros (the first call of a run).
+    """
     compiled = compiled_position(obj)
     row = compiled.layout.row(obj)
+    size = compiled.memory_size
+    if memory is None:
+        memory = np.zeros(size)
+    elif not (isinstance(memory, np.ndarray) and memory.dtype == np.float64
+              and memory.shape == (size,) and memory.flags.c_contiguous):  # fmt: skip
+        raise ValueError(f"memory must be a C-contiguous float64 array of shape ({size},)")
     arrays = [np.ascontiguousarray(state, dtype=float), np.ascontiguousarray(traj, dtype=float)]
     out = np.zeros(13)
+    scratch = memory if size else np.zeros(1)
     ENTRY_TYPE(compiled.address)(float(t), ctypes.c_void_p(arrays[0].ctypes.data),
                                  ctypes.c_void_p(arrays[1].ctypes.data),
                                  ctypes.c_void_p(row.ctypes.data),
+                                 ctypes.c_void_p(scratch.ctypes.data),
                                  ctypes.c_void_p(out.ctypes.data))  # fmt: skip
     compiled.raise_errors()
     return out
 
 
 #: Call a position controller's entry point from compiled code:
-#: ``call_position(address, t, state, traj, p, out)``.
+#: ``call_position(address, t, state, traj, p, memory, out)``.
 call_position = POSITION.call
 
 
@@ -233,8 +260,8 @@ class SE3Position:
         object.__setattr__(self, "yaw_rate", enum_member(YawRate, self.yaw_rate, "yaw_rate"))
 
     @staticmethod
-    def command(t, state, traj, p, out):
-        """u₁, Θd, Θ̇d, Θ̈d and ω_d into ``out`` (13,)."""
+    def command(t, state, traj, p, memory, out):
+        """u₁, Θd, Θ̇d, Θ̈d and ω_d into ``out`` (13,); keeps no memory."""
         m = p.mass
         f = (m * (-p.kp[0] * (state[0] - traj[0]) - p.kd[0] * (state[3] - traj[3]) + traj[6]),
              m * (-p.kp[1] * (state[1] - traj[1]) - p.kd[1] * (state[4] - traj[4]) + traj[7]),

@@ -17,8 +17,11 @@ Tables (unknown keys are errors; each error names its field):
   its fields (:mod:`prescribed.model.trajectories`).
 - ``[position]``: ``kind = "se3"`` and its fields
   (:class:`~prescribed.control.position.SE3Position`; ``mass`` defaults to the
-  vehicle's), and ``rate`` (Hz; default the attitude rate; the attitude rate must
-  be a whole multiple of it).
+  vehicle's) or ``kind = "px4-position"`` and its fields
+  (:class:`~prescribed.control.px4_position.PX4Position`; ``max_thrust``
+  defaults to the vehicle's Σ k_η η_max² and ``MPC_THR_HOVER`` to its m·g over
+  that), and ``rate`` (Hz; default the attitude rate; the attitude rate must be
+  a whole multiple of it).
 - ``[controller]``: the attitude law, as in every scenario; its
   :func:`~prescribed.from_plant` fields read the vehicle.
 - ``[wind]`` (optional): ``kind`` and its fields.
@@ -39,6 +42,7 @@ import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
 from ..control.position import SE3Position
+from ..control.px4_position import PX4Position
 from ..control.registry import UnknownLawError, block_class
 from ..errors import ScenarioError
 from ..model import min_snap, wind
@@ -73,7 +77,7 @@ TRAJECTORY_KINDS = {"hover": trajectory_module.Hover, "circle": trajectory_modul
 WIND_KINDS = {"constant": wind.ConstantWind, "sinusoid": wind.SinusoidWind, "gust": wind.Gust,
               "dryden": wind.Dryden}
 #: Position-controller kinds by name.
-POSITION_KINDS = {"se3": SE3Position}
+POSITION_KINDS = {"se3": SE3Position, "px4-position": PX4Position}
 
 
 class FlightPlantTable(Table):
@@ -320,7 +324,9 @@ def parse_flight(document: dict, folder=None) -> FlightScenario:
         position_every = every
     cls = _kind_class(table, "position", POSITION_KINDS, search, "__prescribed_position__",
                       "position")  # fmt: skip
-    position = build_block(cls, table, "position", {"mass": vehicle.mass})
+    position = build_block(cls, table, "position", {
+        "mass": vehicle.mass, "max_thrust": vehicle.max_thrust,
+        "MPC_THR_HOVER": vehicle.weight / vehicle.max_thrust})
     trajectory = _trajectory(spec.trajectory, search)
     plant, actuator = vehicle_plant(vehicle)
     controller = build_controller(spec.controller, plant, spec.duration, search=search,

@@ -3,8 +3,8 @@
 Per attitude instant t_k = k·dt: check the state; extract Θ from q and let the
 sensors measure (Θ, ω) (:mod:`prescribed.model.sensors`); evaluate the
 trajectory; every ``position_every``-th instant run the position controller on
-the true (p, v, q, ω), which gives the thrust u₁ and the law's ref (Θd, Θ̇d,
-Θ̈d), held in between; call the attitude law (:func:`prescribed.control.law.call_law`,
+the true (p, v, q, ω) with its memory (zero at the start, advanced only when it
+runs), which gives the thrust u₁ and the law's ref (Θd, Θ̇d, Θ̈d), held in between; call the attitude law (:func:`prescribed.control.law.call_law`,
 with the kernel's guards round ``tau`` and the memory); allocate (u₁, τ) to
 rotor-speed commands (:func:`prescribed.model.vehicle.allocate_thrusts`);
 record; update the metrics; then integrate the 13 + n states of
@@ -58,9 +58,10 @@ METRICS = ("position_rmse", "position_max_error", "attitude_rmse", "attitude_max
 #: Entry-point addresses: attitude law, position controller, trajectory, wind (0: none).
 FlightEntries = namedtuple("FlightEntries", "law position trajectory wind")
 #: Per-run inputs: initial state (13 + n), vehicle record, block records (uint8), the law's
-#: memory, the sensors' record array (1,), the noise seed (1,).
+#: memory, the sensors' record array (1,), the noise seed (1,), the position controller's
+#: memory (at least one float, of which it uses its ``memory_size``).
 FlightInputs = namedtuple("FlightInputs", "initial vehicle law position trajectory wind memory "
-                          "sensors seeds")  # fmt: skip
+                          "sensors seeds position_memory")  # fmt: skip
 #: Tableau (a, b, c), attitude period dt (s), RK steps per period, periods, instants between
 #: recorded rows, attitude instants per position update.
 FlightGrid = namedtuple("FlightGrid", "a b c dt substeps steps record_every position_every")
@@ -115,7 +116,8 @@ def fly(inputs, entries, grid, options, record, metrics):
             measure(sensor_p, history, k, rng_state, y_meas)
         call_trajectory(entries.trajectory, t, inputs.trajectory, traj)
         if k % grid.position_every == 0:
-            call_position(entries.position, t, y[:ETA], traj, inputs.position, cmd)
+            call_position(entries.position, t, y[:ETA], traj, inputs.position,
+                          inputs.position_memory, cmd)  # fmt: skip
             thrust = cmd[0]
             for j in range(9):
                 ref[j] = cmd[1 + j]
@@ -322,7 +324,8 @@ def simulate_flight(vehicle, law, position, trajectory, initial, duration, *, wi
                           np.array(made_pos.layout.row(position)),
                           np.array(made_traj.layout.row(trajectory)), wind_row,
                           np.zeros(made_law.memory_size), records([sensors]),
-                          run_seeds(sensors.seed, 1, 0))  # fmt: skip
+                          run_seeds(sensors.seed, 1, 0),
+                          np.zeros(max(made_pos.memory_size, 1)))  # fmt: skip
     grid = FlightGrid(np.ascontiguousarray(tableau.a), np.ascontiguousarray(tableau.b),
                       np.ascontiguousarray(tableau.c), float(dt), int(substeps), steps,
                       int(record_every), int(position_every))  # fmt: skip
