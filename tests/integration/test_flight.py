@@ -1,6 +1,7 @@
 """Flight scenarios end to end: prescribed run writes the trajectory, bad input is one line."""
 
 import csv
+import dataclasses
 import json
 from pathlib import Path
 
@@ -152,6 +153,26 @@ def test_the_shipped_flight_loads_with_rotorpys_gains():
     ({"controller__rate_feedforward": "half"}, "controller.rate_feedforward", "yaw-only"),
     ({"simulation__control_dt": 0.0015}, "simulation.control_dt", "whole multiple"),
     ({"duration": 1.0005}, "duration", "whole number"),
+    ({"position": {"kind": "px4-position", "MPC_XY_P": -0.5}}, "position.MPC_XY_P", "≥ 0"),
+    ({"position": {"kind": "px4-position", "MPC_TILTMAX_AIR": 45.0}},
+     "position.MPC_TILTMAX_AIR", "(0, π/2] rad"),
+    ({"position": {"kind": "px4-position", "MPC_TILTMAX_AIR": 0.0}},
+     "position.MPC_TILTMAX_AIR", "> 0"),
+    ({"position": {"kind": "px4-position", "MPC_THR_MIN": 0.5, "MPC_THR_MAX": 0.5}},
+     "position.MPC_THR_MIN", "below MPC_THR_MAX"),
+    ({"position": {"kind": "px4-position", "MPC_THR_MAX": 0.4}}, "position.MPC_THR_HOVER",
+     "between"),  # the crazyflie needs 51 % of its thrust to hover
+    ({"vehicle__preset": "hummingbird", "position": {"kind": "px4-position"}},
+     "position.MPC_THR_HOVER", "between MPC_THR_MIN (0.12)"),  # it hovers on 9.8 %
+    ({"position": {"kind": "px4-position", "derivatives": "flatness"}},
+     "position.derivatives", "'filter', 'zero'"),
+    ({"position": {"kind": "px4-position", "MPC_ACC_DECOUPLE": 1}},
+     "position.MPC_ACC_DECOUPLE", "true or false"),
+    ({"position": {"kind": "px4-position", "kp": [1.0, 1.0, 1.0]}}, "position.kp",
+     "unknown key"),
+    ({"wind": {"kind": "dryden", "sigma": [1.0, -0.5, 0.2]}}, "wind.sigma", "≥ 0"),
+    ({"trajectory": {"kind": "minimum-snap", "waypoints": [[0, 0, 0], [1, 0, 0], [1, 0, 0]]}},
+     "trajectory.waypoints", "must not repeat"),
 ])  # fmt: skip
 def test_bad_flight_input_names_the_field(changes, field, words):
     with pytest.raises(ScenarioError) as info:
@@ -178,3 +199,73 @@ def test_commands_for_attitude_scenarios_refuse_a_flight_in_one_line(tmp_path, c
     assert len(err) == 1 and "plant.model" in err[0] and "prescribed run" in err[0]
     assert main(["validate", str(path)]) == 0
     assert "valid (flight" in capsys.readouterr().out
+
+
+def _toml(doc: dict) -> str:
+    """A flight document as TOML (numbers, strings, booleans and lists, one level of tables)."""
+    top = [f"{k} = {json.dumps(v)}" for k, v in doc.items() if not isinstance(v, dict)]
+    tables = [f"[{k}]\n" + "\n".join(f"{name} = {json.dumps(value)}" for name, value in v.items())
+              for k, v in doc.items() if isinstance(v, dict)]  # fmt: skip
+    return "\n".join(top) + "\n\n" + "\n\n".join(tables) + "\n"
+
+
+@pytest.mark.parametrize(("changes", "field", "words"), [
+    ({"vehicle__speed_max": 1000.0}, "vehicle.speed_max", "cannot hover"),
+    ({"vehicle__rotor_positions": [[0.1, 0, 0], [-0.1, 0, 0], [0.2, 0, 0], [-0.2, 0, 0]]},
+     "vehicle.rotor_positions", "no torque about body x"),
+    ({"trajectory": {"kind": "minimum-snap", "waypoints": [[0, 0, 0], [0, 0, 0], [1, 0, 0]]}},
+     "trajectory.waypoints", "must not repeat"),
+    ({"trajectory": {"kind": "csv", "path": "times.csv"}}, "trajectory.path",
+     "strictly increasing"),
+    ({"position__rate": 2000.0}, "position.rate", "at most the attitude rate"),
+    ({"wind": {"kind": "dryden", "sigma": [-1.0, 0.0, 0.0]}}, "wind.sigma", "≥ 0"),
+    ({"position": {"kind": "px4-position", "MPC_THR_MIN": 0.9, "MPC_THR_MAX": 0.8}},
+     "position.MPC_THR_MIN",
+     "below MPC_THR_MAX"),
+])  # fmt: skip
+def test_a_flight_that_cannot_fly_exits_2_in_one_line(tmp_path, capsys, changes, field, words):
+    (tmp_path / "times.csv").write_text("t,x,y,z\n0,0,0,0\n1,1,0,0\n1,2,0,0\n")
+    path = tmp_path / "flight.toml"
+    path.write_text(_toml(_document(**changes)))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("prescribed: error: "), err
+    assert field in err[0] and words in err[0], err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_px4_position_loop_flies_the_shipped_circle(tmp_path, capsys):
+    """PX4's default gains are soft and its D term acts on the measured acceleration (a fifth
+    of the feed-forward r̈ = 1.58 m/s² taken off): the circle is flown with a steady lag, not
+    drifting, well inside the radius."""
+    out = tmp_path / "out"
+    assert main(["run", str(SHIPPED / "flight-circle-px4.toml"), "--out", str(out)]) == 0
+    assert "status ok" in capsys.readouterr().out
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "ok"
+    assert metrics["position_rmse"] < 0.2  # a fifth of the radius
+    assert metrics["saturation_time"] == 0.0
+    scenario = load_scenario(packaged_scenario("flight-circle-px4"))
+    assert scenario.position.MPC_THR_HOVER == pytest.approx(
+        scenario.vehicle.weight / scenario.vehicle.max_thrust)
+    assert scenario.position.max_thrust == scenario.vehicle.max_thrust
+    assert scenario.position_every == 10  # 100 Hz under a 1 kHz attitude loop
+    result = scenario.simulate()
+    error = np.linalg.norm(result.position - result.record[:, 17:20], axis=1)
+    half = len(error) // 2
+    assert error[half:].max() < 1.2 * error[:half].max()  # steady, not growing
+    # without the D term on the measured acceleration the whole feed-forward acts
+    sharper = dataclasses.replace(scenario, position=dataclasses.replace(
+        scenario.position, MPC_XY_VEL_D_ACC=0.0))
+    assert sharper.simulate().metrics["position_rmse"] < metrics["position_rmse"]
+
+
+def test_the_px4_position_loop_holds_a_hover_with_any_attitude_law():
+    for law in ("px4", "se3-attitude", "backstepping"):
+        doc = _document(vehicle={"preset": "paper"}, controller={"kind": law}, duration=6.0,
+                        initial={"position": [0.0, 0.0, 0.0]},
+                        position={"kind": "px4-position", "rate": 100.0},
+                        trajectory={"kind": "hover", "position": [0.5, 0.0, 0.2]})  # fmt: skip
+        result = parse_scenario(doc).simulate()
+        assert result.status == "ok", (law, result.metrics)
+        assert result.metrics["final_position_error"] < 0.1 * np.hypot(0.5, 0.2), law

@@ -125,6 +125,7 @@ def build_block(cls, table: dict, section: str, defaults: dict):
     except (ValueError, TypeError) as exc:
         text = str(exc)
         name, _, rule = text.partition(" ")
+        name = name.removesuffix(":")  # "path: <file> line 4: …" names its field too
         if name in fields:
             raise ScenarioError(f"{section}.{name}", rule) from None
         raise ScenarioError(section, text) from None

@@ -4,7 +4,8 @@ Per attitude instant t_k = k·dt: check the state; extract Θ from q and let the
 sensors measure (Θ, ω) (:mod:`prescribed.model.sensors`); evaluate the
 trajectory; every ``position_every``-th instant run the position controller on
 the true (p, v, q, ω) with its memory (zero at the start, advanced only when it
-runs), which gives the thrust u₁ and the law's ref (Θd, Θ̇d, Θ̈d), held in between; call the attitude law (:func:`prescribed.control.law.call_law`,
+runs), which gives the thrust u₁ and the law's ref (Θd, Θ̇d, Θ̈d), held in
+between; call the attitude law (:func:`prescribed.control.law.call_law`,
 with the kernel's guards round ``tau`` and the memory); allocate (u₁, τ) to
 rotor-speed commands (:func:`prescribed.model.vehicle.allocate_thrusts`);
 record; update the metrics; then integrate the 13 + n states of
