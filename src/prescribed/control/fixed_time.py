@@ -49,7 +49,7 @@ it. Neither says anything about runs with a disturbance or a wrong inertia.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -81,10 +81,11 @@ class FixedTime:
         :func:`~prescribed.from_plant`).
     """
 
-    alpha1: float = 2.0
-    beta1: float = 1.0
-    alpha2: float = 8.0
-    beta2: float = 4.0
+    # tune ranges (prescribed tune): the stages' gains, a decade each way
+    alpha1: float = field(default=2.0, metadata={"tune": (0.2, 20.0, "log")})
+    beta1: float = field(default=1.0, metadata={"tune": (0.1, 10.0, "log")})
+    alpha2: float = field(default=8.0, metadata={"tune": (0.8, 80.0, "log")})
+    beta2: float = field(default=4.0, metadata={"tune": (0.4, 40.0, "log")})
     p: float = 0.7
     q: float = 1.5
     epsilon: float = 1e-3

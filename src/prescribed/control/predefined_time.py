@@ -36,7 +36,7 @@ runs with a disturbance or a wrong inertia.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -65,8 +65,9 @@ class PredefinedTime:
         :func:`~prescribed.from_plant`).
     """
 
-    t1: float = 3.0
-    t2: float = 1.0
+    # tune ranges (prescribed tune): the stage times within the suite's 6 s deadline
+    t1: float = field(default=3.0, metadata={"tune": (0.5, 4.0, "log")})
+    t2: float = field(default=1.0, metadata={"tune": (0.2, 2.0, "log")})
     p: float = 0.5
     epsilon: float = 1e-3
     inertia: ArrayField = from_plant("inertia")

@@ -17,7 +17,7 @@ The law reads the attitude through R, so it is defined at every attitude.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -74,8 +74,9 @@ class SE3Attitude:
         The controller's model of J, kg·m²; default the plant's.
     """
 
-    kp_att: float = 310.0
-    kd_att: float = 57.0
+    # tune ranges (prescribed tune): a decade each way about RotorPy's Crazyflie gains
+    kp_att: float = field(default=310.0, metadata={"tune": (31.0, 3100.0, "log")})
+    kd_att: float = field(default=57.0, metadata={"tune": (5.7, 570.0, "log")})
     rate_feedforward: RateFeedforward = RateFeedforward.YAW_ONLY
     inertia: ArrayField = from_plant("inertia")
 

@@ -56,7 +56,7 @@ differ only in Ψ.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import prescribed as ps
@@ -88,9 +88,10 @@ class ArctanPredefined:
     inertia : the controller's model of J, kg·m²; default the plant's.
     """
 
-    t1: float = 3.0
-    t2: float = 1.0
-    p: float = 0.5
+    # tune ranges (prescribed tune): the stage times within the suite's 6 s deadline
+    t1: float = field(default=3.0, metadata={"tune": (0.5, 4.0, "log")})
+    t2: float = field(default=1.0, metadata={"tune": (0.2, 2.0, "log")})
+    p: float = field(default=0.5, metadata={"tune": (0.1, 0.5, "linear")})
     epsilon: float = 1e-3
     inertia: np.ndarray = ps.from_plant("inertia")
 

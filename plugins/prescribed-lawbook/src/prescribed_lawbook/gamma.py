@@ -122,10 +122,12 @@ class GammaPredefined:
         γ of eq. (2), s (derived; not a parameter).
     """
 
-    t1: float = 3.0
-    t2: float = 1.0
-    alpha: float = 1.0
-    beta: float = 1.0
+    # tune ranges (prescribed tune): the stage times within the suite's 6 s deadline
+    t1: float = field(default=3.0, metadata={"tune": (0.5, 4.0, "log")})
+    t2: float = field(default=1.0, metadata={"tune": (0.2, 2.0, "log")})
+    # the gains of |x|^p and |x|^q, a decade each way
+    alpha: float = field(default=1.0, metadata={"tune": (0.1, 10.0, "log")})
+    beta: float = field(default=1.0, metadata={"tune": (0.1, 10.0, "log")})
     p: float = 0.5
     q: float = 1.0
     k: float = 1.5

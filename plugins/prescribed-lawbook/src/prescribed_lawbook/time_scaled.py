@@ -67,7 +67,7 @@ compared with 1/T_c times the distance to the singularity, or T_c small.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import prescribed as ps
@@ -103,8 +103,9 @@ class TimeScaledFiniteTime:
     """
 
     ts: float = 6.0
-    k1: float = 25.0
-    k2: float = 10.0
+    # tune ranges (prescribed tune): the base law's gains, a decade each way
+    k1: float = field(default=25.0, metadata={"tune": (2.5, 250.0, "log")})
+    k2: float = field(default=10.0, metadata={"tune": (1.0, 100.0, "log")})
     a2: float = 0.7
     min_time_to_go: float = 0.2
     inertia: np.ndarray = ps.from_plant("inertia")
