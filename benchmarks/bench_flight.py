@@ -8,6 +8,12 @@ RotorPy's is its own loop (``SE3Control.update``, ``ThreeDCircularTraj.update`` 
 ``--peer-seconds`` of flight and scaled to 30 s. The figure is the ratio of the two times
 (RotorPy needs ``pip install -e ".[peer]"``).
 
+The batch figure flies ``--batch`` copies of the same 30 s flight from starts spread
+within 0.3 m of the circle through :func:`prescribed.sim.flight_batch.simulate_flights`
+on every core Numba has, and reports vehicle-steps per second (attitude periods of all
+runs over the wall time). Targets: a single 30 s flight ≤ 30 ms; a batch ≥ 5 M
+vehicle-steps/s on 2 cores. The CPU's SIMD flags are printed beside the figures.
+
 Run: ``python benchmarks/bench_flight.py`` (``--json FILE`` to save the figures).
 """
 
@@ -42,6 +48,28 @@ def ours(repeat: int) -> tuple[float, float]:
     return first, best
 
 
+def batch(runs: int, repeat: int) -> float:
+    """Best wall time (s) of ``runs`` 30 s flights from spread starts, flown as one batch."""
+    from prescribed.scenario import load_scenario, packaged_scenario
+    from prescribed.sim.flight_batch import simulate_flights
+
+    scenario = load_scenario(packaged_scenario("flight-circle-crazyflie"))
+    rng = np.random.default_rng(0)
+    flights = []
+    for _ in range(runs):
+        initial = scenario.initial.copy()
+        initial[:3] += rng.uniform(-0.3, 0.3, 3)
+        flights.append(dataclasses.replace(scenario, duration=DURATION, initial=initial))
+    simulate_flights(flights[:2])  # compile or load
+    best = np.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = simulate_flights(flights)
+        best = min(best, time.perf_counter() - start)
+    assert result.status == ["ok"] * runs, result.status
+    return best
+
+
 def rotorpy(seconds: float) -> float | None:
     """RotorPy's time for ``seconds`` of the same flight, scaled to 30 s (None: not installed)."""
     try:
@@ -74,13 +102,28 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--peer-seconds", type=float, default=3.0,
                         help="seconds of flight RotorPy is timed on (scaled to 30 s)")
+    parser.add_argument("--batch", type=int, default=64, help="flights in the batch")
     parser.add_argument("--json", metavar="FILE")
     args = parser.parse_args()
     first, best = ours(args.repeat)
+    import numba
+
+    from prescribed.bench.run import cpu
+
+    wall = batch(args.batch, args.repeat)
+    steps = args.batch * round(DURATION / 1e-3) / wall
     peer = rotorpy(args.peer_seconds)
     figures = {"ours_first_s": first, "ours_s": best, "rotorpy_s": peer,
-               "speedup": None if peer is None else peer / best}  # fmt: skip
-    print(f"30 s flight at 1 kHz: prescribed {best * 1e3:.1f} ms (first call {first:.2f} s)")
+               "speedup": None if peer is None else peer / best, "batch_runs": args.batch,
+               "batch_s": wall, "vehicle_steps_per_s": steps,
+               "threads": numba.get_num_threads(), "cpu": cpu()}  # fmt: skip
+    machine = figures["cpu"]
+    print(f"CPU: {machine['model']}, {machine['cores']} cores, {' '.join(machine['simd'])}; "
+          f"{figures['threads']} Numba threads")
+    print(f"30 s flight at 1 kHz: prescribed {best * 1e3:.1f} ms (first call {first:.2f} s; "
+          f"target ≤ 30 ms)")
+    print(f"batch of {args.batch} such flights: {wall:.2f} s, {steps / 1e6:.2f} M vehicle-steps/s "
+          f"(target ≥ 5 M on 2 cores)")
     if peer is None:
         print("RotorPy: not installed (pip install -e \".[peer]\")")
     else:

@@ -268,6 +268,21 @@ class FlightResult:
                      columns=np.array(self.columns))  # fmt: skip
 
 
+def flight_grid(tableau, dt, substeps, steps, record_every, position_every) -> FlightGrid:
+    """The loop's grid: ``tableau``'s (a, b, c), period ``dt`` (s), RK ``substeps`` per
+    period, ``steps`` periods, a row every ``record_every`` instants (0: none), the
+    position loop every ``position_every`` instants."""
+    return FlightGrid(np.ascontiguousarray(tableau.a), np.ascontiguousarray(tableau.b),
+                      np.ascontiguousarray(tableau.c), float(dt), int(substeps), int(steps),
+                      int(record_every), int(position_every))  # fmt: skip
+
+
+def flight_options(drag, yaw_low, ground, flyaway) -> FlightOptions:
+    """The loop's options; ``ground`` and ``flyaway`` None for none (m)."""
+    return FlightOptions(bool(drag), bool(yaw_low), -np.inf if ground is None else float(ground),
+                         np.inf if flyaway is None else float(flyaway))  # fmt: skip
+
+
 def simulate_flight(vehicle, law, position, trajectory, initial, duration, *, wind=None,
                     tableau=None, dt=1e-3, substeps=1, position_every=1, record_every=1,
                     drag=False, yaw_low=True, ground=None, flyaway=None,
@@ -327,12 +342,8 @@ def simulate_flight(vehicle, law, position, trajectory, initial, duration, *, wi
                           np.zeros(made_law.memory_size), records([sensors]),
                           run_seeds(sensors.seed, 1, 0),
                           np.zeros(max(made_pos.memory_size, 1)))  # fmt: skip
-    grid = FlightGrid(np.ascontiguousarray(tableau.a), np.ascontiguousarray(tableau.b),
-                      np.ascontiguousarray(tableau.c), float(dt), int(substeps), steps,
-                      int(record_every), int(position_every))  # fmt: skip
-    options = FlightOptions(bool(drag), bool(yaw_low),
-                            -np.inf if ground is None else float(ground),
-                            np.inf if flyaway is None else float(flyaway))  # fmt: skip
+    grid = flight_grid(tableau, dt, substeps, steps, record_every, position_every)
+    options = flight_options(drag, yaw_low, ground, flyaway)
     record = np.full((steps // max(record_every, 1) + 1, len(COLUMNS) + vehicle.rotors), np.nan)
     metrics = np.zeros(len(METRICS))
     status, rows = fly(inputs, entries, grid, options, record, metrics)
