@@ -79,7 +79,8 @@ def test_outputs_exist_and_agree_with_the_runs(benched):
     assert board["laws"] == ["paper-ppt", "backstepping"]
     page = (benched / "leaderboard.html").read_text()
     assert "<script>" in page and "data:image/png;base64," in page and "<table" in page
-    assert "Formula:" in (benched / "leaderboard.md").read_text()
+    text = (benched / "leaderboard.md").read_text()
+    assert "Formula:" in text and "## Findings" in text and "- **Summary rank**:" in text
     for law in board["laws"]:
         card = json.loads((benched / law / "card.json").read_text())
         assert card["suite"]["version"] == 1 and card["suite"]["runs"] == 6

@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 
 from ..output.files import atomic_write_text
+from .findings import board_findings
 
 SUMMARY_FORMULA = ("mean Pareto layer over the tracks (1 = on the track's front of p95 error "
                    "at the deadline vs p95 peak torque); lower is better, equal means share a "
@@ -148,6 +149,7 @@ def markdown(board: dict, figures: dict | None = None) -> str:
     for law in sorted(ranks, key=lambda k: (ranks[k]["rank"], k)):
         lines.append(f"| {ranks[law]['rank']} | {_md_cell(law)} | "
                      f"{ranks[law]['mean_layer']:.3g} | {settings.get(law, 'defaults')} |")
+    lines += ["", "## Findings", "", *board_findings(board)]
     heads = ["law", *(h for h, _ in COLUMNS)]
     for track in board["tracks"]:
         lines += ["", f"## {track}", ""]
