@@ -251,6 +251,12 @@ class FlightResult:
             raise IndexError("a flight result holds one run")
         return dict(self.metrics)
 
+    def write_csv(self, handle) -> None:
+        """Write the record as ``trajectory.csv`` (a header of :attr:`columns`, then the rows,
+        10 significant digits) to a binary file ``handle``."""
+        handle.write((",".join(self.columns) + "\n").encode())
+        np.savetxt(handle, self.record, delimiter=",", fmt="%.10g")
+
     def save(self, folder) -> None:
         """Write ``trajectory.csv``, ``metrics.json`` and ``result.npz`` into ``folder``."""
         from pathlib import Path
@@ -261,8 +267,7 @@ class FlightResult:
         folder.mkdir(parents=True, exist_ok=True)
         names = ("trajectory.csv", "metrics.json", "result.npz")
         with atomic_files(folder, names) as handles:
-            handles["trajectory.csv"].write((",".join(self.columns) + "\n").encode())
-            np.savetxt(handles["trajectory.csv"], self.record, delimiter=",", fmt="%.10g")
+            self.write_csv(handles["trajectory.csv"])
             handles["metrics.json"].write(json.dumps(self.metrics, indent=2).encode() + b"\n")
             np.savez(handles["result.npz"], record=self.record,
                      columns=np.array(self.columns))  # fmt: skip
