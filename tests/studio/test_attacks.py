@@ -245,6 +245,54 @@ def test_an_upload_names_only_regular_small_files_in_the_served_folder(studio, n
     assert status == 200, data
 
 
+FLIGHT = """
+duration = 1.0
+[plant]
+model = "rigid-body"
+[initial]
+position = [0.0, 0.0, 0.0]
+[trajectory]
+{trajectory}
+[position]
+kind = "{position}"
+[controller]
+kind = "se3-attitude"
+{wind}
+"""
+
+
+@pytest.mark.parametrize(("trajectory", "position", "wind", "field"), [
+    ('kind = "evil:X"', "se3", "", "trajectory.kind"),
+    ('kind = "hover"', "evil:X", "", "position.kind"),
+    ('kind = "hover"', "se3", '[wind]\nkind = "evil:X"', "wind.kind"),
+    ('kind = "hover"', "os:system", "", "position.kind"),
+])  # fmt: skip
+def test_a_flight_naming_a_module_does_not_import_it(studio, trajectory, position, wind, field):
+    folder = studio["folder"]
+    body = upload(FLIGHT.format(trajectory=trajectory, position=position, wind=wind))
+    for path in ("/api/form", "/api/simulate", "/api/scenario.toml", "/api/trajectory.csv"):
+        status, _, data = ask(studio, "POST", path, body)
+        assert status == 422 and error_of(data)["field"] == field, data
+    assert not (folder / "imported").exists()
+
+
+@pytest.mark.parametrize("name", ["/dev/zero", "../outside.csv", "zero", "fifo", "folder"])
+def test_a_flight_reads_only_regular_small_trajectory_files_in_the_served_folder(studio, name):
+    folder = studio["folder"]
+    if name == "zero" and not (folder / "zero").exists():
+        (folder / "zero").symlink_to("/dev/zero")
+    if name == "fifo" and not (folder / "fifo").exists():
+        os.mkfifo(folder / "fifo")
+    (folder / "folder").mkdir(exist_ok=True)
+    (folder.parent / "outside.csv").write_text("t,x,y,z\n0,0,0,0\n1,0,0,0\n")
+    body = upload(FLIGHT.format(trajectory=f'kind = "csv"\npath = "{name}"', position="se3",
+                                wind=""))  # fmt: skip
+    started = time.monotonic()
+    status, _, data = ask(studio, "POST", "/api/simulate", body)
+    assert time.monotonic() - started < TIME_LIMIT
+    assert status == 422 and error_of(data)["field"] == "trajectory.path", data
+
+
 @pytest.mark.parametrize("body", [b"[" * 100_000, b'{"base": ' * 50_000,
                                   b'{"base": {"scenario": ' + b"[" * 40 + b"]" * 40 + b"}}"])
 def test_deep_json_is_a_400_not_a_crash(studio, body):

@@ -5,10 +5,14 @@ The laws are the built-in kinds, the installed entry points (group
 ``@law`` in the ``.py`` files of the served folders, found by reading the
 files (:mod:`ast`, nothing is imported), and the kinds the served scenario
 files name. Signal classes (``[reference]``, ``[disturbance]``) likewise,
-decorated with ``@reference``. :func:`check_documents` refuses anything else
-before a document is parsed, so that no request makes the studio import a
-module. Files a document names must be regular files under the served folder
-and at most :data:`~prescribed.studio.documents.MAX_UPLOAD_BYTES` long.
+decorated with ``@reference``; a flight's ``[trajectory]``, ``[position]`` and
+``[wind]`` classes likewise, decorated with ``@trajectory``, ``@position`` and
+``@wind``. :func:`check_documents` refuses anything else before a document is
+parsed, so that no request makes the studio import a module. Files a document
+names (a signal's ``file``, a CSV trajectory's ``path``) must be regular files
+under the served folder and at most
+:data:`~prescribed.studio.documents.MAX_UPLOAD_BYTES` long, and a CSV
+trajectory may not raise its ``max_bytes`` above that.
 """
 
 from __future__ import annotations
@@ -16,15 +20,18 @@ from __future__ import annotations
 import ast
 import os
 import stat
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..scenario.flight import is_flight
 from .documents import MAX_UPLOAD_BYTES, Base, PageError
 
 #: Most ``.py`` files read per folder, and the largest one read, bytes.
 MAX_MODULES, MAX_MODULE_BYTES = 500, 1 << 20
 #: The tables whose ``kind`` may name a ``module:Class`` signal, and keys naming files.
 SIGNAL_TABLES, FILE_KEYS = ("reference", "disturbance"), ("file",)
+#: A flight's tables whose ``kind`` may name a ``module:Class`` block, and their decorators.
+FLIGHT_TABLES = {"trajectory": "trajectory", "position": "position", "wind": "wind"}
 
 
 def _modules(folder: Path) -> list[Path]:
@@ -81,6 +88,8 @@ class Catalogue:
     laws: frozenset[str]
     signals: frozenset[str]
     offered: tuple[str, ...]  # the laws the page lists, in order
+    #: The ``module:Class`` kinds of each flight table (:data:`FLIGHT_TABLES`) found.
+    blocks: dict = field(default_factory=dict)
 
 
 def find(folders, served: dict[str, Base]) -> Catalogue:
@@ -88,14 +97,22 @@ def find(folders, served: dict[str, Base]) -> Catalogue:
     from ..control.registry import BUILTIN, plugins
 
     found_laws, found_signals = [], []
+    blocks: dict[str, list[str]] = {section: [] for section in FLIGHT_TABLES}
     for folder in folders:
         for path in _modules(folder):
             classes = decorated_classes(path)
             found_laws += [f"{path.stem}:{c}" for c in sorted(classes.get("law", ()))]
             found_signals += [f"{path.stem}:{c}" for c in sorted(classes.get("reference", ()))]
+            for section, decorator in FLIGHT_TABLES.items():
+                blocks[section] += [f"{path.stem}:{c}" for c in sorted(classes.get(decorator,
+                                                                                  ()))]
     named_laws, named_signals = [], []
     for base in served.values():
         doc = base.document
+        for section in FLIGHT_TABLES:
+            table = doc.get(section)
+            if isinstance(table, dict) and isinstance(table.get("kind"), str):
+                blocks[section].append(table["kind"])
         table = doc.get("controller")
         if isinstance(table, dict) and isinstance(table.get("kind"), str):
             named_laws.append(_inner(table["kind"]))
@@ -108,7 +125,7 @@ def find(folders, served: dict[str, Base]) -> Catalogue:
         if kind not in offered and kind not in BUILTIN:
             offered.append(kind)
     return Catalogue(frozenset([*BUILTIN, *offered]), frozenset(found_signals + named_signals),
-                     tuple(offered))  # fmt: skip
+                     tuple(offered), {k: frozenset(v) for k, v in blocks.items()})  # fmt: skip
 
 
 def _inner(kind: str) -> str:
@@ -177,3 +194,27 @@ def check_documents(docs: list[dict], base: Base, catalogue: Catalogue,
             for key in FILE_KEYS:
                 if key in table:
                     check_file(section, key, table[key], root)
+        if is_flight(doc):
+            check_flight_tables(doc, catalogue, root)
+
+
+def check_flight_tables(doc: dict, catalogue: Catalogue, root: Path | None) -> None:
+    """Refuse a flight naming a block class the studio did not find, or a CSV trajectory
+    outside the served folder, too large, or read with a larger ``max_bytes``."""
+    for section in FLIGHT_TABLES:
+        table = doc.get(section)
+        if not isinstance(table, dict):
+            continue
+        kind = table.get("kind")
+        if isinstance(kind, str) and ":" in kind and kind not in catalogue.blocks.get(section,
+                                                                                     ()):
+            raise PageError(f"{section}.kind", f"{kind[:80]!r} is not a {section} class this "
+                            "studio found in the served folder")  # fmt: skip
+    table = doc.get("trajectory")
+    if isinstance(table, dict) and table.get("kind") == "csv":
+        limit = table.get("max_bytes")
+        if isinstance(limit, int) and not isinstance(limit, bool) and limit > MAX_UPLOAD_BYTES:
+            raise PageError("trajectory.max_bytes", f"the studio reads at most "
+                            f"{MAX_UPLOAD_BYTES} bytes of a trajectory file, got {limit}")
+        if "path" in table:
+            check_file("trajectory", "path", table["path"], root)

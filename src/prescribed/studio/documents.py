@@ -10,6 +10,11 @@ The page sends its state as JSON::
                   "sensors.rate_noise": 0.0, "sensors.delay": 1},
      "controllers": [{"kind": "paper-ppt", "params": {"ts": 6.1}}, {"kind": "px4"}]}
 
+A flight's state (``[plant] model = "rigid-body"``) takes the settings of
+:data:`FLIGHT_SETTINGS` and the position controller as ``"position": {"kind":
+"se3", "params": {"kp": [6.5, 6.5, 15.0]}}``, laid over the base file's
+``[position]`` table as a controller's parameters are over ``[controller]``.
+
 :func:`documents` turns it into one scenario document per controller, the
 base file with the settings and the controller's ``[controller]`` table laid
 over it; :func:`toml_text` writes a document as TOML that ``tomllib`` reads
@@ -31,6 +36,7 @@ from pathlib import Path
 
 from ..errors import ScenarioError
 from ..scenario.document import MAX_DOCUMENT_BYTES, parse_document, read_document
+from ..scenario.flight import is_flight
 
 #: Longest simulated duration a request may ask for, s.
 MAX_DURATION = 120.0
@@ -48,6 +54,9 @@ MAX_UPLOAD_BYTES = MAX_DOCUMENT_BYTES
 SETTINGS = ("duration", "plant.model", "disturbance.enters", "disturbance.amplitude",
             "disturbance.value", "actuator.model", "control_rate", "sensors.attitude_noise",
             "sensors.rate_noise", "sensors.delay")  # fmt: skip
+#: The settings of a flight (``position.rate`` in Hz, a whole divisor of the control rate).
+FLIGHT_SETTINGS = ("duration", "control_rate", "position.rate", "sensors.attitude_noise",
+                   "sensors.rate_noise", "sensors.delay")  # fmt: skip
 
 
 class PageError(ScenarioError):
@@ -153,12 +162,12 @@ def _actuator(doc: dict, model) -> None:
         doc["actuator"] = {"model": model}
 
 
-def apply_settings(doc: dict, settings: dict) -> None:
-    """Lay the page's ``settings`` over a scenario document, in place."""
+def apply_settings(doc: dict, settings: dict, allowed: tuple[str, ...] = SETTINGS) -> None:
+    """Lay the page's ``settings`` (keys of ``allowed``) over a scenario document, in place."""
     if not isinstance(settings, dict):
         raise ScenarioError("settings", "must be an object")
     for key, value in settings.items():
-        if key not in SETTINGS:
+        if key not in allowed:
             raise ScenarioError(str(key)[:60], "unknown setting")
         if key == "control_rate":
             _control_rate(doc, value)
@@ -221,7 +230,13 @@ def documents(state: dict, served: dict[str, Base], folder: Path | None = None):
         raise ScenarioError("state", "must be an object")
     base = base_of(state, served, folder)
     common = copy.deepcopy(base.document)
-    apply_settings(common, state.get("settings") or {})
+    flight = is_flight(common)
+    apply_settings(common, state.get("settings") or {}, FLIGHT_SETTINGS if flight else SETTINGS)
+    if flight:
+        common["position"] = position_table(common.get("position"), state.get("position"))
+    elif state.get("position") is not None:
+        raise ScenarioError("position", 'only a flight ([plant] model = "rigid-body") has a '
+                            "position controller")  # fmt: skip
     out = []
     for table in controller_tables(state, base):
         doc = copy.deepcopy(common)
@@ -230,10 +245,34 @@ def documents(state: dict, served: dict[str, Base], folder: Path | None = None):
     return out, base
 
 
+def position_table(own, chosen) -> dict:
+    """A flight's ``[position]`` table: the page's ``{"kind", "params"}`` over the base's.
+
+    A kind other than the base file's starts from ``{"kind": kind}`` (and the
+    base file's ``rate``, which is the loop's, not the controller's).
+    """
+    own = own if isinstance(own, dict) else {}
+    if chosen is None:
+        return own
+    params = chosen.get("params") or {} if isinstance(chosen, dict) else None
+    if not isinstance(params, dict):
+        raise ScenarioError("position", "must be an object with kind and params")
+    kind = chosen.get("kind", own.get("kind"))
+    if kind == own.get("kind"):
+        table = dict(own)
+    else:
+        table = {"kind": kind, **({"rate": own["rate"]} if "rate" in own else {})}
+    table.update({k: v for k, v in params.items() if v is not None and k not in ("kind", "rate")})
+    return table
+
+
 def check_bounds(scenario) -> None:
     """Refuse a scenario larger than one request may simulate (naming the field)."""
+    from ..scenario.flight import FlightScenario
     from ..sim.simulate import Adaptive, step_count
 
+    if isinstance(scenario, FlightScenario):
+        return check_flight_bounds(scenario)
     if isinstance(scenario.method, Adaptive):
         raise ScenarioError("simulation.method", 'the studio runs fixed-step methods; set '
                             'method = "rk4" (or rk3, midpoint, euler)')  # fmt: skip
@@ -246,6 +285,20 @@ def check_bounds(scenario) -> None:
                             f"most {MAX_PERIODS}; lower the rate or the duration")  # fmt: skip
     if periods * scenario.method.substeps > MAX_PLANT_STEPS:
         raise ScenarioError("simulation.dt", f"{periods * scenario.method.substeps} plant "
+                            f"steps: the studio takes at most {MAX_PLANT_STEPS}; raise dt")
+
+
+def check_flight_bounds(scenario) -> None:
+    """Refuse a flight longer, or of more periods or plant steps, than one request may fly."""
+    if scenario.duration > MAX_DURATION:
+        raise ScenarioError("duration", f"the studio simulates at most {MAX_DURATION:g} s, got "
+                            f"{scenario.duration:g}")  # fmt: skip
+    periods = round(scenario.duration / scenario.period)
+    if periods > MAX_PERIODS:
+        raise ScenarioError("control_rate", f"{periods} control periods: the studio takes at "
+                            f"most {MAX_PERIODS}; lower the rate or the duration")  # fmt: skip
+    if periods * scenario.substeps > MAX_PLANT_STEPS:
+        raise ScenarioError("simulation.dt", f"{periods * scenario.substeps} plant "
                             f"steps: the studio takes at most {MAX_PLANT_STEPS}; raise dt")
 
 

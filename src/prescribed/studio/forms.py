@@ -179,8 +179,12 @@ def page_form(state: dict, served: dict, folder=None) -> dict:
     kinds = [{"kind": c.get("kind")} for c in state.get("controllers") or []
              if isinstance(c, dict)]  # fmt: skip
     base = state.get("base")
+    asked = {"base": base, "controllers": kinds}
+    position = state.get("position")
+    if isinstance(position, dict) and "kind" in position:
+        asked["position"] = {"kind": position["kind"]}
     try:
-        prepared = prepare({"base": base, "controllers": kinds}, served, folder)
+        prepared = prepare(asked, served, folder)
     except PageError as exc:
         if exc.field == "upload" or not (isinstance(base, dict) and "upload" in base):
             raise
@@ -189,11 +193,35 @@ def page_form(state: dict, served: dict, folder=None) -> dict:
         name = str(base.get("name") or "upload.toml")[:200]  # as `prescribed validate` says it
         raise PageError("upload", str(exc), line=f"{name}: {exc}") from None
     first = prepared.scenarios[0]
+    if prepared.flight:
+        return flight_form(prepared, served, folder)
     return {
         "title": first.title,
+        "flight": False,
         "settings": settings_form(prepared.documents[0], first),
         "controllers": [{"kind": kind_of(sc.controller),
                          "fields": law_form(type(sc.controller), sc.controller)}
                         for sc in prepared.scenarios],
         "ts": prepared.deadline,
+    }
+
+
+def flight_form(prepared, served: dict, folder=None) -> dict:
+    """The fields of a flight: its settings, each attitude law's and the position controller's."""
+    from ..control.registry import kind_of
+    from . import catalogue
+    from .flights import flight_settings_form, position_form
+
+    first = prepared.scenarios[0]
+    folders = [p for p in (first.folder, folder) if p is not None]
+    found = catalogue.find(folders, served).blocks.get("position", ())
+    return {
+        "title": first.title,
+        "flight": True,
+        "settings": flight_settings_form(first),
+        "controllers": [{"kind": kind_of(sc.controller),
+                         "fields": law_form(type(sc.controller), sc.controller)}
+                        for sc in prepared.scenarios],
+        "position": position_form(first, prepared.documents[0], found),
+        "ts": None,
     }

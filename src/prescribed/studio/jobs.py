@@ -12,7 +12,8 @@ import time
 from . import documents, forms, runs
 
 #: Header of the downloaded scenario file.
-TOML_HEADER = ("Written by `prescribed studio`: every parameter of the law as the page ran it; "
+TOML_HEADER = ("Written by `prescribed studio`: every parameter of the law (and of a flight's "
+               "position controller) as the page ran it; "
                "`prescribed run` on this file gives the metrics the page showed.")  # fmt: skip
 
 
@@ -39,6 +40,10 @@ def _toml_of(prepared, i: int) -> str:
     document = dict(prepared.documents[i])
     document["controller"] = {k: v for k, v in table.items()
                               if k == "kind" or (k in given and v is not None)}  # fmt: skip
+    if prepared.flight:
+        from .flights import position_document
+
+        document["position"] = position_document(prepared.scenarios[i], document)
     header = TOML_HEADER
     if i and prepared.deadline is not None and prepared.scenarios[i].deadline is None:
         header += (f"\nThe page read this law's error_at_ts and error_after_ts at "

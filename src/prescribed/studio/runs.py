@@ -4,7 +4,7 @@ The plotted trajectories are recorded by the loop itself every k-th control
 instant (``FixedStep(record_every=k)``, k = ⌈periods / :data:`MAX_POINTS`⌉),
 so the points on the page are exactly those of a full run at the same
 instants, and the metrics, computed on the fly over every instant, are those
-of ``prescribed run``.
+of ``prescribed run``. A flight is drawn the same way (:mod:`.flights`).
 """
 
 from __future__ import annotations
@@ -33,9 +33,14 @@ MONTE_CARLO_RUNS, MAX_MONTE_CARLO_RUNS = 200, 500
 class Prepared:
     """The validated scenarios of a page state: one per controller, the first one's document."""
 
-    scenarios: list[Scenario]
+    scenarios: list  # of Scenario, or of FlightScenario for a flight
     documents: list[dict]
     deadline: float | None
+
+    @property
+    def flight(self) -> bool:
+        """Whether the state is a flight (``[plant] model = "rigid-body"``)."""
+        return is_flight(self.documents[0])
 
 
 def prepare(state: dict, served: dict, folder=None) -> Prepared:
@@ -46,13 +51,10 @@ def prepare(state: dict, served: dict, folder=None) -> Prepared:
     """
     docs, base = documents(state, served, folder)
     search = [p for p in (base.folder, folder) if p is not None]
-    scenarios: list[Scenario] = []
+    scenarios: list = []
     deadline = None
     for i, doc in enumerate(docs):
-        if is_flight(doc):
-            raise PageError("plant.model", 'the studio draws attitude scenarios; fly a '
-                            '"rigid-body" scenario with prescribed run')  # fmt: skip
-        if i == 1:
+        if i == 1 and not is_flight(doc):
             share_deadline(docs, deadline, lambda kind: law_fields(kind, base.folder))
         try:
             scenario = parse_scenario(doc, folder=search)
@@ -60,7 +62,7 @@ def prepare(state: dict, served: dict, folder=None) -> Prepared:
         except ScenarioError as exc:
             raise PageError(exc.field, exc.message, i if exc.field.startswith("controller")
                             else None) from None  # fmt: skip
-        if i == 0:
+        if i == 0 and not is_flight(doc):
             deadline = scenario.deadline
         scenarios.append(scenario)
     return Prepared(scenarios, docs, deadline)
@@ -152,6 +154,10 @@ def simulate_page(prepared: Prepared) -> dict:
     """Every controller's run as the page draws it: traces, metrics, verdicts, effective values."""
     from ..control.registry import kind_of
 
+    if prepared.flight:
+        from .flights import simulate_flights
+
+        return simulate_flights(prepared, MAX_POINTS)
     runs = []
     for i, scenario in enumerate(prepared.scenarios):
         result = plotted(scenario, None if i == 0 else prepared.deadline)
@@ -179,6 +185,9 @@ def monte_carlo(scenario: Scenario, runs: int = MONTE_CARLO_RUNS, seed: int = 0)
 
     Success is status ``ok`` with max|z1| ≤ tol at ts (the steady error for a law without ts).
     """
+    if not isinstance(scenario, Scenario):
+        raise PageError("plant.model", "the Monte-Carlo draws initial attitudes of an attitude "
+                        "scenario; a flight starts from its [initial] table")  # fmt: skip
     if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= \
             MAX_MONTE_CARLO_RUNS:  # fmt: skip
         raise PageError("runs", f"must be an integer in [1, {MAX_MONTE_CARLO_RUNS}], got {runs!r}")
@@ -199,6 +208,10 @@ def monte_carlo(scenario: Scenario, runs: int = MONTE_CARLO_RUNS, seed: int = 0)
 
 def trajectory_csv(scenario: Scenario) -> bytes:
     """``trajectory.csv`` of the full run, as ``prescribed run`` writes it."""
+    if not isinstance(scenario, Scenario):
+        from .flights import flight_csv
+
+        return flight_csv(scenario)
     buffer = io.BytesIO()
     scenario.simulate().write_csv(buffer)
     return buffer.getvalue()

@@ -9,7 +9,6 @@ import socket
 import threading
 from pathlib import Path
 
-from ..scenario.flight import is_flight
 from ..scenario.shipped import shipped_scenarios
 from .documents import Base, read_base
 
@@ -30,10 +29,9 @@ def is_loopback(host: str) -> bool:
 
 
 def served_files(path=None) -> tuple[dict[str, Base], str]:
-    """The files the page may choose (``path`` first, then the shipped scenarios) and the
-    first one's name."""
+    """The files the page may choose (``path`` first, then the shipped scenarios, flights
+    among them) and the first one's name."""
     served = {name: read_base(p) for name, p in shipped_scenarios().items()}
-    served = {name: b for name, b in served.items() if not is_flight(b.document)}  # not drawn
     first = served.pop(FIRST_SCENARIO)
     served = {FIRST_SCENARIO: first, **served}
     if path is None:
