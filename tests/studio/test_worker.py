@@ -126,3 +126,22 @@ def test_a_job_growing_past_the_hard_memory_limit_is_stopped(served, tmp_path):
         assert worker.call("form", state, 300)["controllers"][0]["kind"] == "hog:Hog"
     finally:
         worker.close()
+
+
+def test_the_worker_outlives_the_thread_that_started_it(served):
+    """The worker dies with the studio's process (PR_SET_PDEATHSIG), not with the thread that
+    happened to start it (the warm-up's, a thread pool's)."""
+    import threading
+
+    worker = Worker(served, None)
+    try:
+        starter = threading.Thread(target=worker.call, args=("form", STATE, 300))
+        starter.start()
+        starter.join()
+        first = worker.process.pid
+        time.sleep(0.5)  # a parent-death signal would have arrived by now
+        assert worker.process.poll() is None
+        worker.call("form", STATE, 300)
+        assert worker.process.pid == first
+    finally:
+        worker.close()

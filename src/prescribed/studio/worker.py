@@ -4,10 +4,11 @@ The server never imports a user's law: the worker process does, runs one
 job at a time and answers through a pipe. A job that outlives its limit (a
 law that never returns, a Monte-Carlo too large for the machine) or grows
 past :data:`HARD_WORKER_BYTES` is ended by killing the process; the next job
-starts a fresh one. So does a change of the laws' source files (the page
-then runs the edited law), and a worker grown beyond
-:data:`MAX_WORKER_BYTES` (compiled loops of many array shapes) is replaced
-after its job.
+starts a fresh one (always from the same thread: the worker dies with the
+studio's process, not with a thread that started it). So does a change of the
+laws' source files (the page then runs the edited law), and a worker grown
+beyond :data:`MAX_WORKER_BYTES` (compiled loops of many array shapes) is
+replaced after its job.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import sys
 import threading
 import time
 import traceback
+from concurrent.futures import ThreadPoolExecutor
 from multiprocessing.connection import Connection
 
 from ..errors import ScenarioError
@@ -112,13 +114,17 @@ class Worker:
         self.process = self.conn = None
         self.generation = None
         self.stopping = threading.Event()
+        # Linux sends the parent-death signal when the *thread* that started the process
+        # ends: start every worker from this one thread, which lives as long as the Worker.
+        self._starter = ThreadPoolExecutor(max_workers=1, thread_name_prefix="studio-worker")
 
     def _start(self, generation) -> None:
         ours, theirs = socket.socketpair()
         code = f"from prescribed.studio.worker import main; main({theirs.fileno()})"
         try:
-            process = subprocess.Popen([sys.executable, "-c", code], pass_fds=[theirs.fileno()],
-                                       stdin=subprocess.DEVNULL)  # fmt: skip
+            process = self._starter.submit(subprocess.Popen, [sys.executable, "-c", code],
+                                           pass_fds=[theirs.fileno()],
+                                           stdin=subprocess.DEVNULL).result()  # fmt: skip
         finally:
             theirs.close()
         conn = Connection(ours.detach())
@@ -138,6 +144,7 @@ class Worker:
     def close(self) -> None:
         """Stop for good: kill the worker; waiting and later calls raise :class:`StoppedError`."""
         self.stopping.set()
+        self._starter.shutdown(wait=False)
         process = self.process
         if process is not None:
             process.kill()
