@@ -44,7 +44,7 @@ def test_the_page_and_its_scripts_are_served_from_here(client):
     assert re.findall(r"(?:src|href)=\"(https?:)?//", page) == []
     loaded = re.findall(r"(?:src|href)=\"(/static/[^\"]+)\"", page)
     assert set(loaded) == {"/static/vendor/uPlot.iife.min.js", "/static/vendor/uPlot.min.css",
-                           "/static/studio.js", "/static/studio.css"}
+                           "/static/path3d.js", "/static/studio.js", "/static/studio.css"}
     for path in loaded:
         assert client.get(path).status_code == 200
     assert client.get("/static/vendor/uPlot.iife.min.js").text.startswith(

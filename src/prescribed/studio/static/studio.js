@@ -11,7 +11,7 @@ const ALIASES = { "simulation.control_dt": "control_rate", "simulation.dt": "con
                   "controller.kind": "controllers" };
 
 const S = {
-  base: null, settings: {}, controllers: [], form: null, last: null, pins: [],
+  base: null, settings: {}, controllers: [], position: null, form: null, last: null, pins: [],
   seq: 0, drawnSeq: 0, inFlight: false, pending: false, timer: null,
   lastInputAt: null, timing: null, kinds: [], panels: [],
 };
@@ -44,7 +44,9 @@ async function postJSON(path, body) {
 }
 
 function stateBody() {
-  return { base: S.base, settings: S.settings, controllers: S.controllers };
+  const body = { base: S.base, settings: S.settings, controllers: S.controllers };
+  if (S.position) body.position = S.position;  // a flight's position controller
+  return body;
 }
 
 // ----------------------------------------------------------------------------- errors
@@ -173,6 +175,26 @@ function renderPanels() {
   });
 }
 
+// A flight's position controller: its kind (a change asks for the new kind's fields) and
+// its fields, laid over the file's [position] table as a law's are over [controller].
+function renderPosition() {
+  const section = $("#position-section"), box = $("#position-fields"), select = $("#position-kind");
+  section.hidden = !S.position;
+  box.replaceChildren();
+  select.replaceChildren();
+  if (!S.position) return;
+  const spec = S.form.position;
+  for (const kind of spec.kinds) select.append(el("option", { value: kind, text: kind }));
+  select.value = spec.kind;
+  for (const field of spec.fields) {
+    const value = field.name in S.position.params ? S.position.params[field.name] : field.value;
+    box.append(renderField(field, value, (v) => {
+      if (v === null) delete S.position.params[field.name]; else S.position.params[field.name] = v;
+      changed();
+    }, `position.${field.name}`));
+  }
+}
+
 function renderKinds() {
   const box = $("#kinds");
   box.replaceChildren();
@@ -187,6 +209,15 @@ function renderKinds() {
 }
 
 function showValues(response) {
+  const first = response.runs[0];
+  if (S.position && first && first.position_values) {
+    for (const div of $("#position-fields").querySelectorAll(".field")) {
+      const name = div.dataset.field.replace(/^position\./, "");
+      if (name in S.position.params || !(name in first.position_values) || !div._set) continue;
+      if (div.contains(document.activeElement)) continue;
+      div._set(first.position_values[name]);
+    }
+  }
   response.runs.forEach((run, i) => {
     const panel = S.panels[i];
     if (!panel || !S.controllers[i]) return;
@@ -201,9 +232,11 @@ function showValues(response) {
 
 // ----------------------------------------------------------------------------- requests
 
-async function loadForm(base, controllers) {
+async function loadForm(base, controllers, position = null) {
   const kinds = controllers.map((c) => ({ kind: c.kind }));
-  const form = await postJSON("/api/form", { base, controllers: kinds });
+  const asked = { base, controllers: kinds };
+  if (position) asked.position = { kind: position.kind };
+  const form = await postJSON("/api/form", asked);
   if (form.error) { showError(form.error); return false; }
   clearErrors();
   S.base = base;
@@ -211,10 +244,16 @@ async function loadForm(base, controllers) {
   S.controllers = form.controllers.map((c, i) => ({
     kind: c.kind, params: controllers[i] ? controllers[i].params || {} : {},
   }));
+  S.position = !form.flight ? null : {
+    kind: form.position.kind,
+    params: position && position.kind === form.position.kind ? position.params || {} : {},
+  };
   $("#title").textContent = form.title || "";
+  $("#mc").hidden = !!form.flight;  // a flight starts from its [initial] table
   renderKinds();
   renderSettings();
   renderPanels();
+  renderPosition();
   changed();
   return true;
 }
@@ -287,7 +326,9 @@ S.plots = {};
 S.charts = {};
 
 function runSets() {
-  const sets = S.pins.map((pin, p) => ({ runs: pin.runs, pin: p, label: pin.label }));
+  const flight = !!S.last.flight;  // pins of the other sort have other curves: left out
+  const sets = S.pins.flatMap((pin, p) => (pin.flight === flight
+    ? [{ runs: pin.runs, pin: p, label: pin.label }] : []));
   sets.push({ runs: S.last.runs, pin: null, label: "" });
   return sets;
 }
@@ -506,6 +547,9 @@ function positive(y) {
 
 async function draw(response) {
   S.last = response;
+  if (response.flight) return drawFlight(response);
+  for (const id of FLIGHT_PLOTS) hide(id);
+  hidePath();
   const ts = response.ts, first = response.runs[0];
   const figure = (title, rows, more = {}) => ({
     title, rows, xLabel: "t (s)", log: false, bars: false, marks: { x: tsMarks(ts), y: [] }, ...more });
@@ -543,6 +587,92 @@ async function draw(response) {
   await new Promise((resolve) => requestAnimationFrame(() => resolve()));
 }
 
+// ----------------------------------------------------------------------------- flights
+
+const FLIGHT_PLOTS = ["plot-position", "plot-position-error", "plot-rates", "plot-thrust"];
+const XYZ = ["x", "y", "z"];
+
+function hidePath() {
+  $("#plot-path3d").hidden = true;
+}
+
+// The 3-D path: every run's p (pins dotted) and the first run's r_d (black, dashed).
+function drawPath(response) {
+  const div = $("#plot-path3d");
+  div.hidden = false;
+  if (!S.pathView) {
+    div.append(el("div", { class: "title", text: "flown path p and reference r_d (m); drag to rotate" }));
+    S.pathLegend = el("div", { class: "legend" });
+    div.append(S.pathLegend);
+    S.pathView = new PathView(div, (view) => { S.view3d = view; });
+    S.view3d = S.pathView.view;
+  }
+  const series = [];
+  for (const set of runSets()) {
+    set.runs.forEach((run, i) => {
+      const style = lineStyle(set, i);
+      series.push({ name: traceName(set, run), color: style.color, width: style.width,
+                    dash: style.dash ? DASH[style.dash] : null, x: run.traces.position[0],
+                    y: run.traces.position[1], z: run.traces.position[2],
+                    meta: { kind: run.kind, what: "position", pin: set.pin } });
+    });
+  }
+  const first = response.runs[0].traces;
+  series.push({ name: "r_d", color: "#000", width: 1, dash: DASH.dash, x: first.position_ref[0],
+                y: first.position_ref[1], z: first.position_ref[2],
+                meta: { kind: null, what: "position_ref", pin: null } });
+  S.plots["plot-path3d"] = { series, marks: null };
+  S.pathLegend.replaceChildren(...series.map((s) => {
+    const swatch = el("span", { class: "swatch" });
+    swatch.style.borderTopColor = s.color;
+    swatch.style.borderTopStyle = s.dash ? "dashed" : "solid";
+    return el("span", { class: "entry" }, swatch, s.name);
+  }));
+  S.pathView.setSeries(series);
+}
+
+async function drawFlight(response) {
+  const first = response.runs[0];
+  const figure = (title, rows, more = {}) => ({
+    title, rows, xLabel: "t (s)", log: false, bars: false, marks: { x: [], y: [] }, ...more });
+  hide("plot-z1");
+  hide("plot-z1-log");
+  drawPath(response);
+  const position = axisRows("position", "(m)", XYZ);
+  position.forEach((row, a) => row.series.push({
+    x: first.traces.t, y: first.traces.position_ref[a], name: "r_d", color: "#000", width: 1,
+    dash: "dash", meta: { kind: null, what: "position_ref", axis: a, pin: null } }));
+  render("plot-position", figure("p and r_d against t (s)", position));
+  const errors = [];
+  for (const set of runSets()) {
+    set.runs.forEach((run, i) => errors.push(
+      lineSeries(run, set, i, run.traces.position_error, "position_error", null)));
+  }
+  render("plot-position-error", figure("position error ‖p − r_d‖ (m)",
+                                       [{ label: "‖p − r_d‖ (m)", series: errors }]));
+  const attitude = axisRows("theta", "(rad)");
+  attitude.forEach((row, a) => row.series.push({
+    x: first.traces.t, y: first.traces.theta_d[a], name: "Θd", color: "#000", width: 1,
+    dash: "dash", meta: { kind: null, what: "theta_d", axis: a, pin: null } }));
+  render("plot-attitude", figure("Θ and Θd against t (s)", attitude));
+  render("plot-rates", figure("ω against t (s)", axisRows("rate", "(rad/s)", ["p", "q", "r"])));
+  render("plot-torque", figure("τ commanded against t (s)", axisRows("tau", "(N·m)", ["τ1", "τ2", "τ3"])));
+  const thrust = [];
+  for (const set of runSets()) {
+    set.runs.forEach((run, i) => thrust.push(lineSeries(run, set, i, run.traces.thrust, "thrust", null)));
+  }
+  render("plot-thrust", figure("thrust commanded (N)", [{ label: "f (N)", series: thrust }]));
+  const motors = [];
+  for (const set of runSets()) {
+    set.runs.forEach((run, i) => run.traces.motor_speed.forEach((w, m) => motors.push(
+      lineSeries(run, set, i, w, "motor_speed", m, {
+        suffix: `w${m + 1}`, style: { width: 1, alpha: 0.5 + 0.5 * (m === 0) } }))));
+  }
+  render("plot-motors", figure("rotor speeds (rad/s)", [{ label: "ω (rad/s)", series: motors }]));
+  renderMetrics(response);
+  await new Promise((resolve) => requestAnimationFrame(() => resolve()));
+}
+
 // A histogram of `values`: ⌈√n⌉ bins (5 to 40) of equal width over their range.
 function histogram(values) {
   let lo = Math.min(...values), hi = Math.max(...values);
@@ -568,15 +698,25 @@ function formatValue(value, digits) {
   return Number(value.toPrecision(digits)).toString();
 }
 
+const FLIGHT_METRICS = [
+  ["status", "status", null], ["position_rmse", "position RMSE (m)", 3],
+  ["position_max_error", "max ‖p − r_d‖ (m)", 3], ["final_position_error", "final ‖p − r_d‖ (m)", 3],
+  ["attitude_rmse", "attitude RMSE (rad)", 3], ["attitude_max_error", "max attitude error (rad)", 3],
+  ["thrust_peak", "peak thrust (N)", 3], ["torque_peak_x", "peak |τ1| (N·m)", 3],
+  ["torque_peak_y", "peak |τ2| (N·m)", 3], ["torque_peak_z", "peak |τ3| (N·m)", 3],
+  ["saturation_time", "saturated (s)", 3], ["energy", "energy (J)", 4],
+];
+
 function renderMetrics(response) {
   const head = $("#metrics thead"), body = $("#metrics tbody");
   const claims = response.runs[0].verdicts.map((v) => v.claim);
+  const metrics = response.flight ? FLIGHT_METRICS : METRICS;
   head.replaceChildren(el("tr", {}, el("th", { text: "controller" }),
-                          ...METRICS.map(([, label]) => el("th", { text: label })),
+                          ...metrics.map(([, label]) => el("th", { text: label })),
                           ...claims.map((c) => el("th", { text: c }))));
   body.replaceChildren(...response.runs.map((run) => {
     const row = el("tr", { "data-kind": run.kind }, el("td", { text: run.kind }));
-    for (const [key, , digits] of METRICS) {
+    for (const [key, , digits] of metrics) {
       row.append(el("td", { "data-metric": key, "data-value": JSON.stringify(run.metrics[key]),
                             text: formatValue(run.metrics[key], digits) }));
     }
@@ -596,7 +736,7 @@ async function toggleKind(kind, on) {
   let next = S.controllers.filter((c) => c.kind !== kind);
   if (on) next = [...next, { kind, params: {} }];
   if (!next.length) { renderKinds(); return; }
-  if (!(await loadForm(S.base, next))) renderKinds();
+  if (!(await loadForm(S.base, next, S.position))) renderKinds();
 }
 
 async function addCustomKind() {
@@ -655,7 +795,8 @@ async function init() {
   $("#add-kind").addEventListener("click", addCustomKind);
   $("#pin").addEventListener("click", () => {
     if (!S.last) return;
-    S.pins.push({ runs: S.last.runs, label: S.last.runs.map((r) => r.kind).join(", ") });
+    S.pins.push({ runs: S.last.runs, label: S.last.runs.map((r) => r.kind).join(", "),
+                  flight: !!S.last.flight });
     if (S.pins.length > MAX_PINS) S.pins.shift();
     draw(S.last);
   });
@@ -665,6 +806,9 @@ async function init() {
     : download("/api/scenario.toml", "scenario.toml")));
   $("#download-csv").addEventListener("click", () => download("/api/trajectory.csv", "trajectory.csv"));
   $("#mc-run").addEventListener("click", monteCarlo);
+  $("#position-kind").addEventListener("change", (e) => {
+    loadForm(S.base, S.controllers, { kind: e.target.value, params: {} });
+  });
   await loadForm({ scenario: options.initial }, []);
 }
 
