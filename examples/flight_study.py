@@ -102,7 +102,8 @@ def write_page(out: Path, results: dict, count: int, seed: int) -> None:
                     f"{_fmt(s['position_max_error'])} | "
                     f"{_fmt(s['attitude_rmse'])} / {_fmt(s['attitude_rmse'], 'p95')} | "
                     f"{_fmt(torque)} | {_fmt(s['saturation_time'], 'p95')} "
-                    f"({s['runs_saturated']} runs) | {_fmt(s['energy'], digits=4)} |")
+                    f"({s['runs_saturated']} run{'s' if s['runs_saturated'] != 1 else ''}) | "
+                    f"{_fmt(s['energy'], digits=4)} |")
     flying = {law: s for law, s in results.items() if s["ok"] == s["runs"]}
     best = min(flying, key=lambda law: flying[law]["position_rmse"]["median"]) if flying else None
     lines = [
@@ -124,7 +125,8 @@ def write_page(out: Path, results: dict, count: int, seed: int) -> None:
         lines.append("No law flew every flight to the end.")
     else:
         b = flying[best]
-        lines.append(f"- **`{best}` flies best**: median position RMSE "
+        lines.append(f"- **`{best}` flies best** of the laws that flew every flight: median "
+                     f"position RMSE "
                      f"{b['position_rmse']['median']:.3g} m, attitude RMSE "
                      f"{b['attitude_rmse']['median']:.3g} rad, at a median peak roll/pitch "
                      f"torque of {max(b[f'torque_peak_{a}']['median'] for a in 'xy'):.3g} "
@@ -141,9 +143,12 @@ def write_page(out: Path, results: dict, count: int, seed: int) -> None:
     for law, s in results.items():
         if s["ok"] < s["runs"]:
             lost = ", ".join(f"{v} {k}" for k, v in s["statuses"].items() if k != "ok")
-            f = s["first_flight"]
-            lines.append(f"- `{law}` does not fly the figure: {lost} of {s['runs']} flights. In "
-                         f"flight 0 it commands {f['torque_at_0_5']:.2g} N·m at t = 0.5 s "
+            f = s["first_lost"]
+            verdict = ("does not fly the figure" if s["ok"] < s["runs"] / 2
+                       else f"flies {s['ok']} of the {s['runs']} flights")  # fmt: skip
+            lines.append(f"- `{law}` {verdict}: {lost} of {s['runs']} flights. In "
+                         f"flight {f['flight']}, the first lost, it commands "
+                         f"{f['torque_at_0_5']:.2g} N·m at t = 0.5 s "
                          f"while the position loop asks for a tilt, the roll or pitch error "
                          f"reaches {f['largest_attitude_error']:.2f} rad (at t = "
                          f"{f['at']:.2f} s) and the flight ends at t = {f['end']:.2f} s.")
@@ -208,7 +213,10 @@ def main() -> None:
         batch, flights = fly_law(kind, parameters, points, args.seed)
         batches[law], results[law] = batch, summary(batch)
         examples[law] = flights[0].simulate()
-        results[law]["first_flight"] = first_flight(examples[law])
+        lost = [i for i, status in enumerate(batch.status) if status != "ok"]
+        if lost:
+            results[law]["first_lost"] = {"flight": lost[0],
+                                          **first_flight(flights[lost[0]].simulate())}
         print(f"{law}: {results[law]['ok']}/{args.runs} ok", flush=True)
     (args.out / "study.json").write_text(json.dumps(
         {"runs": args.runs, "seed": args.seed, "laws": results}, indent=2) + "\n")
