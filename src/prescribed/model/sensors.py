@@ -12,6 +12,7 @@ import numpy as np
 
 from .._checks import positive_scalar
 from .._jit import jit
+from .seeds import seed_states
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -59,9 +60,14 @@ PERFECT_SENSORS = Sensors()
 def run_seeds(seed: int, runs: int, first: int = 0) -> np.ndarray:
     """Per-run generator seeds from ``numpy.random.SeedSequence(seed)`` spawned by run index.
 
-    Run i's seed depends only on (seed, i), not on how runs are batched.
+    Run i's seed depends only on (seed, i), not on how runs are batched: the first word
+    of ``SeedSequence(seed, spawn_key=(i,)).generate_state(1, numpy.uint64)``, hashed for
+    all runs at once (:func:`prescribed.model.seeds.seed_states`).
     """
-    children = [np.random.SeedSequence(seed, spawn_key=(i,)) for i in range(first, first + runs)]
+    indices = np.arange(first, first + runs, dtype=np.int64)
+    if runs and 0 <= seed and 0 <= first and first + runs <= 2**32:
+        return np.ascontiguousarray(seed_states(seed, indices)[:, 0])
+    children = [np.random.SeedSequence(seed, spawn_key=(int(i),)) for i in indices]
     return np.array([c.generate_state(1, np.uint64)[0] for c in children], dtype=np.uint64)
 
 
