@@ -39,3 +39,28 @@ def test_run_seeds_are_the_first_word_of_each_runs_sequence(seed, runs, first):
 def test_indices_outside_one_word_are_refused():
     with pytest.raises(ValueError, match="indices"):
         seed_states(1, np.array([2**32]))
+
+
+def test_index_seeds_are_each_indexs_own_whatever_the_order():
+    from prescribed.model.sensors import index_seeds
+
+    indices = [9, 2, 2, 40, 0]
+    expected = [int(run_seeds(13, 1, i)[0]) for i in indices]
+    assert index_seeds(13, indices).tolist() == expected
+
+
+def test_a_pack_with_run_indices_is_each_run_packed_as_that_run():
+    import prescribed as ps
+    from prescribed.sim.metrics import MetricSpec
+    from prescribed.sim.simulate import pack
+
+    sensors = ps.Sensors(rate_noise=0.01, seed=5)
+    noise = ps.Disturbance(ps.BandLimitedNoise(std=[0.1, 0.2, 0.1], seed=3))
+    args = (ps.Plant(), ps.PaperPPT(), ps.PAPER_REFERENCE, noise)
+    batch = pack(*args, np.zeros((3, 6)), MetricSpec(), sensors=sensors, run_index=[7, 1, 4])
+    for row, run in enumerate([7, 1, 4]):
+        alone = pack(*args, np.zeros(6), MetricSpec(), sensors=sensors, first_run=run)
+        assert batch.inputs.seeds[row] == alone.inputs.seeds[0]
+        assert batch.inputs.disturbance[row].tobytes() == alone.inputs.disturbance[0].tobytes()
+    with pytest.raises(ValueError, match=r"one index per run \(3\), got shape \(2,\)"):
+        pack(*args, np.zeros((3, 6)), MetricSpec(), sensors=sensors, run_index=[0, 1])

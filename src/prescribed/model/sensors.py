@@ -60,12 +60,20 @@ PERFECT_SENSORS = Sensors()
 def run_seeds(seed: int, runs: int, first: int = 0) -> np.ndarray:
     """Per-run generator seeds from ``numpy.random.SeedSequence(seed)`` spawned by run index.
 
-    Run i's seed depends only on (seed, i), not on how runs are batched: the first word
-    of ``SeedSequence(seed, spawn_key=(i,)).generate_state(1, numpy.uint64)``, hashed for
-    all runs at once (:func:`prescribed.model.seeds.seed_states`).
+    Run i's seed depends only on (seed, i), not on how runs are batched; the seeds of runs
+    ``first``, …, ``first + runs − 1`` (:func:`index_seeds` of those indices).
     """
-    indices = np.arange(first, first + runs, dtype=np.int64)
-    if runs and 0 <= seed and 0 <= first and first + runs <= 2**32:
+    return index_seeds(seed, np.arange(first, first + runs, dtype=np.int64))
+
+
+def index_seeds(seed: int, indices) -> np.ndarray:
+    """The generator seed of each run index in ``indices``, shape (N,) of uint64.
+
+    The first word of ``SeedSequence(seed, spawn_key=(i,)).generate_state(1, uint64)``,
+    hashed for all indices at once (:func:`prescribed.model.seeds.seed_states`).
+    """
+    indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+    if indices.size and 0 <= seed and indices.min() >= 0 and indices.max() < 2**32:
         return np.ascontiguousarray(seed_states(seed, indices)[:, 0])
     children = [np.random.SeedSequence(seed, spawn_key=(int(i),)) for i in indices]
     return np.array([c.generate_state(1, np.uint64)[0] for c in children], dtype=np.uint64)

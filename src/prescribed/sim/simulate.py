@@ -34,7 +34,7 @@ from ..model.reference_protocol import (
     compiled_reference,
     require_reference,
 )
-from ..model.sensors import PERFECT_SENSORS, Sensors, run_seeds
+from ..model.sensors import PERFECT_SENSORS, Sensors, index_seeds
 from .adaptive import Adaptive
 from .faults import fault_messages, run_stoppable
 from .grid import check_dt, step_count
@@ -196,15 +196,25 @@ def as_initial_batch(initial: ArrayLike, model: PlantModel = PlantModel.EULER) -
 def pack(plant: Plant, controller: object, reference: object, disturbance: Disturbance,
          initial: ArrayLike, spec: MetricSpec,
          actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR,
-         sensors: Sensors = PERFECT_SENSORS, first_run: int = 0) -> PackedBatch:  # fmt: skip
+         sensors: Sensors = PERFECT_SENSORS, first_run: int = 0,
+         run_index: ArrayLike | None = None) -> PackedBatch:  # fmt: skip
     """Pack parameter objects into a :class:`PackedBatch` sharing them across all runs.
 
-    Run i of the batch gets the sensor-noise seed of run index ``first_run + i``.
+    Run i of the batch gets the sensor-noise seed (and the seeded disturbance's stream)
+    of run index ``first_run + i``, or of ``run_index[i]`` when given (shape (N,): a
+    sweep packs the runs of one scenario wherever they lie in the sweep).
     """
     controller = bind(require_law(controller), plant, actuator)  # see prescribed.from_plant
     require_reference(reference)
     x0 = as_initial_batch(initial, plant.model)
     n = x0.shape[0]
+    if run_index is None:
+        indices = np.arange(first_run, first_run + n, dtype=np.int64)
+    else:
+        indices = np.asarray(run_index, dtype=np.int64).reshape(-1)
+        if indices.shape != (n,):
+            raise ValueError(f"run_index must have one index per run ({n}), got shape "
+                             f"{np.shape(run_index)}")  # fmt: skip
     law = compiled_law(controller)
     signal = compiled_reference(reference)
 
@@ -213,7 +223,7 @@ def pack(plant: Plant, controller: object, reference: object, disturbance: Distu
 
     dist = compiled_reference(disturbance.signal, values_only=True)
     if hasattr(disturbance.signal, "for_run"):  # a seeded signal: each run its own stream
-        dist_rows = stack_rows([disturbance.signal_for_run(first_run + i) for i in range(n)],
+        dist_rows = stack_rows([disturbance.signal_for_run(int(i)) for i in indices],
                                dist.layout)  # fmt: skip
     else:
         dist_rows = rows(dist.layout.row(disturbance.signal), np.uint8)
@@ -227,7 +237,7 @@ def pack(plant: Plant, controller: object, reference: object, disturbance: Distu
         memory=np.zeros((n, law.memory_size)),
         actuator=np.repeat(records([actuator.as_record()]), n),
         sensors=np.repeat(records([sensors]), n),
-        seeds=run_seeds(sensors.seed, n, first_run),
+        seeds=index_seeds(sensors.seed, indices),
         spec=np.repeat(records([spec]), n),
     )
     return PackedBatch(inputs, law, signal, dist, actuator.has_rotors)
