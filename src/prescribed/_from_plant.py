@@ -99,6 +99,42 @@ def marked_fields(cls) -> dict:
             if f.init and isinstance(f.default, FromPlant)}  # fmt: skip
 
 
+#: The scenario key each quantity is read from, for the quantities whose law fields keep the
+#: nominal vehicle where a study varies that key (:func:`nominal_fields`); the others
+#: follow the vehicle each run flies.
+VARIED_BY = {"inertia": "plant.inertia", "actuator_lag": "actuator.time_constant"}
+
+
+def nominal_fields(cls, varied, nominal: Callable[[str], Any]) -> dict:
+    """The fields of ``cls`` that keep the nominal vehicle while a study varies it.
+
+    Parameters
+    ----------
+    cls : type
+        A law class.
+    varied : collection of str
+        The scenario keys the study varies (``"plant.inertia"``, …).
+    nominal : callable
+        ``quantity → value`` of the nominal vehicle, or None where it has none (then the
+        field reads each run's vehicle).
+
+    Returns
+    -------
+    dict
+        Field name → the nominal value, for each field whose default is a
+        :func:`from_plant` marker of a quantity that a key in ``varied`` changes
+        (see :data:`VARIED_BY`): the law keeps its model while the vehicle it flies changes.
+    """
+    out = {}
+    for f in dataclasses.fields(cls):
+        if f.init and isinstance(f.default, FromPlant) and \
+                VARIED_BY.get(f.default.quantity) in varied:  # fmt: skip
+            value = nominal(f.default.quantity)
+            if value is not None:
+                out[f.name] = value
+    return out
+
+
 def vehicle_values(cls, plant=None, actuator=None) -> dict:
     """The values of ``plant`` and ``actuator`` for the fields of ``cls`` whose default is a
     :func:`from_plant` marker, by field name."""
@@ -140,5 +176,5 @@ def _default_value(quantity: str):
     return _DEFAULTS[quantity]()
 
 
-__all__ = ["QUANTITIES", "FromPlant", "bind", "define_default", "from_plant", "is_from_plant",
-           "marked_fields", "resolved", "vehicle_values"]
+__all__ = ["QUANTITIES", "VARIED_BY", "FromPlant", "bind", "define_default", "from_plant",
+           "is_from_plant", "marked_fields", "nominal_fields", "resolved", "vehicle_values"]

@@ -183,3 +183,15 @@ def test_marked_fields_name_what_each_field_reads():
     assert marked_fields(ps.PTObserver)["observer_lag"] == "actuator_lag"
     assert marked_fields(ps.PX4Attitude)["vehicle_mass"] == "mass"
     assert marked_fields(ps.ZeroTorque) == {}
+
+
+def test_nominal_fields_keep_the_model_of_what_a_study_varies():
+    from prescribed._from_plant import nominal_fields
+
+    nominal = {"inertia": [[1.0, 0, 0], [0, 2.0, 0], [0, 0, 3.0]], "actuator_lag": 0.02}.get
+    assert nominal_fields(ps.PaperPPT, {"plant.inertia"}, nominal) == {
+        "inertia": nominal("inertia")}
+    assert nominal_fields(ps.PaperPPT, {"actuator.time_constant"}, nominal) == {}
+    assert nominal_fields(ps.PTObserver, {"actuator.time_constant"}, nominal) == {
+        "observer_lag": 0.02}
+    assert nominal_fields(ps.PTObserver, {"actuator.time_constant"}, lambda q: None) == {}
