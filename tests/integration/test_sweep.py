@@ -397,3 +397,24 @@ def test_a_sweep_with_workers_gives_back_the_callers_numba_thread_count(tmp_path
         assert numba.get_num_threads() == 1
     finally:
         numba.set_num_threads(before)
+
+
+def test_a_sweep_that_fails_mid_way_gives_back_the_callers_numba_thread_count(tmp_path,
+                                                                            monkeypatch):
+    import numba
+
+    from prescribed.study import sweep_exec
+
+    def full_disk(path, data):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(sweep_exec, "atomic_write_bytes", full_disk)
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        with pytest.raises(OSError):
+            run_sweep(load_sweep(_sweep_file(tmp_path)), tmp_path / "out", workers=2,
+                      progress=False)  # fmt: skip
+        assert numba.get_num_threads() == 1  # not the 2 the sweep ran on
+    finally:
+        numba.set_num_threads(before)

@@ -170,11 +170,13 @@ def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress
     done = sweep.total - sum(b - a for a, b in pending)
     bar = tqdm(total=sweep.total, initial=done, unit="run", desc="sweep", smoothing=0.1,
                disable=None if progress else True)  # fmt: skip
+    chunks = _execute(sweep, pending, workers, dask)
     try:
-        for (start, stop), frame in _execute(sweep, pending, workers, dask):
+        for (start, stop), frame in chunks:
             atomic_write_bytes(_chunk_path(out, start, stop), _parquet_bytes(frame))
             bar.update(stop - start)
     finally:
+        chunks.close()  # a sweep stopped by an error gives back threads and clusters now
         bar.close()
     frames = []
     for b in bounds:
