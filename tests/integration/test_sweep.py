@@ -268,7 +268,7 @@ def test_an_adaptive_cell_inside_the_grid_is_an_invalid_run(tmp_path):
 
     path = _sweep_file(tmp_path, runs=2, extra='"simulation.method" = ["rk4", "adaptive", "rk3"]')
     sweep = load_sweep(path)
-    rows = prepare_chunk(sweep, 0, sweep.total)[2]
+    rows = prepare_chunk(sweep, 0, sweep.total).rows()
     adaptive = [r for r in rows.values() if r["simulation.method"] == "adaptive"]
     assert len(adaptive) == 4 and {r["status"] for r in adaptive} == {"invalid"}
     assert all(r["message"].startswith("simulation.method: ") for r in adaptive)  # no traceback
@@ -346,12 +346,15 @@ def test_uniform_and_normal_draw_what_numpy_draws():
 def test_a_pickled_sweep_leaves_its_caches_behind_and_draws_the_same(tmp_path):
     import pickle
 
+    from prescribed.study.sweep import prepare_chunk
+
     sweep = load_sweep(_sweep_file(tmp_path, runs=3, chunk=3))
-    sweep.scenario(sweep.values(0))
-    assert {"_scenario_cache", "_samplers"} <= set(sweep.__dict__)
+    sweep.provenance()  # computed once, kept
     copy = pickle.loads(pickle.dumps(sweep))
     assert not [key for key in copy.__dict__ if key.startswith("_")]
     assert all(copy.values(i) == sweep.values(i) for i in range(sweep.total))
+    assert prepare_chunk(copy, 0, sweep.total).rows() == prepare_chunk(sweep, 0,
+                                                                      sweep.total).rows()
 
 
 def test_a_grid_over_the_whole_initial_table_wins_over_sampled_fields_in_any_chunk(tmp_path):
@@ -369,9 +372,9 @@ def test_a_grid_over_the_whole_initial_table_wins_over_sampled_fields_in_any_chu
         full = parse_scenario(sweep.document(index)[0], folder=sweep.folders)
         assert np.array_equal(sweep.scenario(sweep.values(index)).initial, full.initial)
         assert full.initial[0] in (0.1, -0.2)  # the grid's table, not the sampled attitude
-    whole = prepare_chunk(load_sweep(path), 0, sweep.total)[2]
+    whole = prepare_chunk(load_sweep(path), 0, sweep.total).rows()
     for start in (1, 3, 5):  # a chunk starting inside a cell
-        part = prepare_chunk(load_sweep(path), start, sweep.total)[2]
+        part = prepare_chunk(load_sweep(path), start, sweep.total).rows()
         assert all(part[i] == whole[i] for i in part)
 
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..control.registry import law_class
 from ..errors import ScenarioError
-from ..sim.simulate import FixedStep, run_packed, stack
+from ..sim.simulate import run_packed, stack
 from ..study.sweep import MAX_RUNS, prepare_chunk
 from .suite import Suite
 
@@ -58,54 +58,66 @@ def tuning_sweep(suite: Suite, track, kind: str, parameters: dict, runs: int):
     return dataclasses.replace(sweep, runs=TUNING_FIRST_RUN + runs)
 
 
-def _group_key(members, batch) -> tuple:
-    sc = members[0][1]
-    return (*map(id, batch.blocks), sc.method.dt, sc.method.substeps, sc.method.tableau.name,
-            sc.duration, sc.plant.model)  # fmt: skip
+def _group_key(group) -> tuple:
+    """What the groups of different candidates share to fly as one batch: the compiled
+    blocks, the step, the duration and the plant."""
+    method = group.method
+    return (*map(id, group.batch.blocks), method.dt, method.substeps, method.tableau.name,
+            group.duration, group.batch.quaternion_plant)  # fmt: skip
 
 
 def _prepare(sweep, runs: int):
     """:func:`prepare_chunk` of the tuning runs; every run ``invalid`` with the message when
     the candidate's own controller table is refused."""
+    from ..study.columns import PreparedChunk
+
     start, stop = TUNING_FIRST_RUN, TUNING_FIRST_RUN + runs
     try:
+        sweep.base_deadline()  # the candidate's table, parsed once
         return prepare_chunk(sweep, start, stop)
     except ScenarioError as exc:
-        rows = {i: {"run": i, "status": "invalid", "message": str(exc)} for i in range(start, stop)}
-        return start, stop, rows, [], sweep.backend
+        columns = {"run": np.arange(start, stop, dtype=np.int64),
+                   "status": np.full(runs, "invalid", dtype=object),
+                   "message": np.full(runs, str(exc), dtype=object)}  # fmt: skip
+        return PreparedChunk(start, stop, columns, np.zeros(runs, dtype=bool), (),
+                             sweep.backend, ("run", "status", "message"))  # fmt: skip
 
 
 def fly(sweeps, runs: int) -> list:
     """The tuning runs of every sweep in ``sweeps`` (one per candidate, one track), those that
     share a compiled law and step flown as one batch; a DataFrame of rows per sweep."""
-    import pandas as pd
-
-    from ..sim.metrics import METRIC_NAMES
+    from ..study.columns import table
 
     prepared = [_prepare(s, runs) for s in sweeps]
-    groups: dict[tuple, list] = {}
-    for candidate, (_, _, _, packed, _) in enumerate(prepared):
-        for members, batch in packed:
-            groups.setdefault(_group_key(members, batch), []).append((candidate, members, batch))
-    for parts in groups.values():
-        sc = parts[0][1][0][1]
-        method = FixedStep(dt=sc.method.dt, tableau=sc.method.tableau,
-                           substeps=sc.method.substeps, record_every=0,
-                           backend=sweeps[0].backend)  # fmt: skip
-        result = run_packed(stack([batch for _, _, batch in parts]), sc.duration, method)
+    batches: dict[tuple, list] = {}
+    for candidate, chunk in enumerate(prepared):
+        for group in chunk.groups:
+            batches.setdefault(_group_key(group), []).append((candidate, group))
+    outcomes: list[list] = [[] for _ in prepared]
+    for parts in batches.values():
+        group = parts[0][1]
+        method = dataclasses.replace(group.method, backend=sweeps[0].backend)
+        result = run_packed(stack([g.batch for _, g in parts]), group.duration, method)
         k = 0
-        for candidate, members, _ in parts:
-            rows = prepared[candidate][2]
-            for index, _ in members:
-                rows[index].update(result.metrics_of(k))
-                k += 1
-    frames = []
-    for start, stop, rows, _, _ in prepared:
-        frame = pd.DataFrame([rows[i] for i in range(start, stop)])
-        for name in METRIC_NAMES:
-            frame[name] = frame[name].astype(float) if name in frame else np.nan
-        frames.append(frame)
-    return frames
+        for candidate, g in parts:
+            outcomes[candidate].append((g, _rows(result, k, k + g.batch.runs)))
+            k += g.batch.runs
+    return [table(chunk, found) for chunk, found in zip(prepared, outcomes, strict=True)]
+
+
+def _rows(result, start: int, stop: int):
+    """Rows [start, stop) of a batch's result: their status, metrics and messages."""
+    messages = {k - start: text for k, text in result.messages.items() if start <= k < stop}
+    return _Outcome(result.status[start:stop], result.metrics[start:stop], messages)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Outcome:
+    """What :func:`prescribed.study.columns.table` reads of a result."""
+
+    status: np.ndarray
+    metrics: np.ndarray
+    messages: dict
 
 
 def score(frames, tol: float, limit: float) -> dict:

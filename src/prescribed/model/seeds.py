@@ -136,5 +136,5 @@ def generators(seed: int, samples) -> Iterator[np.random.Generator]:
             numpy_own = np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(int(samples[0]),)))
             if numpy_own.state != bits.state:
                 raise RuntimeError("numpy.random.SeedSequence or PCG64 seeds differently from "
-                                   "prescribed.study.draws: sweep draws cannot be reproduced")
+                                   "prescribed.model.seeds: sweep draws cannot be reproduced")
         yield rng

@@ -38,25 +38,19 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .._from_plant import marked_fields
-from ..control.law import compiled_law
+from .._from_plant import nominal_fields
 from ..control.registry import UnknownLawError, law_class
 from ..errors import ScenarioError
 from ..model.actuators import RotorActuator
 from ..model.plant import Plant
 from ..model.quaternion import uniform_quaternions
-from ..model.reference_protocol import compiled_reference
 from ..scenario.document import MAX_DOCUMENT_BYTES
 from ..scenario.schema import (
-    InitialTable,
     describe_error,
-    initial_errors,
     parse_scenario,
     read_document,
 )
-from ..sim.metrics import METRIC_NAMES, MetricSpec
-from ..sim.result import Status
-from ..sim.simulate import Adaptive, FixedStep, pack, run_packed, stack
+from ..sim.simulate import Adaptive
 
 MAX_RUNS = 100_000_000
 
@@ -172,11 +166,12 @@ class Sweep:
         return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
 
     def base_deadline(self):
-        """The base scenario's ts (s), or None."""
-        cache = self.__dict__.setdefault("_field_cache", {})
-        if "__base_deadline__" not in cache:
-            cache["__base_deadline__"] = self.parse(self.base).deadline
-        return cache["__base_deadline__"]
+        """The base scenario's ts (s), or None: where a run's law has no ts of its own (a
+        grid over the controller), its metrics are read at this one (computed once)."""
+        cache = self.__dict__.setdefault("_base", {})
+        if "deadline" not in cache:
+            cache["deadline"] = self.parse(self.base).deadline
+        return cache["deadline"]
 
     def parse(self, document: dict):
         """The :class:`~prescribed.scenario.Scenario` of a run's document (validated whole)."""
@@ -240,7 +235,7 @@ class Sweep:
             runs.extend({**runs[0], key: item} for item in distribution.choice or ())
         blocks, files, seen = [], [], set()
         for values in runs:
-            doc = self._document_of(values)
+            doc = self.document_of(values)
             text = json.dumps(doc, sort_keys=True, default=repr)
             if text in seen:
                 continue
@@ -258,11 +253,7 @@ class Sweep:
         """What run ``index`` is given: its draws from ``[vary]`` and its grid cell's values."""
         cell_index, sample = divmod(index, self.runs)
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(sample,)))
-        samplers = self.__dict__.get("_samplers")
-        if samplers is None:  # in sorted key order: the order of the draws
-            samplers = self.__dict__["_samplers"] = [
-                (key, self.vary[key].sampler()) for key in sorted(self.vary)]
-        values = {key: sample_one(rng) for key, sample_one in samplers}
+        values = {key: self.vary[key].draw(rng) for key in sorted(self.vary)}  # draw order
         if self.grid:
             values.update(self.cell(cell_index))
         return values
@@ -270,51 +261,25 @@ class Sweep:
     def document(self, index: int) -> tuple[dict, dict]:
         """The scenario document of run ``index`` and the values it was given."""
         values = self.values(index)
-        return self._document_of(values), values
+        return self.document_of(values), values
 
     def scenario(self, values: dict):
-        """The :class:`~prescribed.scenario.Scenario` of the run given ``values``.
-
-        The same as ``parse(_document_of(values))``. Runs whose values differ only in
-        ``[initial]`` (a sweep over initial states, within a grid cell) reuse the last
-        such scenario with their own initial state: only their ``[initial]`` table is
-        validated, and they share one plant, law, reference and disturbance object,
-        which :func:`_pack_group` packs together. An invalid ``[initial]`` goes through
-        the full parse, so messages do not change.
+        """The :class:`~prescribed.scenario.Scenario` of the run given ``values``
+        (``parse(document_of(values))``).
 
         Raises
         ------
         ScenarioError
             As :meth:`parse` does.
         """
-        key = repr({k: v for k, v in values.items() if not _initial_key(k)})
-        cache = self.__dict__.setdefault("_scenario_cache", {})
-        hit = cache.get(key)
-        if hit is not None:
-            scenario, table = hit[0], dict(hit[1])  # a copy: threads may share the sweep
-            for name, value in values.items():  # in _document_of's order
-                if name == "initial":  # a grid over the whole table
-                    table = dict(value) if isinstance(value, dict) else None
-                elif _initial_key(name) and table is not None:
-                    table[name.partition(".")[2]] = value
-            if table is not None:
-                _one_attitude_form(table, values)
-                try:
-                    state = InitialTable.model_validate(table).state
-                except (ValidationError, ScenarioError):
-                    pass  # the full parse names the field
-                else:
-                    return dataclasses.replace(scenario, initial=state)
-        doc = self._document_of(values)
-        scenario = self.parse(doc)
-        if isinstance(doc.get("initial"), dict):
-            if len(cache) >= _PARSE_CACHE_SIZE:
-                cache.pop(next(iter(cache)))
-            cache[key] = (scenario, dict(doc["initial"]))
-        return scenario
+        return self.parse(self.document_of(values))
 
-    def _document_of(self, values: dict) -> dict:
-        """The base document with ``values`` set (tables copied where they change)."""
+    def document_of(self, values: dict) -> dict:
+        """The base document with ``values`` set (tables copied where they change).
+
+        Where ``values`` change the vehicle, the law's fields that read it keep the base
+        scenario's vehicle (:func:`~prescribed._from_plant.nominal_fields`).
+        """
         doc = dict(self.base)  # tables are copied where they change, the rest is shared
         for name in ("initial", "controller"):  # edited below
             if isinstance(doc.get(name), dict):
@@ -326,32 +291,19 @@ class Sweep:
         controller = doc.get("controller")
         if not isinstance(controller, dict):
             return doc
-        fields = self._fields_of(controller.get("kind"))
-        if "controller.kind" in values and fields is not None:  # keep the keys the kind has
+        try:
+            cls = law_class(controller.get("kind"), self.folders)
+            fields = {f.name for f in dataclasses.fields(cls)}
+        except (UnknownLawError, TypeError):
+            return doc
+        if "controller.kind" in values:  # keep the keys the kind has
             for key in [k for k in controller if k != "kind" and k not in fields]:
                 del controller[key]
-        if fields is not None:  # a varied vehicle leaves the law's model of it nominal
-            _keep_model_nominal(controller, fields, values, self.base)
+        varied = {k.removeprefix("controller.") for k in values}
+        for name, value in nominal_fields(cls, set(values), _nominal(self.base)).items():
+            if name not in varied:  # a field the sweep sets itself is its own
+                controller.setdefault(name, value)
         return doc
-
-    def _fields_of(self, kind):
-        """The field names of the law ``kind`` names, each with the quantity its
-        :func:`~prescribed.from_plant` default reads (None for a plain field), or None if
-        ``kind`` names no law."""
-        cache = self.__dict__.setdefault("_field_cache", {})
-        if kind not in cache:
-            try:
-                cls = law_class(kind, self.folders)
-                marked = marked_fields(cls)
-                cache[kind] = {f.name: marked.get(f.name) for f in dataclasses.fields(cls)}
-            except (UnknownLawError, TypeError):
-                cache[kind] = None
-        return cache[kind]
-
-
-def _initial_key(key: str) -> bool:
-    """Whether sweep key ``key`` sets the ``[initial]`` table or one of its fields."""
-    return key == "initial" or (key.startswith("initial.") and key.count(".") == 1)
 
 
 def _one_attitude_form(initial: dict, values: dict) -> None:
@@ -454,21 +406,6 @@ def _blame(field: str, values: dict, grid: dict) -> str:
 # --------------------------------------------------------------------------- running chunks
 
 
-def _columns(values: dict) -> dict:
-    """Flatten sampled values into parquet columns: vectors become key[0], key[1], …"""
-    out = {}
-    for key, value in values.items():
-        if isinstance(value, dict):  # a whole table, e.g. a controller of the grid
-            out.update(_columns({f"{key}.{k}": v for k, v in value.items()}))
-        elif isinstance(value, list):
-            flat = np.asarray(value, dtype=float).ravel()
-            for i, v in enumerate(flat):
-                out[f"{key}[{i}]"] = float(v)
-        else:
-            out[key] = value
-    return out
-
-
 def run_chunk(sweep: Sweep, start: int, stop: int):
     """Simulate runs [start, stop) and return their rows as a pandas DataFrame.
 
@@ -479,103 +416,18 @@ def run_chunk(sweep: Sweep, start: int, stop: int):
 
 
 def prepare_chunk(sweep: Sweep, start: int, stop: int):
-    """The Python half of :func:`run_chunk`: sample, validate and pack (no simulation)."""
-    rows: dict[int, dict] = {}
-    groups: dict[tuple, list] = {}
-    keys: dict[tuple, tuple] = {}  # ids of shared objects → (group key, the objects kept alive)
-    for index in range(start, stop):
-        values = sweep.values(index)
-        cell, sample = divmod(index, sweep.runs)
-        row = {"run": index, "cell": cell, "sample": sample, **_columns(values)}
-        rows[index] = row
-        try:
-            sc = sweep.scenario(values)
-            if isinstance(sc.method, Adaptive):
-                raise ScenarioError("simulation.method", "sweeps need a fixed-step method")
-        except ScenarioError as exc:
-            row.update(status=Status.INVALID.label, message=str(exc))
-            continue
-        row["message"] = ""
-        shared = (sc.controller, sc.reference, sc.disturbance.signal, sc.method, sc.duration,
-                  sc.plant.model)  # fmt: skip
-        found = keys.get(tuple(map(id, shared)))
-        if found is None:
-            key = (compiled_law(sc.controller), compiled_reference(sc.reference),
-                   compiled_reference(sc.disturbance.signal, values_only=True), sc.method.dt,
-                   sc.method.substeps, sc.duration, sc.method.tableau.name,
-                   sc.plant.model)  # fmt: skip
-            found = keys[tuple(map(id, shared))] = (key, shared)
-        groups.setdefault(found[0], []).append((index, sc))
-    base_deadline = sweep.base_deadline()
-    packed = []
-    for members in groups.values():
-        runs = _runs_sharing_objects(members)
-        for run in runs:
-            errors = initial_errors(run[0][1], [sc.initial for _, sc in run])
-            for (index, _), error in zip(run, errors, strict=True):
-                rows[index]["initial_error_norm"] = float(np.linalg.norm(error))
-        packed.append((members, _pack_group(runs, base_deadline)))
-    return start, stop, rows, packed, sweep.backend
+    """The Python half of :func:`run_chunk`: sample, validate and pack (no simulation);
+    a :class:`~prescribed.study.columns.PreparedChunk`."""
+    from .columns import prepare
+
+    return prepare(sweep, start, stop)
 
 
 def simulate_chunk(prepared):
     """The compiled half of :func:`run_chunk`: run the packed groups, return the rows."""
-    import pandas as pd
+    from .columns import simulate
 
-    start, stop, rows, packed, backend = prepared
-    for members, batch in packed:
-        method = members[0][1].method
-        res = run_packed(batch, members[0][1].duration,
-                         FixedStep(dt=method.dt, tableau=method.tableau, substeps=method.substeps,
-                                   record_every=0, backend=backend))  # fmt: skip
-        for k, (index, _) in enumerate(members):
-            rows[index].update(res.metrics_of(k))
-    frame = pd.DataFrame([rows[i] for i in range(start, stop)])
-    for name in METRIC_NAMES:
-        if name not in frame:
-            frame[name] = np.nan
-        frame[name] = frame[name].astype(float)
-    return frame
-
-
-def _pack_group(runs, base_deadline=None):
-    """One PackedBatch whose rows are the runs' own (per-run) parameters.
-
-    ``runs`` are the group's members cut by :func:`_runs_sharing_objects`. A law
-    without a ts of its own (in a grid over the controller) is read at the base
-    scenario's ts, so that every cell answers the same claim.
-    """
-    parts = []
-    for run in runs:
-        index, sc = run[0]
-        deadline = sc.deadline if sc.deadline is not None else base_deadline
-        spec = MetricSpec(tol=sc.tol, deadline=deadline)
-        initial = np.stack([member.initial for _, member in run])
-        parts.append(pack(sc.plant, sc.controller, sc.reference, sc.disturbance, initial, spec,
-                          sc.actuator, sc.sensors, first_run=index))  # fmt: skip
-    return stack(parts)
-
-
-def _runs_sharing_objects(members):
-    """``members`` cut into runs of consecutive indices whose scenarios share every object
-    but the initial state (what :meth:`Sweep.scenario` gives a sweep over initial states):
-    each run is one :func:`pack` call, with the same records and seeds as one per member."""
-    shared = ("plant", "controller", "reference", "disturbance", "actuator", "sensors")
-    runs: list[list] = []
-    for index, sc in members:
-        if runs:
-            last_index, last = runs[-1][-1]
-            same = all(getattr(sc, name) is getattr(last, name) for name in shared)
-            if same and index == last_index + 1 and sc.tol == last.tol and \
-                    sc.initial.shape == last.initial.shape:  # fmt: skip
-                runs[-1].append((index, sc))
-                continue
-        runs.append([(index, sc)])
-    return runs
-
-
-#: Scenarios :meth:`Sweep.scenario` keeps for reuse (runs of a grid cell are consecutive).
-_PARSE_CACHE_SIZE = 8
+    return simulate(prepared)
 
 
 def chunk_bounds(total: int, chunk: int) -> list[tuple[int, int]]:
@@ -583,21 +435,18 @@ def chunk_bounds(total: int, chunk: int) -> list[tuple[int, int]]:
     return [(a, min(a + chunk, total)) for a in range(0, total, chunk)]
 
 
-def _keep_model_nominal(controller: dict, fields: dict, values: dict, base: dict) -> None:
-    """Set the law's fields that read the vehicle (:func:`~prescribed.from_plant`) to the
-    base scenario's vehicle where a sweep varies it (``plant.inertia``,
-    ``actuator.time_constant``) and the sweep does not set the field itself: the law keeps
-    its nominal model while the plant it flies changes."""
-    for name, quantity in fields.items():
-        if f"controller.{name}" in values:
-            continue
-        if quantity == "inertia" and "plant.inertia" in values:
+def _nominal(base: dict):
+    """``quantity → value`` of the base document's vehicle, as a scenario table writes it
+    (None where the base vehicle has no such quantity of its own)."""
+
+    def value(quantity: str):
+        if quantity == "inertia":
             nominal = base.get("plant", {}).get("inertia")
             plant = Plant() if nominal is None else Plant(inertia=nominal)
-            controller.setdefault(name, plant.inertia.tolist())  # 3×3, as from_plant reads it
-        elif quantity == "actuator_lag" and "actuator.time_constant" in values:
-            actuator = base.get("actuator", {})
-            if actuator.get("model") == "rotors":
-                controller.setdefault(name, actuator.get("time_constant",
-                                                         RotorActuator().time_constant))
+            return plant.inertia.tolist()  # 3×3, as from_plant reads it
+        actuator = base.get("actuator", {})
+        if quantity == "actuator_lag" and actuator.get("model") == "rotors":
+            return actuator.get("time_constant", RotorActuator().time_constant)
+        return None
 
+    return value
