@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from prescribed.cli import _dask_address_ok
+from prescribed.cli import dask_address_ok
 from tests.requirements import require_extra
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
@@ -46,7 +46,7 @@ def test_bad_dask_addresses_are_refused_before_anything_runs(tmp_path, address):
 def test_good_dask_addresses_pass_the_check():
     for address in ("local", "tcp://127.0.0.1:8786", "tls://scheduler.example.org:8786",
                     "ucx://[::1]:8786", "inproc://10.0.0.1/1234/1"):  # fmt: skip
-        assert _dask_address_ok(address), address
+        assert dask_address_ok(address), address
 
 
 def test_an_unreachable_scheduler_is_one_line_naming_dask(tmp_path):

@@ -130,6 +130,17 @@ def test_cli_sweep_writes_parquet_certificate_and_trajectories(tmp_path):
     assert m["iae"] == pytest.approx(table.loc[1, "iae"], rel=1e-9)
 
 
+def test_run_sweep_keeps_the_trajectories_the_file_asks_for(tmp_path):
+    """The library does what the command does: trajectories = N keeps the first N runs."""
+    path = _sweep_file(tmp_path, runs=3, chunk=3, extra="")
+    path.write_text("trajectories = 1\n" + path.read_text())
+    table = run_sweep(load_sweep(path), tmp_path / "o", progress=False)
+    kept = sorted(p.name for p in (tmp_path / "o" / "trajectories").iterdir())
+    assert kept == ["run-000000"]
+    m = json.loads((tmp_path / "o" / "trajectories" / "run-000000" / "metrics.json").read_text())
+    assert m["iae"] == pytest.approx(table.loc[0, "iae"], rel=1e-9)
+
+
 @pytest.mark.parametrize(("text", "field"), [
     ("runs = 0\nscenario = 'base.toml'\n", "runs"),
     ("runs = 2\nscenario = 'missing.toml'\n", "scenario"),

@@ -169,6 +169,52 @@ def build_controller(table, plant, duration=None, search=(), actuator=None):
     return law
 
 
+def option_value(text: str):
+    """A ``KEY=VALUE`` option's value: a TOML value (5.0, [1, 2, 3], "x"), else the bare text."""
+    import tomllib
+
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _textual_fields(cls) -> set[str]:
+    """Fields of a law class whose values are text (enums, strings)."""
+    return {f.name for f in dataclasses.fields(cls)
+            if isinstance(f.default, enum.Enum | str)}  # fmt: skip
+
+
+def options_table(kind: str, pairs, search=()) -> dict:
+    """The ``[controller]`` table of ``kind`` with fields from ``KEY=VALUE`` texts, as
+    ``export c --controller KIND KEY=VALUE …`` takes them.
+
+    Each value is read as TOML (``k=5.0``, ``gains=[1, 2, 3]``), except for fields
+    whose default is text (an enum or a string), which keep the text as given
+    (``px4_version=1.15`` is a version, not a number); quotes round such a value are
+    dropped. :func:`build_controller` then checks the table.
+
+    Raises
+    ------
+    ValueError
+        A text that is not ``KEY=VALUE`` with a field name, or a key given twice.
+    """
+    table: dict = {"kind": kind}
+    try:
+        textual = _textual_fields(law_class(kind, search))
+    except (UnknownLawError, TypeError, ImportError):
+        textual = set()  # build_controller names the unknown kind
+    for pair in pairs:
+        key, _, value = pair.partition("=")
+        key = key.strip()
+        if not key or key == "kind":
+            raise ValueError(f"{pair!r}: must be KEY=VALUE with a field of the law")
+        if key in table:
+            raise ValueError(f"{key} is given twice")
+        table[key] = value.strip().strip("\"'") if key in textual else option_value(value.strip())
+    return table
+
+
 def controller_table(law) -> dict:
     """The ``[controller]`` table that rebuilds ``law`` (enums as their values, arrays as lists)."""
     from ..control.registry import kind_of

@@ -219,3 +219,75 @@ def compare_rates(scenario, name: str, rates, out: Path, max_step=5e-4) -> list[
     ]))  # fmt: skip
     return records
 
+
+
+#: The files a run writes into its folder (:meth:`~prescribed.sim.result.SimResult.save`).
+RUN_FILES = {"trajectory.csv", "metrics.json", "result.npz"}
+
+
+def remove_stale_folders(out: Path, written: set[str]) -> list[str]:
+    """Remove the per-controller subfolders of an earlier compare that this one will not write.
+
+    A subfolder counts as one when its name is a controller kind, or
+    ``<kind>-<rate>Hz``, and it holds nothing but the files of a run
+    (:data:`RUN_FILES`, their temporaries). Anything else is left alone. Returns the
+    names removed.
+    """
+    import re
+    import shutil
+
+    from ..control import CONTROLLERS
+    from ..output.files import is_temporary_name
+
+    kinds = "|".join(re.escape(k) for k in CONTROLLERS)
+    pattern = re.compile(rf"(?:{kinds})(?:-[0-9.e+]+Hz)?")
+    removed = []
+    for entry in sorted(Path(out).iterdir()):
+        if entry.name in written or entry.is_symlink() or not entry.is_dir():
+            continue
+        if not pattern.fullmatch(entry.name):
+            continue
+        files = list(entry.iterdir())
+        if all(f.is_file() and (f.name in RUN_FILES or is_temporary_name(f.name))
+               for f in files):  # fmt: skip
+            shutil.rmtree(entry)
+            removed.append(entry.name)
+    return removed
+
+
+def compare_into(scenario, names, out, rates=None, source=None) -> dict:
+    """``prescribed compare`` as a function: the tables, figures and runs, into ``out``.
+
+    Without ``rates``, every controller of ``names`` flies ``scenario`` (:func:`compare`,
+    ``comparison.md``); with ``rates`` (Hz), each controller flies it at every rate
+    (:func:`compare_rates`, ``rates.md``, in a folder per controller when there are
+    several). Subfolders of an earlier compare that this one will not write are
+    removed first (:func:`remove_stale_folders`), and ``provenance.json`` records the
+    code that ran (``source``: the scenario file, for its hash).
+
+    Returns
+    -------
+    dict
+        ``removed``: the folders removed; ``written``: the tables written (paths).
+    """
+    from ..control.registry import law_class
+    from ..provenance import write_provenance
+    from ..scenario.provenance import scenario_provenance
+
+    out = Path(out)
+    folders = [scenario.folder] if scenario.folder else []
+    record = scenario_provenance(scenario, source, [law_class(n, folders) for n in names])
+    written = ({f"{name}-{rate:g}Hz" for name in names for rate in rates} if rates
+               else set(names))  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    removed, tables = remove_stale_folders(out, written), []
+    if rates:  # several controllers: one folder each, so that no table overwrites another
+        for name in names:
+            where = out / folder_name(name) if len(names) > 1 else out
+            compare_rates(scenario, name, rates, where)
+            tables.append(where / "rates.md")
+    else:
+        compare(scenario, names, out)
+        tables.append(out / "comparison.md")
+    write_provenance(out, record)
+    return {"removed": removed, "written": tables}

@@ -141,7 +141,9 @@ def _drop_damaged_chunks(out: Path, bounds) -> None:
 
 
 def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress=True):
-    """Run every missing chunk, then write ``runs.parquet``; returns the table.
+    """Run every missing chunk, then write ``runs.parquet`` and the first
+    ``sweep.trajectories`` runs' full trajectories (:func:`keep_trajectories`); returns
+    the table.
 
     Parameters
     ----------
@@ -188,7 +190,55 @@ def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress
                              "again with --resume to compute it again") from None  # fmt: skip
     table = pd.concat(frames, ignore_index=True)
     atomic_write_bytes(out / "runs.parquet", _parquet_bytes(table))
+    keep_trajectories(sweep, out)
     return table
+
+
+def warm_up(sweep: Sweep) -> None:
+    """Compile (or load from the cache) what the sweep's first run needs: a one-step run.
+
+    Run before timing a sweep, so that its rate counts the simulation alone.
+    """
+    import dataclasses
+
+    from ..scenario import ScenarioError
+    from ..sim.metrics import MetricSpec
+    from ..sim.simulate import Adaptive, pack, run_packed
+
+    try:
+        sc = sweep.parse(sweep.document(0)[0])
+    except ScenarioError:
+        return
+    if isinstance(sc.method, Adaptive):
+        return
+    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial,
+                 MetricSpec(tol=sc.tol), sc.actuator, sc.sensors)  # fmt: skip
+    run_packed(batch, sc.method.dt, dataclasses.replace(sc.method, record_every=0))
+
+
+def keep_trajectories(sweep: Sweep, out) -> list[Path]:
+    """Fly the first ``sweep.trajectories`` runs again with full recording, into
+    ``out/trajectories/run-NNNNNN/`` (the same runs: seeds and noise by run index).
+
+    A run whose document is invalid is skipped. Returns the folders written.
+    """
+    from ..scenario.schema import ScenarioError
+    from ..sim.metrics import MetricSpec
+    from ..sim.simulate import pack, run_packed
+
+    written = []
+    for index in range(min(sweep.trajectories, sweep.total)):
+        try:
+            sc = sweep.parse(sweep.document(index)[0])
+        except ScenarioError:
+            continue
+        spec = MetricSpec(tol=sc.tol, deadline=sc.deadline)
+        batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
+                     sc.actuator, sc.sensors, first_run=index)  # fmt: skip
+        folder = Path(out) / "trajectories" / f"run-{index:06d}"
+        run_packed(batch, sc.duration, sc.method).save(folder)
+        written.append(folder)
+    return written
 
 
 def _pipelined(sweep, pending):
