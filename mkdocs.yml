@@ -22,7 +22,10 @@ nav:
       - Rotors in the loop: comparison/rotors/comparison.md
       - Quaternion plant: comparison/quaternion/comparison.md
   - Large initial attitudes: large-angles/large_angles.md
-  - The vehicle as it flies: flight.md
+  - The vehicle as it flies:
+      - Flight: flight.md
+      - Trajectories and wind: trajectories-and-wind.md
+      - Attitude laws in the loop: flight-study/study.md
   - Control rates:
       - d as acceleration: rate-sweep/paper-ts6-accel/rates.md
       - d as torque: rate-sweep/paper-ts6/rates.md
@@ -32,7 +35,9 @@ nav:
       - The paper's claim on both plants: certificate/paper-claim-ts6-plants/certificate.md
   - Where does my law stand:
       - The bench: bench.md
-      - Four laws on the standard suite: bench/standard/leaderboard.md
+      - Every law at its defaults: bench/standard/leaderboard.md
+      - Every law tuned alike: bench/tuned/leaderboard.md
+      - What the suite says: bench/findings.md
   - Tuning in the browser: studio.md
   - API reference: api.md
 plugins:

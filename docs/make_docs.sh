@@ -29,11 +29,26 @@ for sweep in paper-claim-ts6 pt-observer-claim paper-claim-ts6-plants; do
   cp "$tmp/$sweep"/certificate.md "$tmp/$sweep"/certificate.json "$tmp/$sweep"/*.png \
     "docs/certificate/$sweep/"
 done
-(cd examples && prescribed bench --laws paper-ppt,pt-observer,my_laws:PD,backstepping \
-  --out "$tmp/bench")
-mkdir -p docs/bench/standard/figures
-cp "$tmp/bench"/leaderboard.md "$tmp/bench"/leaderboard.json docs/bench/standard/
-cp "$tmp/bench"/figures/*.png docs/bench/standard/figures/
+# the standard suite: every built-in law, the lawbook's (pip install -e plugins/prescribed-lawbook)
+# and the PD example, at their defaults and tuned alike (the [tune] extra)
+python -c "import prescribed_lawbook, cma" || {
+  echo 'needs the lawbook and the [tune] extra: pip install -e ".[tune]" -e plugins/prescribed-lawbook' >&2
+  exit 1
+}
+laws="$all,pt-observer,se3-attitude,lawbook-gamma,lawbook-arctan,lawbook-time-scaled,my_laws:PD"
+(cd examples && prescribed bench --laws "$laws" --out "$tmp/bench")
+(cd examples && prescribed bench --laws "$laws" --tuned --budget 30 --out "$tmp/bench-tuned")
+for board in standard:bench tuned:bench-tuned; do
+  mkdir -p "docs/bench/${board%%:*}/figures"
+  cp "$tmp/${board#*:}"/leaderboard.md "$tmp/${board#*:}"/leaderboard.json "docs/bench/${board%%:*}/"
+  cp "$tmp/${board#*:}"/figures/*.png "docs/bench/${board%%:*}/figures/"
+done
+python - "$tmp/bench/leaderboard.json" "$tmp/bench-tuned/leaderboard.json" <<'EOF'
+import json, sys
+from prescribed.bench.findings import findings_page
+boards = [json.load(open(path)) for path in sys.argv[1:]]
+open("docs/bench/findings.md", "w").write(findings_page(*boards))
+EOF
 prescribed reproduce --out "$tmp/paper"
 for reading in torque acceleration; do
   mkdir -p "docs/reproduction/$reading-reading"
@@ -47,6 +62,11 @@ mkdir -p docs/reproduction/tradeoff
 cp "$tmp/paper"/tradeoff/*.md "$tmp/paper"/tradeoff/*.csv "$tmp/paper"/tradeoff/*.json \
   "$tmp/paper"/tradeoff/*.png docs/reproduction/tradeoff/
 cp "$tmp/paper"/summary.md "$tmp/paper"/summary.json "$tmp/paper"/error_norms.png docs/reproduction/
+# the flight study: attitude laws inside one position loop, a figure of eight in turbulence
+python examples/flight_study.py --out "$tmp/flight-study"
+mkdir -p docs/flight-study/figures
+cp "$tmp/flight-study"/study.md "$tmp/flight-study"/study.json docs/flight-study/
+cp "$tmp/flight-study"/figures/*.png docs/flight-study/figures/
 rm -rf "$tmp"
 # the tutorials: run every page, keep its figures and refresh its printed output
 python tools/run_tutorials.py

@@ -45,7 +45,7 @@ def test_tuning_findings_give_the_rank_the_successes_and_the_torque_ratio():
     lines = tuned_findings(defaults, tuned)
     assert lines[0].startswith("- `B` (tuned): rank 2 → 1; p95 peak torque × 0.25")
     assert "more successes on `t` 3/10 → 10/10" in lines[0]
-    assert lines[1].startswith("- `A` (defaults (nothing to tune)): rank 1 → 2")
+    assert lines[1].startswith("- `A` (at its defaults: nothing to tune): rank 1 → 2")
     assert "fewer on `t` 10/10 → 9/10" in lines[1]
     page = findings_page(defaults, tuned)
     assert page.count("## ") == 3 and "What tuning changed" in page

@@ -99,8 +99,8 @@ def tuned_findings(defaults: dict, tuned: dict) -> list[str]:
         finite = [(a, b) for a, b in torque if math.isfinite(a) and math.isfinite(b) and a > 0]
         ratio = (f"; p95 peak torque × {_median([b / a for a, b in finite]):.2g} (median over "
                  f"tracks)" if finite else "")  # fmt: skip
-        how = "defaults (nothing to tune)" if settings.get(law, "defaults") == "defaults" else (
-            "tuned")
+        how = ("at its defaults: nothing to tune" if settings.get(law, "defaults") == "defaults"
+               else "tuned")  # fmt: skip
         text = (f"- `{law}` ({how}): rank {before[law]['rank']} → {after[law]['rank']}"
                 f"{ratio}")  # fmt: skip
         if up:
