@@ -29,6 +29,7 @@ from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
+from numba import prange
 
 from .._jit import jit
 from ..blocks.layout import records
@@ -39,7 +40,7 @@ from ..model.quaternion import euler_from_quaternion
 from ..model.rigid_body import ETA, Q, multirotor_rhs, renormalise_attitude, rotation_entries
 from ..model.sensors import PERFECT_SENSORS, measure, run_seeds
 from ..model.trajectories import call_trajectory, compiled_trajectory
-from ..model.vehicle import allocate_thrusts
+from ..model.vehicle import VehicleRecord, allocate_thrusts
 from ..model.wind import call_wind, compiled_wind
 from .kernel import _NO_BREACH, _breach, _guarded
 from .result import Status
@@ -207,6 +208,75 @@ def fly(inputs, entries, grid, options, record, metrics):
     return status, rows
 
 
+#: Per-run inputs stacked on a leading axis N: the fields of ``FlightInputs``, with the
+#: vehicle's (``VehicleRecord``) in place of ``vehicle`` (a parallel loop takes no nested
+#: tuple).
+BatchInputs = namedtuple("BatchInputs", ("initial", *VehicleRecord._fields, "law", "position",
+                                         "trajectory", "wind", "memory", "sensors", "seeds",
+                                         "position_memory"))  # fmt: skip
+
+
+def stack_runs(runs) -> BatchInputs:
+    """``FlightInputs`` of N runs (same shapes) stacked into one :data:`BatchInputs`."""
+    def stacked(values):
+        return np.ascontiguousarray(np.stack([np.asarray(v) for v in values]))
+
+    vehicles = [r.vehicle for r in runs]
+    fields = {name: stacked([getattr(r, name) for r in runs]) for name in FlightInputs._fields
+              if name not in ("vehicle", "sensors", "seeds")}  # fmt: skip
+    fields.update({name: stacked([np.asarray(getattr(v, name), dtype=float) for v in vehicles])
+                   for name in VehicleRecord._fields})  # fmt: skip
+    fields["sensors"] = np.concatenate([np.asarray(r.sensors) for r in runs])
+    fields["seeds"] = np.concatenate([r.seeds for r in runs])
+    return BatchInputs(**fields)
+
+
+@jit
+def fly_run(inputs, i, entries, grid, options, metrics, status, records, rows):
+    """Fly run ``i`` of a batch with :func:`fly`, its rows into ``records[i]``."""
+    v = inputs
+    vehicle = VehicleRecord(v.mass[i], v.inertia[i], v.inertia_inverse[i], v.positions[i],
+                            v.directions[i], v.k_eta[i], v.k_m[i], v.tau_m[i], v.thrust_min[i],
+                            v.thrust_max[i], v.drag[i], v.allocation_inverse[i])  # fmt: skip
+    run = FlightInputs(inputs.initial[i], vehicle, inputs.law[i], inputs.position[i],
+                       inputs.trajectory[i], inputs.wind[i], inputs.memory[i],
+                       inputs.sensors[i:i + 1], inputs.seeds[i:i + 1],
+                       inputs.position_memory[i])  # fmt: skip
+    status[i], rows[i] = fly(run, entries, grid, options, records[i], metrics[i])
+
+
+@jit(parallel=True, nogil=True)
+def fly_batch(inputs, entries, grid, options, metrics, status, records, rows):
+    """Fly every run (leading axis N) in parallel: ``metrics[i]``, ``status[i]``, and with
+    ``grid.record_every`` > 0 ``rows[i]`` rows of ``records[i]`` (shape (N, R, columns))."""
+    for i in prange(inputs.initial.shape[0]):
+        fly_run(inputs, i, entries, grid, options, metrics, status, records, rows)
+
+
+def run_batch(inputs, entries, grid, options, columns: int, threads: int | None = None):
+    """Run :func:`fly_batch` with Numba's thread count set to ``threads`` (restored).
+
+    Returns
+    -------
+    metrics : ndarray (N, len(METRICS)); status : ndarray of int (N,);
+    records : ndarray (N, R, columns), NaN past each run's rows; rows : ndarray of int (N,)
+    """
+    import numba
+
+    n = inputs.initial.shape[0]
+    kept = grid.steps // grid.record_every + 1 if grid.record_every > 0 else 1
+    metrics, status = np.zeros((n, len(METRICS))), np.zeros(n, dtype=np.int64)
+    records, rows = np.full((n, kept, columns), np.nan), np.zeros(n, dtype=np.int64)
+    before = numba.get_num_threads()
+    most = numba.config.NUMBA_NUM_THREADS
+    numba.set_num_threads(before if threads is None else max(1, min(int(threads), most)))
+    try:
+        fly_batch(inputs, entries, grid, options, metrics, status, records, rows)
+    finally:
+        numba.set_num_threads(before)
+    return metrics, status, records, rows
+
+
 @dataclass(frozen=True, eq=False)
 class FlightResult:
     """One flight: the recorded rows and the metrics.
@@ -349,9 +419,9 @@ def simulate_flight(vehicle, law, position, trajectory, initial, duration, *, wi
                           np.zeros(max(made_pos.memory_size, 1)))  # fmt: skip
     grid = flight_grid(tableau, dt, substeps, steps, record_every, position_every)
     options = flight_options(drag, yaw_low, ground, flyaway)
-    record = np.full((steps // max(record_every, 1) + 1, len(COLUMNS) + vehicle.rotors), np.nan)
-    metrics = np.zeros(len(METRICS))
-    status, rows = fly(inputs, entries, grid, options, record, metrics)
+    metrics, codes, recorded, counts = run_batch(stack_runs([inputs]), entries, grid, options,
+                                                 len(COLUMNS) + vehicle.rotors, threads=1)
+    metrics, status, record, rows = metrics[0], int(codes[0]), recorded[0], int(counts[0])
     for block in blocks[1:]:
         block.raise_errors()
     label = Status(status).label

@@ -3,68 +3,37 @@
 Every run of a batch flies the same kinds of block (attitude law, position
 controller, trajectory, wind) with the same grid and options; each has its own
 initial state, vehicle (mass, inertia, rotors, …, with the same rotor count),
-block parameters, memory, sensors and noise seed. :func:`fly_batch` hands run i to
-:func:`prescribed.sim.flight.fly`, the single-run loop, so a run's metrics and
-status are those of :func:`~prescribed.sim.flight.simulate_flight` on the same
-inputs, bit for bit, whatever the batch and the thread count. Nothing is recorded:
-a batch gives the metrics (:data:`~prescribed.sim.flight.METRICS`) and statuses.
+block parameters, memory, sensors and noise seed. The batch runs on
+:func:`prescribed.sim.flight.fly_batch`, which a single flight
+(:func:`~prescribed.sim.flight.simulate_flight`) runs too, as a batch of one, so a
+run's metrics and status are its single flight's, bit for bit, whatever the batch
+and the thread count. Nothing is recorded: a batch gives the metrics
+(:data:`~prescribed.sim.flight.METRICS`) and statuses.
 """
 
 from __future__ import annotations
 
-from collections import namedtuple
 from dataclasses import dataclass
 
-import numba
 import numpy as np
-from numba import prange
 
-from .._jit import jit
 from ..blocks.layout import records
 from ..model.rigid_body import ETA
 from ..model.sensors import run_seeds
-from ..model.vehicle import VehicleRecord
 from .flight import (
     COLUMNS,
     METRICS,
+    BatchInputs,
     FlightEntries,
     FlightGrid,
     FlightInputs,
     FlightOptions,
     flight_grid,
     flight_options,
-    fly,
+    run_batch,
+    stack_runs,
 )
 from .result import Status
-
-#: Per-run inputs stacked on a leading axis N: the fields of ``FlightInputs``, with the
-#: vehicle's (``VehicleRecord``) in place of ``vehicle`` (a parallel loop takes no nested
-#: tuple).
-BatchInputs = namedtuple("BatchInputs", ("initial", *VehicleRecord._fields, "law", "position",
-                                         "trajectory", "wind", "memory", "sensors", "seeds",
-                                         "position_memory"))  # fmt: skip
-
-
-@jit
-def fly_run(inputs, i, entries, grid, options, metrics, status):
-    """Fly run ``i`` of a batch with :func:`~prescribed.sim.flight.fly`; no rows recorded."""
-    v = inputs
-    vehicle = VehicleRecord(v.mass[i], v.inertia[i], v.inertia_inverse[i], v.positions[i],
-                            v.directions[i], v.k_eta[i], v.k_m[i], v.tau_m[i], v.thrust_min[i],
-                            v.thrust_max[i], v.drag[i], v.allocation_inverse[i])  # fmt: skip
-    run = FlightInputs(inputs.initial[i], vehicle, inputs.law[i], inputs.position[i],
-                       inputs.trajectory[i], inputs.wind[i], inputs.memory[i],
-                       inputs.sensors[i:i + 1], inputs.seeds[i:i + 1],
-                       inputs.position_memory[i])  # fmt: skip
-    record = np.empty((1, len(COLUMNS) + v.positions.shape[1]))
-    status[i], _ = fly(run, entries, grid, options, record, metrics[i])
-
-
-@jit(parallel=True, nogil=True)
-def fly_batch(inputs, entries, grid, options, metrics, status):
-    """Fly every run (leading axis N) in parallel; writes ``metrics[i]`` and ``status[i]``."""
-    for i in prange(inputs.initial.shape[0]):
-        fly_run(inputs, i, entries, grid, options, metrics, status)
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,13 +87,6 @@ def _check_alike(scenarios) -> None:
                              f"{first.vehicle.rotors}")  # fmt: skip
 
 
-def _stacked_vehicles(vehicles) -> VehicleRecord:
-    rows = [v.as_record() for v in vehicles]
-    return VehicleRecord(*(np.ascontiguousarray(np.stack([np.asarray(getattr(r, f), dtype=float)
-                                                          for r in rows]))
-                           for f in VehicleRecord._fields))  # fmt: skip
-
-
 def batch_inputs(scenarios) -> tuple[BatchInputs, FlightEntries, FlightGrid, FlightOptions,
                                      list]:
     """The compiled loop's inputs for flight scenarios that share their kinds and grid.
@@ -161,20 +123,17 @@ def batch_inputs(scenarios) -> tuple[BatchInputs, FlightEntries, FlightGrid, Fli
     entries = FlightEntries(law.address, pos.address, traj.address,
                             0 if wind is None else wind.address)  # fmt: skip
 
-    def rows(made, blocks) -> np.ndarray:
-        return np.ascontiguousarray(np.stack([np.array(made.layout.row(b)) for b in blocks]))
+    def row(made, block) -> np.ndarray:
+        return np.array(made.layout.row(block))
 
-    n = len(scenarios)
-    wind_rows = (np.zeros((n, 8), dtype=np.uint8) if wind is None
-                 else rows(wind, [s.wind for s in scenarios]))  # fmt: skip
-    seeds = np.concatenate([run_seeds(s.sensors.seed, 1, 0) for s in scenarios])
-    inputs = BatchInputs(
-        np.ascontiguousarray(np.stack([np.asarray(s.initial, dtype=float) for s in scenarios])),
-        *_stacked_vehicles([s.vehicle for s in scenarios]),
-        rows(law, [s.controller for s in scenarios]), rows(pos, [s.position for s in scenarios]),
-        rows(traj, [s.trajectory for s in scenarios]), wind_rows,
-        np.zeros((n, law.memory_size)), records([s.sensors for s in scenarios]), seeds,
-        np.zeros((n, max(pos.memory_size, 1))))  # fmt: skip
+    no_wind = np.zeros(8, dtype=np.uint8)
+    runs = [FlightInputs(np.asarray(s.initial, dtype=float), s.vehicle.as_record(),
+                         row(law, s.controller), row(pos, s.position), row(traj, s.trajectory),
+                         no_wind if wind is None else row(wind, s.wind),
+                         np.zeros(law.memory_size), records([s.sensors]),
+                         run_seeds(s.sensors.seed, 1, 0), np.zeros(max(pos.memory_size, 1)))
+            for s in scenarios]  # fmt: skip
+    inputs = stack_runs(runs)
     if inputs.initial.shape[1] != ETA + first.vehicle.rotors:
         raise ValueError(f"initial states must have {ETA + first.vehicle.rotors} entries")
     grid = flight_grid(TABLEAUS[first.method], first.period, first.substeps,
@@ -198,18 +157,11 @@ def simulate_flights(scenarios, threads: int | None = None) -> FlightBatch:
         Run i's metrics and status equal ``scenarios[i].simulate()``'s, bit for bit.
     """
     inputs, entries, grid, options, blocks = batch_inputs(scenarios)
-    metrics = np.zeros((inputs.initial.shape[0], len(METRICS)))
-    codes = np.zeros(inputs.initial.shape[0], dtype=np.int64)
-    before = numba.get_num_threads()
-    most = numba.config.NUMBA_NUM_THREADS
-    numba.set_num_threads(before if threads is None else max(1, min(int(threads), most)))
-    try:
-        fly_batch(inputs, entries, grid, options, metrics, codes)
-    finally:
-        numba.set_num_threads(before)
+    columns = len(COLUMNS) + scenarios[0].vehicle.rotors
+    metrics, codes, _, _ = run_batch(inputs, entries, grid, options, columns, threads)
     for block in blocks:
         block.raise_errors()
     return FlightBatch(metrics, codes)
 
 
-__all__ = ["FlightBatch", "batch_inputs", "fly_batch", "simulate_flights"]
+__all__ = ["FlightBatch", "batch_inputs", "simulate_flights"]
