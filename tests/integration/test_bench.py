@@ -12,36 +12,12 @@ from prescribed.bench import load_suite, pareto_layers
 from prescribed.bench.leaderboard import dominates
 from prescribed.bench.suite import suite_path
 from prescribed.cli import main
+from tests.integration.suites import short_suite
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: A short suite of two tracks (2 s runs, judged at 1.5 s) that keeps the tests fast.
-SMALL_SUITE = """
-version = 1
-title = "small"
-deadline = 1.5
-tol = 0.01
-runs = 5
-seed = 3
-[scenario]
-duration = 2.0
-[scenario.plant]
-inertia = [0.039, 0.039, 0.071]
-[scenario.initial]
-attitude = [0.0, 0.0, 0.0]
-rate = [0.0, 0.0, 0.0]
-[scenario.reference]
-kind = "sinusoid"
-amplitude = [0.3, 0.3, 0.0]
-frequency = [1.0, 1.0, 0.0]
-phase = [0.0, 1.5707963267948966, 0.0]
-[scenario.simulation]
-method = "rk4"
-dt = 0.001
-[vary]
-"initial.attitude" = { uniform = [[-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]] }
-[tracks.nominal]
-description = "no disturbance"
+SMALL_SUITE = short_suite("small", """
 [tracks.disturbance-torque]
 description = "the paper's disturbance as a torque"
 [tracks.disturbance-torque.scenario.disturbance]
@@ -52,7 +28,7 @@ phase = [1.5707963267948966, 0.0, 0.0]
 enters = "torque"
 [tracks.disturbance-torque.vary]
 "plant.inertia" = { uniform = [[0.033, 0.033, 0.06], [0.045, 0.045, 0.082]] }
-"""
+""")
 
 
 @pytest.fixture(scope="module")

@@ -24,43 +24,19 @@ from prescribed.bench.tuning import TuneError, tune  # noqa: E402
 from prescribed.cli import main  # noqa: E402
 from prescribed.model.sensors import run_seeds  # noqa: E402
 from prescribed.study.sweep import MAX_RUNS  # noqa: E402
+from tests.integration.suites import short_suite  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: One nominal track of 2 s runs judged at 1.5 s, from attitudes within ±0.5 rad.
-SUITE = """
-version = 1
-title = "tiny"
-deadline = 1.5
-tol = 0.01
-runs = 5
-seed = 3
-[scenario]
-duration = 2.0
-[scenario.plant]
-inertia = [0.039, 0.039, 0.071]
-[scenario.initial]
-attitude = [0.0, 0.0, 0.0]
-rate = [0.0, 0.0, 0.0]
-[scenario.reference]
-kind = "sinusoid"
-amplitude = [0.3, 0.3, 0.0]
-frequency = [1.0, 1.0, 0.0]
-phase = [0.0, 1.5707963267948966, 0.0]
-[scenario.simulation]
-method = "rk4"
-dt = 0.001
-[vary]
-"initial.attitude" = { uniform = [[-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]] }
-[tracks.nominal]
-description = "no disturbance"
+SUITE = short_suite("tiny", """
 [tracks.noisy]
 description = "sensor noise"
 [tracks.noisy.scenario.sensors]
 attitude_noise = 1e-3
 rate_noise = 1e-2
 seed = 7
-"""
+""")
 
 #: The example PD's kp = 2, kd = 0.3 leave 0.045 rad of tracking error: a badly set gain.
 RANGES = '[tune]\nkp = [0.2, 200.0, "log"]\nkd = [0.03, 30.0, "log"]\n'

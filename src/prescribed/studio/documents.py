@@ -377,3 +377,13 @@ def law_fields(kind, folder=None) -> set[str]:
     except UnknownLawError:
         return set()
     return {f.name for f in dataclasses.fields(cls)}
+
+
+def effective(law) -> dict:
+    """A law's field values as the page shows them (enums as values, arrays as lists)."""
+    from ..scenario.laws import controller_table
+
+    table = controller_table(law)
+    table.pop("kind")
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in table.items()}  # fmt: skip

@@ -113,7 +113,7 @@ def position_document(scenario: FlightScenario, document: dict) -> dict:
 def simulate_flights(prepared, points: int) -> dict:
     """Every controller's flight as the page draws it: traces, metrics, effective values."""
     from ..control.registry import kind_of
-    from .runs import effective
+    from .documents import effective
 
     runs = []
     for scenario in prepared.scenarios:
@@ -172,15 +172,3 @@ def flight_settings_form(scenario: FlightScenario) -> list[dict]:
     for spec in specs:
         spec["label"], spec["doc"] = _LABELS[spec["name"]], ""
     return specs
-
-
-def position_form(scenario: FlightScenario, document: dict, found=()) -> dict:
-    """The position controller's kind, the kinds the page offers and its fields."""
-    from .forms import law_form
-
-    kind = position_kind(scenario, document)
-    kinds = [*POSITION_KINDS, *(k for k in sorted(found) if k not in POSITION_KINDS)]
-    if kind not in kinds:
-        kinds.append(kind)
-    fields = [f for f in law_form(type(scenario.position), scenario.position)]
-    return {"kind": kind, "kinds": kinds, "fields": fields}

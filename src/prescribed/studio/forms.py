@@ -210,7 +210,7 @@ def flight_form(prepared, served: dict, folder=None) -> dict:
     """The fields of a flight: its settings, each attitude law's and the position controller's."""
     from ..control.registry import kind_of
     from . import catalogue
-    from .flights import flight_settings_form, position_form
+    from .flights import flight_settings_form
 
     first = prepared.scenarios[0]
     folders = [p for p in (first.folder, folder) if p is not None]
@@ -225,3 +225,16 @@ def flight_form(prepared, served: dict, folder=None) -> dict:
         "position": position_form(first, prepared.documents[0], found),
         "ts": None,
     }
+
+
+def position_form(scenario, document: dict, found=()) -> dict:
+    """The position controller's kind, the kinds the page offers and its fields."""
+    from ..scenario.flight import POSITION_KINDS
+    from .flights import position_kind
+
+    kind = position_kind(scenario, document)
+    kinds = [*POSITION_KINDS, *(k for k in sorted(found) if k not in POSITION_KINDS)]
+    if kind not in kinds:
+        kinds.append(kind)
+    fields = [f for f in law_form(type(scenario.position), scenario.position)]
+    return {"kind": kind, "kinds": kinds, "fields": fields}

@@ -21,7 +21,14 @@ from ..scenario.flight import is_flight
 from ..scenario.schema import Scenario, parse_scenario
 from ..sim.metrics import MetricSpec
 from ..sim.simulate import pack, run_packed, step_count
-from .documents import PageError, check_bounds, documents, law_fields, share_deadline
+from .documents import (
+    PageError,
+    check_bounds,
+    documents,
+    effective,
+    law_fields,
+    share_deadline,
+)
 
 #: Most points per plotted curve (the loop records every k-th instant to stay below it).
 MAX_POINTS = 500
@@ -138,16 +145,6 @@ def verdicts(metrics: dict, scenario: Scenario, deadline: float | None) -> list[
         out.append({"claim": "peak torque within authority", "holds": None,
                     "detail": f"peak {shown}; ideal actuator: no limit"})  # fmt: skip
     return out
-
-
-def effective(law) -> dict:
-    """A law's field values as the page shows them (enums as values, arrays as lists)."""
-    from ..scenario.laws import controller_table
-
-    table = controller_table(law)
-    table.pop("kind")
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-            for k, v in table.items()}  # fmt: skip
 
 
 def simulate_page(prepared: Prepared) -> dict:
