@@ -203,7 +203,12 @@ def scenario_files(document: dict, folders: Iterable = ()) -> list[Path]:
 
 
 def scenario_blocks(scenario) -> list:
-    """The blocks a parsed scenario runs: controller, reference, disturbance signal."""
+    """The blocks a parsed scenario runs: controller, reference, disturbance signal (a
+    flight's: law, position controller, trajectory and wind)."""
+    from .scenario.flight import FlightScenario
+
+    if isinstance(scenario, FlightScenario):
+        return list(scenario.blocks)
     return [scenario.controller, scenario.reference, scenario.disturbance.signal]
 
 

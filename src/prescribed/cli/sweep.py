@@ -1,4 +1,5 @@
-"""``prescribed sweep``: a Monte-Carlo sweep or grid, with its certificate."""
+"""``prescribed sweep``: a Monte-Carlo sweep or grid, with its certificate (a flight
+sweep's: its summary)."""
 
 from __future__ import annotations
 
@@ -66,6 +67,7 @@ def _run(args, plan) -> int:
     from ..sim.faults import TimeLimitError, time_limit
     from ..sim.simulate import BackendError
     from ..study.certificate import write_certificate
+    from ..study.flight_summary import write_summary
     from ..study.sweep_exec import SweepError, run_sweep, warm_up
 
     out = Path(args.out)
@@ -80,7 +82,10 @@ def _run(args, plan) -> int:
                               dask=args.dask)  # fmt: skip
         elapsed = time.perf_counter() - started
         write_provenance(out, plan.provenance())
-        write_certificate(table, plan, out)
+        if plan.flight:
+            write_summary(table, plan, out)
+        else:
+            write_certificate(table, plan, out)
     except BlockError as exc:  # a law or signal written in Python raised
         raise InputError(f"{args.sweep}: controller.kind: {exc}") from None
     except SweepError as exc:
@@ -97,5 +102,6 @@ def _run(args, plan) -> int:
                   list(table["message"]) if "message" in table else [""] * len(table))
     print(f"simulated in {elapsed:.1f} s ({len(table) / max(elapsed, 1e-9):.0f} runs/s, this "
           f"session; compiling or loading the code took {warm:.1f} s before that); wrote "
-          f"{out / 'runs.parquet'} ({len(table)} runs) and {out / 'certificate.md'}")  # fmt: skip
+          f"{out / 'runs.parquet'} ({len(table)} runs) and "
+          f"{out / ('summary.md' if plan.flight else 'certificate.md')}")  # fmt: skip
     return EXIT_OK

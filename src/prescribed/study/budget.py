@@ -69,6 +69,18 @@ def run_estimate(scenario, runs: int = 1) -> Estimate:
     return Estimate(memory=arrays + chunk + metrics, output=csv + arrays + metrics)
 
 
+def flight_estimate(scenario) -> Estimate:
+    """Memory and disk of ``run`` on a flight scenario: its record (one row of
+    ``len(COLUMNS) + n`` numbers per recorded instant) as arrays, CSV and ``result.npz``."""
+    from ..sim.flight import COLUMNS, METRICS
+
+    rows = round(scenario.duration / scenario.period) // scenario.record_every + 1
+    numbers = rows * (len(COLUMNS) + scenario.vehicle.rotors)
+    metrics = len(METRICS) * 8 * 4
+    return Estimate(memory=2 * numbers * 8 + metrics,
+                    output=numbers * (CSV_NUMBER_BYTES + 8) + metrics)  # fmt: skip
+
+
 def sweep_estimate(sweep) -> Estimate:
     """A sweep: one chunk of runs in flight per worker, the kept trajectories, the tables.
 
@@ -84,7 +96,8 @@ def sweep_estimate(sweep) -> Estimate:
     kept = Estimate(0, 0)
     for index in range(min(sweep.trajectories, sweep.total)):
         try:
-            one = run_estimate(sweep.scenario(sweep.values(index)))
+            scenario = sweep.scenario(sweep.values(index))
+            one = flight_estimate(scenario) if sweep.flight else run_estimate(scenario)
         except (ScenarioError, ValueError):
             continue
         kept = Estimate(max(kept.memory, one.memory), kept.output + one.output)
@@ -123,4 +136,4 @@ def human(n: int) -> str:
 
 
 __all__ = ["DEFAULT_MAX_MEMORY_GB", "DEFAULT_MAX_OUTPUT_GB", "BudgetError", "Estimate", "check",
-           "human", "run_estimate", "sweep_estimate"]
+           "flight_estimate", "human", "run_estimate", "sweep_estimate"]

@@ -22,6 +22,14 @@ depends on chunking, workers or executor. Sensor noise uses the stream of the
 global run index i. Varying ``plant.inertia`` models a mismatch: the
 controller keeps the base scenario's inertia unless ``controller.inertia``
 is varied as well.
+
+A base scenario with ``[plant] model = "rigid-body"`` makes a flight sweep
+(:mod:`prescribed.study.flight_chunks`): its keys are those of a flight scenario
+(``"initial.position"``, ``"vehicle.mass"``, ``"wind.sigma"``, ``"position.kp"``, …),
+each run's document is the base with its values set, and the controllers read the
+run's own vehicle as ``prescribed run`` does (fix ``position.mass`` in the base to fly
+a mismatch). Its rows hold :data:`prescribed.sim.flight.METRICS` and its report is a
+summary (:mod:`prescribed.study.flight_summary`) rather than a certificate.
 """
 
 from __future__ import annotations
@@ -173,13 +181,25 @@ class Sweep:
             cache["deadline"] = self.parse(self.base).deadline
         return cache["deadline"]
 
-    def parse(self, document: dict):
-        """The :class:`~prescribed.scenario.Scenario` of a run's document (validated whole)."""
+    @property
+    def flight(self) -> bool:
+        """Whether the sweep flies a vehicle: its base is a flight scenario
+        (``[plant] model = "rigid-body"``, :mod:`prescribed.study.flight_chunks`)."""
         from ..scenario.flight import is_flight
 
-        if is_flight(document):
-            raise ScenarioError("scenario.plant.model", 'a sweep runs attitude scenarios; fly '
-                                'a "rigid-body" scenario with prescribed run')  # fmt: skip
+        return is_flight(self.base)
+
+    def parse(self, document: dict):
+        """The :class:`~prescribed.scenario.Scenario` of a run's document (validated whole),
+        or the :class:`~prescribed.scenario.flight.FlightScenario` of a flight sweep's."""
+        from ..scenario.flight import is_flight, parse_flight
+
+        if is_flight(document) != self.flight:
+            kind = "flight" if self.flight else "attitude"
+            raise ScenarioError("plant.model", f"every run of a {kind} sweep is a {kind} "
+                                'scenario (model = "rigid-body" flies a vehicle)')  # fmt: skip
+        if self.flight:
+            return parse_flight(document, folder=self.folders)
         return parse_scenario(document, folder=self.folders)
 
     @property
@@ -245,7 +265,8 @@ class Sweep:
                 blocks.extend(scenario_blocks(self.parse(doc)))
             except ScenarioError:
                 continue
-        made = provenance(blocks, files, backend=self.backend, roots=self.folders)
+        backend = "numba" if self.flight else self.backend  # flights run one loop
+        made = provenance(blocks, files, backend=backend, roots=self.folders)
         self.__dict__["_provenance"] = made
         return made
 
@@ -259,8 +280,16 @@ class Sweep:
         return values
 
     def document(self, index: int) -> tuple[dict, dict]:
-        """The scenario document of run ``index`` and the values it was given."""
+        """The scenario document of run ``index`` and the values it was given.
+
+        A flight's Dryden wind flies stream ``run = index`` unless the sweep sets
+        ``wind.run`` (:func:`~prescribed.study.flight_chunks.wind_of_run`).
+        """
         values = self.values(index)
+        if self.flight:
+            from .flight_chunks import flight_document
+
+            return flight_document(self, values, index), values
         return self.document_of(values), values
 
     def scenario(self, values: dict):
@@ -281,6 +310,12 @@ class Sweep:
         scenario's vehicle (:func:`~prescribed._from_plant.nominal_fields`).
         """
         doc = dict(self.base)  # tables are copied where they change, the rest is shared
+        if self.flight:  # the controllers read the run's vehicle, as `prescribed run` does
+            for key, value in values.items():
+                _set_path(doc, key, _copy_document(value))
+            if isinstance(doc.get("initial"), dict):
+                _one_attitude_form(doc["initial"], values)
+            return doc
         for name in ("initial", "controller"):  # edited below
             if isinstance(doc.get(name), dict):
                 doc[name] = dict(doc[name])
@@ -380,9 +415,13 @@ def load_sweep(path, max_bytes: int = MAX_DOCUMENT_BYTES) -> Sweep:
             # a cell whose values break a rule runs as `invalid` rows; a key or kind that does
             # not exist is a mistake in the file, in any cell
             if index in (0, sweep.total - 1) or exc.message.startswith(_STRUCTURAL):
+                if sweep.flight:
+                    raise ScenarioError(_blame_flight(exc.field, values, sweep.grid),
+                                        f"run {index}: {exc.message}") from None  # fmt: skip
                 raise ScenarioError(_blame(exc.field, values, sweep.grid), exc.message) from None
             continue
-        if isinstance(scenario.method, Adaptive) and index in (0, sweep.total - 1):
+        adaptive = isinstance(getattr(scenario, "method", None), Adaptive)  # flights: fixed
+        if adaptive and index in (0, sweep.total - 1):
             raise ScenarioError("scenario.simulation.method", "sweeps need a fixed-step method")
     return sweep
 
@@ -403,6 +442,17 @@ def _blame(field: str, values: dict, grid: dict) -> str:
     return f"scenario.{field}"
 
 
+def _blame_flight(field: str, values: dict, grid: dict) -> str:
+    """:func:`_blame` for a flight sweep, where a misspelt table (``wnd.seed``) is refused
+    as the table (``wnd``): the sweep key inside it."""
+    blamed = _blame(field, values, grid)
+    if blamed.startswith("scenario."):
+        inside = sorted(k for k in (*values, *grid) if k.startswith(f"{field}."))
+        if inside:
+            return f"grid.{inside[0]}" if inside[0] in grid else inside[0]
+    return blamed
+
+
 # --------------------------------------------------------------------------- running chunks
 
 
@@ -418,6 +468,10 @@ def run_chunk(sweep: Sweep, start: int, stop: int):
 def prepare_chunk(sweep: Sweep, start: int, stop: int):
     """The Python half of :func:`run_chunk`: sample, validate and pack (no simulation);
     a :class:`~prescribed.study.columns.PreparedChunk`."""
+    if sweep.flight:
+        from .flight_chunks import prepare_flights
+
+        return prepare_flights(sweep, start, stop)
     from .columns import prepare
 
     return prepare(sweep, start, stop)
@@ -425,6 +479,10 @@ def prepare_chunk(sweep: Sweep, start: int, stop: int):
 
 def simulate_chunk(prepared):
     """The compiled half of :func:`run_chunk`: run the packed groups, return the rows."""
+    from .flight_chunks import FlightChunk, simulate_flight_chunk
+
+    if isinstance(prepared, FlightChunk):
+        return simulate_flight_chunk(prepared)
     from .columns import simulate
 
     return simulate(prepared)

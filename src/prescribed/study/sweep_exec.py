@@ -205,6 +205,11 @@ def warm_up(sweep: Sweep) -> None:
     from ..sim.metrics import MetricSpec
     from ..sim.simulate import Adaptive, pack, run_packed
 
+    if sweep.flight:
+        from .flight_chunks import warm_up_flights
+
+        warm_up_flights(sweep)
+        return
     try:
         sc = sweep.parse(sweep.document(0)[0])
     except ScenarioError:
@@ -226,6 +231,10 @@ def keep_trajectories(sweep: Sweep, out) -> list[Path]:
     from ..sim.metrics import MetricSpec
     from ..sim.simulate import pack, run_packed
 
+    if sweep.flight:  # as `prescribed run` writes a flight
+        from .flight_chunks import keep_flight_trajectories
+
+        return keep_flight_trajectories(sweep, out)
     written = []
     for index in range(min(sweep.trajectories, sweep.total)):
         try:
