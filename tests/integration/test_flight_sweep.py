@@ -13,7 +13,7 @@ import pytest
 from prescribed.cli import main
 from prescribed.scenario import parse_scenario
 from prescribed.sim.flight import METRICS
-from prescribed.study.flight_summary import SUMMARISED
+from prescribed.study.flight_summary import SUMMARISED, summarise
 from prescribed.study.sweep import load_sweep, run_chunk
 from prescribed.study.sweep_exec import run_sweep
 
@@ -139,7 +139,7 @@ def test_the_summary_agrees_with_the_rows(swept):
 
 
 def test_the_file_does_not_depend_on_the_chunk_size_or_a_resume(swept, tmp_path):
-    path, out, table = swept
+    _, out, table = swept
     one = tmp_path / "one"
     whole = run_sweep(load_sweep(_sweep_file(tmp_path, chunk=6, trajectories=0)), one,
                       progress=False)  # fmt: skip
@@ -199,6 +199,10 @@ def test_the_shipped_flight_sweep_flies_a_small_budget_of_its_runs():
     assert [small.document(i)[0]["wind"]["run"] for i in range(4)] == [0, 1, 2, 3]
     # runs 0 and 2 fly the same start in other winds (a stronger field, another run)
     assert table["position_rmse"].nunique() == 4
+    records = summarise(table, small)  # cells named by what differs between them
+    assert [r["label"] for r in records] == [f"wind.sigma = {w['sigma']}"
+                                             for w in sweep.grid["wind"]]  # fmt: skip
+    assert [r["statuses"] for r in records] == [{"ok": 2}, {"ok": 2}]
 
 
 def test_each_run_meets_its_own_dryden_field(tmp_path):
@@ -210,3 +214,13 @@ def test_each_run_meets_its_own_dryden_field(tmp_path):
     assert table["position_rmse"].nunique() == 3
     fixed = load_sweep(_sweep_file(tmp_path, vary=same, grid='"wind.run" = [4]\n'))
     assert run_chunk(fixed, 0, 3)["position_rmse"].nunique() == 1
+
+
+def test_the_budget_costs_each_kept_flight_at_its_own_record(tmp_path):
+    from prescribed.study.budget import flight_estimate, sweep_estimate
+
+    one, two = (load_sweep(_sweep_file(tmp_path, trajectories=k)) for k in (1, 2))
+    kept = flight_estimate(two.parse(two.document(1)[0]))
+    columns = 27 + 4  # COLUMNS and the four rotor speeds, 1001 rows of a 1 s flight at 1 kHz
+    assert kept.output == 1001 * columns * (25 + 8) + 11 * 32
+    assert sweep_estimate(two).output - sweep_estimate(one).output == kept.output

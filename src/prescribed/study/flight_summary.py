@@ -19,7 +19,7 @@ import numpy as np
 
 from ..output.files import atomic_write_text, save_figure
 from ..output.text import format_value as _fmt
-from .certificate import _MARGINS, _cell_label
+from .certificate import _MARGINS
 
 #: The metrics summarised per cell, with their units.
 SUMMARISED = {"position_rmse": "m", "position_max_error": "m", "attitude_rmse": "rad",
@@ -36,6 +36,32 @@ def _quantiles(values) -> dict:
             "max": float(v.max())}  # fmt: skip
 
 
+def _label_parts(key: str, value, options: list) -> list[str]:
+    """``key = value`` where a grid key's ``options`` differ; for whole tables, only the
+    fields in which they differ (``wind.sigma = [1, 1, 0.5]``)."""
+    if not all(isinstance(o, dict) for o in options):
+        return [f"{key} = {value}"]
+    names = dict.fromkeys(name for o in options for name in o)
+    return [f"{key}.{name} = {value.get(name)}" for name in names
+            if any(o.get(name) != options[0].get(name) for o in options)]
+
+
+def cell_label(sweep, cell: int) -> str:
+    """Cell ``cell`` by the grid keys whose values differ between cells ("all runs" for
+    a sweep without such a key)."""
+    parts = []
+    for key, value in sweep.cell(cell).items():
+        options = sweep.grid[key]
+        if len(options) > 1:
+            parts += _label_parts(key, value, options)
+    return ", ".join(parts) or "all runs"
+
+
+def constants(sweep) -> str:
+    """The grid keys of one value, set in every cell, as ``key = value, …`` ("" if none)."""
+    return ", ".join(f"{k} = {v[0]}" for k, v in sorted(sweep.grid.items()) if len(v) == 1)
+
+
 def summarise(table, sweep) -> list[dict]:
     """One record per grid cell (see the module docstring), in cell order.
 
@@ -50,7 +76,7 @@ def summarise(table, sweep) -> list[dict]:
         group = table[table["cell"] == cell]
         ok = group["status"] == "ok"
         statuses = {str(k): int(v) for k, v in group["status"].value_counts().sort_index().items()}
-        record = {"cell": cell, "label": _cell_label(sweep, cell), "values": sweep.cell(cell),
+        record = {"cell": cell, "label": cell_label(sweep, cell), "values": sweep.cell(cell),
                   "runs": len(group), "ok": int(ok.sum()), "statuses": statuses}  # fmt: skip
         for name in SUMMARISED:
             record[name] = _quantiles(group.loc[ok, name])
@@ -66,7 +92,8 @@ def render(records, sweep) -> str:
         f"{sweep.total} flights ({sweep.runs} per cell, seed {sweep.seed}). Percentiles "
         "p50 / p95 / max are over the runs that end `ok`; a run ends `crashed` below the "
         "ground plane, `flyaway` beyond the flyaway distance, `invalid` when its sampled "
-        "scenario is refused (its message is in runs.parquet).",
+        "scenario is refused (its message is in runs.parquet)."
+        + (f" Every cell sets {constants(sweep)}." if constants(sweep) else ""),
         "",
         "| cell | runs | statuses | position RMSE (m) | max position error (m) | "
         "attitude RMSE (rad) | saturation time (s) |",
@@ -97,7 +124,7 @@ def _figures(table, sweep, out: Path) -> None:
             v = v[np.isfinite(v)]
             if len(v):
                 counts, edges = np.histogram(v, bins=40)
-                ax.stairs(counts, edges, fill=True, alpha=0.6, label=_cell_label(sweep, cell))
+                ax.stairs(counts, edges, fill=True, alpha=0.6, label=cell_label(sweep, cell))
         ax.set_xlabel(xlabel)
         ax.set_ylabel("runs")
         if ax.get_legend_handles_labels()[0]:
