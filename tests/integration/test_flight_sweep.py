@@ -138,7 +138,8 @@ def test_the_summary_agrees_with_the_rows(swept):
     assert (out / "position_rmse.png").stat().st_size > 0
 
 
-def test_the_file_does_not_depend_on_the_chunk_size_or_a_resume(swept, tmp_path):
+def test_the_file_does_not_depend_on_the_chunk_size_a_resume_or_the_threads(swept,
+                                                                             tmp_path):
     _, out, table = swept
     one = tmp_path / "one"
     whole = run_sweep(load_sweep(_sweep_file(tmp_path, chunk=6, trajectories=0)), one,
@@ -155,6 +156,11 @@ def test_the_file_does_not_depend_on_the_chunk_size_or_a_resume(swept, tmp_path)
     resumed = run_sweep(sweep, stopped, resume=True, progress=False)
     pd.testing.assert_frame_equal(resumed, table)
     assert (stopped / "runs.parquet").read_bytes() == (out / "runs.parquet").read_bytes()
+    # one thread through the command
+    single = tmp_path / "single"
+    path = _sweep_file(tmp_path, chunk=3, trajectories=0)
+    assert main(["sweep", str(path), "--out", str(single), "--workers", "1"]) == 0
+    assert (single / "runs.parquet").read_bytes() == (out / "runs.parquet").read_bytes()
 
 
 def test_a_dryden_wind_flies_the_run_index_unless_the_sweep_sets_its_run(tmp_path):

@@ -97,7 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_overwrite(comp)
     comp.set_defaults(func=simulate_commands.compare)
 
-    sw = sub.add_parser("sweep", help="Monte-Carlo sweep or grid, with a certificate")
+    sw = sub.add_parser("sweep", help="Monte-Carlo sweep or grid, with a certificate "
+                        "(a flight sweep: a summary)")
     sw.add_argument("sweep", help="sweep TOML file")
     sw.add_argument("--out", required=True, help="output folder")
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
