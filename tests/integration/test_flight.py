@@ -118,11 +118,10 @@ def test_a_vehicle_holding_station_in_wind_leans_into_its_drag():
     drag = v.drag[0] * 3.0**2  # the body is level to first order: v_B ≈ (−3, 0, 0)
     assert last["x"] == pytest.approx(drag / (v.mass * 6.5), rel=0.01)
     assert last["theta"] < 0  # body z leans upwind, towards −x
-    calm = parse_scenario(_document(vehicle={"preset": "hummingbird"}, duration=8.0,
-                                    trajectory=hover,
-                                    initial={"position": [0.0, 0.0, 1.0]})).simulate()
-    no_drag = dict(doc, plant={"model": "rigid-body"})
-    np.testing.assert_array_equal(parse_scenario(no_drag).simulate().record, calm.record)
+    # the wind acts only through the drag: without it a wind is refused, not silently inert
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(dict(doc, plant={"model": "rigid-body"}))
+    assert info.value.field == "wind" and "[plant] drag = true" in str(info.value)
 
 
 def test_the_shipped_flight_loads_with_rotorpys_gains():
@@ -219,6 +218,10 @@ def _toml(doc: dict) -> str:
      "strictly increasing"),
     ({"position__rate": 2000.0}, "position.rate", "at most the attitude rate"),
     ({"wind": {"kind": "dryden", "sigma": [-1.0, 0.0, 0.0]}}, "wind.sigma", "≥ 0"),
+    ({"wind": {"kind": "constant", "mean": [3.0, 0.0, 0.0]}}, "wind",
+     "only through its parasitic drag, which is off"),
+    ({"wind": {"kind": "constant", "mean": [3.0, 0.0, 0.0]},
+      "plant": {"model": "rigid-body", "drag": True}}, "wind", "crazyflie preset's is (0.0"),
     ({"position": {"kind": "px4-position", "MPC_THR_MIN": 0.9, "MPC_THR_MAX": 0.8}},
      "position.MPC_THR_MIN",
      "below MPC_THR_MAX"),

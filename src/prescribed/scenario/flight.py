@@ -24,7 +24,9 @@ Tables (unknown keys are errors; each error names its field):
   a whole multiple of it).
 - ``[controller]``: the attitude law, as in every scenario; its
   :func:`~prescribed.from_plant` fields read the vehicle.
-- ``[wind]`` (optional): ``kind`` and its fields.
+- ``[wind]`` (optional): ``kind`` and its fields. The wind acts only through the
+  parasitic drag, so a wind needs ``[plant] drag = true`` and a ``[vehicle] drag`` > 0
+  on some axis; without them it is refused (it would change nothing).
 - ``[sensors]``: as in every scenario (they measure (Θ, ω) for the law).
 - ``[simulation]``: ``method`` (``"rk4"``, ``"rk3"``, ``"midpoint"``, ``"euler"``),
   ``dt`` (integration step, s), ``control_dt`` (attitude period, a whole multiple
@@ -334,9 +336,15 @@ def parse_flight(document: dict, folder=None) -> FlightScenario:
     from .._from_plant import bind
 
     controller = bind(controller, plant, actuator)
+    wind = _wind(spec.wind, search)
+    if wind is not None and not (spec.plant.drag and np.any(np.asarray(vehicle.drag) > 0)):
+        raise ScenarioError("wind", "moves the vehicle only through its parasitic drag, which "
+                            "is off: set [plant] drag = true and a [vehicle] drag > 0 on some "
+                            f"axis (the {spec.vehicle.preset} preset's is "
+                            f"{tuple(float(c) for c in vehicle.drag)} N/(m/s)²)")  # fmt: skip
     scenario = FlightScenario(
         duration=spec.duration, vehicle=vehicle, initial=initial, trajectory=trajectory,
-        position=position, controller=controller, wind=_wind(spec.wind, search),
+        position=position, controller=controller, wind=wind,
         method=sim.method, dt=sim.dt, substeps=substeps, position_every=position_every,
         record_every=sim.record_every, drag=spec.plant.drag,
         yaw_low=spec.vehicle.yaw_priority == "low", ground=spec.plant.ground,
