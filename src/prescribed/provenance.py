@@ -205,10 +205,9 @@ def scenario_files(document: dict, folders: Iterable = ()) -> list[Path]:
 def scenario_blocks(scenario) -> list:
     """The blocks a parsed scenario runs: controller, reference, disturbance signal (a
     flight's: law, position controller, trajectory and wind)."""
-    from .scenario.flight import FlightScenario
-
-    if isinstance(scenario, FlightScenario):
-        return list(scenario.blocks)
+    blocks = getattr(scenario, "blocks", None)  # a flight scenario lists its own
+    if blocks is not None:
+        return list(blocks)
     return [scenario.controller, scenario.reference, scenario.disturbance.signal]
 
 

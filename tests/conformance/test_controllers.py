@@ -24,6 +24,7 @@ STEADY = {
     "paper-ppt": 0.0165, "backstepping": 0.0165, "cascade-pid": 0.0536, "smc": 0.00463,
     "finite-time": 0.000708, "fixed-time": 0.00133, "pt-scaling": 0.0193,
     "predefined-time": 0.00371, "pt-observer": 1.68e-7, "px4": 0.0909,
+    "se3-attitude": 0.0561,
 }  # fmt: skip
 
 

@@ -14,6 +14,7 @@ from prescribed.scenario import parse_scenario, read_document, shipped_scenarios
 from prescribed.studio.documents import MAX_UPLOAD_BYTES, toml_text
 from prescribed.studio.runs import MAX_POINTS
 
+from .conftest import have, require
 from .test_app import client  # noqa: F401  (the module's own test client)
 
 CIRCLE, PX4 = {"scenario": "flight-circle-crazyflie"}, {"scenario": "flight-circle-px4"}
@@ -149,6 +150,8 @@ def test_a_flight_names_only_small_files_and_found_classes(client, trajectory, f
 
 
 def test_a_csv_trajectory_in_the_served_folder_flies_and_a_large_one_is_refused(tmp_path):
+    require(have("starlette", "uvicorn", "httpx2"),
+            'the studio extra is not installed: pip install -e ".[studio,test]"')
     from starlette.testclient import TestClient
 
     from prescribed.studio.app import create_app
