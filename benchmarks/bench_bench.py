@@ -25,9 +25,23 @@ from pathlib import Path
 
 def _bench(law: str, runs: int, out: Path) -> float:
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "prescribed.cli", "bench", "--laws", law, "--runs",
-                    str(runs), "--out", str(out)], check=True, capture_output=True,
-                   text=True)  # fmt: skip
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "prescribed.cli",
+            "bench",
+            "--laws",
+            law,
+            "--runs",
+            str(runs),
+            "--out",
+            str(out),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return time.perf_counter() - t0
 
 
@@ -63,9 +77,11 @@ def main(argv=None):
         "cores": os.cpu_count(),
         "success": {t: s["success"] for t, s in card["tracks"].items()},
     }
-    print(f"bench of {args.law}, {len(suite.tracks)} tracks × {args.runs} runs (CLI, fresh "
-          f"process): {wall:.1f} s → {figures['runs_per_s']:.0f} runs/s, "
-          f"{steps / wall / 1e6:.2f} M drone-steps/s (target ≤ 60 s on 2 cores)")
+    print(
+        f"bench of {args.law}, {len(suite.tracks)} tracks × {args.runs} runs (CLI, fresh "
+        f"process): {wall:.1f} s → {figures['runs_per_s']:.0f} runs/s, "
+        f"{steps / wall / 1e6:.2f} M drone-steps/s (target ≤ 60 s on 2 cores)"
+    )
     print(f"  warm-up (2 runs per track, compiling or loading the code): {warm:.1f} s")
     print(f"  the same bench again, every pair read back: {resumed:.1f} s")
     if args.json:

@@ -83,12 +83,19 @@ def rotorpy(seconds: float) -> float | None:
     for key in ("c_Dx", "c_Dy", "c_Dz", "k_d", "k_z", "k_h", "k_flap"):
         params[key] = 0.0
     hover = np.sqrt(params["mass"] * 9.81 / (4 * params["k_eta"]))
-    state = {"x": np.array([1.0, 0, 0]), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]),
-             "w": np.zeros(3), "wind": np.zeros(3), "rotor_speeds": np.full(4, hover)}
+    state = {
+        "x": np.array([1.0, 0, 0]),
+        "v": np.zeros(3),
+        "q": np.array([0, 0, 0, 1.0]),
+        "w": np.zeros(3),
+        "wind": np.zeros(3),
+        "rotor_speeds": np.full(4, hover),
+    }
     vehicle = Multirotor(params, initial_state=copy.deepcopy(state), aero=False)
     controller = SE3Control(params)
-    circle = ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1, 1, 0]),
-                                freq=np.array([0.2, 0.2, 0]))  # fmt: skip
+    circle = ThreeDCircularTraj(
+        center=np.zeros(3), radius=np.array([1, 1, 0]), freq=np.array([0.2, 0.2, 0])
+    )
     steps = round(seconds / 1e-3)
     start = time.perf_counter()
     for k in range(steps):
@@ -100,8 +107,12 @@ def rotorpy(seconds: float) -> float | None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--peer-seconds", type=float, default=3.0,
-                        help="seconds of flight RotorPy is timed on (scaled to 30 s)")
+    parser.add_argument(
+        "--peer-seconds",
+        type=float,
+        default=3.0,
+        help="seconds of flight RotorPy is timed on (scaled to 30 s)",
+    )
     parser.add_argument("--batch", type=int, default=64, help="flights in the batch")
     parser.add_argument("--json", metavar="FILE")
     args = parser.parse_args()
@@ -113,22 +124,37 @@ def main() -> None:
     wall = batch(args.batch, args.repeat)
     steps = args.batch * round(DURATION / 1e-3) / wall
     peer = rotorpy(args.peer_seconds)
-    figures = {"ours_first_s": first, "ours_s": best, "rotorpy_s": peer,
-               "speedup": None if peer is None else peer / best, "batch_runs": args.batch,
-               "batch_s": wall, "vehicle_steps_per_s": steps,
-               "threads": numba.get_num_threads(), "cpu": cpu()}  # fmt: skip
+    figures = {
+        "ours_first_s": first,
+        "ours_s": best,
+        "rotorpy_s": peer,
+        "speedup": None if peer is None else peer / best,
+        "batch_runs": args.batch,
+        "batch_s": wall,
+        "vehicle_steps_per_s": steps,
+        "threads": numba.get_num_threads(),
+        "cpu": cpu(),
+    }
     machine = figures["cpu"]
-    print(f"CPU: {machine['model']}, {machine['cores']} cores, {' '.join(machine['simd'])}; "
-          f"{figures['threads']} Numba threads")
-    print(f"30 s flight at 1 kHz: prescribed {best * 1e3:.1f} ms (first call {first:.2f} s; "
-          f"target ≤ 30 ms)")
-    print(f"batch of {args.batch} such flights: {wall:.2f} s, {steps / 1e6:.2f} M vehicle-steps/s "
-          f"(target ≥ 5 M on 2 cores)")
+    print(
+        f"CPU: {machine['model']}, {machine['cores']} cores, {' '.join(machine['simd'])}; "
+        f"{figures['threads']} Numba threads"
+    )
+    print(
+        f"30 s flight at 1 kHz: prescribed {best * 1e3:.1f} ms (first call {first:.2f} s; "
+        f"target ≤ 30 ms)"
+    )
+    print(
+        f"batch of {args.batch} such flights: {wall:.2f} s, {steps / 1e6:.2f} M vehicle-steps/s "
+        f"(target ≥ 5 M on 2 cores)"
+    )
     if peer is None:
-        print("RotorPy: not installed (pip install -e \".[peer]\")")
+        print('RotorPy: not installed (pip install -e ".[peer]")')
     else:
-        print(f"RotorPy: {peer:.1f} s (timed on {args.peer_seconds:g} s, scaled); "
-              f"prescribed is {peer / best:.0f}x faster")
+        print(
+            f"RotorPy: {peer:.1f} s (timed on {args.peer_seconds:g} s, scaled); "
+            f"prescribed is {peer / best:.0f}x faster"
+        )
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(figures, handle, indent=2)

@@ -52,8 +52,16 @@ from pathlib import Path
 FLOOR = Path(__file__).resolve().parent / "floor"
 STEPS = 30_000
 SCALAR_FLAGS = ("-std=c99", "-O3", "-march=native", "-ffp-contract=off")
-VECTOR_FLAGS = ("-std=gnu11", "-O3", "-march=native", "-mprefer-vector-width=512", "-ffast-math",
-                "-fno-builtin-sin", "-fno-builtin-cos", "-fopenmp")  # fmt: skip
+VECTOR_FLAGS = (
+    "-std=gnu11",
+    "-O3",
+    "-march=native",
+    "-mprefer-vector-width=512",
+    "-ffast-math",
+    "-fno-builtin-sin",
+    "-fno-builtin-cos",
+    "-fopenmp",
+)
 SWEEP = """
 title = "benchmark: paper scenario, random initial states"
 runs = {runs}
@@ -75,27 +83,37 @@ def cpu() -> dict:
     flags = re.search(r"^flags\s*:\s*(.*)$", text, re.M)
     every = flags.group(1).split() if flags else []
     vector = [f for f in every if f in ("sse4_2", "avx", "avx2", "fma") or f.startswith("avx512")]
-    return {"model": model.group(1) if model else "?", "cores": os.cpu_count(),
-            "vector_flags": vector, "flags": every}  # fmt: skip
+    return {
+        "model": model.group(1) if model else "?",
+        "cores": os.cpu_count(),
+        "vector_flags": vector,
+        "flags": every,
+    }
 
 
 def gcc_target(gcc: str) -> str:
     """What ``-march=native`` resolves to, and the vector width GCC prefers for it."""
-    out = subprocess.run([gcc, "-march=native", "-Q", "--help=target"], capture_output=True,
-                         text=True).stdout  # fmt: skip
+    out = subprocess.run(
+        [gcc, "-march=native", "-Q", "--help=target"], capture_output=True, text=True
+    ).stdout
     march = re.search(r"^\s+-march=\s+(\S+)", out, re.M)
     width = re.search(r"^\s+-mprefer-vector-width=\s+(\S+)", out, re.M)
-    return f"-march={march.group(1) if march else '?'} (prefers {width.group(1) if width else '?'}"\
+    return (
+        f"-march={march.group(1) if march else '?'} (prefers {width.group(1) if width else '?'}"
         "-bit vectors; the vector floor and the lanes ask for up to 512)"
+    )
 
 
 def build(gcc: str, folder: Path) -> tuple[Path, Path, list[str]]:
     """Compile both floors into ``folder``; the libmvec symbols the vector floor calls."""
     scalar, vector = folder / "scalar", folder / "vector"
-    subprocess.run([gcc, *SCALAR_FLAGS, str(FLOOR / "scalar.c"), "-o", str(scalar), "-lm"],
-                   check=True)  # fmt: skip
-    subprocess.run([gcc, *VECTOR_FLAGS, str(FLOOR / "vector.c"), "-o", str(vector), "-lmvec",
-                    "-lm"], check=True)  # fmt: skip
+    subprocess.run(
+        [gcc, *SCALAR_FLAGS, str(FLOOR / "scalar.c"), "-o", str(scalar), "-lm"], check=True
+    )
+    subprocess.run(
+        [gcc, *VECTOR_FLAGS, str(FLOOR / "vector.c"), "-o", str(vector), "-lmvec", "-lm"],
+        check=True,
+    )
     symbols = []
     if shutil.which("objdump"):
         dump = subprocess.run(["objdump", "-d", str(vector)], capture_output=True, text=True)
@@ -105,11 +123,13 @@ def build(gcc: str, folder: Path) -> tuple[Path, Path, list[str]]:
 
 def run_c(command: list[str], threads: int) -> str:
     """Run a floor; its output, or exit with its message when it fails its paper check."""
-    done = subprocess.run(command, capture_output=True, text=True,
-                          env={**os.environ, "OMP_NUM_THREADS": str(threads)})  # fmt: skip
+    done = subprocess.run(
+        command, capture_output=True, text=True, env={**os.environ, "OMP_NUM_THREADS": str(threads)}
+    )
     if done.returncode != 0:
-        sys.exit(f"{Path(command[0]).name} failed (exit {done.returncode}):\n"
-                 f"{done.stdout}{done.stderr}")  # fmt: skip
+        sys.exit(
+            f"{Path(command[0]).name} failed (exit {done.returncode}):\n{done.stdout}{done.stderr}"
+        )
     return done.stdout
 
 
@@ -139,9 +159,20 @@ def cli_sweep(runs: int, scenario: Path) -> tuple[float, float, str]:
         sweep = Path(tmp) / "bench.toml"
         sweep.write_text(SWEEP.format(runs=runs, scenario=scenario.as_posix()))
         t0 = time.perf_counter()
-        done = subprocess.run([sys.executable, "-m", "prescribed.cli", "sweep", str(sweep),
-                               "--out", str(Path(tmp) / "out")], check=True, text=True,
-                              capture_output=True)  # fmt: skip
+        done = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "prescribed.cli",
+                "sweep",
+                str(sweep),
+                "--out",
+                str(Path(tmp) / "out"),
+            ],
+            check=True,
+            text=True,
+            capture_output=True,
+        )
         wall = time.perf_counter() - t0
         phase = float(done.stdout.split("simulated in ")[1].split(" s")[0])
         certificate = sorted(Path(tmp, "out").rglob("certificate.md"))
@@ -152,8 +183,12 @@ def cli_sweep(runs: int, scenario: Path) -> tuple[float, float, str]:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=1000, help="runs in the batch")
-    parser.add_argument("--repeat", type=int, default=2,
-                        help="rounds of the batch timings (the single run: 3× as many)")
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=2,
+        help="rounds of the batch timings (the single run: 3× as many)",
+    )
     parser.add_argument("--no-sweep", action="store_true", help="leave out the CLI sweep")
     parser.add_argument("--json", help="write the figures to this file")
     args = parser.parse_args(argv)
@@ -176,10 +211,20 @@ def main(argv=None):
     scenario_path = packaged_scenario("paper-ts6-accel")
     sc = load_scenario(scenario_path)
     rng = np.random.default_rng(1)
-    x0 = np.column_stack([rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
-                          rng.uniform(-2, 2, (args.runs, 3))])  # fmt: skip
-    figures: dict = {"runs": args.runs, "steps": STEPS, "threads": threads, "cpu": cpu(),
-                     "gcc_target": gcc_target(gcc)}  # fmt: skip
+    x0 = np.column_stack(
+        [
+            rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
+            rng.uniform(-2, 2, (args.runs, 3)),
+        ]
+    )
+    figures: dict = {
+        "runs": args.runs,
+        "steps": STEPS,
+        "threads": threads,
+        "cpu": cpu(),
+        "gcc_target": gcc_target(gcc),
+    }
+
     def single(record_every):
         method = ps.FixedStep(dt=1e-3, record_every=record_every, backend="numba")
         return sc.simulate(method=method)
@@ -188,8 +233,14 @@ def main(argv=None):
         method = ps.FixedStep(dt=1e-3, record_every=0, backend=backend)
         return sc.simulate(initial=x0, method=method)
 
-    packed = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x0,
-                  ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    packed = pack(
+        sc.plant,
+        sc.controller,
+        sc.reference,
+        sc.disturbance,
+        x0,
+        ps.MetricSpec(deadline=sc.deadline),
+    )
     lane_method = ps.FixedStep(dt=1e-3, record_every=0)
     single(0)  # compile, or load from the cache
     sc.simulate(initial=x0[:8], method=ps.FixedStep(record_every=0, backend="lanes"))
@@ -220,8 +271,17 @@ def main(argv=None):
             keep("numba_single_recorded_s", _best(lambda: single(1), 5)[0])
         for _ in range(args.repeat):
             c0 = _cpu()
-            out = run_c([str(vector), str(args.runs), "--initial", str(folder / "x0.bin"),
-                         "--out", str(folder / "floor.bin")], threads)  # fmt: skip
+            out = run_c(
+                [
+                    str(vector),
+                    str(args.runs),
+                    "--initial",
+                    str(folder / "x0.bin"),
+                    "--out",
+                    str(folder / "floor.bin"),
+                ],
+                threads,
+            )
             keep("vector_c_batch_s", _field(out, "seconds"), _cpu() - c0)  # CPU: + nominal
             lanes = timed("lanes_batch_s", lambda: batch("lanes"))
             timed("lanes_simd_floor_s", lambda: run_lanes(packed, STEPS, lane_method, floor=True))
@@ -231,23 +291,35 @@ def main(argv=None):
     if not args.no_sweep:
         c0 = _cpu()
         wall, phase, found = cli_sweep(args.runs, scenario_path)
-        figures.update({"cli_sweep_s": wall, "cli_sweep_cpu_s": _cpu() - c0,
-                        "cli_sweep_phase_s": phase, "cli_sweep_certificate": found})  # fmt: skip
+        figures.update(
+            {
+                "cli_sweep_s": wall,
+                "cli_sweep_cpu_s": _cpu() - c0,
+                "cli_sweep_phase_s": phase,
+                "cli_sweep_certificate": found,
+            }
+        )
     figures["load_average"] = [load_before, os.getloadavg()]
 
     # the vector floor against the lanes, run by run
     status = floor_rows[:, 0].astype(int)
     figures["statuses_equal"] = bool(np.array_equal(status, lanes.status)) and bool(
-        np.array_equal(lanes.status, numba.status))
+        np.array_equal(lanes.status, numba.status)
+    )
     done = (status == 0) & (lanes.status == 0)
     differences = {}
     for column, name in enumerate(("error_at_ts", "steady_error", "peak_torque"), start=1):
         ours = lanes.metrics[done, METRIC_NAMES.index(name)]
-        differences[name] = float(np.max(np.abs(floor_rows[done, column] - ours)
-                                         / np.maximum(np.abs(ours), 1e-300), initial=0.0))
+        differences[name] = float(
+            np.max(
+                np.abs(floor_rows[done, column] - ours) / np.maximum(np.abs(ours), 1e-300),
+                initial=0.0,
+            )
+        )
     figures["floor_vs_lanes_max_relative_difference"] = differences
-    figures["statuses"] = {s.label: int(np.sum(lanes.status == s)) for s in ps.Status
-                           if np.any(lanes.status == s)}  # fmt: skip
+    figures["statuses"] = {
+        s.label: int(np.sum(lanes.status == s)) for s in ps.Status if np.any(lanes.status == s)
+    }
     nominal = single(0).metrics[0]
     figures["numba_nominal"] = {k: float(nominal[METRIC_NAMES.index(k)]) for k in PAPER}
     _report(figures, args)
@@ -259,49 +331,71 @@ def main(argv=None):
 def _report(f: dict, args) -> None:
     work = args.runs * STEPS
     c = f["cpu"]
-    print(f"CPU: {c['model']}, {c['cores']} cores; vector flags: {' '.join(c['vector_flags'])}"
-          f"; avx512: {'yes' if any(x.startswith('avx512') for x in c['flags']) else 'no'}")
+    print(
+        f"CPU: {c['model']}, {c['cores']} cores; vector flags: {' '.join(c['vector_flags'])}"
+        f"; avx512: {'yes' if any(x.startswith('avx512') for x in c['flags']) else 'no'}"
+    )
     print(f"GCC: {f['gcc_target']}")
     print(f"vector floor calls: {', '.join(f['vector_math_symbols']) or 'no libmvec symbol'}")
-    print(f"load average before / after: {f['load_average'][0][0]:.2f} / "
-          f"{f['load_average'][1][0]:.2f}")
-    print("paper figures, nominal run: scalar and vector floors reproduced them (they exit "
-          "non-zero otherwise); numba: " + ", ".join(
-              f"{k} {v:.4g}" for k, v in f["numba_nominal"].items()))
+    print(
+        f"load average before / after: {f['load_average'][0][0]:.2f} / "
+        f"{f['load_average'][1][0]:.2f}"
+    )
+    print(
+        "paper figures, nominal run: scalar and vector floors reproduced them (they exit "
+        "non-zero otherwise); numba: "
+        + ", ".join(f"{k} {v:.4g}" for k, v in f["numba_nominal"].items())
+    )
     print()
     print("single 30 s run (1 kHz RK4, 30,000 steps)      time        vs scalar C")
     base = f["scalar_c_single_s"]
-    for label, key in (("scalar C floor", "scalar_c_single_s"),
-                       ("prescribed, numba kernel, metrics only", "numba_single_s"),
-                       ("prescribed, numba kernel, every row recorded",
-                        "numba_single_recorded_s")):  # fmt: skip
+    for label, key in (
+        ("scalar C floor", "scalar_c_single_s"),
+        ("prescribed, numba kernel, metrics only", "numba_single_s"),
+        ("prescribed, numba kernel, every row recorded", "numba_single_recorded_s"),
+    ):
         print(f"  {label:44s} {f[key] * 1e3:8.2f} ms  {f[key] / base:6.2f}×")
     print()
-    print(f"batch of {args.runs} runs, {f['threads']} threads      wall s  M drone-steps/s  "
-          "floor / this    CPU s  floor / this (CPU)")
+    print(
+        f"batch of {args.runs} runs, {f['threads']} threads      wall s  M drone-steps/s  "
+        "floor / this    CPU s  floor / this (CPU)"
+    )
     base, base_cpu = f["vector_c_batch_s"], f["vector_c_batch_cpu_s"]
-    rows = [("vector C floor (fast-math, libmvec)", "vector_c_batch_s"),
-            ("lanes (backend='lanes', metrics)", "lanes_batch_s"),
-            ("lanes' SIMD C floor (no checks/metrics)", "lanes_simd_floor_s"),
-            ("numba kernel (backend='numba')", "numba_batch_s")]
+    rows = [
+        ("vector C floor (fast-math, libmvec)", "vector_c_batch_s"),
+        ("lanes (backend='lanes', metrics)", "lanes_batch_s"),
+        ("lanes' SIMD C floor (no checks/metrics)", "lanes_simd_floor_s"),
+        ("numba kernel (backend='numba')", "numba_batch_s"),
+    ]
     if "cli_sweep_s" in f:
-        rows += [("CLI sweep, fresh process, certificate", "cli_sweep_s"),
-                 ("  of which sampling + simulation + chunks", "cli_sweep_phase_s")]
+        rows += [
+            ("CLI sweep, fresh process, certificate", "cli_sweep_s"),
+            ("  of which sampling + simulation + chunks", "cli_sweep_phase_s"),
+        ]
     for label, key in rows:
         cpu_s = f.get(key[: -len("_s")] + "_cpu_s")
-        cpu_text = (f"{cpu_s:8.2f}  {cpu_s / base_cpu:8.2f}×" if cpu_s is not None
-                    else f"{'':8s}  {'':8s} ")  # fmt: skip
-        print(f"  {label:42s} {f[key]:7.2f} {work / f[key] / 1e6:9.2f}  {f[key] / base:10.2f}×"
-              f" {cpu_text}")
+        cpu_text = (
+            f"{cpu_s:8.2f}  {cpu_s / base_cpu:8.2f}×" if cpu_s is not None else f"{'':8s}  {'':8s} "
+        )
+        print(
+            f"  {label:42s} {f[key]:7.2f} {work / f[key] / 1e6:9.2f}  {f[key] / base:10.2f}×"
+            f" {cpu_text}"
+        )
     print()
     d = f["floor_vs_lanes_max_relative_difference"]
-    print(f"statuses {f['statuses']}; equal on the vector floor, the lanes and the kernel: "
-          f"{f['statuses_equal']}")
-    print("vector floor vs lanes, largest relative difference over completed runs: "
-          + ", ".join(f"{k} {v:.1e}" for k, v in d.items()))
+    print(
+        f"statuses {f['statuses']}; equal on the vector floor, the lanes and the kernel: "
+        f"{f['statuses_equal']}"
+    )
+    print(
+        "vector floor vs lanes, largest relative difference over completed runs: "
+        + ", ".join(f"{k} {v:.1e}" for k, v in d.items())
+    )
     if "cli_sweep_certificate" in f:
-        print(f"CLI sweep: {f['cli_sweep_certificate']} (its runs drawn by the sweep's sampler "
-              "in the same box)")
+        print(
+            f"CLI sweep: {f['cli_sweep_certificate']} (its runs drawn by the sweep's sampler "
+            "in the same box)"
+        )
 
 
 if __name__ == "__main__":

@@ -39,15 +39,24 @@ def _vectorised(batch, method) -> bool:
         c_file = Path(tmp) / "lanes.c"
         c_file.write_text(source)
         flags = [f for f in FLAGS if f not in ("-shared", "-fPIC")]
-        command = [compiler(), *flags, "-c", str(c_file), "-o", str(Path(tmp) / "x.o"),
-                   "-fopt-info-vec-optimized"]  # fmt: skip
+        command = [
+            compiler(),
+            *flags,
+            "-c",
+            str(c_file),
+            "-o",
+            str(Path(tmp) / "x.o"),
+            "-fopt-info-vec-optimized",
+        ]
         done = subprocess.run(command, capture_output=True, text=True)
     lines = source.splitlines()
     start = next(k for k, line in enumerate(lines, 1) if "void pr_law_lanes_vector(" in line)
-    lane_loop = next(k for k, line in enumerate(lines, 1)
-                     if k > start and "for (l = 0; l < PR_W; ++l)" in line)  # fmt: skip
-    found = {int(m) for m in re.findall(r"lanes\.c:(\d+):\d+: optimized: loop vectorized",
-                                         done.stderr)}  # fmt: skip
+    lane_loop = next(
+        k for k, line in enumerate(lines, 1) if k > start and "for (l = 0; l < PR_W; ++l)" in line
+    )
+    found = {
+        int(m) for m in re.findall(r"lanes\.c:(\d+):\d+: optimized: loop vectorized", done.stderr)
+    }
     return lane_loop in found
 
 
@@ -80,18 +89,25 @@ def main(argv=None):
         return {}
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     rng = np.random.default_rng(0)
-    x0 = np.column_stack([rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
-                          rng.uniform(-2, 2, (args.runs, 3))])  # fmt: skip
+    x0 = np.column_stack(
+        [
+            rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
+            rng.uniform(-2, 2, (args.runs, 3)),
+        ]
+    )
     steps = round(args.seconds / 1e-3)
     numba = ps.FixedStep(record_every=0, backend="numba")
     lanes = ps.FixedStep(record_every=0, backend="lanes")
     figures = {}
-    print(f"{'law':18s} {'numba M/s':>10s} {'lanes M/s':>10s} {'ratio':>6s}  vectorised  "
-          "max rel. difference")
+    print(
+        f"{'law':18s} {'numba M/s':>10s} {'lanes M/s':>10s} {'ratio':>6s}  vectorised  "
+        "max rel. difference"
+    )
     for kind in KINDS:
         law = build_controller({"kind": kind}, sc.plant, sc.duration)
-        batch = pack(sc.plant, law, sc.reference, sc.disturbance, x0,
-                     ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+        batch = pack(
+            sc.plant, law, sc.reference, sc.disturbance, x0, ps.MetricSpec(deadline=sc.deadline)
+        )
         run_packed(batch, args.seconds, numba)  # compile, or load from the cache
         run_packed(batch, args.seconds, lanes)  # build the lane library, or load it
         t_numba, a = _best(lambda b=batch: run_packed(b, args.seconds, numba))
@@ -101,15 +117,19 @@ def main(argv=None):
         diff = np.abs(b.metrics[done] - a.metrics[done]) / np.maximum(np.abs(a.metrics[done]), 1)
         worst = float(np.nanmax(diff, initial=0.0))
         rate = args.runs * steps
-        figures[kind] = {"numba_drone_steps_per_s": rate / t_numba,
-                         "lanes_drone_steps_per_s": rate / t_lanes,
-                         "lanes_over_numba": t_numba / t_lanes,
-                         "vectorised": _vectorised(batch, lanes),
-                         "max_relative_difference": worst}  # fmt: skip
+        figures[kind] = {
+            "numba_drone_steps_per_s": rate / t_numba,
+            "lanes_drone_steps_per_s": rate / t_lanes,
+            "lanes_over_numba": t_numba / t_lanes,
+            "vectorised": _vectorised(batch, lanes),
+            "max_relative_difference": worst,
+        }
         f = figures[kind]
-        print(f"{kind:18s} {f['numba_drone_steps_per_s'] / 1e6:10.2f} "
-              f"{f['lanes_drone_steps_per_s'] / 1e6:10.2f} {f['lanes_over_numba']:6.2f}  "
-              f"{'yes' if f['vectorised'] else 'no':10s}  {worst:.1e}")
+        print(
+            f"{kind:18s} {f['numba_drone_steps_per_s'] / 1e6:10.2f} "
+            f"{f['lanes_drone_steps_per_s'] / 1e6:10.2f} {f['lanes_over_numba']:6.2f}  "
+            f"{'yes' if f['vectorised'] else 'no':10s}  {worst:.1e}"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2))
     return figures

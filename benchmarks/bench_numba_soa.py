@@ -61,8 +61,11 @@ GIMBAL_LIMIT = math.pi / 2 - 0.01
 OK, DIVERGED, GIMBAL_LOCK = 0, 1, 2
 #: LLVM fast-math flags that leave isfinite alone (no nnan, no ninf).
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
-PAPER = (("error_at_ts", "%.4g", "5.657e-08"), ("peak_torque", "%.4g", "0.4213"),
-         ("steady_error", "%.3g", "0.0165"))  # fmt: skip
+PAPER = (
+    ("error_at_ts", "%.4g", "5.657e-08"),
+    ("peak_torque", "%.4g", "0.4213"),
+    ("steady_error", "%.3g", "0.0165"),
+)
 
 
 def kernel():
@@ -72,8 +75,27 @@ def kernel():
 
     def make_period(before, src, dst):
         @njit(fastmath=FASTMATH, error_model="numpy")
-        def period(buf, gain, r0, r1, r2, r3, r4, r5, r6, r7, r8, d00, d01, d02, d20, d21, d22,
-                   flag_ts, flag_st):
+        def period(
+            buf,
+            gain,
+            r0,
+            r1,
+            r2,
+            r3,
+            r4,
+            r5,
+            r6,
+            r7,
+            r8,
+            d00,
+            d01,
+            d02,
+            d20,
+            d21,
+            d22,
+            flag_ts,
+            flag_st,
+        ):
             """One control period of a block, from rows ``src`` to rows ``dst`` of ``buf``
             (22·W): per lane the state (rows 0-5), alive, status, error_at_ts, steady_error
             and peak_torque (rows 6-10). Constant, disjoint offsets and a constant trip
@@ -112,10 +134,8 @@ def kernel():
                 a1 = c_phi * v1 + s_phi * c_theta * v2 + w1
                 a2 = -s_phi * v1 + c_phi * c_theta * v2 + w2
                 ad0 = -c_theta * theta_dot * v2 + vd0 - s_theta * vd2 + wd0
-                ad1 = (-s_phi * phi_dot * v1 + m12 * v2 + c_phi * vd1 + s_phi * c_theta * vd2
-                       + wd1)  # fmt: skip
-                ad2 = (-c_phi * phi_dot * v1 + m22 * v2 - s_phi * vd1 + c_phi * c_theta * vd2
-                       + wd2)  # fmt: skip
+                ad1 = -s_phi * phi_dot * v1 + m12 * v2 + c_phi * vd1 + s_phi * c_theta * vd2 + wd1
+                ad2 = -c_phi * phi_dot * v1 + m22 * v2 - s_phi * vd1 + c_phi * c_theta * vd2 + wd2
                 st0, st1, st2 = z0, S1 * z0 + c_phi * z1 + S7 * z2, S2 * z0 - s_phi * z1 + S8 * z2
                 q0, q1, q2 = x3 - a0, x4 - a1, x5 - a2
                 if before:  # eq. (21)
@@ -128,9 +148,17 @@ def kernel():
                 tau1 = (J0 - J2) * x5 * x3 + J1 * (ad1 - st1 - dm1)
                 tau2 = (J1 - J0) * x3 * x4 + J2 * (ad2 - st2 - dm2)
                 # checks and metrics
-                finite = (math.isfinite(x0) & math.isfinite(x1) & math.isfinite(x2)
-                          & math.isfinite(x3) & math.isfinite(x4) & math.isfinite(x5)
-                          & math.isfinite(tau0) & math.isfinite(tau1) & math.isfinite(tau2))
+                finite = (
+                    math.isfinite(x0)
+                    & math.isfinite(x1)
+                    & math.isfinite(x2)
+                    & math.isfinite(x3)
+                    & math.isfinite(x4)
+                    & math.isfinite(x5)
+                    & math.isfinite(tau0)
+                    & math.isfinite(tau1)
+                    & math.isfinite(tau2)
+                )
                 was_alive = buf[src + 6 * W + lane] != 0.0
                 ok = was_alive & finite
                 e = max(abs(z0), abs(z1), abs(z2))
@@ -162,8 +190,14 @@ def kernel():
 
     @njit(fastmath=FASTMATH, error_model="numpy", inline="always")
     def _axpy(ys, a, k):
-        return (ys[0] + a * k[0], ys[1] + a * k[1], ys[2] + a * k[2], ys[3] + a * k[3],
-                ys[4] + a * k[4], ys[5] + a * k[5])  # fmt: skip
+        return (
+            ys[0] + a * k[0],
+            ys[1] + a * k[1],
+            ys[2] + a * k[2],
+            ys[3] + a * k[3],
+            ys[4] + a * k[4],
+            ys[5] + a * k[5],
+        )
 
     @njit(fastmath=FASTMATH, error_model="numpy", inline="always")
     def _plant(ys, tau0, tau1, tau2, d0, d2):
@@ -172,9 +206,14 @@ def kernel():
         s_phi, c_phi = math.sin(ys[0]), math.cos(ys[0])
         sec = 1.0 / math.cos(ys[1])
         t_theta = math.sin(ys[1]) * sec
-        return (p + s_phi * t_theta * q + c_phi * t_theta * r, c_phi * q - s_phi * r,
-                s_phi * sec * q + c_phi * sec * r, (tau0 - (J2 - J1) * q * r) / J0 + d0,
-                (tau1 - (J0 - J2) * r * p) / J1, (tau2 - (J1 - J0) * p * q) / J2 + d2)  # fmt: skip
+        return (
+            p + s_phi * t_theta * q + c_phi * t_theta * r,
+            c_phi * q - s_phi * r,
+            s_phi * sec * q + c_phi * sec * r,
+            (tau0 - (J2 - J1) * q * r) / J0 + d0,
+            (tau1 - (J0 - J2) * r * p) / J1,
+            (tau2 - (J1 - J0) * p * q) / J2 + d2,
+        )
 
     rows = 11 * W
     before_even, before_odd = make_period(True, 0, rows), make_period(True, rows, 0)
@@ -205,17 +244,93 @@ def kernel():
                 r6, r7 = -0.3 * s0, -0.3 * s1
                 flag_ts, flag_st = k == k_ts, k >= k_steady
                 if t < TS and k % 2 == 0:
-                    before_even(buf, gain, r0, r1, 0.0, r3, r4, 0.0, r6, r7, 0.0, d00, d01, d02,
-                              d20, d21, d22, flag_ts, flag_st)  # fmt: skip
+                    before_even(
+                        buf,
+                        gain,
+                        r0,
+                        r1,
+                        0.0,
+                        r3,
+                        r4,
+                        0.0,
+                        r6,
+                        r7,
+                        0.0,
+                        d00,
+                        d01,
+                        d02,
+                        d20,
+                        d21,
+                        d22,
+                        flag_ts,
+                        flag_st,
+                    )
                 elif t < TS:
-                    before_odd(buf, gain, r0, r1, 0.0, r3, r4, 0.0, r6, r7, 0.0, d00, d01, d02,
-                              d20, d21, d22, flag_ts, flag_st)  # fmt: skip
+                    before_odd(
+                        buf,
+                        gain,
+                        r0,
+                        r1,
+                        0.0,
+                        r3,
+                        r4,
+                        0.0,
+                        r6,
+                        r7,
+                        0.0,
+                        d00,
+                        d01,
+                        d02,
+                        d20,
+                        d21,
+                        d22,
+                        flag_ts,
+                        flag_st,
+                    )
                 elif k % 2 == 0:
-                    after_even(buf, gain, r0, r1, 0.0, r3, r4, 0.0, r6, r7, 0.0, d00, d01, d02,
-                             d20, d21, d22, flag_ts, flag_st)  # fmt: skip
+                    after_even(
+                        buf,
+                        gain,
+                        r0,
+                        r1,
+                        0.0,
+                        r3,
+                        r4,
+                        0.0,
+                        r6,
+                        r7,
+                        0.0,
+                        d00,
+                        d01,
+                        d02,
+                        d20,
+                        d21,
+                        d22,
+                        flag_ts,
+                        flag_st,
+                    )
                 else:
-                    after_odd(buf, gain, r0, r1, 0.0, r3, r4, 0.0, r6, r7, 0.0, d00, d01, d02,
-                             d20, d21, d22, flag_ts, flag_st)  # fmt: skip
+                    after_odd(
+                        buf,
+                        gain,
+                        r0,
+                        r1,
+                        0.0,
+                        r3,
+                        r4,
+                        0.0,
+                        r6,
+                        r7,
+                        0.0,
+                        d00,
+                        d01,
+                        d02,
+                        d20,
+                        d21,
+                        d22,
+                        flag_ts,
+                        flag_st,
+                    )
             last = rows if (steps + 1) % 2 == 1 else 0  # where the last period wrote
             for r in range(4):
                 for lane in range(W):
@@ -247,10 +362,14 @@ def worker(x0_file: str, out_file: str) -> None:
     t0 = time.perf_counter()
     run(nominal, out, STEPS)
     compile_s = time.perf_counter() - t0
-    figures = {"error_at_ts": out[0, 1, 0], "steady_error": out[0, 2, 0],
-               "peak_torque": out[0, 3, 0]}  # fmt: skip
-    reproduced = out[0, 0, 0] == OK and all(fmt % figures[name] == text
-                                            for name, fmt, text in PAPER)  # fmt: skip
+    figures = {
+        "error_at_ts": out[0, 1, 0],
+        "steady_error": out[0, 2, 0],
+        "peak_torque": out[0, 3, 0],
+    }
+    reproduced = out[0, 0, 0] == OK and all(
+        fmt % figures[name] == text for name, fmt, text in PAPER
+    )
     x0 = np.load(x0_file)
     blocks = _blocks(x0)
     result = np.empty((len(blocks), 4, W))
@@ -260,16 +379,27 @@ def worker(x0_file: str, out_file: str) -> None:
             break
         c0, t0 = time.process_time(), time.perf_counter()
         run(blocks, result, STEPS)
-        print(json.dumps({"seconds": time.perf_counter() - t0,
-                          "cpu_s": time.process_time() - c0}), flush=True)
+        print(
+            json.dumps({"seconds": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}),
+            flush=True,
+        )
     np.save(out_file, result.transpose(0, 2, 1).reshape(-1, 4)[: len(x0)])
     asm = "".join(p.inspect_asm(p.signatures[0]) for p in periods)
-    print(json.dumps({"numba": numba.__version__, "svml": bool(numba.config.USING_SVML),
-                      "compile_and_nominal_s": compile_s,
-                      "paper_figures_reproduced": bool(reproduced), "nominal": figures,
-                      "svml_calls": sorted(set(re.findall(r"__svml_\w+", asm))),
-                      "ymm_operands": len(re.findall(r"%ymm", asm)),
-                      "threads": numba.get_num_threads()}), flush=True)  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "numba": numba.__version__,
+                "svml": bool(numba.config.USING_SVML),
+                "compile_and_nominal_s": compile_s,
+                "paper_figures_reproduced": bool(reproduced),
+                "nominal": figures,
+                "svml_calls": sorted(set(re.findall(r"__svml_\w+", asm))),
+                "ymm_operands": len(re.findall(r"%ymm", asm)),
+                "threads": numba.get_num_threads(),
+            }
+        ),
+        flush=True,
+    )
 
 
 class _Worker:
@@ -277,9 +407,13 @@ class _Worker:
 
     def __init__(self, python, env, x0_file, out_file):
         self.out_file = out_file
-        self.proc = subprocess.Popen([python, __file__, "--worker", x0_file, out_file],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                                     env={**os.environ, **env})  # fmt: skip
+        self.proc = subprocess.Popen(
+            [python, __file__, "--worker", x0_file, out_file],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env={**os.environ, **env},
+        )
 
     def _reply(self):
         line = self.proc.stdout.readline()
@@ -309,8 +443,11 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=400)
     parser.add_argument("--repeat", type=int, default=2, help="interleaved rounds")
-    parser.add_argument("--svml-python", default="/tmp/venv-svml61/bin/python",
-                        help="an interpreter whose Numba has SVML")  # fmt: skip
+    parser.add_argument(
+        "--svml-python",
+        default="/tmp/venv-svml61/bin/python",
+        help="an interpreter whose Numba has SVML",
+    )
     parser.add_argument("--json", help="write the figures to this file")
     args = parser.parse_args(argv)
 
@@ -324,12 +461,22 @@ def main(argv=None):
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     rng = np.random.default_rng(1)
-    x0 = np.column_stack([rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
-                          rng.uniform(-2, 2, (args.runs, 3))])  # fmt: skip
+    x0 = np.column_stack(
+        [
+            rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
+            rng.uniform(-2, 2, (args.runs, 3)),
+        ]
+    )
     lanes_method = ps.FixedStep(dt=1e-3, record_every=0, backend="lanes")
     sc.simulate(initial=x0[:8], method=lanes_method)  # build or load the library
-    packed = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x0,
-                  ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    packed = pack(
+        sc.plant,
+        sc.controller,
+        sc.reference,
+        sc.disturbance,
+        x0,
+        ps.MetricSpec(deadline=sc.deadline),
+    )
     floor_method = ps.FixedStep(dt=1e-3, record_every=0)
     run_lanes(packed, 10, floor_method, floor=True)
     svml_python = Path(args.svml_python)
@@ -337,9 +484,13 @@ def main(argv=None):
     contenders = {"numba SoA (this Numba, no SVML)": (sys.executable, {})}
     if svml_python.exists():
         contenders["numba SoA (SVML env, SVML off)"] = (
-            str(svml_python), {"LD_LIBRARY_PATH": svml_lib, "NUMBA_DISABLE_INTEL_SVML": "1"})
-        contenders["numba SoA (SVML env, SVML on)"] = (str(svml_python),
-                                                       {"LD_LIBRARY_PATH": svml_lib})
+            str(svml_python),
+            {"LD_LIBRARY_PATH": svml_lib, "NUMBA_DISABLE_INTEL_SVML": "1"},
+        )
+        contenders["numba SoA (SVML env, SVML on)"] = (
+            str(svml_python),
+            {"LD_LIBRARY_PATH": svml_lib},
+        )
     else:
         print(f"no {svml_python}: the SVML rows are left out")
     gcc = os.environ.get("CC") or shutil.which("gcc")
@@ -354,13 +505,29 @@ def main(argv=None):
         if gcc:
             vector = folder / "vector"
             floor_c = Path(__file__).resolve().parent / "floor" / "vector.c"
-            subprocess.run([gcc, "-std=gnu11", "-O3", "-march=native",
-                            "-mprefer-vector-width=512", "-ffast-math", "-fno-builtin-sin",
-                            "-fno-builtin-cos", "-fopenmp", str(floor_c), "-o", str(vector),
-                            "-lmvec", "-lm"], check=True)  # fmt: skip
-        workers = {label: _Worker(python, env, str(folder / "x0.npy"),
-                                  str(folder / f"{k}.npy"))
-                   for k, (label, (python, env)) in enumerate(contenders.items())}  # fmt: skip
+            subprocess.run(
+                [
+                    gcc,
+                    "-std=gnu11",
+                    "-O3",
+                    "-march=native",
+                    "-mprefer-vector-width=512",
+                    "-ffast-math",
+                    "-fno-builtin-sin",
+                    "-fno-builtin-cos",
+                    "-fopenmp",
+                    str(floor_c),
+                    "-o",
+                    str(vector),
+                    "-lmvec",
+                    "-lm",
+                ],
+                check=True,
+            )
+        workers = {
+            label: _Worker(python, env, str(folder / "x0.npy"), str(folder / f"{k}.npy"))
+            for k, (label, (python, env)) in enumerate(contenders.items())
+        }
         for w in workers.values():  # they compile side by side
             w.ready()
 
@@ -378,27 +545,38 @@ def main(argv=None):
             for label, w in workers.items():
                 keep(label, *w.time())
             lanes = timed("lanes", lambda: sc.simulate(initial=x0, method=lanes_method))
-            timed("lanes' SIMD C floor",
-                  lambda: run_lanes(packed, STEPS, floor_method, floor=True))
+            timed("lanes' SIMD C floor", lambda: run_lanes(packed, STEPS, floor_method, floor=True))
             if vector is not None:
                 before = resource.getrusage(resource.RUSAGE_CHILDREN)
-                done = subprocess.run([str(vector), str(args.runs), "--initial",
-                                       str(folder / "x0.bin")], capture_output=True, text=True,
-                                      check=True)  # fmt: skip
+                done = subprocess.run(
+                    [str(vector), str(args.runs), "--initial", str(folder / "x0.bin")],
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                )
                 after = resource.getrusage(resource.RUSAGE_CHILDREN)
-                keep("vector C floor", float(re.search(r"seconds (\S+)", done.stdout).group(1)),
-                     after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+                keep(
+                    "vector C floor",
+                    float(re.search(r"seconds (\S+)", done.stdout).group(1)),
+                    after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime,
+                )
         for label, w in workers.items():
             info[label] = {**w.finish(), "rows": np.load(w.out_file)}
     work = args.runs * STEPS
-    print(f"{args.runs} runs × {STEPS} steps, {os.cpu_count()} cores, load average "
-          f"{os.getloadavg()[0]:.2f}; best of {args.repeat} interleaved rounds")
-    print(f"{'':36s} {'wall s':>7s} {'M drone-steps/s':>16s} {'lanes / this':>13s} "
-          f"{'CPU s':>7s} {'lanes / this (CPU)':>19s}")
+    print(
+        f"{args.runs} runs × {STEPS} steps, {os.cpu_count()} cores, load average "
+        f"{os.getloadavg()[0]:.2f}; best of {args.repeat} interleaved rounds"
+    )
+    print(
+        f"{'':36s} {'wall s':>7s} {'M drone-steps/s':>16s} {'lanes / this':>13s} "
+        f"{'CPU s':>7s} {'lanes / this (CPU)':>19s}"
+    )
     for label, seconds in best.items():
-        print(f"{label:36s} {seconds:7.2f} {work / seconds / 1e6:16.2f} "
-              f"{best['lanes'] / seconds:13.2f} {cpu[label]:7.2f} "
-              f"{cpu['lanes'] / cpu[label]:19.2f}")
+        print(
+            f"{label:36s} {seconds:7.2f} {work / seconds / 1e6:16.2f} "
+            f"{best['lanes'] / seconds:13.2f} {cpu[label]:7.2f} "
+            f"{cpu['lanes'] / cpu[label]:19.2f}"
+        )
     figures = {"runs": args.runs, "seconds": best, "cpu_seconds": cpu}
     for label, got in info.items():
         rows = got.pop("rows")
@@ -408,10 +586,12 @@ def main(argv=None):
         diff = float(np.max(np.abs(rows[done, 1] - ref) / np.abs(ref), initial=0.0))
         got.update({"statuses_equal_lanes": same, "error_at_ts_max_relative_difference": diff})
         figures[label] = got
-        print(f"{label}: Numba {got['numba']}, SVML {got['svml']}, svml calls "
-              f"{got['svml_calls'] or 'none'}, {got['ymm_operands']} ymm operands in the "
-              f"lane loops; paper figures reproduced {got['paper_figures_reproduced']}"
-              f"; statuses equal the lanes' {same}; error_at_ts within {diff:.1e} of the lanes'")
+        print(
+            f"{label}: Numba {got['numba']}, SVML {got['svml']}, svml calls "
+            f"{got['svml_calls'] or 'none'}, {got['ymm_operands']} ymm operands in the "
+            f"lane loops; paper figures reproduced {got['paper_figures_reproduced']}"
+            f"; statuses equal the lanes' {same}; error_at_ts within {diff:.1e} of the lanes'"
+        )
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2))
     return figures

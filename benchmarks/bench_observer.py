@@ -23,8 +23,12 @@ import prescribed as ps
 from prescribed.control.registry import law_class
 from prescribed.scenario import load_scenario, packaged_scenario
 
-PAIRS = (("backstepping", "backstepping+eso"), ("backstepping", "backstepping+ndo"),
-         ("pt-scaling", "pt-observer"), ("fixed-time", "fixed-time+eso"))  # fmt: skip
+PAIRS = (
+    ("backstepping", "backstepping+eso"),
+    ("backstepping", "backstepping+ndo"),
+    ("pt-scaling", "pt-observer"),
+    ("fixed-time", "fixed-time+eso"),
+)
 
 
 def main(argv=None):
@@ -39,8 +43,10 @@ def main(argv=None):
     x0 = np.tile(base.initial, (args.runs, 1))
     x0[:, :3] += rng.uniform(-0.2, 0.2, (args.runs, 3))
     kinds = list(dict.fromkeys(k for pair in PAIRS for k in pair))
-    scenarios = {k: dataclasses.replace(base, controller=law_class(k)(inertia=base.plant.inertia))
-                 for k in kinds}  # fmt: skip
+    scenarios = {
+        k: dataclasses.replace(base, controller=law_class(k)(inertia=base.plant.inertia))
+        for k in kinds
+    }
     for sc in scenarios.values():  # compile (or load) every law first
         sc.simulate(initial=x0[:2])
     best = {k: np.inf for k in kinds}
@@ -50,8 +56,10 @@ def main(argv=None):
             sc.simulate(initial=x0)
             best[kind] = min(best[kind], time.perf_counter() - t0)
     steps = args.runs * round(base.duration / 1e-3)
-    figures = {"throughput": {k: steps / t for k, t in best.items()},
-               "ratio": {f"{b} / {a}": best[b] / best[a] for a, b in PAIRS}}  # fmt: skip
+    figures = {
+        "throughput": {k: steps / t for k, t in best.items()},
+        "ratio": {f"{b} / {a}": best[b] / best[a] for a, b in PAIRS},
+    }
     for kind, rate in figures["throughput"].items():
         print(f"{kind:20s} {rate / 1e6:6.2f} M drone-steps/s")
     for pair, ratio in figures["ratio"].items():

@@ -46,7 +46,9 @@ from prescribed.scenario import load_scenario
 sc = load_scenario(packaged_scenario("paper-ts6-accel"))
 """
 
-BASELINE = SETUP + """
+BASELINE = (
+    SETUP
+    + """
 import time
 from prescribed.sim.simulate import pack, run_packed
 # the first {duration} s of the 30 s run (pack, since the law's ts lies beyond this horizon)
@@ -58,6 +60,7 @@ elapsed = time.perf_counter() - t0
 assert r.statuses() == [ps.Status.OK]
 print(elapsed / {steps})
 """
+)
 
 FIRST_RESULT = """
 import time
@@ -72,8 +75,13 @@ print(time.perf_counter() - t0)
 
 
 def _python(code, **env):
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         env={**os.environ, **env})  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, **env},
+    )
     return float(out.stdout.strip().splitlines()[-1])
 
 
@@ -96,17 +104,33 @@ def _c_floor(sc, x0, steps, repeat):
     (folder / "loop.c").write_text(loop_source(exported.prefix, sc))
     sources = [folder / f"{exported.prefix}.c", folder / "loop.c"]
     try:
-        so = ctypes.CDLL(str(build(sources, folder / "loop.so",
-                                   flags=("-O3", "-march=native", "-fopenmp"))))
+        so = ctypes.CDLL(
+            str(build(sources, folder / "loop.so", flags=("-O3", "-march=native", "-fopenmp")))
+        )
     except CompileError as exc:
         print(f"C floor skipped: {str(exc).splitlines()[0]}")
         return None
     double_p, long_ = ctypes.c_void_p, ctypes.c_long
     so.pr_run.restype = long_
-    so.pr_run.argtypes = [double_p, double_p, ctypes.c_double, long_, ctypes.c_double,
-                          double_p, double_p]  # fmt: skip
-    so.pr_batch.argtypes = [double_p, long_, double_p, ctypes.c_double, long_, ctypes.c_double,
-                            double_p, double_p]  # fmt: skip
+    so.pr_run.argtypes = [
+        double_p,
+        double_p,
+        ctypes.c_double,
+        long_,
+        ctypes.c_double,
+        double_p,
+        double_p,
+    ]
+    so.pr_batch.argtypes = [
+        double_p,
+        long_,
+        double_p,
+        ctypes.c_double,
+        long_,
+        ctypes.c_double,
+        double_p,
+        double_p,
+    ]
     params = ctypes.addressof(ctypes.c_char.in_dll(so, f"{exported.prefix}_defaults"))
     record, peak = np.zeros((steps + 1, 9)), np.zeros(1)
     start = np.ascontiguousarray(sc.initial, dtype=float).ravel()
@@ -115,12 +139,19 @@ def _c_floor(sc, x0, steps, repeat):
     peaks, done = np.zeros(len(x0)), np.zeros(len(x0), dtype=np.int64)
 
     def single():
-        so.pr_run(params, start.ctypes.data, 1e-3, steps, ts, record.ctypes.data,
-                  peak.ctypes.data)
+        so.pr_run(params, start.ctypes.data, 1e-3, steps, ts, record.ctypes.data, peak.ctypes.data)
 
     def batch():
-        so.pr_batch(params, len(x0), starts.ctypes.data, 1e-3, steps, ts, peaks.ctypes.data,
-                    done.ctypes.data)
+        so.pr_batch(
+            params,
+            len(x0),
+            starts.ctypes.data,
+            1e-3,
+            steps,
+            ts,
+            peaks.ctypes.data,
+            done.ctypes.data,
+        )
 
     single()
     batch()
@@ -133,8 +164,14 @@ def _simd_floor(sc, x0, steps):
     from prescribed.export.lane_backend import run_lanes
     from prescribed.sim.simulate import pack
 
-    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x0,
-                 ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    batch = pack(
+        sc.plant,
+        sc.controller,
+        sc.reference,
+        sc.disturbance,
+        x0,
+        ps.MetricSpec(deadline=sc.deadline),
+    )
     method = ps.FixedStep(dt=1e-3, record_every=0)
     run_lanes(batch, steps, method, floor=True)
     return _best(lambda: run_lanes(batch, steps, method, floor=True), 3)[0]
@@ -152,8 +189,12 @@ def _best(fn, repeat):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch", type=int, default=1000, help="runs in the batch")
-    parser.add_argument("--baseline-seconds", type=float, default=1.0,
-                        help="simulated seconds for the interpreted baseline")  # fmt: skip
+    parser.add_argument(
+        "--baseline-seconds",
+        type=float,
+        default=1.0,
+        help="simulated seconds for the interpreted baseline",
+    )
     parser.add_argument("--json", help="write the figures to this file")
     args = parser.parse_args(argv)
 
@@ -167,8 +208,7 @@ def main(argv=None):
     steps = 30_000
 
     def single(record_every=1):  # one run: the numba kernel (the lanes fill blocks of 8)
-        return sc.simulate(method=ps.FixedStep(dt=1e-3, record_every=record_every,
-                                               backend="numba"))  # fmt: skip
+        return sc.simulate(method=ps.FixedStep(dt=1e-3, record_every=record_every, backend="numba"))
 
     single()  # compile, or load from the cache
     best_full, med_full = _best(single, 15)
@@ -179,8 +219,9 @@ def main(argv=None):
     x0[:, 1] *= 1.2
 
     def batch(backend="numba"):
-        return sc.simulate(initial=x0, method=ps.FixedStep(dt=1e-3, record_every=0,
-                                                           backend=backend))  # fmt: skip
+        return sc.simulate(
+            initial=x0, method=ps.FixedStep(dt=1e-3, record_every=0, backend=backend)
+        )
 
     batch_result = batch()
     best_batch, _ = _best(batch, 3)
@@ -196,8 +237,9 @@ def main(argv=None):
     base_steps = round(args.baseline_seconds / 1e-3)
     floor = _c_floor(sc, x0, steps, 15)
 
-    per_step = _python(BASELINE.format(duration=args.baseline_seconds, steps=base_steps),
-                       NUMBA_DISABLE_JIT="1")  # fmt: skip
+    per_step = _python(
+        BASELINE.format(duration=args.baseline_seconds, steps=base_steps), NUMBA_DISABLE_JIT="1"
+    )
     first = _python(FIRST_RESULT)
 
     figures = {
@@ -217,43 +259,67 @@ def main(argv=None):
         "cores": os.cpu_count(),
     }
     if lanes is not None:
-        figures.update({"lanes_batch_s": lanes,
-                        "lanes_drone_steps_per_s": args.batch * steps / lanes,
-                        "lanes_over_numba": best_batch / lanes})  # fmt: skip
+        figures.update(
+            {
+                "lanes_batch_s": lanes,
+                "lanes_drone_steps_per_s": args.batch * steps / lanes,
+                "lanes_over_numba": best_batch / lanes,
+            }
+        )
     if simd_floor is not None:
-        figures.update({"simd_floor_s": simd_floor,
-                        "simd_floor_drone_steps_per_s": args.batch * steps / simd_floor,
-                        "lanes_over_simd_floor": simd_floor / lanes})  # fmt: skip
+        figures.update(
+            {
+                "simd_floor_s": simd_floor,
+                "simd_floor_drone_steps_per_s": args.batch * steps / simd_floor,
+                "lanes_over_simd_floor": simd_floor / lanes,
+            }
+        )
     if floor is not None:
-        figures.update({
-            "c_single_run_s": floor[0],
-            "c_batch_s": floor[1],
-            "single_over_c": best_full / floor[0],
-            "batch_throughput_over_c": floor[1] / best_batch,
-        })  # fmt: skip
-    print(f"single 30 s run, 1 kHz RK4, full trajectory : {best_full * 1e3:7.2f} ms "
-          f"(median {med_full * 1e3:.2f} ms; metrics only {best_bare * 1e3:.2f} ms)")
-    print(f"same loop as plain Python (per step {per_step * 1e6:.1f} µs) : "
-          f"{per_step * steps:7.2f} s  → ratio {figures['single_speedup']:,.0f}×")
-    print(f"batch of {args.batch} on the numba kernel          : {best_batch:7.3f} s  → "
-          f"{figures['batch_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s on "
-          f"{os.cpu_count()} cores, ratio {figures['batch_speedup']:,.0f}×")
+        figures.update(
+            {
+                "c_single_run_s": floor[0],
+                "c_batch_s": floor[1],
+                "single_over_c": best_full / floor[0],
+                "batch_throughput_over_c": floor[1] / best_batch,
+            }
+        )
+    print(
+        f"single 30 s run, 1 kHz RK4, full trajectory : {best_full * 1e3:7.2f} ms "
+        f"(median {med_full * 1e3:.2f} ms; metrics only {best_bare * 1e3:.2f} ms)"
+    )
+    print(
+        f"same loop as plain Python (per step {per_step * 1e6:.1f} µs) : "
+        f"{per_step * steps:7.2f} s  → ratio {figures['single_speedup']:,.0f}×"
+    )
+    print(
+        f"batch of {args.batch} on the numba kernel          : {best_batch:7.3f} s  → "
+        f"{figures['batch_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s on "
+        f"{os.cpu_count()} cores, ratio {figures['batch_speedup']:,.0f}×"
+    )
     if lanes is not None:
-        print(f"batch of {args.batch} on the lanes (8 runs per block): {lanes:7.3f} s  → "
-              f"{figures['lanes_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s, "
-              f"{figures['lanes_over_numba']:.2f}× the numba batch (target ≥ 30 M)")
+        print(
+            f"batch of {args.batch} on the lanes (8 runs per block): {lanes:7.3f} s  → "
+            f"{figures['lanes_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s, "
+            f"{figures['lanes_over_numba']:.2f}× the numba batch (target ≥ 30 M)"
+        )
     if simd_floor is not None:
-        print(f"SIMD C floor, same lanes without checks/metrics : {simd_floor:7.3f} s  → "
-              f"{figures['simd_floor_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s; lanes "
-              f"{figures['lanes_over_simd_floor']:.2f}× its throughput (target ≥ 0.75)")
+        print(
+            f"SIMD C floor, same lanes without checks/metrics : {simd_floor:7.3f} s  → "
+            f"{figures['simd_floor_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s; lanes "
+            f"{figures['lanes_over_simd_floor']:.2f}× its throughput (target ≥ 0.75)"
+        )
     print(f"first result in a fresh process               : {first:7.2f} s")
     if floor is not None:
-        print(f"C floor, exported law in a C RK4 loop (-O3)    : {floor[0] * 1e3:7.2f} ms single, "
-              f"{floor[1]:.3f} s batch of {args.batch} ({args.batch * steps / floor[1] / 1e6:.2f} "
-              "M drone-steps/s)")
-        print(f"simulator / C: single run {figures['single_over_c']:.2f}× the C time "
-              f"(target ≤ 1.5), batch {figures['batch_throughput_over_c']:.2f}× the C "
-              "throughput (target ≥ 1.0)")
+        print(
+            f"C floor, exported law in a C RK4 loop (-O3)    : {floor[0] * 1e3:7.2f} ms single, "
+            f"{floor[1]:.3f} s batch of {args.batch} ({args.batch * steps / floor[1] / 1e6:.2f} "
+            "M drone-steps/s)"
+        )
+        print(
+            f"simulator / C: single run {figures['single_over_c']:.2f}× the C time "
+            f"(target ≤ 1.5), batch {figures['batch_throughput_over_c']:.2f}× the C "
+            "throughput (target ≥ 1.0)"
+        )
     print(f"batch statuses: {figures['batch_statuses']}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:

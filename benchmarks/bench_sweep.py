@@ -59,9 +59,20 @@ def main(argv=None):
         # compile (or load from the cache) outside the timing
         sc.simulate(initial=np.tile(sc.initial, (2, 1)), method=ps.FixedStep(record_every=0))
         t0 = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "prescribed.cli", "sweep", str(sweep),
-                               "--out", str(Path(tmp) / "out")], check=True, text=True,
-                              capture_output=True)  # fmt: skip
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "prescribed.cli",
+                "sweep",
+                str(sweep),
+                "--out",
+                str(Path(tmp) / "out"),
+            ],
+            check=True,
+            text=True,
+            capture_output=True,
+        )
         wall = time.perf_counter() - t0
         # "simulated in X s (...)": sampling, validation, simulation and chunk files only
         phase = float(proc.stdout.split("simulated in ")[1].split(" s")[0])
@@ -70,8 +81,12 @@ def main(argv=None):
 
         table = pd.read_parquet(Path(tmp) / "out" / "runs.parquet")
     rng = np.random.default_rng(1)
-    x0 = np.column_stack([rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
-                          rng.uniform(-2, 2, (args.runs, 3))])  # fmt: skip
+    x0 = np.column_stack(
+        [
+            rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (args.runs, 3)),
+            rng.uniform(-2, 2, (args.runs, 3)),
+        ]
+    )
     t0 = time.perf_counter()
     sc.simulate(initial=x0, method=ps.FixedStep(record_every=0))  # the lanes, where they apply
     bare = time.perf_counter() - t0
@@ -96,23 +111,33 @@ def main(argv=None):
         "statuses": table["status"].value_counts().to_dict(),
         "cores": os.cpu_count(),
     }
-    print(f"sweep of {args.runs} runs (CLI, fresh process): {wall:7.1f} s → "
-          f"{figures['sweep_runs_per_s']:.0f} runs/s, "
-          f"{figures['sweep_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s, "
-          f"peak memory {peak_mb:.0f} MB")
-    print(f"  of which sampling + simulation + chunks    : {phase:7.1f} s → "
-          f"{figures['sweep_phase_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
-          "(the rest: start-up, runs.parquet, certificate and figures)")
-    print(f"bare batch on the lanes, same runs           : {bare:7.1f} s → "
-          f"{figures['bare_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
-          f"(sweep/bare = {figures['sweep_over_bare']:.2f})")
-    print(f"bare batch on the numba kernel, same runs    : {bare_numba:7.1f} s → "
-          f"{figures['bare_numba_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s")
+    print(
+        f"sweep of {args.runs} runs (CLI, fresh process): {wall:7.1f} s → "
+        f"{figures['sweep_runs_per_s']:.0f} runs/s, "
+        f"{figures['sweep_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s, "
+        f"peak memory {peak_mb:.0f} MB"
+    )
+    print(
+        f"  of which sampling + simulation + chunks    : {phase:7.1f} s → "
+        f"{figures['sweep_phase_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
+        "(the rest: start-up, runs.parquet, certificate and figures)"
+    )
+    print(
+        f"bare batch on the lanes, same runs           : {bare:7.1f} s → "
+        f"{figures['bare_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s "
+        f"(sweep/bare = {figures['sweep_over_bare']:.2f})"
+    )
+    print(
+        f"bare batch on the numba kernel, same runs    : {bare_numba:7.1f} s → "
+        f"{figures['bare_numba_drone_steps_per_s'] / 1e6:.2f} M drone-steps/s"
+    )
     if simd_floor is not None:
-        print(f"SIMD C floor, same runs                      : {simd_floor:7.1f} s → "
-              f"{args.runs * steps / simd_floor / 1e6:.2f} M drone-steps/s "
-              f"(sweep/floor = {wall / simd_floor:.2f}, bare lanes/floor = "
-              f"{bare / simd_floor:.2f})")
+        print(
+            f"SIMD C floor, same runs                      : {simd_floor:7.1f} s → "
+            f"{args.runs * steps / simd_floor / 1e6:.2f} M drone-steps/s "
+            f"(sweep/floor = {wall / simd_floor:.2f}, bare lanes/floor = "
+            f"{bare / simd_floor:.2f})"
+        )
     print(f"statuses: {figures['statuses']}")
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2))
@@ -127,8 +152,14 @@ def _simd_floor(sc, x0, steps):
 
     if compiler() is None:
         return None
-    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x0,
-                 ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    batch = pack(
+        sc.plant,
+        sc.controller,
+        sc.reference,
+        sc.disturbance,
+        x0,
+        ps.MetricSpec(deadline=sc.deadline),
+    )
     method = ps.FixedStep(dt=1e-3, record_every=0)
     try:
         run_lanes(batch, 10, method, floor=True)  # build or load outside the timing

@@ -64,15 +64,30 @@ def main(argv=None):
 
     def bare():
         for sc in scenarios:
-            pack(sc.plant, sc.controller, sc.reference, sc.disturbance, states,
-                 MetricSpec(tol=sc.tol, deadline=sc.deadline), sc.actuator, sc.sensors)
+            pack(
+                sc.plant,
+                sc.controller,
+                sc.reference,
+                sc.disturbance,
+                states,
+                MetricSpec(tol=sc.tol, deadline=sc.deadline),
+                sc.actuator,
+                sc.sensors,
+            )
 
     baseline = _best(bare, args.repeat)
     load = os.getloadavg()[0]
-    figures = {"runs": total, "prepare_s": prepared, "bare_pack_s": baseline,
-               "ratio": prepared / baseline, "load_1min": load}  # fmt: skip
-    print(f"prepare {total} runs: {prepared:.3f} s; bare pack of as many states: "
-          f"{baseline:.4f} s; ratio {prepared / baseline:.1f}×; load average {load:.2f}")
+    figures = {
+        "runs": total,
+        "prepare_s": prepared,
+        "bare_pack_s": baseline,
+        "ratio": prepared / baseline,
+        "load_1min": load,
+    }
+    print(
+        f"prepare {total} runs: {prepared:.3f} s; bare pack of as many states: "
+        f"{baseline:.4f} s; ratio {prepared / baseline:.1f}×; load average {load:.2f}"
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
     return figures

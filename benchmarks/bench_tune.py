@@ -30,20 +30,26 @@ def main(argv=None):
     from prescribed.bench.objective import DEFAULT_PEAK_TORQUE, evaluate
 
     suite = load_suite("standard")
-    suite = dataclasses.replace(suite, tracks=tuple(suite.track(t)
-                                                    for t in args.tracks.split(",")))
+    suite = dataclasses.replace(suite, tracks=tuple(suite.track(t) for t in args.tracks.split(",")))
     candidates = [{"c1": 2.0 + i, "c2": 5.0 + 0.5 * i} for i in range(args.candidates)]
     evaluate(suite, "backstepping", candidates[:1], 2, DEFAULT_PEAK_TORQUE)  # warm-up
     t0 = time.perf_counter()
     together = evaluate(suite, "backstepping", candidates, args.runs, DEFAULT_PEAK_TORQUE)
     t1 = time.perf_counter()
-    alone = [evaluate(suite, "backstepping", [c], args.runs, DEFAULT_PEAK_TORQUE)[0]
-             for c in candidates]  # fmt: skip
+    alone = [
+        evaluate(suite, "backstepping", [c], args.runs, DEFAULT_PEAK_TORQUE)[0] for c in candidates
+    ]
     t2 = time.perf_counter()
     same = all(a["objective"] == b["objective"] for a, b in zip(together, alone, strict=True))
-    figures = {"candidates": args.candidates, "runs": args.runs, "tracks": args.tracks,
-               "together_s": t1 - t0, "one_by_one_s": t2 - t1,
-               "ratio": (t1 - t0) / (t2 - t1), "same_scores": same}  # fmt: skip
+    figures = {
+        "candidates": args.candidates,
+        "runs": args.runs,
+        "tracks": args.tracks,
+        "together_s": t1 - t0,
+        "one_by_one_s": t2 - t1,
+        "ratio": (t1 - t0) / (t2 - t1),
+        "same_scores": same,
+    }
     print(json.dumps(figures, indent=2))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:

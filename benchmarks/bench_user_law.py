@@ -27,7 +27,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
-EDITED = '''
+EDITED = """
 import time
 t0 = time.perf_counter()
 import sys
@@ -51,7 +51,7 @@ t2 = time.perf_counter()
 r = sc.simulate()
 t_builtin = time.perf_counter() - t2
 print(t_compile, t_first, t_builtin, t_import - t0)
-'''
+"""
 
 
 def _batch_times(batch, repeat):
@@ -66,14 +66,19 @@ def _batch_times(batch, repeat):
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     rng = np.random.default_rng(0)
     x0 = np.column_stack([rng.uniform(-1, 1, (batch, 3)), rng.uniform(-2, 2, (batch, 3))])
-    laws = {"built-in backstepping": ps.Backstepping(),
-            "user backstepping": UserBackstepping()}  # fmt: skip
+    laws = {"built-in backstepping": ps.Backstepping(), "user backstepping": UserBackstepping()}
     results, times = {}, {name: [] for name in laws}
 
     def run(law):
-        return ps.simulate(plant=sc.plant, controller=law, reference=sc.reference, initial=x0,
-                           duration=sc.duration, disturbance=sc.disturbance,
-                           method=ps.FixedStep(record_every=0))  # fmt: skip
+        return ps.simulate(
+            plant=sc.plant,
+            controller=law,
+            reference=sc.reference,
+            initial=x0,
+            duration=sc.duration,
+            disturbance=sc.disturbance,
+            method=ps.FixedStep(record_every=0),
+        )
 
     for name, law in laws.items():
         results[name] = run(law)  # compile or load
@@ -95,8 +100,13 @@ def _edit_and_rerun(tries):
             marker = f"\n# edit {time.time_ns()} {i}\nEDIT = {i}\n"
             Path(folder, "edited_law.py").write_text(source + marker, encoding="utf-8")
             code = EDITED.format(folder=folder, c1=5.0 + 0.01 * i)
-            done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                                  check=True, env=dict(os.environ))  # fmt: skip
+            done = subprocess.run(
+                [sys.executable, "-c", code],
+                capture_output=True,
+                text=True,
+                check=True,
+                env=dict(os.environ),
+            )
             out.append([float(v) for v in done.stdout.split()[-4:]])
     return out
 
@@ -111,19 +121,34 @@ def main(argv=None):
     best, agree = _batch_times(args.batch, args.repeat)
     builtin, user = best["built-in backstepping"], best["user backstepping"]
     steps = args.batch * 30_000
-    print(f"batch of {args.batch}, built-in backstepping : {builtin:.3f} s "
-          f"({steps / builtin / 1e6:.2f} M drone-steps/s)")
-    print(f"batch of {args.batch}, user backstepping     : {user:.3f} s "
-          f"({steps / user / 1e6:.2f} M drone-steps/s) → ratio {user / builtin:.3f} "
-          f"(metrics agree to {agree:.1e} relative)")
+    print(
+        f"batch of {args.batch}, built-in backstepping : {builtin:.3f} s "
+        f"({steps / builtin / 1e6:.2f} M drone-steps/s)"
+    )
+    print(
+        f"batch of {args.batch}, user backstepping     : {user:.3f} s "
+        f"({steps / user / 1e6:.2f} M drone-steps/s) → ratio {user / builtin:.3f} "
+        f"(metrics agree to {agree:.1e} relative)"
+    )
     edits = _edit_and_rerun(args.edits)
     for compile_s, first_s, builtin_s, import_s in edits:
-        print(f"edited user law: compile {compile_s:.2f} s, first result of the process "
-              f"{first_s:.2f} s (import {import_s:.2f} s); then a built-in run {builtin_s:.3f} s")
-    figures = {"batch": args.batch, "builtin_s": builtin, "user_s": user,
-               "ratio": user / builtin, "metrics_relative_difference": agree,
-               "edits": [dict(zip(("compile_s", "first_result_s", "builtin_after_s", "import_s"),
-                                  e, strict=True)) for e in edits]}  # fmt: skip
+        print(
+            f"edited user law: compile {compile_s:.2f} s, first result of the process "
+            f"{first_s:.2f} s (import {import_s:.2f} s); then a built-in run {builtin_s:.3f} s"
+        )
+    figures = {
+        "batch": args.batch,
+        "builtin_s": builtin,
+        "user_s": user,
+        "ratio": user / builtin,
+        "metrics_relative_difference": agree,
+        "edits": [
+            dict(
+                zip(("compile_s", "first_result_s", "builtin_after_s", "import_s"), e, strict=True)
+            )
+            for e in edits
+        ],
+    }
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2), encoding="utf-8")
     return figures

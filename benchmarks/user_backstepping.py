@@ -42,10 +42,8 @@ class UserBackstepping:
         al2 = -sf * r1 + cf * ct * r2 - c1 * z2
         # α̇ = (d/dt S⁻¹) Θ̇d + S⁻¹ Θ̈d − c1 ż1
         ad0 = -ct * d1 * r2 + a0 - st * a2 - c1 * e0
-        ad1 = (-sf * d0 * r1 + (cf * ct * d0 - sf * st * d1) * r2
-               + cf * a1 + sf * ct * a2 - c1 * e1)  # fmt: skip
-        ad2 = (-cf * d0 * r1 + (-sf * ct * d0 - cf * st * d1) * r2
-               - sf * a1 + cf * ct * a2 - c1 * e2)  # fmt: skip
+        ad1 = -sf * d0 * r1 + (cf * ct * d0 - sf * st * d1) * r2 + cf * a1 + sf * ct * a2 - c1 * e1
+        ad2 = -cf * d0 * r1 + (-sf * ct * d0 - cf * st * d1) * r2 - sf * a1 + cf * ct * a2 - c1 * e2
         # Sᵀ z1
         s0 = z0
         s1 = sf * tt * z0 + cf * z1 + sf / ct * z2

@@ -21,10 +21,19 @@ check_law(PD(kp=3.0))  # raises, naming the property, if the law breaks the prot
 x0 = np.zeros((100, 6))
 x0[:, :3] = np.random.default_rng(0).uniform(-0.5, 0.5, (100, 3))
 for law in (PD(kp=3.0, kd=0.4), ps.PaperPPT(ts=6.0)):
-    result = ps.simulate(plant=scenario.plant, controller=law, reference=scenario.reference,
-                         disturbance=scenario.disturbance, initial=x0, duration=20.0,
-                         method=ps.FixedStep(dt=1e-3, record_every=0), deadline=6.0)
+    result = ps.simulate(
+        plant=scenario.plant,
+        controller=law,
+        reference=scenario.reference,
+        disturbance=scenario.disturbance,
+        initial=x0,
+        duration=20.0,
+        method=ps.FixedStep(dt=1e-3, record_every=0),
+        deadline=6.0,
+    )
     frame = result.metrics_frame()
-    print(f"{type(law).__name__:8s} max|z1| at 6 s: median {frame['error_at_ts'].median():.3g} "
-          f"rad; steady error max {frame['steady_error'].max():.3g} rad; "
-          f"peak torque max {frame['peak_torque'].max():.3g} N·m")
+    print(
+        f"{type(law).__name__:8s} max|z1| at 6 s: median {frame['error_at_ts'].median():.3g} "
+        f"rad; steady error max {frame['steady_error'].max():.3g} rad; "
+        f"peak torque max {frame['peak_torque'].max():.3g} N·m"
+    )

@@ -15,9 +15,16 @@ scenario = load_scenario(here / "waypoints.toml")  # [reference] kind = "waypoin
 result = scenario.simulate()
 print(f"waypoints: {result!r}; max|z1| at ts {result.metrics_of(0)['error_at_ts']:.3g} rad")
 
-figure_eight = ps.simulate(plant=scenario.plant, controller=ps.PaperPPT(ts=6.0),
-                           reference=FigureEight(amplitude=0.4), initial=scenario.initial,
-                           duration=20.0, disturbance=scenario.disturbance)
+figure_eight = ps.simulate(
+    plant=scenario.plant,
+    controller=ps.PaperPPT(ts=6.0),
+    reference=FigureEight(amplitude=0.4),
+    initial=scenario.initial,
+    duration=20.0,
+    disturbance=scenario.disturbance,
+)
 metrics = figure_eight.metrics_of(0)
-print(f"figure eight: max|z1| at ts {metrics['error_at_ts']:.3g} rad, steady "
-      f"{metrics['steady_error']:.3g} rad, peak torque {metrics['peak_torque']:.3g} N·m")
+print(
+    f"figure eight: max|z1| at ts {metrics['error_at_ts']:.3g} rad, steady "
+    f"{metrics['steady_error']:.3g} rad, peak torque {metrics['peak_torque']:.3g} N·m"
+)

@@ -22,10 +22,15 @@ from pathlib import Path
 import numpy as np
 
 #: The laws flown: a label, the kind and its parameters (the defaults, or another ts).
-LAWS = {"paper-ppt": ("paper-ppt", {}), "paper-ppt (ts = 1 s)": ("paper-ppt", {"ts": 1.0}),
-        "pt-observer": ("pt-observer", {}), "pt-observer (ts = 1 s)": ("pt-observer", {"ts": 1.0}),
-        "px4": ("px4", {}), "se3-attitude": ("se3-attitude", {}),
-        "backstepping": ("backstepping", {})}  # fmt: skip
+LAWS = {
+    "paper-ppt": ("paper-ppt", {}),
+    "paper-ppt (ts = 1 s)": ("paper-ppt", {"ts": 1.0}),
+    "pt-observer": ("pt-observer", {}),
+    "pt-observer (ts = 1 s)": ("pt-observer", {"ts": 1.0}),
+    "px4": ("px4", {}),
+    "se3-attitude": ("se3-attitude", {}),
+    "backstepping": ("backstepping", {}),
+}
 #: Light turbulence: the wind at 20 ft, m/s (MIL-F-8785C).
 LIGHT = 7.7
 HEIGHT, AIRSPEED, DURATION, SPREAD = 5.0, 2.0, 20.0, 0.5
@@ -39,15 +44,24 @@ def document(law: str, start, run: int, seed: int, parameters=None) -> dict:
     from prescribed.model.wind import Dryden
 
     wind = Dryden.low_altitude(HEIGHT, LIGHT, AIRSPEED)
-    return {"duration": DURATION, "plant": {"model": "rigid-body", "drag": True},
-            "vehicle": {"preset": "paper", "drag": list(DRAG)},
-            "initial": {"position": list(start)},
-            "trajectory": {"kind": "lissajous", "height": HEIGHT},
-            "position": {"kind": "se3"}, "controller": {"kind": law, **(parameters or {})},
-            "wind": {"kind": "dryden", "sigma": list(wind.sigma),
-                     "length_scale": list(wind.length_scale), "airspeed": AIRSPEED,
-                     "seed": seed, "run": run},
-            "simulation": {"dt": 0.001}}  # fmt: skip
+    return {
+        "duration": DURATION,
+        "plant": {"model": "rigid-body", "drag": True},
+        "vehicle": {"preset": "paper", "drag": list(DRAG)},
+        "initial": {"position": list(start)},
+        "trajectory": {"kind": "lissajous", "height": HEIGHT},
+        "position": {"kind": "se3"},
+        "controller": {"kind": law, **(parameters or {})},
+        "wind": {
+            "kind": "dryden",
+            "sigma": list(wind.sigma),
+            "length_scale": list(wind.length_scale),
+            "airspeed": AIRSPEED,
+            "seed": seed,
+            "run": run,
+        },
+        "simulation": {"dt": 0.001},
+    }
 
 
 def starts(count: int, seed: int) -> np.ndarray:
@@ -68,13 +82,28 @@ def fly_law(law: str, parameters: dict, points: np.ndarray, seed: int):
 def summary(batch) -> dict:
     """Medians, 95th percentiles and counts of one law's flights."""
     ok = np.array([s == "ok" for s in batch.status])
-    out = {"runs": len(ok), "ok": int(ok.sum()),
-           "statuses": {s: batch.status.count(s) for s in sorted(set(batch.status))}}
-    for name in ("position_rmse", "position_max_error", "attitude_rmse", "saturation_time",
-                 "energy", "torque_peak_x", "torque_peak_y", "torque_peak_z", "thrust_peak"):
+    out = {
+        "runs": len(ok),
+        "ok": int(ok.sum()),
+        "statuses": {s: batch.status.count(s) for s in sorted(set(batch.status))},
+    }
+    for name in (
+        "position_rmse",
+        "position_max_error",
+        "attitude_rmse",
+        "saturation_time",
+        "energy",
+        "torque_peak_x",
+        "torque_peak_y",
+        "torque_peak_z",
+        "thrust_peak",
+    ):
         values = batch.metric(name)[ok]
-        out[name] = ({"median": float(np.median(values)), "p95": float(np.percentile(values, 95))}
-                     if ok.any() else None)  # fmt: skip
+        out[name] = (
+            {"median": float(np.median(values)), "p95": float(np.percentile(values, 95))}
+            if ok.any()
+            else None
+        )
     saturated = batch.metric("saturation_time")[ok] > 0
     out["runs_saturated"] = int(saturated.sum())
     return out
@@ -90,9 +119,12 @@ def first_flight(result) -> dict:
     rec = result.record[~np.isnan(result.record[:, 0])]
     error = np.abs((rec[:, 14:16] - rec[:, 20:22] + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
     early = min(round(0.5 / (rec[1, 0] - rec[0, 0])), len(rec) - 1)
-    return {"torque_at_0_5": float(np.linalg.norm(rec[early, 24:27])),
-            "largest_attitude_error": float(error.max()),
-            "at": float(rec[int(np.argmax(error)), 0]), "end": float(rec[-1, 0])}
+    return {
+        "torque_at_0_5": float(np.linalg.norm(rec[early, 24:27])),
+        "largest_attitude_error": float(error.max()),
+        "at": float(rec[int(np.argmax(error)), 0]),
+        "end": float(rec[-1, 0]),
+    }
 
 
 def write_page(out: Path, results: dict, count: int, seed: int) -> None:
@@ -100,19 +132,25 @@ def write_page(out: Path, results: dict, count: int, seed: int) -> None:
     rows = []
     for law, s in results.items():
         statuses = ", ".join(f"{k} {v}" for k, v in s["statuses"].items())
-        torque = None if s["torque_peak_x"] is None else {
-            "median": max(s[f"torque_peak_{a}"]["median"] for a in "xy")}
-        rows.append(f"| `{law}` | {s['ok']}/{s['runs']} ({statuses}) | "
-                    f"{_fmt(s['position_rmse'])} / {_fmt(s['position_rmse'], 'p95')} | "
-                    f"{_fmt(s['position_max_error'])} | "
-                    f"{_fmt(s['attitude_rmse'])} / {_fmt(s['attitude_rmse'], 'p95')} | "
-                    f"{_fmt(torque)} | {_fmt(s['saturation_time'], 'p95')} "
-                    f"({s['runs_saturated']} run{'s' if s['runs_saturated'] != 1 else ''}) | "
-                    f"{_fmt(s['energy'], digits=4)} |")
+        torque = (
+            None
+            if s["torque_peak_x"] is None
+            else {"median": max(s[f"torque_peak_{a}"]["median"] for a in "xy")}
+        )
+        rows.append(
+            f"| `{law}` | {s['ok']}/{s['runs']} ({statuses}) | "
+            f"{_fmt(s['position_rmse'])} / {_fmt(s['position_rmse'], 'p95')} | "
+            f"{_fmt(s['position_max_error'])} | "
+            f"{_fmt(s['attitude_rmse'])} / {_fmt(s['attitude_rmse'], 'p95')} | "
+            f"{_fmt(torque)} | {_fmt(s['saturation_time'], 'p95')} "
+            f"({s['runs_saturated']} run{'s' if s['runs_saturated'] != 1 else ''}) | "
+            f"{_fmt(s['energy'], digits=4)} |"
+        )
     flying = {law: s for law, s in results.items() if s["ok"] == s["runs"]}
     best = min(flying, key=lambda law: flying[law]["position_rmse"]["median"]) if flying else None
     lines = [
-        "# Attitude laws in the loop: a figure of eight in turbulence", "",
+        "# Attitude laws in the loop: a figure of eight in turbulence",
+        "",
         f"{count} flights per law (seed {seed}), generated by `examples/flight_study.py`: the "
         f"paper's 2 kg vehicle with parasitic drag {DRAG} N/(m/s)² (RotorPy's Hummingbird's "
         "scaled by the square of the arm length; the wind acts through it), Lee's SE(3) "
@@ -122,23 +160,33 @@ def write_page(out: Path, results: dict, count: int, seed: int) -> None:
         f"low-altitude Dryden turbulence (W₂₀ = {LIGHT} m/s, carried at {AIRSPEED:g} m/s, "
         f"each flight its own field), starts uniform within ±{SPREAD} m of the first point, "
         "at rest. Every law at its defaults, nothing tuned. Medians (and 95th percentiles) "
-        "over the flights that ended `ok`.", "",
+        "over the flights that ended `ok`.",
+        "",
         "| law | ok | position RMSE (m) | max position error (m) | attitude RMSE (rad) | "
         "peak roll/pitch torque (N·m) | saturated time, p95 (s) | energy (J) |",
-        "|---|---|---|---|---|---|---|---|", *rows, "",
-        "![position RMSE per law](figures/position_rmse.png)", "",
-        "![paths from one start](figures/paths.png)", "", "## What it says", ""]
+        "|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+        "![position RMSE per law](figures/position_rmse.png)",
+        "",
+        "![paths from one start](figures/paths.png)",
+        "",
+        "## What it says",
+        "",
+    ]
     if best is None:
         lines.append("No law flew every flight to the end.")
     else:
         b = flying[best]
-        lines.append(f"- **`{best}` flies best** of the laws that flew every flight: median "
-                     f"position RMSE "
-                     f"{b['position_rmse']['median']:.3g} m, attitude RMSE "
-                     f"{b['attitude_rmse']['median']:.3g} rad, at a median peak roll/pitch "
-                     f"torque of {max(b[f'torque_peak_{a}']['median'] for a in 'xy'):.3g} "
-                     f"N·m, {b['runs_saturated']} of {b['runs']} flights touching a rotor "
-                     f"limit, and {b['energy']['median']:.4g} J of rotor energy.")
+        lines.append(
+            f"- **`{best}` flies best** of the laws that flew every flight: median "
+            f"position RMSE "
+            f"{b['position_rmse']['median']:.3g} m, attitude RMSE "
+            f"{b['attitude_rmse']['median']:.3g} rad, at a median peak roll/pitch "
+            f"torque of {max(b[f'torque_peak_{a}']['median'] for a in 'xy'):.3g} "
+            f"N·m, {b['runs_saturated']} of {b['runs']} flights touching a rotor "
+            f"limit, and {b['energy']['median']:.4g} J of rotor energy."
+        )
         for law, s in flying.items():
             if law != best:
                 lines.append(
@@ -146,24 +194,33 @@ def write_page(out: Path, results: dict, count: int, seed: int) -> None:
                     f"({s['position_rmse']['median'] / b['position_rmse']['median']:.2f}× "
                     f"`{best}`'s), peak torque "
                     f"{max(s[f'torque_peak_{a}']['median'] for a in 'xy'):.3g} N·m, "
-                    f"energy {s['energy']['median']:.4g} J.")
+                    f"energy {s['energy']['median']:.4g} J."
+                )
     for law, s in results.items():
         if s["ok"] < s["runs"]:
             lost = ", ".join(f"{v} {k}" for k, v in s["statuses"].items() if k != "ok")
             f = s["first_lost"]
-            verdict = ("does not fly the figure" if s["ok"] < s["runs"] / 2
-                       else f"flies {s['ok']} of the {s['runs']} flights")  # fmt: skip
-            lines.append(f"- `{law}` {verdict}: {lost} of {s['runs']} flights. In "
-                         f"flight {f['flight']}, the first lost, it commands "
-                         f"{f['torque_at_0_5']:.2g} N·m at t = 0.5 s "
-                         f"while the position loop asks for a tilt, the roll or pitch error "
-                         f"reaches {f['largest_attitude_error']:.2f} rad (at t = "
-                         f"{f['at']:.2f} s) and the flight ends at t = {f['end']:.2f} s.")
-    lines += ["", "A prescribed-time law's gain starts small and grows without bound as t "
-              "nears ts (eqs. 17 and 21 with ts counted from t = 0): as an inner loop from "
-              "t = 0 it lets the attitude error grow while its gain is small. With ts = 1 s "
-              "its after-ts law takes over after a second; the rows with ts = 1 s show what "
-              "that costs in torque (the peak is commanded near ts; the rotors clip it)."]
+            verdict = (
+                "does not fly the figure"
+                if s["ok"] < s["runs"] / 2
+                else f"flies {s['ok']} of the {s['runs']} flights"
+            )
+            lines.append(
+                f"- `{law}` {verdict}: {lost} of {s['runs']} flights. In "
+                f"flight {f['flight']}, the first lost, it commands "
+                f"{f['torque_at_0_5']:.2g} N·m at t = 0.5 s "
+                f"while the position loop asks for a tilt, the roll or pitch error "
+                f"reaches {f['largest_attitude_error']:.2f} rad (at t = "
+                f"{f['at']:.2f} s) and the flight ends at t = {f['end']:.2f} s."
+            )
+    lines += [
+        "",
+        "A prescribed-time law's gain starts small and grows without bound as t "
+        "nears ts (eqs. 17 and 21 with ts counted from t = 0): as an inner loop from "
+        "t = 0 it lets the attitude error grow while its gain is small. With ts = 1 s "
+        "its after-ts law takes over after a second; the rows with ts = 1 s show what "
+        "that costs in torque (the peak is commanded near ts; the rotors clip it).",
+    ]
     (out / "study.md").write_text("\n".join(lines) + "\n")
 
 
@@ -209,8 +266,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("flight-study"))
     parser.add_argument("--runs", type=int, default=200)
     parser.add_argument("--seed", type=int, default=2026)
-    parser.add_argument("--laws", default=",".join(LAWS),
-                        help="comma-separated labels of LAWS or kinds")
+    parser.add_argument(
+        "--laws", default=",".join(LAWS), help="comma-separated labels of LAWS or kinds"
+    )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     points = starts(args.runs, args.seed)
@@ -222,11 +280,14 @@ def main() -> None:
         examples[law] = flights[0].simulate()
         lost = [i for i, status in enumerate(batch.status) if status != "ok"]
         if lost:
-            results[law]["first_lost"] = {"flight": lost[0],
-                                          **first_flight(flights[lost[0]].simulate())}
+            results[law]["first_lost"] = {
+                "flight": lost[0],
+                **first_flight(flights[lost[0]].simulate()),
+            }
         print(f"{law}: {results[law]['ok']}/{args.runs} ok", flush=True)
-    (args.out / "study.json").write_text(json.dumps(
-        {"runs": args.runs, "seed": args.seed, "laws": results}, indent=2) + "\n")
+    (args.out / "study.json").write_text(
+        json.dumps({"runs": args.runs, "seed": args.seed, "laws": results}, indent=2) + "\n"
+    )
     write_page(args.out, results, args.runs, args.seed)
     plot(args.out, batches, examples)
 

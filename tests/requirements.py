@@ -29,14 +29,18 @@ def have(*modules: str) -> bool:
 
 def require_extra(extra: str, *modules: str) -> None:
     """Require the modules of the optional ``extra``, naming the line that installs it."""
-    require(have(*modules), f"needs the [{extra}] extra ({', '.join(modules)}): "
-                            f"pip install -e \".[{extra}]\"")  # fmt: skip
+    require(
+        have(*modules),
+        f'needs the [{extra}] extra ({", ".join(modules)}): pip install -e ".[{extra}]"',
+    )
 
 
 def require_compiler() -> None:
     """Require a C compiler (``$CC``, else ``cc``)."""
-    require(shutil.which(os.environ.get("CC") or "cc") is not None,
-            "no C compiler (cc or $CC) is installed: apt-get install gcc")  # fmt: skip
+    require(
+        shutil.which(os.environ.get("CC") or "cc") is not None,
+        "no C compiler (cc or $CC) is installed: apt-get install gcc",
+    )
 
 
 def require_extra_here(extra: str, *modules: str) -> None:
@@ -44,7 +48,7 @@ def require_extra_here(extra: str, *modules: str) -> None:
     module is skipped (or, under CI, fails to collect) when they are missing."""
     if have(*modules):
         return
-    reason = f"needs the [{extra}] extra ({', '.join(modules)}): pip install -e \".[{extra}]\""
+    reason = f'needs the [{extra}] extra ({", ".join(modules)}): pip install -e ".[{extra}]"'
     if os.environ.get("CI"):
         pytest.fail(f"{reason} (CI is set, so this fails instead of skipping)", pytrace=False)
     pytest.skip(reason, allow_module_level=True)

@@ -12,8 +12,11 @@ import prescribed
 def main(path: str) -> int:
     with open(path, encoding="utf-8") as handle:
         ids = set(re.findall(r'id="(prescribed\.[A-Za-z_0-9.]+)"', handle.read()))
-    missing = [name for name in prescribed.__all__
-               if f"prescribed.{name}" not in ids and not any(i.endswith(f".{name}") for i in ids)]
+    missing = [
+        name
+        for name in prescribed.__all__
+        if f"prescribed.{name}" not in ids and not any(i.endswith(f".{name}") for i in ids)
+    ]
     if missing:
         print(f"{path}: no API entry for {', '.join(missing)}", file=sys.stderr)
         return 1

@@ -109,11 +109,18 @@ def _bash(block: Block, page: Path, workdir: Path) -> str:
     env = dict(os.environ, MPLBACKEND="Agg", PRESCRIBED_PYTHON=sys.executable)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
     prelude = 'prescribed() { "$PRESCRIBED_PYTHON" -m prescribed "$@"; }\n'
-    done = subprocess.run(["bash", "-e", "-o", "pipefail", "-c", prelude + block.code],
-                          cwd=workdir, env=env, capture_output=True, text=True)  # fmt: skip
+    done = subprocess.run(
+        ["bash", "-e", "-o", "pipefail", "-c", prelude + block.code],
+        cwd=workdir,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     if done.returncode != 0:
-        raise TutorialError(f"{page}:{block.first}: the bash block exited {done.returncode}\n"
-                            f"{done.stdout}{done.stderr}")  # fmt: skip
+        raise TutorialError(
+            f"{page}:{block.first}: the bash block exited {done.returncode}\n"
+            f"{done.stdout}{done.stderr}"
+        )
     return done.stdout
 
 
@@ -188,8 +195,9 @@ def run_page(page: Path, workdir: Path, echo: bool = True) -> tuple[dict, dict[i
 
 def _with_outputs(page: Path, outputs: dict[int, str]) -> str:
     lines = page.read_text(encoding="utf-8").splitlines()
-    for block in sorted((b for b in blocks(page) if b.role == "output"),
-                        key=lambda b: b.first, reverse=True):  # fmt: skip
+    for block in sorted(
+        (b for b in blocks(page) if b.role == "output"), key=lambda b: b.first, reverse=True
+    ):
         text = outputs.get(block.first, "").rstrip("\n").splitlines() or [""]
         lines[block.first - 1 : block.last] = text
     return "\n".join(lines) + "\n"

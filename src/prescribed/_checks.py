@@ -76,8 +76,9 @@ def inertia_matrix(value, name: str = "inertia") -> np.ndarray:
     if np.abs(arr - arr.T).max() > 1e-12 * np.abs(arr).max() + 1e-15:
         raise ValueError(f"{name} must be symmetric, got {arr.tolist()}")
     if np.abs(arr).max() > MAX_INERTIA:
-        raise ValueError(f"{name} must have entries of at most {MAX_INERTIA:g} kg·m², got "
-                         f"{np.abs(arr).max():g}")  # fmt: skip
+        raise ValueError(
+            f"{name} must have entries of at most {MAX_INERTIA:g} kg·m², got {np.abs(arr).max():g}"
+        )
     eig = np.linalg.eigvalsh(arr)
     if eig.min() <= 0.0:
         raise ValueError(

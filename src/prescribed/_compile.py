@@ -9,5 +9,11 @@ from .blocks.compile import (
 )
 from .blocks.entry import jit_options
 
-__all__ = ["BlockCompileError", "BlockError", "CompiledBlock", "compiled_block", "jit_options",
-           "where"]
+__all__ = [
+    "BlockCompileError",
+    "BlockError",
+    "CompiledBlock",
+    "compiled_block",
+    "jit_options",
+    "where",
+]

@@ -95,8 +95,11 @@ def resolved(value, plant=None, actuator=None):
 def marked_fields(cls) -> dict:
     """The quantity each field of ``cls`` whose default is a :func:`from_plant` marker reads,
     by field name (for a study that varies the vehicle but keeps the law's model nominal)."""
-    return {f.name: f.default.quantity for f in dataclasses.fields(cls)
-            if f.init and isinstance(f.default, FromPlant)}  # fmt: skip
+    return {
+        f.name: f.default.quantity
+        for f in dataclasses.fields(cls)
+        if f.init and isinstance(f.default, FromPlant)
+    }
 
 
 #: The scenario key each quantity is read from, for the quantities whose law fields keep the
@@ -127,8 +130,11 @@ def nominal_fields(cls, varied, nominal: Callable[[str], Any]) -> dict:
     """
     out = {}
     for f in dataclasses.fields(cls):
-        if f.init and isinstance(f.default, FromPlant) and \
-                VARIED_BY.get(f.default.quantity) in varied:  # fmt: skip
+        if (
+            f.init
+            and isinstance(f.default, FromPlant)
+            and VARIED_BY.get(f.default.quantity) in varied
+        ):
             value = nominal(f.default.quantity)
             if value is not None:
                 out[f.name] = value
@@ -138,8 +144,11 @@ def nominal_fields(cls, varied, nominal: Callable[[str], Any]) -> dict:
 def vehicle_values(cls, plant=None, actuator=None) -> dict:
     """The values of ``plant`` and ``actuator`` for the fields of ``cls`` whose default is a
     :func:`from_plant` marker, by field name."""
-    return {f.name: f.default.value(plant, actuator) for f in dataclasses.fields(cls)
-            if f.init and isinstance(f.default, FromPlant)}  # fmt: skip
+    return {
+        f.name: f.default.value(plant, actuator)
+        for f in dataclasses.fields(cls)
+        if f.init and isinstance(f.default, FromPlant)
+    }
 
 
 def bind(law, plant=None, actuator=None):
@@ -151,9 +160,11 @@ def bind(law, plant=None, actuator=None):
     """
     if not dataclasses.is_dataclass(law) or isinstance(law, type):
         return law
-    values = {f.name: getattr(law, f.name).value(plant, actuator)
-              for f in dataclasses.fields(law)
-              if f.init and isinstance(getattr(law, f.name, None), FromPlant)}  # fmt: skip
+    values = {
+        f.name: getattr(law, f.name).value(plant, actuator)
+        for f in dataclasses.fields(law)
+        if f.init and isinstance(getattr(law, f.name, None), FromPlant)
+    }
     if not values:
         return law
     with warnings.catch_warnings():
@@ -176,5 +187,16 @@ def _default_value(quantity: str):
     return _DEFAULTS[quantity]()
 
 
-__all__ = ["QUANTITIES", "VARIED_BY", "FromPlant", "bind", "define_default", "from_plant",
-           "is_from_plant", "marked_fields", "nominal_fields", "resolved", "vehicle_values"]
+__all__ = [
+    "QUANTITIES",
+    "VARIED_BY",
+    "FromPlant",
+    "bind",
+    "define_default",
+    "from_plant",
+    "is_from_plant",
+    "marked_fields",
+    "nominal_fields",
+    "resolved",
+    "vehicle_values",
+]

@@ -11,9 +11,23 @@ _ANSI = re.compile(r"\x1b\[[0-9;?]*[ -/]*[@-~]|\x1b[@-_]")
 _CONTROL = re.compile(r"[\x00-\x09\x0b-\x1f\x7f]")
 
 #: Lines of a Numba report that say where it was, not what went wrong.
-_NOISE = ("Failed in ", "During:", "File ", "<source elided>", "^", "- Of which", "There are ",
-          "Traceback", "Please", "For more information", "Enable logging", "Overload of function",
-          "With argument", "No match", "*")  # fmt: skip
+_NOISE = (
+    "Failed in ",
+    "During:",
+    "File ",
+    "<source elided>",
+    "^",
+    "- Of which",
+    "There are ",
+    "Traceback",
+    "Please",
+    "For more information",
+    "Enable logging",
+    "Overload of function",
+    "With argument",
+    "No match",
+    "*",
+)
 
 _WHERE = re.compile(r'File "([^"]+)", line (\d+)')
 

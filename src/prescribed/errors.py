@@ -10,4 +10,3 @@ class ScenarioError(ValueError):
         super().__init__(f"{field}: {message}" if field else message)
         self.field = field
         self.message = message
-

@@ -221,8 +221,9 @@ def _label(path: Path, roots: Iterable) -> str:
     return str(path)
 
 
-def provenance(blocks: Iterable = (), files: Iterable = (), backend: str | None = None,
-               roots: Iterable = ()) -> dict[str, str]:  # fmt: skip
+def provenance(
+    blocks: Iterable = (), files: Iterable = (), backend: str | None = None, roots: Iterable = ()
+) -> dict[str, str]:
     """What a result depends on besides its documents: ``{what: digest or version}``.
 
     Parameters
@@ -250,8 +251,12 @@ def provenance(blocks: Iterable = (), files: Iterable = (), backend: str | None 
     from ._jit import source_digest
 
     roots = list(roots)
-    out = {"prescribed": package_version(), "numba": numba.__version__, "numpy": numpy.__version__,
-           "python": platform.python_version()}  # fmt: skip
+    out = {
+        "prescribed": package_version(),
+        "numba": numba.__version__,
+        "numpy": numpy.__version__,
+        "python": platform.python_version(),
+    }
     if backend is not None:
         out["backend"] = str(backend)
     out["prescribed sources"] = source_digest()

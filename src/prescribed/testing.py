@@ -49,8 +49,9 @@ def _guarded(n: int) -> tuple[np.ndarray, np.ndarray]:
     return buf, buf[_GUARD : _GUARD + n]
 
 
-def evaluate(law: object, t: float, x: ArrayLike, ref: ArrayLike,
-             memory: np.ndarray | None = None) -> np.ndarray:
+def evaluate(
+    law: object, t: float, x: ArrayLike, ref: ArrayLike, memory: np.ndarray | None = None
+) -> np.ndarray:
     """The torque of ``law`` at time ``t`` (s), state ``x`` (6,) and reference ``ref`` (9,).
 
     Calls the law's compiled entry point, as the simulator does. ``memory``
@@ -74,14 +75,26 @@ def evaluate(law: object, t: float, x: ArrayLike, ref: ArrayLike,
     return tau
 
 
-def _call(compiled: Any, t: float, x: np.ndarray, ref: np.ndarray, row: np.ndarray,
-          memory: np.ndarray, tau: np.ndarray) -> None:
+def _call(
+    compiled: Any,
+    t: float,
+    x: np.ndarray,
+    ref: np.ndarray,
+    row: np.ndarray,
+    memory: np.ndarray,
+    tau: np.ndarray,
+) -> None:
     function = ENTRY_TYPE(compiled.address)
     pointer = ctypes.c_void_p
     before = memory.copy()
-    raised = function(float(t), pointer(x.ctypes.data), pointer(ref.ctypes.data),
-                      pointer(row.ctypes.data), pointer(memory.ctypes.data),
-                      pointer(tau.ctypes.data))  # fmt: skip
+    raised = function(
+        float(t),
+        pointer(x.ctypes.data),
+        pointer(ref.ctypes.data),
+        pointer(row.ctypes.data),
+        pointer(memory.ctypes.data),
+        pointer(tau.ctypes.data),
+    )
     compiled.raise_errors()
     if raised:  # a compiled law raised: its exception, raised again from Python
         exc = law_exception(compiled, t, x, ref, row, before)
@@ -107,13 +120,18 @@ def _references(rng: np.random.Generator, n: int) -> np.ndarray:
     return np.column_stack([value, rng.uniform(-1, 1, (n, 3)), rng.uniform(-1, 1, (n, 3))])
 
 
-def _pointwise(law: object, compiled: Any, row: np.ndarray, rng: np.random.Generator,
-               samples: int) -> None:
+def _pointwise(
+    law: object, compiled: Any, row: np.ndarray, rng: np.random.Generator, samples: int
+) -> None:
     """Finite output, memory and torque bounds, determinism."""
     m = compiled.memory_size
     deadline = deadline_of(law)
-    for x, ref, t in zip(_states(rng, samples), _references(rng, samples),
-                         _times(rng, samples, deadline), strict=True):  # fmt: skip
+    for x, ref, t in zip(
+        _states(rng, samples),
+        _references(rng, samples),
+        _times(rng, samples, deadline),
+        strict=True,
+    ):
         memory_buf, memory = _guarded(m)
         memory[:] = 0.0
         tau_buf, tau = _guarded(3)
@@ -121,15 +139,21 @@ def _pointwise(law: object, compiled: Any, row: np.ndarray, rng: np.random.Gener
         _call(compiled, t, x.copy(), ref.copy(), row, memory, tau)
         outside = np.concatenate([memory_buf[:_GUARD], memory_buf[_GUARD + m :]])
         if np.any(outside != _SENTINEL):
-            raise LawCheckError(law, "memory size", f"wrote outside its memory of {m} floats "
-                                "(declare memory_size in @law)")  # fmt: skip
+            raise LawCheckError(
+                law,
+                "memory size",
+                f"wrote outside its memory of {m} floats (declare memory_size in @law)",
+            )
         if np.any(tau_buf[:_GUARD] != _SENTINEL) or np.any(tau_buf[_GUARD + 3 :] != _SENTINEL):
             raise LawCheckError(law, "torque shape", "wrote outside tau[0:3]")
         if np.any(tau == _SENTINEL):
             raise LawCheckError(law, "torque shape", "did not write every entry of tau")
         if not np.all(np.isfinite(tau)):
-            raise LawCheckError(law, "finite torque", f"τ = {tau.tolist()} at t = {t:.6g} s, "
-                                f"x = {np.round(x, 6).tolist()}")  # fmt: skip
+            raise LawCheckError(
+                law,
+                "finite torque",
+                f"τ = {tau.tolist()} at t = {t:.6g} s, x = {np.round(x, 6).tolist()}",
+            )
         if not np.all(np.isfinite(memory)):
             raise LawCheckError(law, "finite memory", f"memory = {memory.tolist()}")
         again_memory = start.copy()
@@ -139,20 +163,25 @@ def _pointwise(law: object, compiled: Any, row: np.ndarray, rng: np.random.Gener
             raise LawCheckError(law, "deterministic", "two calls with the same input differ")
 
 
-def _rest(law: object, compiled: Any, row: np.ndarray, rng: np.random.Generator, samples: int,
-          atol: float) -> None:
+def _rest(
+    law: object, compiled: Any, row: np.ndarray, rng: np.random.Generator, samples: int, atol: float
+) -> None:
     """Zero error at rest (constant Θd, ω = 0, zero memory) gives zero torque."""
     deadline = deadline_of(law)
-    for value, t in zip(rng.uniform(-0.8, 0.8, (samples, 3)), _times(rng, samples, deadline),
-                        strict=True):  # fmt: skip
+    for value, t in zip(
+        rng.uniform(-0.8, 0.8, (samples, 3)), _times(rng, samples, deadline), strict=True
+    ):
         x = np.concatenate([value, np.zeros(3)])
         ref = np.concatenate([value, np.zeros(6)])
         tau = np.zeros(3)
         _call(compiled, t, x, ref, row, np.zeros(compiled.memory_size), tau)
         if np.abs(tau).max() > atol:
-            raise LawCheckError(law, "zero error at rest gives zero torque",
-                                f"τ = {tau.tolist()} N·m at Θ = Θd = {np.round(value, 4).tolist()}"
-                                f" rad, ω = 0, t = {t:.6g} s")  # fmt: skip
+            raise LawCheckError(
+                law,
+                "zero error at rest gives zero torque",
+                f"τ = {tau.tolist()} N·m at Θ = Θd = {np.round(value, 4).tolist()}"
+                f" rad, ω = 0, t = {t:.6g} s",
+            )
 
 
 def _closed_loop(law: object, plant: Plant, rng: np.random.Generator, duration: float) -> None:
@@ -160,25 +189,43 @@ def _closed_loop(law: object, plant: Plant, rng: np.random.Generator, duration: 
     reference = Constant(rng.uniform(-0.3, 0.3, 3))
     x0 = _states(rng, 3) * 0.3
     method = FixedStep(dt=1e-3, record_every=1)
-    kwargs: dict[str, Any] = {"plant": plant, "controller": law, "reference": reference,
-                              "duration": duration, "disturbance": NO_DISTURBANCE,
-                              "method": method}  # fmt: skip
+    kwargs: dict[str, Any] = {
+        "plant": plant,
+        "controller": law,
+        "reference": reference,
+        "duration": duration,
+        "disturbance": NO_DISTURBANCE,
+        "method": method,
+    }
     batch = simulate(initial=x0, **kwargs)
     for i in range(x0.shape[0]):
         single = simulate(initial=x0[i], **kwargs)
         for name in ("state", "torque", "metrics", "status", "rows"):
-            if not np.array_equal(getattr(batch, name)[i], getattr(single, name)[0],
-                                  equal_nan=True):  # fmt: skip
-                raise LawCheckError(law, "batch equals single runs",
-                                    f"run {i} of a batch differs from the same run alone "
-                                    f"({name}); a law must keep its state in memory only")
-    paper = simulate(initial=np.array([0.3, 0.2, -0.4, 0.0, 0.0, 0.0]), plant=plant,
-                     controller=law, reference=PAPER_REFERENCE, duration=duration,
-                     method=FixedStep(dt=1e-3, record_every=0))  # fmt: skip
+            if not np.array_equal(
+                getattr(batch, name)[i], getattr(single, name)[0], equal_nan=True
+            ):
+                raise LawCheckError(
+                    law,
+                    "batch equals single runs",
+                    f"run {i} of a batch differs from the same run alone "
+                    f"({name}); a law must keep its state in memory only",
+                )
+    paper = simulate(
+        initial=np.array([0.3, 0.2, -0.4, 0.0, 0.0, 0.0]),
+        plant=plant,
+        controller=law,
+        reference=PAPER_REFERENCE,
+        duration=duration,
+        method=FixedStep(dt=1e-3, record_every=0),
+    )
     status = paper.statuses()[0]
     if status.label != "ok" or not np.isfinite(paper.metrics[0, 3]):
-        raise LawCheckError(law, "closed loop", f"a {duration} s run of the paper's "
-                            f"reference from Θ(0) = [0.3, 0.2, −0.4] ended {status.label}")
+        raise LawCheckError(
+            law,
+            "closed loop",
+            f"a {duration} s run of the paper's "
+            f"reference from Θ(0) = [0.3, 0.2, −0.4] ended {status.label}",
+        )
 
 
 def _lanes_agree(law: object, plant: Plant) -> None:
@@ -191,8 +238,14 @@ def _lanes_agree(law: object, plant: Plant) -> None:
 
     if lane_backend.compiler() is None:
         return
-    batch = pack(plant, law, PAPER_REFERENCE, NO_DISTURBANCE, np.zeros(6),
-                 MetricSpec(deadline=deadline_of(law)))  # fmt: skip
+    batch = pack(
+        plant,
+        law,
+        PAPER_REFERENCE,
+        NO_DISTURBANCE,
+        np.zeros(6),
+        MetricSpec(deadline=deadline_of(law)),
+    )
     key = lane_backend._key(batch, FixedStep(record_every=0))
     try:
         lib = lane_backend._library(*key)
@@ -204,8 +257,15 @@ def _lanes_agree(law: object, plant: Plant) -> None:
         raise LawCheckError(law, "lanes agree with numba", why)
 
 
-def check_law(law: object, *, plant: Plant | None = None, seed: int = 0, samples: int = 200,
-              duration: float = 2.0, rest_atol: float = 1e-9) -> None:  # fmt: skip
+def check_law(
+    law: object,
+    *,
+    plant: Plant | None = None,
+    seed: int = 0,
+    samples: int = 200,
+    duration: float = 2.0,
+    rest_atol: float = 1e-9,
+) -> None:
     """Check that ``law`` satisfies the law protocol; raise on the first property that fails.
 
     Properties, in order: the class is a registered law; the torque has three

@@ -21,11 +21,18 @@ NAMES = [n for n in CONTROLLERS if n != "none"]
 # Steady max|z1| (rad, t ≥ 11 s) each default law reaches on paper-ts6-accel, ideal actuator,
 # as measured; the assertion allows 10 % above it.
 STEADY = {
-    "paper-ppt": 0.0165, "backstepping": 0.0165, "cascade-pid": 0.0536, "smc": 0.00463,
-    "finite-time": 0.000708, "fixed-time": 0.00133, "pt-scaling": 0.0193,
-    "predefined-time": 0.00371, "pt-observer": 1.68e-7, "px4": 0.0909,
+    "paper-ppt": 0.0165,
+    "backstepping": 0.0165,
+    "cascade-pid": 0.0536,
+    "smc": 0.00463,
+    "finite-time": 0.000708,
+    "fixed-time": 0.00133,
+    "pt-scaling": 0.0193,
+    "predefined-time": 0.00371,
+    "pt-observer": 1.68e-7,
+    "px4": 0.0909,
     "se3-attitude": 0.0561,
-}  # fmt: skip
+}
 
 
 @pytest.fixture(scope="module")
@@ -37,8 +44,9 @@ PLANTS = ("euler", "quaternion")
 
 
 def _on(scenario, plant_model):
-    return dataclasses.replace(scenario, plant=dataclasses.replace(scenario.plant,
-                                                                   model=plant_model))
+    return dataclasses.replace(
+        scenario, plant=dataclasses.replace(scenario.plant, model=plant_model)
+    )
 
 
 def _with(scenario, name, **changes):
@@ -46,8 +54,9 @@ def _with(scenario, name, **changes):
 
 
 def _states(rng, n):
-    return np.column_stack([rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (n, 3)),
-                            rng.uniform(-2, 2, (n, 3))])  # fmt: skip
+    return np.column_stack(
+        [rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (n, 3)), rng.uniform(-2, 2, (n, 3))]
+    )
 
 
 @pytest.mark.parametrize("plant", PLANTS)
@@ -61,8 +70,9 @@ def test_batch_shapes_and_batch_equals_singles(scenario, rng, name, plant):
     for i in range(5):
         single = sc.simulate(initial=x0[i])
         for field in ("state", "torque", "metrics", "status", "rows"):
-            assert np.array_equal(getattr(batch, field)[i], getattr(single, field)[0],
-                                  equal_nan=True), field  # fmt: skip
+            assert np.array_equal(
+                getattr(batch, field)[i], getattr(single, field)[0], equal_nan=True
+            ), field
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -141,15 +151,24 @@ def test_runs_with_rotors_in_the_loop(scenario, name, plant):
     assert np.allclose(applied, res.applied_torque[0], rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("law", [ps.FixedTime(), ps.PredefinedTime(), ps.PTScaling(ts=6.0),
-                                 ps.PaperPPT(ts=6.0)], ids=lambda c: type(c).__name__)
+@pytest.mark.parametrize(
+    "law",
+    [ps.FixedTime(), ps.PredefinedTime(), ps.PTScaling(ts=6.0), ps.PaperPPT(ts=6.0)],
+    ids=lambda c: type(c).__name__,
+)
 def test_time_bounded_laws_settle_before_their_bound_without_disturbance(rng, law):
     """The designer's claim: from any state, settled (here within 1e-3 rad) by the bound."""
     bound = getattr(law, "settling_bound", None) or ps.deadline_of(law)
     x0 = _states(rng, 100)
-    res = ps.simulate(plant=ps.Plant(), controller=law, reference=ps.PAPER_REFERENCE, initial=x0,
-                      duration=float(np.ceil(2 * bound)), method=ps.FixedStep(record_every=0),
-                      tol=1e-3)
+    res = ps.simulate(
+        plant=ps.Plant(),
+        controller=law,
+        reference=ps.PAPER_REFERENCE,
+        initial=x0,
+        duration=float(np.ceil(2 * bound)),
+        method=ps.FixedStep(record_every=0),
+        tol=1e-3,
+    )
     settling = res.metrics[:, ps.METRIC_NAMES.index("settling_time")]
     assert np.all(res.status == 0)
     assert np.all(settling <= bound), settling.max()

@@ -51,12 +51,19 @@ AERO_KEYS = ("c_Dx", "c_Dy", "c_Dz", "k_d", "k_z", "k_h", "k_flap")
 def _rotorpy_flight(params, aero):
     """Positions (N + 1, 3) of RotorPy flying its circle from (1, 0, 0) at hover."""
     hover = np.sqrt(params["mass"] * 9.81 / (4 * params["k_eta"]))
-    state = {"x": np.array([1.0, 0.0, 0.0]), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]),
-             "w": np.zeros(3), "wind": np.zeros(3), "rotor_speeds": np.full(4, hover)}
+    state = {
+        "x": np.array([1.0, 0.0, 0.0]),
+        "v": np.zeros(3),
+        "q": np.array([0, 0, 0, 1.0]),
+        "w": np.zeros(3),
+        "wind": np.zeros(3),
+        "rotor_speeds": np.full(4, hover),
+    }
     vehicle = Multirotor(params, initial_state=copy.deepcopy(state), aero=aero)
     controller = SE3Control(params)
-    circle = ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1, 1, 0]),
-                                freq=np.array([0.2, 0.2, 0]))  # fmt: skip
+    circle = ThreeDCircularTraj(
+        center=np.zeros(3), radius=np.array([1, 1, 0]), freq=np.array([0.2, 0.2, 0])
+    )
     positions = [state["x"].copy()]
     for k in range(round(DURATION / DT)):
         t = k * DT
@@ -72,16 +79,17 @@ def ours():
     return result
 
 
-@pytest.mark.parametrize(("name", "module"), [("crazyflie", crazyflie_params),
-                                              ("hummingbird", hummingbird_params)])
+@pytest.mark.parametrize(
+    ("name", "module"), [("crazyflie", crazyflie_params), ("hummingbird", hummingbird_params)]
+)
 def test_presets_are_rotorpys_parameters(name, module):
     params = module.quad_params
     v = Vehicle.preset(name)
     assert v.mass == params["mass"]
-    np.testing.assert_array_equal(np.diag(v.inertia), [params["Ixx"], params["Iyy"],
-                                                       params["Izz"]])  # fmt: skip
-    np.testing.assert_allclose(v.rotor_positions, np.array(list(params["rotor_pos"].values())),
-                               rtol=1e-10)  # fmt: skip
+    np.testing.assert_array_equal(np.diag(v.inertia), [params["Ixx"], params["Iyy"], params["Izz"]])
+    np.testing.assert_allclose(
+        v.rotor_positions, np.array(list(params["rotor_pos"].values())), rtol=1e-10
+    )
     np.testing.assert_array_equal(v.rotor_directions, params["rotor_directions"])
     assert (v.thrust_coefficient, v.moment_coefficient) == (params["k_eta"], params["k_m"])
     assert v.motor_time_constant == params["tau_m"]
@@ -93,18 +101,27 @@ def test_presets_are_rotorpys_parameters(name, module):
 def test_position_loop_is_rotorpys_se3control():
     params = crazyflie_params.quad_params
     controller, pos = SE3Control(params), SE3Position(mass=params["mass"])
-    circle = ThreeDCircularTraj(center=np.zeros(3), radius=np.array([1, 1, 0]),
-                                freq=np.array([0.2, 0.2, 0]))  # fmt: skip
+    circle = ThreeDCircularTraj(
+        center=np.zeros(3), radius=np.array([1, 1, 0]), freq=np.array([0.2, 0.2, 0])
+    )
     rng = np.random.default_rng(0)
     for t in (0.0, 1.3, 3.7):
         q = rng.normal(size=4)
         q = 0.2 * q / np.linalg.norm(q) + np.array([1.0, 0, 0, 0])
         q /= np.linalg.norm(q)
-        state = {"x": rng.normal(size=3), "v": rng.normal(size=3),
-                 "q": np.array([q[1], q[2], q[3], q[0]]), "w": rng.normal(size=3)}
+        state = {
+            "x": rng.normal(size=3),
+            "v": rng.normal(size=3),
+            "q": np.array([q[1], q[2], q[3], q[0]]),
+            "w": rng.normal(size=3),
+        }
         theirs = controller.update(t, state, circle.update(t))
-        out = command(pos, t, np.concatenate([state["x"], state["v"], q, state["w"]]),
-                      evaluate(Circle(radius=1.0, frequency=0.2), t))  # fmt: skip
+        out = command(
+            pos,
+            t,
+            np.concatenate([state["x"], state["v"], q, state["w"]]),
+            evaluate(Circle(radius=1.0, frequency=0.2), t),
+        )
         assert out[0] == pytest.approx(theirs["cmd_thrust"], rel=1e-12)
         from scipy.spatial.transform import Rotation
 

@@ -33,8 +33,11 @@ def _reproduce(ns):
     assert ns["at"][5.0] > 0.1 and ns["at"][6.0] < 1e-7  # six orders in the last second
     main = {rec["case"]: rec for rec in ns["summary"]["main"]}
     assert {k: r["status"] for k, r in main.items()} == {
-        "paper-ts6": "gimbal_lock", "paper-ts12": "gimbal_lock",
-        "paper-ts6-accel": "ok", "paper-ts12-accel": "ok"}  # fmt: skip
+        "paper-ts6": "gimbal_lock",
+        "paper-ts12": "gimbal_lock",
+        "paper-ts6-accel": "ok",
+        "paper-ts12-accel": "ok",
+    }
     assert ns["reached"] == ["paper-ts6-accel", "paper-ts12-accel"]
     assert ns["stayed"] == []
     assert all(0.016 < main[c]["steady_error"] < 0.017 for c in ns["reached"])
@@ -64,7 +67,8 @@ def _own_law(ns):
     assert cell("acceleration", "EulerPD", "after ts, max") < 0.0165  # below backstepping's
     assert cell("torque", "EulerPD", "after ts, max") == pytest.approx(12.8 / 49.0, rel=0.1)
     assert cell("acceleration", "EulerPD", "peak |τ| p50") > 4 * cell(
-        "acceleration", "paper-ppt", "peak |τ| p50")  # fmt: skip
+        "acceleration", "paper-ppt", "peak |τ| p50"
+    )
     assert cell("torque", "paper-ppt", "peak |τ| p50") > 1e3
     for reading in ("acceleration", "torque"):
         assert cell(reading, "px4", "within tol at ts") == 0 and cell(reading, "px4", "ok") == 100
@@ -73,8 +77,10 @@ def _own_law(ns):
 
 
 def _certify(ns):
-    paper, pt = (ns["records"][f"controller = {{'kind': '{k}', 'ts': 6.0}}"]
-                 for k in ("paper-ppt", "pt-observer"))  # fmt: skip
+    paper, pt = (
+        ns["records"][f"controller = {{'kind': '{k}', 'ts': 6.0}}"]
+        for k in ("paper-ppt", "pt-observer")
+    )
     assert paper["valid"] == pt["valid"] == 200
     assert paper["success"] < 0.3 * 200
     assert paper["statuses"].get("ok", 0) > paper["success"]  # most failures end ok, far off
@@ -153,8 +159,10 @@ CHECKS = {
     "05-to-c.md": _to_c,
 }
 #: What a page needs besides Python, checked before it runs.
-NEEDS = {"03-certify.md": lambda: require_extra("dask", "dask", "distributed"),
-         "05-to-c.md": require_compiler}
+NEEDS = {
+    "03-certify.md": lambda: require_extra("dask", "dask", "distributed"),
+    "05-to-c.md": require_compiler,
+}
 PAGES = sorted(TUTORIALS.glob("*.md"))
 
 
@@ -181,7 +189,7 @@ def test_blocks_are_read_as_documented(tmp_path):
         "```toml\n# file: a.toml\nk = 1\n```\n\n<!-- not run -->\n```bash\nexit 1\n```\n"
         "\n```bash\necho $((1 + 1))\n```\n",
         encoding="utf-8",
-    )  # fmt: skip
+    )
     roles = [(b.role, b.first) for b in runner.blocks(page)]
     assert roles == [("python", 4), ("output", 9), ("file", 13), ("shown", 19), ("bash", 23)]
     namespace, outputs = runner.run_page(page, tmp_path / "work", echo=False)

@@ -134,8 +134,12 @@ class CNames:
         errno = 1.0
         law_step = 0.125
         for i in range(3):
-            tau[i] = (-step(p.EOF) * (x[i] - ref[i]) - init(p.NULL) * x[3 + i]
-                      + sinf * expf * double * errno * p.stdin + law_step)
+            tau[i] = (
+                -step(p.EOF) * (x[i] - ref[i])
+                - init(p.NULL) * x[3 + i]
+                + sinf * expf * double * errno * p.stdin
+                + law_step
+            )
 
 
 @ps.law

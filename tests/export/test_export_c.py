@@ -30,8 +30,11 @@ MARGIN = 0.01  # the plant's default gimbal margin, rad
 @pytest.fixture(scope="module")
 def cc():
     found = compiler()
-    require(found is not None, "no C compiler (cc or $CC) is installed, so the exported C is "
-                               "not checked: apt-get install gcc")  # fmt: skip
+    require(
+        found is not None,
+        "no C compiler (cc or $CC) is installed, so the exported C is "
+        "not checked: apt-get install gcc",
+    )
     return found
 
 
@@ -41,7 +44,8 @@ def _samples(law, rng, n=SAMPLES):
     attitude = rng.uniform([-1.0, -1.2, -1.0], [1.0, 1.2, 1.0], (n, 3))
     near = rng.random(n) < 0.2
     attitude[near, 1] = rng.choice([-1.0, 1.0], near.sum()) * (
-        np.pi / 2 - MARGIN - rng.uniform(0.0, 0.05, near.sum()))
+        np.pi / 2 - MARGIN - rng.uniform(0.0, 0.05, near.sum())
+    )
     x = np.column_stack([attitude, rng.uniform(-2.0, 2.0, (n, 3))])
     ref = np.column_stack([rng.uniform(-0.5, 0.5, (n, 3)), rng.uniform(-1.0, 1.0, (n, 6))])
     t = np.where(rng.random(n) < 0.5, rng.uniform(0.0, ts, n), rng.uniform(ts, ts + 10.0, n))
@@ -60,21 +64,34 @@ def _python(law, t, x, ref):
     pointer = ctypes.c_void_p
     for k in range(len(t)):
         xb[:], rb[:] = x[k], ref[k]
-        entry(float(t[k]), pointer(xb.ctypes.data), pointer(rb.ctypes.data),
-              pointer(row.ctypes.data), pointer(memory.ctypes.data), pointer(tb.ctypes.data))
+        entry(
+            float(t[k]),
+            pointer(xb.ctypes.data),
+            pointer(rb.ctypes.data),
+            pointer(row.ctypes.data),
+            pointer(memory.ctypes.data),
+            pointer(tb.ctypes.data),
+        )
         taus[k], memories[k] = tb, memory[:m]
     return taus, memories
 
 
 def _c(folder, exported, m, real, t, x, ref):
     (folder / "driver.c").write_text(sample_driver(exported.prefix, m))
-    lib = build([folder / f"{exported.prefix}.c", folder / "driver.c"],
-                folder / f"samples_{real}.so", real=real)
+    lib = build(
+        [folder / f"{exported.prefix}.c", folder / "driver.c"],
+        folder / f"samples_{real}.so",
+        real=real,
+    )
     so = ctypes.CDLL(str(lib))
     so.pr_samples.argtypes = [ctypes.c_long, *(ctypes.c_void_p,) * 5]
     taus, memories = np.zeros((len(t), 3)), np.zeros((len(t), max(m, 1)))
-    so.pr_samples(len(t), *(np.ascontiguousarray(a).ctypes.data for a in (t, x, ref)),
-                  taus.ctypes.data, memories.ctypes.data)
+    so.pr_samples(
+        len(t),
+        *(np.ascontiguousarray(a).ctypes.data for a in (t, x, ref)),
+        taus.ctypes.data,
+        memories.ctypes.data,
+    )
     return taus, memories[:, :m]
 
 
@@ -109,8 +126,10 @@ def test_exported_law_equals_the_simulated_law(kind, cc, tmp_path):
     f_tau, _ = _c(tmp_path, exported, m, "float", t, x, ref)
     usable = np.all(np.isfinite(py_tau) & (np.abs(py_tau) < 1e30), axis=1)
     _, float_rel, _ = _errors(f_tau[usable], py_tau[usable])
-    print(f"{kind}: double τ rel {tau_rel:.2e} (abs {tau_abs:.2e}), memory rel {mem_rel:.2e}; "
-          f"float τ worst rel {float_rel:.2e} on {usable.sum()} samples")
+    print(
+        f"{kind}: double τ rel {tau_rel:.2e} (abs {tau_abs:.2e}), memory rel {mem_rel:.2e}; "
+        f"float τ worst rel {float_rel:.2e} on {usable.sum()} samples"
+    )
 
 
 def test_exported_paper_law_in_a_c_loop_reproduces_simulate(cc, tmp_path):
@@ -119,17 +138,26 @@ def test_exported_paper_law_in_a_c_loop_reproduces_simulate(cc, tmp_path):
     exported = export_law(scenario.controller, kind_of(scenario.controller))
     exported.write(tmp_path)
     (tmp_path / "loop.c").write_text(loop_source(exported.prefix, scenario))
-    so = ctypes.CDLL(str(build([tmp_path / f"{exported.prefix}.c", tmp_path / "loop.c"],
-                               tmp_path / "loop.so")))
+    so = ctypes.CDLL(
+        str(build([tmp_path / f"{exported.prefix}.c", tmp_path / "loop.c"], tmp_path / "loop.so"))
+    )
     so.pr_run.restype = ctypes.c_long
-    so.pr_run.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_long,
-                          ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
+    so.pr_run.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_void_p,
+        ctypes.c_double,
+        ctypes.c_long,
+        ctypes.c_double,
+        ctypes.c_void_p,
+        ctypes.c_void_p,
+    ]
     steps = 30_000
     record, peak = np.zeros((steps + 1, 9)), ctypes.c_double()
     params = ctypes.addressof(ctypes.c_char.in_dll(so, f"{exported.prefix}_defaults"))
     x0 = np.ascontiguousarray(scenario.initial, dtype=float).ravel()
-    done = so.pr_run(params, x0.ctypes.data, 1e-3, steps, 6.0, record.ctypes.data,
-                     ctypes.byref(peak))
+    done = so.pr_run(
+        params, x0.ctypes.data, 1e-3, steps, 6.0, record.ctypes.data, ctypes.byref(peak)
+    )
     assert done == steps and result.statuses()[0].label == "ok"
     assert np.abs(record[:, :6] - result.state[0]).max() <= 1e-9
     assert np.abs(record[:, 6:] - result.torque[0]).max() <= 1e-9
@@ -140,21 +168,31 @@ def test_cli_writes_a_library_whose_example_builds_and_runs(cc, tmp_path, capsys
     out = tmp_path / "lib"
     assert main(["export", "c", str(packaged_scenario("paper-ts6-accel")), "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
-        "README.md", "main.c", "paper_ppt.c", "paper_ppt.h"]
+        "README.md",
+        "main.c",
+        "paper_ppt.c",
+        "paper_ppt.h",
+    ]
     header = (out / "paper_ppt.h").read_text()
     assert "} paper_ppt_params;" in header
     assert "extern const paper_ppt_params paper_ppt_defaults;" in header
     for real in ("double", "float"):
-        program = build([out / "main.c", out / "paper_ppt.c"], tmp_path / f"main_{real}",
-                        real=real, shared=False)
+        program = build(
+            [out / "main.c", out / "paper_ppt.c"],
+            tmp_path / f"main_{real}",
+            real=real,
+            shared=False,
+        )
         done = subprocess.run([str(program)], capture_output=True, text=True)
         assert done.returncode == 0 and done.stdout.count("tau = (") == 3
 
 
 def test_cli_options_override_the_defaults(cc, tmp_path):
     out = tmp_path / "smc"
-    assert main(["export", "c", "--controller", "smc", "lam=4.0", "boundary=tanh",
-                 "--out", str(out)]) == 0
+    assert (
+        main(["export", "c", "--controller", "smc", "lam=4.0", "boundary=tanh", "--out", str(out)])
+        == 0
+    )
     source = (out / "smc.c").read_text()
     assert ".lam = PR_C(4.0)," in source and ".boundary = 1," in source
 
@@ -164,9 +202,11 @@ def test_cli_names_the_field_of_a_bad_option(tmp_path, capsys):
     assert "controller.lam: must be a number" in capsys.readouterr().err
 
 
-def test_a_construct_outside_the_subset_is_named_with_its_file_and_line(tmp_path, capsys,
-                                                                        monkeypatch):
-    (tmp_path / "export_bad_law.py").write_text(textwrap.dedent("""
+def test_a_construct_outside_the_subset_is_named_with_its_file_and_line(
+    tmp_path, capsys, monkeypatch
+):
+    (tmp_path / "export_bad_law.py").write_text(
+        textwrap.dedent("""
         from dataclasses import dataclass
         import prescribed as ps
 
@@ -180,10 +220,12 @@ def test_a_construct_outside_the_subset_is_named_with_its_file_and_line(tmp_path
                 gains = [p.kp, p.kp, p.kp]
                 for i in range(3):
                     tau[i] = -gains[i] * (x[i] - ref[i])
-        """))
+        """)
+    )
     monkeypatch.chdir(tmp_path)
-    code = main(["export", "c", "--controller", "export_bad_law:Listy", "--out",
-                 str(tmp_path / "out")])  # fmt: skip
+    code = main(
+        ["export", "c", "--controller", "export_bad_law:Listy", "--out", str(tmp_path / "out")]
+    )
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1
     assert err.endswith(f"cannot export Listy: {tmp_path / 'export_bad_law.py'}:12: a list")
@@ -231,8 +273,9 @@ class Rebinding:
 """
 
 
-def test_a_parameter_rebound_in_one_branch_keeps_its_argument_in_the_others(cc, tmp_path,
-                                                                           monkeypatch):
+def test_a_parameter_rebound_in_one_branch_keeps_its_argument_in_the_others(
+    cc, tmp_path, monkeypatch
+):
     (tmp_path / "export_rebinding_law.py").write_text(REBINDING_LAW)
     monkeypatch.chdir(tmp_path)
     kind = "export_rebinding_law:Rebinding"
@@ -246,7 +289,8 @@ def test_a_parameter_rebound_in_one_branch_keeps_its_argument_in_the_others(cc, 
 
 
 def test_an_array_parameter_rebound_is_refused_with_its_file_and_line(tmp_path, monkeypatch):
-    (tmp_path / "export_rebound_array_law.py").write_text(textwrap.dedent("""
+    (tmp_path / "export_rebound_array_law.py").write_text(
+        textwrap.dedent("""
         from dataclasses import dataclass
 
         from numba import njit
@@ -267,9 +311,13 @@ def test_an_array_parameter_rebound_is_refused_with_its_file_and_line(tmp_path, 
             @staticmethod
             def torque(t, x, ref, p, memory, tau):
                 tau[0] = _first(x, ref, t > 1.0)
-        """))
+        """)
+    )
     monkeypatch.chdir(tmp_path)
     kind = "export_rebound_array_law:Rebound"
-    with pytest.raises(ExportError, match=r"export_rebound_array_law\.py:12: an assignment to "
-                       r"the parameter a, a 1-d array$"):  # fmt: skip
+    with pytest.raises(
+        ExportError,
+        match=r"export_rebound_array_law\.py:12: an assignment to "
+        r"the parameter a, a 1-d array$",
+    ):
         export_law(law_class(kind)(), kind)

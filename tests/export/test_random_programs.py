@@ -29,20 +29,26 @@ from .test_translation_semantics import exported_steps
 def _needs_a_compiler():
     require(compiler() is not None, "no C compiler (cc or $CC) is installed: apt-get install gcc")
 
+
 LOCALS = ("a", "b", "c")
 _COUNTER = itertools.count()
 
 
 def _leaf(loop: bool):
-    options = [st.integers(-6, 5).map(lambda k: f"x[{k}]"),
-               st.integers(-9, 8).map(lambda k: f"ref[{k}]"),
-               st.sampled_from(["p.kp", "p.n", "p.kd", "t"]),
-               st.integers(-3, 3).map(str),
-               st.sampled_from(["0.5", "-1.25", "2.0", "0.0"]),
-               st.sampled_from(LOCALS)]  # fmt: skip
+    options = [
+        st.integers(-6, 5).map(lambda k: f"x[{k}]"),
+        st.integers(-9, 8).map(lambda k: f"ref[{k}]"),
+        st.sampled_from(["p.kp", "p.n", "p.kd", "t"]),
+        st.integers(-3, 3).map(str),
+        st.sampled_from(["0.5", "-1.25", "2.0", "0.0"]),
+        st.sampled_from(LOCALS),
+    ]
     if loop:
-        options += [st.just("i"), st.integers(-3, 3).map(lambda k: f"x[i + {k}]"),
-                    st.integers(0, 5).map(lambda k: f"ref[i - {k}]")]  # fmt: skip
+        options += [
+            st.just("i"),
+            st.integers(-3, 3).map(lambda k: f"x[i + {k}]"),
+            st.integers(0, 5).map(lambda k: f"ref[i - {k}]"),
+        ]
     return st.one_of(options)
 
 
@@ -50,18 +56,23 @@ def _expression(loop: bool, depth: int = 3):
     if depth == 0:
         return _leaf(loop)
     sub = _expression(loop, depth - 1)
+
     def joined(ops):
         return st.tuples(sub, st.sampled_from(ops), sub).map(lambda e: f"({e[0]} {e[1]} {e[2]})")
 
     return st.one_of(
-        _leaf(loop), joined(["+", "-", "*"]), joined(["<", ">=", "=="]), joined(["and", "or"]),
+        _leaf(loop),
+        joined(["+", "-", "*"]),
+        joined(["<", ">=", "=="]),
+        joined(["and", "or"]),
         st.tuples(sub, sub, sub).map(lambda e: f"({e[0]} if {e[1]} > 0 else {e[2]})"),
         st.tuples(st.sampled_from(["min", "max"]), sub, sub).map(
-            lambda e: f"{e[0]}({e[1]}, {e[2]})"),
+            lambda e: f"{e[0]}({e[1]}, {e[2]})"
+        ),
         sub.map(lambda e: f"abs({e})"),
         sub.map(lambda e: f"(-{e})"),
         sub.map(lambda e: f"np.tanh({e})"),
-    )  # fmt: skip
+    )
 
 
 def _statements(loop: bool, depth: int = 2):
@@ -70,18 +81,21 @@ def _statements(loop: bool, depth: int = 2):
     simple = st.one_of(
         st.tuples(st.sampled_from(LOCALS), expr).map(lambda s: [f"{s[0]} = {s[1]}"]),
         st.tuples(st.sampled_from(LOCALS), st.sampled_from(["+=", "-="]), expr).map(
-            lambda s: [f"{s[0]} {s[1]} {s[2]}"]),
+            lambda s: [f"{s[0]} {s[1]} {s[2]}"]
+        ),
         st.tuples(st.integers(-3, 2) if not loop else st.just("i"), expr).map(
-            lambda s: [f"tau[{s[0]}] = {s[1]}"]),
-    )  # fmt: skip
+            lambda s: [f"tau[{s[0]}] = {s[1]}"]
+        ),
+    )
     if depth == 0:
         return st.lists(simple, min_size=1, max_size=3).map(_concatenated)
     inner = _statements(loop, depth - 1)
     branches = st.tuples(expr, inner, inner).map(
-        lambda s: [f"if {s[0]}:", *_indent(s[1]), "else:", *_indent(s[2])])
+        lambda s: [f"if {s[0]}:", *_indent(s[1]), "else:", *_indent(s[2])]
+    )
     loops = st.tuples(st.integers(-3, 0), st.integers(1, 3), _statements(True, depth - 1)).map(
-        lambda s: [f"for i in range({s[0]}, {s[0] + s[1]}):", *_indent(s[2]),
-                   "tau[1] += 0.5 * i"])  # the variable read after its loop
+        lambda s: [f"for i in range({s[0]}, {s[0] + s[1]}):", *_indent(s[2]), "tau[1] += 0.5 * i"]
+    )  # the variable read after its loop
     compound = st.one_of(simple, branches) if loop else st.one_of(simple, branches, loops)
     return st.lists(compound, min_size=1, max_size=4).map(_concatenated)
 
@@ -105,19 +119,36 @@ def programs(draw):
 
 def _law(tmp_path, body):
     name = f"random_program_{next(_COUNTER)}"
-    lines = ["from dataclasses import dataclass", "import numpy as np", "import prescribed as ps",
-             "", "", "@ps.law", "@dataclass(frozen=True)", "class Random:",
-             "    kp: float = 2.0", "    kd: float = 0.0", "    n: int = 2", "",
-             "    @staticmethod", "    def torque(t, x, ref, p, memory, tau):",
-             *(f"        {line}" for line in body), ""]  # fmt: skip
+    lines = [
+        "from dataclasses import dataclass",
+        "import numpy as np",
+        "import prescribed as ps",
+        "",
+        "",
+        "@ps.law",
+        "@dataclass(frozen=True)",
+        "class Random:",
+        "    kp: float = 2.0",
+        "    kd: float = 0.0",
+        "    n: int = 2",
+        "",
+        "    @staticmethod",
+        "    def torque(t, x, ref, p, memory, tau):",
+        *(f"        {line}" for line in body),
+        "",
+    ]
     (tmp_path / f"{name}.py").write_text("\n".join(lines))
     if str(tmp_path) not in sys.path:
         sys.path.insert(0, str(tmp_path))
     return importlib.import_module(name).Random()
 
 
-@settings(max_examples=15, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@settings(
+    max_examples=15,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 @given(body=programs())
 def test_a_random_program_computes_in_c_what_numba_computes(body, tmp_path):
     law = _law(tmp_path, body)

@@ -27,8 +27,16 @@ from . import semantics_laws
 def _needs_a_compiler():
     require(compiler() is not None, "no C compiler (cc or $CC) is installed: apt-get install gcc")
 
-LAWS = ["IntWidened", "OrOperand", "NegativeIndex", "LoopVariable", "GeneratedName",
-        "NegativeRange", "CNames"]  # fmt: skip
+
+LAWS = [
+    "IntWidened",
+    "OrOperand",
+    "NegativeIndex",
+    "LoopVariable",
+    "GeneratedName",
+    "NegativeRange",
+    "CNames",
+]
 LANES = ps.FixedStep(record_every=0, backend="lanes")
 
 
@@ -44,39 +52,57 @@ def exported_steps(law, t, x, ref, folder: Path, real="double"):
     exported.write(folder)
     m = compiled_law(law).memory_size
     (folder / "driver.c").write_text(sample_driver(exported.prefix, m))
-    lib = ctypes.CDLL(str(build([folder / f"{exported.prefix}.c", folder / "driver.c"],
-                                folder / f"samples_{real}.so", real=real)))  # fmt: skip
+    lib = ctypes.CDLL(
+        str(
+            build(
+                [folder / f"{exported.prefix}.c", folder / "driver.c"],
+                folder / f"samples_{real}.so",
+                real=real,
+            )
+        )
+    )
     tau, memory = np.zeros((len(t), 3)), np.zeros((len(t), max(m, 1)))
     lib.pr_samples.argtypes = [ctypes.c_long, *(ctypes.c_void_p,) * 5]
-    lib.pr_samples(len(t), *(np.ascontiguousarray(a).ctypes.data for a in (t, x, ref)),
-                   tau.ctypes.data, memory.ctypes.data)
+    lib.pr_samples(
+        len(t),
+        *(np.ascontiguousarray(a).ctypes.data for a in (t, x, ref)),
+        tau.ctypes.data,
+        memory.ctypes.data,
+    )
     return np.column_stack([tau, memory[:, :m]])
 
 
 def lanes_batch(law, runs=3):
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
-    return pack(sc.plant, law, sc.reference, sc.disturbance, np.tile(sc.initial, (runs, 1)),
-                ps.MetricSpec(deadline=6.0))  # fmt: skip
+    return pack(
+        sc.plant,
+        law,
+        sc.reference,
+        sc.disturbance,
+        np.tile(sc.initial, (runs, 1)),
+        ps.MetricSpec(deadline=6.0),
+    )
 
 
 def lanes_steps(law, t, x, ref, every):
     batch = lanes_batch(law)
-    return lane_steps(_library(*_key(batch, LANES)), batch.law, batch.inputs.law[0], t, x, ref,
-                      every)  # fmt: skip
+    return lane_steps(
+        _library(*_key(batch, LANES)), batch.law, batch.inputs.law[0], t, x, ref, every
+    )
 
 
 @pytest.mark.parametrize("name", LAWS)
 def test_the_exported_c_computes_what_python_computes(name, tmp_path):
     law = getattr(semantics_laws, name)()
     t, x, ref = _inputs()
-    expected = numba_steps(compiled_law(law), compiled_law(law).layout.row(law), t, x, ref,
-                           len(t))  # fmt: skip
+    expected = numba_steps(compiled_law(law), compiled_law(law).layout.row(law), t, x, ref, len(t))
     for real in ("double", "float"):
         got = exported_steps(law, t, x, ref, tmp_path, real)
         if real == "double":
             assert describe_difference(got, expected, t) is None, name
-    program = build([tmp_path / "main.c", tmp_path / f"{name.lower()}.c"], tmp_path / "main",
-                    shared=False)  # the example includes <stdio.h> (EOF, NULL, stdin)
+    program = build(
+        [tmp_path / "main.c", tmp_path / f"{name.lower()}.c"], tmp_path / "main", shared=False
+    )  # the example includes <stdio.h> (EOF, NULL, stdin)
     assert program.exists()
 
 
@@ -98,7 +124,11 @@ def _module(tmp_path, monkeypatch, name, body):
 
 
 def test_a_power_python_makes_complex_is_refused_in_one_line(tmp_path, monkeypatch):
-    module = _module(tmp_path, monkeypatch, "semantics_complex_power", """
+    module = _module(
+        tmp_path,
+        monkeypatch,
+        "semantics_complex_power",
+        """
         from dataclasses import dataclass
         import prescribed as ps
 
@@ -110,7 +140,8 @@ def test_a_power_python_makes_complex_is_refused_in_one_line(tmp_path, monkeypat
                 c = (-8.0) ** (1.0 / 3.0)
                 for i in range(3):
                     tau[i] = -c * (x[i] - ref[i])
-        """)
+        """,
+    )
     with pytest.raises(ExportError) as info:
         export_law(module.CubeRoot(), "semantics_complex_power:CubeRoot")
     message = str(info.value)
@@ -166,8 +197,10 @@ def test_check_law_holds_the_lane_translation_against_numba(monkeypatch):
     monkeypatch.setattr(ExpressionMixin, "operand_boolop", as_c)
     lane_backend._library.cache_clear()
     try:
-        with pytest.raises(LawCheckError, match="lanes agree with numba: the lanes' translation "
-                           "of OrGain disagrees") as info:  # fmt: skip
+        with pytest.raises(
+            LawCheckError,
+            match="lanes agree with numba: the lanes' translation of OrGain disagrees",
+        ) as info:
             with pytest.warns(lane_backend.LaneFallbackWarning):  # its closed-loop run
                 check_law(law, samples=8, duration=0.5)
         assert info.value.prop == "lanes agree with numba"
@@ -230,14 +263,18 @@ class BoolTanh:
 """
 
 
-@pytest.mark.parametrize(("name", "line", "what"), [
-    ("TwiceOr", 20, "a call of a function as an operand of and / or"),
-    ("TwiceChain", 31, "a call of a function inside a chained comparison"),
-    ("PastTheEnd", 40, "an index from 6 to 8 into an axis of length 6"),
-    ("BoolTanh", 52, "numpy.tanh of a boolean (NumPy computes it in reduced precision"),
-])  # fmt: skip
-def test_what_c_would_evaluate_otherwise_is_refused_in_one_line(name, line, what, tmp_path,
-                                                                 monkeypatch):
+@pytest.mark.parametrize(
+    ("name", "line", "what"),
+    [
+        ("TwiceOr", 20, "a call of a function as an operand of and / or"),
+        ("TwiceChain", 31, "a call of a function inside a chained comparison"),
+        ("PastTheEnd", 40, "an index from 6 to 8 into an axis of length 6"),
+        ("BoolTanh", 52, "numpy.tanh of a boolean (NumPy computes it in reduced precision"),
+    ],
+)
+def test_what_c_would_evaluate_otherwise_is_refused_in_one_line(
+    name, line, what, tmp_path, monkeypatch
+):
     module = _module(tmp_path, monkeypatch, "semantics_refused", REFUSED)
     with pytest.raises(ExportError) as info:
         export_law(getattr(module, name)(), f"semantics_refused:{name}")

@@ -30,16 +30,36 @@ def test_killed_run_leaves_old_or_complete_files(tmp_path):
         out.mkdir()
         for name in ("trajectory.csv", "metrics.json"):
             (out / name).write_text(OLD)
-        proc = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "run",
-                                 str(SCENARIO / "paper-ts6-accel.toml"), "--out", str(out)],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "prescribed.cli",
+                "run",
+                str(SCENARIO / "paper-ts6-accel.toml"),
+                "--out",
+                str(out),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         time.sleep(delay)
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         _check(out)
     final = tmp_path / "complete"
-    subprocess.run([sys.executable, "-m", "prescribed.cli", "run",
-                    str(SCENARIO / "paper-ts6-accel.toml"), "--out", str(final)], check=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "prescribed.cli",
+            "run",
+            str(SCENARIO / "paper-ts6-accel.toml"),
+            "--out",
+            str(final),
+        ],
+        check=True,
+    )
     assert _check(final)
     assert not list(final.glob(".*.tmp"))
 
@@ -48,9 +68,20 @@ def test_killed_reproduce_leaves_no_partial_figure_or_summary(tmp_path):
     out = tmp_path / "paper"
     out.mkdir()
     (out / "summary.json").write_text(OLD)
-    proc = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "reproduce", "--out",
-                             str(out), "--no-adaptive", "--no-tradeoff"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "prescribed.cli",
+            "reproduce",
+            "--out",
+            str(out),
+            "--no-adaptive",
+            "--no-tradeoff",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     time.sleep(4.0)
     proc.send_signal(signal.SIGKILL)
     proc.wait()

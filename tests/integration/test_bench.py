@@ -17,7 +17,9 @@ from tests.integration.suites import short_suite
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: A short suite of two tracks (2 s runs, judged at 1.5 s) that keeps the tests fast.
-SMALL_SUITE = short_suite("small", """
+SMALL_SUITE = short_suite(
+    "small",
+    """
 [tracks.disturbance-torque]
 description = "the paper's disturbance as a torque"
 [tracks.disturbance-torque.scenario.disturbance]
@@ -28,7 +30,8 @@ phase = [1.5707963267948966, 0.0, 0.0]
 enters = "torque"
 [tracks.disturbance-torque.vary]
 "plant.inertia" = { uniform = [[0.033, 0.033, 0.06], [0.045, 0.045, 0.082]] }
-""")
+""",
+)
 
 
 @pytest.fixture(scope="module")
@@ -42,8 +45,19 @@ def small_suite(tmp_path_factory):
 def benched(tmp_path_factory, small_suite):
     """One bench of two laws on the small suite, 6 runs per track."""
     out = tmp_path_factory.mktemp("bench") / "out"
-    code = main(["bench", "--laws", "paper-ppt,backstepping", "--suite", str(small_suite),
-                 "--runs", "6", "--out", str(out)])  # fmt: skip
+    code = main(
+        [
+            "bench",
+            "--laws",
+            "paper-ppt,backstepping",
+            "--suite",
+            str(small_suite),
+            "--runs",
+            "6",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     return out
 
@@ -73,20 +87,31 @@ def test_outputs_exist_and_agree_with_the_runs(benched):
             success = (rows["status"] == "ok") & (rows["error_at_ts"] <= 0.01)
             assert summary["success"] == int(success.sum())
             failures = summary["valid"] - summary["success"]
-            expected = 0.0 if failures == summary["valid"] else \
-                1.0 - beta.ppf(0.95, failures + 1, summary["valid"] - failures)  # fmt: skip
+            expected = (
+                0.0
+                if failures == summary["valid"]
+                else 1.0 - beta.ppf(0.95, failures + 1, summary["valid"] - failures)
+            )
             assert summary["success_lower_bound_95"] == pytest.approx(expected, rel=1e-12)
             ok = rows[rows["status"] == "ok"]
             if len(ok):
                 assert summary["peak_torque"]["max"] == pytest.approx(ok["peak_torque"].max())
                 assert summary["error_at_deadline"]["p50"] == pytest.approx(
-                    np.percentile(ok["error_at_ts"], 50))
+                    np.percentile(ok["error_at_ts"], 50)
+                )
             assert board["tracks"][track]["laws"][law] == summary
 
 
 def test_the_pareto_front_of_constructed_points():
-    points = {"a": (1.0, 3.0), "b": (2.0, 2.0), "c": (3.0, 1.0), "d": (2.0, 3.0),
-              "e": (3.0, 3.0), "f": (None, 0.5), "g": (1.0, 3.0)}  # fmt: skip
+    points = {
+        "a": (1.0, 3.0),
+        "b": (2.0, 2.0),
+        "c": (3.0, 1.0),
+        "d": (2.0, 3.0),
+        "e": (3.0, 3.0),
+        "f": (None, 0.5),
+        "g": (1.0, 3.0),
+    }
     layers = pareto_layers(points)
     # a, b, c, f (best torque, infinite error) and g (equal to a) are on the front
     assert {n for n, k in layers.items() if k == 1} == {"a", "b", "c", "f", "g"}
@@ -101,8 +126,7 @@ def test_pareto_layers_peel_fronts_on_random_points():
         same_or_later = [q for n, q in points.items() if layers[n] >= layer]
         assert not any(dominates(q, points[name]) for q in same_or_later)
         if layer > 1:
-            assert any(dominates(points[n], points[name]) for n in points
-                       if layers[n] == layer - 1)  # fmt: skip
+            assert any(dominates(points[n], points[name]) for n in points if layers[n] == layer - 1)
 
 
 def test_check_passes_untouched_and_names_an_edited_figure(benched, tmp_path, capsys):
@@ -121,8 +145,17 @@ def test_check_passes_untouched_and_names_an_edited_figure(benched, tmp_path, ca
 
 def test_resume_does_not_rerun_finished_pairs(tmp_path, small_suite, capsys):
     out = tmp_path / "out"
-    args = ["bench", "--laws", "paper-ppt", "--suite", str(small_suite), "--runs", "4",
-            "--out", str(out)]  # fmt: skip
+    args = [
+        "bench",
+        "--laws",
+        "paper-ppt",
+        "--suite",
+        str(small_suite),
+        "--runs",
+        "4",
+        "--out",
+        str(out),
+    ]
     assert main(args) == 0
     finished = out / "paper-ppt" / "nominal" / "runs.parquet"
     interrupted = out / "paper-ppt" / "disturbance-torque"
@@ -141,8 +174,24 @@ def test_resume_does_not_rerun_finished_pairs(tmp_path, small_suite, capsys):
 def test_a_law_without_ts_is_judged_at_the_suites_deadline(tmp_path, small_suite, monkeypatch):
     monkeypatch.chdir(EXAMPLES)  # my_laws:PD, which has no ts
     out = tmp_path / "out"
-    assert main(["bench", "--laws", "my_laws:PD", "--suite", str(small_suite), "--runs", "3",
-                 "--tracks", "nominal", "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "bench",
+                "--laws",
+                "my_laws:PD",
+                "--suite",
+                str(small_suite),
+                "--runs",
+                "3",
+                "--tracks",
+                "nominal",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     card = json.loads((out / "my_laws_PD" / "card.json").read_text())
     assert card["tracks"]["nominal"]["deadline"] == 1.5
     rows = pd.read_parquet(out / "my_laws_PD" / "nominal" / "runs.parquet")
@@ -158,12 +207,15 @@ def test_a_law_without_ts_is_judged_at_the_suites_deadline(tmp_path, small_suite
         assert rows["error_at_ts"][run] == pytest.approx(expected, rel=1e-6, abs=1e-12)
 
 
-@pytest.mark.parametrize(("args", "named"), [
-    (["--laws", "no-such-law"], "--laws"),
-    (["--laws", "paper-ppt", "--tracks", "nominal,no-such-track"], "no-such-track"),
-    (["--laws", "paper-ppt", "--runs", "0"], "--runs"),
-    (["--laws", "paper-ppt", "--suite", "no-such-suite"], "no-such-suite"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["--laws", "no-such-law"], "--laws"),
+        (["--laws", "paper-ppt", "--tracks", "nominal,no-such-track"], "no-such-track"),
+        (["--laws", "paper-ppt", "--runs", "0"], "--runs"),
+        (["--laws", "paper-ppt", "--suite", "no-such-suite"], "no-such-suite"),
+    ],
+)
 def test_bad_input_exits_2_naming_it(tmp_path, capsys, small_suite, args, named):
     code = main(["bench", "--out", str(tmp_path / "out"), "--suite", str(small_suite), *args])
     assert code == 2
@@ -174,10 +226,15 @@ def test_bad_input_exits_2_naming_it(tmp_path, capsys, small_suite, args, named)
 
 def test_a_suite_with_an_unknown_key_exits_2_naming_the_key(tmp_path, capsys, small_suite):
     bad = tmp_path / "bad.toml"
-    bad.write_text(small_suite.read_text().replace('description = "no disturbance"',
-                                                   'descripton = "no disturbance"'))
-    assert main(["bench", "--laws", "paper-ppt", "--suite", str(bad), "--out",
-                 str(tmp_path / "out")]) == 2  # fmt: skip
+    bad.write_text(
+        small_suite.read_text().replace(
+            'description = "no disturbance"', 'descripton = "no disturbance"'
+        )
+    )
+    assert (
+        main(["bench", "--laws", "paper-ppt", "--suite", str(bad), "--out", str(tmp_path / "out")])
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "tracks.nominal.descripton" in err
 
@@ -194,9 +251,10 @@ def test_the_standard_suite_is_shipped_and_every_track_parses():
     # a law without ts is read at the deadline, so its pairs are not reused across deadlines
     later = dataclasses.replace(suite, deadline=7.0)
     nominal = suite.track("nominal")
-    assert suite.sweep(nominal, "backstepping").fingerprint() != \
-        later.sweep(nominal, "backstepping").fingerprint()  # fmt: skip
+    assert (
+        suite.sweep(nominal, "backstepping").fingerprint()
+        != later.sweep(nominal, "backstepping").fingerprint()
+    )
     large = suite.sweep(suite.track("large-angles"), "paper-ppt", ("ts",))
-    quaternions = [sweep_q for sweep_q in (large.values(i)["initial.quaternion"]
-                                           for i in range(3))]  # fmt: skip
+    quaternions = [sweep_q for sweep_q in (large.values(i)["initial.quaternion"] for i in range(3))]
     assert all(np.isclose(np.linalg.norm(q), 1.0) for q in quaternions)

@@ -48,8 +48,13 @@ print(json.dumps({{"tau": float(tau[0]), **cache.STATS}}))
 def _probe(folder, setup, env=None, wait=True):
     """A fresh process that builds ``law`` with ``setup`` and reports its torque τ1 (N·m)."""
     code = PROBE.format(folder=str(folder), setup=textwrap.dedent(setup))
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env or dict(os.environ))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env or dict(os.environ),
+    )
     return _report(proc) if wait else proc
 
 
@@ -113,8 +118,10 @@ def test_a_law_defined_in_a_function_is_cached_across_processes(tmp_path):
 def test_two_processes_compiling_the_same_law_at_once_both_succeed(project):
     folder, setup, _ = project
     start = folder / "start"
-    gate = f"import pathlib, time\nwhile not pathlib.Path({str(start)!r}).exists():\n" \
-           "    time.sleep(0.01)\n"  # fmt: skip
+    gate = (
+        f"import pathlib, time\nwhile not pathlib.Path({str(start)!r}).exists():\n"
+        "    time.sleep(0.01)\n"
+    )
     procs = [_probe(folder, gate + setup, wait=False) for _ in range(2)]
     start.write_text("")
     reports = [_report(p) for p in procs]
@@ -123,8 +130,11 @@ def test_two_processes_compiling_the_same_law_at_once_both_succeed(project):
 
 
 def test_the_cache_stays_under_its_cap(tmp_path):
-    env = {**os.environ, "PRESCRIBED_CACHE_ENTRIES": "2",
-           "NUMBA_CACHE_DIR": str(tmp_path / "cache")}  # the shared cache keeps its entries
+    env = {
+        **os.environ,
+        "PRESCRIBED_CACHE_ENTRIES": "2",
+        "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+    }  # the shared cache keeps its entries
     gains = [1.0 + int(uuid.uuid4().hex[:6], 16) / 2**24 + k for k in range(4)]
     setup = """
     from dataclasses import dataclass

@@ -52,12 +52,20 @@ def test_run_writes_trajectory_and_metrics(tmp_path):
     assert len(table) == 30001
     assert np.array_equal(table["t"].to_numpy(), np.arange(30001) * 0.001)
     metrics = json.loads((out / "metrics.json").read_text())
-    for key in ("status", "settling_time", "error_at_ts", "steady_error", "peak_torque",
-                "torque_energy", "iae"):
+    for key in (
+        "status",
+        "settling_time",
+        "error_at_ts",
+        "steady_error",
+        "peak_torque",
+        "torque_energy",
+        "iae",
+    ):
         assert key in metrics
     assert metrics["status"] == "ok"
     assert metrics["peak_torque"] == pytest.approx(
-        np.abs(table[["tau_1", "tau_2", "tau_3"]].to_numpy()).max(), rel=0, abs=0)
+        np.abs(table[["tau_1", "tau_2", "tau_3"]].to_numpy()).max(), rel=0, abs=0
+    )
 
 
 def test_csv_numbers_round_trip_at_full_precision(tmp_path):
@@ -90,9 +98,11 @@ BAD = [
     ({"dt = 0.001": "dt = 0.0007"}, "simulation.dt"),
     ({"dt = 0.001": "dt = 0.0"}, "simulation.dt"),
     ({"inertia = [0.039, 0.039, 0.071]": "inertia = [0.039, -0.039, 0.071]"}, "plant.inertia"),
-    ({"inertia = [0.039, 0.039, 0.071]": "inertia = [[1, 2, 0], [0, 1, 0], [0, 0, 1]]"},
-     "plant.inertia"),
-    ({"eta1 = 1.76": "eta1 = \"big\""}, "controller.eta1"),
+    (
+        {"inertia = [0.039, 0.039, 0.071]": "inertia = [[1, 2, 0], [0, 1, 0], [0, 0, 1]]"},
+        "plant.inertia",
+    ),
+    ({"eta1 = 1.76": 'eta1 = "big"'}, "controller.eta1"),
     ({"eta1 = 1.76": "eta1 = 1.76\nkp = 3"}, "controller.kp"),
     ({'kind = "paper-ppt"': 'kind = "pid"'}, "controller.kind"),
     ({'enters = "acceleration"': 'enters = "force"'}, "disturbance.enters"),
@@ -108,17 +118,20 @@ BAD = [
     ({"controller": 'kind = "pt-scaling"\nts = 31.0\n'}, "controller.ts"),
     ({"controller": 'kind = "predefined-time"\nt1 = 0.0\n'}, "controller.t1"),
     ({"controller": 'kind = "finite-time"\na2 = 1.2\n'}, "controller.a2"),
-    ({"[simulation]": '[actuator]\nmodel = "ideal"\ntime_constant = 0.02\n[simulation]'},
-     "actuator.time_constant"),
-    ({"[simulation]": '[actuator]\nmodel = "rotors"\nspeed_min = 900.0\n[simulation]'},
-     "actuator.speed_min"),
+    (
+        {"[simulation]": '[actuator]\nmodel = "ideal"\ntime_constant = 0.02\n[simulation]'},
+        "actuator.time_constant",
+    ),
+    (
+        {"[simulation]": '[actuator]\nmodel = "rotors"\nspeed_min = 900.0\n[simulation]'},
+        "actuator.speed_min",
+    ),
     ({"[simulation]": "[sensors]\ndelay = -1\n[simulation]"}, "sensors.delay"),
     ({"[simulation]": "[sensors]\ndelay = 1.5\n[simulation]"}, "sensors.delay"),
     ({"dt = 0.001": "dt = 0.001\ncontrol_dt = 0.0015"}, "simulation.control_dt"),
     ({"dt = 0.001": "dt = 0.001\ncontrol_dt = 0.007"}, "simulation.control_dt"),
     ({"inertia = [0.039, 0.039, 0.071]": 'inertia = ["a", 0.039, 0.071]'}, "plant.inertia"),
-    ({"inertia = [0.039, 0.039, 0.071]": "inertia = [0.039, 0.039, 0.071, 1.0]"},
-     "plant.inertia"),
+    ({"inertia = [0.039, 0.039, 0.071]": "inertia = [0.039, 0.039, 0.071, 1.0]"}, "plant.inertia"),
 ]
 
 
@@ -150,8 +163,11 @@ def test_unreadable_files_exit_2(tmp_path, capsys):
 
 def test_console_script_never_prints_a_traceback(tmp_path):
     path = _write(tmp_path, _paper_text(**{"ts = 6.0": "ts = -1.0"}))
-    proc = subprocess.run([sys.executable, "-m", "prescribed.cli", "run", str(path), "--out",
-                           str(tmp_path / "o")], capture_output=True, text=True)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "prescribed.cli", "run", str(path), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "controller.ts" in proc.stderr
 
@@ -161,7 +177,11 @@ def test_reproduce_writes_figures_and_a_consistent_summary(tmp_path):
     assert main(["reproduce", "--out", str(out), "--no-adaptive"]) == 0  # with the trade-off
     summary = json.loads((out / "summary.json").read_text())
     assert [rec["case"] for rec in summary["main"]] == [
-        "paper-ts6", "paper-ts12", "paper-ts6-accel", "paper-ts12-accel"]
+        "paper-ts6",
+        "paper-ts12",
+        "paper-ts6-accel",
+        "paper-ts12-accel",
+    ]
     for reading in ("torque", "acceleration"):
         for n, stem in zip(range(2, 8), ["attitude", "errors", "torque"] * 2, strict=True):
             ts = 6 if n < 5 else 12
@@ -186,7 +206,8 @@ def test_reproduce_writes_figures_and_a_consistent_summary(tmp_path):
             assert target["status"] == "ok" and target["saturation_time"] == 0.0
             assert max(target["error_at_ts"], target["error_after_ts"]) <= target["target_error"]
             assert target["target_torque"] is None or (
-                target["peak_torque"] <= target["target_torque"])
+                target["peak_torque"] <= target["target_torque"]
+            )
     missed = [t["case"] for t in section["targets"] if not t["met"]]
     assert missed == ["the same, observer told the actuator is ideal (observer_lag = 0)"]
     assert (out / "pt-observer" / "torque-reading" / "fig2_attitude_ts6.png").stat().st_size > 1000
@@ -203,8 +224,10 @@ def _short(tmp_path, name="short.toml", **edits):
 def test_compare_writes_runs_tables_and_figures(tmp_path):
     out = tmp_path / "cmp"
     path = _short(tmp_path)
-    assert main(["compare", str(path), "--controllers", "paper-ppt,smc,fixed-time",
-                 "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(["compare", str(path), "--controllers", "paper-ppt,smc,fixed-time", "--out", str(out)])
+        == 0
+    )
     table = pd.read_csv(out / "comparison.csv")
     assert list(table["controller"]) == ["paper-ppt", "smc", "fixed-time"]
     for name in table["controller"]:
@@ -222,16 +245,36 @@ def test_compare_with_rotors_adds_columns_and_saturation(tmp_path):
     path = _short(tmp_path, **{"[simulation]": '[actuator]\nmodel = "rotors"\n[simulation]'})
     assert main(["compare", str(path), "--controllers", "paper-ppt", "--out", str(out)]) == 0
     traj = pd.read_csv(out / "paper-ppt" / "trajectory.csv")
-    assert list(traj.columns[13:]) == ["tau_applied_1", "tau_applied_2", "tau_applied_3",
-                                       "w_1", "w_2", "w_3", "w_4"]  # fmt: skip
+    assert list(traj.columns[13:]) == [
+        "tau_applied_1",
+        "tau_applied_2",
+        "tau_applied_3",
+        "w_1",
+        "w_2",
+        "w_3",
+        "w_4",
+    ]
     assert pd.read_csv(out / "comparison.csv")["saturation_time"].iloc[0] >= 0
 
 
 def test_compare_rates(tmp_path):
     out = tmp_path / "rates"
     path = _short(tmp_path)
-    assert main(["compare", str(path), "--controllers", "paper-ppt", "--rates", "100,500",
-                 "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "compare",
+                str(path),
+                "--controllers",
+                "paper-ppt",
+                "--rates",
+                "100,500",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     table = pd.read_csv(out / "rates.csv")
     assert list(table["rate_hz"]) == [100.0, 500.0]
     assert len(pd.read_csv(out / "paper-ppt-100Hz" / "trajectory.csv")) == 701
@@ -240,8 +283,21 @@ def test_compare_rates(tmp_path):
 def test_compare_rates_of_several_controllers_keeps_each_table(tmp_path):
     out = tmp_path / "rates"
     path = _short(tmp_path)
-    assert main(["compare", str(path), "--controllers", "paper-ppt,backstepping", "--rates",
-                 "100,500", "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "compare",
+                str(path),
+                "--controllers",
+                "paper-ppt,backstepping",
+                "--rates",
+                "100,500",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     for name in ("paper-ppt", "backstepping"):
         table = pd.read_csv(out / name / "rates.csv")
         assert list(table["rate_hz"]) == [100.0, 500.0]
@@ -250,15 +306,20 @@ def test_compare_rates_of_several_controllers_keeps_each_table(tmp_path):
     assert not first.equals(second)
 
 
-@pytest.mark.parametrize(("args", "needle"), [
-    (["--controllers", "paper-ppt,lqr"], "--controllers: 'lqr': unknown kind 'lqr'"),
-    (["--controllers", "paper-ppt", "--rates", "100,fast"], "--rates"),
-    (["--controllers", "paper-ppt", "--rates", "-5"], "--rates"),
-    (["--controllers", "paper-ppt", "--rates", "0.3"], "divide"),
-    (["--controllers", "paper-ppt", "--rates", "100,999999"],
-     "compare --rates 100,999999 of 1 controller(s) would write about "),
-    (["--controllers", "paper-ppt", "--rates", "100", "--max-output", "-1"], "--max-output"),
-])
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--controllers", "paper-ppt,lqr"], "--controllers: 'lqr': unknown kind 'lqr'"),
+        (["--controllers", "paper-ppt", "--rates", "100,fast"], "--rates"),
+        (["--controllers", "paper-ppt", "--rates", "-5"], "--rates"),
+        (["--controllers", "paper-ppt", "--rates", "0.3"], "divide"),
+        (
+            ["--controllers", "paper-ppt", "--rates", "100,999999"],
+            "compare --rates 100,999999 of 1 controller(s) would write about ",
+        ),
+        (["--controllers", "paper-ppt", "--rates", "100", "--max-output", "-1"], "--max-output"),
+    ],
+)
 def test_compare_bad_options_exit_2(tmp_path, capsys, args, needle):
     path = _short(tmp_path)
     assert main(["compare", str(path), *args, "--out", str(tmp_path / "o")]) == 2
@@ -286,15 +347,23 @@ def test_validate_refuses_what_run_could_not_record_and_names_record_every(tmp_p
     assert len(table) == 71 and table["t"].iloc[1] == pytest.approx(0.1)
 
 
-@pytest.mark.parametrize(("argv", "needle"), [
-    (["large-angles", "--runs", "abc"], "large-angles: argument --runs: invalid int value: 'abc'"),
-    (["run", "x.toml", "--out", "o", "--bogus"], "unrecognized arguments: --bogus"),
-    (["export", "rust", "x.toml", "--out", "o"], "export: argument language: invalid choice"),
-    (["large-angles", "--controllers", "px4,px4"], "--controllers: 'px4' is named twice"),
-    (["large-angles", "--controllers", "pt-observer,"], "--controllers: an empty name"),
-    (["export", "c", "--controller", "px4", "MC_ROLL_P=5", "MC_ROLL_P=6", "--out", "o"],
-     "export c: MC_ROLL_P is given twice"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (
+            ["large-angles", "--runs", "abc"],
+            "large-angles: argument --runs: invalid int value: 'abc'",
+        ),
+        (["run", "x.toml", "--out", "o", "--bogus"], "unrecognized arguments: --bogus"),
+        (["export", "rust", "x.toml", "--out", "o"], "export: argument language: invalid choice"),
+        (["large-angles", "--controllers", "px4,px4"], "--controllers: 'px4' is named twice"),
+        (["large-angles", "--controllers", "pt-observer,"], "--controllers: an empty name"),
+        (
+            ["export", "c", "--controller", "px4", "MC_ROLL_P=5", "MC_ROLL_P=6", "--out", "o"],
+            "export c: MC_ROLL_P is given twice",
+        ),
+    ],
+)
 def test_usage_mistakes_are_one_line_and_exit_2(tmp_path, capsys, argv, needle):
     argv = [str(tmp_path / a) if a in ("o", "x.toml") else a for a in argv]
     try:

@@ -32,8 +32,13 @@ HELPER = "import numba\n\n\n@numba.njit\ndef scale(k):\n    return {factor} * k\
 
 
 def _cli(*args, env=None):
-    proc = subprocess.run([sys.executable, "-m", "prescribed.cli", *args], capture_output=True,
-                          text=True, timeout=600, env=env)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "prescribed.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+    )
     assert proc.returncode == 0, proc.stderr
     return proc
 
@@ -51,7 +56,8 @@ def _project(tmp_path):
     (tmp_path / helpers / "__init__.py").write_text("")
     (tmp_path / f"{law}.py").write_text(LAW.format(helpers=helpers))
     scenario = tmp_path / "s.toml"
-    scenario.write_text(textwrap.dedent(f"""
+    scenario.write_text(
+        textwrap.dedent(f"""
         duration = 0.5
         [plant]
         inertia = [0.039, 0.039, 0.071]
@@ -66,7 +72,8 @@ def _project(tmp_path):
         [simulation]
         method = "rk4"
         dt = 0.01
-    """))
+    """)
+    )
     return law, tmp_path / helpers, scenario
 
 
@@ -88,8 +95,15 @@ def test_an_edited_helper_in_a_subfolder_gives_the_new_result(tmp_path, numba_ca
     gains.write_text(HELPER.format(factor="3.0"))
     _cli("run", str(scenario), "--out", str(tmp_path / "run"), env=env)
     assert _first_torque(tmp_path / "run") == pytest.approx(3.0 * before, rel=1e-9)
-    _cli("compare", str(scenario), "--controllers", f"{law}:Gain,none", "--out",
-         str(tmp_path / "cmp"), env=env)  # fmt: skip
+    _cli(
+        "compare",
+        str(scenario),
+        "--controllers",
+        f"{law}:Gain,none",
+        "--out",
+        str(tmp_path / "cmp"),
+        env=env,
+    )
     folder = next(p for p in (tmp_path / "cmp").iterdir() if p.name.startswith(law))
     assert _first_torque(folder) == pytest.approx(3.0 * before, rel=1e-9)
     _cli("sweep", str(sweep), "--out", str(tmp_path / "sw"), env=env)
@@ -104,7 +118,8 @@ def test_a_cached_helper_sees_an_edit_to_the_helper_it_calls(tmp_path):
     _, helpers, scenario = _project(tmp_path)
     (helpers / "gains.py").write_text(
         f"import numba\n\nfrom {helpers.name}.base import factor\n\n\n"
-        "@numba.njit(cache=True)\ndef scale(k):\n    return factor() * k\n")  # fmt: skip
+        "@numba.njit(cache=True)\ndef scale(k):\n    return factor() * k\n"
+    )
     base = helpers / "base.py"
     base.write_text("import numba\n\n\n@numba.njit\ndef factor():\n    return 1.0\n")
     _cli("run", str(scenario), "--out", str(tmp_path / "before"))

@@ -16,14 +16,28 @@ def _flights():
     docs = []
     for i in range(6):
         start = [1.0 + rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.2, 0.2)]
-        docs.append(_document(
-            duration=1.0, initial={"position": start},
-            vehicle={"preset": "crazyflie", "mass": 0.03 * (1 + 0.05 * i),
-                     "drag": [2e-3, 2e-3, 4e-3]}, plant={"model": "rigid-body", "drag": True},
-            wind={"kind": "dryden", "mean": [0.5, 0.0, 0.0], "sigma": [0.3, 0.3, 0.1],
-                  "length_scale": [10.0, 10.0, 5.0], "airspeed": 1.0, "seed": i},
-            sensors={"attitude_noise": 1e-3 * (i % 2), "rate_noise": 1e-2 * (i % 2), "seed": i},
-            position={"kind": "se3", "kp": [6.5, 6.5, 15.0 + i]}))  # fmt: skip
+        docs.append(
+            _document(
+                duration=1.0,
+                initial={"position": start},
+                vehicle={
+                    "preset": "crazyflie",
+                    "mass": 0.03 * (1 + 0.05 * i),
+                    "drag": [2e-3, 2e-3, 4e-3],
+                },
+                plant={"model": "rigid-body", "drag": True},
+                wind={
+                    "kind": "dryden",
+                    "mean": [0.5, 0.0, 0.0],
+                    "sigma": [0.3, 0.3, 0.1],
+                    "length_scale": [10.0, 10.0, 5.0],
+                    "airspeed": 1.0,
+                    "seed": i,
+                },
+                sensors={"attitude_noise": 1e-3 * (i % 2), "rate_noise": 1e-2 * (i % 2), "seed": i},
+                position={"kind": "se3", "kp": [6.5, 6.5, 15.0 + i]},
+            )
+        )
     return [parse_scenario(d) for d in docs]
 
 
@@ -54,8 +68,13 @@ def test_a_batch_refuses_flights_that_cannot_share_a_loop():
     longer = parse_scenario(_document(duration=2.0))
     with pytest.raises(ValueError, match="flight 1 differs from flight 0 in duration"):
         simulate_flights([flights[0], longer])
-    px4 = parse_scenario(_document(duration=1.0, position={"kind": "px4-position"},
-                                   plant={"model": "rigid-body", "drag": True}))
+    px4 = parse_scenario(
+        _document(
+            duration=1.0,
+            position={"kind": "px4-position"},
+            plant={"model": "rigid-body", "drag": True},
+        )
+    )
     with pytest.raises(ValueError, match="kind of its position"):
         simulate_flights([flights[0], px4])
     with pytest.raises(ValueError, match="at least one flight"):

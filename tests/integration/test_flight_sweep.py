@@ -55,13 +55,20 @@ GAINS = [[6.5, 6.5, 15.0], [4.0, 4.0, 10.0]]
 
 
 def _sweep_file(folder: Path, runs=3, chunk=2, trajectories=1, vary=None, grid=None):
-    vary = vary if vary is not None else (
-        '"initial.position" = { uniform = [[0.7, -0.3, -0.3], [1.3, 0.3, 0.3]] }\n'
-        '"vehicle.mass" = { normal = [0.03, 0.001] }\n')  # fmt: skip
+    vary = (
+        vary
+        if vary is not None
+        else (
+            '"initial.position" = { uniform = [[0.7, -0.3, -0.3], [1.3, 0.3, 0.3]] }\n'
+            '"vehicle.mass" = { normal = [0.03, 0.001] }\n'
+        )
+    )
     grid = grid if grid is not None else f'"position.kp" = {GAINS}\n'
     path = folder / "flights.toml"
-    path.write_text(f"runs = {runs}\nseed = 5\nchunk = {chunk}\ntrajectories = {trajectories}\n"
-                    f"{BASE}\n[vary]\n{vary}\n[grid]\n{grid}")  # fmt: skip
+    path.write_text(
+        f"runs = {runs}\nseed = 5\nchunk = {chunk}\ntrajectories = {trajectories}\n"
+        f"{BASE}\n[vary]\n{vary}\n[grid]\n{grid}"
+    )
     return path
 
 
@@ -94,7 +101,7 @@ def test_every_row_is_its_runs_own_flight_bit_for_bit(swept):
     path, out, table = swept
     base = _base(path)
     assert list(table["run"]) == list(range(6))
-    assert list(table.columns[-len(METRICS):]) == list(METRICS)
+    assert list(table.columns[-len(METRICS) :]) == list(METRICS)
     for _, row in table.iterrows():
         single = parse_scenario(_own_document(base, row)).simulate().metrics
         assert row["status"] == single["status"] == "ok"
@@ -138,12 +145,12 @@ def test_the_summary_agrees_with_the_rows(swept):
     assert (out / "position_rmse.png").stat().st_size > 0
 
 
-def test_the_file_does_not_depend_on_the_chunk_size_a_resume_or_the_threads(swept,
-                                                                             tmp_path):
+def test_the_file_does_not_depend_on_the_chunk_size_a_resume_or_the_threads(swept, tmp_path):
     _, out, table = swept
     one = tmp_path / "one"
-    whole = run_sweep(load_sweep(_sweep_file(tmp_path, chunk=6, trajectories=0)), one,
-                      progress=False)  # fmt: skip
+    whole = run_sweep(
+        load_sweep(_sweep_file(tmp_path, chunk=6, trajectories=0)), one, progress=False
+    )
     pd.testing.assert_frame_equal(whole, table)
     assert (one / "runs.parquet").read_bytes() == (out / "runs.parquet").read_bytes()
     # a sweep stopped after its first chunk of four, resumed
@@ -171,15 +178,19 @@ def test_a_dryden_wind_flies_the_run_index_unless_the_sweep_sets_its_run(tmp_pat
     assert [fixed.document(i)[0]["wind"]["run"] for i in range(3)] == [4, 4, 4]
 
 
-@pytest.mark.parametrize("vary, grid, key, rule", [
-    ('"vehicle.mas" = { uniform = [0.02, 0.04] }', "", "vehicle.mas", "run 0: unknown key"),
-    ('"wnd.seed" = { choice = [1, 2] }', "", "wnd.seed", "run 0: unknown key"),
-    ('"wind.seed" = { uniform = [0.0, 5.0] }', "", "wind.seed", "run 0:"),
-    ('"vehicle.mass" = { uniform = [-0.02, -0.01] }', "", "vehicle.mass", "run 0:"),
-    ("", '"position.kp" = [[1.0, 2.0]]', "grid.position.kp", "run 0:"),
-])  # fmt: skip
-def test_bad_flight_sweeps_exit_2_naming_the_key_and_the_run(tmp_path, capsys, vary, grid, key,
-                                                             rule):  # fmt: skip
+@pytest.mark.parametrize(
+    "vary, grid, key, rule",
+    [
+        ('"vehicle.mas" = { uniform = [0.02, 0.04] }', "", "vehicle.mas", "run 0: unknown key"),
+        ('"wnd.seed" = { choice = [1, 2] }', "", "wnd.seed", "run 0: unknown key"),
+        ('"wind.seed" = { uniform = [0.0, 5.0] }', "", "wind.seed", "run 0:"),
+        ('"vehicle.mass" = { uniform = [-0.02, -0.01] }', "", "vehicle.mass", "run 0:"),
+        ("", '"position.kp" = [[1.0, 2.0]]', "grid.position.kp", "run 0:"),
+    ],
+)
+def test_bad_flight_sweeps_exit_2_naming_the_key_and_the_run(
+    tmp_path, capsys, vary, grid, key, rule
+):
     path = _sweep_file(tmp_path, vary=vary, grid=grid)
     assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -206,8 +217,9 @@ def test_the_shipped_flight_sweep_flies_a_small_budget_of_its_runs():
     # runs 0 and 2 fly the same start in other winds (a stronger field, another run)
     assert table["position_rmse"].nunique() == 4
     records = summarise(table, small)  # cells named by what differs between them
-    assert [r["label"] for r in records] == [f"wind.sigma = {w['sigma']}"
-                                             for w in sweep.grid["wind"]]  # fmt: skip
+    assert [r["label"] for r in records] == [
+        f"wind.sigma = {w['sigma']}" for w in sweep.grid["wind"]
+    ]
     assert [r["statuses"] for r in records] == [{"ok": 2}, {"ok": 2}]
 
 
@@ -215,8 +227,11 @@ def test_each_run_meets_its_own_dryden_field(tmp_path):
     """The same start, mass and gain: the runs differ by their wind's run alone, and a
     sweep that fixes wind.run flies one field."""
     same = '"vehicle.mass" = { choice = [0.03] }\n'
-    table = run_chunk(load_sweep(_sweep_file(tmp_path, vary=same, grid='"position.kp" = [[6.5, '
-                                             '6.5, 15.0]]\n')), 0, 3)  # fmt: skip
+    table = run_chunk(
+        load_sweep(_sweep_file(tmp_path, vary=same, grid='"position.kp" = [[6.5, 6.5, 15.0]]\n')),
+        0,
+        3,
+    )
     assert table["position_rmse"].nunique() == 3
     fixed = load_sweep(_sweep_file(tmp_path, vary=same, grid='"wind.run" = [4]\n'))
     assert run_chunk(fixed, 0, 3)["position_rmse"].nunique() == 1

@@ -56,8 +56,9 @@ def test_a_500_deep_array_or_inline_table_is_a_scenario_error(tmp_path):
     for name, line in deep.items():
         path = tmp_path / f"{name}.toml"
         path.write_text(line + "\n" + text.split("\n", 1)[1])
-        proc = subprocess.run([*CLI, "validate", str(path)], capture_output=True, text=True,
-                              timeout=120)  # fmt: skip
+        proc = subprocess.run(
+            [*CLI, "validate", str(path)], capture_output=True, text=True, timeout=120
+        )
         assert proc.returncode == 2
         assert f"nest deeper than {MAX_NESTING} levels" in _one_error_line(proc)
 
@@ -81,18 +82,26 @@ def test_deep_dotted_keys_and_table_headers_are_refused(tmp_path, capsys):
     (tmp_path / "base.toml").write_text(base)
     sweep = tmp_path / "sweep.toml"
     sweep.write_text("runs = 2\n[scenario" + ".a" * 1500 + "]\nx = 1\n")
-    proc = subprocess.run([*CLI, "sweep", str(sweep), "--out", str(tmp_path / "o")],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    proc = subprocess.run(
+        [*CLI, "sweep", str(sweep), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
-    assert _one_error_line(proc) == (f"prescribed: error: {sweep}: scenario: nests deeper than "
-                                     f"{MAX_NESTING} levels")  # fmt: skip
+    assert _one_error_line(proc) == (
+        f"prescribed: error: {sweep}: scenario: nests deeper than {MAX_NESTING} levels"
+    )
     assert not (tmp_path / "o").exists()
     scenario = tmp_path / "dotted.toml"
     scenario.write_text(base + "\n[extra]\n" + "x" + ".a" * 1500 + " = 1\n")
     assert main(["validate", str(scenario)]) == 2
     assert "nests deeper than" in _one_error_line(capsys.readouterr().err)
-    sweep.write_text('runs = 2\nscenario = "base.toml"\n[vary]\n"initial' + ".a" * 1500
-                     + '" = { choice = [1.0] }\n')  # fmt: skip
+    sweep.write_text(
+        'runs = 2\nscenario = "base.toml"\n[vary]\n"initial'
+        + ".a" * 1500
+        + '" = { choice = [1.0] }\n'
+    )
     assert main(["sweep", str(sweep), "--out", str(tmp_path / "o")]) == 2
     assert "scenario.initial.a: unknown key" in _one_error_line(capsys.readouterr().err)
 

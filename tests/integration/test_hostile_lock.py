@@ -37,22 +37,33 @@ scenario = "base.toml"
 
 
 def _busy_line(out, pid):
-    return (f"prescribed: error: --out {out}: {out} is in use by another prescribed process "
-            f"(pid {pid}); wait for it to finish or choose another --out")  # fmt: skip
+    return (
+        f"prescribed: error: --out {out}: {out} is in use by another prescribed process "
+        f"(pid {pid}); wait for it to finish or choose another --out"
+    )
 
 
 def test_two_concurrent_sweeps_into_one_folder_one_is_refused(tmp_path):
     paths = _sweep_files(tmp_path)
-    references = [run_sweep(load_sweep(p), tmp_path / f"ref{i}", progress=False)
-                  for i, p in enumerate(paths)]  # fmt: skip
+    references = [
+        run_sweep(load_sweep(p), tmp_path / f"ref{i}", progress=False) for i, p in enumerate(paths)
+    ]
     for attempt in range(3):
         out = tmp_path / f"o{attempt}"
         order = paths if attempt % 2 == 0 else paths[::-1]
-        procs = [subprocess.Popen([*CLI, "sweep", str(p), "--out", str(out)],
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-                 for p in order]  # fmt: skip
-        results = [(p, *proc.communicate(timeout=300), proc.returncode)
-                   for p, proc in zip(order, procs, strict=True)]  # fmt: skip
+        procs = [
+            subprocess.Popen(
+                [*CLI, "sweep", str(p), "--out", str(out)],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
+            for p in order
+        ]
+        results = [
+            (p, *proc.communicate(timeout=300), proc.returncode)
+            for p, proc in zip(order, procs, strict=True)
+        ]
         codes = sorted(rc for *_, rc in results)
         assert codes == [0, 2], results
         (winner, *_), (_, _, err, _) = sorted(results, key=lambda r: r[-1])
@@ -69,10 +80,14 @@ def test_run_and_compare_refuse_a_locked_folder_naming_the_holder(tmp_path):
     scenario = str(SCENARIOS / "paper-ts6-accel.toml")
     with FolderLock(out):
         assert (out / LOCK_NAME).read_text().strip() == str(os.getpid())
-        for args in (["run", scenario], ["compare", scenario, "--controllers", "smc"],
-                     ["reproduce", "--no-adaptive", "--no-tradeoff"]):  # fmt: skip
-            proc = subprocess.run([*CLI, *args, "--out", str(out)], capture_output=True,
-                                  text=True, timeout=300)  # fmt: skip
+        for args in (
+            ["run", scenario],
+            ["compare", scenario, "--controllers", "smc"],
+            ["reproduce", "--no-adaptive", "--no-tradeoff"],
+        ):
+            proc = subprocess.run(
+                [*CLI, *args, "--out", str(out)], capture_output=True, text=True, timeout=300
+            )
             assert proc.returncode == 2, proc.stderr
             assert proc.stderr.splitlines() == [_busy_line(out, os.getpid())]
         assert sorted(p.name for p in out.iterdir()) == [LOCK_NAME]  # nothing was written
@@ -80,10 +95,18 @@ def test_run_and_compare_refuse_a_locked_folder_naming_the_holder(tmp_path):
 
 def test_the_lock_is_released_when_the_holder_dies(tmp_path):
     out = tmp_path / "o"
-    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; "
-                               "from prescribed.output.files import FolderLock; "
-                               f"lock = FolderLock({str(out)!r}); print('locked', flush=True); "
-                               "time.sleep(600)"], stdout=subprocess.PIPE, text=True)  # fmt: skip
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; "
+            "from prescribed.output.files import FolderLock; "
+            f"lock = FolderLock({str(out)!r}); print('locked', flush=True); "
+            "time.sleep(600)",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout.readline().strip() == "locked"
         try:

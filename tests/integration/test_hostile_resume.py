@@ -21,12 +21,15 @@ def finished(tmp_path_factory):
     """A complete sweep folder (12 runs in 3 chunks) and its rows."""
     root = tmp_path_factory.mktemp("resume")
     base = (SCENARIOS / "paper-ts6-accel.toml").read_text()
-    (root / "base.toml").write_text(base.replace("duration = 30.0", "duration = 2.0")
-                                    .replace("ts = 6.0", "ts = 1.5"))  # fmt: skip
+    (root / "base.toml").write_text(
+        base.replace("duration = 30.0", "duration = 2.0").replace("ts = 6.0", "ts = 1.5")
+    )
     sweep = root / "sweep.toml"
-    sweep.write_text('runs = 6\nseed = 3\nchunk = 4\nscenario = "base.toml"\n[vary]\n'
-                     '"initial.attitude" = { uniform = [[-1, -1, -1], [1, 1, 1]] }\n[grid]\n'
-                     '"disturbance.enters" = ["torque", "acceleration"]\n')  # fmt: skip
+    sweep.write_text(
+        'runs = 6\nseed = 3\nchunk = 4\nscenario = "base.toml"\n[vary]\n'
+        '"initial.attitude" = { uniform = [[-1, -1, -1], [1, 1, 1]] }\n[grid]\n'
+        '"disturbance.enters" = ["torque", "acceleration"]\n'
+    )
     out = root / "done"
     assert main(["sweep", str(sweep), "--out", str(out)]) == 0
     return sweep, out, pd.read_parquet(out / "runs.parquet")
@@ -46,9 +49,21 @@ def test_a_truncated_chunk_is_removed_and_computed_again(finished, tmp_path):
     data = chunks[1].read_bytes()
     chunks[1].write_bytes(data[: len(data) // 2])
     chunks[2].write_bytes(b"")
-    proc = subprocess.run([sys.executable, "-m", "prescribed.cli", "sweep", str(sweep), "--out",
-                           str(out), "--resume"], capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "prescribed.cli",
+            "sweep",
+            str(sweep),
+            "--out",
+            str(out),
+            "--resume",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     warnings = [line for line in proc.stderr.splitlines() if "warning" in line]
     assert len(warnings) == 2 and "Traceback" not in proc.stderr, proc.stderr
@@ -73,21 +88,25 @@ def test_a_chunk_holding_other_rows_is_computed_again(finished, tmp_path, capsys
     pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), rows)
 
 
-@pytest.mark.parametrize(("manifest", "what"), [
-    (b"", "empty file"),
-    (b"   \n", "empty file"),
-    (b'{"fingerprint": "abc", "runs"', "not JSON"),
-    (b"\xff\xfe", "not UTF-8 text"),
-    (b"[1, 2, 3]", "not a JSON object but list"),
-    (b'{"runs": 12, "chunk": 4}', "fingerprint must be a string, got nothing"),
-    (b'{"fingerprint": 5, "runs": 12, "chunk": 4}', "fingerprint must be a string, got 5"),
-    (b'{"fingerprint": "f", "runs": "12", "chunk": 4}', f"runs must be {POSITIVE}, got '12'"),
-    (b'{"fingerprint": "f", "runs": 12, "chunk": true}', f"chunk must be {POSITIVE}, got True"),
-    (b'{"fingerprint": "f", "runs": 12, "chunk": -4}', f"chunk must be {POSITIVE}, got -4"),
-    (b'{"fingerprint": "f", "runs": 12, "chunk": 4.0}', f"chunk must be {POSITIVE}, got 4.0"),
-])  # fmt: skip
-def test_a_damaged_manifest_is_one_line_saying_what_to_do(finished, tmp_path, capsys, manifest,
-                                                          what):  # fmt: skip
+@pytest.mark.parametrize(
+    ("manifest", "what"),
+    [
+        (b"", "empty file"),
+        (b"   \n", "empty file"),
+        (b'{"fingerprint": "abc", "runs"', "not JSON"),
+        (b"\xff\xfe", "not UTF-8 text"),
+        (b"[1, 2, 3]", "not a JSON object but list"),
+        (b'{"runs": 12, "chunk": 4}', "fingerprint must be a string, got nothing"),
+        (b'{"fingerprint": 5, "runs": 12, "chunk": 4}', "fingerprint must be a string, got 5"),
+        (b'{"fingerprint": "f", "runs": "12", "chunk": 4}', f"runs must be {POSITIVE}, got '12'"),
+        (b'{"fingerprint": "f", "runs": 12, "chunk": true}', f"chunk must be {POSITIVE}, got True"),
+        (b'{"fingerprint": "f", "runs": 12, "chunk": -4}', f"chunk must be {POSITIVE}, got -4"),
+        (b'{"fingerprint": "f", "runs": 12, "chunk": 4.0}', f"chunk must be {POSITIVE}, got 4.0"),
+    ],
+)
+def test_a_damaged_manifest_is_one_line_saying_what_to_do(
+    finished, tmp_path, capsys, manifest, what
+):
     sweep, out, _, chunks = _copy(finished, tmp_path)
     (out / "sweep.json").write_bytes(manifest)
     for extra in (["--resume"], []):
@@ -95,9 +114,11 @@ def test_a_damaged_manifest_is_one_line_saying_what_to_do(finished, tmp_path, ca
         err = capsys.readouterr().err.splitlines()
         assert len(err) == 1, err
         assert err[0].startswith(f"prescribed: error: {out / 'sweep.json'} is damaged ({what}")
-        assert err[0].endswith(f"; it identifies the sweep, so the chunks in {out} cannot be "
-                               f"checked: remove {out} or choose another --out, and run the "
-                               "sweep again"), err  # fmt: skip
+        assert err[0].endswith(
+            f"; it identifies the sweep, so the chunks in {out} cannot be "
+            f"checked: remove {out} or choose another --out, and run the "
+            "sweep again"
+        ), err
     assert sorted((out / "chunks").glob("*.parquet")) == chunks  # nothing was touched
     assert not (out / "runs.parquet").exists()
 

@@ -43,8 +43,10 @@ def test_the_quaternion_plant_never_stops_in_gimbal_lock(records):
 
 def test_the_cli_writes_the_study_and_refuses_bad_runs(tmp_path, capsys):
     out = tmp_path / "la"
-    assert main(["large-angles", "--runs", "2", "--controllers", "pt-observer",
-                 "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        main(["large-angles", "--runs", "2", "--controllers", "pt-observer", "--out", str(out)])
+        == 0
+    )
     records = json.loads((out / "large_angles.json").read_text())
     assert {r["controller"] for r in records} == {"pt-observer"}
     assert (out / "outcomes_quaternion_torque.png").is_file()
@@ -52,5 +54,6 @@ def test_the_cli_writes_the_study_and_refuses_bad_runs(tmp_path, capsys):
     capsys.readouterr()
     assert main(["large-angles", "--runs", "0", "--out", str(tmp_path / "b")]) == 2
     assert capsys.readouterr().err.strip() == (
-        "prescribed: error: --runs: must be an integer in [1, 100000], got 0")
+        "prescribed: error: --runs: must be an integer in [1, 100000], got 0"
+    )
     assert main(["large-angles", "--controllers", "lqr", "--out", str(tmp_path / "c")]) == 2

@@ -24,7 +24,7 @@ from prescribed.sim.faults import time_limit
 from prescribed.sim.result import Status
 from prescribed.sim.simulate import BackendError
 
-LAWS = '''
+LAWS = """
 from dataclasses import dataclass
 
 import prescribed as ps
@@ -110,7 +110,7 @@ class PythonRaises:
             raise KeyError("no such mode")
         for i in range(3):
             tau[i] = -p.kp * (x[i] - ref[i]) - x[3 + i]
-'''
+"""
 
 SCENARIO = """
 duration = {duration}
@@ -160,16 +160,25 @@ def _scenario(folder: Path, law: str, duration: float = 1.2) -> Path:
 
 def _cli(*args, cwd=None, timeout=600):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    return subprocess.run([sys.executable, "-m", "prescribed.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd, timeout=timeout,
-                          env=env)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "prescribed.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+        env=env,
+    )
 
 
 def _simulate(law, backend="numba", runs=2, duration=0.1):
-    return ps.simulate(plant=ps.Plant(), controller=law, reference=ps.Constant(np.zeros(3)),
-                       initial=np.tile([0.3, 0.2, -0.4, 0.0, 0.0, 0.0], (runs, 1)),
-                       duration=duration, method=ps.FixedStep(
-                           dt=0.01, backend=backend, record_every=0 if backend == "lanes" else 1))
+    return ps.simulate(
+        plant=ps.Plant(),
+        controller=law,
+        reference=ps.Constant(np.zeros(3)),
+        initial=np.tile([0.3, 0.2, -0.4, 0.0, 0.0, 0.0], (runs, 1)),
+        duration=duration,
+        method=ps.FixedStep(dt=0.01, backend=backend, record_every=0 if backend == "lanes" else 1),
+    )
 
 
 def test_a_compiled_law_that_raises_ends_law_error_with_its_message(laws, capfd):
@@ -234,10 +243,14 @@ def test_a_law_that_writes_past_tau_after_1_s_ends_law_error_on_every_path(laws)
 def test_a_time_limit_ends_the_runs_still_going_timeout(laws):
     started = time.monotonic()
     with time_limit(0.5):  # 10⁷ periods a run: far more than 0.5 s
-        result = ps.simulate(plant=ps.Plant(), controller=ps.controller("paper-ppt"),
-                             reference=ps.Constant(np.zeros(3)), initial=np.full((2, 6), 0.1),
-                             duration=1e5, method=ps.FixedStep(dt=0.01, record_every=0,
-                                                               backend="numba"))  # fmt: skip
+        result = ps.simulate(
+            plant=ps.Plant(),
+            controller=ps.controller("paper-ppt"),
+            reference=ps.Constant(np.zeros(3)),
+            initial=np.full((2, 6), 0.1),
+            duration=1e5,
+            method=ps.FixedStep(dt=0.01, record_every=0, backend="numba"),
+        )
     assert result.statuses() == [Status.TIMEOUT] * 2
     assert "wall-clock limit of 0.5 s" in result.messages[0]
     assert time.monotonic() - started < 60
@@ -252,9 +265,20 @@ def test_a_law_that_never_returns_is_stopped_by_timeout_and_by_ctrl_c(laws):
     assert run.returncode == 3, run.stderr
     assert "did not return" in run.stderr
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    child = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "run", str(scenario),
-                              "--out", str(folder / "never-2")], stderr=subprocess.PIPE,
-                             text=True, env=env)  # fmt: skip
+    child = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "prescribed.cli",
+            "run",
+            str(scenario),
+            "--out",
+            str(folder / "never-2"),
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     time.sleep(8.0)  # caches are warm: by now the law spins
     child.send_signal(signal.SIGINT)
     sent = time.monotonic()
@@ -268,22 +292,21 @@ def test_timeout_must_be_a_positive_number_of_seconds(laws):
     bad = _cli("run", _scenario(folder, "Raises"), "--out", folder / "bad", "--timeout", -1)
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines() == [
-        "prescribed: error: --timeout: must be a finite number of seconds > 0, got -1"]
+        "prescribed: error: --timeout: must be a finite number of seconds > 0, got -1"
+    ]
 
 
 def test_a_law_that_raises_in_a_sweep_ends_law_error_or_leaves_the_lanes(laws):
     folder, _ = laws
     scenario = _scenario(folder, "Raises", duration=0.5)
-    (folder / "raises-auto.toml").write_text(SWEEP.format(backend="auto",
-                                                          scenario=scenario.name))  # fmt: skip
+    (folder / "raises-auto.toml").write_text(SWEEP.format(backend="auto", scenario=scenario.name))
     done = _cli("sweep", folder / "raises-auto.toml", "--out", folder / "raises-auto")
     assert done.returncode == 0, done.stderr
     rows = pd.read_parquet(folder / "raises-auto" / "runs.parquet")
     assert list(rows["status"]) == ["law_error"] * 4
     assert rows["message"].str.contains("raised ValueError: gain schedule").all()
     assert "Exception ignored" not in done.stderr
-    (folder / "raises-lanes.toml").write_text(SWEEP.format(backend="lanes",
-                                                           scenario=scenario.name))  # fmt: skip
+    (folder / "raises-lanes.toml").write_text(SWEEP.format(backend="lanes", scenario=scenario.name))
     lanes = _cli("sweep", folder / "raises-lanes.toml", "--out", folder / "raises-lanes")
     assert lanes.returncode == 2
     assert len(lanes.stderr.strip().splitlines()) == 1
@@ -293,11 +316,15 @@ def test_a_law_that_raises_in_a_sweep_ends_law_error_or_leaves_the_lanes(laws):
 def test_a_sweep_past_its_time_limit_stops_and_keeps_its_chunks_for_resume(laws):
     folder, _ = laws
     scenario = folder / "long.toml"
-    scenario.write_text(SCENARIO.format(law="x", duration=1e5).replace(
-        'kind = "faulty_laws:x"', 'kind = "paper-ppt"'))  # 10⁷ periods a run
+    scenario.write_text(
+        SCENARIO.format(law="x", duration=1e5).replace(
+            'kind = "faulty_laws:x"', 'kind = "paper-ppt"'
+        )
+    )  # 10⁷ periods a run
     sweep = folder / "long-sweep.toml"
-    sweep.write_text(SWEEP.format(backend="numba", scenario=scenario.name).replace(
-        "chunk = 4", "chunk = 2"))  # fmt: skip
+    sweep.write_text(
+        SWEEP.format(backend="numba", scenario=scenario.name).replace("chunk = 4", "chunk = 2")
+    )
     started = time.monotonic()
     done = _cli("sweep", sweep, "--out", folder / "long", "--timeout", 2)
     assert done.returncode == 3, done.stderr
@@ -306,10 +333,13 @@ def test_a_sweep_past_its_time_limit_stops_and_keeps_its_chunks_for_resume(laws)
     assert time.monotonic() - started < 120
 
 
-@pytest.mark.parametrize(("past", "said"), [
-    ("tau", "wrote tau[4], outside tau[0:3]"),
-    ("memory", "wrote memory[1], outside its memory of 1 floats"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("past", "said"),
+    [
+        ("tau", "wrote tau[4], outside tau[0:3]"),
+        ("memory", "wrote memory[1], outside its memory of 1 floats"),
+    ],
+)
 def test_the_loop_guards_tau_and_the_memory_of_a_law_compiled_without_bounds_checks(past, said):
     @ps.law(memory_size=1)
     @dataclass(frozen=True)

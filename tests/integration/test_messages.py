@@ -11,7 +11,7 @@ from prescribed._messages import numba_reason
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 CLI = [sys.executable, "-m", "prescribed.cli"]
 
-UNCOMPILABLE = '''
+UNCOMPILABLE = """
 from dataclasses import dataclass
 
 import prescribed as ps
@@ -36,7 +36,7 @@ class ReadsNoField:
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
         tau[0] = p.gain
-'''
+"""
 
 
 def _scenario(folder: Path, kind: str) -> Path:
@@ -56,31 +56,38 @@ def error_line(proc) -> str:
     return lines[0]
 
 
-@pytest.mark.parametrize(("law", "reason"), [
-    ("AddsText", "add(float64, Literal[str](a))"),
-    ("ReadsNoField", "no field 'gain'"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("law", "reason"),
+    [
+        ("AddsText", "add(float64, Literal[str](a))"),
+        ("ReadsNoField", "no field 'gain'"),
+    ],
+)
 def test_a_law_numba_cannot_compile_gives_its_reason_in_one_plain_line(tmp_path, law, reason):
     (tmp_path / "uncompilable.py").write_text(UNCOMPILABLE, encoding="utf-8")
     path = _scenario(tmp_path, f"uncompilable:{law}")
-    proc = subprocess.run([*CLI, "validate", str(path)], capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
+    proc = subprocess.run(
+        [*CLI, "validate", str(path)], capture_output=True, text=True, timeout=300
+    )
     line = error_line(proc)
     assert "controller.kind" in line and f"{law}.torque" in line and reason in line, line
     assert "Failed in nopython mode" not in line
 
 
 def test_numba_reason_strips_the_colours_and_the_banner():
-    report = ("Failed in nopython mode pipeline (step: nopython frontend)\n\x1b[1m\x1b[1mFailed in "
-              "nopython mode pipeline (step: nopython frontend)\n\x1b[1m\x1b[1mNameError: name "
-              "'k' is not defined\x1b[0m\n\x1b[0m\x1b[1mDuring: Pass nopython_type_inference"
-              "\x1b[0m")
+    report = (
+        "Failed in nopython mode pipeline (step: nopython frontend)\n\x1b[1m\x1b[1mFailed in "
+        "nopython mode pipeline (step: nopython frontend)\n\x1b[1m\x1b[1mNameError: name "
+        "'k' is not defined\x1b[0m\n\x1b[0m\x1b[1mDuring: Pass nopython_type_inference"
+        "\x1b[0m"
+    )
     assert numba_reason(report) == "NameError: name 'k' is not defined"
 
 
 def _validate(path: Path):
-    return subprocess.run([*CLI, "validate", str(path)], capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
+    return subprocess.run(
+        [*CLI, "validate", str(path)], capture_output=True, text=True, timeout=300
+    )
 
 
 def test_a_kind_whose_module_exits_while_importing_is_refused_with_exit_2(tmp_path):
@@ -99,14 +106,14 @@ def _waypoints(folder: Path, reference: str) -> Path:
 
 
 def test_a_waypoint_too_large_for_the_spline_is_refused_naming_it(tmp_path):
-    inline = 'times = [0.0, 2.0]\nattitudes = [[0.0, 0.0, 0.0], [1e308, 0.1, 0.0]]\n#'
+    inline = "times = [0.0, 2.0]\nattitudes = [[0.0, 0.0, 0.0], [1e308, 0.1, 0.0]]\n#"
     proc = _validate(_waypoints(tmp_path, inline))
     line = error_line(proc)
     assert "reference.attitudes" in line and "RuntimeWarning" not in proc.stderr, line
     (tmp_path / "huge.csv").write_text("t,phi,theta,psi\n0,0,0,0\n2,1e308,0.1,0\n")
     line = error_line(_validate(_waypoints(tmp_path, 'file = "huge.csv"')))
     assert "reference.file" in line and "huge.csv" in line and "attitudes" in line, line
-    crowded = 'times = [0.0, 1e-310]\nattitudes = [[0.0, 0.0, 0.0], [1.0, 0.1, 0.0]]\n#'
+    crowded = "times = [0.0, 1e-310]\nattitudes = [[0.0, 0.0, 0.0], [1.0, 0.1, 0.0]]\n#"
     assert "reference.times" in error_line(_validate(_waypoints(tmp_path, crowded)))
 
 
@@ -124,9 +131,15 @@ def test_compare_without_a_scenario_ts_says_where_it_reads_the_error(tmp_path, c
     text = text.replace("duration = 30.0", "duration = 6.5").replace("dt = 0.001", "dt = 0.005")
     body = text.split("[controller]")
     path = tmp_path / "smc.toml"
-    path.write_text(body[0] + '[controller]\nkind = "smc"\n\n[simulation]' +
-                    body[1].split("[simulation]")[1], encoding="utf-8")  # fmt: skip
-    assert main(["compare", str(path), "--controllers", "smc,paper-ppt",
-                 "--out", str(tmp_path / "cmp")]) == 0  # fmt: skip
+    path.write_text(
+        body[0] + '[controller]\nkind = "smc"\n\n[simulation]' + body[1].split("[simulation]")[1],
+        encoding="utf-8",
+    )
+    assert (
+        main(
+            ["compare", str(path), "--controllers", "smc,paper-ppt", "--out", str(tmp_path / "cmp")]
+        )
+        == 0
+    )
     page = (tmp_path / "cmp" / "comparison.md").read_text(encoding="utf-8")
     assert "None" not in page and "each law's own ts" in page

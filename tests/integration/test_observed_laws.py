@@ -38,8 +38,9 @@ def _with_controller(table, name="paper-ts6"):
 def test_an_observer_removes_the_printed_disturbance_from_a_plain_law():
     """Backstepping alone leaves d/(J c1 c2) of error; with an ESO the error is 100× smaller."""
     plain = parse_scenario(_with_controller({"kind": "backstepping"})).simulate().metrics_of(0)
-    observed = parse_scenario(_with_controller({"kind": "backstepping+eso",
-                                                "observer_bandwidth": 100.0}))  # fmt: skip
+    observed = parse_scenario(
+        _with_controller({"kind": "backstepping+eso", "observer_bandwidth": 100.0})
+    )
     m = observed.simulate().metrics_of(0)
     assert observed.controller.observer is ps.ObserverKind.ESO
     assert m["status"] == "ok" and plain["status"] == "ok"
@@ -57,8 +58,9 @@ def test_the_suffix_sets_the_observer_and_the_kind_round_trips():
 
 
 def test_a_user_law_takes_an_observer_by_suffix_and_by_function():
-    doc = _with_controller({"kind": "my_laws:PD+ndo", "kp": 3.0, "kd": 0.4,
-                            "observer_bandwidth": 60.0})  # fmt: skip
+    doc = _with_controller(
+        {"kind": "my_laws:PD+ndo", "kp": 3.0, "kd": 0.4, "observer_bandwidth": 60.0}
+    )
     sc = parse_scenario(doc, folder=EXAMPLES)
     law = sc.controller
     assert isinstance(law, PD) and law.observer is ps.ObserverKind.NDO and law.kp == 3.0
@@ -68,18 +70,26 @@ def test_a_user_law_takes_an_observer_by_suffix_and_by_function():
     assert np.array_equal(law.observer_inertia, sc.plant.inertia)
     m = sc.simulate().metrics_of(0)
     assert m["status"] == "ok"
-    bare = parse_scenario(_with_controller({"kind": "my_laws:PD", "kp": 3.0, "kd": 0.4}),
-                          folder=EXAMPLES).simulate().metrics_of(0)  # fmt: skip
+    bare = (
+        parse_scenario(
+            _with_controller({"kind": "my_laws:PD", "kp": 3.0, "kd": 0.4}), folder=EXAMPLES
+        )
+        .simulate()
+        .metrics_of(0)
+    )
     # d is gone; what is left is PD's own lag behind the moving reference (no feed-forward)
     assert m["steady_error"] < bare["steady_error"] / 4
 
 
-@pytest.mark.parametrize("key,value,rule", [
-    ("observer_order", 5, "observer_order must be one of 2, 3, 4"),
-    ("observer_bandwidth", -1.0, "observer_bandwidth must be finite and > 0"),
-    ("observer_lag", -0.1, "observer_lag must be finite and ≥ 0"),
-    ("observer", "kalman", 'must be one of \'eso\', \'ndo\''),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "key,value,rule",
+    [
+        ("observer_order", 5, "observer_order must be one of 2, 3, 4"),
+        ("observer_bandwidth", -1.0, "observer_bandwidth must be finite and > 0"),
+        ("observer_lag", -0.1, "observer_lag must be finite and ≥ 0"),
+        ("observer", "kalman", "must be one of 'eso', 'ndo'"),
+    ],
+)
 def test_wrong_observer_settings_name_the_field(key, value, rule):
     with pytest.raises(ScenarioError) as info:
         parse_scenario(_with_controller({"kind": "backstepping+eso", key: value}))
@@ -88,8 +98,10 @@ def test_wrong_observer_settings_name_the_field(key, value, rule):
 
 
 def test_unknown_and_doubled_observers_are_refused():
-    for kind, text in (("backstepping+kalman", "unknown kind"),
-                       ("pt-observer+eso", "already has an observer")):  # fmt: skip
+    for kind, text in (
+        ("backstepping+kalman", "unknown kind"),
+        ("pt-observer+eso", "already has an observer"),
+    ):
         with pytest.raises(ScenarioError) as info:
             parse_scenario(_with_controller({"kind": kind}))
         assert info.value.field == "controller.kind" and text in str(info.value)
@@ -99,8 +111,16 @@ def test_unknown_and_doubled_observers_are_refused():
 
 def test_compare_on_the_command_line_with_observers(tmp_path):
     out = tmp_path / "cmp"
-    code = main(["compare", str(packaged_scenario("paper-ts6")), "--controllers",
-                 "backstepping+eso,pt-observer", "--out", str(out)])  # fmt: skip
+    code = main(
+        [
+            "compare",
+            str(packaged_scenario("paper-ts6")),
+            "--controllers",
+            "backstepping+eso,pt-observer",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     table = json.loads((out / "comparison.json").read_text())
     rows = {r["controller"]: r for r in table}
@@ -156,8 +176,15 @@ def test_observed_laws_pickle_into_a_fresh_process():
     for obj in (law, ps.PTObserver(ts=5.0), ps.with_observer(PD)(kp=4.0)):
         again = pickle.loads(pickle.dumps(obj))
         assert type(again) is type(obj) and controller_table(again) == controller_table(obj)
-    code = ("import pickle, sys; sys.path.insert(0, sys.argv[1]); "
-            "law = pickle.loads(sys.stdin.buffer.read()); print(law.c1, law.observer.value)")
-    out = subprocess.run([sys.executable, "-c", code, str(EXAMPLES)], input=pickle.dumps(law),
-                         capture_output=True, check=True, timeout=120)  # fmt: skip
+    code = (
+        "import pickle, sys; sys.path.insert(0, sys.argv[1]); "
+        "law = pickle.loads(sys.stdin.buffer.read()); print(law.c1, law.observer.value)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(EXAMPLES)],
+        input=pickle.dumps(law),
+        capture_output=True,
+        check=True,
+        timeout=120,
+    )
     assert out.stdout.decode().split() == ["7.0", "ndo"]

@@ -50,8 +50,9 @@ def test_with_the_inertia_model_fifteen_percent_off(scale):
 
 def test_from_random_initial_states(rng):
     sc = _scenario("paper-ts6", 6.0, method=ps.FixedStep(dt=1e-3, record_every=0))
-    x0 = np.column_stack([rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (200, 3)),
-                          rng.uniform(-2, 2, (200, 3))])  # fmt: skip
+    x0 = np.column_stack(
+        [rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (200, 3)), rng.uniform(-2, 2, (200, 3))]
+    )
     frame = sc.simulate(initial=x0).metrics_frame()
     assert (frame["status"] == "ok").all()
     assert frame["error_at_ts"].max() <= 1e-3
@@ -73,8 +74,9 @@ def test_with_motors_and_a_delay_when_the_observer_knows_the_motor_lag():
 def test_the_gain_is_bounded_and_frozen_near_ts():
     law = ps.PTObserver()
     ts, bound = law.ts, law.h / law.min_time_to_go
-    times = np.concatenate([np.linspace(0, ts, 10_001), ts - np.logspace(-15, -1, 200),
-                            np.linspace(ts, 30, 101)])  # fmt: skip
+    times = np.concatenate(
+        [np.linspace(0, ts, 10_001), ts - np.logspace(-15, -1, 200), np.linspace(ts, 30, 101)]
+    )
     for t in times:
         gain, gain_rate = scaling_gain(t, ts, law.h, law.min_time_to_go, True)
         assert 0.0 < gain <= bound * (1 + 1e-15) and np.isfinite(gain_rate)
@@ -85,5 +87,6 @@ def test_the_gain_is_bounded_and_frozen_near_ts():
     assert np.array_equal(evaluate(law, ts - 1e-12, x, ref), evaluate(law, ts - 0.025, x, ref))
     assert not np.array_equal(evaluate(law, ts - 0.2, x, ref), evaluate(law, ts - 0.025, x, ref))
     unbounded = ps.PTScaling()
-    assert not np.array_equal(evaluate(unbounded, ts - 1e-12, x, ref),
-                              evaluate(unbounded, ts - 0.025, x, ref))  # fmt: skip
+    assert not np.array_equal(
+        evaluate(unbounded, ts - 1e-12, x, ref), evaluate(unbounded, ts - 0.025, x, ref)
+    )

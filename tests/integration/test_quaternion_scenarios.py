@@ -39,13 +39,18 @@ def test_plant_model_and_a_quaternion_initial_state_are_read():
 ATTITUDE = "attitude = [0.3, 0.2, -0.4]"
 
 
-@pytest.mark.parametrize(("replacement", "message"), [
-    (ATTITUDE + "\nquaternion = [1.0, 0.0, 0.0, 0.0]",
-     "initial.attitude: give exactly one of attitude (ZYX Euler angles, rad) or quaternion"),
-    ("quaternion = [1.0, 0.0, 0.0]", "initial.quaternion: must be a list of 4 numbers"),
-    ("quaternion = [0.0, 0.0, 0.0, 0.0]", "initial.quaternion: must be nonzero"),
-    ("", "initial.attitude: give exactly one of"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("replacement", "message"),
+    [
+        (
+            ATTITUDE + "\nquaternion = [1.0, 0.0, 0.0, 0.0]",
+            "initial.attitude: give exactly one of attitude (ZYX Euler angles, rad) or quaternion",
+        ),
+        ("quaternion = [1.0, 0.0, 0.0]", "initial.quaternion: must be a list of 4 numbers"),
+        ("quaternion = [0.0, 0.0, 0.0, 0.0]", "initial.quaternion: must be nonzero"),
+        ("", "initial.attitude: give exactly one of"),
+    ],
+)
 def test_bad_initial_attitudes_exit_2_naming_the_field(tmp_path, capsys, replacement, message):
     text = (SCENARIOS / "paper-ts6-accel.toml").read_text()
     assert ATTITUDE in text
@@ -64,8 +69,11 @@ def test_a_bad_plant_model_names_the_field():
 
 
 def test_a_sweep_samples_rotations_uniformly_and_grids_the_plant(tmp_path):
-    (tmp_path / "base.toml").write_text((SCENARIOS / "paper-ts6-accel.toml").read_text()
-                                        .replace("duration = 30.0", "duration = 7.0"))  # fmt: skip
+    (tmp_path / "base.toml").write_text(
+        (SCENARIOS / "paper-ts6-accel.toml")
+        .read_text()
+        .replace("duration = 30.0", "duration = 7.0")
+    )
     (tmp_path / "s.toml").write_text("""
 runs = 8
 seed = 3
@@ -98,8 +106,11 @@ def test_reference_attitudes_can_be_quaternions():
     from prescribed.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"reference\.quaternion: must be 4 numbers"):
-        parse_scenario(_document() | {"reference": {"kind": "constant",
-                                                    "quaternion": [0.0, 0.0, 0.0, 0.0]}})
+        parse_scenario(
+            _document() | {"reference": {"kind": "constant", "quaternion": [0.0, 0.0, 0.0, 0.0]}}
+        )
     with pytest.raises(ScenarioError, match="give quaternion or value, not both"):
-        parse_scenario(_document() | {"reference": {"kind": "constant", "value": [0, 0, 0],
-                                                    "quaternion": list(q)}})
+        parse_scenario(
+            _document()
+            | {"reference": {"kind": "constant", "value": [0, 0, 0], "quaternion": list(q)}}
+        )

@@ -60,7 +60,8 @@ def project(tmp_path_factory):
     (root / f"{names['law']}.py").write_text(LAW.format(helpers=names["helpers"]))
     (root / f"{names['push']}.py").write_text(DISTURBANCE)
     (root / "points.csv").write_text(POINTS)
-    (root / "base.toml").write_text(textwrap.dedent(f"""
+    (root / "base.toml").write_text(
+        textwrap.dedent(f"""
         duration = 1.0
         [plant]
         inertia = [0.039, 0.039, 0.071]
@@ -71,16 +72,19 @@ def project(tmp_path_factory):
         kind = "waypoints"
         file = "points.csv"
         [disturbance]
-        kind = "{names['push']}:Push"
+        kind = "{names["push"]}:Push"
         [controller]
-        kind = "{names['law']}:Gain"
+        kind = "{names["law"]}:Gain"
         [simulation]
         method = "rk4"
         dt = 0.01
-    """))
+    """)
+    )
     sweep = root / "sweep.toml"
-    sweep.write_text('runs = 6\nseed = 5\nchunk = 2\nscenario = "base.toml"\n[vary]\n'
-                     '"initial.attitude" = { uniform = [[-1, -1, -1], [1, 1, 1]] }\n')
+    sweep.write_text(
+        'runs = 6\nseed = 5\nchunk = 2\nscenario = "base.toml"\n[vary]\n'
+        '"initial.attitude" = { uniform = [[-1, -1, -1], [1, 1, 1]] }\n'
+    )
     out = root / "done"
     assert main(["sweep", str(sweep), "--out", str(out)]) == 0
     return root, names, sweep, out, pd.read_parquet(out / "runs.parquet")
@@ -99,15 +103,25 @@ def _interrupted(project, tmp_path):
     return sweep, copy, rows
 
 
-@pytest.mark.parametrize(("edit", "named"), [
-    (lambda n: (f"{n['law']}.py", "kp: float = 2.0", "kp: float = 8.0"), "{law}.py changed"),
-    (lambda n: (f"{n['helpers']}/gains.py", "1.0 * k", "2.0 * k"), "{helpers}/gains.py changed"),
-    (lambda n: (f"{n['push']}.py", "level: float = 0.1", "level: float = 0.3"),
-     "{push}.py changed"),
-    (lambda n: ("points.csv", "1,0.1,0,0", "1,0.2,0,0"), "points.csv changed"),
-    (lambda n: ("sweep.toml", "chunk = 2", 'chunk = 2\nbackend = "numba"'),
-     "backend changed (auto → numba)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("edit", "named"),
+    [
+        (lambda n: (f"{n['law']}.py", "kp: float = 2.0", "kp: float = 8.0"), "{law}.py changed"),
+        (
+            lambda n: (f"{n['helpers']}/gains.py", "1.0 * k", "2.0 * k"),
+            "{helpers}/gains.py changed",
+        ),
+        (
+            lambda n: (f"{n['push']}.py", "level: float = 0.1", "level: float = 0.3"),
+            "{push}.py changed",
+        ),
+        (lambda n: ("points.csv", "1,0.1,0,0", "1,0.2,0,0"), "points.csv changed"),
+        (
+            lambda n: ("sweep.toml", "chunk = 2", 'chunk = 2\nbackend = "numba"'),
+            "backend changed (auto → numba)",
+        ),
+    ],
+)
 def test_resume_after_an_edit_is_refused_naming_it(project, tmp_path, capsys, edit, named):
     root, names, _, _, _ = project
     sweep, out, rows = _interrupted(project, tmp_path)
@@ -121,8 +135,9 @@ def test_resume_after_an_edit_is_refused_naming_it(project, tmp_path, capsys, ed
         (root / path).write_text(original)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
-    assert err[0].startswith(f"prescribed: error: cannot resume: {named.format(**names)} since "
-                             "the sweep started"), err  # fmt: skip
+    assert err[0].startswith(
+        f"prescribed: error: cannot resume: {named.format(**names)} since the sweep started"
+    ), err
     assert len(list((out / "chunks").glob("*.parquet"))) == 1  # nothing was computed
     # the edit undone, the same sweep resumes to the rows of the clean one
     assert main(["sweep", str(sweep), "--out", str(out), "--resume"]) == 0
@@ -134,8 +149,13 @@ def test_the_sweep_records_every_file_it_reaches(project):
     recorded = json.loads((out / "sweep.json").read_text())["provenance"]
     assert json.loads((out / "provenance.json").read_text()) == recorded
     files = {k for k in recorded if k.endswith((".py", ".csv"))}
-    assert files == {f"{names['law']}.py", f"{names['helpers']}/__init__.py",
-                     f"{names['helpers']}/gains.py", f"{names['push']}.py", "points.csv"}
+    assert files == {
+        f"{names['law']}.py",
+        f"{names['helpers']}/__init__.py",
+        f"{names['helpers']}/gains.py",
+        f"{names['push']}.py",
+        "points.csv",
+    }
     assert recorded["backend"] == "auto" and {"prescribed", "numba"} <= set(recorded)
     assert set(rows["status"]) == {"ok"}
 
@@ -156,7 +176,6 @@ def test_run_and_compare_record_their_provenance(project, tmp_path):
     assert main(["run", scenario, "--out", str(tmp_path / "run")]) == 0
     run = json.loads((tmp_path / "run" / "provenance.json").read_text())
     assert {f"{names['law']}.py", f"{names['helpers']}/gains.py", "points.csv"} <= set(run)
-    assert main(["compare", scenario, "--controllers", "none", "--out",
-                 str(tmp_path / "cmp")]) == 0  # fmt: skip
+    assert main(["compare", scenario, "--controllers", "none", "--out", str(tmp_path / "cmp")]) == 0
     compared = json.loads((tmp_path / "cmp" / "provenance.json").read_text())
     assert "points.csv" in compared and f"{names['law']}.py" not in compared  # not run

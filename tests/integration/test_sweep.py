@@ -46,8 +46,9 @@ def test_same_seed_same_rows_whatever_the_workers_and_chunks(tmp_path):
     tables = []
     for i, (chunk, workers) in enumerate([(4, 1), (4, 2), (5, 2), (12, None)]):
         path = _sweep_file(tmp_path, chunk=chunk, name=f"s{i}.toml")
-        tables.append(run_sweep(load_sweep(path), tmp_path / f"o{i}", workers=workers,
-                                progress=False))  # fmt: skip
+        tables.append(
+            run_sweep(load_sweep(path), tmp_path / f"o{i}", workers=workers, progress=False)
+        )
     for t in tables[1:]:
         pd.testing.assert_frame_equal(tables[0], t)
     first = (tmp_path / "o0" / "runs.parquet").read_bytes()
@@ -64,9 +65,11 @@ def test_resume_after_a_killed_sweep_gives_the_uninterrupted_rows(tmp_path):
     path = _sweep_file(tmp_path, runs=100, chunk=4, duration=3.0)  # 50 chunks
     reference = run_sweep(load_sweep(path), tmp_path / "full", progress=False)
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "prescribed.cli", "sweep", str(path),
-                             "--out", str(out)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "prescribed.cli", "sweep", str(path), "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "chunks").glob("*.parquet"))) < 3:
         time.sleep(0.05)
@@ -86,19 +89,20 @@ def test_dask_local_cluster_equals_local(tmp_path):
     require_extra("dask", "dask", "distributed")
     path = _sweep_file(tmp_path, runs=4, chunk=3)
     local = run_sweep(load_sweep(path), tmp_path / "local", progress=False)
-    dask = run_sweep(load_sweep(path), tmp_path / "dask", dask="local", workers=2,
-                     progress=False)  # fmt: skip
+    dask = run_sweep(load_sweep(path), tmp_path / "dask", dask="local", workers=2, progress=False)
     pd.testing.assert_frame_equal(local, dask)
 
 
 def test_diverging_and_invalid_runs_are_recorded_and_the_sweep_goes_on(tmp_path):
     extra = '"controller.eta2" = [2.32, 1e4]\n'
     path = _sweep_file(tmp_path, runs=3, chunk=5, extra=extra)
-    text = path.read_text().replace('"sensors.rate_noise" = { choice = [0.0, 0.01] }',
-                                    '"sensors.rate_noise" = { choice = [0.0, 0.01] }\n'
-                                    '"simulation.dt" = { choice = [0.001, 0.01] }\n'
-                                    '"plant.inertia" = { normal = [[0.039, 0.039, 0.071], '
-                                    '[0.05, 0.05, 0.05]] }')  # fmt: skip
+    text = path.read_text().replace(
+        '"sensors.rate_noise" = { choice = [0.0, 0.01] }',
+        '"sensors.rate_noise" = { choice = [0.0, 0.01] }\n'
+        '"simulation.dt" = { choice = [0.001, 0.01] }\n'
+        '"plant.inertia" = { normal = [[0.039, 0.039, 0.071], '
+        "[0.05, 0.05, 0.05]] }",
+    )
     path.write_text(text)
     table = run_sweep(load_sweep(path), tmp_path / "o", progress=False)
     assert len(table) == 12
@@ -141,18 +145,27 @@ def test_run_sweep_keeps_the_trajectories_the_file_asks_for(tmp_path):
     assert m["iae"] == pytest.approx(table.loc[0, "iae"], rel=1e-9)
 
 
-@pytest.mark.parametrize(("text", "field"), [
-    ("runs = 0\nscenario = 'base.toml'\n", "runs"),
-    ("runs = 2\nscenario = 'missing.toml'\n", "scenario"),
-    ("runs = 2\nscenario = 'base.toml'\nspeed = 1\n", "speed"),
-    ("runs = 2\nscenario = 'base.toml'\n[vary]\n'initial.attitude' = { uniform = [1, 0] }\n",
-     "vary.initial.attitude"),
-    ("runs = 2\nscenario = 'base.toml'\n[vary]\n'controller.ts' = { beta = [1, 2] }\n",
-     "vary.controller.ts"),
-    ("runs = 2\nscenario = 'base.toml'\n[vary]\n'controller.gain' = { choice = [1, 2] }\n",
-     "controller.gain"),
-    ("runs = 2\nscenario = 'base.toml'\n[grid]\n'controller.ts' = []\n", "grid.controller.ts"),
-])
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ("runs = 0\nscenario = 'base.toml'\n", "runs"),
+        ("runs = 2\nscenario = 'missing.toml'\n", "scenario"),
+        ("runs = 2\nscenario = 'base.toml'\nspeed = 1\n", "speed"),
+        (
+            "runs = 2\nscenario = 'base.toml'\n[vary]\n'initial.attitude' = { uniform = [1, 0] }\n",
+            "vary.initial.attitude",
+        ),
+        (
+            "runs = 2\nscenario = 'base.toml'\n[vary]\n'controller.ts' = { beta = [1, 2] }\n",
+            "vary.controller.ts",
+        ),
+        (
+            "runs = 2\nscenario = 'base.toml'\n[vary]\n'controller.gain' = { choice = [1, 2] }\n",
+            "controller.gain",
+        ),
+        ("runs = 2\nscenario = 'base.toml'\n[grid]\n'controller.ts' = []\n", "grid.controller.ts"),
+    ],
+)
 def test_bad_sweep_files_exit_2_naming_the_field(tmp_path, capsys, text, field):
     _sweep_file(tmp_path)  # writes base.toml
     path = tmp_path / "bad.toml"
@@ -204,12 +217,16 @@ class MarkedModel:
 """
 
 
-@pytest.mark.parametrize(("kind", "field", "expected"), [
-    ("user_sweep_laws:PlainInertia", "inertia", [1.0, 2.0, 3.0]),  # its own default
-    ("user_sweep_laws:MarkedModel", "model", [0.039, 0.039, 0.071]),  # the nominal plant
-])  # fmt: skip
-def test_only_from_plant_fields_keep_the_nominal_vehicle_in_a_sweep(tmp_path, kind, field,
-                                                                    expected):
+@pytest.mark.parametrize(
+    ("kind", "field", "expected"),
+    [
+        ("user_sweep_laws:PlainInertia", "inertia", [1.0, 2.0, 3.0]),  # its own default
+        ("user_sweep_laws:MarkedModel", "model", [0.039, 0.039, 0.071]),  # the nominal plant
+    ],
+)
+def test_only_from_plant_fields_keep_the_nominal_vehicle_in_a_sweep(
+    tmp_path, kind, field, expected
+):
     """No field name is special: a varied plant inertia leaves a plain field named ``inertia``
     at its own default, and a field of any name that reads ps.from_plant("inertia") at the
     base scenario's inertia (the law's model stays nominal)."""
@@ -241,8 +258,9 @@ def test_certificate_reads_each_runs_own_ts_when_ts_varies(tmp_path):
     from prescribed.study.certificate import summarise
 
     path = _sweep_file(tmp_path, runs=6, chunk=6)
-    path.write_text(path.read_text().replace(
-        "[grid]", '"controller.ts" = { choice = [0.5, 1.5] }\n[grid]'))  # fmt: skip
+    path.write_text(
+        path.read_text().replace("[grid]", '"controller.ts" = { choice = [0.5, 1.5] }\n[grid]')
+    )
     sweep = load_sweep(path)
     table = run_sweep(sweep, tmp_path / "o", progress=False)
     records = summarise(table, sweep, 0.01, 1.5)
@@ -254,11 +272,17 @@ def test_certificate_reads_each_runs_own_ts_when_ts_varies(tmp_path):
 
 def test_huge_grids_are_never_listed_and_runs_times_cells_is_bounded(tmp_path, capsys):
     ten = [1.0 + 0.1 * i for i in range(10)]
-    values = {key: ten for key in ("controller.eta1", "controller.eta2", "controller.c1",
-                                   "controller.c2")}  # fmt: skip
-    values.update({"metrics.tol": [0.01 * (i + 1) for i in range(10)],
-                   "plant.gimbal_margin": [0.01 * (i + 1) for i in range(10)],
-                   "sensors.seed": list(range(10)), "sensors.delay": list(range(10))})
+    values = {
+        key: ten for key in ("controller.eta1", "controller.eta2", "controller.c1", "controller.c2")
+    }
+    values.update(
+        {
+            "metrics.tol": [0.01 * (i + 1) for i in range(10)],
+            "plant.gimbal_margin": [0.01 * (i + 1) for i in range(10)],
+            "sensors.seed": list(range(10)),
+            "sensors.delay": list(range(10)),
+        }
+    )
     grid = "\n".join(f'"{k}" = {v}' for k, v in values.items())  # 8 keys, 10^8 cells
     path = _sweep_file(tmp_path, runs=1)
     text = path.read_text().replace('"disturbance.enters" = ["torque", "acceleration"]', grid)
@@ -290,7 +314,8 @@ def test_a_key_that_does_not_exist_in_any_grid_cell_is_refused_at_load(tmp_path,
     text = path.read_text().replace(
         '"disturbance.enters" = ["torque", "acceleration"]',
         'controller = [{ kind = "paper-ppt", ts = 1.5 }, { kind = "paper-ppt", kq = 3.0 },'
-        ' { kind = "backstepping" }]')
+        ' { kind = "backstepping" }]',
+    )
     path.write_text(text)
     assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
@@ -302,8 +327,16 @@ def _packed_bytes(sc) -> bytes:
     from prescribed.sim.metrics import MetricSpec
     from prescribed.sim.simulate import pack
 
-    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial,
-                 MetricSpec(tol=sc.tol), sc.actuator, sc.sensors)  # fmt: skip
+    batch = pack(
+        sc.plant,
+        sc.controller,
+        sc.reference,
+        sc.disturbance,
+        sc.initial,
+        MetricSpec(tol=sc.tol),
+        sc.actuator,
+        sc.sensors,
+    )
     parts = [np.ascontiguousarray(array).tobytes() for array in batch.inputs]
     return b"".join(parts) + repr((sc.method, sc.duration, sc.tol)).encode()
 
@@ -315,9 +348,10 @@ def test_each_runs_scenario_is_its_document_parsed(tmp_path, attitude):
     path = _sweep_file(tmp_path, runs=5, chunk=5)
     text = path.read_text().replace('"sensors.rate_noise" = { choice = [0.0, 0.01] }\n', "")
     if attitude == "quaternion":
-        text = text.replace('"initial.attitude" = { uniform = [[-1.0, -1.2, -1.0], '
-                            '[1.0, 1.2, 1.0]] }', '"initial.quaternion" = { uniform_rotation '
-                            '= true }')  # fmt: skip
+        text = text.replace(
+            '"initial.attitude" = { uniform = [[-1.0, -1.2, -1.0], [1.0, 1.2, 1.0]] }',
+            '"initial.quaternion" = { uniform_rotation = true }',
+        )
     path.write_text(text + '"controller.ts" = [1.5, 1.0]\n')
     sweep = load_sweep(path)
     assert sweep.cell_count == 4
@@ -350,7 +384,8 @@ def test_uniform_and_normal_draw_what_numpy_draws():
             for seed in range(200):
                 mine = dist.draw(np.random.default_rng(seed))
                 theirs = getattr(np.random.default_rng(seed), numpy_draw)(
-                    lo, hi, np.broadcast(np.asarray(lo), np.asarray(hi)).shape).tolist()
+                    lo, hi, np.broadcast(np.asarray(lo), np.asarray(hi)).shape
+                ).tolist()
                 assert mine == theirs
 
 
@@ -364,8 +399,7 @@ def test_a_pickled_sweep_leaves_its_caches_behind_and_draws_the_same(tmp_path):
     copy = pickle.loads(pickle.dumps(sweep))
     assert not [key for key in copy.__dict__ if key.startswith("_")]
     assert all(copy.values(i) == sweep.values(i) for i in range(sweep.total))
-    assert prepare_chunk(copy, 0, sweep.total).rows() == prepare_chunk(sweep, 0,
-                                                                      sweep.total).rows()
+    assert prepare_chunk(copy, 0, sweep.total).rows() == prepare_chunk(sweep, 0, sweep.total).rows()
 
 
 def test_a_grid_over_the_whole_initial_table_wins_over_sampled_fields_in_any_chunk(tmp_path):
@@ -374,9 +408,11 @@ def test_a_grid_over_the_whole_initial_table_wins_over_sampled_fields_in_any_chu
 
     path = _sweep_file(tmp_path, runs=4, chunk=4)
     text = path.read_text().replace('"sensors.rate_noise" = { choice = [0.0, 0.01] }\n', "")
-    text = text.replace('"disturbance.enters" = ["torque", "acceleration"]',
-                        '"initial" = [{ attitude = [0.1, 0.2, 0.3], rate = [0.0, 0.0, 0.0] },'
-                        ' { attitude = [-0.2, 0.1, 0.0], rate = [0.5, 0.0, 0.0] }]')  # fmt: skip
+    text = text.replace(
+        '"disturbance.enters" = ["torque", "acceleration"]',
+        '"initial" = [{ attitude = [0.1, 0.2, 0.3], rate = [0.0, 0.0, 0.0] },'
+        " { attitude = [-0.2, 0.1, 0.0], rate = [0.5, 0.0, 0.0] }]",
+    )
     path.write_text(text)
     sweep = load_sweep(path)
     for index in range(sweep.total):
@@ -391,9 +427,12 @@ def test_a_grid_over_the_whole_initial_table_wins_over_sampled_fields_in_any_chu
 
 def test_a_uniform_range_that_overflows_is_refused_naming_the_key(tmp_path, capsys):
     path = _sweep_file(tmp_path, runs=2)
-    path.write_text(path.read_text().replace(
-        '"sensors.rate_noise" = { choice = [0.0, 0.01] }',
-        '"sensors.rate_noise" = { uniform = [-1e308, 1e308] }'))  # fmt: skip
+    path.write_text(
+        path.read_text().replace(
+            '"sensors.rate_noise" = { choice = [0.0, 0.01] }',
+            '"sensors.rate_noise" = { uniform = [-1e308, 1e308] }',
+        )
+    )
     assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "vary.sensors.rate_noise" in err and "hi − lo finite" in err
@@ -413,8 +452,9 @@ def test_a_sweep_with_workers_gives_back_the_callers_numba_thread_count(tmp_path
         numba.set_num_threads(before)
 
 
-def test_a_sweep_that_fails_mid_way_gives_back_the_callers_numba_thread_count(tmp_path,
-                                                                            monkeypatch):
+def test_a_sweep_that_fails_mid_way_gives_back_the_callers_numba_thread_count(
+    tmp_path, monkeypatch
+):
     import numba
 
     from prescribed.study import sweep_exec
@@ -427,8 +467,9 @@ def test_a_sweep_that_fails_mid_way_gives_back_the_callers_numba_thread_count(tm
     numba.set_num_threads(1)
     try:
         with pytest.raises(OSError):
-            run_sweep(load_sweep(_sweep_file(tmp_path)), tmp_path / "out", workers=2,
-                      progress=False)  # fmt: skip
+            run_sweep(
+                load_sweep(_sweep_file(tmp_path)), tmp_path / "out", workers=2, progress=False
+            )
         assert numba.get_num_threads() == 1  # not the 2 the sweep ran on
     finally:
         numba.set_num_threads(before)

@@ -21,37 +21,74 @@ from prescribed.study.columns import flat_columns
 from prescribed.study.sweep import load_sweep, prepare_chunk
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios"
-UNIFORM_STATE = ('"initial.attitude" = { uniform = [[-1.0, -1.2, -1.0], [1.0, 1.2, 1.0]] }\n'
-                 '"initial.rate" = { uniform = [[-2.0, -2.0, -2.0], [2.0, 2.0, 2.0]] }\n')
+UNIFORM_STATE = (
+    '"initial.attitude" = { uniform = [[-1.0, -1.2, -1.0], [1.0, 1.2, 1.0]] }\n'
+    '"initial.rate" = { uniform = [[-2.0, -2.0, -2.0], [2.0, 2.0, 2.0]] }\n'
+)
 
 CASES = {
     "initial state": ("paper-ts6-accel", UNIFORM_STATE, ""),
-    "initial quaternion": ("paper-ts6-accel-quaternion",
-                           '"initial.quaternion" = { uniform_rotation = true }\n', ""),
-    "disturbance": ("paper-ts6-accel", UNIFORM_STATE + '"disturbance.amplitude" = '
-                    '{ uniform = [[-0.6, 0.0, -0.6], [-0.4, 0.1, -0.4]] }\n', ""),
-    "inertia": ("paper-ts6-accel", '"plant.inertia" = { normal = [[0.039, 0.039, 0.071], '
-                '[0.02, 0.02, 0.03]] }\n', ""),  # some draws are not positive definite
-    "observer lag": ("pt-observer-ts6-rotors", '"controller.observer_lag" = '
-                     '{ uniform = [0.01, 0.03] }\n"actuator.time_constant" = '
-                     '{ uniform = [0.01, 0.03] }\n', ""),
-    "noise": ("paper-ts6-accel", UNIFORM_STATE + '"sensors.rate_noise" = { uniform = [0.0, '
-              '0.01] }\n"sensors.attitude_noise" = { choice = [0.0, 0.001] }\n', ""),
-    "law gains": ("paper-ts6-accel", '"controller.eta1" = { uniform = [1.0, 2.5] }\n'
-                  '"controller.c1" = { choice = [3.0, 5.0] }\n', ""),
-    "grid": ("paper-ts6-accel", UNIFORM_STATE, '"disturbance.enters" = ["torque", '
-             '"acceleration"]\n"controller.ts" = [1.5, 1.0]\n"plant.model" = ["euler", '
-             '"quaternion"]\n'),
-    "quaternion near zero": ("paper-ts6-accel-quaternion", '"initial.quaternion" = { uniform = '
-                             '[[-1e-12, -1e-12, -1e-12, -1e-12], [2e-12, 2e-12, 2e-12, 2e-12]] }\n',
-                             '"disturbance.enters" = ["torque", "acceleration"]\n'),
-    "quaternion partly near zero": ("paper-ts6-accel-quaternion", '"initial.quaternion" = { '
-                                    'uniform = [[-1e-12, -1e-12, -1e-12, -1e-12], [2e-12, 2e-12, '
-                                    '2e-12, 2e-9]] }\n', ""),
-    "grid of tables": ("paper-ts6-accel", '"initial.rate" = { uniform = [-0.5, 0.5] }\n',
-                       'controller = [{ kind = "paper-ppt", ts = 1.5 }, { kind = '
-                       '"backstepping" }]\n"initial" = [{ attitude = [0.1, 0.2, 0.3], rate = '
-                       '[0.0, 0.0, 0.0] }]\n'),
+    "initial quaternion": (
+        "paper-ts6-accel-quaternion",
+        '"initial.quaternion" = { uniform_rotation = true }\n',
+        "",
+    ),
+    "disturbance": (
+        "paper-ts6-accel",
+        UNIFORM_STATE + '"disturbance.amplitude" = '
+        "{ uniform = [[-0.6, 0.0, -0.6], [-0.4, 0.1, -0.4]] }\n",
+        "",
+    ),
+    "inertia": (
+        "paper-ts6-accel",
+        '"plant.inertia" = { normal = [[0.039, 0.039, 0.071], [0.02, 0.02, 0.03]] }\n',
+        "",
+    ),  # some draws are not positive definite
+    "observer lag": (
+        "pt-observer-ts6-rotors",
+        '"controller.observer_lag" = '
+        '{ uniform = [0.01, 0.03] }\n"actuator.time_constant" = '
+        "{ uniform = [0.01, 0.03] }\n",
+        "",
+    ),
+    "noise": (
+        "paper-ts6-accel",
+        UNIFORM_STATE + '"sensors.rate_noise" = { uniform = [0.0, '
+        '0.01] }\n"sensors.attitude_noise" = { choice = [0.0, 0.001] }\n',
+        "",
+    ),
+    "law gains": (
+        "paper-ts6-accel",
+        '"controller.eta1" = { uniform = [1.0, 2.5] }\n"controller.c1" = { choice = [3.0, 5.0] }\n',
+        "",
+    ),
+    "grid": (
+        "paper-ts6-accel",
+        UNIFORM_STATE,
+        '"disturbance.enters" = ["torque", '
+        '"acceleration"]\n"controller.ts" = [1.5, 1.0]\n"plant.model" = ["euler", '
+        '"quaternion"]\n',
+    ),
+    "quaternion near zero": (
+        "paper-ts6-accel-quaternion",
+        '"initial.quaternion" = { uniform = '
+        "[[-1e-12, -1e-12, -1e-12, -1e-12], [2e-12, 2e-12, 2e-12, 2e-12]] }\n",
+        '"disturbance.enters" = ["torque", "acceleration"]\n',
+    ),
+    "quaternion partly near zero": (
+        "paper-ts6-accel-quaternion",
+        '"initial.quaternion" = { '
+        "uniform = [[-1e-12, -1e-12, -1e-12, -1e-12], [2e-12, 2e-12, "
+        "2e-12, 2e-9]] }\n",
+        "",
+    ),
+    "grid of tables": (
+        "paper-ts6-accel",
+        '"initial.rate" = { uniform = [-0.5, 0.5] }\n',
+        'controller = [{ kind = "paper-ppt", ts = 1.5 }, { kind = '
+        '"backstepping" }]\n"initial" = [{ attitude = [0.1, 0.2, 0.3], rate = '
+        "[0.0, 0.0, 0.0] }]\n",
+    ),
 }
 
 
@@ -60,8 +97,9 @@ def _sweep(tmp_path, base, vary, grid, runs):
     text = text.replace("duration = 30.0", "duration = 2.0").replace("ts = 6.0", "ts = 1.5")
     (tmp_path / "base.toml").write_text(text)
     path = tmp_path / "sweep.toml"
-    path.write_text(f'runs = {runs}\nseed = 5\nchunk = 4\nscenario = "base.toml"\n'
-                    f"[vary]\n{vary}[grid]\n{grid}")  # fmt: skip
+    path.write_text(
+        f'runs = {runs}\nseed = 5\nchunk = 4\nscenario = "base.toml"\n[vary]\n{vary}[grid]\n{grid}'
+    )
     return load_sweep(path)
 
 
@@ -85,8 +123,9 @@ def test_prepared_runs_are_their_documents_parsed_and_packed_alone(tmp_path, cas
     for start, stop in ((0, sweep.total), (1, min(sweep.total, 9))):  # any chunk
         prepared = prepare_chunk(sweep, start, stop)
         rows = prepared.rows()
-        where = {int(run): (group, k) for group in prepared.groups
-                 for k, run in enumerate(group.runs)}  # fmt: skip
+        where = {
+            int(run): (group, k) for group in prepared.groups for k, run in enumerate(group.runs)
+        }
         for position, index in enumerate(range(start, stop)):
             document, values = sweep.document(index)
             row = rows[index]
@@ -100,13 +139,24 @@ def test_prepared_runs_are_their_documents_parsed_and_packed_alone(tmp_path, cas
                 continue
             group, k = where[position]
             deadline = sc.deadline if sc.deadline is not None else base_deadline
-            alone = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial,
-                         MetricSpec(tol=sc.tol, deadline=deadline), sc.actuator, sc.sensors,
-                         first_run=index)  # fmt: skip
+            alone = pack(
+                sc.plant,
+                sc.controller,
+                sc.reference,
+                sc.disturbance,
+                sc.initial,
+                MetricSpec(tol=sc.tol, deadline=deadline),
+                sc.actuator,
+                sc.sensors,
+                first_run=index,
+            )
             assert _records(group.batch, k) == _records(alone, 0), (case, index)
             assert group.batch.blocks == alone.blocks
             assert (group.duration, group.method.dt, group.method.substeps) == (
-                sc.duration, sc.method.dt, sc.method.substeps)
+                sc.duration,
+                sc.method.dt,
+                sc.method.substeps,
+            )
             error = sc.initial_error
             assert row["initial_error_norm"] == float(np.linalg.norm(error))
 

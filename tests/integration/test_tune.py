@@ -29,14 +29,17 @@ from tests.integration.suites import short_suite  # noqa: E402
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: One nominal track of 2 s runs judged at 1.5 s, from attitudes within ±0.5 rad.
-SUITE = short_suite("tiny", """
+SUITE = short_suite(
+    "tiny",
+    """
 [tracks.noisy]
 description = "sensor noise"
 [tracks.noisy.scenario.sensors]
 attitude_noise = 1e-3
 rate_noise = 1e-2
 seed = 7
-""")
+""",
+)
 
 #: The example PD's kp = 2, kd = 0.3 leave 0.045 rad of tracking error: a badly set gain.
 RANGES = '[tune]\nkp = [0.2, 200.0, "log"]\nkd = [0.03, 30.0, "log"]\n'
@@ -60,18 +63,46 @@ def nominal(here):
 
 
 def tune_pd(here, out, budget=BUDGET):
-    return tune("my_laws:PD", nominal(here), out, budget, runs=RUNS, seed=4, limit=LIMIT,
-                ranges=here / "ranges.toml", progress=False)  # fmt: skip
+    return tune(
+        "my_laws:PD",
+        nominal(here),
+        out,
+        budget,
+        runs=RUNS,
+        seed=4,
+        limit=LIMIT,
+        ranges=here / "ranges.toml",
+        progress=False,
+    )
 
 
 def test_the_search_improves_a_badly_set_gain_and_best_toml_runs(here, capsys):
-    code = main(["tune", "my_laws:PD", "--suite", "tiny.toml", "--tracks", "nominal",
-                 "--runs", str(RUNS), "--budget", str(BUDGET), "--seed", "4",
-                 "--peak-torque", str(LIMIT), "--ranges", "ranges.toml", "--out", "t"])  # fmt: skip
+    code = main(
+        [
+            "tune",
+            "my_laws:PD",
+            "--suite",
+            "tiny.toml",
+            "--tracks",
+            "nominal",
+            "--runs",
+            str(RUNS),
+            "--budget",
+            str(BUDGET),
+            "--seed",
+            "4",
+            "--peak-torque",
+            str(LIMIT),
+            "--ranges",
+            "ranges.toml",
+            "--out",
+            "t",
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     rows = pd.read_parquet(here / "t" / "tuning.parquet")
     assert len(rows) == BUDGET
-    assert (rows.loc[0, ["generation", "kp", "kd"]].tolist() == [0, 2.0, 0.3])  # the defaults
+    assert rows.loc[0, ["generation", "kp", "kd"]].tolist() == [0, 2.0, 0.3]  # the defaults
     assert rows["kp"].between(0.2, 200.0).all() and rows["kd"].between(0.03, 30.0).all()
     initial, best = rows.iloc[0], rows.loc[rows["objective"].idxmin()]
     assert best["objective"] < initial["objective"]
@@ -80,14 +111,17 @@ def test_the_search_improves_a_badly_set_gain_and_best_toml_runs(here, capsys):
         if row["feasible"]:
             assert row["objective"] == pytest.approx(np.log10(row["error_after_deadline_p95"]))
         else:
-            assert row["objective"] == pytest.approx(3.0 + row["violation"]) and \
-                row["violation"] > 0  # fmt: skip
+            assert (
+                row["objective"] == pytest.approx(3.0 + row["violation"]) and row["violation"] > 0
+            )
     assert (here / "t" / "convergence.png").read_bytes()[:4] == b"\x89PNG"
     controller = tomllib.loads((here / "t" / "best.toml").read_text())["controller"]
     assert controller == {"kind": "my_laws:PD", "kp": best["kp"], "kd": best["kd"]}
     assert main(["run", "t/best.toml", "--out", "r"]) == 0
-    assert main(["compare", "t/best.toml", "--controllers", "my_laws:PD,backstepping",
-                 "--out", "c"]) == 0  # fmt: skip
+    assert (
+        main(["compare", "t/best.toml", "--controllers", "my_laws:PD,backstepping", "--out", "c"])
+        == 0
+    )
     ran = json.loads((here / "r" / "metrics.json").read_text())
     assert ran["status"] == "ok"
 
@@ -129,8 +163,9 @@ def test_the_tuning_runs_are_never_the_bench_runs(here):
         bench = suite.sweep(track, "paper-ppt", ("ts",))
         tuning = tuning_sweep(suite, track, "paper-ppt", {}, RUNS)
         scored = {tuple(bench.values(j)["initial.attitude"]) for j in range(bench.runs)}
-        tuned = {tuple(tuning.values(TUNING_FIRST_RUN + j)["initial.attitude"])
-                 for j in range(RUNS)}  # fmt: skip
+        tuned = {
+            tuple(tuning.values(TUNING_FIRST_RUN + j)["initial.attitude"]) for j in range(RUNS)
+        }
         assert len(tuned) == RUNS and not scored & tuned
         frame = fly([tuning], RUNS)[0]  # the rows a tuning flies are those runs
         assert frame["run"].tolist() == list(range(TUNING_FIRST_RUN, TUNING_FIRST_RUN + RUNS))
@@ -150,8 +185,24 @@ def test_ranges_map_the_unit_interval_onto_the_field():
 
 
 def test_bench_tuned_tunes_every_law_alike(here, capsys):
-    code = main(["bench", "--laws", "backstepping,none", "--suite", "tiny.toml", "--tracks",
-                 "nominal", "--runs", "4", "--tuned", "--budget", "3", "--out", "b"])  # fmt: skip
+    code = main(
+        [
+            "bench",
+            "--laws",
+            "backstepping,none",
+            "--suite",
+            "tiny.toml",
+            "--tracks",
+            "nominal",
+            "--runs",
+            "4",
+            "--tuned",
+            "--budget",
+            "3",
+            "--out",
+            "b",
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     card = json.loads((here / "b" / "backstepping" / "card.json").read_text())
     tuned = card["tuning"]["parameters"]
@@ -159,9 +210,11 @@ def test_bench_tuned_tunes_every_law_alike(here, capsys):
     assert {k: card["law_parameters"][k] for k in tuned} == tuned
     rows = pd.read_parquet(here / "b" / "backstepping" / "tuning" / "tuning.parquet")
     assert len(rows) == 3 and tuned == pytest.approx(
-        rows.loc[rows["objective"].idxmin(), ["c1", "c2"]].to_dict())
-    assert json.loads((here / "b" / "none" / "card.json").read_text())["tuning"]["parameters"] \
-        is None  # fmt: skip
+        rows.loc[rows["objective"].idxmin(), ["c1", "c2"]].to_dict()
+    )
+    assert (
+        json.loads((here / "b" / "none" / "card.json").read_text())["tuning"]["parameters"] is None
+    )
     board = (here / "b" / "leaderboard.md").read_text()
     assert "| backstepping | " in board and "tuned, budget 3 |" in board
     assert "| none | " in board and "| defaults |" in board
@@ -177,22 +230,28 @@ def one_line_error(capsys, argv) -> str:
 TUNE = ["tune", "--suite", "tiny.toml", "--runs", "2", "--out", "bad"]
 
 
-@pytest.mark.parametrize(("argv", "ranges", "expected"), [
-    (["no-such-law", "--budget", "3"], None, "unknown kind 'no-such-law'"),
-    (["none", "--budget", "3"], None, "has no tunable fields"),
-    (["backstepping", "--budget", "0"], None, "--budget: must be a whole number"),
-    (["backstepping", "--budget", "-2"], None, "--budget: must be a whole number"),
-    (["backstepping", "--budget", "3", "--tracks", "windy"], None, "unknown track 'windy'"),
-    (["backstepping", "--budget", "3", "--peak-torque", "0"], None, "--peak-torque: must be"),
-    (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [2.0, 2.0, "log"]\n', "is empty"),
-    (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [20.0, 2.0, "log"]\n', "is inverted"),
-    (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [0.0, 2.0, "log"]\n', "needs low > 0"),
-    (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [1.0, 2.0, "cubic"]\n', "the scale must"),
-    (["my_laws:PD", "--budget", "3"], '[tune]\nkq = [1.0, 2.0, "log"]\n', "has no such field"),
-    (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [1.0, 2.0, "log"]\n[start]\nkp = 1.0\n',
-     "start: unknown key"),
-    (["paper-ppt", "--budget", "3"], '[tune]\nts = [1.0, 9.0, "linear"]\n', "set by the suite"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("argv", "ranges", "expected"),
+    [
+        (["no-such-law", "--budget", "3"], None, "unknown kind 'no-such-law'"),
+        (["none", "--budget", "3"], None, "has no tunable fields"),
+        (["backstepping", "--budget", "0"], None, "--budget: must be a whole number"),
+        (["backstepping", "--budget", "-2"], None, "--budget: must be a whole number"),
+        (["backstepping", "--budget", "3", "--tracks", "windy"], None, "unknown track 'windy'"),
+        (["backstepping", "--budget", "3", "--peak-torque", "0"], None, "--peak-torque: must be"),
+        (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [2.0, 2.0, "log"]\n', "is empty"),
+        (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [20.0, 2.0, "log"]\n', "is inverted"),
+        (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [0.0, 2.0, "log"]\n', "needs low > 0"),
+        (["my_laws:PD", "--budget", "3"], '[tune]\nkp = [1.0, 2.0, "cubic"]\n', "the scale must"),
+        (["my_laws:PD", "--budget", "3"], '[tune]\nkq = [1.0, 2.0, "log"]\n', "has no such field"),
+        (
+            ["my_laws:PD", "--budget", "3"],
+            '[tune]\nkp = [1.0, 2.0, "log"]\n[start]\nkp = 1.0\n',
+            "start: unknown key",
+        ),
+        (["paper-ppt", "--budget", "3"], '[tune]\nts = [1.0, 9.0, "linear"]\n', "set by the suite"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(here, capsys, argv, ranges, expected):
     extra = []
     if ranges is not None:
@@ -204,8 +263,20 @@ def test_bad_input_is_one_line_and_exit_2(here, capsys, argv, ranges, expected):
 
 
 def test_a_folder_of_another_tuning_is_refused(here, capsys):
-    args = ["tune", "backstepping", "--suite", "tiny.toml", "--tracks", "nominal", "--runs",
-            "2", "--budget", "1", "--out", "t"]  # fmt: skip
+    args = [
+        "tune",
+        "backstepping",
+        "--suite",
+        "tiny.toml",
+        "--tracks",
+        "nominal",
+        "--runs",
+        "2",
+        "--budget",
+        "1",
+        "--out",
+        "t",
+    ]
     assert main(args) == 0
     assert "seed 0, not 5" in one_line_error(capsys, [*args, "--seed", "5"])
     other = ["tune", "paper-ppt", *args[2:]]
@@ -215,7 +286,19 @@ def test_a_folder_of_another_tuning_is_refused(here, capsys):
 
 def test_without_cma_one_line_says_how_to_install_it(here, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "cma", None)
-    for argv in (["tune", "backstepping", "--suite", "tiny.toml", "--budget", "2", "--out", "t"],
-                 ["bench", "--laws", "backstepping", "--suite", "tiny.toml", "--tuned",
-                  "--budget", "2", "--out", "b"]):  # fmt: skip
+    for argv in (
+        ["tune", "backstepping", "--suite", "tiny.toml", "--budget", "2", "--out", "t"],
+        [
+            "bench",
+            "--laws",
+            "backstepping",
+            "--suite",
+            "tiny.toml",
+            "--tuned",
+            "--budget",
+            "2",
+            "--out",
+            "b",
+        ],
+    ):
         assert 'pip install -e ".[tune]"' in one_line_error(capsys, argv)

@@ -26,9 +26,13 @@ J = np.diag([0.039, 0.039, 0.071])
 def _rhs(x, tau, ref_accel=None):
     """Eq. (1) in plain NumPy: Θ̇ = S(Θ)ω, Jω̇ = −ω×Jω + τ (no disturbance)."""
     phi, theta = x[0], x[1]
-    s = np.array([[1, np.sin(phi) * np.tan(theta), np.cos(phi) * np.tan(theta)],
-                  [0, np.cos(phi), -np.sin(phi)],
-                  [0, np.sin(phi) / np.cos(theta), np.cos(phi) / np.cos(theta)]])  # fmt: skip
+    s = np.array(
+        [
+            [1, np.sin(phi) * np.tan(theta), np.cos(phi) * np.tan(theta)],
+            [0, np.cos(phi), -np.sin(phi)],
+            [0, np.sin(phi) / np.cos(theta), np.cos(phi) / np.cos(theta)],
+        ]
+    )
     w = x[3:]
     return np.concatenate([s @ w, np.linalg.solve(J, -np.cross(w, J @ w) + tau)])
 
@@ -52,8 +56,9 @@ def test_pd_example_equals_an_independent_rk4_to_round_off():
     law = PD(kp=3.0, kd=0.4)
     theta_d = np.array([0.2, -0.1, 0.3])
     x0 = [0.3, 0.2, -0.4, 0.5, -0.2, 0.1]
-    res = ps.simulate(plant=ps.Plant(), controller=law, reference=ps.Constant(theta_d),
-                      initial=x0, duration=3.0)  # fmt: skip
+    res = ps.simulate(
+        plant=ps.Plant(), controller=law, reference=ps.Constant(theta_d), initial=x0, duration=3.0
+    )
     expected = _independent_rk4(law, x0, theta_d, 3.0, 1e-3)
     assert res.statuses() == [ps.Status.OK]
     assert np.abs(res.state[0] - expected).max() < 1e-12
@@ -61,8 +66,12 @@ def test_pd_example_equals_an_independent_rk4_to_round_off():
 
 def test_batch_of_a_user_law_equals_its_single_runs(rng):
     x0 = np.column_stack([rng.uniform(-0.5, 0.5, (6, 3)), rng.uniform(-1, 1, (6, 3))])
-    kwargs = {"plant": ps.Plant(), "controller": PID(), "reference": ps.PAPER_REFERENCE,
-              "duration": 2.0}  # fmt: skip
+    kwargs = {
+        "plant": ps.Plant(),
+        "controller": PID(),
+        "reference": ps.PAPER_REFERENCE,
+        "duration": 2.0,
+    }
     batch = ps.simulate(initial=x0, **kwargs)
     for i in range(6):
         assert np.array_equal(ps.simulate(initial=x0[i], **kwargs).state[0], batch.state[i])
@@ -79,8 +88,12 @@ def test_python_law_matches_the_compiled_law():
         def torque(t, x, ref, p, memory, tau):
             tau[:] = -p.kp * (x[:3] - ref[:3]) - p.kd * x[3:]
 
-    kwargs = {"plant": ps.Plant(), "reference": ps.PAPER_REFERENCE, "duration": 0.5,
-              "initial": [0.3, 0.2, -0.4, 0, 0, 0]}  # fmt: skip
+    kwargs = {
+        "plant": ps.Plant(),
+        "reference": ps.PAPER_REFERENCE,
+        "duration": 0.5,
+        "initial": [0.3, 0.2, -0.4, 0, 0, 0],
+    }
     fast = ps.simulate(controller=PD(kp=3.0, kd=0.4), **kwargs)
     slow = ps.simulate(controller=SlowPD(), **kwargs)
     assert np.allclose(fast.state, slow.state, rtol=0, atol=1e-13)
@@ -92,11 +105,18 @@ def test_python_law_matches_the_compiled_law():
 
 def test_adaptive_path_runs_a_compiled_user_law():
     """The sampled loop converges to the continuous-time law at first order in dt (the hold)."""
-    kwargs = {"plant": ps.Plant(), "reference": ps.PAPER_REFERENCE, "duration": 1.0,
-              "initial": [0.3, 0.2, -0.4, 0, 0, 0], "controller": PD()}  # fmt: skip
+    kwargs = {
+        "plant": ps.Plant(),
+        "reference": ps.PAPER_REFERENCE,
+        "duration": 1.0,
+        "initial": [0.3, 0.2, -0.4, 0, 0, 0],
+        "controller": PD(),
+    }
     adaptive = ps.simulate(method=ps.Adaptive(dt=1e-3), **kwargs).state[0, -1]
-    errors = [np.abs(ps.simulate(method=ps.FixedStep(dt=dt), **kwargs).state[0, -1]
-                     - adaptive).max() for dt in (1e-3, 1e-4)]  # fmt: skip
+    errors = [
+        np.abs(ps.simulate(method=ps.FixedStep(dt=dt), **kwargs).state[0, -1] - adaptive).max()
+        for dt in (1e-3, 1e-4)
+    ]
     assert 7.0 < errors[0] / errors[1] < 13.0
 
 
@@ -108,8 +128,13 @@ def test_a_python_law_that_raises_is_reported():
         def torque(t, x, ref, p, memory, tau):
             raise ZeroDivisionError("on purpose")
 
-    result = ps.simulate(plant=ps.Plant(), controller=Broken(), reference=ps.PAPER_REFERENCE,
-                         initial=np.zeros(6), duration=0.1)  # fmt: skip
+    result = ps.simulate(
+        plant=ps.Plant(),
+        controller=Broken(),
+        reference=ps.PAPER_REFERENCE,
+        initial=np.zeros(6),
+        duration=0.1,
+    )
     assert result.metrics_of(0)["status"] == "law_error"
     assert result.messages[0] == "Broken.torque raised ZeroDivisionError: on purpose at t = 0 s"
 
@@ -124,22 +149,35 @@ def test_a_law_numba_cannot_compile_names_the_function_and_the_switch():
             tau[0] = len(table)
 
     with pytest.raises(BlockCompileError) as info:
-        ps.simulate(plant=ps.Plant(), controller=Dicty(), reference=ps.PAPER_REFERENCE,
-                    initial=np.zeros(6), duration=0.1)  # fmt: skip
+        ps.simulate(
+            plant=ps.Plant(),
+            controller=Dicty(),
+            reference=ps.PAPER_REFERENCE,
+            initial=np.zeros(6),
+            duration=0.1,
+        )
     message = str(info.value)
     assert "Dicty.torque" in message and "test_user_laws.py" in message
     assert "compiled=False" in message
 
 
-@pytest.mark.parametrize(("obj", "fix"), [
-    ("paper-ppt", "use prescribed.controller('paper-ppt')"),
-    (PD, "use PD()"),
-    (None, "got NoneType"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("obj", "fix"),
+    [
+        ("paper-ppt", "use prescribed.controller('paper-ppt')"),
+        (PD, "use PD()"),
+        (None, "got NoneType"),
+    ],
+)
 def test_what_is_not_a_law_is_refused_with_the_fix(obj, fix):
     with pytest.raises(TypeError, match="controller must be") as info:
-        ps.simulate(plant=ps.Plant(), controller=obj, reference=ps.PAPER_REFERENCE,
-                    initial=np.zeros(6), duration=0.1)  # fmt: skip
+        ps.simulate(
+            plant=ps.Plant(),
+            controller=obj,
+            reference=ps.PAPER_REFERENCE,
+            initial=np.zeros(6),
+            duration=0.1,
+        )
     assert fix in str(info.value)
 
 
@@ -152,18 +190,26 @@ def test_an_old_style_object_with_a_law_id_is_not_a_law():
             return np.zeros(15)
 
     with pytest.raises(TypeError, match="an integer law_id is not a law"):
-        ps.simulate(plant=ps.Plant(), controller=OldStyle(), reference=ps.PAPER_REFERENCE,
-                    initial=np.zeros(6), duration=0.1)  # fmt: skip
+        ps.simulate(
+            plant=ps.Plant(),
+            controller=OldStyle(),
+            reference=ps.PAPER_REFERENCE,
+            initial=np.zeros(6),
+            duration=0.1,
+        )
 
 
 def test_law_decorator_refuses_what_is_not_a_law_class():
     with pytest.raises(TypeError, match="frozen dataclass"):
+
         @ps.law
         class NotADataclass:
             @staticmethod
             def torque(t, x, ref, p, memory, tau):
                 pass
+
     with pytest.raises(TypeError, match="as a @staticmethod"):
+
         @ps.law
         @dataclass(frozen=True)
         class NoTorque:
@@ -234,25 +280,39 @@ def test_evaluate_calls_the_compiled_entry_point():
 
 
 def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "prescribed.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=600)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "prescribed.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
+    )
 
 
 def test_scenario_names_a_user_law_beside_it():
     sc = load_scenario(EXAMPLES / "pd.toml")
     assert type(sc.controller).__name__ == "PD" and sc.controller.kp == 2.0
-    direct = ps.simulate(plant=sc.plant, controller=PD(), reference=sc.reference,
-                         disturbance=sc.disturbance, initial=sc.initial, duration=sc.duration)
+    direct = ps.simulate(
+        plant=sc.plant,
+        controller=PD(),
+        reference=sc.reference,
+        disturbance=sc.disturbance,
+        initial=sc.initial,
+        duration=sc.duration,
+    )
     assert np.array_equal(sc.simulate().state, direct.state)
 
 
-@pytest.mark.parametrize(("key", "value", "message"), [
-    ("kind", '"no_such_module:PD"', "controller.kind: cannot import module 'no_such_module'"),
-    ("kind", '"my_laws:Nope"', "controller.kind: module 'my_laws' has no 'Nope'"),
-    ("kq", "1.0", "controller.kq: unknown key for kind 'my_laws:PD' (its keys: kp, kd)"),
-    ("kp", '"2.0"', "controller.kp: must be a number, got '2.0'"),
-    ("kp", "true", "controller.kp: must be a number, got True"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("kind", '"no_such_module:PD"', "controller.kind: cannot import module 'no_such_module'"),
+        ("kind", '"my_laws:Nope"', "controller.kind: module 'my_laws' has no 'Nope'"),
+        ("kq", "1.0", "controller.kq: unknown key for kind 'my_laws:PD' (its keys: kp, kd)"),
+        ("kp", '"2.0"', "controller.kp: must be a number, got '2.0'"),
+        ("kp", "true", "controller.kp: must be a number, got True"),
+    ],
+)
 def test_user_law_tables_are_validated_with_one_line(tmp_path, key, value, message):
     text = (EXAMPLES / "pd.toml").read_text()
     if key == "kind":
@@ -272,8 +332,14 @@ def test_cli_run_and_compare_accept_a_user_law(tmp_path):
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     expected = load_scenario(EXAMPLES / "pd.toml").simulate().metrics_of(0)
     assert metrics["steady_error"] == expected["steady_error"]
-    comp = _cli("compare", str(EXAMPLES / "pd.toml"), "--controllers", "paper-ppt,my_laws:PD",
-                "--out", str(tmp_path / "cmp"))  # fmt: skip
+    comp = _cli(
+        "compare",
+        str(EXAMPLES / "pd.toml"),
+        "--controllers",
+        "paper-ppt,my_laws:PD",
+        "--out",
+        str(tmp_path / "cmp"),
+    )
     assert comp.returncode == 0, comp.stderr
     table = pd.read_csv(tmp_path / "cmp" / "comparison.csv")
     assert list(table["controller"]) == ["paper-ppt", "my_laws:PD"]
@@ -285,7 +351,8 @@ def test_cli_run_and_compare_accept_a_user_law(tmp_path):
 def test_sweep_makes_the_controller_a_grid_axis(tmp_path):
     (tmp_path / "my_laws.py").write_text((EXAMPLES / "my_laws.py").read_text())
     (tmp_path / "pd.toml").write_text((EXAMPLES / "pd.toml").read_text())
-    (tmp_path / "sweep.toml").write_text(textwrap.dedent("""
+    (tmp_path / "sweep.toml").write_text(
+        textwrap.dedent("""
         runs = 6
         seed = 3
         chunk = 4
@@ -294,9 +361,9 @@ def test_sweep_makes_the_controller_a_grid_axis(tmp_path):
         "initial.attitude" = { uniform = [[-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]] }
         [grid]
         controller = [{ kind = "paper-ppt", ts = 6.0 }, { kind = "my_laws:PD", kp = 3.0 }]
-    """))
-    done = _cli("sweep", str(tmp_path / "sweep.toml"), "--out", str(tmp_path / "out"),
-                cwd=tmp_path)  # fmt: skip
+    """)
+    )
+    done = _cli("sweep", str(tmp_path / "sweep.toml"), "--out", str(tmp_path / "out"), cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     runs = pd.read_parquet(tmp_path / "out" / "runs.parquet")
     assert len(runs) == 12 and set(runs["status"]) == {"ok"}
@@ -305,9 +372,15 @@ def test_sweep_makes_the_controller_a_grid_axis(tmp_path):
     sc = load_scenario(tmp_path / "pd.toml")
     first = pd_runs.iloc[0]
     x0 = np.array([first[f"initial.attitude[{i}]"] for i in range(3)] + [0, 0, 0])
-    alone = ps.simulate(plant=sc.plant, controller=PD(kp=3.0), reference=sc.reference,
-                        disturbance=sc.disturbance, initial=x0, duration=sc.duration,
-                        method=ps.FixedStep(record_every=0))  # fmt: skip
+    alone = ps.simulate(
+        plant=sc.plant,
+        controller=PD(kp=3.0),
+        reference=sc.reference,
+        disturbance=sc.disturbance,
+        initial=x0,
+        duration=sc.duration,
+        method=ps.FixedStep(record_every=0),
+    )
     assert first["steady_error"] == alone.metrics_of(0)["steady_error"]
 
 

@@ -11,9 +11,11 @@ from ..conftest import PAPER_X0
 
 @pytest.mark.parametrize("after_ts", list(ps.AfterTs))
 def test_zero_error_at_a_reference_at_rest_gives_zero_torque(rng, after_ts):
-    law = ps.PaperPPT(ts=6.0, after_ts=after_ts, inertia=[[0.05, 0.004, -0.002],
-                                                          [0.004, 0.04, 0.001],
-                                                          [-0.002, 0.001, 0.07]])
+    law = ps.PaperPPT(
+        ts=6.0,
+        after_ts=after_ts,
+        inertia=[[0.05, 0.004, -0.002], [0.004, 0.04, 0.001], [-0.002, 0.001, 0.07]],
+    )
     for _ in range(20):
         attitude = rng.uniform([-1, -1.2, -3], [1, 1.2, 3])
         ref = np.concatenate([attitude, np.zeros(6)])
@@ -25,9 +27,14 @@ def test_zero_error_at_a_reference_at_rest_gives_zero_torque(rng, after_ts):
 
 
 def _run(ts, dt, duration):
-    return ps.simulate(plant=ps.Plant(), controller=ps.PaperPPT(ts=ts),
-                       reference=ps.PAPER_REFERENCE, initial=PAPER_X0, duration=duration,
-                       method=ps.FixedStep(dt=dt))
+    return ps.simulate(
+        plant=ps.Plant(),
+        controller=ps.PaperPPT(ts=ts),
+        reference=ps.PAPER_REFERENCE,
+        initial=PAPER_X0,
+        duration=duration,
+        method=ps.FixedStep(dt=dt),
+    )
 
 
 def test_ts_on_a_control_instant_switches_at_that_instant():
@@ -51,8 +58,13 @@ def test_ts_between_control_instants_uses_the_next_instant():
 
 
 def test_one_step_run():
-    res = ps.simulate(plant=ps.Plant(), controller=ps.Backstepping(),
-                      reference=ps.PAPER_REFERENCE, initial=PAPER_X0, duration=1e-3)
+    res = ps.simulate(
+        plant=ps.Plant(),
+        controller=ps.Backstepping(),
+        reference=ps.PAPER_REFERENCE,
+        initial=PAPER_X0,
+        duration=1e-3,
+    )
     assert res.statuses() == [ps.Status.OK] and res.rows[0] == 2
     assert not np.array_equal(res.state[0, 1], res.state[0, 0])
     m = res.metrics_of(0)

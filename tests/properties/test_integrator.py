@@ -22,9 +22,14 @@ def _rates_exact(t):
 
 
 def _rate_error(tableau, dt, duration=4.0):
-    res = ps.simulate(plant=ps.Plant(inertia=(AXIAL, AXIAL, SPIN)), controller=ps.ZeroTorque(),
-                      reference=ps.PAPER_REFERENCE, initial=[0, 0, 0, P0, Q0, R0],
-                      duration=duration, method=ps.FixedStep(dt=dt, tableau=tableau))
+    res = ps.simulate(
+        plant=ps.Plant(inertia=(AXIAL, AXIAL, SPIN)),
+        controller=ps.ZeroTorque(),
+        reference=ps.PAPER_REFERENCE,
+        initial=[0, 0, 0, P0, Q0, R0],
+        duration=duration,
+        method=ps.FixedStep(dt=dt, tableau=tableau),
+    )
     assert res.statuses() == [ps.Status.OK]
     return np.abs(res.state[0, -1, 3:] - _rates_exact(duration)).max()
 
@@ -44,8 +49,14 @@ FULL_INERTIA = np.array([[0.05, 0.004, -0.002], [0.004, 0.04, 0.001], [-0.002, 0
 def test_torque_free_body_conserves_energy_and_inertial_momentum():
     plant = ps.Plant(inertia=FULL_INERTIA)
     x0 = [0.05, -0.03, 0.2, 0.3, -0.2, 1.0]
-    res = ps.simulate(plant=plant, controller=ps.ZeroTorque(), reference=ps.PAPER_REFERENCE,
-                      initial=x0, duration=100.0, method=ps.FixedStep(dt=1e-3, record_every=1000))
+    res = ps.simulate(
+        plant=plant,
+        controller=ps.ZeroTorque(),
+        reference=ps.PAPER_REFERENCE,
+        initial=x0,
+        duration=100.0,
+        method=ps.FixedStep(dt=1e-3, record_every=1000),
+    )
     assert res.statuses() == [ps.Status.OK]
     w = res.state[0, :, 3:]
     energy = plant.kinetic_energy(w)

@@ -67,8 +67,12 @@ def valid_documents(draw):
     if draw(st.booleans()):
         doc["reference"] = {"kind": "constant", "value": draw(vec3)}
     else:
-        doc["reference"] = {"kind": "sinusoid", "amplitude": draw(vec3),
-                            "frequency": draw(vec3), "phase": draw(vec3)}  # fmt: skip
+        doc["reference"] = {
+            "kind": "sinusoid",
+            "amplitude": draw(vec3),
+            "frequency": draw(vec3),
+            "phase": draw(vec3),
+        }
     kind = draw(st.sampled_from(["none", "constant", "sinusoid"]))
     dist = {"kind": kind, "enters": draw(st.sampled_from(["torque", "acceleration"]))}
     if kind == "constant":
@@ -76,8 +80,21 @@ def valid_documents(draw):
     elif kind == "sinusoid":
         dist.update(amplitude=draw(vec3), frequency=draw(vec3), offset=draw(vec3))
     doc["disturbance"] = dist
-    kind = draw(st.sampled_from(["paper-ppt", "pt-scaling", "backstepping", "cascade-pid", "smc",
-                                 "finite-time", "fixed-time", "predefined-time", "none"]))
+    kind = draw(
+        st.sampled_from(
+            [
+                "paper-ppt",
+                "pt-scaling",
+                "backstepping",
+                "cascade-pid",
+                "smc",
+                "finite-time",
+                "fixed-time",
+                "predefined-time",
+                "none",
+            ]
+        )
+    )
     if kind in ("paper-ppt", "pt-scaling") and duration == 0:
         kind = "none"
     doc["controller"] = {"kind": kind, **draw(_controller_keys(kind, duration))}
@@ -89,8 +106,11 @@ def valid_documents(draw):
         if draw(st.booleans()):
             doc["actuator"] = {"model": "rotors", "time_constant": draw(st.floats(0, 0.1))}
         if draw(st.booleans()):
-            doc["sensors"] = {"delay": draw(st.integers(0, 5)), "seed": draw(st.integers(0, 99)),
-                              "rate_noise": draw(st.floats(0, 0.1))}  # fmt: skip
+            doc["sensors"] = {
+                "delay": draw(st.integers(0, 5)),
+                "seed": draw(st.integers(0, 99)),
+                "rate_noise": draw(st.floats(0, 0.1)),
+            }
     doc.setdefault("actuator", {"model": "ideal"})
     doc.setdefault("sensors", {"delay": 0})
     return doc
@@ -100,8 +120,11 @@ def valid_documents(draw):
 def _controller_keys(draw, kind, duration):
     gain = st.floats(0.1, 10)
     if kind == "paper-ppt":
-        return {"ts": draw(st.floats(min(1e-3, duration), duration)), "eta1": draw(gain),
-                "after_ts": draw(st.sampled_from(["as-printed", "corrected"]))}  # fmt: skip
+        return {
+            "ts": draw(st.floats(min(1e-3, duration), duration)),
+            "eta1": draw(gain),
+            "after_ts": draw(st.sampled_from(["as-printed", "corrected"])),
+        }
     if kind == "pt-scaling":
         return {"ts": draw(st.floats(min(1e-3, duration), duration)), "h": draw(gain)}
     if kind == "cascade-pid":
@@ -180,8 +203,9 @@ def _ppt_mutations(doc):
         out["nan gain"] = _set("controller", gain, math.nan)
     if doc["controller"]["kind"] != "none":
         out["controller unknown key"] = _set("controller", "gain", 1.0)
-        key = next((k for k in doc["controller"] if k not in ("kind", "after_ts", "boundary")),
-                   None)  # fmt: skip
+        key = next(
+            (k for k in doc["controller"] if k not in ("kind", "after_ts", "boundary")), None
+        )
         if key is not None:
             value = doc["controller"][key]
             wrong = [str(v) for v in value] if isinstance(value, list) else str(value)
@@ -191,8 +215,9 @@ def _ppt_mutations(doc):
         out["dt beyond duration"] = _set("simulation", "dt", doc["duration"] * 1.5)
         out["tiny dt"] = _set("simulation", "dt", 1e-300)
     if doc["simulation"]["method"] != "adaptive":
-        out["control_dt not a multiple"] = _set("simulation", "control_dt",
-                                                doc["simulation"]["dt"] * 1.5)  # fmt: skip
+        out["control_dt not a multiple"] = _set(
+            "simulation", "control_dt", doc["simulation"]["dt"] * 1.5
+        )
     return out
 
 
@@ -226,10 +251,18 @@ def _one_document(tmp_path_factory, capsys, doc, data):
     COUNT["bytes"] += 1
 
 
-FAST = settings(max_examples=150, deadline=None, derandomize=True,
-                suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
-FULL = settings(max_examples=3400, deadline=None, derandomize=True,
-                suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+FAST = settings(
+    max_examples=150,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+FULL = settings(
+    max_examples=3400,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 
 
 @FAST
@@ -250,6 +283,8 @@ def test_campaign_count(capsys):
     """Runs after the campaign in file order and prints what it tried."""
     total = sum(COUNT.values())
     with capsys.disabled():
-        print(f"\nscenario fuzz campaign: {COUNT['valid']} valid, {COUNT['invalid']} invalid, "
-              f"{COUNT['bytes']} damaged files; {total} documents, 0 tracebacks")  # fmt: skip
+        print(
+            f"\nscenario fuzz campaign: {COUNT['valid']} valid, {COUNT['invalid']} invalid, "
+            f"{COUNT['bytes']} damaged files; {total} documents, 0 tracebacks"
+        )
     assert total >= 10_000

@@ -30,6 +30,7 @@ from tests.requirements import require
 def _needs_a_compiler():
     require(compiler() is not None, "no C compiler (cc or $CC) is installed: apt-get install gcc")
 
+
 #: The stated accuracy of the lanes against the kernel (measured: about 1e-11 to 1e-10).
 RELATIVE = 1e-9
 #: With attitude noise a run of the paper law can grow after ts on the quaternion plant
@@ -56,8 +57,9 @@ def _states(rng, n):
 def _final_states(batch, duration, substeps=1):
     """The kernel's state at the last instant each run reached (one recorded row per run)."""
     steps = round(duration / 1e-3)
-    res = run_packed(batch, duration, ps.FixedStep(record_every=steps, backend="numba",
-                                                   substeps=substeps))  # fmt: skip
+    res = run_packed(
+        batch, duration, ps.FixedStep(record_every=steps, backend="numba", substeps=substeps)
+    )
     last = res.rows - 1
     rows = np.arange(batch.runs)
     if batch.quaternion_plant:
@@ -69,10 +71,12 @@ def _compare(batch, duration, substeps=1):
     """Worst relative difference of metrics and final states over the runs that completed;
     asserts statuses equal, and the instant each stopped run stopped."""
     steps = round(duration / 1e-3)
-    numba = run_packed(batch, duration, ps.FixedStep(record_every=0, backend="numba",
-                                                     substeps=substeps))  # fmt: skip
-    metrics, status, final = run_lanes(batch, steps, ps.FixedStep(
-        record_every=0, backend="lanes", substeps=substeps))  # fmt: skip
+    numba = run_packed(
+        batch, duration, ps.FixedStep(record_every=0, backend="numba", substeps=substeps)
+    )
+    metrics, status, final = run_lanes(
+        batch, steps, ps.FixedStep(record_every=0, backend="lanes", substeps=substeps)
+    )
     np.testing.assert_array_equal(status, numba.status)
     end = METRIC_NAMES.index("end_time")
     np.testing.assert_array_equal(metrics[:, end], numba.metrics[:, end])
@@ -163,9 +167,14 @@ def _sensitivity(batch_of, x0, duration, method):
 
 
 @pytest.mark.parametrize("plant", ["paper-ts6-accel", "paper-ts6-accel-quaternion"])
-@pytest.mark.parametrize("sensors", [ps.Sensors(delay=2, attitude_noise=1e-3, rate_noise=1e-2,
-                                                seed=5),
-                                     ps.Sensors(rate_noise=2e-2, seed=3), ps.Sensors(delay=3)])
+@pytest.mark.parametrize(
+    "sensors",
+    [
+        ps.Sensors(delay=2, attitude_noise=1e-3, rate_noise=1e-2, seed=5),
+        ps.Sensors(rate_noise=2e-2, seed=3),
+        ps.Sensors(delay=3),
+    ],
+)
 def test_sensor_delay_and_noise_run_in_the_lanes_on_each_runs_stream(rng, plant, sensors):
     """The same SplitMix64 draws in the same order, the same ring buffer of states."""
     sc = load_scenario(packaged_scenario(plant))
@@ -173,8 +182,7 @@ def test_sensor_delay_and_noise_run_in_the_lanes_on_each_runs_stream(rng, plant,
     x0 = _states(rng, 24)
 
     def batch_of(x):
-        return pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x, spec,
-                    sensors=sensors)  # fmt: skip
+        return pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x, spec, sensors=sensors)
 
     batch = batch_of(x0)
     assert backend_for(batch, ps.FixedStep(record_every=0)) == ("lanes", None)
@@ -183,9 +191,13 @@ def test_sensor_delay_and_noise_run_in_the_lanes_on_each_runs_stream(rng, plant,
     assert worst < NOISY
 
 
-@pytest.mark.parametrize("actuator", [
-    ps.RotorActuator(ps.RotorParams(), time_constant=0.02),
-    ps.RotorActuator(ps.RotorParams(), time_constant=0.0, yaw_priority="normal")])
+@pytest.mark.parametrize(
+    "actuator",
+    [
+        ps.RotorActuator(ps.RotorParams(), time_constant=0.02),
+        ps.RotorActuator(ps.RotorParams(), time_constant=0.0, yaw_priority="normal"),
+    ],
+)
 def test_rotors_run_in_the_lanes_within_the_kernels_own_rounding(rng, actuator):
     """With rotors (allocation, limits, lag, two sub-steps) the metrics are as sensitive as
     the saturation switching makes them: the lanes stay within 10× the kernel's own change
@@ -196,8 +208,16 @@ def test_rotors_run_in_the_lanes_within_the_kernels_own_rounding(rng, actuator):
     x0 = _states(rng, 24)
 
     def batch_of(x):
-        return pack(sc.plant, sc.controller, sc.reference, sc.disturbance, x, spec,
-                    actuator=actuator, sensors=ps.Sensors(delay=1, rate_noise=1e-3))  # fmt: skip
+        return pack(
+            sc.plant,
+            sc.controller,
+            sc.reference,
+            sc.disturbance,
+            x,
+            spec,
+            actuator=actuator,
+            sensors=ps.Sensors(delay=1, rate_noise=1e-3),
+        )
 
     batch = batch_of(x0)
     assert backend_for(batch, method) == ("numba", None)
@@ -214,8 +234,7 @@ def test_what_the_lanes_do_not_cover_falls_back_with_a_reason(tmp_path, monkeypa
     plain = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec)
     assert "record_every" in lane_support(plain, ps.FixedStep(record_every=1))
     listy = _listy_law(tmp_path, monkeypatch)
-    outside = pack(sc.plant, listy, sc.reference, sc.disturbance, np.tile(sc.initial, (9, 1)),
-                   spec)  # fmt: skip
+    outside = pack(sc.plant, listy, sc.reference, sc.disturbance, np.tile(sc.initial, (9, 1)), spec)
     assert "outside what the lanes translate" in lane_support(outside, LANES)
     assert "a list" in lane_support(outside, LANES)
     assert backend_for(outside, ps.FixedStep(record_every=0))[0] == "numba"
@@ -233,7 +252,8 @@ def _listy_law(tmp_path, monkeypatch):
         "@ps.law\n@dataclass(frozen=True)\nclass Listy:\n    kp: float = 2.0\n\n"
         "    @staticmethod\n    def torque(t, x, ref, p, memory, tau):\n"
         "        gains = [p.kp, p.kp, p.kp]\n        for i in range(3):\n"
-        "            tau[i] = -gains[i] * (x[i] - ref[i]) - x[3 + i]\n")  # fmt: skip
+        "            tau[i] = -gains[i] * (x[i] - ref[i]) - x[3 + i]\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     from prescribed.control.registry import law_class
 
@@ -256,8 +276,17 @@ def test_a_sweep_on_the_lanes_gives_the_kernels_statuses_and_metrics(tmp_path):
     from prescribed.study.sweep import load_sweep
     from prescribed.study.sweep_exec import run_sweep
 
-    base = (Path(__file__).resolve().parents[2] / "src" / "prescribed" / "scenarios" /
-            "paper-ts6-accel.toml").read_text().replace("duration = 30.0", "duration = 7.0")
+    base = (
+        (
+            Path(__file__).resolve().parents[2]
+            / "src"
+            / "prescribed"
+            / "scenarios"
+            / "paper-ts6-accel.toml"
+        )
+        .read_text()
+        .replace("duration = 30.0", "duration = 7.0")
+    )
     (tmp_path / "base.toml").write_text(base)
     tables = {}
     for backend in ("numba", "auto"):
@@ -269,8 +298,9 @@ backend = "{backend}"
 [vary]
 "initial.attitude" = {{ uniform = [[-1.0, -1.2, -1.0], [1.0, 1.2, 1.0]] }}
 """)
-        tables[backend] = run_sweep(load_sweep(tmp_path / f"{backend}.toml"), tmp_path / backend,
-                                    progress=False)  # fmt: skip
+        tables[backend] = run_sweep(
+            load_sweep(tmp_path / f"{backend}.toml"), tmp_path / backend, progress=False
+        )
     a, b = tables["numba"], tables["auto"]
     assert list(a["status"]) == list(b["status"])
     for name in ("error_at_ts", "steady_error", "peak_torque", "iae"):
@@ -292,8 +322,14 @@ def test_every_built_in_law_runs_on_the_lanes_as_on_the_kernel(rng, kind):
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     law = build_controller({"kind": kind}, sc.plant, sc.duration)
-    batch = pack(sc.plant, law, sc.reference, sc.disturbance, _states(rng, 16),
-                 ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    batch = pack(
+        sc.plant,
+        law,
+        sc.reference,
+        sc.disturbance,
+        _states(rng, 16),
+        ps.MetricSpec(deadline=sc.deadline),
+    )
     assert backend_for(batch, ps.FixedStep(record_every=0)) == ("lanes", None)
     kernel = run_packed(batch, 7.0, NUMBA)
     lanes = run_packed(batch, 7.0, LANES)
@@ -307,8 +343,7 @@ def test_every_built_in_law_runs_on_the_lanes_as_on_the_kernel(rng, kind):
         assert np.all(np.abs(a[ok] - b[ok]) <= 1e-6 * np.maximum(np.abs(b[ok]), 1.0)), name
 
 
-def test_a_compiler_that_refuses_gccs_flags_builds_the_portable_lanes(tmp_path, monkeypatch,
-                                                                       rng):
+def test_a_compiler_that_refuses_gccs_flags_builds_the_portable_lanes(tmp_path, monkeypatch, rng):
     """A C99 compiler without GCC's options (here gcc behind a wrapper that refuses them,
     as clang refuses -fdisable-tree-sincos) still builds the lanes, with the same results."""
     import shutil
@@ -318,9 +353,11 @@ def test_a_compiler_that_refuses_gccs_flags_builds_the_portable_lanes(tmp_path, 
     gcc = shutil.which("gcc")
     require(gcc is not None, "the wrapper needs gcc: apt-get install gcc")
     wrapper = tmp_path / "strict-cc"
-    wrapper.write_text("#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in -fdisable-tree-sincos|"
-                       f"-fopenmp) echo \"error: unknown option $a\" >&2; exit 1;; esac; done\n"
-                       f"exec {gcc} \"$@\"\n")  # fmt: skip
+    wrapper.write_text(
+        '#!/bin/sh\nfor a in "$@"; do case "$a" in -fdisable-tree-sincos|'
+        f'-fopenmp) echo "error: unknown option $a" >&2; exit 1;; esac; done\n'
+        f'exec {gcc} "$@"\n'
+    )
     wrapper.chmod(0o755)
     monkeypatch.setenv("CC", str(wrapper))
     lanes._library.cache_clear()
@@ -344,8 +381,19 @@ def _observed_batch(variants, x0):
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     spec = ps.MetricSpec(deadline=sc.deadline)
-    return stack([pack(sc.plant, variants[i % len(variants)], sc.reference, sc.disturbance,
-                       x0[i : i + 1], spec) for i in range(len(x0))])  # fmt: skip
+    return stack(
+        [
+            pack(
+                sc.plant,
+                variants[i % len(variants)],
+                sc.reference,
+                sc.disturbance,
+                x0[i : i + 1],
+                spec,
+            )
+            for i in range(len(x0))
+        ]
+    )
 
 
 def _observer_variants():
@@ -358,8 +406,10 @@ def _observer_variants():
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     law = build_controller({"kind": "backstepping+eso"}, sc.plant, sc.duration)
-    return [*(dataclasses.replace(law, observer_order=n) for n in (2, 3, 4)),
-            dataclasses.replace(law, observer=ObserverKind.NDO)]  # fmt: skip
+    return [
+        *(dataclasses.replace(law, observer_order=n) for n in (2, 3, 4)),
+        dataclasses.replace(law, observer=ObserverKind.NDO),
+    ]
 
 
 def test_a_batch_mixing_observer_orders_and_kinds_gives_each_run_its_own_bits(rng):
@@ -373,14 +423,14 @@ def test_a_batch_mixing_observer_orders_and_kinds_gives_each_run_its_own_bits(rn
     assert worst < RELATIVE
     together, _, final = run_lanes(batch, 4000, LANES)
     for i in (0, 5, 10, 15, 18):
-        alone, _, alone_final = run_lanes(_observed_batch([variants[i % 4]], x0[i : i + 1]),
-                                          4000, LANES)  # fmt: skip
+        alone, _, alone_final = run_lanes(
+            _observed_batch([variants[i % 4]], x0[i : i + 1]), 4000, LANES
+        )
         np.testing.assert_array_equal(alone[0], together[i])
         np.testing.assert_array_equal(alone_final[0], final[i])
 
 
-def test_lanes_that_must_recompute_the_observer_agree_with_the_kernel_beside_those_that_do_not(
-        rng):  # fmt: skip
+def test_lanes_that_must_recompute_the_observer_agree_with_the_kernel_beside_those_that_do_not(rng):
     """The observer's coefficients are computed when the period differs from the one they
     were made for. Runs whose memory starts with them made for Δt = 1 ms keep them, runs
     whose memory holds them for 0.5 ms (zeros otherwise) recompute them at the first
@@ -433,8 +483,7 @@ def _translated(lanes: bool) -> list[str]:
     vector = Val(Arr(1, (3,)), "x")
     program.translate_entry(_guarded, [Val(INT_T, "n"), vector], "t_guarded")
     program.translate_entry(_chained, [Val(INT_T, "k"), vector], "t_chained")
-    program.translate_entry(_unguarded, [Val(REAL_T, "a"), Val(REAL_T, "b"), vector],
-                            "t_unguarded")  # fmt: skip
+    program.translate_entry(_unguarded, [Val(REAL_T, "a"), Val(REAL_T, "b"), vector], "t_unguarded")
     program.translate_entry(_cubed, [Val(REAL_T, "x")], "t_cubed")
     return [*program.definitions, *program.helpers.values()]
 
@@ -490,8 +539,19 @@ def test_small_integer_fields_are_compiled_in_and_large_ones_read_whatever_the_b
     x0 = _states(rng, len(terms))
 
     def batch(rows):
-        return stack([pack(sc.plant, _Terms(terms=terms[i]), sc.reference, sc.disturbance,
-                           x0[i : i + 1], spec) for i in rows])  # fmt: skip
+        return stack(
+            [
+                pack(
+                    sc.plant,
+                    _Terms(terms=terms[i]),
+                    sc.reference,
+                    sc.disturbance,
+                    x0[i : i + 1],
+                    spec,
+                )
+                for i in rows
+            ]
+        )
 
     whole = batch(range(len(terms)))
     groups = {c: list(rows) for c, rows in _partitions(whole)}
@@ -533,7 +593,13 @@ def test_a_loop_waiting_on_a_deferred_helper_keeps_the_helper_in_the_vector_pass
     from prescribed.export.lanes import lane_source
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
-    batch = pack(sc.plant, _Waiting(), sc.reference, sc.disturbance, sc.initial[None],
-                 ps.MetricSpec(deadline=sc.deadline))  # fmt: skip
+    batch = pack(
+        sc.plant,
+        _Waiting(),
+        sc.reference,
+        sc.disturbance,
+        sc.initial[None],
+        ps.MetricSpec(deadline=sc.deadline),
+    )
     source = lane_source(*_key(batch, LANES, _partitions(batch)[0][0]))
     assert "#define PR_DEFERRED 0" in source

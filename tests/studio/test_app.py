@@ -22,8 +22,10 @@ BASE = {"scenario": "paper-ts6-accel"}
 
 @pytest.fixture(scope="module")
 def client():
-    require(have("starlette", "uvicorn", "httpx2"),
-            'the studio extra is not installed: pip install -e ".[studio,test]"')
+    require(
+        have("starlette", "uvicorn", "httpx2"),
+        'the studio extra is not installed: pip install -e ".[studio,test]"',
+    )
     from starlette.testclient import TestClient
 
     from prescribed.studio.app import create_app
@@ -31,8 +33,9 @@ def client():
 
     served, initial = served_files()
     app = create_app(served, initial)
-    with TestClient(app, base_url="http://127.0.0.1:8050",
-                    headers={"x-studio-token": app.token}) as test_client:
+    with TestClient(
+        app, base_url="http://127.0.0.1:8050", headers={"x-studio-token": app.token}
+    ) as test_client:
         yield test_client
     app.close()
 
@@ -43,12 +46,18 @@ def test_the_page_and_its_scripts_are_served_from_here(client):
     page = answer.text
     assert re.findall(r"(?:src|href)=\"(https?:)?//", page) == []
     loaded = re.findall(r"(?:src|href)=\"(/static/[^\"]+)\"", page)
-    assert set(loaded) == {"/static/vendor/uPlot.iife.min.js", "/static/vendor/uPlot.min.css",
-                           "/static/path3d.js", "/static/studio.js", "/static/studio.css"}
+    assert set(loaded) == {
+        "/static/vendor/uPlot.iife.min.js",
+        "/static/vendor/uPlot.min.css",
+        "/static/path3d.js",
+        "/static/studio.js",
+        "/static/studio.css",
+    }
     for path in loaded:
         assert client.get(path).status_code == 200
     assert client.get("/static/vendor/uPlot.iife.min.js").text.startswith(
-        "/*! https://github.com/leeoniya/uPlot (v1.6.32) */")
+        "/*! https://github.com/leeoniya/uPlot (v1.6.32) */"
+    )
     kinds = client.get("/api/options").json()["kinds"]
     assert {"paper-ppt", "px4", "pt-observer", "cascade-pid"} <= set(kinds)
 
@@ -57,8 +66,9 @@ def test_every_file_the_page_loads_is_package_data():
     """Every file of static/ (uPlot's in vendor/ too) matches a package-data glob of pyproject."""
     package = Path(prescribed.__file__).parent
     static = package / "studio" / "static"
-    globs = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())[
-        "tool"]["setuptools"]["package-data"]["prescribed"]
+    globs = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())["tool"][
+        "setuptools"
+    ]["package-data"]["prescribed"]
     packaged = {p for g in globs for p in package.glob(g) if p.is_file()}
     files = {p for p in static.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
     vendored = ("uPlot.iife.min.js", "uPlot.min.css", "LICENSE")
@@ -67,8 +77,10 @@ def test_every_file_the_page_loads_is_package_data():
 
 
 def test_simulate_gives_the_metrics_and_points_of_the_same_run_from_python(client):
-    out = client.post("/api/simulate", json={"base": BASE, "controllers": [
-        {"kind": "paper-ppt", "params": {"ts": 6.5}}]}).json()
+    out = client.post(
+        "/api/simulate",
+        json={"base": BASE, "controllers": [{"kind": "paper-ppt", "params": {"ts": 6.5}}]},
+    ).json()
     sc = load_scenario(shipped_scenarios()["paper-ts6-accel"])
     import dataclasses
 
@@ -81,14 +93,22 @@ def test_simulate_gives_the_metrics_and_points_of_the_same_run_from_python(clien
     assert np.array_equal(np.array(run["traces"]["z1"]), full.error[0, ::k].T)
     assert np.array_equal(np.array(run["traces"]["t"]), full.time[::k])
     verdicts = {v["claim"]: v["holds"] for v in run["verdicts"]}
-    assert verdicts == {"converged by ts": True, "stays after ts": False,
-                        "peak torque within authority": None}  # fmt: skip
+    assert verdicts == {
+        "converged by ts": True,
+        "stays after ts": False,
+        "peak torque within authority": None,
+    }
 
 
 def test_several_controllers_and_rotors(client):
-    out = client.post("/api/simulate", json={
-        "base": BASE, "settings": {"actuator.model": "rotors", "control_rate": 500.0},
-        "controllers": [{"kind": "pt-observer"}, {"kind": "px4"}, {"kind": "cascade-pid"}]}).json()
+    out = client.post(
+        "/api/simulate",
+        json={
+            "base": BASE,
+            "settings": {"actuator.model": "rotors", "control_rate": 500.0},
+            "controllers": [{"kind": "pt-observer"}, {"kind": "px4"}, {"kind": "cascade-pid"}],
+        },
+    ).json()
     assert [r["kind"] for r in out["runs"]] == ["pt-observer", "px4", "cascade-pid"]
     assert out["authority"] == pytest.approx([2.4525, 2.4525, 0.75056376])
     for run in out["runs"]:
@@ -97,13 +117,19 @@ def test_several_controllers_and_rotors(client):
     assert out["runs"][0]["values"]["observer_lag"] == 0.02  # the motors' lag, left out
 
 
-@pytest.mark.parametrize(("body", "status", "field"), [
-    ({"base": BASE, "controllers": [{"kind": "paper-ppt", "params": {"c1": "x"}}]}, 422,
-     "controller.c1"),
-    ({"base": BASE, "settings": {"sensors.delay": -1}}, 422, "sensors.delay"),
-    ({"base": {"upload": "[plant\n", "name": "b.toml"}}, 422, "upload"),
-    ({"base": {"scenario": "../../etc/passwd"}}, 422, "scenario"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("body", "status", "field"),
+    [
+        (
+            {"base": BASE, "controllers": [{"kind": "paper-ppt", "params": {"c1": "x"}}]},
+            422,
+            "controller.c1",
+        ),
+        ({"base": BASE, "settings": {"sensors.delay": -1}}, 422, "sensors.delay"),
+        ({"base": {"upload": "[plant\n", "name": "b.toml"}}, 422, "upload"),
+        ({"base": {"scenario": "../../etc/passwd"}}, 422, "scenario"),
+    ],
+)
 def test_invalid_input_is_answered_and_serving_goes_on(client, body, status, field):
     answer = client.post("/api/simulate", json=body)
     assert answer.status_code == status and answer.json()["error"]["field"] == field
@@ -113,11 +139,17 @@ def test_invalid_input_is_answered_and_serving_goes_on(client, body, status, fie
 def test_requests_are_bounded(client):
     big = {"base": {"upload": "#" * (3 << 20), "name": "big.toml"}}
     assert client.post("/api/simulate", json=big).status_code == 413
-    assert client.post("/api/simulate", content=b"{not json",
-                       headers={"content-type": "application/json"}).status_code == 400
+    assert (
+        client.post(
+            "/api/simulate", content=b"{not json", headers={"content-type": "application/json"}
+        ).status_code
+        == 400
+    )
     answer = client.post("/api/monte-carlo", json={"base": BASE, "runs": 501})
-    assert answer.status_code == 422 and answer.json()["error"]["message"] == \
-        "runs: must be an integer in [1, 500], got 501"  # fmt: skip
+    assert (
+        answer.status_code == 422
+        and answer.json()["error"]["message"] == "runs: must be an integer in [1, 500], got 501"
+    )
 
 
 def test_monte_carlo_runs_on_the_batch_path(client):
@@ -133,8 +165,11 @@ def test_monte_carlo_runs_on_the_batch_path(client):
 
 
 def test_downloads_round_trip_through_prescribed_run(client, tmp_path, monkeypatch):
-    state = {"base": BASE, "settings": {"disturbance.enters": "torque", "sensors.delay": 1},
-             "controllers": [{"kind": "pt-observer", "params": {"ts": 5.0, "k1": 1.5}}]}
+    state = {
+        "base": BASE,
+        "settings": {"disturbance.enters": "torque", "sensors.delay": 1},
+        "controllers": [{"kind": "pt-observer", "params": {"ts": 5.0, "k1": 1.5}}],
+    }
     page = client.post("/api/simulate", json=state).json()["runs"][0]["metrics"]
     text = client.post("/api/scenario.toml", json=state).text
     csv = client.post("/api/trajectory.csv", json=state).content
@@ -146,13 +181,17 @@ def test_downloads_round_trip_through_prescribed_run(client, tmp_path, monkeypat
     assert parse_scenario(tomllib.loads(text)).controller.k1 == 1.5
 
 
-def test_the_zip_download_holds_every_controller_as_the_page_ran_it(client, tmp_path,
-                                                                    monkeypatch):
+def test_the_zip_download_holds_every_controller_as_the_page_ran_it(client, tmp_path, monkeypatch):
     import zipfile
 
-    state = {"base": BASE, "controllers": [
-        {"kind": "paper-ppt", "params": {"ts": 5.5, "c2": 2.5}},
-        {"kind": "pt-observer", "params": {"k1": 1.5}}, {"kind": "px4", "params": {}}]}
+    state = {
+        "base": BASE,
+        "controllers": [
+            {"kind": "paper-ppt", "params": {"ts": 5.5, "c2": 2.5}},
+            {"kind": "pt-observer", "params": {"k1": 1.5}},
+            {"kind": "px4", "params": {}},
+        ],
+    }
     shown = [run["metrics"] for run in client.post("/api/simulate", json=state).json()["runs"]]
     answer = client.post("/api/scenarios.zip", json=state)
     assert answer.headers["content-type"] == "application/zip"
@@ -177,8 +216,10 @@ def test_studio_without_its_extra_exits_2_naming_the_install(monkeypatch, capsys
     monkeypatch.setattr("prescribed.studio.missing_requirements", lambda: ["starlette"])
     assert cli.main(["studio"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ['prescribed: error: studio: needs the optional extra (starlette missing): '
-                   'pip install -e ".[studio]"']
+    assert err == [
+        "prescribed: error: studio: needs the optional extra (starlette missing): "
+        'pip install -e ".[studio]"'
+    ]
 
 
 def test_studio_refuses_a_bad_port_or_file(tmp_path, capsys):

@@ -90,14 +90,20 @@ def write_laws(folder, gain: float) -> None:
 
 def _serve(folder):
     """Start a studio serving ``folder`` (with the files the attacks need); its handles."""
-    require(have("starlette", "uvicorn"),
-            'the studio extra is not installed: pip install -e ".[studio]"')
+    require(
+        have("starlette", "uvicorn"),
+        'the studio extra is not installed: pip install -e ".[studio]"',
+    )
     (folder / "evil.py").write_text(EVIL)
     write_laws(folder, 0.5)
     (folder / "points.csv").write_text("t,phi,theta,psi\n0,0,0,0\n1,0.1,0,0\n2,0.1,0,0\n")
-    process = subprocess.Popen([sys.executable, "-c", LAUNCH, str(folder), str(TIME_LIMIT),
-                                str(BODY_TIMEOUT)], cwd=folder, stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-c", LAUNCH, str(folder), str(TIME_LIMIT), str(BODY_TIMEOUT)],
+        cwd=folder,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     lines: list[str] = []
     first = threading.Event()
 
@@ -144,8 +150,9 @@ def ask(studio, method, path, body=None, headers=None, token=True):
         sent["Content-Type"] = "application/json"
         body = body if isinstance(body, bytes) else json.dumps(body).encode()
     sent.update(headers or {})
-    connection.request(method, path, body=body, headers={k: v for k, v in sent.items()
-                                                         if v is not None})  # fmt: skip
+    connection.request(
+        method, path, body=body, headers={k: v for k, v in sent.items() if v is not None}
+    )
     answer = connection.getresponse()
     data = answer.read()
     connection.close()
@@ -160,31 +167,49 @@ def upload(text: str) -> dict:
     return {"base": {"upload": text, "name": "up.toml"}}
 
 
-@pytest.mark.parametrize("host", ["evil.example:{port}", "127.0.0.1:1", "localhost",
-                                  "localhost.evil.example:{port}", "10.0.0.1:{port}"])
+@pytest.mark.parametrize(
+    "host",
+    [
+        "evil.example:{port}",
+        "127.0.0.1:1",
+        "localhost",
+        "localhost.evil.example:{port}",
+        "10.0.0.1:{port}",
+    ],
+)
 def test_a_foreign_host_is_refused(studio, host):
     host = host.format(port=studio["port"])
     for path in ("/api/options", f"/?token={studio['token']}"):
         status, _, data = ask(studio, "GET", path, headers={"Host": host})
         assert status == 403 and error_of(data)["field"] == "host"
-    assert ask(studio, "GET", "/api/options", headers={"Host": f"localhost:{studio['port']}"}
-               )[0] == 200  # fmt: skip
+    assert (
+        ask(studio, "GET", "/api/options", headers={"Host": f"localhost:{studio['port']}"})[0]
+        == 200
+    )
 
 
-@pytest.mark.parametrize("headers", [{"Origin": "http://evil.example"}, {"Origin": "null"},
-                                     {"Origin": "http://127.0.0.1:1"},
-                                     {"Sec-Fetch-Site": "cross-site"},
-                                     {"Sec-Fetch-Site": "same-site"}])  # fmt: skip
+@pytest.mark.parametrize(
+    "headers",
+    [
+        {"Origin": "http://evil.example"},
+        {"Origin": "null"},
+        {"Origin": "http://127.0.0.1:1"},
+        {"Sec-Fetch-Site": "cross-site"},
+        {"Sec-Fetch-Site": "same-site"},
+    ],
+)
 def test_a_foreign_origin_is_refused_even_with_the_token(studio, headers):
-    status, _, data = ask(studio, "POST", "/api/simulate", {"base": {"scenario": "x"}},
-                          headers=headers)  # fmt: skip
+    status, _, data = ask(
+        studio, "POST", "/api/simulate", {"base": {"scenario": "x"}}, headers=headers
+    )
     assert status == 403 and error_of(data)["field"] == "origin"
 
 
 def test_the_api_takes_json_only(studio):
     for media in ("text/plain", "application/x-www-form-urlencoded", "multipart/form-data", None):
-        status, _, data = ask(studio, "POST", "/api/form", b'{"base": {}}',
-                              headers={"Content-Type": media})  # fmt: skip
+        status, _, data = ask(
+            studio, "POST", "/api/form", b'{"base": {}}', headers={"Content-Type": media}
+        )
         assert status == 415 and error_of(data)["field"] == "content-type"
 
 
@@ -209,13 +234,16 @@ def test_the_token_is_required_and_kept_in_a_strict_cookie(studio):
     assert not any(k.startswith("evil") for k in kinds)
 
 
-@pytest.mark.parametrize("kind", ["evil:X", "venv.__main__:X", "prescribed.__main__:X",
-                                  "evil:X+eso", "os:system"])  # fmt: skip
+@pytest.mark.parametrize(
+    "kind", ["evil:X", "venv.__main__:X", "prescribed.__main__:X", "evil:X+eso", "os:system"]
+)
 def test_a_module_named_in_a_request_is_not_imported(studio, kind):
     folder = studio["folder"]
-    for body in ({"base": {"scenario": "paper-ts6-accel"}, "controllers": [{"kind": kind}]},
-                 upload(SCENARIO.format(reference=CONSTANT, kind=kind)),
-                 upload(SCENARIO.format(reference=f'kind = "{kind}"', kind="px4"))):
+    for body in (
+        {"base": {"scenario": "paper-ts6-accel"}, "controllers": [{"kind": kind}]},
+        upload(SCENARIO.format(reference=CONSTANT, kind=kind)),
+        upload(SCENARIO.format(reference=f'kind = "{kind}"', kind="px4")),
+    ):
         for path in ("/api/form", "/api/simulate", "/api/scenario.toml"):
             status, _, data = ask(studio, "POST", path, body)
             assert status == 422, data
@@ -235,12 +263,14 @@ def test_an_upload_names_only_regular_small_files_in_the_served_folder(studio, n
     (folder.parent / "outside.csv").write_text("t,phi,theta,psi\n0,0,0,0\n1,0,0,0\n")
     reference = f'kind = "waypoints"\nfile = "{name}"'
     started = time.monotonic()
-    status, _, data = ask(studio, "POST", "/api/simulate",
-                          upload(SCENARIO.format(reference=reference, kind="px4")))  # fmt: skip
+    status, _, data = ask(
+        studio, "POST", "/api/simulate", upload(SCENARIO.format(reference=reference, kind="px4"))
+    )
     assert time.monotonic() - started < TIME_LIMIT
     assert status == 422 and error_of(data)["field"] == "reference.file", data
-    good = upload(SCENARIO.format(reference='kind = "waypoints"\nfile = "points.csv"',
-                                  kind="userlaws:Gain"))  # fmt: skip
+    good = upload(
+        SCENARIO.format(reference='kind = "waypoints"\nfile = "points.csv"', kind="userlaws:Gain")
+    )
     status, _, data = ask(studio, "POST", "/api/form", good)
     assert status == 200, data
 
@@ -261,12 +291,15 @@ kind = "se3-attitude"
 """
 
 
-@pytest.mark.parametrize(("trajectory", "position", "wind", "field"), [
-    ('kind = "evil:X"', "se3", "", "trajectory.kind"),
-    ('kind = "hover"', "evil:X", "", "position.kind"),
-    ('kind = "hover"', "se3", '[wind]\nkind = "evil:X"', "wind.kind"),
-    ('kind = "hover"', "os:system", "", "position.kind"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("trajectory", "position", "wind", "field"),
+    [
+        ('kind = "evil:X"', "se3", "", "trajectory.kind"),
+        ('kind = "hover"', "evil:X", "", "position.kind"),
+        ('kind = "hover"', "se3", '[wind]\nkind = "evil:X"', "wind.kind"),
+        ('kind = "hover"', "os:system", "", "position.kind"),
+    ],
+)
 def test_a_flight_naming_a_module_does_not_import_it(studio, trajectory, position, wind, field):
     folder = studio["folder"]
     body = upload(FLIGHT.format(trajectory=trajectory, position=position, wind=wind))
@@ -285,16 +318,23 @@ def test_a_flight_reads_only_regular_small_trajectory_files_in_the_served_folder
         os.mkfifo(folder / "fifo")
     (folder / "folder").mkdir(exist_ok=True)
     (folder.parent / "outside.csv").write_text("t,x,y,z\n0,0,0,0\n1,0,0,0\n")
-    body = upload(FLIGHT.format(trajectory=f'kind = "csv"\npath = "{name}"', position="se3",
-                                wind=""))  # fmt: skip
+    body = upload(
+        FLIGHT.format(trajectory=f'kind = "csv"\npath = "{name}"', position="se3", wind="")
+    )
     started = time.monotonic()
     status, _, data = ask(studio, "POST", "/api/simulate", body)
     assert time.monotonic() - started < TIME_LIMIT
     assert status == 422 and error_of(data)["field"] == "trajectory.path", data
 
 
-@pytest.mark.parametrize("body", [b"[" * 100_000, b'{"base": ' * 50_000,
-                                  b'{"base": {"scenario": ' + b"[" * 40 + b"]" * 40 + b"}}"])
+@pytest.mark.parametrize(
+    "body",
+    [
+        b"[" * 100_000,
+        b'{"base": ' * 50_000,
+        b'{"base": {"scenario": ' + b"[" * 40 + b"]" * 40 + b"}}",
+    ],
+)
 def test_deep_json_is_a_400_not_a_crash(studio, body):
     status, _, data = ask(studio, "POST", "/api/simulate", body)
     assert status == 400 and "nests deeper" in error_of(data)["message"]
@@ -302,9 +342,11 @@ def test_deep_json_is_a_400_not_a_crash(studio, body):
 
 def test_a_partial_body_is_dropped_after_the_read_timeout(studio):
     with socket.create_connection(("127.0.0.1", studio["port"]), timeout=30) as held:
-        held.sendall(f"POST /api/simulate HTTP/1.1\r\nHost: 127.0.0.1:{studio['port']}\r\n"
-                     f"X-Studio-Token: {studio['token']}\r\nContent-Type: application/json\r\n"
-                     "Content-Length: 1000\r\n\r\n{\"base\": ".encode())  # fmt: skip
+        held.sendall(
+            f"POST /api/simulate HTTP/1.1\r\nHost: 127.0.0.1:{studio['port']}\r\n"
+            f"X-Studio-Token: {studio['token']}\r\nContent-Type: application/json\r\n"
+            'Content-Length: 1000\r\n\r\n{"base": '.encode()
+        )
         started = time.monotonic()
         answer = held.recv(4096)
         waited = time.monotonic() - started
@@ -329,7 +371,8 @@ def test_slowly_sent_headers_and_idle_connections_are_closed(studio):
 
 def run_state(kind: str, **params) -> dict:
     return upload(SCENARIO.format(reference=CONSTANT, kind=kind)) | {
-        "controllers": [{"kind": kind, "params": params}]}
+        "controllers": [{"kind": kind, "params": params}]
+    }
 
 
 def test_a_law_that_never_returns_is_stopped_and_serving_goes_on(studio):
@@ -343,14 +386,16 @@ def test_a_law_that_never_returns_is_stopped_and_serving_goes_on(studio):
 
 def test_a_monte_carlo_is_bounded_in_time_as_well_as_in_runs(studio):
     started = time.monotonic()
-    status, _, data = ask(studio, "POST", "/api/monte-carlo",
-                          run_state("userlaws:Forever") | {"runs": 2})  # fmt: skip
+    status, _, data = ask(
+        studio, "POST", "/api/monte-carlo", run_state("userlaws:Forever") | {"runs": 2}
+    )
     assert status == 504 and "timed out" in error_of(data)["message"]
     assert time.monotonic() - started < TIME_LIMIT + 10
 
 
-def test_an_edited_law_is_served_fresh_and_the_download_reproduces_the_page(studio, tmp_path,
-                                                                            monkeypatch):
+def test_an_edited_law_is_served_fresh_and_the_download_reproduces_the_page(
+    studio, tmp_path, monkeypatch
+):
     from prescribed import cli
 
     folder = studio["folder"]
@@ -382,12 +427,17 @@ def test_an_edited_law_is_served_fresh_and_the_download_reproduces_the_page(stud
 def test_sigterm_stops_the_studio_within_2_s_while_a_law_never_returns(own_studio):
     studio = own_studio
     process, port = studio["process"], studio["port"]
-    stuck = threading.Thread(target=ask, args=(studio, "POST", "/api/simulate",
-                                               run_state("userlaws:Forever")), daemon=True)
+    stuck = threading.Thread(
+        target=ask,
+        args=(studio, "POST", "/api/simulate", run_state("userlaws:Forever")),
+        daemon=True,
+    )
     stuck.start()
     held = socket.create_connection(("127.0.0.1", port), timeout=30)  # and a partial body
-    held.sendall(f"POST /api/form HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n"
-                 "Content-Length: 100\r\n\r\n{".encode())  # fmt: skip
+    held.sendall(
+        f"POST /api/form HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n"
+        "Content-Length: 100\r\n\r\n{".encode()
+    )
     time.sleep(1.0)
     started = time.monotonic()
     process.send_signal(signal.SIGTERM)
@@ -400,13 +450,15 @@ def test_sigterm_stops_the_studio_within_2_s_while_a_law_never_returns(own_studi
         socket.create_connection(("127.0.0.1", port), timeout=5).close()
 
 
-
-
 def test_sigterm_stops_the_command_within_2_s_while_it_warms_up(tmp_path):
     require(have("starlette", "uvicorn"), "the studio extra is not installed")
-    process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", "--port", "0"],
-                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                               text=True)  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "prescribed", "studio", "--port", "0"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     first = process.stdout.readline()
     assert "serving http://127.0.0.1:" in first and "/?token=" in first
     time.sleep(0.5)  # the worker process is starting, then compiling or loading the loop
@@ -423,17 +475,22 @@ def test_sigterm_stops_the_command_within_2_s_while_it_warms_up(tmp_path):
 
 def test_beyond_loopback_the_token_stays_and_a_warning_is_printed(tmp_path):
     require(have("starlette", "uvicorn"), "the studio extra is not installed")
-    process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", "--port", "0",
-                                "--host", "0.0.0.0"], cwd=tmp_path, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "prescribed", "studio", "--port", "0", "--host", "0.0.0.0"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         first = process.stdout.readline()
         url, _, token = first.split("serving ")[1].split()[0].partition("?token=")
         port = int(url.rsplit(":", 1)[1].strip("/"))
         studio = {"port": port, "token": token}
         assert ask(studio, "GET", "/api/options", token=False)[0] == 403
-        assert ask(studio, "GET", "/api/options", headers={"Host": f"evil.example:{port}"}
-                   )[0] == 403  # fmt: skip
+        assert (
+            ask(studio, "GET", "/api/options", headers={"Host": f"evil.example:{port}"})[0] == 403
+        )
         assert ask(studio, "GET", "/api/options")[0] == 200
     finally:
         process.send_signal(signal.SIGTERM)

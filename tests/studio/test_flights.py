@@ -50,8 +50,9 @@ def test_a_flight_answers_with_the_path_reference_error_and_metrics_python_flies
     assert np.all(reference[2] == 0.0)
     # the last instant is recorded: its error is the loop's final error, and no recorded
     # error exceeds the loop's maximum over every instant
-    assert traces["position_error"][-1] == pytest.approx(run["metrics"]["final_position_error"],
-                                                         rel=1e-14)
+    assert traces["position_error"][-1] == pytest.approx(
+        run["metrics"]["final_position_error"], rel=1e-14
+    )
     assert max(traces["position_error"]) <= run["metrics"]["position_max_error"]
     assert len(traces["motor_speed"]) == 4 and len(traces["rate"]) == 3
     assert run["position_values"]["kp"] == [6.5, 6.5, 15.0]
@@ -61,13 +62,17 @@ def test_the_form_offers_the_flight_settings_and_the_position_controllers_fields
     form = client.post("/api/form", json={"base": PX4}).json()
     assert form["flight"] is True
     assert [s["name"] for s in form["settings"]] == [
-        "duration", "control_rate", "position.rate", "sensors.attitude_noise",
-        "sensors.rate_noise", "sensors.delay"]  # fmt: skip
+        "duration",
+        "control_rate",
+        "position.rate",
+        "sensors.attitude_noise",
+        "sensors.rate_noise",
+        "sensors.delay",
+    ]
     rate = {s["name"]: s["value"] for s in form["settings"]}["position.rate"]
     assert rate == 100.0  # the file's [position] rate
     position = form["position"]
-    assert position["kind"] == "px4-position" and position["kinds"][:2] == ["se3",
-                                                                         "px4-position"]
+    assert position["kind"] == "px4-position" and position["kinds"][:2] == ["se3", "px4-position"]
     fields = {f["name"]: f for f in position["fields"]}
     assert fields["MPC_XY_P"]["type"] == "number" and fields["MPC_XY_P"]["value"] == 0.95
     assert fields["derivatives"]["type"] == "enum"
@@ -76,14 +81,18 @@ def test_the_form_offers_the_flight_settings_and_the_position_controllers_fields
     assert {f["name"] for f in se3["position"]["fields"]} >= {"kp", "kd", "mass"}
 
 
-@pytest.mark.parametrize(("base", "position", "changed"), [
-    (CIRCLE, {"kp": [9.0, 9.0, 15.0]}, "kp"),
-    (PX4, {"MPC_XY_P": 1.6}, "MPC_XY_P"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("base", "position", "changed"),
+    [
+        (CIRCLE, {"kp": [9.0, 9.0, 15.0]}, "kp"),
+        (PX4, {"MPC_XY_P": 1.6}, "MPC_XY_P"),
+    ],
+)
 def test_a_position_gain_changes_the_flight_as_python_flies_it(client, base, position, changed):  # noqa: F811
     before = client.post("/api/simulate", json={"base": base}).json()["runs"][0]
-    after = client.post("/api/simulate", json={
-        "base": base, "position": {"params": position}}).json()["runs"][0]
+    after = client.post(
+        "/api/simulate", json={"base": base, "position": {"params": position}}
+    ).json()["runs"][0]
     assert after["position_values"][changed] == position[changed]
     assert after["metrics"]["position_rmse"] != before["metrics"]["position_rmse"]
     assert after["traces"]["position"] != before["traces"]["position"]
@@ -93,25 +102,34 @@ def test_a_position_gain_changes_the_flight_as_python_flies_it(client, base, pos
 
 def test_a_stiffer_horizontal_loop_tracks_the_px4_circle_closer(client):  # noqa: F811
     """PX4's position P gain: the steady lag round the circle shrinks as MPC_XY_P grows."""
-    rmse = [client.post("/api/simulate", json={"base": PX4, "position": {"params": {
-        "MPC_XY_P": gain}}}).json()["runs"][0]["metrics"]["position_rmse"]
-        for gain in (0.95, 1.9)]  # fmt: skip
+    rmse = [
+        client.post(
+            "/api/simulate", json={"base": PX4, "position": {"params": {"MPC_XY_P": gain}}}
+        ).json()["runs"][0]["metrics"]["position_rmse"]
+        for gain in (0.95, 1.9)
+    ]
     assert rmse[1] < rmse[0]
 
 
-@pytest.mark.parametrize(("body", "field", "words"), [
-    ({"position": {"params": {"kp": "x"}}}, "position.kp", ""),
-    ({"position": {"kind": "nonesuch"}}, "position.kind", "unknown kind"),
-    ({"position": {"kind": "os:system"}}, "position.kind", "not a position class"),
-    ({"position": "x"}, "position", "kind and params"),
-    ({"settings": {"position.rate": 300.0}}, "position.rate", "divide"),
-    ({"settings": {"duration": 500.0}}, "duration", "at most 120"),
-    ({"settings": {"duration": 120.0, "control_rate": 2000.0}}, "control_rate", "240000"),
-    ({"settings": {"plant.model": "euler"}}, "plant.model", "unknown setting"),
-    ({"settings": {"actuator.model": "rotors"}}, "actuator.model", "unknown setting"),
-    ({"controllers": [{"kind": "se3-attitude", "params": {"kp_att": -1.0}}]},
-     "controller.kp_att", ""),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("body", "field", "words"),
+    [
+        ({"position": {"params": {"kp": "x"}}}, "position.kp", ""),
+        ({"position": {"kind": "nonesuch"}}, "position.kind", "unknown kind"),
+        ({"position": {"kind": "os:system"}}, "position.kind", "not a position class"),
+        ({"position": "x"}, "position", "kind and params"),
+        ({"settings": {"position.rate": 300.0}}, "position.rate", "divide"),
+        ({"settings": {"duration": 500.0}}, "duration", "at most 120"),
+        ({"settings": {"duration": 120.0, "control_rate": 2000.0}}, "control_rate", "240000"),
+        ({"settings": {"plant.model": "euler"}}, "plant.model", "unknown setting"),
+        ({"settings": {"actuator.model": "rotors"}}, "actuator.model", "unknown setting"),
+        (
+            {"controllers": [{"kind": "se3-attitude", "params": {"kp_att": -1.0}}]},
+            "controller.kp_att",
+            "",
+        ),
+    ],
+)
 def test_bad_flight_input_is_a_422_naming_the_field(client, body, field, words):  # noqa: F811
     answer = client.post("/api/simulate", json={"base": CIRCLE, **body})
     assert answer.status_code == 422, answer.text
@@ -123,8 +141,9 @@ def test_bad_flight_input_is_a_422_naming_the_field(client, body, field, words):
 def test_the_monte_carlo_and_a_position_table_are_refused_where_they_do_not_apply(client):  # noqa: F811
     answer = client.post("/api/monte-carlo", json={"base": CIRCLE, "runs": 5})
     assert answer.status_code == 422 and answer.json()["error"]["field"] == "plant.model"
-    answer = client.post("/api/simulate", json={"base": {"scenario": "paper-ts6-accel"},
-                                                "position": {"params": {}}})  # fmt: skip
+    answer = client.post(
+        "/api/simulate", json={"base": {"scenario": "paper-ts6-accel"}, "position": {"params": {}}}
+    )
     assert answer.status_code == 422 and answer.json()["error"]["field"] == "position"
 
 
@@ -135,13 +154,18 @@ def _flight_upload(trajectory: dict) -> dict:
     return {"base": {"upload": toml_text(doc), "name": "up.toml"}}
 
 
-@pytest.mark.parametrize(("trajectory", "field"), [
-    ({"kind": "csv", "path": "/etc/passwd"}, "trajectory.path"),
-    ({"kind": "csv", "path": "../points.csv"}, "trajectory.path"),
-    ({"kind": "csv", "path": "points.csv", "max_bytes": MAX_UPLOAD_BYTES + 1},
-     "trajectory.max_bytes"),
-    ({"kind": "evil:X"}, "trajectory.kind"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("trajectory", "field"),
+    [
+        ({"kind": "csv", "path": "/etc/passwd"}, "trajectory.path"),
+        ({"kind": "csv", "path": "../points.csv"}, "trajectory.path"),
+        (
+            {"kind": "csv", "path": "points.csv", "max_bytes": MAX_UPLOAD_BYTES + 1},
+            "trajectory.max_bytes",
+        ),
+        ({"kind": "evil:X"}, "trajectory.kind"),
+    ],
+)
 def test_a_flight_names_only_small_files_and_found_classes(client, trajectory, field):  # noqa: F811
     """The test client serves no folder: no file at all may be named, and no class imported."""
     for path in ("/api/form", "/api/simulate", "/api/scenario.toml", "/api/trajectory.csv"):
@@ -150,8 +174,10 @@ def test_a_flight_names_only_small_files_and_found_classes(client, trajectory, f
 
 
 def test_a_csv_trajectory_in_the_served_folder_flies_and_a_large_one_is_refused(tmp_path):
-    require(have("starlette", "uvicorn", "httpx2"),
-            'the studio extra is not installed: pip install -e ".[studio,test]"')
+    require(
+        have("starlette", "uvicorn", "httpx2"),
+        'the studio extra is not installed: pip install -e ".[studio,test]"',
+    )
     from starlette.testclient import TestClient
 
     from prescribed.studio.app import create_app
@@ -162,29 +188,36 @@ def test_a_csv_trajectory_in_the_served_folder_flies_and_a_large_one_is_refused(
     (tmp_path / "large.csv").write_text("t,x,y,z\n" + "#" * MAX_UPLOAD_BYTES + "\n")
     served, initial = served_files()
     app = create_app(served, initial, folder=tmp_path)
-    with TestClient(app, base_url="http://127.0.0.1:8050",
-                    headers={"x-studio-token": app.token}) as test_client:
+    with TestClient(
+        app, base_url="http://127.0.0.1:8050", headers={"x-studio-token": app.token}
+    ) as test_client:
         good = _flight_upload({"kind": "csv", "path": "climb.csv"})
         answer = test_client.post("/api/simulate", json=good)
         assert answer.status_code == 200, answer.text
         traces = answer.json()["runs"][0]["traces"]
         # the spline through samples of z = 0.2 t is that line (and held at rest after 1 s)
         t = np.array(traces["t"])
-        np.testing.assert_allclose(traces["position_ref"][2], 0.2 * np.minimum(t, 1.0),
-                                   atol=1e-9)
-        answer = test_client.post("/api/simulate", json=_flight_upload(
-            {"kind": "csv", "path": "large.csv"}))
+        np.testing.assert_allclose(traces["position_ref"][2], 0.2 * np.minimum(t, 1.0), atol=1e-9)
+        answer = test_client.post(
+            "/api/simulate", json=_flight_upload({"kind": "csv", "path": "large.csv"})
+        )
         error = answer.json()["error"]
         assert answer.status_code == 422 and error["field"] == "trajectory.path"
         assert f"larger than the {MAX_UPLOAD_BYTES} byte limit" in error["message"]
     app.close()
 
 
-def test_the_downloaded_flight_gives_the_pages_metrics_with_prescribed_run(client, tmp_path,  # noqa: F811
-                                                                           monkeypatch):
-    state = {"base": PX4, "settings": {"position.rate": 200.0, "sensors.delay": 1},
-             "position": {"params": {"MPC_XY_P": 1.4, "derivatives": "zero"}},
-             "controllers": [{"kind": "se3-attitude", "params": {"kp_att": 280.0}}]}
+def test_the_downloaded_flight_gives_the_pages_metrics_with_prescribed_run(
+    client,  # noqa: F811
+    tmp_path,
+    monkeypatch,
+):
+    state = {
+        "base": PX4,
+        "settings": {"position.rate": 200.0, "sensors.delay": 1},
+        "position": {"params": {"MPC_XY_P": 1.4, "derivatives": "zero"}},
+        "controllers": [{"kind": "se3-attitude", "params": {"kp_att": 280.0}}],
+    }
     answer = client.post("/api/simulate", json=state)
     assert answer.status_code == 200, answer.text
     page = answer.json()["runs"][0]["metrics"]

@@ -14,11 +14,17 @@ from prescribed.studio.guard import (  # noqa: E402
 )
 
 
-@pytest.mark.parametrize(("value", "expected"), [
-    ("127.0.0.1:8050", ("127.0.0.1", 8050)), ("[::1]:8050", ("[::1]", 8050)),
-    ("LocalHost:80", ("localhost", 80)), ("localhost", ("localhost", None)),
-    ("[::1]x", ("", None)), ("a:b:c", ("a:b:c", None)),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        ("127.0.0.1:8050", ("127.0.0.1", 8050)),
+        ("[::1]:8050", ("[::1]", 8050)),
+        ("LocalHost:80", ("localhost", 80)),
+        ("localhost", ("localhost", None)),
+        ("[::1]x", ("", None)),
+        ("a:b:c", ("a:b:c", None)),
+    ],
+)
 def test_split_host(value, expected):
     assert split_host(value) == expected
 
@@ -26,8 +32,15 @@ def test_split_host(value, expected):
 def test_only_this_machine_at_this_port_on_loopback():
     for ok in ("127.0.0.1:8050", "127.3.2.1:8050", "localhost:8050", "[::1]:8050"):
         assert host_allowed(ok, 8050)
-    for bad in ("127.0.0.1:8051", "127.0.0.1", "evil.example:8050", "192.168.1.5:8050",
-                "localhost.evil.example:8050", "0.0.0.0:8050", ""):
+    for bad in (
+        "127.0.0.1:8051",
+        "127.0.0.1",
+        "evil.example:8050",
+        "192.168.1.5:8050",
+        "localhost.evil.example:8050",
+        "0.0.0.0:8050",
+        "",
+    ):
         assert not host_allowed(bad, 8050)
 
 

@@ -33,18 +33,31 @@ from prescribed.studio.runs import MAX_POINTS
 from .conftest import have, require
 
 CHROMIUM = os.environ.get("PRESCRIBED_CHROMIUM", "/usr/bin/chromium")
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--no-first-run"]  # fmt: skip
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 FIRST_DRAW_TIMEOUT_MS = 300_000  # a fresh clone compiles the loop and the law first
 REDRAW_TIMEOUT_MS = 60_000
 
 
 @pytest.fixture(scope="module")
 def server():
-    require(have("starlette", "uvicorn"),
-            'the studio extra is not installed: pip install -e ".[studio]"')
-    process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", "--port", "0"],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    require(
+        have("starlette", "uvicorn"),
+        'the studio extra is not installed: pip install -e ".[studio]"',
+    )
+    process = subprocess.Popen(
+        [sys.executable, "-m", "prescribed", "studio", "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     lines: list[str] = []
     first = threading.Event()
 
@@ -52,6 +65,7 @@ def server():
         for line in process.stdout:
             lines.append(line)
             first.set()
+
     threading.Thread(target=read, daemon=True).start()
     if not first.wait(120) or "serving http://" not in lines[0]:
         process.kill()
@@ -79,24 +93,41 @@ def server():
 
 @pytest.fixture(scope="module")
 def page(server, tmp_path_factory):
-    require(have("playwright"), "Playwright for Python is not installed: "
-            'pip install -e ".[test]"')  # fmt: skip
-    require(Path(CHROMIUM).is_file() or shutil.which(CHROMIUM) is not None,
-            f"no Chromium at {CHROMIUM} (Debian: apt-get install chromium)")
+    require(have("playwright"), 'Playwright for Python is not installed: pip install -e ".[test]"')
+    require(
+        Path(CHROMIUM).is_file() or shutil.which(CHROMIUM) is not None,
+        f"no Chromium at {CHROMIUM} (Debian: apt-get install chromium)",
+    )
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as playwright:
         context = playwright.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")), executable_path=CHROMIUM,
-            headless=True, args=ARGS, viewport={"width": 1500, "height": 1000},
-            accept_downloads=True)
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=CHROMIUM,
+            headless=True,
+            args=ARGS,
+            viewport={"width": 1500, "height": 1000},
+            accept_downloads=True,
+        )
         tab = context.new_page()
         errors: list[str] = []
         tab.on("pageerror", lambda e: errors.append(str(e)))
-        tab.on("console", lambda m: errors.append(m.text)  # what the page's policy refused
-               if "Content Security Policy" in m.text else None)
-        tab.on("request", lambda r: errors.append(f"left the server: {r.url}")
-               if not r.url.startswith((server[0], "data:", "blob:")) else None)
+        tab.on(
+            "console",
+            lambda m: (
+                errors.append(m.text)  # what the page's policy refused
+                if "Content Security Policy" in m.text
+                else None
+            ),
+        )
+        tab.on(
+            "request",
+            lambda r: (
+                errors.append(f"left the server: {r.url}")
+                if not r.url.startswith((server[0], "data:", "blob:"))
+                else None
+            ),
+        )
         assert tab.goto(server[0]).status == 403  # without the token: refused
         tab.goto(server[2])
         wait_until(tab, "window.studio && window.studio.drawnSeq > 0", FIRST_DRAW_TIMEOUT_MS)
@@ -117,15 +148,23 @@ def wait_until(tab, expression: str, timeout_ms: float) -> None:
 
 def wait_redraw(tab, before: int) -> dict:
     """Wait until the page has drawn a request sent after ``before`` and is idle."""
-    wait_until(tab, f"window.studio.drawnSeq > {before} && !window.studio.inFlight && "
-               "window.studio.timer === null && !window.studio.pending", REDRAW_TIMEOUT_MS)
+    wait_until(
+        tab,
+        f"window.studio.drawnSeq > {before} && !window.studio.inFlight && "
+        "window.studio.timer === null && !window.studio.pending",
+        REDRAW_TIMEOUT_MS,
+    )
     return tab.evaluate("window.studio.timing")
 
 
 def page_metrics(tab, kind: str) -> dict:
     cells = tab.locator(f'#metrics tr[data-kind="{kind}"] td[data-metric]')
-    return {cells.nth(i).get_attribute("data-metric"):
-            json.loads(cells.nth(i).get_attribute("data-value")) for i in range(cells.count())}
+    return {
+        cells.nth(i).get_attribute("data-metric"): json.loads(
+            cells.nth(i).get_attribute("data-value")
+        )
+        for i in range(cells.count())
+    }
 
 
 def plotted(tab, plot: str, kind: str, axis) -> list:
@@ -173,8 +212,11 @@ def test_moving_ts_redraws_what_python_computes(page):
         timings.append(timing["ms"])
         print({k: round(v) for k, v in timing.items()})
     ts = float(slider.input_value())
-    assert ts == pytest.approx(6.6) and float(page.locator(
-        '[data-field="controller.ts"] input[type=number]').input_value()) == ts
+    assert (
+        ts == pytest.approx(6.6)
+        and float(page.locator('[data-field="controller.ts"] input[type=number]').input_value())
+        == ts
+    )
     sc, full = python_run(ts)
     every = math.ceil(step_count(sc.duration, sc.method.dt) / MAX_POINTS)
     _, decimated = python_run(ts, every)
@@ -191,9 +233,11 @@ def test_moving_ts_redraws_what_python_computes(page):
         assert drawn["drawn"] and [(m["at"], m["label"]) for m in drawn["x"]] == [(ts, "ts")]
         assert all(low <= ts <= high for low, high in drawn["x_ranges"])
     assert [m["at"] for m in marks(page, "plot-z1-log")["y"]] == [sc.tol]
-    print(f"\nslider input → redraw (30 s scenario, 1 kHz, {len(norm)} points per curve): "
-          f"median {statistics.median(timings):.0f} ms, max {max(timings):.0f} ms over "
-          f"{len(timings)} moves: {', '.join(f'{t:.0f}' for t in timings)}")
+    print(
+        f"\nslider input → redraw (30 s scenario, 1 kHz, {len(norm)} points per curve): "
+        f"median {statistics.median(timings):.0f} ms, max {max(timings):.0f} ms over "
+        f"{len(timings)} moves: {', '.join(f'{t:.0f}' for t in timings)}"
+    )
 
 
 def test_a_broken_upload_shows_the_command_lines_line(page, tmp_path, monkeypatch, capsys):
@@ -236,12 +280,14 @@ def test_the_downloaded_toml_gives_the_pages_metrics(page, tmp_path):
 
 def test_pin_monte_carlo_and_screenshot(page, tmp_path):
     page.click("#pin")
-    wait_until(page, "window.studio.plots['plot-z1'].series.some(s => s.meta.pin === 0)",
-               REDRAW_TIMEOUT_MS)
+    wait_until(
+        page, "window.studio.plots['plot-z1'].series.some(s => s.meta.pin === 0)", REDRAW_TIMEOUT_MS
+    )
     page.fill("#mc-runs", "20")
     page.click("#mc-run")
-    wait_until(page, "window.studio.monteCarlo && window.studio.monteCarlo.runs === 20",
-               REDRAW_TIMEOUT_MS)
+    wait_until(
+        page, "window.studio.monteCarlo && window.studio.monteCarlo.runs === 20", REDRAW_TIMEOUT_MS
+    )
     assert page.locator("#mc-result").inner_text().startswith("success 20 / 20")
     pinned = page.evaluate("""window.studio.plots['plot-z1'].series.filter(s => s.meta.axis === 0)
         .map(s => [s.meta.pin, s.name, Array.from(s.y)])""")

@@ -45,17 +45,23 @@ PIXELS = """(() => {
 
 @pytest.fixture(scope="module")
 def tab(tmp_path_factory):
-    require(have("starlette", "uvicorn"),
-            'the studio extra is not installed: pip install -e ".[studio]"')
-    require(have("playwright"), "Playwright for Python is not installed: "
-            'pip install -e ".[test]"')  # fmt: skip
-    require(Path(CHROMIUM).is_file() or shutil.which(CHROMIUM) is not None,
-            f"no Chromium at {CHROMIUM} (Debian: apt-get install chromium)")
+    require(
+        have("starlette", "uvicorn"),
+        'the studio extra is not installed: pip install -e ".[studio]"',
+    )
+    require(have("playwright"), 'Playwright for Python is not installed: pip install -e ".[test]"')
+    require(
+        Path(CHROMIUM).is_file() or shutil.which(CHROMIUM) is not None,
+        f"no Chromium at {CHROMIUM} (Debian: apt-get install chromium)",
+    )
     from playwright.sync_api import sync_playwright
 
-    process = subprocess.Popen([sys.executable, "-m", "prescribed", "studio", str(SCENARIO),
-                                "--port", "0"], stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    process = subprocess.Popen(
+        [sys.executable, "-m", "prescribed", "studio", str(SCENARIO), "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     lines: list[str] = []
     first = threading.Event()
 
@@ -71,17 +77,27 @@ def tab(tmp_path_factory):
         address = lines[0].split("serving ")[1].split()[0]
         with sync_playwright() as playwright:
             context = playwright.chromium.launch_persistent_context(
-                str(tmp_path_factory.mktemp("chromium-flight")), executable_path=CHROMIUM,
-                headless=True, args=ARGS, viewport={"width": 1500, "height": 1000},
-                accept_downloads=True)  # fmt: skip
+                str(tmp_path_factory.mktemp("chromium-flight")),
+                executable_path=CHROMIUM,
+                headless=True,
+                args=ARGS,
+                viewport={"width": 1500, "height": 1000},
+                accept_downloads=True,
+            )
             page = context.new_page()
             errors: list[str] = []
             page.on("pageerror", lambda e: errors.append(str(e)))
-            page.on("console", lambda m: errors.append(m.text)
-                    if "Content Security Policy" in m.text else None)  # fmt: skip
+            page.on(
+                "console",
+                lambda m: errors.append(m.text) if "Content Security Policy" in m.text else None,
+            )
             page.goto(address)
-            wait_until(page, "window.studio && window.studio.drawnSeq > 0 && "
-                       "window.studio.last && window.studio.last.flight", FIRST_DRAW_TIMEOUT_MS)
+            wait_until(
+                page,
+                "window.studio && window.studio.drawnSeq > 0 && "
+                "window.studio.last && window.studio.last.flight",
+                FIRST_DRAW_TIMEOUT_MS,
+            )
             yield page
             context.close()
             assert errors == []

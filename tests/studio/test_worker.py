@@ -44,7 +44,10 @@ def test_a_worker_past_its_memory_ceiling_or_of_older_sources_is_replaced(served
 def waypoints(count: int) -> dict:
     times = [2.0 * i / (count - 1) for i in range(count)]
     attitudes = [[0.1 * (i % 2), 0.0, 0.0] for i in range(count)]
-    return {"base": {"name": "w.toml", "upload": f"""duration = 2.0
+    return {
+        "base": {
+            "name": "w.toml",
+            "upload": f"""duration = 2.0
 [plant]
 inertia = [0.039, 0.039, 0.071]
 [initial]
@@ -56,7 +59,9 @@ times = {times}
 attitudes = {attitudes}
 [controller]
 kind = "px4"
-"""}}
+""",
+        }
+    }
 
 
 def test_repeated_shapes_stay_under_the_memory_ceiling(served):
@@ -85,7 +90,8 @@ def test_the_catalogue_reads_decorated_classes_without_importing(tmp_path, serve
         "import prescribed as ps\nfrom prescribed import law, reference\n"
         "open('imported', 'w').close()\n"
         "@ps.law\nclass A: ...\n@law(memory_size=2)\nclass B: ...\n@reference\nclass R: ...\n"
-        "class Plain: ...\ndef f():\n    @law\n    class Inner: ...\n")  # fmt: skip
+        "class Plain: ...\ndef f():\n    @law\n    class Inner: ...\n"
+    )
     (tmp_path / "broken.py").write_text("def (:\n")
     (tmp_path / "not-a-module.py").write_text("@law\nclass C: ...\n")
     found = catalogue.find([tmp_path], served)
@@ -112,7 +118,8 @@ def test_a_job_growing_past_the_hard_memory_limit_is_stopped(served, tmp_path):
         "@ps.law(compiled=False)\n@dataclass(frozen=True)\nclass Hog:\n"
         "    k: float = 1.0\n    @staticmethod\n    def torque(t, x, ref, p, memory, tau):\n"
         "        held = [b'x' * (64 << 20) for _ in range(8)]\n        while held:\n"
-        "            pass\n")  # fmt: skip
+        "            pass\n"
+    )
     state = waypoints(3)
     state["base"]["upload"] = state["base"]["upload"].replace('"px4"', '"hog:Hog"')
     worker = Worker(served, tmp_path)

@@ -120,8 +120,9 @@ def test_motor_lag_is_the_exact_first_order_response():
 def test_delay_feeds_the_law_the_state_of_k_minus_d(scenario):
     from prescribed.testing import evaluate
 
-    sc = dataclasses.replace(scenario, sensors=Sensors(delay=3), duration=0.5,
-                             controller=ps.PaperPPT(ts=0.5))
+    sc = dataclasses.replace(
+        scenario, sensors=Sensors(delay=3), duration=0.5, controller=ps.PaperPPT(ts=0.5)
+    )
     res = sc.simulate()
     law = sc.controller
     tau = np.empty(3)

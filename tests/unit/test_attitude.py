@@ -45,10 +45,13 @@ def test_rate_matrix_matches_rotation_kinematics(rng):
         assert np.abs(r_dot - rotation_matrix(att) @ skew).max() < 1e-8
 
 
-@pytest.mark.parametrize("inertia", [np.diag([0.039, 0.039, 0.071]),
-                                     np.array([[0.05, 0.004, -0.002],
-                                               [0.004, 0.04, 0.001],
-                                               [-0.002, 0.001, 0.07]])])
+@pytest.mark.parametrize(
+    "inertia",
+    [
+        np.diag([0.039, 0.039, 0.071]),
+        np.array([[0.05, 0.004, -0.002], [0.004, 0.04, 0.001], [-0.002, 0.001, 0.07]]),
+    ],
+)
 def test_rigid_body_rhs_is_euler_equation(rng, inertia):
     j_inv = np.linalg.inv(inertia)
     for _ in range(10):

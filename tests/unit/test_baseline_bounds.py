@@ -24,8 +24,9 @@ ZERO_REF = ps.Constant(np.zeros(3))
 
 
 def _states(rng, n):
-    return np.column_stack([rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (n, 3)),
-                            rng.uniform(-2, 2, (n, 3))])  # fmt: skip
+    return np.column_stack(
+        [rng.uniform([-1, -1.2, -1], [1, 1.2, 1], (n, 3)), rng.uniform(-2, 2, (n, 3))]
+    )
 
 
 def _settling(law, initial, duration, dt=1e-4, reference=ps.PAPER_REFERENCE):
@@ -81,9 +82,20 @@ def test_least_bound_is_the_scalar_worst_case(alpha, beta, p, q):
 
     reached.terminal = True
     x0 = np.geomspace(1e-2, 1e12, 15)
-    times = np.array([solve_ivp(rhs, (0, least), [np.log(x)], events=reached, rtol=1e-10,
-                                atol=1e-12, method="DOP853").t_events[0][0]
-                      for x in x0]) + np.exp(-60.0) ** (1 - p) / (alpha * (1 - p))  # fmt: skip
+    times = np.array(
+        [
+            solve_ivp(
+                rhs,
+                (0, least),
+                [np.log(x)],
+                events=reached,
+                rtol=1e-10,
+                atol=1e-12,
+                method="DOP853",
+            ).t_events[0][0]
+            for x in x0
+        ]
+    ) + np.exp(-60.0) ** (1 - p) / (alpha * (1 - p))
     assert np.all(np.diff(times) > 0)  # the settling time grows with x0 ...
     assert times.max() <= least  # ... stays below the least bound ...
     beyond = x0[-1] ** (1 - q) / (beta * (q - 1))  # ≥ the time from x0 = ∞ to x0[-1]
@@ -117,8 +129,12 @@ def test_predefined_time_cascade_settles_before_its_bound(rng, p):
 
 def _surface_acceleration(law, phi, errors):
     """v = Θ̈ the law asks for on z = 0 (roll only, ė = −φ(e)), rad/s²."""
-    return np.array([evaluate(law, 0.0, np.array([e, 0, 0, -phi(e), 0, 0]), np.zeros(9))[0]
-                     for e in errors]) / J_XX  # fmt: skip
+    return (
+        np.array(
+            [evaluate(law, 0.0, np.array([e, 0, 0, -phi(e), 0, 0]), np.zeros(9))[0] for e in errors]
+        )
+        / J_XX
+    )
 
 
 @pytest.mark.parametrize("p", [0.5, 0.7, 0.9])

@@ -7,18 +7,29 @@ from prescribed.bench.findings import board_findings, findings_page, tuned_findi
 
 def _entry(success, runs=10, statuses=None, at=1e-6, after=1e-6, effort=1.0):
     statuses = statuses or {"ok": runs}
-    return {"runs": runs, "success": success, "statuses": statuses,
-            "error_at_deadline": {"p95": at}, "error_after_deadline": {"p95": after},
-            "accuracy": at if statuses.get("ok") == runs else math.inf, "effort": effort}
+    return {
+        "runs": runs,
+        "success": success,
+        "statuses": statuses,
+        "error_at_deadline": {"p95": at},
+        "error_after_deadline": {"p95": after},
+        "accuracy": at if statuses.get("ok") == runs else math.inf,
+        "effort": effort,
+    }
 
 
 def _board(a, b, layer_a=1, layer_b=2, rank_a=1, rank_b=2):
-    return {"suite": {"title": "s", "version": 1, "runs": 10, "tol": 0.01, "deadline": 6.0},
-            "tracks": {"t": {"laws": {"A": a, "B": b},
-                             "pareto_layer": {"A": layer_a, "B": layer_b}}},
-            "summary_rank": {"laws": {"A": {"rank": rank_a, "mean_layer": layer_a},
-                                      "B": {"rank": rank_b, "mean_layer": layer_b}}},
-            "settings": {"A": "defaults", "B": "tuned, budget 5"}}  # fmt: skip
+    return {
+        "suite": {"title": "s", "version": 1, "runs": 10, "tol": 0.01, "deadline": 6.0},
+        "tracks": {"t": {"laws": {"A": a, "B": b}, "pareto_layer": {"A": layer_a, "B": layer_b}}},
+        "summary_rank": {
+            "laws": {
+                "A": {"rank": rank_a, "mean_layer": layer_a},
+                "B": {"rank": rank_b, "mean_layer": layer_b},
+            }
+        },
+        "settings": {"A": "defaults", "B": "tuned, budget 5"},
+    }
 
 
 def test_a_failing_law_is_named_with_how_it_fails():

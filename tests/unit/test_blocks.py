@@ -17,8 +17,14 @@ from prescribed.control.law import ENTRY_TYPE, LAW, call_law
 from prescribed.model.reference_protocol import REFERENCE, call_reference
 
 #: A kind of block the package does not have: a wind field w(t, x) with a gust memory.
-WIND = Protocol("wind", "velocity", (("x", 6), ("p", RECORD), ("memory", MEMORY), ("out", 3)),
-                outputs=("out",), status=True, boundscheck=True)
+WIND = Protocol(
+    "wind",
+    "velocity",
+    (("x", 6), ("p", RECORD), ("memory", MEMORY), ("out", 3)),
+    outputs=("out",),
+    status=True,
+    boundscheck=True,
+)
 
 
 def wind(cls=None, *, compiled=True):
@@ -62,8 +68,9 @@ def test_a_new_kind_of_block_is_called_through_its_entry_point(cls):
     x, memory, out = np.array([0.4, -0.2, 0.0, 0.0, 0.0, 0.0]), np.zeros(1), np.zeros(3)
     row = made.layout.row(block)
     for calls in (1, 2):
-        status = WIND.entry_type(made.address)(0.5, *(ctypes.c_void_p(a.ctypes.data)
-                                                      for a in (x, row, memory, out)))  # fmt: skip
+        status = WIND.entry_type(made.address)(
+            0.5, *(ctypes.c_void_p(a.ctypes.data) for a in (x, row, memory, out))
+        )
         assert status == 0
         np.testing.assert_allclose(out, _expected(1.5, 0.5, x, calls), rtol=0, atol=1e-15)
 
@@ -93,12 +100,14 @@ def test_the_kinds_are_declarations_on_one_protocol():
 
 def test_a_class_off_the_protocol_is_refused_with_its_signature():
     with pytest.raises(TypeError, match="needs a frozen dataclass"):
+
         @wind
         @dataclass
         class Loose:
             velocity = staticmethod(_shear)
 
     with pytest.raises(TypeError, match=r"must take \(t, x, p, memory, out\), got 2"):
+
         @wind
         @dataclass(frozen=True)
         class Short:
@@ -110,8 +119,11 @@ def test_a_class_off_the_protocol_is_refused_with_its_signature():
 def _functions(helper_body: str, extra: str = ""):
     """``outer`` calling ``helper`` (and a constant) from a namespace of their own."""
     namespace: dict = {"numba": numba}
-    exec(f"GAIN = 2.0\n{extra}\n@numba.njit\ndef helper(k):\n    {helper_body}\n\n"
-         "def outer(x):\n    return helper(x) * GAIN\n", namespace)  # fmt: skip
+    exec(
+        f"GAIN = 2.0\n{extra}\n@numba.njit\ndef helper(k):\n    {helper_body}\n\n"
+        "def outer(x):\n    return helper(x) * GAIN\n",
+        namespace,
+    )
     return namespace
 
 

@@ -18,8 +18,14 @@ def test_no_failure_gives_the_closed_form_bound(runs):
 def test_the_bound_leaves_five_percent_of_binomial_mass_at_or_below_the_count(failures, runs):
     p = failure_upper_bound(failures, runs)
     k = np.arange(failures + 1)
-    log_pmf = [math.lgamma(runs + 1) - math.lgamma(i + 1) - math.lgamma(runs - i + 1)
-               + i * math.log(p) + (runs - i) * math.log1p(-p) for i in k]  # fmt: skip
+    log_pmf = [
+        math.lgamma(runs + 1)
+        - math.lgamma(i + 1)
+        - math.lgamma(runs - i + 1)
+        + i * math.log(p)
+        + (runs - i) * math.log1p(-p)
+        for i in k
+    ]
     assert sum(math.exp(v) for v in log_pmf) == pytest.approx(0.05, rel=1e-9)
 
 

@@ -57,8 +57,7 @@ def test_a_failed_check_leaves_the_block_unloaded_and_the_next_use_checks_again(
             raise verdict
 
     obj = ps.Backstepping()
-    block = CompiledBlock(type(obj), "torque", layout_of(obj), False, loader=_Entry,
-                          check=check)  # fmt: skip
+    block = CompiledBlock(type(obj), "torque", layout_of(obj), False, loader=_Entry, check=check)
     assert not block.loaded
     with pytest.raises(ValueError, match="bad"):
         block.address  # noqa: B018
@@ -108,8 +107,9 @@ def test_a_loaded_law_gives_the_torque_of_its_python_function():
     ref = np.zeros(9)
     tau = np.zeros(3)
     record = block.layout.record(law)
-    ENTRY_TYPE(block.address)(0.0, *(ctypes.c_void_p(a.ctypes.data)
-                                     for a in (x, ref, record, np.zeros(1), tau)))  # fmt: skip
+    ENTRY_TYPE(block.address)(
+        0.0, *(ctypes.c_void_p(a.ctypes.data) for a in (x, ref, record, np.zeros(1), tau))
+    )
     expected = np.zeros(3)
     type(law).torque(0.0, x, ref, record.view(np.recarray)[0], np.zeros(1), expected)
     assert np.allclose(tau, expected, rtol=1e-12, atol=1e-12) and np.any(tau != 0)
@@ -125,7 +125,13 @@ def test_a_user_law_with_an_observer_attached_is_checked_at_once():
 def test_the_check_reads_the_address_it_checks_and_is_run_once():
     calls = []
     obj = ps.Backstepping()
-    block = CompiledBlock(type(obj), "torque", layout_of(obj), False, loader=_Entry,
-                          check=lambda b: calls.append(b.address))  # fmt: skip
+    block = CompiledBlock(
+        type(obj),
+        "torque",
+        layout_of(obj),
+        False,
+        loader=_Entry,
+        check=lambda b: calls.append(b.address),
+    )
     assert [block.address, block.address] == [1234, 1234]
     assert calls == [1234]

@@ -19,9 +19,17 @@ VARY = {
 }
 
 
-@pytest.mark.parametrize("keys", [sorted(VARY), ["a.scalar", "b.vector", "c.broadcast"],
-                                  ["d.normal", "e.normal", "h.matrix"], ["f.choice"],
-                                  ["g.rotation", "i.uniform"], []])  # fmt: skip
+@pytest.mark.parametrize(
+    "keys",
+    [
+        sorted(VARY),
+        ["a.scalar", "b.vector", "c.broadcast"],
+        ["d.normal", "e.normal", "h.matrix"],
+        ["f.choice"],
+        ["g.rotation", "i.uniform"],
+        [],
+    ],
+)
 def test_each_sample_draws_what_its_own_generator_draws_key_after_key(keys):
     vary = {key: VARY[key] for key in keys}
     samples = [3, 0, 999, 3, 2**32 - 1]

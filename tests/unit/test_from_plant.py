@@ -31,16 +31,26 @@ def _row(law) -> bytes:
 
 
 def _python_scenario(law, plant, actuator) -> Scenario:
-    return Scenario(duration=6.0, plant=plant, initial=np.zeros(6), reference=ps.PAPER_REFERENCE,
-                    disturbance=ps.NO_DISTURBANCE, controller=law, method=ps.FixedStep(),
-                    actuator=actuator)  # fmt: skip
+    return Scenario(
+        duration=6.0,
+        plant=plant,
+        initial=np.zeros(6),
+        reference=ps.PAPER_REFERENCE,
+        disturbance=ps.NO_DISTURBANCE,
+        controller=law,
+        method=ps.FixedStep(),
+        actuator=actuator,
+    )
 
 
 def _scaled_values(cls, factors):
     """Some of the class's plain float fields, scaled (a marker field is left to the vehicle)."""
     values = {}
-    floats = [f for f in dataclasses.fields(cls) if f.init and type(f.default) is float
-              and np.isfinite(f.default) and f.default > 0]  # fmt: skip
+    floats = [
+        f
+        for f in dataclasses.fields(cls)
+        if f.init and type(f.default) is float and np.isfinite(f.default) and f.default > 0
+    ]
     for f, factor in zip(floats, factors, strict=False):
         values[f.name] = f.default * factor
     return values
@@ -52,16 +62,18 @@ def vehicles(draw):
     plant = ps.Plant(inertia=tuple(diagonal))
     if draw(st.booleans()):
         return plant, ps.IdealActuator()
-    rotors = RotorParams(arm_length=draw(st.floats(0.1, 0.4)), mass=draw(st.floats(1.0, 3.0)),
-                         speed_max=draw(st.floats(700.0, 900.0)))  # fmt: skip
+    rotors = RotorParams(
+        arm_length=draw(st.floats(0.1, 0.4)),
+        mass=draw(st.floats(1.0, 3.0)),
+        speed_max=draw(st.floats(700.0, 900.0)),
+    )
     return plant, ps.RotorActuator(rotors=rotors, time_constant=draw(st.floats(0.0, 0.05)))
 
 
 @pytest.mark.parametrize("kind", KINDS)
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(vehicle=vehicles(), factors=st.lists(st.sampled_from([0.5, 1.0, 1.5]), max_size=4))
-def test_a_law_from_python_and_from_a_scenario_file_packs_the_same_record(kind, vehicle,
-                                                                        factors):
+def test_a_law_from_python_and_from_a_scenario_file_packs_the_same_record(kind, vehicle, factors):
     plant, actuator = vehicle
     cls = law_class(kind)
     values = _scaled_values(cls, factors)
@@ -123,7 +135,8 @@ class Plain:
 
 def _scenario_file(folder, kind, actuator=""):
     path = folder / "plain.toml"
-    path.write_text(textwrap.dedent(f"""
+    path.write_text(
+        textwrap.dedent(f"""
         duration = 1.0
         [plant]
         inertia = [0.05, 0.06, 0.07]
@@ -140,7 +153,9 @@ def _scenario_file(folder, kind, actuator=""):
         [controller]
         kind = "{kind}"
         {actuator}
-        """), encoding="utf-8")  # fmt: skip
+        """),
+        encoding="utf-8",
+    )
     return path
 
 
@@ -168,8 +183,15 @@ def test_simulate_binds_a_law_to_the_plant_and_actuator_it_is_given():
 
     plant = ps.Plant(inertia=(0.05, 0.06, 0.07))
     rotors = ps.RotorActuator(time_constant=0.03)
-    batch = pack(plant, ps.PTObserver(), ps.PAPER_REFERENCE, ps.NO_DISTURBANCE, np.zeros(6),
-                 MetricSpec(), rotors)  # fmt: skip
+    batch = pack(
+        plant,
+        ps.PTObserver(),
+        ps.PAPER_REFERENCE,
+        ps.NO_DISTURBANCE,
+        np.zeros(6),
+        MetricSpec(),
+        rotors,
+    )
     bound = _python_scenario(ps.PTObserver(), plant, rotors).controller
     assert batch.inputs.law[0].tobytes() == _row(bound)
     assert bound.observer_lag == 0.03
@@ -190,8 +212,10 @@ def test_nominal_fields_keep_the_model_of_what_a_study_varies():
 
     nominal = {"inertia": [[1.0, 0, 0], [0, 2.0, 0], [0, 0, 3.0]], "actuator_lag": 0.02}.get
     assert nominal_fields(ps.PaperPPT, {"plant.inertia"}, nominal) == {
-        "inertia": nominal("inertia")}
+        "inertia": nominal("inertia")
+    }
     assert nominal_fields(ps.PaperPPT, {"actuator.time_constant"}, nominal) == {}
     assert nominal_fields(ps.PTObserver, {"actuator.time_constant"}, nominal) == {
-        "observer_lag": 0.02}
+        "observer_lag": 0.02
+    }
     assert nominal_fields(ps.PTObserver, {"actuator.time_constant"}, lambda q: None) == {}

@@ -14,8 +14,10 @@ def _module_of(name: str) -> str:
 
 
 def _graph() -> dict[str, set[str]]:
-    return {module: {_module_of(t) for t in _imports(module, path)} - {module, ""}
-            for module, path in MODULES}  # fmt: skip
+    return {
+        module: {_module_of(t) for t in _imports(module, path)} - {module, ""}
+        for module, path in MODULES
+    }
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:

@@ -15,9 +15,18 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2] / "src" / "prescribed"
-BASE = {"_jit", "_checks", "_compile", "_from_plant", "_messages", "errors", "provenance",
-        "output.files",
-        "output.text", "control.layout"}
+BASE = {
+    "_jit",
+    "_checks",
+    "_compile",
+    "_from_plant",
+    "_messages",
+    "errors",
+    "provenance",
+    "output.files",
+    "output.text",
+    "control.layout",
+}
 ORDER = ["base", "model", "control", "output", "sim", "scenario", "study", "reproduction", "top"]
 
 
@@ -48,8 +57,11 @@ def _imports(module: str, path: Path):
             if node.level:
                 base = package[: len(package) - node.level + 1]
                 target = ".".join([*base, *([node.module] if node.module else [])])
-                names = [target] if node.module else [f"{target}.{a.name}".strip(".")
-                                                       for a in node.names]  # fmt: skip
+                names = (
+                    [target]
+                    if node.module
+                    else [f"{target}.{a.name}".strip(".") for a in node.names]
+                )
             elif node.module and node.module.startswith("prescribed"):
                 target = node.module.removeprefix("prescribed").strip(".")
                 names = [target]
@@ -72,8 +84,9 @@ def test_module_imports_only_its_layer_or_below(module, path):
     mine = ORDER.index(_layer(module)) if module else ORDER.index("top")
     for target in _imports(module, path):
         theirs = ORDER.index(_layer(target))
-        assert theirs <= mine, f"{module or 'prescribed'} ({ORDER[mine]}) imports {target} " \
-                               f"({ORDER[theirs]})"
+        assert theirs <= mine, (
+            f"{module or 'prescribed'} ({ORDER[mine]}) imports {target} ({ORDER[theirs]})"
+        )
 
 
 def test_the_contract_sees_the_layers():
@@ -84,7 +97,8 @@ def test_the_contract_sees_the_layers():
 def test_the_block_protocol_is_a_base_layer_and_model_does_not_reach_into_control():
     blocks = [(m, p) for m, p in MODULES if m.split(".")[0] == "blocks"]
     assert {"blocks", "blocks.spec", "blocks.layout", "blocks.entry", "blocks.compile"} <= {
-        m for m, _ in blocks}
+        m for m, _ in blocks
+    }
     assert all(_layer(m) == "base" for m, _ in blocks)
     for module, path in blocks:
         assert all(_layer(t) == "base" for t in _imports(module, path)), module

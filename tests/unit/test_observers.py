@@ -32,13 +32,13 @@ def test_update_is_the_matrix_exponential_of_the_error_dynamics(order, a_dt):
     m[:, 0] -= eso_gains(order, a)
     aug = np.zeros((3 * order, 3 * order))  # Van Loan: blocks of e^{MΔ}, ∫e^{Mr}dr, ∫∫
     aug[:order, :order] = m * dt
-    aug[:order, order:2 * order] = np.eye(order) * dt
-    aug[order:2 * order, 2 * order:] = np.eye(order) * dt
+    aug[:order, order : 2 * order] = np.eye(order) * dt
+    aug[order : 2 * order, 2 * order :] = np.eye(order) * dt
     exact = scipy.linalg.expm(aug)
     assert np.allclose(phi, exact[:order, :order], rtol=1e-10, atol=1e-14)
-    assert np.allclose(psi, exact[:order, order:2 * order], rtol=1e-10, atol=1e-14 * dt)
+    assert np.allclose(psi, exact[:order, order : 2 * order], rtol=1e-10, atol=1e-14 * dt)
     # ∫₀^Δ e^{Mr} r dr = Δ ∫₀^Δ e^{Mr} dr − ∫₀^Δ ∫₀^r e^{Ms} ds dr
-    xi_exact = dt * exact[:order, order:2 * order] - exact[:order, 2 * order:]
+    xi_exact = dt * exact[:order, order : 2 * order] - exact[:order, 2 * order :]
     assert np.allclose(xi, xi_exact, rtol=1e-8, atol=1e-14 * dt * dt)
 
 
@@ -100,8 +100,9 @@ def test_a_constant_disturbance_is_found_at_the_designed_rate(kind, order):
     # |f̃| ~ t^(n−1) e^(−at) (n poles at −a): over [0.2, 0.4] s the decay rate is a within the
     # polynomial factor
     window = (t > 0.2) & (t < 0.4) & (error > 1e-14)
-    slope = np.polyfit(t[window], np.log(error[window]) - (max(order, 1) - 1) * np.log(
-        t[window]), 1)[0]  # fmt: skip
+    slope = np.polyfit(
+        t[window], np.log(error[window]) - (max(order, 1) - 1) * np.log(t[window]), 1
+    )[0]
     assert slope == pytest.approx(-a, rel=0.05)
 
 

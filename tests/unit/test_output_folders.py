@@ -20,12 +20,17 @@ def test_a_folder_is_claimed_once_and_its_stale_temporaries_go(tmp_path):
         pass
 
 
-@pytest.mark.parametrize(("make", "words"), [
-    (lambda p: None, "must name a folder"),
-    (lambda p: p.write_text("x"), "is a file, not a folder"),
-    (lambda p: (p.mkdir(), (p / "leaderboard.md").write_text("x")),
-     "holds the output of `prescribed bench` (leaderboard.md)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("make", "words"),
+    [
+        (lambda p: None, "must name a folder"),
+        (lambda p: p.write_text("x"), "is a file, not a folder"),
+        (
+            lambda p: (p.mkdir(), (p / "leaderboard.md").write_text("x")),
+            "holds the output of `prescribed bench` (leaderboard.md)",
+        ),
+    ],
+)
 def test_a_folder_that_cannot_be_written_is_refused_naming_it(tmp_path, make, words):
     path = tmp_path / "out"
     make(path)
@@ -43,9 +48,13 @@ def test_another_commands_output_is_written_over_only_when_asked(tmp_path):
 
 
 def test_an_earlier_compares_run_folders_go_and_nothing_else(tmp_path):
-    folders = {"paper-ppt": ["metrics.json", "trajectory.csv"], "px4-250Hz": ["result.npz"],
-               "backstepping": ["metrics.json", "notes.txt"], "my-notes": ["metrics.json"],
-               "smc": []}  # fmt: skip
+    folders = {
+        "paper-ppt": ["metrics.json", "trajectory.csv"],
+        "px4-250Hz": ["result.npz"],
+        "backstepping": ["metrics.json", "notes.txt"],
+        "my-notes": ["metrics.json"],
+        "smc": [],
+    }
     for name, files in folders.items():
         (tmp_path / name).mkdir()
         for f in files:
@@ -56,10 +65,16 @@ def test_an_earlier_compares_run_folders_go_and_nothing_else(tmp_path):
 
 
 def test_key_value_options_are_typed_as_toml_except_for_text_fields():
-    table = options_table("px4", ["px4_version=1.15", "MC_ROLLRATE_P = 0.2", "MC_YAW_P=3",
-                                  "gains=[0.3, 0.3]"])  # fmt: skip
-    assert table == {"kind": "px4", "px4_version": "1.15", "MC_ROLLRATE_P": 0.2, "MC_YAW_P": 3,
-                     "gains": [0.3, 0.3]}  # fmt: skip (build_controller names an unknown key)
+    table = options_table(
+        "px4", ["px4_version=1.15", "MC_ROLLRATE_P = 0.2", "MC_YAW_P=3", "gains=[0.3, 0.3]"]
+    )
+    assert table == {
+        "kind": "px4",
+        "px4_version": "1.15",
+        "MC_ROLLRATE_P": 0.2,
+        "MC_YAW_P": 3,
+        "gains": [0.3, 0.3],
+    }  # build_controller names an unknown key
     assert options_table("paper-ppt", ["ts=abc"])["ts"] == "abc"  # the law's check names it
     with pytest.raises(ValueError, match="'=3': must be KEY=VALUE"):
         options_table("paper-ppt", ["=3"])

@@ -18,8 +18,11 @@ def _ref(t):
 
 
 def _alpha(law, t, x):
-    return np.array(virtual_control(t, x, _ref(t), law.ts, law.eta1, law.c1,
-                                    law.after_ts is ps.AfterTs.CORRECTED))
+    return np.array(
+        virtual_control(
+            t, x, _ref(t), law.ts, law.eta1, law.c1, law.after_ts is ps.AfterTs.CORRECTED
+        )
+    )
 
 
 def _fd_alpha_dot(law, t, x, h=1e-6):
@@ -44,9 +47,14 @@ def test_alpha_dot_matches_finite_difference_on_random_states(rng, after_ts):
 
 def test_alpha_dot_matches_finite_difference_along_a_trajectory():
     law = ps.PaperPPT(ts=6.0)
-    res = ps.simulate(plant=ps.Plant(), controller=law, reference=PAPER_REFERENCE,
-                      initial=PAPER_X0, duration=8.0,
-                      disturbance=paper_disturbance(ps.DisturbanceInput.ACCELERATION))
+    res = ps.simulate(
+        plant=ps.Plant(),
+        controller=law,
+        reference=PAPER_REFERENCE,
+        initial=PAPER_X0,
+        duration=8.0,
+        disturbance=paper_disturbance(ps.DisturbanceInput.ACCELERATION),
+    )
     for k in range(100, 7900, 250):
         if abs(k * 1e-3 - 6.0) < 0.01:
             continue

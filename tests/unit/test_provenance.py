@@ -17,7 +17,8 @@ def user_package(tmp_path, monkeypatch):
     (tmp_path / "helpers" / "__init__.py").write_text("")
     (tmp_path / "helpers" / "gains.py").write_text("import math\n\nK = 2.0\n")
     (tmp_path / "unrelated.py").write_text("X = 1\n")
-    (tmp_path / "prov_laws.py").write_text(textwrap.dedent("""
+    (tmp_path / "prov_laws.py").write_text(
+        textwrap.dedent("""
         from dataclasses import dataclass
         import prescribed as ps
         from helpers.gains import K
@@ -31,7 +32,8 @@ def user_package(tmp_path, monkeypatch):
             def torque(t, x, ref, p, memory, tau):
                 for i in range(3):
                     tau[i] = -p.kp * (x[i] - ref[i])
-    """))
+    """)
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     for name in ("prov_laws", "helpers", "helpers.gains"):
         monkeypatch.delitem(sys.modules, name, raising=False)
@@ -55,11 +57,15 @@ def test_an_edited_helper_is_named_and_changes_the_compile_key(user_package):
     assert changed(before, provenance([law()], roots=[root], backend="auto")) is None
     assert closure_digest(law) == key
     (root / "helpers" / "gains.py").write_text("import math\n\nK = 8.0\n")
-    assert changed(before, provenance([law()], roots=[root], backend="auto")) \
+    assert (
+        changed(before, provenance([law()], roots=[root], backend="auto"))
         == "helpers/gains.py changed"
+    )
     assert closure_digest(law) != key
-    assert changed(before, provenance([law()], roots=[root], backend="numba")) \
+    assert (
+        changed(before, provenance([law()], roots=[root], backend="numba"))
         == "backend changed (auto → numba)"
+    )
 
 
 def test_a_data_file_is_recorded_and_its_edit_named(tmp_path):
@@ -80,8 +86,15 @@ def test_numba_cache_dir_moves_the_cache_but_keeps_the_package_hash(tmp_path):
     from prescribed._jit import source_digest
 
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    code = ("import numba, prescribed._jit as j; "
-            "print(j.cache_folder()); print(numba.config.CACHE_DIR)")  # fmt: skip
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         check=True, timeout=120).stdout.split()  # fmt: skip
+    code = (
+        "import numba, prescribed._jit as j; print(j.cache_folder()); print(numba.config.CACHE_DIR)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    ).stdout.split()
     assert out == [str(tmp_path / f"numba-{source_digest()}")] * 2

@@ -63,12 +63,17 @@ def _rate_setpoint(law, attitude, ref, t=0.0):
 
 # -- quaternions -------------------------------------------------------------------------------
 
+
 def test_euler_to_quaternion_gives_the_zyx_rotation(rng):
     for attitude in rng.uniform(-3, 3, (20, 3)):
         w, x, y, z = quaternion_from_euler(*attitude)
-        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+        r = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
         assert np.allclose(r, rotation_matrix(attitude), atol=1e-14)
         assert np.allclose(body_z_in_world((w, x, y, z)), rotation_matrix(attitude)[:, 2])
 
@@ -115,8 +120,13 @@ def test_combined_error_corrects_the_tilt_first_and_a_fraction_of_the_yaw():
     phi, psi, w = 0.3, 0.4, 0.4
     c, s = np.cos(phi / 2), np.sin(phi / 2)
     cz, sz = np.cos(w * psi / 2), np.sin(w * psi / 2)
-    expected = 2 * np.array([s * (cz * np.cos(psi) + sz * np.sin(psi)),
-                             s * (cz * np.sin(psi) - sz * np.cos(psi)), c * sz])
+    expected = 2 * np.array(
+        [
+            s * (cz * np.cos(psi) + sz * np.sin(psi)),
+            s * (cz * np.sin(psi) - sz * np.cos(psi)),
+            c * sz,
+        ]
+    )
     e = attitude_error(IDENTITY, quaternion_from_euler(phi, 0, psi), w)
     assert np.allclose(e, expected, atol=1e-14)
 
@@ -130,6 +140,7 @@ def test_full_yaw_weight_gives_the_plain_quaternion_error(rng):
 
 
 # -- rate set-point: limits and yaw feed-forward -----------------------------------------------
+
 
 def _world_z_in_body(attitude):
     phi, theta = attitude[:2]
@@ -151,8 +162,10 @@ def test_main_feeds_the_yaw_rate_forward_through_the_reference_model():
     and q_ref turns by ω_cmd Δt, which the P law sees as a yaw error of that size."""
     attitude, yaw_rate, dt = np.array([0.3, -0.2, 0.7]), 0.8, 1e-3
     law = _rate_p_only()
-    x, ref = np.concatenate([attitude, np.zeros(3)]), np.array([*attitude, 0.5, -0.6, yaw_rate,
-                                                                 0, 0, 0])  # fmt: skip
+    x, ref = (
+        np.concatenate([attitude, np.zeros(3)]),
+        np.array([*attitude, 0.5, -0.6, yaw_rate, 0, 0, 0]),
+    )
     memory = np.zeros(MEMORY_SIZE)
     first = evaluate(law, 0.0, x, ref, memory) / PER_UNIT
     assert np.allclose(first, 0.0, atol=1e-15)
@@ -174,6 +187,7 @@ def test_rate_setpoint_is_limited_by_the_rate_maxima():
 
 
 # -- rate PID ----------------------------------------------------------------------------------
+
 
 def test_i_factor_by_hand():
     assert i_factor(0.0) == 1.0
@@ -227,6 +241,7 @@ def test_d_term_is_minus_kd_times_the_filtered_rate_slope():
 
 # -- filters -----------------------------------------------------------------------------------
 
+
 def _response(coefficients, f, fs):
     b0, b1, b2, a1, a2 = coefficients
     z = np.exp(-2j * np.pi * f / fs)
@@ -261,19 +276,22 @@ def test_yaw_torque_low_pass_step_response():
     steps = round(1 / (2 * np.pi * fc) / dt)  # one time constant, 80 steps
     first = 0.02 / (0.02 + 1 / (2 * np.pi * fc))  # the first call's 20 ms step
     assert np.isclose(taus[0] / (0.2 * 0.1 * YAW_PER_UNIT), first)
-    assert np.isclose(taus[steps] / (0.2 * 0.1 * YAW_PER_UNIT),
-                      1 - (1 - first) * (1 - alpha) ** steps)  # fmt: skip
+    assert np.isclose(
+        taus[steps] / (0.2 * 0.1 * YAW_PER_UNIT), 1 - (1 - first) * (1 - alpha) ** steps
+    )
 
 
 # -- allocation --------------------------------------------------------------------------------
+
 
 def test_normalisation_follows_pxs_pseudo_inverse_scaling():
     """PX4's recipe on pinv(B) for the rotors' mixer: 5.93 and 2.57 N·m per unit."""
     b = ROTORS.mixer_matrix() * SPAN
     assert np.allclose(np.array(effectiveness(0.25, 2.98e-5, 1.14e-6, SPAN)), b)
     mix = np.linalg.pinv(b)  # columns thrust, roll, pitch, yaw
-    scale_rp = max(np.linalg.norm(mix[:, k]) / np.sqrt(np.sum(np.abs(mix[:, k]) > 1e-3) / 2)
-                   for k in (1, 2))  # fmt: skip
+    scale_rp = max(
+        np.linalg.norm(mix[:, k]) / np.sqrt(np.sum(np.abs(mix[:, k]) > 1e-3) / 2) for k in (1, 2)
+    )
     scale_yaw = mix[:, 3].max()
     assert np.allclose(np.abs(mix[:, 1] / scale_rp)[[1, 3]], 1 / np.sqrt(2))
     assert np.allclose(np.abs(mix[:, 3] / scale_yaw), 1.0)
@@ -298,6 +316,7 @@ def test_saturation_flags_from_the_clipped_allocation():
 
 
 # -- parameters, versions, names ---------------------------------------------------------------
+
 
 def test_version_selects_the_attitude_gain_defaults():
     assert PX4Attitude().MC_ROLL_P == 4.0 and PX4Attitude().MC_PITCH_P == 4.0
@@ -330,6 +349,7 @@ def test_old_kind_name_says_it_was_renamed():
 
 # -- closed loop -------------------------------------------------------------------------------
 
+
 def test_tracks_the_paper_reference_with_rotors_in_the_loop():
     """Without roll/pitch rate feed-forward a P attitude loop lags a sinusoid of amplitude A and
     frequency ω by about A ω / MC_ROLL_P (0.3 · 1 / 4 = 0.075 rad); the torque stays within the
@@ -342,12 +362,14 @@ def test_tracks_the_paper_reference_with_rotors_in_the_loop():
     late = np.abs(res.error[0, res.error.shape[1] * 11 // 30 :, :2]).max()
     assert 0.075 * 0.8 < late < 0.075 * 1.25, late
     assert m["peak_torque"] < ROLL_PER_UNIT
-    faster = dataclasses.replace(sc, controller=dataclasses.replace(law, MC_ROLL_P=6.5,
-                                                                    MC_PITCH_P=6.5)).simulate()
+    faster = dataclasses.replace(
+        sc, controller=dataclasses.replace(law, MC_ROLL_P=6.5, MC_PITCH_P=6.5)
+    ).simulate()
     assert np.abs(faster.error[0, faster.error.shape[1] * 11 // 30 :, :2]).max() < late
 
 
 # -- PX4's first step, D-term filter, gyro filter and reference model, worked from its source ----
+
 
 def _alpha(dt, fc):
     return dt / (dt + 1 / (2 * np.pi * fc))

@@ -58,8 +58,7 @@ def test_hovering_on_target_commands_the_weight_level(derivatives):
 def test_the_attitude_points_the_thrust_along_the_acceleration_and_keeps_the_yaw(yaw):
     pos = _controller(MPC_XY_VEL_D_ACC=0.0)
     error = np.array([0.2, -0.1, 0.0])  # small enough for no limit to act
-    cmd = command(pos, 0.0, _state(position=np.array([0, 0, 1.0]) - error),
-                  _target(yaw=yaw))  # fmt: skip
+    cmd = command(pos, 0.0, _state(position=np.array([0, 0, 1.0]) - error), _target(yaw=yaw))
     acc = pos.MPC_XY_VEL_P_ACC * pos.MPC_XY_P * error  # a = k_v k_p e at rest
     axis = np.array([acc[0], acc[1], GRAVITY])  # MPC_ACC_DECOUPLE: g, not g + a_z
     np.testing.assert_allclose(_thrust_axis(cmd), axis / np.linalg.norm(axis), atol=1e-12)
@@ -80,12 +79,15 @@ def test_the_yaw_axis_helper_builds_a_rotation_with_the_thrust_axis():
 @pytest.mark.parametrize("error", [10.0, 100.0])
 def test_a_position_step_saturates_the_velocity_set_point(error):
     """At rest the acceleration is k_v v_sp: beyond the limit, the same for any step."""
-    pos = _controller(MPC_XY_VEL_MAX=1.0, MPC_Z_VEL_MAX_UP=0.5, MPC_Z_VEL_MAX_DN=0.25,
-                      MPC_XY_VEL_D_ACC=0.0)  # fmt: skip
-    for direction, limit, gain in (([1, 0, 0], 1.0, pos.MPC_XY_VEL_P_ACC),
-                                   ([0, -1, 0], 1.0, pos.MPC_XY_VEL_P_ACC),
-                                   ([0, 0, 1], 0.5, pos.MPC_Z_VEL_P_ACC),
-                                   ([0, 0, -1], 0.25, pos.MPC_Z_VEL_P_ACC)):  # fmt: skip
+    pos = _controller(
+        MPC_XY_VEL_MAX=1.0, MPC_Z_VEL_MAX_UP=0.5, MPC_Z_VEL_MAX_DN=0.25, MPC_XY_VEL_D_ACC=0.0
+    )
+    for direction, limit, gain in (
+        ([1, 0, 0], 1.0, pos.MPC_XY_VEL_P_ACC),
+        ([0, -1, 0], 1.0, pos.MPC_XY_VEL_P_ACC),
+        ([0, 0, 1], 0.5, pos.MPC_Z_VEL_P_ACC),
+        ([0, 0, -1], 0.25, pos.MPC_Z_VEL_P_ACC),
+    ):
         target = np.array([0, 0, 1.0]) + error * np.array(direction)
         cmd = command(pos, 0.0, _state(), _target(target))
         force = cmd[0] * _thrust_axis(cmd) - CRAZYFLIE.weight * np.array([0, 0, 1.0])
@@ -100,8 +102,16 @@ def test_the_velocity_limit_holds_in_flight():
     pos = _controller(MPC_XY_VEL_MAX=1.0, MPC_XY_VEL_I_ACC=0.0)
     law = SE3Attitude(inertia=CRAZYFLIE.inertia)
     initial = np.concatenate([_state(), CRAZYFLIE.hover_speeds()])
-    result = simulate_flight(CRAZYFLIE, law, pos, Hover(position=(6.0, 0.0, 1.0)), initial,
-                             12.0, dt=0.001, position_every=10)  # fmt: skip
+    result = simulate_flight(
+        CRAZYFLIE,
+        law,
+        pos,
+        Hover(position=(6.0, 0.0, 1.0)),
+        initial,
+        12.0,
+        dt=0.001,
+        position_every=10,
+    )
     assert result.status == "ok"
     speed = np.hypot(result.column("vx"), result.column("vy"))
     cruise = (result.time > 2.5) & (result.time < 4.0)  # 6 m away at 1 m/s: still far
@@ -152,9 +162,18 @@ def test_constrain_xy_gives_the_position_part_priority():
 def _hover_flight(pos, *, duration=40.0, wind=None, drag=False, vehicle=CRAZYFLIE):
     law = SE3Attitude(inertia=vehicle.inertia)
     initial = np.concatenate([_state(), vehicle.hover_speeds()])
-    result = simulate_flight(vehicle, law, pos, Hover(position=(0.0, 0.0, 1.0)), initial,
-                             duration, wind=wind, drag=drag, dt=0.001,
-                             position_every=10)  # fmt: skip
+    result = simulate_flight(
+        vehicle,
+        law,
+        pos,
+        Hover(position=(0.0, 0.0, 1.0)),
+        initial,
+        duration,
+        wind=wind,
+        drag=drag,
+        dt=0.001,
+        position_every=10,
+    )
     assert result.status == "ok", result.metrics
     return result.record[-1, 1:4] - (0.0, 0.0, 1.0)
 
@@ -179,8 +198,12 @@ def test_the_integral_removes_the_offset_a_steady_wind_leaves():
     p = PX4Position()
     drag = 2e-3 * 2.0 * 2.0
     expected = drag / (vehicle.mass * p.MPC_XY_VEL_P_ACC * p.MPC_XY_P)
-    offset = _hover_flight(_controller(MPC_XY_VEL_I_ACC=0.0, MPC_Z_VEL_I_ACC=0.0), wind=wind,
-                           drag=True, vehicle=vehicle)  # fmt: skip
+    offset = _hover_flight(
+        _controller(MPC_XY_VEL_I_ACC=0.0, MPC_Z_VEL_I_ACC=0.0),
+        wind=wind,
+        drag=True,
+        vehicle=vehicle,
+    )
     assert offset[0] == pytest.approx(expected, rel=0.01)
     offset = _hover_flight(_controller(), wind=wind, drag=True, vehicle=vehicle, duration=60.0)
     assert abs(offset[0]) < 0.01 * expected
@@ -221,15 +244,17 @@ def test_the_filters_derivatives_match_finite_differences_of_its_attitude():
     assert np.abs(rate[late]).max() > 0.3  # the set-point does turn
     # central differences: Θ̇ is the derivative of Θ (Θ is C¹ across the samples)
     central = (theta[2:] - theta[:-2]) / (2 * h)
-    np.testing.assert_allclose(central[499:], rate[1:-1][499:],
-                               atol=2e-3 * np.abs(rate[late]).max())  # fmt: skip
+    np.testing.assert_allclose(
+        central[499:], rate[1:-1][499:], atol=2e-3 * np.abs(rate[late]).max()
+    )
     # Θ̈ jumps at each sample (the held input steps): (Θ, Θ̇, Θ̈) at t_k are the exact
     # derivatives, from the right, of the path the filter then follows, so a Taylor step
     # predicts t_{k+1} to O(h³) with Θ̈ and only to O(h²) without it
     step1 = theta[1:] - (theta[:-1] + h * rate[:-1])
     step2 = step1 - 0.5 * h * h * accel[:-1]
     jerk = pos.filter_frequency**2 * np.abs(rate).max() + 2 * pos.filter_frequency * (
-        np.abs(accel).max())  # a bound on |Θ⃛| between samples
+        np.abs(accel).max()
+    )  # a bound on |Θ⃛| between samples
     assert np.abs(step2[late]).max() <= 1.05 * jerk * h**3 / 6
     assert np.abs(step2[late]).max() < 0.3 * np.abs(step1[late]).max()
     rate_step1 = rate[1:] - rate[:-1]
@@ -239,8 +264,9 @@ def test_the_filters_derivatives_match_finite_differences_of_its_attitude():
     k = int(rng.integers(600, steps - 2))
     rd = [rotation_matrix(outs[j, 1:4]) for j in (k - 1, k, k + 1)]
     skew = rd[1].T @ (rd[2] - rd[0]) / (2 * h)
-    np.testing.assert_allclose(outs[k, 10:13], [skew[2, 1], skew[0, 2], skew[1, 0]],
-                               atol=2e-3 * np.abs(rate[late]).max())  # fmt: skip
+    np.testing.assert_allclose(
+        outs[k, 10:13], [skew[2, 1], skew[0, 2], skew[1, 0]], atol=2e-3 * np.abs(rate[late]).max()
+    )
 
 
 def test_zero_derivatives_are_pxs_set_point_with_the_trajectorys_yaw_rate():
@@ -271,31 +297,44 @@ class Counter:
 def test_a_position_controllers_memory_lives_for_one_run_and_advances_at_its_rate():
     law = SE3Attitude(inertia=CRAZYFLIE.inertia)
     initial = np.concatenate([_state(), CRAZYFLIE.hover_speeds()])
-    runs = [simulate_flight(CRAZYFLIE, law, Counter(), Hover(position=(0.0, 0.0, 1.0)),
-                            initial, 0.05, dt=0.001, position_every=10)
-            for _ in range(2)]  # fmt: skip
+    runs = [
+        simulate_flight(
+            CRAZYFLIE,
+            law,
+            Counter(),
+            Hover(position=(0.0, 0.0, 1.0)),
+            initial,
+            0.05,
+            dt=0.001,
+            position_every=10,
+        )
+        for _ in range(2)
+    ]
     thrust = runs[0].column("thrust")
     np.testing.assert_array_equal(thrust, np.arange(51) // 10 + 1)
     np.testing.assert_array_equal(runs[1].record, runs[0].record)  # fresh memory each run
 
 
-@pytest.mark.parametrize(("changes", "words"), [
-    ({"MPC_XY_P": -0.1}, "MPC_XY_P must be finite and ≥ 0"),
-    ({"MPC_Z_VEL_I_ACC": -1.0}, "MPC_Z_VEL_I_ACC must be finite and ≥ 0"),
-    ({"MPC_XY_VEL_P_ACC": 0.0}, "MPC_XY_VEL_P_ACC must be finite and > 0"),
-    ({"MPC_XY_VEL_MAX": float("nan")}, "MPC_XY_VEL_MAX must be finite"),
-    ({"MPC_TILTMAX_AIR": 0.0}, "MPC_TILTMAX_AIR must be finite and > 0"),
-    ({"MPC_TILTMAX_AIR": 45.0}, "MPC_TILTMAX_AIR must be in (0, π/2] rad"),
-    ({"MPC_THR_MIN": 0.6, "MPC_THR_MAX": 0.5}, "MPC_THR_MIN must be below MPC_THR_MAX"),
-    ({"MPC_THR_MAX": 1.5}, "MPC_THR_MAX must be at most 1"),
-    ({"MPC_THR_HOVER": 0.95}, "MPC_THR_HOVER must be in [0.05, 0.9]"),
-    ({"MPC_THR_HOVER": 0.5, "MPC_THR_MAX": 0.4}, "MPC_THR_HOVER must lie between"),
-    ({"MPC_THR_XY_MARG": 0.8, "MPC_THR_MAX": 0.7}, "MPC_THR_XY_MARG must be at most"),
-    ({"MPC_ACC_DECOUPLE": 1}, "MPC_ACC_DECOUPLE must be true or false"),
-    ({"MPC_VELD_LP": "5"}, "MPC_VELD_LP must be a number"),
-    ({"derivatives": "flatness"}, 'derivatives must be "filter" or "zero"'),
-    ({"max_thrust": -1.0}, "max_thrust must be finite and > 0"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("changes", "words"),
+    [
+        ({"MPC_XY_P": -0.1}, "MPC_XY_P must be finite and ≥ 0"),
+        ({"MPC_Z_VEL_I_ACC": -1.0}, "MPC_Z_VEL_I_ACC must be finite and ≥ 0"),
+        ({"MPC_XY_VEL_P_ACC": 0.0}, "MPC_XY_VEL_P_ACC must be finite and > 0"),
+        ({"MPC_XY_VEL_MAX": float("nan")}, "MPC_XY_VEL_MAX must be finite"),
+        ({"MPC_TILTMAX_AIR": 0.0}, "MPC_TILTMAX_AIR must be finite and > 0"),
+        ({"MPC_TILTMAX_AIR": 45.0}, "MPC_TILTMAX_AIR must be in (0, π/2] rad"),
+        ({"MPC_THR_MIN": 0.6, "MPC_THR_MAX": 0.5}, "MPC_THR_MIN must be below MPC_THR_MAX"),
+        ({"MPC_THR_MAX": 1.5}, "MPC_THR_MAX must be at most 1"),
+        ({"MPC_THR_HOVER": 0.95}, "MPC_THR_HOVER must be in [0.05, 0.9]"),
+        ({"MPC_THR_HOVER": 0.5, "MPC_THR_MAX": 0.4}, "MPC_THR_HOVER must lie between"),
+        ({"MPC_THR_XY_MARG": 0.8, "MPC_THR_MAX": 0.7}, "MPC_THR_XY_MARG must be at most"),
+        ({"MPC_ACC_DECOUPLE": 1}, "MPC_ACC_DECOUPLE must be true or false"),
+        ({"MPC_VELD_LP": "5"}, "MPC_VELD_LP must be a number"),
+        ({"derivatives": "flatness"}, 'derivatives must be "filter" or "zero"'),
+        ({"max_thrust": -1.0}, "max_thrust must be finite and > 0"),
+    ],
+)
 def test_bad_parameters_name_the_field(changes, words):
     with pytest.raises(ValueError) as info:
         PX4Position(**changes)

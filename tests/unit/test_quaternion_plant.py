@@ -44,8 +44,9 @@ def test_extracted_angles_lie_in_the_documented_ranges(rng):
     q = uniform_quaternions(rng, 2000)
     angles = quaternion_to_euler(q)
     assert np.all(np.abs(angles[:, [0, 2]]) <= np.pi) and np.all(np.abs(angles[:, 1]) <= np.pi / 2)
-    assert np.allclose(quaternion_rotation(euler_to_quaternion(angles)), quaternion_rotation(q),
-                       atol=1e-9)  # fmt: skip
+    assert np.allclose(
+        quaternion_rotation(euler_to_quaternion(angles)), quaternion_rotation(q), atol=1e-9
+    )
 
 
 def test_uniform_quaternions_are_uniform_on_so3(rng):
@@ -64,8 +65,10 @@ def test_quaternion_kinematics_match_the_euler_kinematics_by_finite_differences(
         attitude = _euler_states(rng, 1)[0]
         rate = rng.uniform(-2, 2, 3)
         attitude_dot = rate_matrix(attitude) @ rate
-        fd = (euler_to_quaternion(attitude + h * attitude_dot)
-              - euler_to_quaternion(attitude - h * attitude_dot)) / (2 * h)  # fmt: skip
+        fd = (
+            euler_to_quaternion(attitude + h * attitude_dot)
+            - euler_to_quaternion(attitude - h * attitude_dot)
+        ) / (2 * h)
         q = euler_to_quaternion(attitude)
         assert np.allclose(quaternion_derivative(*q, *rate), fd, atol=1e-8)
 
@@ -122,8 +125,11 @@ def test_a_quaternion_initial_state_equals_its_euler_angles(paper, rng):
         assert np.abs(a.state - b.state).max() < 1e-12, model
 
 
-TORQUE_FREE = dict(controller=ps.ZeroTorque(), reference=ps.Constant([0.0, 0.0, 0.0]),
-                   disturbance=ps.NO_DISTURBANCE)  # fmt: skip
+TORQUE_FREE = dict(
+    controller=ps.ZeroTorque(),
+    reference=ps.Constant([0.0, 0.0, 0.0]),
+    disturbance=ps.NO_DISTURBANCE,
+)
 
 
 def test_torque_free_motion_keeps_energy_momentum_and_unit_norm():
@@ -134,8 +140,9 @@ def test_torque_free_motion_keeps_energy_momentum_and_unit_norm():
     assert res.statuses() == [ps.Status.OK]
     rate = res.state[0, :, 3:]
     energy = plant.kinetic_energy(rate)
-    momentum = np.einsum("rij,jk,rk->ri", quaternion_rotation(res.quaternion[0]), plant.inertia,
-                         rate)  # fmt: skip
+    momentum = np.einsum(
+        "rij,jk,rk->ri", quaternion_rotation(res.quaternion[0]), plant.inertia, rate
+    )
     assert np.abs(energy / energy[0] - 1).max() < 1e-9
     assert np.abs(momentum - momentum[0]).max() / np.linalg.norm(momentum[0]) < 1e-9
     assert np.abs(np.linalg.norm(res.quaternion[0], axis=1) - 1).max() < 1e-14
@@ -157,8 +164,13 @@ def test_a_flip_through_ninety_degrees_pitch_completes_on_the_quaternion_plant()
 
 def test_a_law_singular_at_ninety_degrees_reports_its_own_status(paper):
     x0 = np.array([0.0, 1.5, 0.0, 0.0, 8.0, 0.0])  # faster than the law can stop
-    sc = _on(paper, "quaternion", duration=2.0, disturbance=ps.NO_DISTURBANCE,
-             controller=ps.Backstepping())
+    sc = _on(
+        paper,
+        "quaternion",
+        duration=2.0,
+        disturbance=ps.NO_DISTURBANCE,
+        controller=ps.Backstepping(),
+    )
     res = sc.simulate(initial=x0)
     assert res.statuses() == [ps.Status.LAW_SINGULAR]
     last = res.state[0, res.rows[0] - 1]
@@ -195,9 +207,9 @@ def test_the_reference_on_so3_differentiates_consistently(paper):
     for t in (0.3, 1.7, 4.0):
         refs = {s: np.concatenate(paper.reference(t + s)) for s in (-h, 0.0, h)}
         q, w, w_dot = (np.array(v) for v in reference_on_so3(refs[0.0]))
-        q_dot = (np.array(reference_on_so3(refs[h])[0]) - np.array(reference_on_so3(refs[-h])[0]))
+        q_dot = np.array(reference_on_so3(refs[h])[0]) - np.array(reference_on_so3(refs[-h])[0])
         assert np.allclose(q_dot / (2 * h), quaternion_derivative(*q, *w), atol=1e-8)
-        fd = (np.array(reference_on_so3(refs[h])[1]) - np.array(reference_on_so3(refs[-h])[1]))
+        fd = np.array(reference_on_so3(refs[h])[1]) - np.array(reference_on_so3(refs[-h])[1])
         assert np.allclose(fd / (2 * h), w_dot, atol=1e-7)
 
 
@@ -207,9 +219,11 @@ def test_the_plants_agree_with_rotors_noise_and_delay(paper):
     from prescribed.model.actuators import RotorActuator
     from prescribed.model.sensors import Sensors
 
-    extra = dict(actuator=RotorActuator(), sensors=Sensors(delay=2, attitude_noise=1e-4,
-                                                           rate_noise=1e-3, seed=5),
-                 duration=8.0)  # fmt: skip
+    extra = dict(
+        actuator=RotorActuator(),
+        sensors=Sensors(delay=2, attitude_noise=1e-4, rate_noise=1e-3, seed=5),
+        duration=8.0,
+    )
     euler = _on(paper, "euler", **extra).simulate()
     quat = _on(paper, "quaternion", **extra).simulate()
     assert euler.statuses() == quat.statuses() == [ps.Status.OK]

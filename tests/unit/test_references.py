@@ -16,10 +16,16 @@ sys.path.insert(0, str(EXAMPLES))
 from my_references import FigureEight  # noqa: E402
 
 REFERENCES = [
-    ps.SmoothSteps(start=[0.0, 0.1, 0.0], times=[1.0, 3.0], levels=[[0.2, 0.1, 0.0],
-                   [0.2, -0.3, 0.4]], rise=0.7),
-    ps.Waypoints(times=[0.0, 1.5, 3.0, 5.0], attitudes=[[0, 0, 0], [0.3, 0.1, 0.0],
-                                                        [0.0, -0.2, 0.5], [0.1, 0, 0]]),
+    ps.SmoothSteps(
+        start=[0.0, 0.1, 0.0],
+        times=[1.0, 3.0],
+        levels=[[0.2, 0.1, 0.0], [0.2, -0.3, 0.4]],
+        rise=0.7,
+    ),
+    ps.Waypoints(
+        times=[0.0, 1.5, 3.0, 5.0],
+        attitudes=[[0, 0, 0], [0.3, 0.1, 0.0], [0.0, -0.2, 0.5], [0.1, 0, 0]],
+    ),
     FigureEight(),
     ps.BandLimitedNoise(std=[0.5, 0.2, 0.0], bandwidth=1.0, components=8, seed=4),
 ]
@@ -62,8 +68,12 @@ def test_plain_python_reference_equals_the_compiled_one():
         def evaluate(t, p, out):
             FigureEight.evaluate(t, p, out)
 
-    kwargs = {"plant": ps.Plant(), "controller": ps.PaperPPT(ts=2.0), "duration": 3.0,
-              "initial": [0.3, 0.2, -0.4, 0, 0, 0]}  # fmt: skip
+    kwargs = {
+        "plant": ps.Plant(),
+        "controller": ps.PaperPPT(ts=2.0),
+        "duration": 3.0,
+        "initial": [0.3, 0.2, -0.4, 0, 0, 0],
+    }
     fast = ps.simulate(reference=FigureEight(), **kwargs)
     slow = ps.simulate(reference=SlowEight(), **kwargs)
     assert np.allclose(fast.state, slow.state, rtol=0, atol=1e-12)
@@ -78,18 +88,27 @@ def test_scenario_reads_waypoints_from_a_csv_file():
     assert np.allclose(res.reference[0, 4000], [0.0, -0.2, 0.5], rtol=0, atol=1e-14)
 
 
-@pytest.mark.parametrize(("table", "message"), [
-    ('kind = "waypoints"\nfile = "nope.csv"', "reference.file: cannot read"),
-    ('kind = "spiral"', "reference.kind: unknown kind 'spiral'"),
-    ('kind = "sinusoid"\namplitude = [0.3, 0.3]\nfrequency = [1, 1, 0]',
-     "reference.amplitude: must have 3 entries"),
-    ('kind = "steps"\nstart = [0, 0, 0]\ntimes = [2, 1]\nlevels = [[1, 0, 0], [0, 0, 0]]',
-     "reference.times: must be strictly increasing finite times in s, one per row (2)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ('kind = "waypoints"\nfile = "nope.csv"', "reference.file: cannot read"),
+        ('kind = "spiral"', "reference.kind: unknown kind 'spiral'"),
+        (
+            'kind = "sinusoid"\namplitude = [0.3, 0.3]\nfrequency = [1, 1, 0]',
+            "reference.amplitude: must have 3 entries",
+        ),
+        (
+            'kind = "steps"\nstart = [0, 0, 0]\ntimes = [2, 1]\nlevels = [[1, 0, 0], [0, 0, 0]]',
+            "reference.times: must be strictly increasing finite times in s, one per row (2)",
+        ),
+    ],
+)
 def test_bad_reference_tables_name_the_key(tmp_path, table, message):
     text = (EXAMPLES / "waypoints.toml").read_text()
-    text = text.replace('kind = "waypoints"\nfile = "waypoints.csv"   # t,phi,theta,psi; '
-                        "relative to this file", table)  # fmt: skip
+    text = text.replace(
+        'kind = "waypoints"\nfile = "waypoints.csv"   # t,phi,theta,psi; relative to this file',
+        table,
+    )
     (tmp_path / "s.toml").write_text(text)
     with pytest.raises(ScenarioError) as info:
         load_scenario(tmp_path / "s.toml")
@@ -107,16 +126,28 @@ def test_band_limited_noise_has_its_variance_and_no_energy_above_the_band():
 
 def test_each_run_draws_its_own_noise_stream_whatever_the_batching():
     dist = ps.Disturbance(ps.BandLimitedNoise(std=[0.3, 0.3, 0.3], seed=9), "acceleration")
-    kwargs = {"plant": ps.Plant(), "controller": ps.Backstepping(),
-              "reference": ps.PAPER_REFERENCE, "duration": 2.0, "disturbance": dist}  # fmt: skip
+    kwargs = {
+        "plant": ps.Plant(),
+        "controller": ps.Backstepping(),
+        "reference": ps.PAPER_REFERENCE,
+        "duration": 2.0,
+        "disturbance": dist,
+    }
     x0 = np.tile([0.3, 0.2, -0.4, 0, 0, 0], (3, 1))
     batch = ps.simulate(initial=x0, **kwargs)
     assert not np.array_equal(batch.state[0], batch.state[1])  # different streams
     from prescribed.sim.metrics import MetricSpec
     from prescribed.sim.simulate import FixedStep, pack, run_packed
 
-    packed = pack(kwargs["plant"], kwargs["controller"], kwargs["reference"], dist, x0[2],
-                  MetricSpec(), first_run=2)  # fmt: skip
+    packed = pack(
+        kwargs["plant"],
+        kwargs["controller"],
+        kwargs["reference"],
+        dist,
+        x0[2],
+        MetricSpec(),
+        first_run=2,
+    )
     alone = run_packed(packed, 2.0, FixedStep())
     assert np.array_equal(alone.state[0], batch.state[2])
 
@@ -126,15 +157,21 @@ def test_scenario_disturbance_kinds(tmp_path):
     start = base.index("[disturbance]")
     end = base.index("[controller]")
     for table, check in [
-        ('kind = "noise"\nstd = [0.2, 0.2, 0.1]\nbandwidth = 1.5\nseed = 3\n'
-         'enters = "acceleration"',
-         lambda d: isinstance(d.signal, ps.BandLimitedNoise) and d.signal.bandwidth == 1.5),
-        ('kind = "steps"\nstart = [0, 0, 0]\ntimes = [2.0]\nlevels = [[0.1, 0, 0]]',
-         lambda d: isinstance(d.signal, ps.SmoothSteps) and d.enters.value == "torque"),
-        ('kind = "my_references:FigureEight"\namplitude = 0.1',
-         lambda d: type(d.signal).__name__ == "FigureEight"),
+        (
+            'kind = "noise"\nstd = [0.2, 0.2, 0.1]\nbandwidth = 1.5\nseed = 3\n'
+            'enters = "acceleration"',
+            lambda d: isinstance(d.signal, ps.BandLimitedNoise) and d.signal.bandwidth == 1.5,
+        ),
+        (
+            'kind = "steps"\nstart = [0, 0, 0]\ntimes = [2.0]\nlevels = [[0.1, 0, 0]]',
+            lambda d: isinstance(d.signal, ps.SmoothSteps) and d.enters.value == "torque",
+        ),
+        (
+            'kind = "my_references:FigureEight"\namplitude = 0.1',
+            lambda d: type(d.signal).__name__ == "FigureEight",
+        ),
         ("", lambda d: d.is_zero),
-    ]:  # fmt: skip
+    ]:
         text = base[:start] + ("[disturbance]\n" + table + "\n\n" if table else "") + base[end:]
         (tmp_path / "s.toml").write_text(text)
         (tmp_path / "my_laws.py").write_text((EXAMPLES / "my_laws.py").read_text())
@@ -148,17 +185,23 @@ def test_bad_disturbance_tables_name_the_key(tmp_path):
     base = (EXAMPLES / "pd.toml").read_text()
     for old, new, message in [
         ('enters = "acceleration"', 'enters = "force"', "disturbance.enters: must be"),
-        ('kind = "sinusoid"\namplitude = [-0.5', 'kind = "gust"\namplitude = [-0.5',
-         "disturbance.kind: unknown kind 'gust'"),
-    ]:  # fmt: skip
+        (
+            'kind = "sinusoid"\namplitude = [-0.5',
+            'kind = "gust"\namplitude = [-0.5',
+            "disturbance.kind: unknown kind 'gust'",
+        ),
+    ]:
         (tmp_path / "s.toml").write_text(base.replace(old, new, 1))
         with pytest.raises(ScenarioError) as info:
             load_scenario(tmp_path / "s.toml")
         assert str(info.value).startswith(message), str(info.value)
 
 
-@pytest.mark.parametrize("signal", [ps.Sinusoid([0.5, 0.0, -0.2], [1.0, 2.0, 3.0], [0.1, 0, 1]),
-                                    REFERENCES[3]], ids=lambda s: type(s).__name__)
+@pytest.mark.parametrize(
+    "signal",
+    [ps.Sinusoid([0.5, 0.0, -0.2], [1.0, 2.0, 3.0], [0.1, 0, 1]), REFERENCES[3]],
+    ids=lambda s: type(s).__name__,
+)
 def test_value_only_entry_agrees_with_evaluate(rng, signal):
     """The disturbance path calls ``value``; it must equal ``evaluate``'s first three entries."""
     import ctypes
@@ -170,6 +213,7 @@ def test_value_only_entry_agrees_with_evaluate(rng, signal):
     row = fast.layout.row(signal)
     for t in rng.uniform(0, 50, 20):
         out = np.full(9, np.nan)
-        ENTRY_TYPE(fast.address)(t, ctypes.c_void_p(row.ctypes.data),
-                                 ctypes.c_void_p(out.ctypes.data))  # fmt: skip
+        ENTRY_TYPE(fast.address)(
+            t, ctypes.c_void_p(row.ctypes.data), ctypes.c_void_p(out.ctypes.data)
+        )
         assert np.allclose(out[:3], evaluate(signal, t)[:3], rtol=1e-13, atol=1e-14)

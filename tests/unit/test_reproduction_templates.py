@@ -20,9 +20,19 @@ def _large_angle_records(path):
     labels = {"plant", "set", "reading", "controller"}
     with path.open(encoding="utf-8", newline="") as stream:
         rows = list(csv.DictReader(stream))
-    return [{key: value if key in labels else int(value) if key == "runs"
-             else None if value == "" else float(value) for key, value in row.items()}
-            for row in rows]  # fmt: skip
+    return [
+        {
+            key: value
+            if key in labels
+            else int(value)
+            if key == "runs"
+            else None
+            if value == ""
+            else float(value)
+            for key, value in row.items()
+        }
+        for row in rows
+    ]
 
 
 def test_the_published_report_is_what_the_templates_render_from_its_numbers():
@@ -51,8 +61,10 @@ def test_the_published_large_angles_page_is_what_the_templates_render_from_its_c
 
 
 def test_a_large_angle_finding_with_nothing_to_name_says_so():
-    quiet = [{**rec, "converged": 0.0, "gimbal_lock": 0.0, "law_singular": 0.0}
-             for rec in _large_angle_records(LARGE_ANGLES / "large_angles.csv")]  # fmt: skip
+    quiet = [
+        {**rec, "converged": 0.0, "gimbal_lock": 0.0, "law_singular": 0.0}
+        for rec in _large_angle_records(LARGE_ANGLES / "large_angles.csv")
+    ]
     found = large_angles.findings(quiet)
     assert len(found) == len(large_angles.SETS) * len(large_angles.READINGS)
     for finding in found:

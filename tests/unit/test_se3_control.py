@@ -48,12 +48,12 @@ def test_flatness_derivatives_match_finite_differences_of_the_desired_attitude(t
         outs = [command(pos, s, *_on_trajectory(traj, s)) for s in (t - h, t, t + h)]
         theta = np.array([o[1:4] for o in outs])
         np.testing.assert_allclose(outs[1][4:7], (theta[2] - theta[0]) / (2 * h), atol=1e-6)
-        np.testing.assert_allclose(outs[1][7:10], (theta[2] - 2 * theta[1] + theta[0]) / h**2,
-                                   atol=1e-4)  # fmt: skip
+        np.testing.assert_allclose(
+            outs[1][7:10], (theta[2] - 2 * theta[1] + theta[0]) / h**2, atol=1e-4
+        )
         rd = [rotation_matrix(o[1:4]) for o in outs]
         skew = rd[1].T @ (rd[2] - rd[0]) / (2 * h)
-        np.testing.assert_allclose(outs[1][10:13], [skew[2, 1], skew[0, 2], skew[1, 0]],
-                                   atol=1e-6)  # fmt: skip
+        np.testing.assert_allclose(outs[1][10:13], [skew[2, 1], skew[0, 2], skew[1, 0]], atol=1e-6)
 
 
 def test_the_desired_frame_points_the_thrust_along_the_commanded_force():
@@ -96,14 +96,17 @@ def test_geometric_law_is_lees_moment(mode):
             w_des = np.array([0, 0, ref[5]])
         else:
             phi, theta = ref[0], ref[1]
-            s = np.array([[1, np.sin(phi) * np.tan(theta), np.cos(phi) * np.tan(theta)],
-                          [0, np.cos(phi), -np.sin(phi)],
-                          [0, np.sin(phi) / np.cos(theta), np.cos(phi) / np.cos(theta)]])
+            s = np.array(
+                [
+                    [1, np.sin(phi) * np.tan(theta), np.cos(phi) * np.tan(theta)],
+                    [0, np.cos(phi), -np.sin(phi)],
+                    [0, np.sin(phi) / np.cos(theta), np.cos(phi) / np.cos(theta)],
+                ]
+            )
             w_des = r.T @ rd @ np.linalg.solve(s, ref[3:6])
         w = x[3:]
         expected = inertia @ (-310.0 * e_r - 57.0 * (w - w_des)) + np.cross(w, inertia @ w)
-        np.testing.assert_allclose(law_torque(law, 0.0, x, ref), expected, rtol=1e-10,
-                                   atol=1e-18)  # fmt: skip
+        np.testing.assert_allclose(law_torque(law, 0.0, x, ref), expected, rtol=1e-10, atol=1e-18)
 
 
 @pytest.mark.parametrize("mode", ["yaw-only", "full"])

@@ -21,18 +21,25 @@ def test_seed_states_are_what_seedsequence_generates(seed):
 
 def test_each_generator_draws_what_default_rng_of_its_sequence_draws():
     indices = [5, 0, 77, 5, 123_456]  # any order, repeats allowed
-    draws = [(g.random(3).tolist(), g.standard_normal(2).tolist(), int(g.integers(7)))
-             for g in generators(42, indices)]  # fmt: skip
+    draws = [
+        (g.random(3).tolist(), g.standard_normal(2).tolist(), int(g.integers(7)))
+        for g in generators(42, indices)
+    ]
     for j, mine in zip(indices, draws, strict=True):
         rng = np.random.default_rng(np.random.SeedSequence(42, spawn_key=(j,)))
-        assert mine == (rng.random(3).tolist(), rng.standard_normal(2).tolist(),
-                        int(rng.integers(7)))  # fmt: skip
+        assert mine == (
+            rng.random(3).tolist(),
+            rng.standard_normal(2).tolist(),
+            int(rng.integers(7)),
+        )
 
 
 @pytest.mark.parametrize(("seed", "runs", "first"), [(7, 5, 0), (0, 3, 10), (2**40, 4, 2**32 - 4)])
 def test_run_seeds_are_the_first_word_of_each_runs_sequence(seed, runs, first):
-    expected = [np.random.SeedSequence(seed, spawn_key=(i,)).generate_state(1, np.uint64)[0]
-                for i in range(first, first + runs)]  # fmt: skip
+    expected = [
+        np.random.SeedSequence(seed, spawn_key=(i,)).generate_state(1, np.uint64)[0]
+        for i in range(first, first + runs)
+    ]
     assert run_seeds(seed, runs, first).tolist() == [int(v) for v in expected]
 
 

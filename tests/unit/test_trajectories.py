@@ -38,11 +38,18 @@ def _figure_rows():
 BUILDERS = {
     "Hover": lambda folder: Hover(position=(1.0, -2.0, 3.0), yaw=0.4),
     "Circle": lambda folder: Circle(center=(0.5, -1.0, 2.0), radius=1.5, frequency=0.3, yaw=0.2),
-    "Lissajous": lambda folder: Lissajous(amplitude=(1.0, 0.6, 0.2), frequency=(0.1, 0.2, 0.3),
-                                          phase=(0.0, 0.5, 1.0), height=1.5, yaw=-0.3),
+    "Lissajous": lambda folder: Lissajous(
+        amplitude=(1.0, 0.6, 0.2),
+        frequency=(0.1, 0.2, 0.3),
+        phase=(0.0, 0.5, 1.0),
+        height=1.5,
+        yaw=-0.3,
+    ),
     "MinimumSnap": lambda folder: MinimumSnap(
-        waypoints=[[0, 0, 1], [1, 0, 1], [1, 1, 2], [0, 1, 1.5], [0, 0, 1]], speed=0.9,
-        yaw=[0.0, 0.5, 1.0, 0.2, 0.0]),
+        waypoints=[[0, 0, 1], [1, 0, 1], [1, 1, 2], [0, 1, 1.5], [0, 0, 1]],
+        speed=0.9,
+        yaw=[0.0, 0.5, 1.0, 0.2, 0.0],
+    ),
     "CsvTrajectory": lambda folder: CsvTrajectory(_write_csv(folder, _figure_rows())),
 }
 
@@ -65,8 +72,13 @@ CHAINS = [(slice(0, 12), slice(3, 15)), (slice(15, 17), slice(16, 18))]
 def _python_twin(traj):
     """The same trajectory with its class registered again as plain Python (compiled=False)."""
     cls = type(traj)
-    twin = trajectory(compiled=False)(type(f"Python{cls.__name__}", (cls,), {
-        "evaluate": staticmethod(cls.__dict__["evaluate"].__func__)}))
+    twin = trajectory(compiled=False)(
+        type(
+            f"Python{cls.__name__}",
+            (cls,),
+            {"evaluate": staticmethod(cls.__dict__["evaluate"].__func__)},
+        )
+    )
     obj = object.__new__(twin)
     obj.__dict__.update({k: v for k, v in traj.__dict__.items() if not k.startswith("_")})
     return obj
@@ -95,29 +107,33 @@ def test_the_circle_is_rotorpys_formula_and_holds_its_height_and_yaw():
     assert np.all(out[:, 2] == 2.0) and not out[:, [5, 8, 11, 14]].any()
     speed = np.linalg.norm(out[:, 3:6], axis=1)
     np.testing.assert_allclose(speed, 1.5 * w, rtol=1e-14)  # constant speed rω
-    np.testing.assert_allclose(out[:, 6:8], -w**2 * (out[:, 0:2] - [0.5, -1.0]), atol=1e-13)
+    np.testing.assert_allclose(out[:, 6:8], -(w**2) * (out[:, 0:2] - [0.5, -1.0]), atol=1e-13)
     assert np.all(out[:, 15] == 0.2) and not out[:, 16:].any()
 
 
 def test_the_circle_equals_rotorpy_where_it_is_installed():
     require_extra("peer", "rotorpy")
     from rotorpy.trajectories import circular_traj as rotorpy
+
     ours = Circle(center=(0.5, -1.0, 2.0), radius=1.5, frequency=0.3)
-    theirs = rotorpy.ThreeDCircularTraj(center=np.array([0.5, -1.0, 2.0]),
-                                        radius=np.array([1.5, 1.5, 0.0]),
-                                        freq=np.array([0.3, 0.3, 0.0]))  # fmt: skip
+    theirs = rotorpy.ThreeDCircularTraj(
+        center=np.array([0.5, -1.0, 2.0]),
+        radius=np.array([1.5, 1.5, 0.0]),
+        freq=np.array([0.3, 0.3, 0.0]),
+    )
     for t in (0.0, 0.7, 3.1, 11.0):
         flat, out = theirs.update(t), evaluate(ours, t)
         for k, key in enumerate(("x", "x_dot", "x_ddot", "x_dddot", "x_ddddot")):
-            np.testing.assert_allclose(out[3 * k:3 * k + 3], flat[key], rtol=1e-13, atol=1e-13)
+            np.testing.assert_allclose(out[3 * k : 3 * k + 3], flat[key], rtol=1e-13, atol=1e-13)
         assert (out[15], out[16], out[17]) == (flat["yaw"], flat["yaw_dot"], flat["yaw_ddot"])
 
 
 def test_the_blocks_compile_and_run_through_the_protocols_entry_point(traj):
     made = TRAJECTORY.compile(traj)
     row, out = made.layout.row(traj), np.full(18, np.nan)
-    TRAJECTORY.entry_type(made.address)(1.25, ctypes.c_void_p(row.ctypes.data),
-                                        ctypes.c_void_p(out.ctypes.data))  # fmt: skip
+    TRAJECTORY.entry_type(made.address)(
+        1.25, ctypes.c_void_p(row.ctypes.data), ctypes.c_void_p(out.ctypes.data)
+    )
     assert np.all(np.isfinite(out))
     np.testing.assert_array_equal(out, evaluate(traj, 1.25))
 
@@ -156,8 +172,13 @@ def test_minimum_snap_is_continuous_to_snap_and_beyond_at_every_interior_waypoin
                 left = _derivative_at(m.coefficients, i - 1, axis, order, durations[i - 1])
                 right = _derivative_at(m.coefficients, i, axis, order, 0.0)
                 assert abs(left - right) < 1e-8 * (1 + abs(right)), (i, axis, order)
-    jumps = [abs(_derivative_at(m.coefficients, i - 1, 0, 7, 0.0)
-                 - _derivative_at(m.coefficients, i, 0, 7, 0.0)) for i in range(1, 4)]
+    jumps = [
+        abs(
+            _derivative_at(m.coefficients, i - 1, 0, 7, 0.0)
+            - _derivative_at(m.coefficients, i, 0, 7, 0.0)
+        )
+        for i in range(1, 4)
+    ]
     assert max(jumps) > 1e-3  # degree 7 pieces: only the 7th derivative jumps
 
 
@@ -200,8 +221,9 @@ def test_minimum_snap_has_less_snap_than_other_paths_through_the_waypoints(rng):
     pieces = {start: i for i, start in enumerate(m.knots[:-1])}
 
     def ours(start, h):
-        return np.column_stack([_derivative_at(m.coefficients, pieces[start], axis, 4, h)
-                                for axis in range(3)])  # fmt: skip
+        return np.column_stack(
+            [_derivative_at(m.coefficients, pieces[start], axis, 4, h) for axis in range(3)]
+        )
 
     best = _snap_cost(ours, m.knots)
     # SciPy's septic spline at rest at the ends is the same optimum, built another way
@@ -225,12 +247,24 @@ def test_minimum_snap_has_less_snap_than_other_paths_through_the_waypoints(rng):
 
 def test_a_csv_trajectory_passes_through_its_samples_and_is_exact_for_a_cubic(tmp_path):
     t = CSV_TIMES
-    cubic = np.column_stack([1 + 2 * t - 0.5 * t**2 + 0.1 * t**3, -t**2, 3 + 0 * t])
+    cubic = np.column_stack([1 + 2 * t - 0.5 * t**2 + 0.1 * t**3, -(t**2), 3 + 0 * t])
     traj = CsvTrajectory(_write_csv(tmp_path, np.column_stack([t, cubic]), header="t,x,y,z"))
     for s in np.linspace(0.0, 6.0, 37):
         out = evaluate(traj, s)
-        exact = [1 + 2 * s - 0.5 * s**2 + 0.1 * s**3, -s**2, 3.0,
-                 2 - s + 0.3 * s**2, -2 * s, 0.0, -1 + 0.6 * s, -2.0, 0.0, 0.6, 0.0, 0.0]
+        exact = [
+            1 + 2 * s - 0.5 * s**2 + 0.1 * s**3,
+            -(s**2),
+            3.0,
+            2 - s + 0.3 * s**2,
+            -2 * s,
+            0.0,
+            -1 + 0.6 * s,
+            -2.0,
+            0.0,
+            0.6,
+            0.0,
+            0.0,
+        ]
         np.testing.assert_allclose(out[:12], exact, rtol=0, atol=1e-8)
         assert abs(out[12:15]).max() < 1e-6 and not out[15:].any()  # no yaw column: ψ = 0
     rows = _figure_rows()
@@ -249,44 +283,64 @@ def _expect_one_line(build, message):
     assert text.startswith(message) and "\n" not in text, text
 
 
-@pytest.mark.parametrize(("build", "message"), [
-    (lambda: Circle(radius=-1.0), "radius must be finite and ≥ 0"),
-    (lambda: Circle(frequency=float("nan")), "frequency must be finite"),
-    (lambda: Circle(center=(0.0, 0.0)), "center must have 3 entries"),
-    (lambda: Hover(position=(0.0, np.inf, 0.0)), "position must be finite"),
-    (lambda: Hover(yaw=np.nan), "yaw must be finite"),
-    (lambda: Circle(yaw="north"), "yaw must be a number, got 'north'"),
-    (lambda: Lissajous(amplitude=(1.0, 2.0)), "amplitude must have 3 entries"),
-    (lambda: Lissajous(height=np.inf), "height must be finite"),
-    (lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0], [1, 0, 0]]),
-     "waypoints must not repeat one after another: rows 1 and 2 are both [1.0, 0.0, 0.0]"),
-    (lambda: MinimumSnap(waypoints=[[0, 0, 0]]), "waypoints must have at least 2 rows, got 1"),
-    (lambda: MinimumSnap(waypoints=[[0, 0], [1, 0]]), "waypoints must be rows of 3 numbers"),
-    (lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, np.nan, 0]]), "waypoints must be finite"),
-    (lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0]], speed=0.0),
-     "speed must be finite and > 0, got 0.0"),
-    (lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0]], speed=-2.0),
-     "speed must be finite and > 0"),
-    (lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0]], yaw=[0, 1, 2]),
-     "yaw must be one number or one per waypoint (2), got shape (3,)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda: Circle(radius=-1.0), "radius must be finite and ≥ 0"),
+        (lambda: Circle(frequency=float("nan")), "frequency must be finite"),
+        (lambda: Circle(center=(0.0, 0.0)), "center must have 3 entries"),
+        (lambda: Hover(position=(0.0, np.inf, 0.0)), "position must be finite"),
+        (lambda: Hover(yaw=np.nan), "yaw must be finite"),
+        (lambda: Circle(yaw="north"), "yaw must be a number, got 'north'"),
+        (lambda: Lissajous(amplitude=(1.0, 2.0)), "amplitude must have 3 entries"),
+        (lambda: Lissajous(height=np.inf), "height must be finite"),
+        (
+            lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0], [1, 0, 0]]),
+            "waypoints must not repeat one after another: rows 1 and 2 are both [1.0, 0.0, 0.0]",
+        ),
+        (lambda: MinimumSnap(waypoints=[[0, 0, 0]]), "waypoints must have at least 2 rows, got 1"),
+        (lambda: MinimumSnap(waypoints=[[0, 0], [1, 0]]), "waypoints must be rows of 3 numbers"),
+        (lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, np.nan, 0]]), "waypoints must be finite"),
+        (
+            lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0]], speed=0.0),
+            "speed must be finite and > 0, got 0.0",
+        ),
+        (
+            lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0]], speed=-2.0),
+            "speed must be finite and > 0",
+        ),
+        (
+            lambda: MinimumSnap(waypoints=[[0, 0, 0], [1, 0, 0]], yaw=[0, 1, 2]),
+            "yaw must be one number or one per waypoint (2), got shape (3,)",
+        ),
+    ],
+)
 def test_bad_parameters_are_refused_naming_the_field(build, message):
     _expect_one_line(build, message)
 
 
-@pytest.mark.parametrize(("text", "message"), [
-    ("t,x,y,z\n0,0,0,0\n1,1,0,0\n1,2,0,0\n", "line 4: t must be strictly increasing, got 1 s "
-                                             "after 1 s"),
-    ("t,x,y,z\n0,0,0,0\n2,1,0,0\n1,2,0,0\n", "line 4: t must be strictly increasing, got 1 s "
-                                             "after 2 s"),
-    ("t,x,y,z\n0,0,0,0\n", "must have at least 2 rows of samples, got 1"),
-    ("t,x,y\n0,0,0\n1,1,0\n", "must start with the header t,x,y,z or t,x,y,z,yaw"),
-    ("", "must start with the header"),
-    ("t,x,y,z\n0,0,0,0\n1,1,0\n", "line 3: expected 4 columns, got 3"),
-    ("t,x,y,z,yaw\n0,0,0,0,0\n1,1,0,zero,0\n", "line 3: ['1', '1', '0', 'zero', '0'] holds a "
-                                               "value that is not a number"),
-    ("t,x,y,z\n0,0,0,0\n1,inf,0,0\n", "line 3: values must be finite"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            "t,x,y,z\n0,0,0,0\n1,1,0,0\n1,2,0,0\n",
+            "line 4: t must be strictly increasing, got 1 s after 1 s",
+        ),
+        (
+            "t,x,y,z\n0,0,0,0\n2,1,0,0\n1,2,0,0\n",
+            "line 4: t must be strictly increasing, got 1 s after 2 s",
+        ),
+        ("t,x,y,z\n0,0,0,0\n", "must have at least 2 rows of samples, got 1"),
+        ("t,x,y\n0,0,0\n1,1,0\n", "must start with the header t,x,y,z or t,x,y,z,yaw"),
+        ("", "must start with the header"),
+        ("t,x,y,z\n0,0,0,0\n1,1,0\n", "line 3: expected 4 columns, got 3"),
+        (
+            "t,x,y,z,yaw\n0,0,0,0,0\n1,1,0,zero,0\n",
+            "line 3: ['1', '1', '0', 'zero', '0'] holds a value that is not a number",
+        ),
+        ("t,x,y,z\n0,0,0,0\n1,inf,0,0\n", "line 3: values must be finite"),
+    ],
+)
 def test_bad_csv_files_are_refused_naming_the_line_and_column(tmp_path, text, message):
     path = tmp_path / "bad.csv"
     path.write_text(text)
@@ -298,9 +352,11 @@ def test_bad_csv_files_are_refused_naming_the_line_and_column(tmp_path, text, me
 def test_only_a_regular_csv_file_of_bounded_size_is_read(tmp_path):
     path = _write_csv(tmp_path, _figure_rows())
     size = path.stat().st_size
-    _expect_one_line(lambda: CsvTrajectory(path, max_bytes=size - 1),
-                     f"path: {path} is larger than the {size - 1} byte limit on input files "
-                     "(CsvTrajectory(max_bytes=…) raises it)")  # fmt: skip
+    _expect_one_line(
+        lambda: CsvTrajectory(path, max_bytes=size - 1),
+        f"path: {path} is larger than the {size - 1} byte limit on input files "
+        "(CsvTrajectory(max_bytes=…) raises it)",
+    )
     assert CsvTrajectory(path, max_bytes=size).samples.shape == (25, 5)
     _expect_one_line(lambda: CsvTrajectory(tmp_path), f"path: cannot read {tmp_path}: a directory")
     _expect_one_line(lambda: CsvTrajectory(tmp_path / "none.csv"), "path: no such file")

@@ -18,8 +18,17 @@ TUNED = sorted(kind for kind in BUILTIN if declared_ranges(law_class(kind)))
 
 
 def test_the_main_laws_declare_ranges():
-    for kind in ("paper-ppt", "backstepping", "pt-scaling", "pt-observer", "finite-time",
-                 "fixed-time", "predefined-time", "se3-attitude", "smc"):  # fmt: skip
+    for kind in (
+        "paper-ppt",
+        "backstepping",
+        "pt-scaling",
+        "pt-observer",
+        "finite-time",
+        "fixed-time",
+        "predefined-time",
+        "se3-attitude",
+        "smc",
+    ):
         assert kind in TUNED
 
 

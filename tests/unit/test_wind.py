@@ -20,13 +20,22 @@ from prescribed.model.wind import (
     wind_velocity,
 )
 
-TURBULENCE = {"sigma": (1.0, 0.8, 0.5), "length_scale": (30.0, 20.0, 10.0), "airspeed": 10.0,
-              "components": 128, "bandwidth": 2.0}  # fmt: skip
+TURBULENCE = {
+    "sigma": (1.0, 0.8, 0.5),
+    "length_scale": (30.0, 20.0, 10.0),
+    "airspeed": 10.0,
+    "components": 128,
+    "bandwidth": 2.0,
+}
 
 WINDS = [
     ConstantWind((4.0, -1.0, 0.5)),
-    SinusoidWind(amplitude=(1.0, 0.5, 0.2), frequency=(0.2, 0.5, 1.0), phase=(0.0, 1.0, 2.0),
-                 mean=(3.0, 0.0, 0.0)),
+    SinusoidWind(
+        amplitude=(1.0, 0.5, 0.2),
+        frequency=(0.2, 0.5, 1.0),
+        phase=(0.0, 1.0, 2.0),
+        mean=(3.0, 0.0, 0.0),
+    ),
     Gust(start=1.0, duration=2.0, amplitude=(3.0, 0.0, -1.0), mean=(1.0, 0.0, 0.0)),
     Dryden(mean=(2.0, 0.0, 0.0), seed=7, **TURBULENCE),
 ]
@@ -37,8 +46,9 @@ def test_the_winds_compile_and_run_through_the_protocols_entry_point(block):
     made = WIND.compile(block)
     assert made.python is bool(numba.config.DISABLE_JIT)
     row, out = made.layout.row(block), np.full(3, np.nan)
-    WIND.entry_type(made.address)(1.7, ctypes.c_void_p(row.ctypes.data),
-                                  ctypes.c_void_p(out.ctypes.data))  # fmt: skip
+    WIND.entry_type(made.address)(
+        1.7, ctypes.c_void_p(row.ctypes.data), ctypes.c_void_p(out.ctypes.data)
+    )
     assert np.all(np.isfinite(out))
     np.testing.assert_array_equal(out, wind_velocity(block, 1.7))
 
@@ -46,8 +56,13 @@ def test_the_winds_compile_and_run_through_the_protocols_entry_point(block):
 @pytest.mark.parametrize("block", WINDS, ids=lambda w: type(w).__name__)
 def test_a_plain_python_wind_gives_the_compiled_field(block):
     cls = type(block)
-    twin_cls = wind(compiled=False)(type(f"Python{cls.__name__}", (cls,), {
-        "velocity": staticmethod(cls.__dict__["velocity"].__func__)}))
+    twin_cls = wind(compiled=False)(
+        type(
+            f"Python{cls.__name__}",
+            (cls,),
+            {"velocity": staticmethod(cls.__dict__["velocity"].__func__)},
+        )
+    )
     twin = object.__new__(twin_cls)
     twin.__dict__.update({k: v for k, v in block.__dict__.items() if not k.startswith("_")})
     assert compiled_wind(twin).python
@@ -59,8 +74,9 @@ def test_constant_and_sinusoid_winds_are_their_formulas():
     t = np.linspace(0.0, 10.0, 41)
     assert np.all(ConstantWind((4.0, -1.0, 0.5))(t) == [4.0, -1.0, 0.5])
     block = WINDS[1]
-    expected = block.mean + block.amplitude * np.sin(2 * np.pi * block.frequency * t[:, None]
-                                                     + block.phase)  # fmt: skip
+    expected = block.mean + block.amplitude * np.sin(
+        2 * np.pi * block.frequency * t[:, None] + block.phase
+    )
     np.testing.assert_allclose(block(t), expected, rtol=0, atol=1e-14)
 
 
@@ -107,8 +123,10 @@ def test_dryden_spectrum_matches_the_psd_band_by_band():
     for low, high in itertools.pairwise(edges):
         inside = (omega >= low) & (omega < high)
         measured = density[inside].sum(axis=0) * (f[1] - f[0])
-        expected = turbulence.sigma**2 * (dryden_fraction(high, (30.0, 20.0, 10.0), 10.0)
-                                          - dryden_fraction(low, (30.0, 20.0, 10.0), 10.0))
+        expected = turbulence.sigma**2 * (
+            dryden_fraction(high, (30.0, 20.0, 10.0), 10.0)
+            - dryden_fraction(low, (30.0, 20.0, 10.0), 10.0)
+        )
         assert np.all(np.abs(measured - expected) <= 0.1 * expected + 1.5 * line), (low, high)
 
 
@@ -124,8 +142,9 @@ def test_the_dryden_psd_integrates_to_sigma_squared_and_has_the_standard_shape()
         fraction = dryden_fraction(0.7, (30.0, 20.0, 10.0), 10.0)[axis]
         assert below == pytest.approx(variance * fraction, rel=1e-10)
     low = dryden_psd(0.0, (1.0, 0.8, 0.5), (30.0, 20.0, 10.0), 10.0)
-    np.testing.assert_allclose(low, [2 * 30 / (np.pi * 10), 0.64 * 20 / (np.pi * 10),
-                                     0.25 * 10 / (np.pi * 10)], rtol=1e-15)  # fmt: skip
+    np.testing.assert_allclose(
+        low, [2 * 30 / (np.pi * 10), 0.64 * 20 / (np.pi * 10), 0.25 * 10 / (np.pi * 10)], rtol=1e-15
+    )
     high = dryden_psd(1e6, (1.0, 1.0, 1.0), (30.0, 30.0, 30.0), 10.0)
     assert high[1] / high[0] == pytest.approx(1.5, rel=1e-6)  # 3/(πV)·V²/L vs 2/(πV)·V²/L
 
@@ -141,7 +160,7 @@ def test_the_same_seed_gives_the_same_field_and_another_seed_or_run_another():
 
 def test_dryden_is_continuous_in_time():
     turbulence = Dryden(seed=4, **TURBULENCE)
-    rate_bound = (turbulence.amplitude * np.abs(turbulence.frequencies).sum(axis=0))  # |ẇ| ≤
+    rate_bound = turbulence.amplitude * np.abs(turbulence.frequencies).sum(axis=0)  # |ẇ| ≤
     t = np.linspace(10.0, 10.0 + 1e-3, 101)
     steps = np.abs(np.diff(turbulence(t), axis=0))
     assert np.all(steps <= rate_bound * 1e-5 * (1 + 1e-9))
@@ -162,21 +181,24 @@ def _expect_one_line(build, message):
     assert text.startswith(message) and "\n" not in text, text
 
 
-@pytest.mark.parametrize(("build", "message"), [
-    (lambda: Dryden(sigma=(1.0, -0.1, 0.5)), "sigma must be ≥ 0, got [1.0, -0.1, 0.5]"),
-    (lambda: Dryden(length_scale=(30.0, 0.0, 10.0)), "length_scale must be > 0"),
-    (lambda: Dryden(airspeed=0.0), "airspeed must be finite and > 0"),
-    (lambda: Dryden(bandwidth=-1.0), "bandwidth must be finite and > 0"),
-    (lambda: Dryden(components=0), "components must be an integer ≥ 1, got 0"),
-    (lambda: Dryden(seed=-1), "seed must be an integer ≥ 0"),
-    (lambda: Dryden(mean=(1.0, 2.0)), "mean must have 3 entries"),
-    (lambda: Dryden.low_altitude(1000.0, 7.7, 5.0), "height must be between 3.048 and 304.8 m"),
-    (lambda: Gust(duration=0.0), "duration must be finite and > 0"),
-    (lambda: Gust(start=np.nan), "start must be finite"),
-    (lambda: Gust(amplitude=(1.0, 0.0)), "amplitude must have 3 entries"),
-    (lambda: SinusoidWind(frequency=(np.inf, 0.0, 0.0)), "frequency must be finite"),
-    (lambda: ConstantWind((0.0, np.nan, 0.0)), "mean must be finite"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda: Dryden(sigma=(1.0, -0.1, 0.5)), "sigma must be ≥ 0, got [1.0, -0.1, 0.5]"),
+        (lambda: Dryden(length_scale=(30.0, 0.0, 10.0)), "length_scale must be > 0"),
+        (lambda: Dryden(airspeed=0.0), "airspeed must be finite and > 0"),
+        (lambda: Dryden(bandwidth=-1.0), "bandwidth must be finite and > 0"),
+        (lambda: Dryden(components=0), "components must be an integer ≥ 1, got 0"),
+        (lambda: Dryden(seed=-1), "seed must be an integer ≥ 0"),
+        (lambda: Dryden(mean=(1.0, 2.0)), "mean must have 3 entries"),
+        (lambda: Dryden.low_altitude(1000.0, 7.7, 5.0), "height must be between 3.048 and 304.8 m"),
+        (lambda: Gust(duration=0.0), "duration must be finite and > 0"),
+        (lambda: Gust(start=np.nan), "start must be finite"),
+        (lambda: Gust(amplitude=(1.0, 0.0)), "amplitude must have 3 entries"),
+        (lambda: SinusoidWind(frequency=(np.inf, 0.0, 0.0)), "frequency must be finite"),
+        (lambda: ConstantWind((0.0, np.nan, 0.0)), "mean must be finite"),
+    ],
+)
 def test_bad_parameters_are_refused_naming_the_field(build, message):
     _expect_one_line(build, message)
 

@@ -23,8 +23,15 @@ def test_scalar_system_settles_at_the_closed_form_time(p, x0):
     """Eq. (2): ẋ = −Φ(x) from x0 reaches 0 at (2 T_c/π) arctan(|x0|^p), integrated numerically."""
     t_c = 2.0
     arrival = stage_settling_time(x0, t_c, p)
-    solution = solve_ivp(lambda t, x: [-shaping.py_func(x[0], t_c, p)], (0.0, arrival), [x0],
-                         method="LSODA", rtol=1e-10, atol=1e-14, dense_output=True)  # fmt: skip
+    solution = solve_ivp(
+        lambda t, x: [-shaping.py_func(x[0], t_c, p)],
+        (0.0, arrival),
+        [x0],
+        method="LSODA",
+        rtol=1e-10,
+        atol=1e-14,
+        dense_output=True,
+    )
     # before the arrival time the state is still positive; at it, gone (to the solver's accuracy)
     assert solution.sol(0.9 * arrival)[0] > 0.0
     assert abs(solution.y[0, -1]) < 1e-4 * x0
@@ -46,7 +53,8 @@ def test_is_the_symmetric_member_of_the_gamma_class():
         for x in (-2.0, -0.3, 1e-3, 0.8, 4.0):
             assert shaping.py_func(x, t_c, p) == pytest.approx(
                 gamma_module.shaping.py_func(x, t_c, gamma, 1.0, 1.0, 1.0 - p, 1.0 + p, 1.0),
-                rel=1e-13)
+                rel=1e-13,
+            )
 
 
 def test_phi_is_odd_increasing_and_its_slope_is_its_derivative():
@@ -71,8 +79,10 @@ def test_from_the_surface_the_error_arrives_at_the_closed_form_time():
     initial[:, 3] = [-shaping.py_func(e, law.t1, law.p) for e in e0]  # θ = 0: φ̇ = p
     level = 1e-3
     time, error, _ = attitude_error(law, initial, 4.0, reference=ps.Constant(np.zeros(3)))
-    expected = [stage_settling_time(e, law.t1, law.p) - stage_settling_time(level, law.t1, law.p)
-                for e in e0]  # fmt: skip
+    expected = [
+        stage_settling_time(e, law.t1, law.p) - stage_settling_time(level, law.t1, law.p)
+        for e in e0
+    ]
     crossed = [time[np.argmax(run < level)] for run in error]
     np.testing.assert_allclose(crossed, expected, atol=5e-3)
 

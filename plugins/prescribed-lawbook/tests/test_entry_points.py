@@ -18,8 +18,11 @@ from prescribed.control.registry import ENTRY_POINT_GROUP, kind_of, law_class
 
 from prescribed_lawbook import ArctanPredefined, GammaPredefined, TimeScaledFiniteTime
 
-KINDS = {"lawbook-gamma": GammaPredefined, "lawbook-arctan": ArctanPredefined,
-         "lawbook-time-scaled": TimeScaledFiniteTime}  # fmt: skip
+KINDS = {
+    "lawbook-gamma": GammaPredefined,
+    "lawbook-arctan": ArctanPredefined,
+    "lawbook-time-scaled": TimeScaledFiniteTime,
+}
 
 SCENARIO = """\
 title = "Section IV without disturbance, {kind}"
@@ -47,16 +50,22 @@ def _installed():
     found = {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
     missing = sorted(set(KINDS) - set(found))
     if missing:
-        pytest.fail(f"entry points {missing} not installed: "
-                    "pip install -e plugins/prescribed-lawbook")
+        pytest.fail(
+            f"entry points {missing} not installed: pip install -e plugins/prescribed-lawbook"
+        )
     return found
 
 
 def _cli(*args, cwd):
     """``python -m prescribed ...`` in a fresh process, from a folder that holds no law module."""
-    return subprocess.run([sys.executable, "-m", "prescribed", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=600,
-                          env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "prescribed", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"},
+    )
 
 
 @pytest.mark.parametrize("kind", list(KINDS))
@@ -81,11 +90,12 @@ def test_prescribed_run_names_the_kind(tmp_path):
 def test_prescribed_compare_names_the_kinds(tmp_path):
     _installed()
     (tmp_path / "s.toml").write_text(SCENARIO.format(kind="lawbook-arctan"))
-    done = _cli("compare", "s.toml", "--controllers", ",".join(KINDS), "--out", "cmp",
-                cwd=tmp_path)  # fmt: skip
+    done = _cli("compare", "s.toml", "--controllers", ",".join(KINDS), "--out", "cmp", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    rows = {row["controller"]: row for row in
-            json.loads((tmp_path / "cmp" / "comparison.json").read_text())}  # fmt: skip
+    rows = {
+        row["controller"]: row
+        for row in json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    }
     assert set(rows) == set(KINDS)
     assert all(row["status"] == "ok" for row in rows.values())
     for kind in ("lawbook-gamma", "lawbook-arctan"):  # the autonomous cascades: t1 + t2

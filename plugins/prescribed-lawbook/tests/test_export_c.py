@@ -16,8 +16,11 @@ from prescribed.export.build import build, compiler, sample_driver
 
 from prescribed_lawbook import ArctanPredefined, GammaPredefined, TimeScaledFiniteTime
 
-LAWS = {"lawbook-gamma": GammaPredefined(), "lawbook-arctan": ArctanPredefined(),
-        "lawbook-time-scaled": TimeScaledFiniteTime()}  # fmt: skip
+LAWS = {
+    "lawbook-gamma": GammaPredefined(),
+    "lawbook-arctan": ArctanPredefined(),
+    "lawbook-time-scaled": TimeScaledFiniteTime(),
+}
 
 
 @pytest.fixture(scope="module")
@@ -34,8 +37,9 @@ def cc():
 def _samples(law, rng, n=5000):
     """Random states and references, times on both sides of the law's deadline (6 s if none)."""
     ts = deadline_of(law) or 6.0
-    x = np.column_stack([rng.uniform([-1.0, -1.2, -1.0], [1.0, 1.2, 1.0], (n, 3)),
-                         rng.uniform(-2.0, 2.0, (n, 3))])  # fmt: skip
+    x = np.column_stack(
+        [rng.uniform([-1.0, -1.2, -1.0], [1.0, 1.2, 1.0], (n, 3)), rng.uniform(-2.0, 2.0, (n, 3))]
+    )
     ref = np.column_stack([rng.uniform(-0.5, 0.5, (n, 3)), rng.uniform(-1.0, 1.0, (n, 6))])
     t = np.where(rng.random(n) < 0.5, rng.uniform(0.0, ts, n), rng.uniform(ts, ts + 10.0, n))
     return t, x, ref
@@ -55,13 +59,18 @@ def _numba_torques(law, t, x, ref):
 
 def _c_torques(folder, exported, t, x, ref):
     (folder / "driver.c").write_text(sample_driver(exported.prefix, 0))
-    library = build([folder / f"{exported.prefix}.c", folder / "driver.c"],
-                    folder / "samples.so", real="double")  # fmt: skip
+    library = build(
+        [folder / f"{exported.prefix}.c", folder / "driver.c"], folder / "samples.so", real="double"
+    )
     so = ctypes.CDLL(str(library))
     so.pr_samples.argtypes = [ctypes.c_long, *(ctypes.c_void_p,) * 5]
     taus, memories = np.zeros((len(t), 3)), np.zeros((len(t), 1))
-    so.pr_samples(len(t), *(np.ascontiguousarray(a).ctypes.data for a in (t, x, ref)),
-                  taus.ctypes.data, memories.ctypes.data)  # fmt: skip
+    so.pr_samples(
+        len(t),
+        *(np.ascontiguousarray(a).ctypes.data for a in (t, x, ref)),
+        taus.ctypes.data,
+        memories.ctypes.data,
+    )
     return taus
 
 

@@ -17,8 +17,13 @@ from prescribed_lawbook.gamma import shaping, shaping_slope
 from conftest import attitude_error, finite_difference
 
 # (α, β, p, q, k) with kp < 1 < kq, spread over the class
-CLASS = [(1.0, 1.0, 0.5, 1.0, 1.5), (2.0, 0.5, 0.3, 2.0, 1.0), (0.7, 3.0, 0.2, 0.9, 2.5),
-         (1.0, 1.0, 0.5, 1.5, 1.5), (5.0, 0.2, 0.6, 1.4, 1.2)]  # fmt: skip
+CLASS = [
+    (1.0, 1.0, 0.5, 1.0, 1.5),
+    (2.0, 0.5, 0.3, 2.0, 1.0),
+    (0.7, 3.0, 0.2, 0.9, 2.5),
+    (1.0, 1.0, 0.5, 1.5, 1.5),
+    (5.0, 0.2, 0.6, 1.4, 1.2),
+]
 
 
 def _settling_time(x0, t_c, alpha, beta, p, q, k):
@@ -30,17 +35,23 @@ def _settling_time(x0, t_c, alpha, beta, p, q, k):
     gain = gamma_constant(alpha, beta, p, q, k) / t_c
     low = 1e-12
     head = low ** (1.0 - k * p) / (gain * alpha**k * (1.0 - k * p))
-    body, _ = quad(lambda s: math.exp(s) / (gain * (alpha * math.exp(p * s)
-                                                    + beta * math.exp(q * s)) ** k),
-                   math.log(low), math.log(abs(x0)), limit=400, epsabs=1e-13)  # fmt: skip
+    body, _ = quad(
+        lambda s: math.exp(s) / (gain * (alpha * math.exp(p * s) + beta * math.exp(q * s)) ** k),
+        math.log(low),
+        math.log(abs(x0)),
+        limit=400,
+        epsabs=1e-13,
+    )
     return head + body
 
 
 @pytest.mark.parametrize("alpha,beta,p,q,k", CLASS)
 def test_gamma_is_the_integral_of_the_inverse_rate(alpha, beta, p, q, k):
     """Eq. (2) equals ∫₀^∞ dx/(α x^p + β x^q)^k, integrated numerically."""
-    integral = sum(quad(lambda x: 1.0 / (alpha * x**p + beta * x**q) ** k, a, b, limit=400)[0]
-                   for a, b in ((0.0, 1.0), (1.0, np.inf)))  # fmt: skip
+    integral = sum(
+        quad(lambda x: 1.0 / (alpha * x**p + beta * x**q) ** k, a, b, limit=400)[0]
+        for a, b in ((0.0, 1.0), (1.0, np.inf))
+    )
     assert gamma_constant(alpha, beta, p, q, k) == pytest.approx(integral, rel=1e-7)
 
 
@@ -49,8 +60,9 @@ def test_default_gamma_is_four():
     assert GammaPredefined().gamma == pytest.approx(4.0, rel=1e-14)
 
 
-@pytest.mark.parametrize("alpha,beta,p,q", [(2.0, 1.0, 0.7, 1.5), (8.0, 4.0, 0.7, 1.5),
-                                            (1.0, 3.0, 0.4, 2.5)])  # fmt: skip
+@pytest.mark.parametrize(
+    "alpha,beta,p,q", [(2.0, 1.0, 0.7, 1.5), (8.0, 4.0, 0.7, 1.5), (1.0, 3.0, 0.4, 2.5)]
+)
 def test_k1_is_the_least_bound_of_polyakovs_class_and_below_polyakovs_estimate(alpha, beta, p, q):
     """The paper's first two claims: for k = 1, γ is the least bound, below Polyakov's estimate."""
     gamma = gamma_constant(alpha, beta, p, q, 1.0)

@@ -19,9 +19,13 @@ ZERO = ps.Constant(np.zeros(3))
 def _euler_rates(state):
     """Θ̇ = S(Θ) ω, eq. (2) of the seed paper, for one state (φ, θ, ψ, p, q, r)."""
     phi, theta = state[0], state[1]
-    s = np.array([[1.0, np.sin(phi) * np.tan(theta), np.cos(phi) * np.tan(theta)],
-                  [0.0, np.cos(phi), -np.sin(phi)],
-                  [0.0, np.sin(phi) / np.cos(theta), np.cos(phi) / np.cos(theta)]])  # fmt: skip
+    s = np.array(
+        [
+            [1.0, np.sin(phi) * np.tan(theta), np.cos(phi) * np.tan(theta)],
+            [0.0, np.cos(phi), -np.sin(phi)],
+            [0.0, np.sin(phi) / np.cos(theta), np.cos(phi) / np.cos(theta)],
+        ]
+    )
     return s @ state[3:]
 
 
@@ -34,8 +38,9 @@ def _base_solution(law, e0, e0_prime, tau):
     def rhs(_, y):
         return [y[1], -law.k1 * sig(y[0], law.a1) - law.k2 * sig(y[1], law.a2)]
 
-    solution = solve_ivp(rhs, (0.0, tau[-1]), [e0, e0_prime], t_eval=tau, method="LSODA",
-                         rtol=1e-10, atol=1e-12)  # fmt: skip
+    solution = solve_ivp(
+        rhs, (0.0, tau[-1]), [e0, e0_prime], t_eval=tau, method="LSODA", rtol=1e-10, atol=1e-12
+    )
     return solution.y[0]
 
 
@@ -94,9 +99,14 @@ def test_every_run_settles_before_ts(wide_states):
 
 def test_a_large_initial_rate_meets_the_gimbal_lock_in_the_slow_start(wide_states):
     """θ = −1.2 rad at θ̇ = −2 rad/s: with κ(0) = 1/T_c the pitch passes π/2 (documented)."""
-    result = ps.simulate(plant=ps.Plant(), controller=TimeScaledFiniteTime(),
-                         reference=ps.PAPER_REFERENCE, initial=wide_states[:1], duration=6.0,
-                         method=ps.FixedStep(dt=1e-3, record_every=0))  # fmt: skip
+    result = ps.simulate(
+        plant=ps.Plant(),
+        controller=TimeScaledFiniteTime(),
+        reference=ps.PAPER_REFERENCE,
+        initial=wide_states[:1],
+        duration=6.0,
+        method=ps.FixedStep(dt=1e-3, record_every=0),
+    )
     assert result.status[0] == ps.Status.GIMBAL_LOCK
 
 

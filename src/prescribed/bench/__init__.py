@@ -29,8 +29,11 @@ def run_bench(suite: Suite, laws, out, progress=True, figures=True, budget=None)
     out = Path(out)
     cards = []
     for law in laws:
-        tuning = None if budget is None else tune_for_bench(
-            suite, law, out / folder_name(law) / "tuning", budget, progress)  # fmt: skip
+        tuning = (
+            None
+            if budget is None
+            else tune_for_bench(suite, law, out / folder_name(law) / "tuning", budget, progress)
+        )
         cards.append(bench_law(suite, law, out, progress=progress, tuning=tuning))
     reused = {card["law"]: card.pop("_reused") for card in cards}
     board = write_leaderboard(cards, out, figures=figures)
@@ -52,9 +55,14 @@ def tune_for_bench(suite: Suite, law: str, folder, budget: int, progress=True) -
     if Path(folder).is_dir():  # a killed tuning's half-written files (the bench holds the lock)
         remove_stale_temporaries(Path(folder))
     made = tune(law, suite, folder, budget, progress=progress)
-    return {"budget": budget, "parameters": made["parameters"],
-            "objective": made["best"]["objective"], "initial_objective":
-            made["rows"][0]["objective"], "runs": DEFAULT_RUNS, "folder": "tuning"}  # fmt: skip
+    return {
+        "budget": budget,
+        "parameters": made["parameters"],
+        "objective": made["best"]["objective"],
+        "initial_objective": made["rows"][0]["objective"],
+        "runs": DEFAULT_RUNS,
+        "folder": "tuning",
+    }
 
 
 __all__ = [

@@ -40,10 +40,19 @@ def pareto_figure(board: dict, track: str):
         if math.isnan(shown_y):
             continue
         layer = entry["pareto_layer"][law]
-        ax.scatter([shown_x], [shown_y], marker="o" if x is not None else ">",
-                   color="C3" if layer == 1 else "C0")
-        ax.annotate(f"{law} ({layer})", (shown_x, shown_y), fontsize=7,
-                    xytext=(4, 3), textcoords="offset points")  # fmt: skip
+        ax.scatter(
+            [shown_x],
+            [shown_y],
+            marker="o" if x is not None else ">",
+            color="C3" if layer == 1 else "C0",
+        )
+        ax.annotate(
+            f"{law} ({layer})",
+            (shown_x, shown_y),
+            fontsize=7,
+            xytext=(4, 3),
+            textcoords="offset points",
+        )
         if layer == 1:
             front.append((shown_x, shown_y))
     if len(front) > 1:
@@ -68,8 +77,9 @@ def strip_figure(board: dict, law: str):
 
     tracks = [t for t in board["tracks"] if law in board["tracks"][t]["laws"]]
     summaries = [board["tracks"][t]["laws"][law] for t in tracks]
-    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 0.35 * len(tracks) + 1.2),
-                                      layout="constrained", sharey=True)  # fmt: skip
+    fig, (left, right) = plt.subplots(
+        1, 2, figsize=(9, 0.35 * len(tracks) + 1.2), layout="constrained", sharey=True
+    )
     rows = range(len(tracks))
     rate = [s["success_rate"] or 0.0 for s in summaries]
     lower = [s["success_lower_bound_95"] or 0.0 for s in summaries]

@@ -44,34 +44,56 @@ def board_findings(board: dict) -> list[str]:
     ranks = board["summary_rank"]["laws"]
     order = sorted(laws, key=lambda k: (ranks[k]["rank"], k))
     leaders = ", ".join(f"`{k}` ({ranks[k]['rank']})" for k in order[:3])
-    lines = [f"- **Summary rank**: {leaders} lead; `{order[-1]}` is last "
-             f"({ranks[order[-1]]['rank']})."]  # fmt: skip
-    everywhere = [k for k in order
-                  if all(t["laws"][k]["success"] == t["laws"][k]["runs"] for t in tracks.values())]
-    lines.append("- **Succeed in every run of every track**: "
-                 + (", ".join(f"`{k}`" for k in everywhere) if everywhere else "no law") + ".")
+    lines = [
+        f"- **Summary rank**: {leaders} lead; `{order[-1]}` is last ({ranks[order[-1]]['rank']})."
+    ]
+    everywhere = [
+        k
+        for k in order
+        if all(t["laws"][k]["success"] == t["laws"][k]["runs"] for t in tracks.values())
+    ]
+    lines.append(
+        "- **Succeed in every run of every track**: "
+        + (", ".join(f"`{k}`" for k in everywhere) if everywhere else "no law")
+        + "."
+    )
     for name, track in tracks.items():
         layers = track["pareto_layer"]
         front = sorted((k for k in layers if layers[k] == 1), key=lambda k: order.index(k))
-        failing = sorted((k for k in track["laws"]
-                          if track["laws"][k]["success"] < track["laws"][k]["runs"] / 2),
-                         key=lambda k: order.index(k))  # fmt: skip
+        failing = sorted(
+            (
+                k
+                for k in track["laws"]
+                if track["laws"][k]["success"] < track["laws"][k]["runs"] / 2
+            ),
+            key=lambda k: order.index(k),
+        )
         text = f"- `{name}`: front {', '.join(f'`{k}`' for k in front)}"
         best = min(track["laws"], key=lambda k: (_value(track["laws"][k]["accuracy"]), k))
         entry = track["laws"][best]
         if math.isfinite(_value(entry["accuracy"])):
-            text += (f"; most accurate `{best}` (p95 {entry['accuracy']:.2g} rad at the "
-                     f"deadline, p95 peak torque {_value(entry['effort']):.3g} N·m)")  # fmt: skip
+            text += (
+                f"; most accurate `{best}` (p95 {entry['accuracy']:.2g} rad at the "
+                f"deadline, p95 peak torque {_value(entry['effort']):.3g} N·m)"
+            )
         if failing:
             text += "; below half the runs: " + "; ".join(
                 f"`{k}` {_share(track['laws'][k])} ({_how_it_fails(track['laws'][k], tol)})"
-                for k in failing)
-        late = [k for k in order if _value(track["laws"][k]["error_at_deadline"]["p95"]) <= tol
-                < _value(track["laws"][k]["error_after_deadline"]["p95"])]  # fmt: skip
+                for k in failing
+            )
+        late = [
+            k
+            for k in order
+            if _value(track["laws"][k]["error_at_deadline"]["p95"])
+            <= tol
+            < _value(track["laws"][k]["error_after_deadline"]["p95"])
+        ]
         if late:
             text += "; within tol at the deadline but not after it (p95 of max|z1| after): " + (
-                ", ".join(f"`{k}` {track['laws'][k]['error_after_deadline']['p95']:.2g} rad"
-                          for k in late))  # fmt: skip
+                ", ".join(
+                    f"`{k}` {track['laws'][k]['error_after_deadline']['p95']:.2g} rad" for k in late
+                )
+            )
         lines.append(text + ".")
     return lines
 
@@ -93,16 +115,23 @@ def tuned_findings(defaults: dict, tuned: dict) -> list[str]:
                 up.append(f"`{name}` {_share(old)} → {_share(new)}")
             elif new["success"] < old["success"]:
                 down.append(f"`{name}` {_share(old)} → {_share(new)}")
-        torque = [(_value(defaults["tracks"][n]["laws"][law]["effort"]),
-                   _value(t["laws"][law]["effort"]))
-                  for n, t in tuned["tracks"].items() if n in defaults["tracks"]]  # fmt: skip
+        torque = [
+            (_value(defaults["tracks"][n]["laws"][law]["effort"]), _value(t["laws"][law]["effort"]))
+            for n, t in tuned["tracks"].items()
+            if n in defaults["tracks"]
+        ]
         finite = [(a, b) for a, b in torque if math.isfinite(a) and math.isfinite(b) and a > 0]
-        ratio = (f"; p95 peak torque × {_median([b / a for a, b in finite]):.2g} (median over "
-                 f"tracks)" if finite else "")  # fmt: skip
-        how = ("at its defaults: nothing to tune" if settings.get(law, "defaults") == "defaults"
-               else "tuned")  # fmt: skip
-        text = (f"- `{law}` ({how}): rank {before[law]['rank']} → {after[law]['rank']}"
-                f"{ratio}")  # fmt: skip
+        ratio = (
+            f"; p95 peak torque × {_median([b / a for a, b in finite]):.2g} (median over tracks)"
+            if finite
+            else ""
+        )
+        how = (
+            "at its defaults: nothing to tune"
+            if settings.get(law, "defaults") == "defaults"
+            else "tuned"
+        )
+        text = f"- `{law}` ({how}): rank {before[law]['rank']} → {after[law]['rank']}{ratio}"
         if up:
             text += "; more successes on " + ", ".join(up)
         if down:
@@ -120,15 +149,28 @@ def _median(values: list[float]) -> float:
 def findings_page(defaults: dict, tuned: dict | None = None) -> str:
     """A Markdown page: the findings of the defaults' board, and of tuning if given."""
     suite = defaults["suite"]
-    lines = [f"# What the standard suite says (suite {suite['title']}, version "
-             f"{suite['version']})", "",
-             f"Computed from the leaderboards' numbers: {suite['runs']} runs per track, success "
-             f"= status ok and max|z1| ≤ {suite['tol']:g} rad at the deadline "
-             f"{suite['deadline']:g} s.", "", "## Every law at its defaults", "",
-             *board_findings(defaults)]  # fmt: skip
+    lines = [
+        f"# What the standard suite says (suite {suite['title']}, version {suite['version']})",
+        "",
+        f"Computed from the leaderboards' numbers: {suite['runs']} runs per track, success "
+        f"= status ok and max|z1| ≤ {suite['tol']:g} rad at the deadline "
+        f"{suite['deadline']:g} s.",
+        "",
+        "## Every law at its defaults",
+        "",
+        *board_findings(defaults),
+    ]
     if tuned is not None:
-        lines += ["", "## Every law tuned alike", "", *board_findings(tuned), "",
-                  "## What tuning changed", "", *tuned_findings(defaults, tuned)]
+        lines += [
+            "",
+            "## Every law tuned alike",
+            "",
+            *board_findings(tuned),
+            "",
+            "## What tuning changed",
+            "",
+            *tuned_findings(defaults, tuned),
+        ]
     return "\n".join(lines) + "\n"
 
 

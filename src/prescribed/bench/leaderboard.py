@@ -18,9 +18,11 @@ from pathlib import Path
 from ..output.files import atomic_write_text
 from .findings import board_findings
 
-SUMMARY_FORMULA = ("mean Pareto layer over the tracks (1 = on the track's front of p95 error "
-                   "at the deadline vs p95 peak torque); lower is better, equal means share a "
-                   "rank")  # fmt: skip
+SUMMARY_FORMULA = (
+    "mean Pareto layer over the tracks (1 = on the track's front of p95 error "
+    "at the deadline vs p95 peak torque); lower is better, equal means share a "
+    "rank"
+)
 
 
 def _key(value) -> float:
@@ -51,11 +53,20 @@ def pareto_layers(points: dict) -> dict:
 def summary_ranks(layers_by_track: dict) -> dict:
     """{law: {"mean_layer", "rank"}} from {track: {law: layer}} (see :data:`SUMMARY_FORMULA`)."""
     laws = sorted({law for layers in layers_by_track.values() for law in layers})
-    means = {law: sum(t[law] for t in layers_by_track.values() if law in t)
-             / max(1, sum(law in t for t in layers_by_track.values())) for law in laws}
+    means = {
+        law: sum(t[law] for t in layers_by_track.values() if law in t)
+        / max(1, sum(law in t for t in layers_by_track.values()))
+        for law in laws
+    }
     order = sorted(set(means.values()))
-    return {law: {"mean_layer": means[law], "rank": 1 + sum(
-        1 for other in means.values() if other < means[law])} for law in laws if order}
+    return {
+        law: {
+            "mean_layer": means[law],
+            "rank": 1 + sum(1 for other in means.values() if other < means[law]),
+        }
+        for law in laws
+        if order
+    }
 
 
 def setting(card: dict) -> str:
@@ -70,20 +81,25 @@ def build(cards: list[dict]) -> dict:
     for card in cards:
         for name, summary in card["tracks"].items():
             tracks.setdefault(name, {})[card["law"]] = summary
-    layers = {name: pareto_layers({law: (s["accuracy"], s["effort"]) for law, s in laws.items()})
-              for name, laws in tracks.items()}  # fmt: skip
+    layers = {
+        name: pareto_layers({law: (s["accuracy"], s["effort"]) for law, s in laws.items()})
+        for name, laws in tracks.items()
+    }
     first = cards[0]["suite"] if cards else {}
     return {
         "suite": {k: first.get(k) for k in ("title", "version", "deadline", "tol", "runs", "seed")},
         "package": cards[0]["package"] if cards else None,
         "laws": [card["law"] for card in cards],
         "settings": {card["law"]: setting(card) for card in cards},
-        "pareto": {"x": "accuracy: p95 of max|z1| at the deadline (rad), a run not ok = inf",
-                   "y": "effort: p95 of peak |tau| over the ok runs (N·m)"},
-        "tracks": {name: {"laws": laws, "pareto_layer": layers[name]}
-                   for name, laws in tracks.items()},
+        "pareto": {
+            "x": "accuracy: p95 of max|z1| at the deadline (rad), a run not ok = inf",
+            "y": "effort: p95 of peak |tau| over the ok runs (N·m)",
+        },
+        "tracks": {
+            name: {"laws": laws, "pareto_layer": layers[name]} for name, laws in tracks.items()
+        },
         "summary_rank": {"formula": SUMMARY_FORMULA, "laws": summary_ranks(layers)},
-    }  # fmt: skip
+    }
 
 
 def _g(value, spec=".3g") -> str:
@@ -108,13 +124,14 @@ COLUMNS = [
     ("max|z1| after deadline p50 / p95 / max (rad)", lambda s: _triple(s["error_after_deadline"])),
     ("settling p50 / p95 / max (s)", lambda s: _triple(s["settling_time"])),
     ("never settled", lambda s: str(s["never_settled"])),
-    ("peak |τ| p95 / max (N·m)", lambda s: f"{_g(s['peak_torque']['p95'])} / "
-                                           f"{_g(s['peak_torque']['max'])}"),
+    (
+        "peak |τ| p95 / max (N·m)",
+        lambda s: f"{_g(s['peak_torque']['p95'])} / {_g(s['peak_torque']['max'])}",
+    ),
     ("∫‖τ‖² dt p50 / p95 / max", lambda s: _triple(s["torque_energy"])),
     ("∫|τ̇| dt p50 / p95 / max (N·m)", lambda s: _triple(s["torque_variation"])),
     ("saturated p50 / p95 / max (s)", lambda s: _triple(s["saturation_time"])),
-    ("statuses (others 0)", lambda s: ", ".join(f"{k} {v}" for k, v in s["statuses"].items()
-                                                if v)),
+    ("statuses (others 0)", lambda s: ", ".join(f"{k} {v}" for k, v in s["statuses"].items() if v)),
 ]
 
 
@@ -124,8 +141,7 @@ def _rows(board: dict, track: str) -> list[list[str]]:
     rows = []
     for law in laws:
         s = entry["laws"][law]
-        rows.append([law, str(entry["pareto_layer"][law]),
-                     *(fn(s) for _, fn in COLUMNS[1:])])  # fmt: skip
+        rows.append([law, str(entry["pareto_layer"][law]), *(fn(s) for _, fn in COLUMNS[1:])])
     return rows
 
 
@@ -136,29 +152,41 @@ def _md_cell(text: str) -> str:
 def markdown(board: dict, figures: dict | None = None) -> str:
     """The leaderboard as Markdown (``figures``: {name: relative path} of PNG files)."""
     suite = board["suite"]
-    lines = [f"# Leaderboard: suite {suite['title']} (version {suite['version']})", "",
-             f"{suite['runs']} runs per track, seed {suite['seed']}; success = status ok and "
-             f"max|z1| ≤ {suite['tol']:g} rad at the deadline {suite['deadline']:g} s; "
-             f"prescribed {board['package']}.", "",
-             "Each track's front: " + board["pareto"]["x"] + " against " + board["pareto"]["y"]
-             + ", both minimised; layer 1 is the Pareto front.", "",
-             "## Summary rank", "", f"Formula: {SUMMARY_FORMULA}.", "",
-             "| rank | law | mean layer | parameters |", "|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"# Leaderboard: suite {suite['title']} (version {suite['version']})",
+        "",
+        f"{suite['runs']} runs per track, seed {suite['seed']}; success = status ok and "
+        f"max|z1| ≤ {suite['tol']:g} rad at the deadline {suite['deadline']:g} s; "
+        f"prescribed {board['package']}.",
+        "",
+        "Each track's front: "
+        + board["pareto"]["x"]
+        + " against "
+        + board["pareto"]["y"]
+        + ", both minimised; layer 1 is the Pareto front.",
+        "",
+        "## Summary rank",
+        "",
+        f"Formula: {SUMMARY_FORMULA}.",
+        "",
+        "| rank | law | mean layer | parameters |",
+        "|---|---|---|---|",
+    ]
     ranks = board["summary_rank"]["laws"]
     settings = board.get("settings", {})
     for law in sorted(ranks, key=lambda k: (ranks[k]["rank"], k)):
-        lines.append(f"| {ranks[law]['rank']} | {_md_cell(law)} | "
-                     f"{ranks[law]['mean_layer']:.3g} | {settings.get(law, 'defaults')} |")
+        lines.append(
+            f"| {ranks[law]['rank']} | {_md_cell(law)} | "
+            f"{ranks[law]['mean_layer']:.3g} | {settings.get(law, 'defaults')} |"
+        )
     lines += ["", "## Findings", "", *board_findings(board)]
     heads = ["law", *(h for h, _ in COLUMNS)]
     for track in board["tracks"]:
         lines += ["", f"## {track}", ""]
         if figures and track in figures:
             lines += [f"![Pareto plot of {track}]({figures[track]})", ""]
-        lines += ["| " + " | ".join(_md_cell(h) for h in heads) + " |",
-                  "|" + "---|" * len(heads)]
-        lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |"
-                  for row in _rows(board, track)]
+        lines += ["| " + " | ".join(_md_cell(h) for h in heads) + " |", "|" + "---|" * len(heads)]
+        lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in _rows(board, track)]
     return "\n".join(lines) + "\n"
 
 
@@ -176,8 +204,9 @@ document.querySelectorAll("table.sortable th").forEach(th => th.addEventListener
 
 def _html_table(heads, rows) -> str:
     head = "".join(f"<th>{html.escape(h)}</th>" for h in heads)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
-                   for row in rows)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in rows
+    )
     return f'<table class="sortable"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
 
 
@@ -187,37 +216,55 @@ def html_page(board: dict, images: dict | None = None) -> str:
     images = images or {}
     suite = board["suite"]
     ranks = board["summary_rank"]["laws"]
-    parts = [f"<h1>Leaderboard: suite {html.escape(str(suite['title']))} "
-             f"(version {suite['version']})</h1>",
-             f"<p>{suite['runs']} runs per track, seed {suite['seed']}; success = status ok and "
-             f"max|z1| ≤ {suite['tol']:g} rad at the deadline {suite['deadline']:g} s; "
-             f"prescribed {html.escape(str(board['package']))}. Click a heading to sort.</p>",
-             f"<p>Fronts: {html.escape(board['pareto']['x'])} against "
-             f"{html.escape(board['pareto']['y'])}, both minimised.</p>",
-             "<h2>Summary rank</h2>", f"<p>Formula: {html.escape(SUMMARY_FORMULA)}.</p>",
-             _html_table(["rank", "law", "mean layer", "parameters"],
-                         [[str(ranks[law]["rank"]), law, f"{ranks[law]['mean_layer']:.3g}",
-                           board.get("settings", {}).get(law, "defaults")]
-                          for law in sorted(ranks, key=lambda k: (ranks[k]["rank"], k))])]
+    parts = [
+        f"<h1>Leaderboard: suite {html.escape(str(suite['title']))} "
+        f"(version {suite['version']})</h1>",
+        f"<p>{suite['runs']} runs per track, seed {suite['seed']}; success = status ok and "
+        f"max|z1| ≤ {suite['tol']:g} rad at the deadline {suite['deadline']:g} s; "
+        f"prescribed {html.escape(str(board['package']))}. Click a heading to sort.</p>",
+        f"<p>Fronts: {html.escape(board['pareto']['x'])} against "
+        f"{html.escape(board['pareto']['y'])}, both minimised.</p>",
+        "<h2>Summary rank</h2>",
+        f"<p>Formula: {html.escape(SUMMARY_FORMULA)}.</p>",
+        _html_table(
+            ["rank", "law", "mean layer", "parameters"],
+            [
+                [
+                    str(ranks[law]["rank"]),
+                    law,
+                    f"{ranks[law]['mean_layer']:.3g}",
+                    board.get("settings", {}).get(law, "defaults"),
+                ]
+                for law in sorted(ranks, key=lambda k: (ranks[k]["rank"], k))
+            ],
+        ),
+    ]
     heads = ["law", *(h for h, _ in COLUMNS)]
     for track in board["tracks"]:
         parts.append(f"<h2>{html.escape(track)}</h2>")
         if track in images:
-            parts.append(f'<img alt="Pareto plot of {html.escape(track)}" '
-                         f'src="data:image/png;base64,{images[track]}">')
+            parts.append(
+                f'<img alt="Pareto plot of {html.escape(track)}" '
+                f'src="data:image/png;base64,{images[track]}">'
+            )
         parts.append(_html_table(heads, _rows(board, track)))
     for law in board["laws"]:
         key = f"law:{law}"
         if key in images:
             parts.append(f"<h2>{html.escape(law)}, track by track</h2>")
-            parts.append(f'<img alt="{html.escape(law)} by track" '
-                         f'src="data:image/png;base64,{images[key]}">')
-    style = ("body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;"
-             "margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}"
-             "th{cursor:pointer;background:#eee}img{max-width:100%}")
-    return ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>prescribed "
-            f"leaderboard</title><style>{style}</style></head><body>{''.join(parts)}"
-            f"<script>{_SORT_JS}</script></body></html>\n")
+            parts.append(
+                f'<img alt="{html.escape(law)} by track" src="data:image/png;base64,{images[key]}">'
+            )
+    style = (
+        "body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;"
+        "margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}"
+        "th{cursor:pointer;background:#eee}img{max-width:100%}"
+    )
+    return (
+        '<!DOCTYPE html>\n<html><head><meta charset="utf-8"><title>prescribed '
+        f"leaderboard</title><style>{style}</style></head><body>{''.join(parts)}"
+        f"<script>{_SORT_JS}</script></body></html>\n"
+    )
 
 
 def write_leaderboard(cards: list[dict], out, figures=True) -> dict:

@@ -62,8 +62,14 @@ def _group_key(group) -> tuple:
     """What the groups of different candidates share to fly as one batch: the compiled
     blocks, the step, the duration and the plant."""
     method = group.method
-    return (*map(id, group.batch.blocks), method.dt, method.substeps, method.tableau.name,
-            group.duration, group.batch.quaternion_plant)  # fmt: skip
+    return (
+        *map(id, group.batch.blocks),
+        method.dt,
+        method.substeps,
+        method.tableau.name,
+        group.duration,
+        group.batch.quaternion_plant,
+    )
 
 
 def _prepare(sweep, runs: int):
@@ -76,11 +82,20 @@ def _prepare(sweep, runs: int):
         sweep.base_deadline()  # the candidate's table, parsed once
         return prepare_chunk(sweep, start, stop)
     except ScenarioError as exc:
-        columns = {"run": np.arange(start, stop, dtype=np.int64),
-                   "status": np.full(runs, "invalid", dtype=object),
-                   "message": np.full(runs, str(exc), dtype=object)}  # fmt: skip
-        return PreparedChunk(start, stop, columns, np.zeros(runs, dtype=bool), (),
-                             sweep.backend, ("run", "status", "message"))  # fmt: skip
+        columns = {
+            "run": np.arange(start, stop, dtype=np.int64),
+            "status": np.full(runs, "invalid", dtype=object),
+            "message": np.full(runs, str(exc), dtype=object),
+        }
+        return PreparedChunk(
+            start,
+            stop,
+            columns,
+            np.zeros(runs, dtype=bool),
+            (),
+            sweep.backend,
+            ("run", "status", "message"),
+        )
 
 
 def fly(sweeps, runs: int) -> list:
@@ -145,15 +160,24 @@ def score(frames, tol: float, limit: float) -> dict:
         violation += max(0.0, math.log10(min(at_p95, 1e3) / tol))
     low, high = _LOG_ERROR_RANGE
     shown = math.inf if error is None else error
-    objective = (min(max(math.log10(max(shown, 1e-300)), low), high) if violation == 0
-                 else high + violation)  # fmt: skip
-    messages = [m for m, s in zip(frame.get("message", [""] * len(frame)), status, strict=True)
-                if s == "invalid" and m]  # fmt: skip
-    return {"objective": float(objective), "error_after_deadline_p95": shown,
-            "peak_torque_p95": math.nan if torque is None else torque,
-            "success_rate": success, "violation": float(violation),
-            "feasible": violation == 0, "invalid_runs": int((~tested).sum()),
-            "message": messages[0] if messages else ""}  # fmt: skip
+    objective = (
+        min(max(math.log10(max(shown, 1e-300)), low), high) if violation == 0 else high + violation
+    )
+    messages = [
+        m
+        for m, s in zip(frame.get("message", [""] * len(frame)), status, strict=True)
+        if s == "invalid" and m
+    ]
+    return {
+        "objective": float(objective),
+        "error_after_deadline_p95": shown,
+        "peak_torque_p95": math.nan if torque is None else torque,
+        "success_rate": success,
+        "violation": float(violation),
+        "feasible": violation == 0,
+        "invalid_runs": int((~tested).sum()),
+        "message": messages[0] if messages else "",
+    }
 
 
 def evaluate(suite: Suite, kind: str, candidates: list[dict], runs: int, limit: float) -> list:

@@ -86,8 +86,9 @@ def summarise_track(frame, tol: float, deadline: float) -> dict:
     tested = (status != "invalid").to_numpy()
     penalised = np.where(ok, error, np.inf)[tested]
     # a sample, not an interpolation (which ∞ beside ∞ would make NaN)
-    accuracy = (float(np.percentile(penalised, 95, method="inverted_cdf"))
-                if penalised.size else None)
+    accuracy = (
+        float(np.percentile(penalised, 95, method="inverted_cdf")) if penalised.size else None
+    )
     peaks = frame["peak_torque"].to_numpy(dtype=float)[ok]
     effort = float(np.percentile(peaks, 95)) if peaks.size else None
     variation = (frame["chattering"] * frame["end_time"]).to_numpy(dtype=float)
@@ -126,8 +127,9 @@ def run_track(sweep, progress=True, label="track"):
     import pandas as pd
     from tqdm import tqdm
 
-    bar = tqdm(total=sweep.total, unit="run", desc=label, smoothing=0.1,
-               disable=None if progress else True)  # fmt: skip
+    bar = tqdm(
+        total=sweep.total, unit="run", desc=label, smoothing=0.1, disable=None if progress else True
+    )
     frames = []
     try:
         for start, stop in chunk_bounds(sweep.total, CHUNK):
@@ -220,8 +222,13 @@ def bench_law(suite: Suite, law: str, out, progress=True, tracks=None, tuning=No
             summary = summarise_track(frame, suite.tol, sweep.base_deadline())
             folder.mkdir(parents=True, exist_ok=True)
             atomic_write_bytes(folder / "runs.parquet", _parquet_bytes(frame))
-            record = {"law": law, "track": track.name, "fingerprint": fingerprint,
-                      "provenance": sweep.provenance(), "summary": summary}  # fmt: skip
+            record = {
+                "law": law,
+                "track": track.name,
+                "fingerprint": fingerprint,
+                "provenance": sweep.provenance(),
+                "summary": summary,
+            }
             atomic_write_text(folder / "track.json", json.dumps(record, indent=2) + "\n")
         else:
             reused.append(track.name)
@@ -229,17 +236,25 @@ def bench_law(suite: Suite, law: str, out, progress=True, tracks=None, tuning=No
     card = {
         "card_version": CARD_VERSION,
         "law": law,
-        "suite": {"title": suite.title, "version": suite.version, "deadline": suite.deadline,
-                  "tol": suite.tol, "runs": suite.runs, "seed": suite.seed,
-                  "document": suite.document},
+        "suite": {
+            "title": suite.title,
+            "version": suite.version,
+            "deadline": suite.deadline,
+            "tol": suite.tol,
+            "runs": suite.runs,
+            "seed": suite.seed,
+            "document": suite.document,
+        },
         "package": package_version(),
         "law_parameters": parameters,
         "law_source": closure_digest(cls),
-        "seeds": {"root": suite.seed,
-                  "runs": "initial states and draws of run j: SeedSequence(root, spawn_key=(j,))",
-                  "sensor noise and random disturbances": "their own seed, stream of run j",
-                  "tuning": "runs j ≥ 100,000,000 of the same sweeps (prescribed.bench."
-                            "objective), none of them scored"},
+        "seeds": {
+            "root": suite.seed,
+            "runs": "initial states and draws of run j: SeedSequence(root, spawn_key=(j,))",
+            "sensor noise and random disturbances": "their own seed, stream of run j",
+            "tuning": "runs j ≥ 100,000,000 of the same sweeps (prescribed.bench."
+            "objective), none of them scored",
+        },
         "tuning": tuning,
         "backend": "auto",
         "cpu": cpu(),
@@ -263,8 +278,11 @@ def _flatten(node, prefix=""):
 
 
 def _same(a, b) -> bool:
-    if isinstance(a, bool) or isinstance(b, bool) or not (
-            isinstance(a, int | float) and isinstance(b, int | float)):  # fmt: skip
+    if (
+        isinstance(a, bool)
+        or isinstance(b, bool)
+        or not (isinstance(a, int | float) and isinstance(b, int | float))
+    ):
         return a == b
     return bool(np.isclose(a, b, rtol=CHECK_RTOL, atol=CHECK_ATOL, equal_nan=True))
 
@@ -287,8 +305,11 @@ def compare_cards(recorded: dict, rerun: dict) -> list[str]:
 def code_changes(recorded: dict, rerun: dict) -> list[str]:
     """What differs in the code behind two cards (package version, the law's source hash),
     whether or not the figures changed with it."""
-    return [f"{key}: recorded {recorded.get(key)!r}, rerun {rerun.get(key)!r}"
-            for key in ("package", "law_source") if recorded.get(key) != rerun.get(key)]
+    return [
+        f"{key}: recorded {recorded.get(key)!r}, rerun {rerun.get(key)!r}"
+        for key in ("package", "law_source")
+        if recorded.get(key) != rerun.get(key)
+    ]
 
 
 def check_card(path, workdir, progress=True) -> tuple[list[str], list[str]]:
@@ -311,6 +332,7 @@ def check_card(path, workdir, progress=True) -> tuple[list[str], list[str]]:
     suite = suite_from_document(document, folders=(Path.cwd(),))
     suite = suite.with_runs(suite_record.get("runs"), suite_record.get("seed"))
     tracks = list(card.get("tracks") or {}) or None
-    rerun = bench_law(suite, law, workdir, progress=progress, tracks=tracks,
-                      tuning=card.get("tuning"))  # a tuned law is rerun with its parameters
+    rerun = bench_law(
+        suite, law, workdir, progress=progress, tracks=tracks, tuning=card.get("tuning")
+    )  # a tuned law is rerun with its parameters
     return compare_cards(card, rerun), code_changes(card, rerun)

@@ -65,10 +65,10 @@ class Range:
 def check_range(name: str, given, where: str) -> Range:
     """A :class:`Range` from ``given`` = (low, high, scale); ``where`` prefixes the message."""
     if not isinstance(given, list | tuple) or len(given) != 3:
-        raise RangeError(f"{where}: must be [low, high, \"log\" or \"linear\"], got {given!r}")
+        raise RangeError(f'{where}: must be [low, high, "log" or "linear"], got {given!r}')
     low, high, scale = given
     if scale not in SCALES:
-        raise RangeError(f"{where}: the scale must be \"log\" or \"linear\", got {scale!r}")
+        raise RangeError(f'{where}: the scale must be "log" or "linear", got {scale!r}')
     numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (low, high))
     if not numbers or not (math.isfinite(low) and math.isfinite(high)):
         raise RangeError(f"{where}: low and high must be finite numbers, got {low!r}, {high!r}")
@@ -87,11 +87,15 @@ def default_of(cls, name: str) -> float:
         if f.name == name:
             value = f.default
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise RangeError(f"{name}: only a field with a number as its default can be "
-                                 f"tuned; its default is {value!r}")  # fmt: skip
+                raise RangeError(
+                    f"{name}: only a field with a number as its default can be "
+                    f"tuned; its default is {value!r}"
+                )
             return float(value)
-    raise RangeError(f"{name}: {cls.__qualname__} has no such field; its fields are "
-                     f"{', '.join(f.name for f in dataclasses.fields(cls))}")  # fmt: skip
+    raise RangeError(
+        f"{name}: {cls.__qualname__} has no such field; its fields are "
+        f"{', '.join(f.name for f in dataclasses.fields(cls))}"
+    )
 
 
 def _checked(cls, ranges: dict[str, Range], where: str) -> dict[str, Range]:
@@ -107,8 +111,11 @@ def _checked(cls, ranges: dict[str, Range], where: str) -> dict[str, Range]:
 
 def declared_ranges(cls) -> dict[str, Range]:
     """{field: range} of every field of ``cls`` whose metadata declares one, by name."""
-    found = {f.name: check_range(f.name, f.metadata[TUNE_KEY], f"{cls.__qualname__}.{f.name}")
-             for f in dataclasses.fields(cls) if TUNE_KEY in f.metadata}  # fmt: skip
+    found = {
+        f.name: check_range(f.name, f.metadata[TUNE_KEY], f"{cls.__qualname__}.{f.name}")
+        for f in dataclasses.fields(cls)
+        if TUNE_KEY in f.metadata
+    }
     return _checked(cls, found, cls.__qualname__)
 
 
@@ -120,7 +127,7 @@ def file_ranges(path, cls, max_bytes: int | None = None) -> dict[str, Range]:
         raise RangeError(f"{unknown[0]}: unknown key; a ranges file holds one [tune] table")
     table = document.get(TUNE_KEY)
     if not isinstance(table, dict) or not table:
-        raise RangeError("tune: give at least one field = [low, high, \"log\" or \"linear\"]")
+        raise RangeError('tune: give at least one field = [low, high, "log" or "linear"]')
     given = {name: check_range(name, value, f"tune.{name}") for name, value in table.items()}
     return _checked(cls, given, "tune")
 
@@ -130,7 +137,9 @@ def tune_space(cls, path=None, max_bytes: int | None = None) -> dict[str, Range]
     declared ones. Raises :class:`RangeError` when there are none."""
     ranges = declared_ranges(cls) if path is None else file_ranges(path, cls, max_bytes)
     if not ranges:
-        raise RangeError(f"{cls.__qualname__} has no tunable fields: declare "
-                         'field(metadata={"tune": (low, high, "log")}) or give --ranges FILE '
-                         "with a [tune] table")  # fmt: skip
+        raise RangeError(
+            f"{cls.__qualname__} has no tunable fields: declare "
+            'field(metadata={"tune": (low, high, "log")}) or give --ranges FILE '
+            "with a [tune] table"
+        )
     return ranges

@@ -99,13 +99,16 @@ class Suite:
         for track in self.tracks:
             if track.name == name:
                 return track
-        raise ScenarioError("tracks", f"unknown track {name!r}; the suite has "
-                            f"{', '.join(t.name for t in self.tracks)}")  # fmt: skip
+        raise ScenarioError(
+            "tracks",
+            f"unknown track {name!r}; the suite has {', '.join(t.name for t in self.tracks)}",
+        )
 
     def with_runs(self, runs: int | None = None, seed: int | None = None) -> Suite:
         """The same suite with ``runs`` per track and root ``seed`` where given."""
-        return dataclasses.replace(self, runs=self.runs if runs is None else runs,
-                                   seed=self.seed if seed is None else seed)  # fmt: skip
+        return dataclasses.replace(
+            self, runs=self.runs if runs is None else runs, seed=self.seed if seed is None else seed
+        )
 
     def sweep(self, track: Track, law: str, law_fields=(), parameters=None) -> BenchSweep:
         """The sweep of ``track`` flown by ``law`` (a kind): its controller table is
@@ -118,9 +121,17 @@ class Suite:
             controller["ts"] = self.deadline
         base["controller"] = controller
         base["metrics"] = {"tol": self.tol}
-        return BenchSweep(base=base, runs=self.runs, seed=self.seed, chunk=max(self.runs, 1),
-                          vary=track.vary, grid={}, title=f"{self.title}: {track.name}",
-                          folders=self.folders, deadline=self.deadline)  # fmt: skip
+        return BenchSweep(
+            base=base,
+            runs=self.runs,
+            seed=self.seed,
+            chunk=max(self.runs, 1),
+            vary=track.vary,
+            grid={},
+            title=f"{self.title}: {track.name}",
+            folders=self.folders,
+            deadline=self.deadline,
+        )
 
 
 @dataclass(frozen=True)
@@ -165,10 +176,16 @@ def load_suite(name_or_path="standard", max_bytes: int = MAX_DOCUMENT_BYTES) -> 
         Naming the offending key (``tracks.nominal.vary``, ``runs``, an unknown key …).
     """
     path = suite_path(name_or_path)
-    if not path.is_file() and "/" not in str(name_or_path) and not str(name_or_path).endswith(
-            ".toml"):  # fmt: skip
-        raise ScenarioError("suite", f"unknown suite {str(name_or_path)!r}; shipped: "
-                            f"{', '.join(shipped_suites())}, or give a file path")  # fmt: skip
+    if (
+        not path.is_file()
+        and "/" not in str(name_or_path)
+        and not str(name_or_path).endswith(".toml")
+    ):
+        raise ScenarioError(
+            "suite",
+            f"unknown suite {str(name_or_path)!r}; shipped: "
+            f"{', '.join(shipped_suites())}, or give a file path",
+        )
     document = read_document(path, max_bytes)
     return suite_from_document(document, folders=(path.resolve().parent,))
 
@@ -184,18 +201,35 @@ def suite_from_document(document: dict, folders=()) -> Suite:
     for name, table in spec.tracks.items():
         scenario = {**copy.deepcopy(spec.scenario), **copy.deepcopy(table.scenario)}
         if "controller" in scenario:
-            raise ScenarioError(f"tracks.{name}.scenario.controller",
-                                "is set by the law under test; remove it")  # fmt: skip
+            raise ScenarioError(
+                f"tracks.{name}.scenario.controller", "is set by the law under test; remove it"
+            )
         inherited = dict(spec.vary)
-        for given, other in (("initial.quaternion", "initial.attitude"),
-                             ("initial.attitude", "initial.quaternion")):  # fmt: skip
+        for given, other in (
+            ("initial.quaternion", "initial.attitude"),
+            ("initial.attitude", "initial.quaternion"),
+        ):
             if given in table.vary:  # a track's attitude draw replaces the other form
                 inherited.pop(other, None)
-        tracks.append(Track(name=name, description=table.description, scenario=scenario,
-                            vary={**inherited, **table.vary}))  # fmt: skip
-    suite = Suite(version=spec.version, title=spec.title, deadline=spec.deadline, tol=spec.tol,
-                  runs=spec.runs, seed=spec.seed, tracks=tuple(tracks),
-                  document=copy.deepcopy(document), folders=tuple(folders))  # fmt: skip
+        tracks.append(
+            Track(
+                name=name,
+                description=table.description,
+                scenario=scenario,
+                vary={**inherited, **table.vary},
+            )
+        )
+    suite = Suite(
+        version=spec.version,
+        title=spec.title,
+        deadline=spec.deadline,
+        tol=spec.tol,
+        runs=spec.runs,
+        seed=spec.seed,
+        tracks=tuple(tracks),
+        document=copy.deepcopy(document),
+        folders=tuple(folders),
+    )
     for track in suite.tracks:  # each track's scenario must hold with a law in it
         sweep = suite.sweep(track, "paper-ppt", ("ts",))
         try:

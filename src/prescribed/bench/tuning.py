@@ -54,16 +54,22 @@ def _cma():
     return cma
 
 
-def setup_record(suite: Suite, kind: str, ranges: dict, runs: int, seed: int,
-                 limit: float) -> dict:  # fmt: skip
+def setup_record(suite: Suite, kind: str, ranges: dict, runs: int, seed: int, limit: float) -> dict:
     """What determines every row of a tuning (:func:`tune` refuses a folder of another)."""
     document = json.dumps(suite.document, sort_keys=True, default=repr).encode()
-    return {"kind": kind, "suite": suite.title,
-            "suite_document": hashlib.sha256(document).hexdigest()[:16],
-            "suite_seed": suite.seed, "tracks": [t.name for t in suite.tracks], "runs": runs,
-            "seed": seed, "ranges": {n: r.as_list() for n, r in ranges.items()},
-            "peak_torque_limit": limit, "min_success": MIN_SUCCESS,
-            "first_run": TUNING_FIRST_RUN}  # fmt: skip
+    return {
+        "kind": kind,
+        "suite": suite.title,
+        "suite_document": hashlib.sha256(document).hexdigest()[:16],
+        "suite_seed": suite.seed,
+        "tracks": [t.name for t in suite.tracks],
+        "runs": runs,
+        "seed": seed,
+        "ranges": {n: r.as_list() for n, r in ranges.items()},
+        "peak_torque_limit": limit,
+        "min_success": MIN_SUCCESS,
+        "first_run": TUNING_FIRST_RUN,
+    }
 
 
 def _recorded(out: Path, setup: dict) -> list[dict]:
@@ -76,8 +82,10 @@ def _recorded(out: Path, setup: dict) -> list[dict]:
         return []
     for key, value in setup.items():
         if old.get(key) != value:
-            raise TuneError(f"{out}: holds a tuning with {key} {old.get(key)!r}, not "
-                            f"{value!r}; choose another folder")  # fmt: skip
+            raise TuneError(
+                f"{out}: holds a tuning with {key} {old.get(key)!r}, not "
+                f"{value!r}; choose another folder"
+            )
     try:
         return pd.read_parquet(out / "tuning.parquet").to_dict("records")
     except (OSError, ValueError):
@@ -87,9 +95,11 @@ def _recorded(out: Path, setup: dict) -> list[dict]:
 def _replayed(old: list[dict], asked, names, generation: int, out: Path) -> None:
     for i, (row, unit) in enumerate(zip(old, asked, strict=False)):
         if not np.array_equal([row[f"u.{n}"] for n in names], unit):
-            raise TuneError(f"{out}/tuning.parquet: generation {generation} candidate {i} "
-                            "differs from a replay of the search (other code made it); "
-                            "choose another folder")  # fmt: skip
+            raise TuneError(
+                f"{out}/tuning.parquet: generation {generation} candidate {i} "
+                "differs from a replay of the search (other code made it); "
+                "choose another folder"
+            )
 
 
 def _rows(generation: int, first: int, units, values, scores) -> list[dict]:
@@ -101,8 +111,14 @@ def _rows(generation: int, first: int, units, values, scores) -> list[dict]:
     return rows
 
 
-def check_tuning(kind: str, suite: Suite, budget: int, limit: float = DEFAULT_PEAK_TORQUE,
-                 ranges=None, max_bytes: int | None = None) -> tuple[type, dict]:  # fmt: skip
+def check_tuning(
+    kind: str,
+    suite: Suite,
+    budget: int,
+    limit: float = DEFAULT_PEAK_TORQUE,
+    ranges=None,
+    max_bytes: int | None = None,
+) -> tuple[type, dict]:
     """The law class and its ranges (:func:`.space.tune_space`), after checking the budget
     and the limit; raises TuneError or RangeError with one line, UnknownLawError for a kind
     that names no law."""
@@ -114,9 +130,18 @@ def check_tuning(kind: str, suite: Suite, budget: int, limit: float = DEFAULT_PE
     return cls, tune_space(cls, ranges, max_bytes)
 
 
-def tune(kind: str, suite: Suite, out, budget: int, runs: int = DEFAULT_RUNS, seed: int = 0,
-         limit: float = DEFAULT_PEAK_TORQUE, ranges=None, progress=True,
-         max_bytes: int | None = None) -> dict:  # fmt: skip
+def tune(
+    kind: str,
+    suite: Suite,
+    out,
+    budget: int,
+    runs: int = DEFAULT_RUNS,
+    seed: int = 0,
+    limit: float = DEFAULT_PEAK_TORQUE,
+    ranges=None,
+    progress=True,
+    max_bytes: int | None = None,
+) -> dict:
     """Tune ``kind`` on every track of ``suite`` with ``budget`` evaluations into ``out``
     (see the module docstring); return ``{"best": row, "rows": [...], "reused": n}``.
 
@@ -144,11 +169,13 @@ def tune(kind: str, suite: Suite, out, budget: int, runs: int = DEFAULT_RUNS, se
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "tune.json", json.dumps({"setup": setup}, indent=2) + "\n")
     n = len(space)
-    start = {name: min(max(default_of(cls, name), r.low), r.high)
-             for name, r in space.items()}  # the defaults, clipped into their ranges
+    start = {
+        name: min(max(default_of(cls, name), r.low), r.high) for name, r in space.items()
+    }  # the defaults, clipped into their ranges
     x0 = np.array([r.to_unit(start[name]) for name, r in space.items()])
-    es = cma.CMAEvolutionStrategy(x0, SIGMA0, {"bounds": [[0.0] * n, [1.0] * n],
-                                               "seed": seed + 1, "verbose": -9})  # fmt: skip
+    es = cma.CMAEvolutionStrategy(
+        x0, SIGMA0, {"bounds": [[0.0] * n, [1.0] * n], "seed": seed + 1, "verbose": -9}
+    )
     planned = 1 + math.ceil((budget - 1) / es.popsize)
     rows: list[dict] = []
     reused = 0
@@ -156,20 +183,25 @@ def tune(kind: str, suite: Suite, out, budget: int, runs: int = DEFAULT_RUNS, se
     try:
         for generation in range(planned):
             asked = [x0] if generation == 0 else es.ask()
-            take = asked[:budget - len(rows)]
-            old = [r for r in recorded if r["generation"] == generation][:len(take)]
+            take = asked[: budget - len(rows)]
+            old = [r for r in recorded if r["generation"] == generation][: len(take)]
             _replayed(old, take, list(space), generation, out)
-            new = take[len(old):]
+            new = take[len(old) :]
             reused += len(old)
-            candidates = [start][:len(new)] if generation == 0 else [
-                {n: r.from_unit(u) for (n, r), u in zip(space.items(), x, strict=True)}
-                for x in new]  # fmt: skip
+            candidates = (
+                [start][: len(new)]
+                if generation == 0
+                else [
+                    {n: r.from_unit(u) for (n, r), u in zip(space.items(), x, strict=True)}
+                    for x in new
+                ]
+            )
             scores = evaluate(suite, kind, candidates, runs, limit) if new else []
             rows += old + _rows(generation, len(old), new, candidates, scores)
             if new:
                 _write_rows(out, rows)
             if generation > 0 and len(take) == len(asked):
-                es.tell(asked, [r["objective"] for r in rows[-len(asked):]])
+                es.tell(asked, [r["objective"] for r in rows[-len(asked) :]])
             bar.update(1)
             bar.set_postfix(best=f"{min(r['objective'] for r in rows):.3g}")
     finally:
@@ -177,11 +209,20 @@ def tune(kind: str, suite: Suite, out, budget: int, runs: int = DEFAULT_RUNS, se
     best = min(rows, key=lambda r: r["objective"])  # the first of equals
     write_best(out / "best.toml", suite, kind, cls, space, best, len(rows), runs, limit)
     write_convergence(out / "convergence.png", rows)
-    record = {"setup": setup, "evaluations": len(rows), "generations": planned,
-              "best": _plain_row(best), "initial": _plain_row(rows[0])}  # fmt: skip
+    record = {
+        "setup": setup,
+        "evaluations": len(rows),
+        "generations": planned,
+        "best": _plain_row(best),
+        "initial": _plain_row(rows[0]),
+    }
     atomic_write_text(out / "tune.json", json.dumps(record, indent=2) + "\n")
-    return {"best": best, "rows": rows, "reused": reused,
-            "parameters": {name: best[name] for name in space}}
+    return {
+        "best": best,
+        "rows": rows,
+        "reused": reused,
+        "parameters": {name: best[name] for name in space},
+    }
 
 
 def _plain_row(row: dict) -> dict:
@@ -211,15 +252,17 @@ def write_best(path: Path, suite, kind, cls, space, best, evaluations, runs, lim
 
     parameters = {name: float(best[name]) for name in space}
     feasible = "" if best["feasible"] else " (breaks a constraint: no candidate kept them)"
-    header = (f"prescribed tune {kind}: the best of {evaluations} evaluations{feasible}\n"
-              f"on suite {suite.title} ({', '.join(t.name for t in suite.tracks)}), "
-              f"{runs} tuning runs per track.\n"
-              f"objective {best['objective']:.6g}: p95 max|z1| after the deadline "
-              f"{best['error_after_deadline_p95']:.3g} rad, p95 peak torque "
-              f"{best['peak_torque_p95']:.3g} N·m (limit {limit:g}), success "
-              f"{best['success_rate']:.3f} (at least {MIN_SUCCESS:g}).\n"
-              f"[controller] is the tuned law; the other tables are track "
-              f"{suite.tracks[0].name}'s scenario.")  # fmt: skip
+    header = (
+        f"prescribed tune {kind}: the best of {evaluations} evaluations{feasible}\n"
+        f"on suite {suite.title} ({', '.join(t.name for t in suite.tracks)}), "
+        f"{runs} tuning runs per track.\n"
+        f"objective {best['objective']:.6g}: p95 max|z1| after the deadline "
+        f"{best['error_after_deadline_p95']:.3g} rad, p95 peak torque "
+        f"{best['peak_torque_p95']:.3g} N·m (limit {limit:g}), success "
+        f"{best['success_rate']:.3f} (at least {MIN_SUCCESS:g}).\n"
+        f"[controller] is the tuned law; the other tables are track "
+        f"{suite.tracks[0].name}'s scenario."
+    )
     text = toml_text(best_document(suite, kind, cls, parameters), header)
     atomic_write_text(path, text)
 

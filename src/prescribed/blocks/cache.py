@@ -130,8 +130,11 @@ def evict(now: float | None = None) -> list[str]:
     if dropped:
         numba_files = _numba_files()
         for name in dropped:
-            for path in [folder / f"{name}.py", folder / f"{name}.used",
-                         *numba_files.get(name, ())]:  # fmt: skip
+            for path in [
+                folder / f"{name}.py",
+                folder / f"{name}.used",
+                *numba_files.get(name, ()),
+            ]:
                 with contextlib.suppress(OSError):
                     path.unlink()
     for path in folder.glob("*.tmp"):  # left by a process that was killed while writing

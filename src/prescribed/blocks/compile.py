@@ -98,8 +98,12 @@ def compile_entry(cls: type, source: str, function, boundscheck: bool, method: s
 
 def _compile_in_memory(cls, source):
     namespace = {"_block": cls}
-    exec(compile(source.replace("cache=True", "cache=False"), f"<entry of {cls.__qualname__}>",
-                 "exec"), namespace)  # fmt: skip
+    exec(
+        compile(
+            source.replace("cache=True", "cache=False"), f"<entry of {cls.__qualname__}>", "exec"
+        ),
+        namespace,
+    )
     return namespace["entry"]
 
 
@@ -180,8 +184,9 @@ class CompiledBlock:
         if self.errors:
             exc = self.errors[0]
             self.errors.clear()
-            raise self.error_type(f"{self.cls.__qualname__}.{self.method} raised "
-                                  f"{type(exc).__name__}: {exc}") from exc  # fmt: skip
+            raise self.error_type(
+                f"{self.cls.__qualname__}.{self.method} raised {type(exc).__name__}: {exc}"
+            ) from exc
 
 
 _BLOCKS: dict[tuple, CompiledBlock] = {}
@@ -198,11 +203,13 @@ def _built_in(cls) -> bool:
     once, so that a failure is reported where the scenario naming it is parsed.
     """
     return cls.__module__.startswith("prescribed.") and all(
-        _built_in(other) for other in cls.__dict__.get("__prescribed_depends__", ()))
+        _built_in(other) for other in cls.__dict__.get("__prescribed_depends__", ())
+    )
 
 
-def compiled_block(obj, protocol, *, method: str | None = None, check=None,
-                   error_type=BlockError) -> CompiledBlock:  # fmt: skip
+def compiled_block(
+    obj, protocol, *, method: str | None = None, check=None, error_type=BlockError
+) -> CompiledBlock:
     """The compiled entry point of block ``obj`` (compiled on first use, then reused).
 
     Parameters
@@ -237,18 +244,32 @@ def compiled_block(obj, protocol, *, method: str | None = None, check=None,
     memory_size = spec.memory_size
     if spec.compiled and not numba.config.DISABLE_JIT:
         boundscheck = protocol.boundscheck and not cls.__module__.startswith("prescribed.")
-        source = entry_source(protocol.arguments, protocol.status, method, layout.fields,
-                              memory_size, boundscheck, cache=True)  # fmt: skip
-        made = CompiledBlock(cls, method, layout, False, memory_size, error_type=error_type,
-                             check=check,
-                             loader=lambda: compile_entry(cls, source, function, boundscheck,
-                                                          method))  # fmt: skip
+        source = entry_source(
+            protocol.arguments,
+            protocol.status,
+            method,
+            layout.fields,
+            memory_size,
+            boundscheck,
+            cache=True,
+        )
+        made = CompiledBlock(
+            cls,
+            method,
+            layout,
+            False,
+            memory_size,
+            error_type=error_type,
+            check=check,
+            loader=lambda: compile_entry(cls, source, function, boundscheck, method),
+        )
         if not _built_in(cls):
             made.address  # noqa: B018 -- a user's block compiles now: its error names its field
     else:
         made = CompiledBlock(cls, method, layout, True, memory_size, error_type=error_type)
-        made.keep, made.entry_address = python_entry(made, function, protocol.arguments,
-                                                     protocol.outputs, protocol.status)
+        made.keep, made.entry_address = python_entry(
+            made, function, protocol.arguments, protocol.outputs, protocol.status
+        )
     with _BLOCKS_LOCK:
         return _BLOCKS.setdefault(key, made)
 

@@ -102,8 +102,9 @@ def _code_text(code: types.CodeType) -> bytes:
     """The bytecode and constants of ``code`` (for a function whose source cannot be read)."""
     parts = [code.co_code, repr(code.co_names).encode(), repr(code.co_varnames).encode()]
     for const in code.co_consts:
-        parts.append(_code_text(const) if isinstance(const, types.CodeType)
-                     else repr(const).encode())  # fmt: skip
+        parts.append(
+            _code_text(const) if isinstance(const, types.CodeType) else repr(const).encode()
+        )
     return b"\0".join(parts)
 
 
@@ -153,8 +154,12 @@ class _Walk:
             elif isinstance(value, type):
                 self.cls(value)
             else:
-                self.add("object", type(value).__module__, type(value).__qualname__,
-                         _ADDRESS.sub("", repr(value)))  # fmt: skip
+                self.add(
+                    "object",
+                    type(value).__module__,
+                    type(value).__qualname__,
+                    _ADDRESS.sub("", repr(value)),
+                )
 
     def dispatcher(self, dispatcher) -> None:
         from numba.core.caching import NullCache
@@ -163,8 +168,11 @@ class _Walk:
         self.add("dispatcher", repr(options))
         function = dispatcher.py_func
         module = function.__module__ or ""
-        if (not isinstance(dispatcher._cache, NullCache) and not _third_party(module)
-                and module.partition(".")[0] != "prescribed"):  # fmt: skip
+        if (
+            not isinstance(dispatcher._cache, NullCache)
+            and not _third_party(module)
+            and module.partition(".")[0] != "prescribed"
+        ):
             self.cached.append(dispatcher)
         self.function(function)
 
@@ -184,8 +192,9 @@ class _Walk:
             if name in scope:
                 self.add("global", name)
                 self.value(scope[name], names)
-        for name, cell in zip(function.__code__.co_freevars, function.__closure__ or (),
-                              strict=True):  # fmt: skip
+        for name, cell in zip(
+            function.__code__.co_freevars, function.__closure__ or (), strict=True
+        ):
             self.add("free", name)
             try:
                 self.value(cell.cell_contents, names)

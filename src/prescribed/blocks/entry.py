@@ -53,12 +53,20 @@ def block_function(cls: type, method: str, boundscheck: bool = False):
 
 def entry_type(count: int, status: bool):
     """The ctypes signature of an entry point with ``count`` pointer arguments after ``t``."""
-    return ctypes.CFUNCTYPE(ctypes.c_int64 if status else None, ctypes.c_double,
-                            *(ctypes.c_void_p,) * count)  # fmt: skip
+    return ctypes.CFUNCTYPE(
+        ctypes.c_int64 if status else None, ctypes.c_double, *(ctypes.c_void_p,) * count
+    )
 
 
-def entry_source(arguments: tuple, status: bool, method: str, fields: tuple, memory_size: int,
-                 boundscheck: bool, cache: bool) -> str:  # fmt: skip
+def entry_source(
+    arguments: tuple,
+    status: bool,
+    method: str,
+    fields: tuple,
+    memory_size: int,
+    boundscheck: bool,
+    cache: bool,
+) -> str:
     """Python source of the module defining ``entry``, the block's ``numba.cfunc``.
 
     The module reads the global ``_block`` (the class), set before it runs.
@@ -90,8 +98,10 @@ def entry_source(arguments: tuple, status: bool, method: str, fields: tuple, mem
             views.append(f"carray({name}, {memory_size if length == MEMORY else int(length)})")
     call = f"_function(t, {', '.join(views)})"
     if status:
-        body = (f"    try:\n        {call}\n    except Exception:  # the caller ends the run; "
-                "its message is recovered from Python\n        return 1\n    return 0\n")
+        body = (
+            f"    try:\n        {call}\n    except Exception:  # the caller ends the run; "
+            "its message is recovered from Python\n        return 1\n    return 0\n"
+        )
     else:
         body = f"    {call}\n"
     return (
@@ -134,9 +144,10 @@ def _intrinsic_definition(name: str, count: int, status: bool):
             returns = ir.IntType(64) if status else ir.VoidType()
             fnty = ir.FunctionType(returns, [ir.DoubleType(), *(void_p,) * count])
             function = builder.inttoptr(args[0], fnty.as_pointer())
-            pointers = [builder.bitcast(context.make_array(ty)(context, builder, value).data,
-                                        void_p)
-                        for value, ty in zip(args[2:], sig.args[2:], strict=True)]  # fmt: skip
+            pointers = [
+                builder.bitcast(context.make_array(ty)(context, builder, value).data, void_p)
+                for value, ty in zip(args[2:], sig.args[2:], strict=True)
+            ]
             result = builder.call(function, [args[1], *pointers])
             return result if status else context.get_dummy_value()
 
@@ -144,8 +155,11 @@ def _intrinsic_definition(name: str, count: int, status: bool):
 
     parameters = ", ".join(f"a{i}" for i in range(count))
     namespace = {"_typing": typing}
-    exec(f"def {name}(typingctx, address, t, {parameters}):\n"  # a fixed template
-         f"    return _typing(address, t, {parameters})\n", namespace)  # fmt: skip
+    exec(
+        f"def {name}(typingctx, address, t, {parameters}):\n"  # a fixed template
+        f"    return _typing(address, t, {parameters})\n",
+        namespace,
+    )
     return namespace[name]
 
 

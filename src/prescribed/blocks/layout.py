@@ -107,8 +107,13 @@ def layout_of(obj) -> Layout:
     cached = own.get(_CACHE)
     if cached is not None:
         return cached
-    key = (type(obj), *((type(v), np.shape(v) if isinstance(v, np.ndarray | tuple | list)
-                         else ()) for v in own.values()))  # fmt: skip
+    key = (
+        type(obj),
+        *(
+            (type(v), np.shape(v) if isinstance(v, np.ndarray | tuple | list) else ())
+            for v in own.values()
+        ),
+    )
     layout = _BY_SHAPE.get(key)
     if layout is None:
         layout = _BY_SHAPE.setdefault(key, _layout_of(obj))
@@ -152,8 +157,11 @@ def default_shapes(cls) -> dict:
     shapes = {}
     for f in dataclasses.fields(cls):
         default = default_of(f) if built is None else resolved(getattr(built, f.name, None))
-        if default is not dataclasses.MISSING and not np.isscalar(default) and not isinstance(
-                default, enum.Enum):  # fmt: skip
+        if (
+            default is not dataclasses.MISSING
+            and not np.isscalar(default)
+            and not isinstance(default, enum.Enum)
+        ):
             try:
                 shapes[f.name] = np.shape(np.asarray(default, dtype=float))
             except (TypeError, ValueError):
@@ -188,8 +196,7 @@ def _layout_of(obj) -> Layout:
         fmt, shape = _field_format(cls, f.name, getattr(obj, f.name))
         expected = default_shapes(cls).get(f.name, ()) if f.init else ()
         if shape and expected and expected != shape:  # compiled code reads the default's shape
-            raise ValueError(f"{f.name} must have shape {expected} like its default, got "
-                             f"{shape}")  # fmt: skip
+            raise ValueError(f"{f.name} must have shape {expected} like its default, got {shape}")
         fields.append((f.name, fmt, shape))
     if not fields:  # a record needs one field; a law without parameters gets a placeholder
         fields.append((_PLACEHOLDER, "f8", ()))

@@ -78,9 +78,11 @@ class Protocol:
     call: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        doc = (f"Call the {self.name} entry point at ``address``: ``(address, t, "
-               f"{', '.join(n for n, _ in self.arguments)})``, arrays by data pointer (the "
-               "record as uint8). Returns the entry's status.")
+        doc = (
+            f"Call the {self.name} entry point at ``address``: ``(address, t, "
+            f"{', '.join(n for n, _ in self.arguments)})``, arrays by data pointer (the "
+            "record as uint8). Returns the entry's status."
+        )
         caller = make_caller(f"call_{self.name}", len(self.arguments), self.status, doc)
         object.__setattr__(self, "call", caller)
 
@@ -106,12 +108,13 @@ class Protocol:
             raise TypeError(f"@{self.name} decorates a class, got {cls!r}")
         params = getattr(cls, "__dataclass_params__", None)
         if params is None or not params.frozen:
-            raise TypeError(f"@{self.name} needs a frozen dataclass: put @dataclass(frozen=True) "
-                            f"below @{self.name} on {cls.__qualname__}")  # fmt: skip
+            raise TypeError(
+                f"@{self.name} needs a frozen dataclass: put @dataclass(frozen=True) "
+                f"below @{self.name} on {cls.__qualname__}"
+            )
         raw = inspect.getattr_static(cls, self.method, None)
         if not isinstance(raw, staticmethod):
-            raise TypeError(f"{cls.__qualname__} must define {self.signature} as a "
-                            "@staticmethod")  # fmt: skip
+            raise TypeError(f"{cls.__qualname__} must define {self.signature} as a @staticmethod")
         count = len(self.arguments) + 1
         for name in (self.method, *methods):
             raw = inspect.getattr_static(cls, name, None)
@@ -123,8 +126,9 @@ class Protocol:
                 given = count
             if given != count:
                 parameters = ", ".join(["t", *(n for n, _ in self.arguments)])
-                raise TypeError(f"{cls.__qualname__}.{name} must take ({parameters}), "
-                                f"got {given} parameters")  # fmt: skip
+                raise TypeError(
+                    f"{cls.__qualname__}.{name} must take ({parameters}), got {given} parameters"
+                )
         check_defaults(cls)
 
     def register(self, cls: type, spec: BlockSpec, methods: tuple = ()) -> type:
@@ -142,8 +146,9 @@ class Protocol:
         """The spec of a class registered on this protocol (KeyError otherwise)."""
         return cls.__dict__[self.marker]
 
-    def compile(self, obj, *, method: str | None = None, check=None,
-                error_type: type = BlockError) -> CompiledBlock:  # fmt: skip
+    def compile(
+        self, obj, *, method: str | None = None, check=None, error_type: type = BlockError
+    ) -> CompiledBlock:
         """The compiled entry point of block ``obj`` (see
         :func:`prescribed.blocks.compile.compiled_block`)."""
         return compiled_block(obj, self, method=method, check=check, error_type=error_type)

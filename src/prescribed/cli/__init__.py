@@ -88,8 +88,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     comp = sub.add_parser("compare", help="run one scenario with several controllers")
     comp.add_argument("scenario", help="scenario TOML file")
-    comp.add_argument("--controllers", required=True,
-                      help="comma-separated kinds, e.g. paper-ppt,backstepping,px4")
+    comp.add_argument(
+        "--controllers",
+        required=True,
+        help="comma-separated kinds, e.g. paper-ppt,backstepping,px4",
+    )
     comp.add_argument("--out", required=True, help="output folder")
     comp.add_argument("--rates", help="comma-separated control rates in Hz: sweep them instead")
     add_budget(comp)
@@ -97,8 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_overwrite(comp)
     comp.set_defaults(func=simulate_commands.compare)
 
-    sw = sub.add_parser("sweep", help="Monte-Carlo sweep or grid, with a certificate "
-                        "(a flight sweep: a summary)")
+    sw = sub.add_parser(
+        "sweep", help="Monte-Carlo sweep or grid, with a certificate (a flight sweep: a summary)"
+    )
     sw.add_argument("sweep", help="sweep TOML file")
     sw.add_argument("--out", required=True, help="output folder")
     sw.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
@@ -111,18 +115,26 @@ def build_parser() -> argparse.ArgumentParser:
     sw.set_defaults(func=sweep_commands.sweep)
 
     bench = sub.add_parser("bench", help="where laws stand: a suite of tracks, a leaderboard")
-    bench.add_argument("--laws", help="comma-separated kinds, e.g. paper-ppt,pt-observer,"
-                       "my_laws:PD")  # fmt: skip
+    bench.add_argument(
+        "--laws", help="comma-separated kinds, e.g. paper-ppt,pt-observer,my_laws:PD"
+    )
     bench.add_argument("--out", help="output folder")
-    bench.add_argument("--suite", default="standard",
-                       help="a shipped suite's name (standard) or a suite TOML file")
+    bench.add_argument(
+        "--suite", default="standard", help="a shipped suite's name (standard) or a suite TOML file"
+    )
     bench.add_argument("--tracks", help="comma-separated tracks of the suite (default: all)")
     bench.add_argument("--runs", type=int, help="runs per track (default: the suite's, 200)")
     bench.add_argument("--seed", type=int, help="root seed (default: the suite's)")
-    bench.add_argument("--check", metavar="CARD",
-                       help="rerun what DIR/<law>/card.json records; exit 1 naming what differs")
-    bench.add_argument("--tuned", action="store_true",
-                       help="tune every law alike first (see prescribed tune); needs --budget")
+    bench.add_argument(
+        "--check",
+        metavar="CARD",
+        help="rerun what DIR/<law>/card.json records; exit 1 naming what differs",
+    )
+    bench.add_argument(
+        "--tuned",
+        action="store_true",
+        help="tune every law alike first (see prescribed tune); needs --budget",
+    )
     bench.add_argument("--budget", type=int, help="tuning evaluations per law, with --tuned")
     add_input_cap(bench)
     add_overwrite(bench)
@@ -131,17 +143,26 @@ def build_parser() -> argparse.ArgumentParser:
     tune = sub.add_parser("tune", help="tune a law's declared fields by CMA-ES on a suite")
     tune.add_argument("kind", help="the law: a built-in, plugin or module:Class kind")
     tune.add_argument("--out", required=True, help="output folder (run again to resume)")
-    tune.add_argument("--budget", type=int, required=True, help="evaluations, the defaults' one "
-                      "included")  # fmt: skip
-    tune.add_argument("--suite", default="standard",
-                      help="a shipped suite's name (standard) or a suite TOML file")
+    tune.add_argument(
+        "--budget", type=int, required=True, help="evaluations, the defaults' one included"
+    )
+    tune.add_argument(
+        "--suite", default="standard", help="a shipped suite's name (standard) or a suite TOML file"
+    )
     tune.add_argument("--tracks", help="comma-separated tracks of the suite (default: all)")
     tune.add_argument("--runs", type=int, help="tuning runs per track (default 20)")
     tune.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
-    tune.add_argument("--peak-torque", type=float, metavar="N·m", help="limit on the p95 peak "
-                      "torque (default 1.28, the default rotors' yaw limit)")  # fmt: skip
-    tune.add_argument("--ranges", metavar="FILE", help="a TOML file whose [tune] table "
-                      "replaces the law's declared ranges")  # fmt: skip
+    tune.add_argument(
+        "--peak-torque",
+        type=float,
+        metavar="N·m",
+        help="limit on the p95 peak torque (default 1.28, the default rotors' yaw limit)",
+    )
+    tune.add_argument(
+        "--ranges",
+        metavar="FILE",
+        help="a TOML file whose [tune] table replaces the law's declared ranges",
+    )
     add_input_cap(tune)
     add_overwrite(tune)
     tune.set_defaults(func=bench_commands.tune)
@@ -152,7 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-adaptive", action="store_true", help="skip the adaptive continuous-time cross-check"
     )
     reproduce.add_argument(
-        "--no-tradeoff", action="store_true",
+        "--no-tradeoff",
+        action="store_true",
         help="skip the noise trade-off study (13 laws x 2 readings x 6 noise levels, ~40 s)",
     )
     add_overwrite(reproduce)
@@ -167,22 +189,36 @@ def build_parser() -> argparse.ArgumentParser:
 
     export = sub.add_parser("export", help="write a law as a self-contained C99 library")
     export.add_argument("language", choices=["c"], help="the target language (c: C99)")
-    export.add_argument("inputs", nargs="*", metavar="SCENARIO.toml | KEY=VALUE",
-                        help="a scenario file, or the law's fields with --controller")
-    export.add_argument("--controller", metavar="KIND",
-                        help="export this kind (with KEY=VALUE fields) instead of a scenario's")
+    export.add_argument(
+        "inputs",
+        nargs="*",
+        metavar="SCENARIO.toml | KEY=VALUE",
+        help="a scenario file, or the law's fields with --controller",
+    )
+    export.add_argument(
+        "--controller",
+        metavar="KIND",
+        help="export this kind (with KEY=VALUE fields) instead of a scenario's",
+    )
     export.add_argument("--out", required=True, help="output folder")
     add_input_cap(export)
     add_overwrite(export)
     export.set_defaults(func=export_commands.export)
 
     studio = sub.add_parser("studio", help="a local page to tune a law in the browser")
-    studio.add_argument("scenario", nargs="?", help="scenario TOML file to start from "
-                        "(default: the shipped paper-ts6-accel)")  # fmt: skip
-    studio.add_argument("--port", type=int, default=8050, help="TCP port (default 8050; 0: any "
-                        "free port)")  # fmt: skip
-    studio.add_argument("--host", default="127.0.0.1",
-                        help="address to listen on (default 127.0.0.1, this machine only)")
+    studio.add_argument(
+        "scenario",
+        nargs="?",
+        help="scenario TOML file to start from (default: the shipped paper-ts6-accel)",
+    )
+    studio.add_argument(
+        "--port", type=int, default=8050, help="TCP port (default 8050; 0: any free port)"
+    )
+    studio.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to listen on (default 127.0.0.1, this machine only)",
+    )
     studio.set_defaults(func=studio_commands.studio)
     return parser
 
@@ -223,5 +259,14 @@ def _leave(code: int) -> NoReturn:
     os._exit(code)
 
 
-__all__ = ["EXIT_INPUT", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_STATUS", "EXIT_TIMEOUT",
-           "InputError", "build_parser", "dask_address_ok", "main"]
+__all__ = [
+    "EXIT_INPUT",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "EXIT_STATUS",
+    "EXIT_TIMEOUT",
+    "InputError",
+    "build_parser",
+    "dask_address_ok",
+    "main",
+]

@@ -18,8 +18,7 @@ def _tracks(text, suite):
     known = [t.name for t in suite.tracks]
     for name in names:
         if name not in known:
-            raise InputError(f"--tracks: unknown track {name!r}; the suite has "
-                             f"{', '.join(known)}")  # fmt: skip
+            raise InputError(f"--tracks: unknown track {name!r}; the suite has {', '.join(known)}")
     return names
 
 
@@ -37,15 +36,15 @@ def _suite(args, runs=None, seed=None):
         raise InputError(f"--suite {args.suite}: {exc}") from None
     tracks = _tracks(args.tracks, suite)
     if tracks is not None:
-        suite = dataclasses.replace(suite, tracks=tuple(t for t in suite.tracks
-                                                        if t.name in tracks))  # fmt: skip
+        suite = dataclasses.replace(
+            suite, tracks=tuple(t for t in suite.tracks if t.name in tracks)
+        )
     return suite
 
 
 def _check_budget_option(args) -> None:
     if args.budget is not None and args.budget < 1:
-        raise InputError(f"--budget: must be a whole number of evaluations ≥ 1, got "
-                         f"{args.budget}")  # fmt: skip
+        raise InputError(f"--budget: must be a whole number of evaluations ≥ 1, got {args.budget}")
 
 
 def _needs_cma() -> None:
@@ -92,10 +91,12 @@ def bench(args) -> int:
     reused = sum(len(v) for v in made["reused"].values())
     runs = len(suite.tracks) * suite.runs
     tuned = f"tuned with a budget of {args.budget} evaluations, " if args.tuned else ""
-    print(f"{tuned}benched {len(laws)} law(s) on {len(suite.tracks)} track(s) of suite "
-          f"{suite.title or args.suite}, {suite.runs} runs each ({runs} per law); "
-          f"{reused} finished law/track pair(s) read back; wrote {out / 'leaderboard.md'}, "
-          "leaderboard.html, leaderboard.json and a card.json per law")  # fmt: skip
+    print(
+        f"{tuned}benched {len(laws)} law(s) on {len(suite.tracks)} track(s) of suite "
+        f"{suite.title or args.suite}, {suite.runs} runs each ({runs} per law); "
+        f"{reused} finished law/track pair(s) read back; wrote {out / 'leaderboard.md'}, "
+        "leaderboard.html, leaderboard.json and a card.json per law"
+    )
     return EXIT_OK
 
 
@@ -130,8 +131,17 @@ def tune(args) -> int:
     _needs_cma()
     with claim(args.out, "tune", args.overwrite):
         try:
-            made = tune_law(args.kind, suite, args.out, args.budget, runs, args.seed, limit,
-                            args.ranges, max_bytes=cap)  # fmt: skip
+            made = tune_law(
+                args.kind,
+                suite,
+                args.out,
+                args.budget,
+                runs,
+                args.seed,
+                limit,
+                args.ranges,
+                max_bytes=cap,
+            )
         except TuneError as exc:
             raise InputError(f"--out {exc}") from None
         except (BlockError, ScenarioError) as exc:  # a law that raised, or refuses the suite
@@ -139,10 +149,12 @@ def tune(args) -> int:
         except OSError as exc:
             raise out_error(args.out, exc) from None
     best, out = made["best"], Path(args.out)
-    print(f"tuned {args.kind}: {len(made['rows'])} evaluations ({made['reused']} read back), "
-          f"objective {made['rows'][0]['objective']:.4g} at the defaults, best "
-          f"{best['objective']:.4g} ({'feasible' if best['feasible'] else 'infeasible'}); "
-          f"wrote {out / 'best.toml'}, tuning.parquet and convergence.png")  # fmt: skip
+    print(
+        f"tuned {args.kind}: {len(made['rows'])} evaluations ({made['reused']} read back), "
+        f"objective {made['rows'][0]['objective']:.4g} at the defaults, best "
+        f"{best['objective']:.4g} ({'feasible' if best['feasible'] else 'infeasible'}); "
+        f"wrote {out / 'best.toml'}, tuning.parquet and convergence.png"
+    )
     return EXIT_OK
 
 
@@ -169,6 +181,9 @@ def _check(args) -> int:
         return EXIT_OK
     for line in differences:
         print(f"differs: {line}")
-    print(f"prescribed: bench --check: {len(differences)} figure(s) of {args.check} differ from "
-          f"a rerun, first {differences[0]}", file=sys.stderr)  # fmt: skip
+    print(
+        f"prescribed: bench --check: {len(differences)} figure(s) of {args.check} differ from "
+        f"a rerun, first {differences[0]}",
+        file=sys.stderr,
+    )
     return EXIT_STATUS

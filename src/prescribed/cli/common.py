@@ -19,12 +19,20 @@ class InputError(Exception):
 def add_budget(parser) -> None:
     from ..study.budget import DEFAULT_MAX_MEMORY_GB, DEFAULT_MAX_OUTPUT_GB
 
-    parser.add_argument("--max-memory", type=float, default=DEFAULT_MAX_MEMORY_GB, metavar="GB",
-                        help="refuse a job estimated to need more memory "
-                        f"(default {DEFAULT_MAX_MEMORY_GB:g} GB)")  # fmt: skip
-    parser.add_argument("--max-output", type=float, default=DEFAULT_MAX_OUTPUT_GB, metavar="GB",
-                        help="refuse a job estimated to write more "
-                        f"(default {DEFAULT_MAX_OUTPUT_GB:g} GB)")  # fmt: skip
+    parser.add_argument(
+        "--max-memory",
+        type=float,
+        default=DEFAULT_MAX_MEMORY_GB,
+        metavar="GB",
+        help=f"refuse a job estimated to need more memory (default {DEFAULT_MAX_MEMORY_GB:g} GB)",
+    )
+    parser.add_argument(
+        "--max-output",
+        type=float,
+        default=DEFAULT_MAX_OUTPUT_GB,
+        metavar="GB",
+        help=f"refuse a job estimated to write more (default {DEFAULT_MAX_OUTPUT_GB:g} GB)",
+    )
 
 
 def check_budget(args, estimate, what, advice=None) -> None:
@@ -32,31 +40,47 @@ def check_budget(args, estimate, what, advice=None) -> None:
     from ..study.budget import RUN_ADVICE, BudgetError, budget_value, check
 
     try:
-        check(estimate, budget_value(args.max_memory, "--max-memory"),
-              budget_value(args.max_output, "--max-output"), what, advice or RUN_ADVICE)
+        check(
+            estimate,
+            budget_value(args.max_memory, "--max-memory"),
+            budget_value(args.max_output, "--max-output"),
+            what,
+            advice or RUN_ADVICE,
+        )
     except BudgetError as exc:
         raise InputError(str(exc)) from None
 
 
 def add_timeout(parser) -> None:
-    parser.add_argument("--timeout", type=float, metavar="SECONDS",
-                        help="wall-clock limit: runs still going then end with status timeout")
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        metavar="SECONDS",
+        help="wall-clock limit: runs still going then end with status timeout",
+    )
 
 
 def check_timeout(args) -> None:
     if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
-        raise InputError(f"--timeout: must be a finite number of seconds > 0, got "
-                         f"{args.timeout:g}")  # fmt: skip
+        raise InputError(f"--timeout: must be a finite number of seconds > 0, got {args.timeout:g}")
 
 
 def add_overwrite(parser) -> None:
-    parser.add_argument("--overwrite", action="store_true",
-                        help="write into a folder that holds another command's output")
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="write into a folder that holds another command's output",
+    )
 
 
 def add_input_cap(parser) -> None:
-    parser.add_argument("--max-input", type=float, default=1.0, metavar="MiB",
-                        help="largest scenario or sweep file read (default 1 MiB)")
+    parser.add_argument(
+        "--max-input",
+        type=float,
+        default=1.0,
+        metavar="MiB",
+        help="largest scenario or sweep file read (default 1 MiB)",
+    )
 
 
 def input_cap(args) -> int:
@@ -99,8 +123,10 @@ def law_names(text: str, option: str, scenario) -> list[str]:
 
     names = [n.strip() for n in text.split(",")]
     if not any(names):
-        raise InputError(f"{option}: name at least one controller; choose from "
-                         f"{', '.join(known_kinds())} or module:Class")  # fmt: skip
+        raise InputError(
+            f"{option}: name at least one controller; choose from "
+            f"{', '.join(known_kinds())} or module:Class"
+        )
     if not all(names):
         raise InputError(f"{option}: an empty name in {text!r}")
     twice = sorted({n for n in names if names.count(n) > 1})

@@ -16,12 +16,15 @@ def _law(args):
     pairs = [i for i in args.inputs if "=" in i]
     if args.controller is None:
         if len(files) != 1 or pairs:
-            raise InputError("export c: give one SCENARIO.toml, or --controller KIND with "
-                             "KEY=VALUE options")  # fmt: skip
+            raise InputError(
+                "export c: give one SCENARIO.toml, or --controller KIND with KEY=VALUE options"
+            )
         return load(files[0], args).controller
     if files:
-        raise InputError(f"export c: {files[0]!r}: with --controller, give KEY=VALUE options "
-                         "only (or a scenario file without --controller)")  # fmt: skip
+        raise InputError(
+            f"export c: {files[0]!r}: with --controller, give KEY=VALUE options "
+            "only (or a scenario file without --controller)"
+        )
     try:
         table = options_table(args.controller, pairs, [Path.cwd()])
     except ValueError as exc:

@@ -29,14 +29,18 @@ def validate(args) -> int:
 
     scenario = load(args.scenario, args)
     if _is_flight(scenario):
-        print(f"{args.scenario}: valid (flight, {type(scenario.controller).__name__} inside "
-              f"{type(scenario.position).__name__}, {scenario.duration} s)")
+        print(
+            f"{args.scenario}: valid (flight, {type(scenario.controller).__name__} inside "
+            f"{type(scenario.position).__name__}, {scenario.duration} s)"
+        )
         return EXIT_OK
     estimate = run_estimate(scenario)
     check_budget(args, estimate, f"{args.scenario}: run")
-    print(f"{args.scenario}: valid ({type(scenario.controller).__name__}, "
-          f"{scenario.duration} s, {type(scenario.method).__name__}); run needs about "
-          f"{human(estimate.memory)} of memory and writes about {human(estimate.output)}")
+    print(
+        f"{args.scenario}: valid ({type(scenario.controller).__name__}, "
+        f"{scenario.duration} s, {type(scenario.method).__name__}); run needs about "
+        f"{human(estimate.memory)} of memory and writes about {human(estimate.output)}"
+    )
     return EXIT_OK
 
 
@@ -66,8 +70,10 @@ def run(args) -> int:
             raise out_error(args.out, exc) from None
     metrics = result.metrics_of(0)
     status = metrics["status"]
-    print(f"{args.scenario}: status {status}; wrote {Path(args.out) / 'trajectory.csv'}, "
-          f"metrics.json, result.npz and provenance.json")  # fmt: skip
+    print(
+        f"{args.scenario}: status {status}; wrote {Path(args.out) / 'trajectory.csv'}, "
+        f"metrics.json, result.npz and provenance.json"
+    )
     code = report_faults(args.scenario, [status], [metrics.get("message", "")])
     if code is not None:
         return code
@@ -94,9 +100,11 @@ def _fly(args, scenario) -> int:
         except OSError as exc:
             raise out_error(args.out, exc) from None
     status = result.status
-    print(f"{args.scenario}: status {status}; position RMSE "
-          f"{result.metrics['position_rmse']:.4g} m; wrote "
-          f"{Path(args.out) / 'trajectory.csv'}, metrics.json, result.npz and provenance.json")
+    print(
+        f"{args.scenario}: status {status}; position RMSE "
+        f"{result.metrics['position_rmse']:.4g} m; wrote "
+        f"{Path(args.out) / 'trajectory.csv'}, metrics.json, result.npz and provenance.json"
+    )
     return EXIT_STATUS if args.strict and status != "ok" else EXIT_OK
 
 
@@ -106,21 +114,25 @@ def _rates(text: str, duration: float) -> list[float]:
     try:
         rates = [float(r) for r in text.split(",") if r.strip()]
     except ValueError:
-        raise InputError(f"--rates: must be numbers in Hz separated by commas, got "
-                         f"{text!r}") from None  # fmt: skip
+        raise InputError(
+            f"--rates: must be numbers in Hz separated by commas, got {text!r}"
+        ) from None
     if not rates or any(not (r > 0 and r < 1e6) for r in rates):
         raise InputError(f"--rates: each rate must be in (0, 1e6) Hz, got {text!r}")
     for r in rates:
         try:
             steps = step_count(duration, 1.0 / r)
         except ValueError:
-            raise InputError(f"--rates: a period of 1/{r:g} s must divide the duration "
-                             f"({duration:g} s)") from None  # fmt: skip
+            raise InputError(
+                f"--rates: a period of 1/{r:g} s must divide the duration ({duration:g} s)"
+            ) from None
         need = trajectory_bytes(1, steps, 1)
         if need > TRAJECTORY_LIMIT_BYTES:  # refused before any rate runs
-            raise InputError(f"--rates: {r:g} Hz over {duration:g} s would record "
-                             f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} GB); "
-                             "choose a lower rate or a shorter scenario")  # fmt: skip
+            raise InputError(
+                f"--rates: {r:g} Hz over {duration:g} s would record "
+                f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} GB); "
+                "choose a lower rate or a shorter scenario"
+            )
     return rates
 
 
@@ -146,8 +158,10 @@ def compare(args) -> int:
 
     scenario = load(args.scenario, args)
     if _is_flight(scenario):
-        raise InputError(f"{args.scenario}: plant.model: compare runs attitude scenarios; fly "
-                         'a "rigid-body" scenario with prescribed run')  # fmt: skip
+        raise InputError(
+            f"{args.scenario}: plant.model: compare runs attitude scenarios; fly "
+            'a "rigid-body" scenario with prescribed run'
+        )
     names = law_names(args.controllers, "--controllers", scenario)
     rates = _rates(args.rates, scenario.duration) if args.rates else None
     what = f"compare{' --rates ' + args.rates if rates else ''} of {len(names)} controller(s)"
@@ -163,8 +177,10 @@ def compare(args) -> int:
         except (RuntimeError, BlockCompileError) as exc:  # a law Numba cannot compile, or a
             raise InputError(f"{args.scenario}: --controllers: {exc}") from None  # law raised
     if done["removed"]:
-        print(f"removed {len(done['removed'])} folder(s) of an earlier compare from "
-              f"{args.out}: {', '.join(done['removed'])}")  # fmt: skip
+        print(
+            f"removed {len(done['removed'])} folder(s) of an earlier compare from "
+            f"{args.out}: {', '.join(done['removed'])}"
+        )
     for table in done["written"]:
         print(f"wrote {table}")
     return EXIT_OK

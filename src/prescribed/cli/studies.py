@@ -15,8 +15,9 @@ def reproduce(args) -> int:
 
     try:
         with claim(args.out, "reproduce", args.overwrite):
-            write_reproduction(Path(args.out), adaptive=not args.no_adaptive,
-                               tradeoff=not args.no_tradeoff)  # fmt: skip
+            write_reproduction(
+                Path(args.out), adaptive=not args.no_adaptive, tradeoff=not args.no_tradeoff
+            )
     except OSError as exc:
         raise out_error(args.out, exc) from None
     print(f"wrote {Path(args.out) / 'summary.md'}")
@@ -27,8 +28,9 @@ def large_angles(args) -> int:
     from ..reproduction.large_angles import default_laws, write_study
 
     if not 1 <= args.runs <= MAX_LARGE_ANGLE_RUNS:
-        raise InputError(f"--runs: must be an integer in [1, {MAX_LARGE_ANGLE_RUNS}], got "
-                         f"{args.runs}")  # fmt: skip
+        raise InputError(
+            f"--runs: must be an integer in [1, {MAX_LARGE_ANGLE_RUNS}], got {args.runs}"
+        )
     laws = default_laws()
     if args.controllers is not None:
         laws = law_names(args.controllers, "--controllers", None)

@@ -13,8 +13,10 @@ def studio(args) -> int:
 
     missing = missing_requirements()
     if missing:
-        raise InputError(f"studio: needs the optional extra ({', '.join(missing)} missing): "
-                         'pip install -e ".[studio]"')  # fmt: skip
+        raise InputError(
+            f"studio: needs the optional extra ({', '.join(missing)} missing): "
+            'pip install -e ".[studio]"'
+        )
     from ..scenario.schema import ScenarioError
     from ..studio import server
     from ..studio.runs import prepare
@@ -27,14 +29,18 @@ def studio(args) -> int:
     except ScenarioError as exc:
         raise InputError(f"{args.scenario}: {exc}") from None
     if not server.is_loopback(args.host):
-        print(f"prescribed studio: warning: --host {args.host} is not a loopback address; "
-              "anyone who can reach it and sees the token (sent unencrypted) can run simulations "
-              "here", file=sys.stderr)  # fmt: skip
+        print(
+            f"prescribed studio: warning: --host {args.host} is not a loopback address; "
+            "anyone who can reach it and sees the token (sent unencrypted) can run simulations "
+            "here",
+            file=sys.stderr,
+        )
     try:
         sock = server.bind(args.host, args.port)
     except OSError as exc:
-        raise InputError(f"--host {args.host} --port {args.port}: cannot listen: "
-                         f"{exc.strerror or exc}") from None  # fmt: skip
+        raise InputError(
+            f"--host {args.host} --port {args.port}: cannot listen: {exc.strerror or exc}"
+        ) from None
     folder = Path(args.scenario).resolve().parent if args.scenario else Path.cwd()
     server.serve(served, initial, sock, folder)
     return EXIT_OK

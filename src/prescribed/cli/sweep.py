@@ -49,14 +49,20 @@ def sweep(args) -> int:
         raise InputError(f"--workers: must be ≥ 1, got {args.workers}")
     if args.dask is not None:
         if not dask_address_ok(args.dask):
-            raise InputError('--dask: must be "local" or a scheduler address such as '
-                             f"tcp://host:8786 (tcp, tls, ucx or inproc), got {args.dask!r}")
+            raise InputError(
+                '--dask: must be "local" or a scheduler address such as '
+                f"tcp://host:8786 (tcp, tls, ucx or inproc), got {args.dask!r}"
+            )
         try:
             import distributed  # noqa: F401
         except ImportError:
             raise InputError('--dask: needs the optional extra: pip install -e ".[dask]"') from None
-    check_budget(args, sweep_estimate(plan), f"{args.sweep}: this sweep",
-                 "lower runs, trajectories or chunk, or shorten the base scenario")
+    check_budget(
+        args,
+        sweep_estimate(plan),
+        f"{args.sweep}: this sweep",
+        "lower runs, trajectories or chunk, or shorten the base scenario",
+    )
     with claim(args.out, "sweep", args.overwrite):
         return _run(args, plan)
 
@@ -78,8 +84,7 @@ def _run(args, plan) -> int:
     started = time.perf_counter()
     try:
         with time_limit(args.timeout, raise_on_stop=True):  # no chunk of timed-out runs kept
-            table = run_sweep(plan, out, resume=args.resume, workers=args.workers,
-                              dask=args.dask)  # fmt: skip
+            table = run_sweep(plan, out, resume=args.resume, workers=args.workers, dask=args.dask)
         elapsed = time.perf_counter() - started
         write_provenance(out, plan.provenance())
         if plan.flight:
@@ -95,13 +100,21 @@ def _run(args, plan) -> int:
     except BackendError as exc:  # backend = "lanes" for a batch the lanes cannot run
         raise InputError(f"{args.sweep}: backend: {exc}") from None
     except TimeLimitError as exc:
-        print(f"prescribed: {args.sweep}: {exc}; the chunks done are kept: run again with "
-              "--resume to finish", file=sys.stderr)  # fmt: skip
+        print(
+            f"prescribed: {args.sweep}: {exc}; the chunks done are kept: run again with "
+            "--resume to finish",
+            file=sys.stderr,
+        )
         return EXIT_TIMEOUT
-    report_faults(args.sweep, list(table["status"]),
-                  list(table["message"]) if "message" in table else [""] * len(table))
-    print(f"simulated in {elapsed:.1f} s ({len(table) / max(elapsed, 1e-9):.0f} runs/s, this "
-          f"session; compiling or loading the code took {warm:.1f} s before that); wrote "
-          f"{out / 'runs.parquet'} ({len(table)} runs) and "
-          f"{out / ('summary.md' if plan.flight else 'certificate.md')}")  # fmt: skip
+    report_faults(
+        args.sweep,
+        list(table["status"]),
+        list(table["message"]) if "message" in table else [""] * len(table),
+    )
+    print(
+        f"simulated in {elapsed:.1f} s ({len(table) / max(elapsed, 1e-9):.0f} runs/s, this "
+        f"session; compiling or loading the code took {warm:.1f} s before that); wrote "
+        f"{out / 'runs.parquet'} ({len(table)} runs) and "
+        f"{out / ('summary.md' if plan.flight else 'certificate.md')}"
+    )
     return EXIT_OK

@@ -49,8 +49,10 @@ class Backstepping:
         object.__setattr__(self, "after_ts", _after_ts(self.after_ts))
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """Eq. (21) with its after-ts branches at all times, into ``tau`` (N·m)."""
-        backstepping_torque(t, x, ref, -np.inf, 1.0, 1.0, p.c1, p.c2,
-                            p.after_ts == _CORRECTED, p.inertia, tau)  # fmt: skip
+        backstepping_torque(
+            t, x, ref, -np.inf, 1.0, 1.0, p.c1, p.c2, p.after_ts == _CORRECTED, p.inertia, tau
+        )

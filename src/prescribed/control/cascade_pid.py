@@ -73,8 +73,16 @@ class CascadePID:
     inertia: ArrayField = from_plant("inertia")
 
     def __post_init__(self):
-        for name in ("attitude_p", "rate_p", "rate_i", "rate_d", "rate_ff", "integrator_limit",
-                     "rate_max", "torque_limit"):  # fmt: skip
+        for name in (
+            "attitude_p",
+            "rate_p",
+            "rate_i",
+            "rate_d",
+            "rate_ff",
+            "integrator_limit",
+            "rate_max",
+            "torque_limit",
+        ):
             v = finite_vector(getattr(self, name), name)
             for x in v:
                 positive_scalar(x, name, allow_zero=name not in ("rate_max", "torque_limit"))
@@ -87,16 +95,24 @@ class CascadePID:
         """The cascade at time t; ``memory`` = (integral (3), previous rate (3), previous t)."""
         s_inv = rate_matrix_inverse_entries(x[0], x[1])
         kp = p.attitude_p
-        sp = matvec3(s_inv, ref[3] + kp[0] * (ref[0] - x[0]), ref[4] + kp[1] * (ref[1] - x[1]),
-                     ref[5] + kp[2] * (ref[2] - x[2]))  # fmt: skip
+        sp = matvec3(
+            s_inv,
+            ref[3] + kp[0] * (ref[0] - x[0]),
+            ref[4] + kp[1] * (ref[1] - x[1]),
+            ref[5] + kp[2] * (ref[2] - x[2]),
+        )
         dt = t - memory[M_PREV_T] if t > 0.0 else 0.0  # runs start at t = 0 with zero memory
         u0 = u1 = u2 = 0.0
         for i in range(3):
             rate_sp = min(max(sp[i], -p.rate_max[i]), p.rate_max[i])
             err = rate_sp - x[3 + i]
             accel = 0.0 if dt <= 0.0 else (x[3 + i] - memory[M_PREV_RATE + i]) / dt
-            u = (p.rate_p[i] * err + memory[M_INTEGRAL + i] - p.rate_d[i] * accel
-                 + p.rate_ff[i] * rate_sp)  # fmt: skip
+            u = (
+                p.rate_p[i] * err
+                + memory[M_INTEGRAL + i]
+                - p.rate_d[i] * accel
+                + p.rate_ff[i] * rate_sp
+            )
             if i == 0:
                 u0 = u
             elif i == 1:

@@ -81,6 +81,11 @@ def axis_torque(t, x, ref, p, axis, tau):
     ``axis(t, e, ė, Θ̈d, p)`` is a compiled function returning v for one axis.
     """
     e, e_dot = euler_errors(x, ref)
-    computed_torque(x, p.inertia, axis(t, e[0], e_dot[0], ref[6], p),
-                    axis(t, e[1], e_dot[1], ref[7], p), axis(t, e[2], e_dot[2], ref[8], p),
-                    tau)  # fmt: skip
+    computed_torque(
+        x,
+        p.inertia,
+        axis(t, e[0], e_dot[0], ref[6], p),
+        axis(t, e[1], e_dot[1], ref[7], p),
+        axis(t, e[2], e_dot[2], ref[8], p),
+        tau,
+    )

@@ -62,8 +62,9 @@ class FiniteTime:
         return self.a2 / (2.0 - self.a2)
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """Finite-time torque (N·m) into ``tau``."""
         axis_torque(t, x, ref, p, _axis, tau)
 

@@ -96,8 +96,10 @@ class FixedTime:
         if not (self.p < 1.0 < self.q):
             raise ValueError(f"p must satisfy 0 < p < 1 < q, got p={self.p}, q={self.q}")
         if self.p < 0.5:
-            raise ValueError(f"p must be ≥ 1/2, got p={self.p}: on the surface z = 0 the ideal "
-                             f"torque grows like |e|^(2p − 1), unbounded for p < 1/2")  # fmt: skip
+            raise ValueError(
+                f"p must be ≥ 1/2, got p={self.p}: on the surface z = 0 the ideal "
+                f"torque grows like |e|^(2p − 1), unbounded for p < 1/2"
+            )
 
     @property
     def settling_bound(self) -> float:
@@ -107,8 +109,9 @@ class FixedTime:
         the disturbance-free double integrator with an exact inertia model and
         ε → 0; not for disturbed runs.
         """
-        return (polyakov_bound(self.alpha1, self.beta1, self.p, self.q)
-                + polyakov_bound(self.alpha2, self.beta2, self.p, self.q))  # fmt: skip
+        return polyakov_bound(self.alpha1, self.beta1, self.p, self.q) + polyakov_bound(
+            self.alpha2, self.beta2, self.p, self.q
+        )
 
     @property
     def tight_settling_bound(self) -> float:
@@ -116,12 +119,14 @@ class FixedTime:
 
         Same conditions as :attr:`settling_bound`; never larger than it.
         """
-        return (least_fixed_time_bound(self.alpha1, self.beta1, self.p, self.q)
-                + least_fixed_time_bound(self.alpha2, self.beta2, self.p, self.q))  # fmt: skip
+        return least_fixed_time_bound(
+            self.alpha1, self.beta1, self.p, self.q
+        ) + least_fixed_time_bound(self.alpha2, self.beta2, self.p, self.q)
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """Fixed-time torque (N·m) into ``tau``."""
         axis_torque(t, x, ref, p, _axis, tau)
 
@@ -133,5 +138,6 @@ def _axis(t, e, e_dot, accel_ref, p):
     shaping = p.alpha1 * sig(e, pw) + p.beta1 * sig(e, qw)
     slope = p.alpha1 * pw * (a + p.epsilon) ** (pw - 1.0) + p.beta1 * qw * a ** (qw - 1.0)
     z = e_dot + shaping
-    return cascade_acceleration(accel_ref, e_dot, slope,
-                                p.alpha2 * sig(z, pw) + p.beta2 * sig(z, qw))  # fmt: skip
+    return cascade_acceleration(
+        accel_ref, e_dot, slope, p.alpha2 * sig(z, pw) + p.beta2 * sig(z, qw)
+    )

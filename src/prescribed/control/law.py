@@ -35,8 +35,14 @@ from ..blocks.entry import MEMORY, RECORD, block_function
 from ..blocks.spec import BlockSpec, Protocol
 
 #: The law protocol: ``torque(t, x, ref, p, memory, tau)``, returning 1 when it raised.
-LAW = Protocol("law", "torque", (("x", 6), ("ref", 9), ("p", RECORD), ("memory", MEMORY),
-                                 ("tau", 3)), outputs=("tau",), status=True, boundscheck=True)
+LAW = Protocol(
+    "law",
+    "torque",
+    (("x", 6), ("ref", 9), ("p", RECORD), ("memory", MEMORY), ("tau", 3)),
+    outputs=("tau",),
+    status=True,
+    boundscheck=True,
+)
 
 _Class = TypeVar("_Class", bound=type)
 _Obj = TypeVar("_Obj")
@@ -61,17 +67,24 @@ class LawSpec(BlockSpec):
 
 
 @overload
-def law(cls: _Class, *, memory_size: int = 0, compiled: bool = True,
-        euler_singular: bool = False) -> _Class: ...
+def law(
+    cls: _Class, *, memory_size: int = 0, compiled: bool = True, euler_singular: bool = False
+) -> _Class: ...
 
 
 @overload
-def law(cls: None = None, *, memory_size: int = 0, compiled: bool = True,
-        euler_singular: bool = False) -> Callable[[_Class], _Class]: ...
+def law(
+    cls: None = None, *, memory_size: int = 0, compiled: bool = True, euler_singular: bool = False
+) -> Callable[[_Class], _Class]: ...
 
 
-def law(cls: _Class | None = None, *, memory_size: int = 0, compiled: bool = True,
-        euler_singular: bool = False) -> _Class | Callable[[_Class], _Class]:  # fmt: skip
+def law(
+    cls: _Class | None = None,
+    *,
+    memory_size: int = 0,
+    compiled: bool = True,
+    euler_singular: bool = False,
+) -> _Class | Callable[[_Class], _Class]:
     """Register a frozen dataclass with a ``torque`` staticmethod as a control law.
 
     Use as ``@law`` or ``@law(memory_size=k, compiled=False)`` above
@@ -100,8 +113,9 @@ def law(cls: _Class | None = None, *, memory_size: int = 0, compiled: bool = Tru
         raise TypeError(f"memory_size must be an integer ≥ 0, got {memory_size!r}")
 
     def register(target: _Class) -> _Class:
-        spec = LawSpec(memory_size=memory_size, compiled=bool(compiled),
-                       euler_singular=bool(euler_singular))
+        spec = LawSpec(
+            memory_size=memory_size, compiled=bool(compiled), euler_singular=bool(euler_singular)
+        )
         return cast("_Class", LAW.register(target, spec))
 
     return register if cls is None else register(cls)
@@ -118,14 +132,19 @@ def require_law(obj: _Obj, what: str = "controller") -> _Obj:
     if is_law(obj):
         return obj
     if isinstance(obj, str):
-        raise TypeError(f"{what} must be a law, got str {obj!r}; use "
-                        f"prescribed.controller({obj!r})")  # fmt: skip
+        raise TypeError(
+            f"{what} must be a law, got str {obj!r}; use prescribed.controller({obj!r})"
+        )
     if isinstance(obj, type) and "__prescribed_law__" in obj.__dict__:
-        raise TypeError(f"{what} must be a law instance, got the class {obj.__qualname__}; "
-                        f"use {obj.__qualname__}()")  # fmt: skip
+        raise TypeError(
+            f"{what} must be a law instance, got the class {obj.__qualname__}; "
+            f"use {obj.__qualname__}()"
+        )
     missing = "" if not hasattr(obj, "law_id") else " (an integer law_id is not a law)"
-    raise TypeError(f"{what} must be an instance of a class registered with @prescribed.law, "
-                    f"got {type(obj).__name__}{missing}")  # fmt: skip
+    raise TypeError(
+        f"{what} must be an instance of a class registered with @prescribed.law, "
+        f"got {type(obj).__name__}{missing}"
+    )
 
 
 def spec_of(obj: object) -> LawSpec:
@@ -193,26 +212,35 @@ def _check_bounds(made: CompiledLaw, obj: object) -> None:
     ref = np.zeros(9)
     row = made.layout.row(obj)
     pointer = ctypes.c_void_p
-    raised = ENTRY_TYPE(made.address)(0.0, pointer(x.ctypes.data), pointer(ref.ctypes.data),
-                                      pointer(row.ctypes.data),
-                                      pointer(memory_buf.ctypes.data + 8 * _GUARD),
-                                      pointer(tau_buf.ctypes.data + 8 * _GUARD))  # fmt: skip
+    raised = ENTRY_TYPE(made.address)(
+        0.0,
+        pointer(x.ctypes.data),
+        pointer(ref.ctypes.data),
+        pointer(row.ctypes.data),
+        pointer(memory_buf.ctypes.data + 8 * _GUARD),
+        pointer(tau_buf.ctypes.data + 8 * _GUARD),
+    )
     if raised and isinstance(law_exception(made, 0.0, x, ref, row, np.zeros(m)), IndexError):
         # a user's law stopped by its bounds checks: where it indexes, without them
         record = np.frombuffer(row.tobytes(), dtype=made.layout.dtype)[0]
         with contextlib.suppress(IndexError):  # a user's law inside a built-in one: checked
-            _unchecked_torque(made.cls)(0.0, x, ref, record, memory_buf[_GUARD : _GUARD + m],
-                                        tau_buf[_GUARD : _GUARD + 3])  # fmt: skip
+            _unchecked_torque(made.cls)(
+                0.0, x, ref, record, memory_buf[_GUARD : _GUARD + m], tau_buf[_GUARD : _GUARD + 3]
+            )
     outside_tau = np.concatenate([tau_buf[:_GUARD], tau_buf[_GUARD + 3 :]])
     outside_memory = np.concatenate([memory_buf[:_GUARD], memory_buf[_GUARD + m :]])
     if np.any(outside_tau != _SENTINEL):
         raise TypeError(f"{made.cls.__qualname__}.torque writes outside tau[0:3]")
     if np.any(outside_memory != _SENTINEL):
-        raise TypeError(f"{made.cls.__qualname__}.torque writes outside its memory of {m} "
-                        "floats: declare memory_size in @law")  # fmt: skip
+        raise TypeError(
+            f"{made.cls.__qualname__}.torque writes outside its memory of {m} "
+            "floats: declare memory_size in @law"
+        )
     if raised and isinstance(law_exception(made, 0.0, x, ref, row, np.zeros(m)), IndexError):
-        raise TypeError(f"{made.cls.__qualname__}.torque writes outside tau[0:3] or its memory "
-                        f"of {m} floats, or reads outside x[0:6] or ref[0:9] (IndexError)")
+        raise TypeError(
+            f"{made.cls.__qualname__}.torque writes outside tau[0:3] or its memory "
+            f"of {m} floats, or reads outside x[0:6] or ref[0:9] (IndexError)"
+        )
 
 
 def _unchecked_torque(cls: type) -> Any:
@@ -255,5 +283,19 @@ def describe(obj: Any) -> str:
     return f"{type(obj).__name__}({', '.join(parts)})"
 
 
-__all__ = ["LAW", "CompiledLaw", "LawError", "LawSpec", "call_law", "class_spec", "compiled_law",
-           "deadline_of", "describe", "is_law", "law", "require_law", "spec_of", "where"]
+__all__ = [
+    "LAW",
+    "CompiledLaw",
+    "LawError",
+    "LawSpec",
+    "call_law",
+    "class_spec",
+    "compiled_law",
+    "deadline_of",
+    "describe",
+    "is_law",
+    "law",
+    "require_law",
+    "spec_of",
+    "where",
+]

@@ -12,5 +12,14 @@ from ..blocks.layout import (
     stack_rows,
 )
 
-__all__ = ["Layout", "check_defaults", "default_of", "default_shapes", "enum_code", "layout_of",
-           "plant_default", "records", "stack_rows"]
+__all__ = [
+    "Layout",
+    "check_defaults",
+    "default_of",
+    "default_shapes",
+    "enum_code",
+    "layout_of",
+    "plant_default",
+    "records",
+    "stack_rows",
+]

@@ -48,8 +48,14 @@ def inner_law(cls) -> type | None:
     return cls.__dict__.get("__prescribed_observed__")
 
 
-def with_observer(law_cls: type, observer: ObserverKind | str = "eso", *, name: str | None = None,
-                  doc: str | None = None, defaults: dict | None = None) -> type:  # fmt: skip
+def with_observer(
+    law_cls: type,
+    observer: ObserverKind | str = "eso",
+    *,
+    name: str | None = None,
+    doc: str | None = None,
+    defaults: dict | None = None,
+) -> type:
     """The law class ``law_cls`` with a disturbance observer attached (made once per arguments).
 
     Parameters
@@ -93,17 +99,24 @@ def with_observer(law_cls: type, observer: ObserverKind | str = "eso", *, name: 
     unknown = set(given) - fields - set(OBSERVER_FIELDS) - {model}
     if unknown:
         raise TypeError(f"{law_cls.__qualname__} has no field {sorted(unknown)[0]!r}")
-    own = {"observer": (ObserverKind, kind), "observer_order": (int, 3),
-           "observer_bandwidth": (float, 50.0),
-           "observer_lag": (float, from_plant("actuator_lag"))}  # fmt: skip
+    own = {
+        "observer": (ObserverKind, kind),
+        "observer_order": (int, 3),
+        "observer_bandwidth": (float, 50.0),
+        "observer_lag": (float, from_plant("actuator_lag")),
+    }
     if model not in fields:
         own[model] = (np.ndarray, from_plant("inertia"))
     types = {f.name: f.type for f in dataclasses.fields(law_cls)}
     metadata = {f.name: f.metadata for f in dataclasses.fields(law_cls)}  # tune ranges, …
-    extra: list = [(field, kind_, dataclasses.field(default=given.pop(field, value)))
-                   for field, (kind_, value) in own.items()]  # fmt: skip
-    extra += [(field, types[field], dataclasses.field(default=value, metadata=metadata[field]))
-              for field, value in given.items()]  # fmt: skip
+    extra: list = [
+        (field, kind_, dataclasses.field(default=given.pop(field, value)))
+        for field, (kind_, value) in own.items()
+    ]
+    extra += [
+        (field, types[field], dataclasses.field(default=value, metadata=metadata[field]))
+        for field, value in given.items()
+    ]
     torque = _torque(law_cls, spec.compiled, model == "inertia")
     added = model if model not in fields else None
 
@@ -118,17 +131,25 @@ def with_observer(law_cls: type, observer: ObserverKind | str = "eso", *, name: 
         return _rebuild, (law_cls, kind.value, name, defaults, values)
 
     title = name or f"{law_cls.__name__}WithObserver"
-    namespace = {"torque": staticmethod(torque), "__post_init__": post_init,
-                 "__reduce__": reduce,
-                 "__doc__": doc or f"{law_cls.__name__} with a disturbance observer "
-                 "(see prescribed.control.observed)."}  # fmt: skip
-    made = dataclasses.make_dataclass(title, extra, bases=(law_cls,), frozen=True, eq=False,
-                                      namespace=namespace)  # fmt: skip
+    namespace = {
+        "torque": staticmethod(torque),
+        "__post_init__": post_init,
+        "__reduce__": reduce,
+        "__doc__": doc
+        or f"{law_cls.__name__} with a disturbance observer (see prescribed.control.observed).",
+    }
+    made = dataclasses.make_dataclass(
+        title, extra, bases=(law_cls,), frozen=True, eq=False, namespace=namespace
+    )
     setattr(made, "__prescribed_observed__", law_cls)  # noqa: B010  (read by inner_law)
     setattr(made, "__prescribed_depends__", (law_cls,))  # noqa: B010  (read by prescribed.blocks.compile)
     _place(made, law_cls, name, kind, key[3])
-    registered = law(made, memory_size=OBSERVER_MEMORY + spec.memory_size, compiled=spec.compiled,
-                     euler_singular=spec.euler_singular)
+    registered = law(
+        made,
+        memory_size=OBSERVER_MEMORY + spec.memory_size,
+        compiled=spec.compiled,
+        euler_singular=spec.euler_singular,
+    )
     _MADE[key] = registered
     return registered
 
@@ -163,8 +184,9 @@ def _torque(law_cls, compiled: bool, shared_inertia: bool):
 
     def torque(t, x, ref, p, memory, tau):
         J = model(p)
-        f0, f1, f2 = estimate(t, x, p.observer, p.observer_order, p.observer_bandwidth,
-                              p.observer_lag, J, memory)  # fmt: skip
+        f0, f1, f2 = estimate(
+            t, x, p.observer, p.observer_order, p.observer_bandwidth, p.observer_lag, J, memory
+        )
         inner(t, x, ref, p, memory[OBSERVER_MEMORY:], tau)
         tau[0] -= f0
         tau[1] -= f1
@@ -181,8 +203,7 @@ def _rebuild(law_cls, kind, name, defaults, values):
 def spec_of_class(cls):
     """The LawSpec of a law class (TypeError if it is not one)."""
     if not (isinstance(cls, type) and "__prescribed_law__" in cls.__dict__):
-        raise TypeError(f"with_observer needs a class registered with @prescribed.law, got "
-                        f"{cls!r}")  # fmt: skip
+        raise TypeError(f"with_observer needs a class registered with @prescribed.law, got {cls!r}")
     return class_spec(cls)
 
 
@@ -210,20 +231,24 @@ def check_observer(obj, added_model: str | None = "inertia") -> None:
     kind = enum_member(ObserverKind, obj.observer, "observer")
     object.__setattr__(obj, "observer", kind)
     order = obj.observer_order
-    if isinstance(order, bool) or not isinstance(order, int | np.integer) or (
-        order not in ESO_ORDERS
+    if (
+        isinstance(order, bool)
+        or not isinstance(order, int | np.integer)
+        or (order not in ESO_ORDERS)
     ):
-        raise ValueError(f"observer_order must be one of {', '.join(map(str, ESO_ORDERS))}, "
-                         f"got {order!r}")  # fmt: skip
+        raise ValueError(
+            f"observer_order must be one of {', '.join(map(str, ESO_ORDERS))}, got {order!r}"
+        )
     object.__setattr__(obj, "observer_order", int(order))
-    object.__setattr__(obj, "observer_bandwidth",
-                       positive_scalar(obj.observer_bandwidth, "observer_bandwidth"))
+    object.__setattr__(
+        obj, "observer_bandwidth", positive_scalar(obj.observer_bandwidth, "observer_bandwidth")
+    )
     if not is_from_plant(obj.observer_lag):  # a marker is set when the law is bound
-        object.__setattr__(obj, "observer_lag", positive_scalar(obj.observer_lag, "observer_lag",
-                                                                allow_zero=True))
+        object.__setattr__(
+            obj, "observer_lag", positive_scalar(obj.observer_lag, "observer_lag", allow_zero=True)
+        )
     if added_model is not None and not is_from_plant(getattr(obj, added_model)):
-        object.__setattr__(obj, added_model, inertia_matrix(getattr(obj, added_model),
-                                                            added_model))
+        object.__setattr__(obj, added_model, inertia_matrix(getattr(obj, added_model), added_model))
 
 
 __all__ = ["OBSERVER_FIELDS", "check_observer", "inner_law", "with_observer"]

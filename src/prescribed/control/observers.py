@@ -264,9 +264,11 @@ def estimate(t, x, kind, order, bandwidth, lag, inertia, memory):
                     states[i * n + r] = scratch[r]
             memory[M_TIME] = t  # advanced to t: a second call at t changes nothing
     period = memory[M_KEY]  # the last period (0 before the first update): the coming one's length
-    return (_output(kind, n, bandwidth, period, states, h, 0),
-            _output(kind, n, bandwidth, period, states, h, 1),
-            _output(kind, n, bandwidth, period, states, h, 2))  # fmt: skip
+    return (
+        _output(kind, n, bandwidth, period, states, h, 0),
+        _output(kind, n, bandwidth, period, states, h, 1),
+        _output(kind, n, bandwidth, period, states, h, 2),
+    )
 
 
 @jit(inline="always")
@@ -303,5 +305,13 @@ def transfer(kind: ObserverKind, order: int, bandwidth: float, frequency):
     return numerator / (s + bandwidth) ** order
 
 
-__all__ = ["ESO_ORDERS", "OBSERVER_MEMORY", "ObserverKind", "eso_gains", "eso_transition",
-           "estimate", "record", "transfer"]
+__all__ = [
+    "ESO_ORDERS",
+    "OBSERVER_MEMORY",
+    "ObserverKind",
+    "eso_gains",
+    "eso_transition",
+    "estimate",
+    "record",
+    "transfer",
+]

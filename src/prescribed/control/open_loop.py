@@ -17,8 +17,9 @@ class ZeroTorque:
     """τ ≡ 0: the torque-free (or disturbance-driven) rigid body."""
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """Write τ = 0 into ``tau``."""
         tau[0] = 0.0
         tau[1] = 0.0

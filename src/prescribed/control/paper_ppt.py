@@ -100,11 +100,13 @@ class PaperPPT:
         object.__setattr__(self, "after_ts", _after_ts(self.after_ts))
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """Eqs. (17) and (21), written into ``tau`` (N·m)."""
-        backstepping_torque(t, x, ref, p.ts, p.eta1, p.eta2, p.c1, p.c2,
-                            p.after_ts == _CORRECTED, p.inertia, tau)  # fmt: skip
+        backstepping_torque(
+            t, x, ref, p.ts, p.eta1, p.eta2, p.c1, p.c2, p.after_ts == _CORRECTED, p.inertia, tau
+        )
 
 
 @jit(inline="always")
@@ -158,9 +160,13 @@ def virtual_control(t, x, ref, ts, eta1, c1, corrected):
     b = matvec3(s_inv_dot, v[0], v[1], v[2])
     c = matvec3(s_inv, v_dot[0], v_dot[1], v_dot[2])
     return (
-        a[0] + w[0], a[1] + w[1], a[2] + w[2],
-        b[0] + c[0] + w_dot[0], b[1] + c[1] + w_dot[1], b[2] + c[2] + w_dot[2],
-    )  # fmt: skip
+        a[0] + w[0],
+        a[1] + w[1],
+        a[2] + w[2],
+        b[0] + c[0] + w_dot[0],
+        b[1] + c[1] + w_dot[1],
+        b[2] + c[2] + w_dot[2],
+    )
 
 
 @jit(inline="always")

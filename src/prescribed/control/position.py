@@ -68,9 +68,12 @@ from ..blocks.spec import BlockSpec, Protocol
 from ..model.rotors import GRAVITY
 
 #: The position-controller protocol: ``command(t, state, traj, p, memory, out)``.
-POSITION = Protocol("position", "command", (("state", 13), ("traj", 18), ("p", RECORD),
-                                            ("memory", MEMORY), ("out", 13)),
-                    outputs=("out",))  # fmt: skip
+POSITION = Protocol(
+    "position",
+    "command",
+    (("state", 13), ("traj", 18), ("p", RECORD), ("memory", MEMORY), ("out", 13)),
+    outputs=("out",),
+)
 
 #: The C signature of a position controller's entry point.
 ENTRY_TYPE = POSITION.entry_type
@@ -104,8 +107,9 @@ def position(cls=None, *, memory_size: int = 0, compiled: bool = True):
         raise TypeError(f"memory_size must be an integer ≥ 0, got {memory_size!r}")
 
     def register(target):
-        return POSITION.register(target, PositionSpec(memory_size=memory_size,
-                                                      compiled=bool(compiled)))
+        return POSITION.register(
+            target, PositionSpec(memory_size=memory_size, compiled=bool(compiled))
+        )
 
     return register if cls is None else register(cls)
 
@@ -114,8 +118,10 @@ def require_position(obj):
     """Return ``obj`` if it is a registered position controller, else a TypeError."""
     if POSITION.is_block(obj):
         return obj
-    raise TypeError("position controller must be an instance of a class registered with "
-                    f"@position (SE3Position, PX4Position), got {type(obj).__name__}")  # fmt: skip
+    raise TypeError(
+        "position controller must be an instance of a class registered with "
+        f"@position (SE3Position, PX4Position), got {type(obj).__name__}"
+    )
 
 
 def compiled_position(obj) -> CompiledBlock:
@@ -134,17 +140,24 @@ def command(obj, t, state, traj, memory=None) -> np.ndarray:
     size = compiled.memory_size
     if memory is None:
         memory = np.zeros(size)
-    elif not (isinstance(memory, np.ndarray) and memory.dtype == np.float64
-              and memory.shape == (size,) and memory.flags.c_contiguous):  # fmt: skip
+    elif not (
+        isinstance(memory, np.ndarray)
+        and memory.dtype == np.float64
+        and memory.shape == (size,)
+        and memory.flags.c_contiguous
+    ):
         raise ValueError(f"memory must be a C-contiguous float64 array of shape ({size},)")
     arrays = [np.ascontiguousarray(state, dtype=float), np.ascontiguousarray(traj, dtype=float)]
     out = np.zeros(13)
     scratch = memory if size else np.zeros(1)
-    ENTRY_TYPE(compiled.address)(float(t), ctypes.c_void_p(arrays[0].ctypes.data),
-                                 ctypes.c_void_p(arrays[1].ctypes.data),
-                                 ctypes.c_void_p(row.ctypes.data),
-                                 ctypes.c_void_p(scratch.ctypes.data),
-                                 ctypes.c_void_p(out.ctypes.data))  # fmt: skip
+    ENTRY_TYPE(compiled.address)(
+        float(t),
+        ctypes.c_void_p(arrays[0].ctypes.data),
+        ctypes.c_void_p(arrays[1].ctypes.data),
+        ctypes.c_void_p(row.ctypes.data),
+        ctypes.c_void_p(scratch.ctypes.data),
+        ctypes.c_void_p(out.ctypes.data),
+    )
     compiled.raise_errors()
     return out
 
@@ -167,8 +180,11 @@ def _dot(a, b):
 @jit(inline="always")
 def _combine(ka, a, kb, b, kc, c):
     """ka a + kb b + kc c of 3-tuples."""
-    return (ka * a[0] + kb * b[0] + kc * c[0], ka * a[1] + kb * b[1] + kc * c[1],
-            ka * a[2] + kb * b[2] + kc * c[2])
+    return (
+        ka * a[0] + kb * b[0] + kc * c[0],
+        ka * a[1] + kb * b[1] + kc * c[1],
+        ka * a[2] + kb * b[2] + kc * c[2],
+    )
 
 
 @jit(inline="always")
@@ -263,10 +279,14 @@ class SE3Position:
     def command(t, state, traj, p, memory, out):
         """u₁, Θd, Θ̇d, Θ̈d and ω_d into ``out`` (13,); keeps no memory."""
         m = p.mass
-        f = (m * (-p.kp[0] * (state[0] - traj[0]) - p.kd[0] * (state[3] - traj[3]) + traj[6]),
-             m * (-p.kp[1] * (state[1] - traj[1]) - p.kd[1] * (state[4] - traj[4]) + traj[7]),
-             m * (-p.kp[2] * (state[2] - traj[2]) - p.kd[2] * (state[5] - traj[5]) + traj[8]
-                  + GRAVITY))  # fmt: skip
+        f = (
+            m * (-p.kp[0] * (state[0] - traj[0]) - p.kd[0] * (state[3] - traj[3]) + traj[6]),
+            m * (-p.kp[1] * (state[1] - traj[1]) - p.kd[1] * (state[4] - traj[4]) + traj[7]),
+            m
+            * (
+                -p.kp[2] * (state[2] - traj[2]) - p.kd[2] * (state[5] - traj[5]) + traj[8] + GRAVITY
+            ),
+        )
         fd = (m * traj[9], m * traj[10], m * traj[11])
         fdd = (m * traj[12], m * traj[13], m * traj[14])
         w, x, y, z = state[6], state[7], state[8], state[9]

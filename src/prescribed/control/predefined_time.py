@@ -76,9 +76,11 @@ class PredefinedTime:
         freeze_fields(self, positive=("t1", "t2", "p", "epsilon"))
         if self.p > 0.5:
             jump = ", and at p = 1 φ jumps at e = 0" if self.p == 1.0 else ""
-            raise ValueError(f"p must be in (0, 1/2], got p={self.p}: on the surface z = 0 "
-                             f"the ideal torque grows like |e|^(1 − 2p), unbounded for "
-                             f"p > 1/2{jump}")  # fmt: skip
+            raise ValueError(
+                f"p must be in (0, 1/2], got p={self.p}: on the surface z = 0 "
+                f"the ideal torque grows like |e|^(1 − 2p), unbounded for "
+                f"p > 1/2{jump}"
+            )
 
     @property
     def settling_bound(self) -> float:
@@ -90,8 +92,9 @@ class PredefinedTime:
         return self.t1 + self.t2
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """Predefined-time torque (N·m) into ``tau``."""
         axis_torque(t, x, ref, p, _axis, tau)
 

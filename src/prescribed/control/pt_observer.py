@@ -55,8 +55,14 @@ PTObserver = with_observer(
     "after_ts, inertia) and of the observer (observer, observer_order, observer_bandwidth "
     "in rad/s, observer_lag in s); see :mod:`prescribed.control.pt_observer` for the "
     "sources and the reasoning behind the defaults.",
-    defaults={"k1": 1.0, "k2": 1.0, "min_time_to_go": 0.05, "after_ts": AfterDeadline.KEEP,
-              "observer_order": 3, "observer_bandwidth": 100.0},
-)  # fmt: skip
+    defaults={
+        "k1": 1.0,
+        "k2": 1.0,
+        "min_time_to_go": 0.05,
+        "after_ts": AfterDeadline.KEEP,
+        "observer_order": 3,
+        "observer_bandwidth": 100.0,
+    },
+)
 
 __all__ = ["PTObserver"]

@@ -115,10 +115,13 @@ class PTScaling:
         if self.min_time_to_go >= self.ts:
             raise ValueError(f"min_time_to_go must be < ts ({self.ts}), got {self.min_time_to_go}")
         if self.min_time_to_go == 0.0 and self.h != 1.0 and self.h < 2.0:
-            warnings.warn(f"h={self.h} with min_time_to_go = 0: the ideal torque grows like "
-                          f"(ts − t)^(h − 2) as t → ts; it stays bounded only for h = 1 or "
-                          f"h ≥ 2, or with min_time_to_go > 0", UnboundedTorqueWarning,
-                          stacklevel=3)  # fmt: skip
+            warnings.warn(
+                f"h={self.h} with min_time_to_go = 0: the ideal torque grows like "
+                f"(ts − t)^(h − 2) as t → ts; it stays bounded only for h = 1 or "
+                f"h ≥ 2, or with min_time_to_go > 0",
+                UnboundedTorqueWarning,
+                stacklevel=3,
+            )
 
     @property
     def deadline(self) -> float:
@@ -131,8 +134,9 @@ class PTScaling:
         return self.h / self.min_time_to_go if self.min_time_to_go > 0.0 else np.inf
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """Prescribed-time scaling torque (N·m) into ``tau``."""
         axis_torque(t, x, ref, p, _axis, tau)
 

@@ -117,10 +117,20 @@ class PX4Version(enum.Enum):
 #: The defaults that differ between versions, for the fields left at NaN (gains 1/s, cutoffs
 #: Hz, MC_REF_W_N rad/s; 0 for what a version does not have).
 VERSION_DEFAULTS = {
-    PX4Version.V1_15: {"MC_ROLL_P": 6.5, "MC_PITCH_P": 6.5, "IMU_DGYRO_CUTOFF": 30.0,
-                       "MC_YAW_TQ_CUTOFF": 0.0, "MC_REF_W_N": 0.0},
-    PX4Version.MAIN: {"MC_ROLL_P": 4.0, "MC_PITCH_P": 4.0, "IMU_DGYRO_CUTOFF": 20.0,
-                      "MC_YAW_TQ_CUTOFF": 2.0, "MC_REF_W_N": 50.0},
+    PX4Version.V1_15: {
+        "MC_ROLL_P": 6.5,
+        "MC_PITCH_P": 6.5,
+        "IMU_DGYRO_CUTOFF": 30.0,
+        "MC_YAW_TQ_CUTOFF": 0.0,
+        "MC_REF_W_N": 0.0,
+    },
+    PX4Version.MAIN: {
+        "MC_ROLL_P": 4.0,
+        "MC_PITCH_P": 4.0,
+        "IMU_DGYRO_CUTOFF": 20.0,
+        "MC_YAW_TQ_CUTOFF": 2.0,
+        "MC_REF_W_N": 50.0,
+    },
 }
 #: The rate loop's Δt clamp, s (MulticopterRateControl::Run).
 RATE_DT_MIN, RATE_DT_MAX = 0.000125, 0.02
@@ -134,7 +144,15 @@ REF_W_N_MIN = 0.1
 # saturation flags of the last torque (3), reference attitude q_ref (4), the reference model's
 # rate correction ω_c (3) and commanded rate ω_cmd (3).
 M_INTEGRAL, M_PREV_RATE, M_DTERM, M_GYRO, M_YAW_LPF, M_PREV_T, M_CALLS, M_SATURATION = (
-    0, 3, 6, 9, 15, 16, 17, 18)  # fmt: skip
+    0,
+    3,
+    6,
+    9,
+    15,
+    16,
+    17,
+    18,
+)
 M_Q_REF, M_CORRECTION, M_COMMAND = 21, 25, 28
 MEMORY_SIZE = 31
 
@@ -149,8 +167,9 @@ def _rate_axis(i, rate_sp, limit, gains, dt, rate, accel, memory):
     rate_sp = min(max(rate_sp, -limit), limit)
     err = rate_sp - rate
     out = k * kp * err + memory[M_INTEGRAL + i] - k * kd * accel + kff * rate_sp
-    memory[M_INTEGRAL + i] = integrator_step(memory[M_INTEGRAL + i], err, k * ki,
-                                             integrator_limit, dt, memory[M_SATURATION + i])
+    memory[M_INTEGRAL + i] = integrator_step(
+        memory[M_INTEGRAL + i], err, k * ki, integrator_limit, dt, memory[M_SATURATION + i]
+    )
     return out
 
 
@@ -173,10 +192,10 @@ def _gyro(i, x, calls, dt, cutoff, memory):
     if calls == 1:  # the first rate: the delays set at rest at the first sample
         memory[g] = butterworth2_steady_delay(coefficients, memory[M_PREV_RATE + i])
         memory[g + 1] = memory[g]
-    rate, memory[g], memory[g + 1] = butterworth2_apply(coefficients, x[3 + i], memory[g],
-                                                        memory[g + 1])  # fmt: skip
-    accel = angular_acceleration(rate, memory[M_PREV_RATE + i], memory[M_DTERM + i], dt,
-                                 cutoff[1])  # fmt: skip
+    rate, memory[g], memory[g + 1] = butterworth2_apply(
+        coefficients, x[3 + i], memory[g], memory[g + 1]
+    )
+    accel = angular_acceleration(rate, memory[M_PREV_RATE + i], memory[M_DTERM + i], dt, cutoff[1])
     memory[M_DTERM + i] = accel
     memory[M_PREV_RATE + i] = rate
     return rate, accel
@@ -271,13 +290,30 @@ class PX4Attitude:
         for name, value in VERSION_DEFAULTS[version].items():
             if math.isnan(float(getattr(self, name))):
                 object.__setattr__(self, name, value)
-        non_negative = ["MC_ROLL_P", "MC_PITCH_P", "MC_YAW_P", "MC_YAW_TQ_CUTOFF",
-                        "IMU_GYRO_CUTOFF", "IMU_DGYRO_CUTOFF", "MC_REF_W_N", "MC_REF_FF_MAX",
-                        "rotor_speed_min", "MC_RR_INT_LIM", "MC_PR_INT_LIM",
-                        "MC_YR_INT_LIM"]  # fmt: skip
-        positive = ["MC_ROLLRATE_MAX", "MC_PITCHRATE_MAX", "MC_YAWRATE_MAX", "rotor_arm_length",
-                    "rotor_lift_coefficient", "rotor_drag_coefficient", "rotor_speed_max",
-                    "vehicle_mass"]  # fmt: skip
+        non_negative = [
+            "MC_ROLL_P",
+            "MC_PITCH_P",
+            "MC_YAW_P",
+            "MC_YAW_TQ_CUTOFF",
+            "IMU_GYRO_CUTOFF",
+            "IMU_DGYRO_CUTOFF",
+            "MC_REF_W_N",
+            "MC_REF_FF_MAX",
+            "rotor_speed_min",
+            "MC_RR_INT_LIM",
+            "MC_PR_INT_LIM",
+            "MC_YR_INT_LIM",
+        ]
+        positive = [
+            "MC_ROLLRATE_MAX",
+            "MC_PITCHRATE_MAX",
+            "MC_YAWRATE_MAX",
+            "rotor_arm_length",
+            "rotor_lift_coefficient",
+            "rotor_drag_coefficient",
+            "rotor_speed_max",
+            "vehicle_mass",
+        ]
         for axis in ("ROLL", "PITCH", "YAW"):
             non_negative += [f"MC_{axis}RATE_{g}" for g in _RATE_FIELDS if g != "K"]
             positive.append(f"MC_{axis}RATE_K")
@@ -290,8 +326,17 @@ class PX4Attitude:
             raise ValueError(f"MC_YAW_WEIGHT must be in [0, 1], got {self.MC_YAW_WEIGHT}")
         if self.MC_REF_FF != self.MC_REF_FF or not 0.0 <= self.MC_REF_FF <= 1.0:
             raise ValueError(f"MC_REF_FF must be in [0, 1], got {self.MC_REF_FF}")
-        _check_rotors(*(resolved(getattr(self, name)) for name in (
-            "rotor_speed_min", "rotor_speed_max", "rotor_lift_coefficient", "vehicle_mass")))
+        _check_rotors(
+            *(
+                resolved(getattr(self, name))
+                for name in (
+                    "rotor_speed_min",
+                    "rotor_speed_max",
+                    "rotor_lift_coefficient",
+                    "vehicle_mass",
+                )
+            )
+        )
 
     @staticmethod
     def torque(t, x, ref, p, memory, tau):
@@ -304,14 +349,13 @@ class PX4Attitude:
         q_s = qd
         feed = (0.0, 0.0, 0.0)  # the rate fed forward, body frame (rad/s)
         if p.MC_REF_W_N > 0.0:
-            q_ref = (memory[M_Q_REF], memory[M_Q_REF + 1], memory[M_Q_REF + 2],
-                     memory[M_Q_REF + 3])  # fmt: skip
-            correction = (memory[M_CORRECTION], memory[M_CORRECTION + 1],
-                          memory[M_CORRECTION + 2])  # fmt: skip
+            q_ref = (memory[M_Q_REF], memory[M_Q_REF + 1], memory[M_Q_REF + 2], memory[M_Q_REF + 3])
+            correction = (memory[M_CORRECTION], memory[M_CORRECTION + 1], memory[M_CORRECTION + 2])
             command = (0.0, 0.0, 0.0)
             if calls > 0.0 and step > 0.0:
                 q_ref, correction, command = reference_model_step(
-                    q_ref, correction, qd, ref[5], max(p.MC_REF_W_N, REF_W_N_MIN), step)
+                    q_ref, correction, qd, ref[5], max(p.MC_REF_W_N, REF_W_N_MIN), step
+                )
             else:  # the first set-point (or Δt ≤ 0) snaps the model to it
                 q_ref, correction = qd, (0.0, 0.0, 0.0)
             for i in range(4):
@@ -324,40 +368,69 @@ class PX4Attitude:
             cmd = quat_rotate(q_rel, command)
             ff = quat_rotate(q_rel, correction)
             ff_max = np.radians(p.MC_REF_FF_MAX)
-            feed = (cmd[0] + _clipped(p.MC_REF_FF * ff[0], ff_max),
-                    cmd[1] + _clipped(p.MC_REF_FF * ff[1], ff_max),
-                    cmd[2] + _clipped(p.MC_REF_FF * ff[2], ff_max))  # fmt: skip
+            feed = (
+                cmd[0] + _clipped(p.MC_REF_FF * ff[0], ff_max),
+                cmd[1] + _clipped(p.MC_REF_FF * ff[1], ff_max),
+                cmd[2] + _clipped(p.MC_REF_FF * ff[2], ff_max),
+            )
         else:  # 1.15: the yaw rate about the world z-axis, in the body frame
             yaw_axis = body_z_in_world(quat_conjugate(q))
             feed = (yaw_axis[0] * ref[5], yaw_axis[1] * ref[5], yaw_axis[2] * ref[5])
         e = attitude_error(q, q_s, p.MC_YAW_WEIGHT)
         yaw_p = p.MC_YAW_P / p.MC_YAW_WEIGHT if p.MC_YAW_WEIGHT > 1e-4 else p.MC_YAW_P
-        limits = (np.radians(p.MC_ROLLRATE_MAX), np.radians(p.MC_PITCHRATE_MAX),
-                  np.radians(p.MC_YAWRATE_MAX))  # fmt: skip
-        sp = (p.MC_ROLL_P * e[0] + feed[0], p.MC_PITCH_P * e[1] + feed[1],
-              yaw_p * e[2] + feed[2])  # fmt: skip
+        limits = (
+            np.radians(p.MC_ROLLRATE_MAX),
+            np.radians(p.MC_PITCHRATE_MAX),
+            np.radians(p.MC_YAWRATE_MAX),
+        )
+        sp = (p.MC_ROLL_P * e[0] + feed[0], p.MC_PITCH_P * e[1] + feed[1], yaw_p * e[2] + feed[2])
         gyro_dt = min(max(step, GYRO_DT_MIN), GYRO_DT_MAX)
         cutoff = (p.IMU_GYRO_CUTOFF, p.IMU_DGYRO_CUTOFF)
         w0, a0 = _gyro(0, x, calls, gyro_dt, cutoff, memory)
         w1, a1 = _gyro(1, x, calls, gyro_dt, cutoff, memory)
         w2, a2 = _gyro(2, x, calls, gyro_dt, cutoff, memory)
-        gains = ((p.MC_ROLLRATE_P, p.MC_ROLLRATE_I, p.MC_ROLLRATE_D, p.MC_ROLLRATE_FF,
-                  p.MC_ROLLRATE_K, p.MC_RR_INT_LIM),
-                 (p.MC_PITCHRATE_P, p.MC_PITCHRATE_I, p.MC_PITCHRATE_D, p.MC_PITCHRATE_FF,
-                  p.MC_PITCHRATE_K, p.MC_PR_INT_LIM),
-                 (p.MC_YAWRATE_P, p.MC_YAWRATE_I, p.MC_YAWRATE_D, p.MC_YAWRATE_FF,
-                  p.MC_YAWRATE_K, p.MC_YR_INT_LIM))  # fmt: skip
+        gains = (
+            (
+                p.MC_ROLLRATE_P,
+                p.MC_ROLLRATE_I,
+                p.MC_ROLLRATE_D,
+                p.MC_ROLLRATE_FF,
+                p.MC_ROLLRATE_K,
+                p.MC_RR_INT_LIM,
+            ),
+            (
+                p.MC_PITCHRATE_P,
+                p.MC_PITCHRATE_I,
+                p.MC_PITCHRATE_D,
+                p.MC_PITCHRATE_FF,
+                p.MC_PITCHRATE_K,
+                p.MC_PR_INT_LIM,
+            ),
+            (
+                p.MC_YAWRATE_P,
+                p.MC_YAWRATE_I,
+                p.MC_YAWRATE_D,
+                p.MC_YAWRATE_FF,
+                p.MC_YAWRATE_K,
+                p.MC_YR_INT_LIM,
+            ),
+        )
         c0 = _rate_axis(0, sp[0], limits[0], gains[0], dt, w0, a0, memory)
         c1 = _rate_axis(1, sp[1], limits[1], gains[1], dt, w1, a1, memory)
-        c2 = alpha_filter(memory[M_YAW_LPF], _rate_axis(2, sp[2], limits[2], gains[2], dt, w2,
-                                                        a2, memory), dt,
-                          p.MC_YAW_TQ_CUTOFF)  # fmt: skip
+        c2 = alpha_filter(
+            memory[M_YAW_LPF],
+            _rate_axis(2, sp[2], limits[2], gains[2], dt, w2, a2, memory),
+            dt,
+            p.MC_YAW_TQ_CUTOFF,
+        )
         memory[M_YAW_LPF] = c2
         span = p.rotor_speed_max * p.rotor_speed_max - p.rotor_speed_min * p.rotor_speed_min
-        b = effectiveness(p.rotor_arm_length, p.rotor_lift_coefficient, p.rotor_drag_coefficient,
-                          span)  # fmt: skip
-        hover = hover_command(b, hover_thrust_above_min(p.vehicle_mass, p.rotor_lift_coefficient,
-                                                        p.rotor_speed_min))  # fmt: skip
+        b = effectiveness(
+            p.rotor_arm_length, p.rotor_lift_coefficient, p.rotor_drag_coefficient, span
+        )
+        hover = hover_command(
+            b, hover_thrust_above_min(p.vehicle_mass, p.rotor_lift_coefficient, p.rotor_speed_min)
+        )
         flags = saturation_flags(b, hover, c0, c1, c2)
         per_unit = torque_per_unit(b)
         tau[0], tau[1], tau[2] = c0 * per_unit[0], c1 * per_unit[1], c2 * per_unit[2]
@@ -370,9 +443,12 @@ class PX4Attitude:
 def _check_rotors(speed_min, speed_max, lift, mass):
     """Raise ValueError unless the rotors' speed range can hover the mass (kg)."""
     if speed_min >= speed_max:
-        raise ValueError(f"rotor_speed_min must be < rotor_speed_max, got "
-                         f"{speed_min} ≥ {speed_max}")  # fmt: skip
+        raise ValueError(
+            f"rotor_speed_min must be < rotor_speed_max, got {speed_min} ≥ {speed_max}"
+        )
     hover = hover_thrust_above_min(mass, lift, speed_min)
     if not 0.0 < hover < 4.0 * lift * (speed_max**2 - speed_min**2):
-        raise ValueError(f"vehicle_mass must be a mass the rotors can hover: m·g = "
-                         f"{mass * GRAVITY:.4g} N is outside their thrust range")
+        raise ValueError(
+            f"vehicle_mass must be a mass the rotors can hover: m·g = "
+            f"{mass * GRAVITY:.4g} N is outside their thrust range"
+        )

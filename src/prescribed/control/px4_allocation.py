@@ -94,8 +94,12 @@ def torque_per_unit(b):
 def hover_command(b, thrust):
     """u_i at thrust ``thrust`` (N above the thrust at W_min) and zero torque: pinv(B) (F, 0)."""
     n0 = _row_norm2(b[0])
-    return (b[0][0] / n0 * thrust, b[0][1] / n0 * thrust, b[0][2] / n0 * thrust,
-            b[0][3] / n0 * thrust)  # fmt: skip
+    return (
+        b[0][0] / n0 * thrust,
+        b[0][1] / n0 * thrust,
+        b[0][2] / n0 * thrust,
+        b[0][3] / n0 * thrust,
+    )
 
 
 @jit(inline="always")
@@ -120,8 +124,12 @@ def saturation_flags(b, hover, c0, c1, c2):
     n1, n2, n3 = _row_norm2(b[1]), _row_norm2(b[2]), _row_norm2(b[3])
     a0 = a1 = a2 = 0.0
     for i in range(4):
-        u = (hover[i] + _mix_entry(b[1][i], n1, s[1]) * c0 + _mix_entry(b[2][i], n2, s[2]) * c1
-             + _mix_entry(b[3][i], n3, s[3]) * c2)  # fmt: skip
+        u = (
+            hover[i]
+            + _mix_entry(b[1][i], n1, s[1]) * c0
+            + _mix_entry(b[2][i], n2, s[2]) * c1
+            + _mix_entry(b[3][i], n3, s[3]) * c2
+        )
         u = min(max(u, 0.0), 1.0)
         a0 += b[1][i] * u
         a1 += b[2][i] * u
@@ -129,8 +137,11 @@ def saturation_flags(b, hover, c0, c1, c2):
     d0, d1, d2 = c0 - s[1] * a0, c1 - s[2] * a1, c2 - s[3] * a2
     if d0 * d0 + d1 * d1 + d2 * d2 < 1e-6:
         return (0.0, 0.0, 0.0)
-    return (_sign_beyond(d0, FLT_EPSILON), _sign_beyond(d1, FLT_EPSILON),
-            _sign_beyond(d2, FLT_EPSILON))  # fmt: skip
+    return (
+        _sign_beyond(d0, FLT_EPSILON),
+        _sign_beyond(d1, FLT_EPSILON),
+        _sign_beyond(d2, FLT_EPSILON),
+    )
 
 
 @jit(inline="always")

@@ -25,10 +25,12 @@ I_FACTOR_RATE = math.radians(400.0)
 @jit(inline="always")
 def quat_multiply(a, b):
     """Hamilton product a ⊗ b of two quaternions (w, x, y, z)."""
-    return (a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-            a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-            a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-            a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0])  # fmt: skip
+    return (
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    )
 
 
 @jit(inline="always")
@@ -108,8 +110,12 @@ def attitude_error(q, qd, yaw_weight):
     yaw = quat_canonical(quat_multiply(quat_conjugate(reduced), qd))
     yaw_w = min(max(yaw[0], -1.0), 1.0)
     yaw_z = min(max(yaw[3], -1.0), 1.0)
-    scaled = (np.cos(yaw_weight * np.arccos(yaw_w)), 0.0, 0.0,
-              np.sin(yaw_weight * np.arcsin(yaw_z)))  # fmt: skip
+    scaled = (
+        np.cos(yaw_weight * np.arccos(yaw_w)),
+        0.0,
+        0.0,
+        np.sin(yaw_weight * np.arcsin(yaw_z)),
+    )
     error = quat_canonical(quat_multiply(quat_conjugate(q), quat_multiply(reduced, scaled)))
     return (2.0 * error[1], 2.0 * error[2], 2.0 * error[3])
 
@@ -235,8 +241,11 @@ def quat_rotate(q, v):
     tx = 2.0 * (y * v[2] - z * v[1])
     ty = 2.0 * (z * v[0] - x * v[2])
     tz = 2.0 * (x * v[1] - y * v[0])
-    return (v[0] + w * tx + y * tz - z * ty, v[1] + w * ty + z * tx - x * tz,
-            v[2] + w * tz + x * ty - y * tx)  # fmt: skip
+    return (
+        v[0] + w * tx + y * tz - z * ty,
+        v[1] + w * ty + z * tx - x * tz,
+        v[2] + w * tz + x * ty - y * tx,
+    )
 
 
 @jit(inline="always")
@@ -267,11 +276,16 @@ def reference_model_step(q_ref, correction, qd, yaw_rate, omega_n, dt):
     b = dt * emt
     gamma = omega_n * omega_n * dt * emt
     delta = (1.0 - w_dt) * emt
-    phi = ((1.0 - a) * e[0] + b * correction[0] + cmd[0] * dt,
-           (1.0 - a) * e[1] + b * correction[1] + cmd[1] * dt,
-           (1.0 - a) * e[2] + b * correction[2] + cmd[2] * dt)  # fmt: skip
-    c = (gamma * e[0] + delta * correction[0], gamma * e[1] + delta * correction[1],
-         gamma * e[2] + delta * correction[2])  # fmt: skip
+    phi = (
+        (1.0 - a) * e[0] + b * correction[0] + cmd[0] * dt,
+        (1.0 - a) * e[1] + b * correction[1] + cmd[1] * dt,
+        (1.0 - a) * e[2] + b * correction[2] + cmd[2] * dt,
+    )
+    c = (
+        gamma * e[0] + delta * correction[0],
+        gamma * e[1] + delta * correction[1],
+        gamma * e[2] + delta * correction[2],
+    )
     if abs(yaw_rate) > FLT_EPSILON:
         along = c[0] * yaw_axis[0] + c[1] * yaw_axis[1] + c[2] * yaw_axis[2]
         c = (c[0] - along * yaw_axis[0], c[1] - along * yaw_axis[1], c[2] - along * yaw_axis[2])

@@ -272,43 +272,74 @@ class PX4Position:
     filter_frequency: float = 50.0
 
     def __post_init__(self) -> None:
-        non_negative = ("MPC_XY_P", "MPC_Z_P", "MPC_XY_VEL_I_ACC", "MPC_XY_VEL_D_ACC",
-                        "MPC_Z_VEL_P_ACC", "MPC_Z_VEL_I_ACC", "MPC_Z_VEL_D_ACC", "MPC_THR_MIN",
-                        "MPC_THR_XY_MARG", "MPC_VELD_LP")  # fmt: skip
-        positive = ("MPC_XY_VEL_P_ACC", "MPC_XY_VEL_MAX", "MPC_Z_VEL_MAX_UP", "MPC_Z_VEL_MAX_DN",
-                    "MPC_TILTMAX_AIR", "MPC_THR_MAX", "MPC_THR_HOVER", "max_thrust",
-                    "filter_frequency")  # fmt: skip
+        non_negative = (
+            "MPC_XY_P",
+            "MPC_Z_P",
+            "MPC_XY_VEL_I_ACC",
+            "MPC_XY_VEL_D_ACC",
+            "MPC_Z_VEL_P_ACC",
+            "MPC_Z_VEL_I_ACC",
+            "MPC_Z_VEL_D_ACC",
+            "MPC_THR_MIN",
+            "MPC_THR_XY_MARG",
+            "MPC_VELD_LP",
+        )
+        positive = (
+            "MPC_XY_VEL_P_ACC",
+            "MPC_XY_VEL_MAX",
+            "MPC_Z_VEL_MAX_UP",
+            "MPC_Z_VEL_MAX_DN",
+            "MPC_TILTMAX_AIR",
+            "MPC_THR_MAX",
+            "MPC_THR_HOVER",
+            "max_thrust",
+            "filter_frequency",
+        )
         for name in non_negative + positive:
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float | np.floating |
-                                                         np.integer):  # fmt: skip
+            if isinstance(value, bool) or not isinstance(
+                value, int | float | np.floating | np.integer
+            ):
                 raise ValueError(f"{name} must be a number, got {value!r}")
             object.__setattr__(self, name, positive_scalar(value, name, name in non_negative))
         if not isinstance(self.MPC_ACC_DECOUPLE, bool | np.bool_):
-            raise ValueError(f"MPC_ACC_DECOUPLE must be true or false, got "
-                             f"{self.MPC_ACC_DECOUPLE!r}")  # fmt: skip
+            raise ValueError(
+                f"MPC_ACC_DECOUPLE must be true or false, got {self.MPC_ACC_DECOUPLE!r}"
+            )
         object.__setattr__(self, "MPC_ACC_DECOUPLE", bool(self.MPC_ACC_DECOUPLE))
-        object.__setattr__(self, "derivatives",
-                           enum_member(Derivatives, self.derivatives, "derivatives"))
+        object.__setattr__(
+            self, "derivatives", enum_member(Derivatives, self.derivatives, "derivatives")
+        )
         if self.MPC_TILTMAX_AIR > math.pi / 2:
-            raise ValueError(f"MPC_TILTMAX_AIR must be in (0, π/2] rad, got "
-                             f"{self.MPC_TILTMAX_AIR!r} (PX4's 45° is {math.pi / 4:.6f} rad)")
+            raise ValueError(
+                f"MPC_TILTMAX_AIR must be in (0, π/2] rad, got "
+                f"{self.MPC_TILTMAX_AIR!r} (PX4's 45° is {math.pi / 4:.6f} rad)"
+            )
         if self.MPC_THR_MAX > 1.0:
-            raise ValueError(f"MPC_THR_MAX must be at most 1 (a fraction of max_thrust), got "
-                             f"{self.MPC_THR_MAX!r}")  # fmt: skip
+            raise ValueError(
+                f"MPC_THR_MAX must be at most 1 (a fraction of max_thrust), got "
+                f"{self.MPC_THR_MAX!r}"
+            )
         if self.MPC_THR_MIN >= self.MPC_THR_MAX:
-            raise ValueError(f"MPC_THR_MIN must be below MPC_THR_MAX ({self.MPC_THR_MAX:g}), "
-                             f"got {self.MPC_THR_MIN!r}")  # fmt: skip
+            raise ValueError(
+                f"MPC_THR_MIN must be below MPC_THR_MAX ({self.MPC_THR_MAX:g}), "
+                f"got {self.MPC_THR_MIN!r}"
+            )
         if not 0.05 <= self.MPC_THR_HOVER <= 0.9:
-            raise ValueError(f"MPC_THR_HOVER must be in [0.05, 0.9] (PX4's clamp), got "
-                             f"{self.MPC_THR_HOVER:.4g}")  # fmt: skip
+            raise ValueError(
+                f"MPC_THR_HOVER must be in [0.05, 0.9] (PX4's clamp), got {self.MPC_THR_HOVER:.4g}"
+            )
         if not self.MPC_THR_MIN < self.MPC_THR_HOVER < self.MPC_THR_MAX:
-            raise ValueError(f"MPC_THR_HOVER must lie between MPC_THR_MIN "
-                             f"({self.MPC_THR_MIN:g}) and MPC_THR_MAX ({self.MPC_THR_MAX:g}) "
-                             f"for the vehicle to hover, got {self.MPC_THR_HOVER:.4g}")
+            raise ValueError(
+                f"MPC_THR_HOVER must lie between MPC_THR_MIN "
+                f"({self.MPC_THR_MIN:g}) and MPC_THR_MAX ({self.MPC_THR_MAX:g}) "
+                f"for the vehicle to hover, got {self.MPC_THR_HOVER:.4g}"
+            )
         if self.MPC_THR_XY_MARG > self.MPC_THR_MAX:
-            raise ValueError(f"MPC_THR_XY_MARG must be at most MPC_THR_MAX "
-                             f"({self.MPC_THR_MAX:g}), got {self.MPC_THR_XY_MARG!r}")
+            raise ValueError(
+                f"MPC_THR_XY_MARG must be at most MPC_THR_MAX "
+                f"({self.MPC_THR_MAX:g}), got {self.MPC_THR_XY_MARG!r}"
+            )
 
     @staticmethod
     def command(t, state, traj, p, memory, out):
@@ -329,8 +360,11 @@ class PX4Position:
             memory[M_PREV_VEL + i] = state[3 + i]
         # 3. position P, velocity set-point and its limits
         kp = (p.MPC_XY_P, p.MPC_XY_P, p.MPC_Z_P)
-        vp = (kp[0] * (traj[0] - state[0]), kp[1] * (traj[1] - state[1]),
-              kp[2] * (traj[2] - state[2]))  # fmt: skip
+        vp = (
+            kp[0] * (traj[0] - state[0]),
+            kp[1] * (traj[1] - state[1]),
+            kp[2] * (traj[2] - state[2]),
+        )
         vx, vy = constrain_xy(vp[0], vp[1], traj[3], traj[4], p.MPC_XY_VEL_MAX)
         vz = min(max(vp[2] + traj[5], -p.MPC_Z_VEL_MAX_DN), p.MPC_Z_VEL_MAX_UP)
         # 4. velocity PID
@@ -339,8 +373,10 @@ class PX4Position:
         kv = (p.MPC_XY_VEL_P_ACC, p.MPC_XY_VEL_P_ACC, p.MPC_Z_VEL_P_ACC)
         kd = (p.MPC_XY_VEL_D_ACC, p.MPC_XY_VEL_D_ACC, p.MPC_Z_VEL_D_ACC)
         ki = (p.MPC_XY_VEL_I_ACC, p.MPC_XY_VEL_I_ACC, p.MPC_Z_VEL_I_ACC)
-        acc = [traj[6 + i] + kv[i] * e[i] + memory[M_INTEGRAL + i] - kd[i] * memory[M_VEL_DOT + i]
-               for i in range(3)]  # fmt: skip
+        acc = [
+            traj[6 + i] + kv[i] * e[i] + memory[M_INTEGRAL + i] - kd[i] * memory[M_VEL_DOT + i]
+            for i in range(3)
+        ]
         # 5. thrust from acceleration
         lift = g if p.MPC_ACC_DECOUPLE else g + acc[2]
         n = np.sqrt(acc[0] * acc[0] + acc[1] * acc[1] + lift * lift)

@@ -101,16 +101,20 @@ def _import_from(module_name: str, search: list[Path]) -> ModuleType:
     return importlib.import_module(module_name)
 
 
-def _law_class(obj: object, kind: str, marker: str = "__prescribed_law__",
-               decorator: str = "law") -> type:  # fmt: skip
+def _law_class(
+    obj: object, kind: str, marker: str = "__prescribed_law__", decorator: str = "law"
+) -> type:
     if not (isinstance(obj, type) and marker in obj.__dict__):
         raise UnknownLawError(f"{kind!r} is not a class registered with @prescribed.{decorator}")
     return obj
 
 
-def block_class(kind: str, search: Iterable[str | os.PathLike[str]] = (),
-                marker: str = "__prescribed_reference__",
-                decorator: str = "reference") -> type:  # fmt: skip
+def block_class(
+    kind: str,
+    search: Iterable[str | os.PathLike[str]] = (),
+    marker: str = "__prescribed_reference__",
+    decorator: str = "reference",
+) -> type:
     """The class a ``"module:Class"`` kind names, registered with ``@prescribed.<decorator>``."""
     module_name, sep, qualname = kind.partition(":") if isinstance(kind, str) else ("", "", "")
     if not sep or not module_name or not qualname:
@@ -120,11 +124,13 @@ def block_class(kind: str, search: Iterable[str | os.PathLike[str]] = (),
         module = _import_from(module_name, folders)
     except ImportError as exc:
         where = ", ".join(str(f) for f in folders)
-        raise UnknownLawError(f"cannot import module {module_name!r} (looked in {where}): "
-                              f"{exc}") from None  # fmt: skip
+        raise UnknownLawError(
+            f"cannot import module {module_name!r} (looked in {where}): {exc}"
+        ) from None
     except (Exception, SystemExit) as exc:  # the user's module raised (or exited) importing
-        raise UnknownLawError(one_line(f"importing {module_name!r} raised "
-                                       f"{type(exc).__name__}: {exc}")) from None  # fmt: skip
+        raise UnknownLawError(
+            one_line(f"importing {module_name!r} raised {type(exc).__name__}: {exc}")
+        ) from None
     target: object = module
     for part in qualname.split("."):
         target = getattr(target, part, None)
@@ -160,9 +166,11 @@ def law_class(kind: str, search: Iterable[str | os.PathLike[str]] = ()) -> type:
     if kind in BUILTIN:
         return BUILTIN[kind]
     if kind in RENAMED:
-        raise UnknownLawError(f"kind {kind!r} was renamed {RENAMED[kind]!r} (an Euler-angle "
-                              "cascade in PX4's style, not PX4's controller); PX4's attitude "
-                              "and rate controller is kind 'px4'")  # fmt: skip
+        raise UnknownLawError(
+            f"kind {kind!r} was renamed {RENAMED[kind]!r} (an Euler-angle "
+            "cascade in PX4's style, not PX4's controller); PX4's attitude "
+            "and rate controller is kind 'px4'"
+        )
     found = plugins().get(kind)
     if found is not None:
         try:
@@ -170,11 +178,15 @@ def law_class(kind: str, search: Iterable[str | os.PathLike[str]] = ()) -> type:
         except UnknownLawError:
             raise
         except (Exception, SystemExit) as exc:
-            raise UnknownLawError(one_line(f"plugin {kind!r} ({found.value}) failed to load: "
-                                           f"{type(exc).__name__}: {exc}")) from None  # fmt: skip
+            raise UnknownLawError(
+                one_line(
+                    f"plugin {kind!r} ({found.value}) failed to load: {type(exc).__name__}: {exc}"
+                )
+            ) from None
     if ":" not in kind:
-        raise UnknownLawError(f"unknown kind {kind!r}; use one of {', '.join(known_kinds())} "
-                              "or 'module:Class'")  # fmt: skip
+        raise UnknownLawError(
+            f"unknown kind {kind!r}; use one of {', '.join(known_kinds())} or 'module:Class'"
+        )
     return block_class(kind, search, "__prescribed_law__", "law")
 
 

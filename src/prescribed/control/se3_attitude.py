@@ -46,9 +46,11 @@ def rotation_entries_euler(phi, theta, psi):
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
     cp, sp = np.cos(psi), np.sin(psi)
+    # fmt: off
     return (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
             sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf,
-            -st, ct * sf, ct * cf)  # fmt: skip
+            -st, ct * sf, ct * cf)
+    # fmt: on
 
 
 @jit(inline="always")
@@ -82,13 +84,16 @@ class SE3Attitude:
 
     def __post_init__(self) -> None:
         freeze_fields(self, positive=("kp_att", "kd_att"))
-        object.__setattr__(self, "rate_feedforward",
-                           enum_member(RateFeedforward, self.rate_feedforward,
-                                       "rate_feedforward"))  # fmt: skip
+        object.__setattr__(
+            self,
+            "rate_feedforward",
+            enum_member(RateFeedforward, self.rate_feedforward, "rate_feedforward"),
+        )
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """τ of the module docstring into ``tau`` (N·m)."""
         r = rotation_entries_euler(x[0], x[1], x[2])
         rd = rotation_entries_euler(ref[0], ref[1], ref[2])
@@ -97,8 +102,9 @@ class SE3Attitude:
         e1 = 0.5 * (_rt_rd(r, rd, 2, 0) - _rt_rd(r, rd, 0, 2))
         e2 = 0.5 * (_rt_rd(r, rd, 0, 1) - _rt_rd(r, rd, 1, 0))
         if p.rate_feedforward == _FULL:
-            w0, w1, w2 = matvec3(rate_matrix_inverse_entries(ref[0], ref[1]), ref[3], ref[4],
-                                 ref[5])  # fmt: skip
+            w0, w1, w2 = matvec3(
+                rate_matrix_inverse_entries(ref[0], ref[1]), ref[3], ref[4], ref[5]
+            )
             d0 = _rt_rd(r, rd, 0, 0) * w0 + _rt_rd(r, rd, 0, 1) * w1 + _rt_rd(r, rd, 0, 2) * w2
             d1 = _rt_rd(r, rd, 1, 0) * w0 + _rt_rd(r, rd, 1, 1) * w1 + _rt_rd(r, rd, 1, 2) * w2
             d2 = _rt_rd(r, rd, 2, 0) * w0 + _rt_rd(r, rd, 2, 1) * w1 + _rt_rd(r, rd, 2, 2) * w2

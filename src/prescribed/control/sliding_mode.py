@@ -82,8 +82,9 @@ class SlidingMode:
         return self.delta + self.eta
 
     @staticmethod
-    def torque(t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray,
-               tau: np.ndarray) -> None:
+    def torque(
+        t: float, x: np.ndarray, ref: np.ndarray, p: Any, memory: np.ndarray, tau: np.ndarray
+    ) -> None:
         """Sliding-mode torque (N·m) into ``tau``."""
         axis_torque(t, x, ref, p, _axis, tau)
 

@@ -20,14 +20,18 @@ import numpy as np
 TOLERANCE = 1e-8
 
 
-def check_inputs(rng: np.random.Generator, segments: int, steps: int,
-                 deadline: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+def check_inputs(
+    rng: np.random.Generator, segments: int, steps: int, deadline: float | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``segments`` runs of ``steps`` calls each: times t (n,), states x (n, 6), references
     ref (n, 9), n = segments × steps. A segment starts before the deadline ``deadline`` (s),
     after it, or within 1 ms of it (6 s when None); its calls are 1 ms apart."""
     ts = 6.0 if deadline is None or not np.isfinite(deadline) or deadline <= 0 else deadline
-    start = np.where(rng.random(segments) < 0.5, rng.uniform(0.0, ts, segments),
-                     rng.uniform(ts, ts + 10.0, segments))  # fmt: skip
+    start = np.where(
+        rng.random(segments) < 0.5,
+        rng.uniform(0.0, ts, segments),
+        rng.uniform(ts, ts + 10.0, segments),
+    )
     close = np.arange(segments) % 4 == 3
     start[close] = ts - 0.5e-3 * steps + rng.uniform(-1e-3, 1e-3, close.sum())
     t = (start[:, None] + 1e-3 * np.arange(steps)[None, :]).ravel()
@@ -87,5 +91,7 @@ def describe_difference(c: np.ndarray, py: np.ndarray, t: np.ndarray) -> str | N
     if worst <= TOLERANCE:
         return None
     what = f"tau[{col}]" if col < 3 else f"memory[{col - 3}]"
-    return (f"worst difference {worst:.3g}: {what} = {c[row, col]:.6g} against "
-            f"{py[row, col]:.6g} at t = {t[row]:.6g} s")
+    return (
+        f"worst difference {worst:.3g}: {what} = {c[row, col]:.6g} against "
+        f"{py[row, col]:.6g} at t = {t[row]:.6g} s"
+    )

@@ -24,15 +24,30 @@ def compiler() -> str | None:
     return shutil.which(os.environ.get("CC") or "cc")
 
 
-def build(sources, output, *, real: str = "double", shared: bool = True,
-          flags=("-O2",), strict: bool = True) -> Path:  # fmt: skip
+def build(
+    sources,
+    output,
+    *,
+    real: str = "double",
+    shared: bool = True,
+    flags=("-O2",),
+    strict: bool = True,
+) -> Path:
     """Compile ``sources`` into ``output`` (a shared library, or a program); returns its path."""
     cc = compiler()
     if cc is None:
         raise CompileError("no C compiler: install one (cc, e.g. gcc) or set CC")
-    command = [cc, *(STRICT if strict else ()), *flags, f"-DPRESCRIBED_REAL={real}",
-               *(("-shared", "-fPIC") if shared else ()), *map(str, sources), "-o", str(output),
-               "-lm"]  # fmt: skip
+    command = [
+        cc,
+        *(STRICT if strict else ()),
+        *flags,
+        f"-DPRESCRIBED_REAL={real}",
+        *(("-shared", "-fPIC") if shared else ()),
+        *map(str, sources),
+        "-o",
+        str(output),
+        "-lm",
+    ]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         raise CompileError(f"{' '.join(command)} failed:\n{done.stderr[-4000:]}")
@@ -45,9 +60,12 @@ def sample_driver(prefix: str, memory_size: int) -> str:
     ``pr_samples(n, t, x, ref, tau, memory)`` reads t (n), x (n × 6), ref (n × 9) as
     doubles and writes τ (n × 3) and the memory after each call (n × memory_size).
     """
-    copy = (f"        for (j = 0; j < {memory_size}; ++j) {{\n"
-            f"            memory[{memory_size} * k + j] = s.memory[j];\n        }}\n"
-            if memory_size else "        (void)memory;\n")  # fmt: skip
+    copy = (
+        f"        for (j = 0; j < {memory_size}; ++j) {{\n"
+        f"            memory[{memory_size} * k + j] = s.memory[j];\n        }}\n"
+        if memory_size
+        else "        (void)memory;\n"
+    )
     return f"""#include "{prefix}.h"
 
 void pr_samples(long n, const double *t, const double *x, const double *ref, double *tau,

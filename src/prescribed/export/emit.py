@@ -62,34 +62,63 @@ def export_law(law, kind: str) -> Exported:
     layout = layout_of(law)
     prefix = c_name(kind)
     program = Program(prefix, cls.__qualname__, layout.fields)
-    torque = program.translate_torque(inspect.getattr_static(cls, "torque").__func__,
-                                      spec.memory_size)  # fmt: skip
+    torque = program.translate_torque(
+        inspect.getattr_static(cls, "torque").__func__, spec.memory_size
+    )
     upper = prefix.upper()
-    values = {"prefix": prefix, "cls": cls.__name__, "qualname": cls.__qualname__,
-              "kind": kind, "version": __version__, "guard": f"{upper}_H", "upper": upper,
-              "memory": spec.memory_size,
-              "pad": " " * len(f"void {prefix}_step(")}  # fmt: skip
-    header = HEADER.format(codes=_codes(law, prefix, program), fields=_fields(law, layout, program),
-                           state=_state(spec.memory_size), **values)  # fmt: skip
+    values = {
+        "prefix": prefix,
+        "cls": cls.__name__,
+        "qualname": cls.__qualname__,
+        "kind": kind,
+        "version": __version__,
+        "guard": f"{upper}_H",
+        "upper": upper,
+        "memory": spec.memory_size,
+        "pad": " " * len(f"void {prefix}_step("),
+    }
+    header = HEADER.format(
+        codes=_codes(law, prefix, program),
+        fields=_fields(law, layout, program),
+        state=_state(spec.memory_size),
+        **values,
+    )
     memory = "s->memory" if spec.memory_size else "(prescribed_real *)0"
-    init = ("    int i;\n    (void)p;\n"
+    init = (
+        (
+            "    int i;\n    (void)p;\n"
             f"    for (i = 0; i < {upper}_MEMORY_SIZE; ++i) {{\n        s->memory[i] = PR_C(0.0);"
-            "\n    }") if spec.memory_size else "    (void)p;\n    s->unused = 0;"  # fmt: skip
+            "\n    }"
+        )
+        if spec.memory_size
+        else "    (void)p;\n    s->unused = 0;"
+    )
     step_memory = memory if spec.memory_size else "(prescribed_real *)0"
-    source = SOURCE.format(precision=precision_block(), defaults=_defaults(law, layout, program),
-                           helpers="\n" + "\n\n".join(program.helpers.values()) + "\n"
-                           if program.helpers else "",
-                           functions="\n\n".join(program.definitions), init=init,
-                           torque=torque, **{**values, "memory": step_memory})  # fmt: skip
+    source = SOURCE.format(
+        precision=precision_block(),
+        defaults=_defaults(law, layout, program),
+        helpers="\n" + "\n\n".join(program.helpers.values()) + "\n" if program.helpers else "",
+        functions="\n\n".join(program.definitions),
+        init=init,
+        torque=torque,
+        **{**values, "memory": step_memory},
+    )
     if not spec.memory_size:
-        source = source.replace(f"    {torque}(t, x, ref, p, (prescribed_real *)0, tau);",
-                                f"    (void)s;\n    {torque}(t, x, ref, p, (prescribed_real *)0, "
-                                "tau);")  # fmt: skip
+        source = source.replace(
+            f"    {torque}(t, x, ref, p, (prescribed_real *)0, tau);",
+            f"    (void)s;\n    {torque}(t, x, ref, p, (prescribed_real *)0, tau);",
+        )
     from .readme import readme
 
-    return Exported(prefix, {f"{prefix}.h": header, f"{prefix}.c": source,
-                             "README.md": readme(law, kind, prefix, layout, spec),
-                             "main.c": MAIN.format(prefix=prefix)})  # fmt: skip
+    return Exported(
+        prefix,
+        {
+            f"{prefix}.h": header,
+            f"{prefix}.c": source,
+            "README.md": readme(law, kind, prefix, layout, spec),
+            "main.c": MAIN.format(prefix=prefix),
+        },
+    )
 
 
 def _c_real(value: float) -> str:
@@ -152,5 +181,3 @@ def _nested(arr) -> str:
     if arr.ndim == 1:
         return "{" + ", ".join(_c_real(v) for v in arr) + "}"
     return "{" + ", ".join(_nested(a) for a in arr) + "}"
-
-

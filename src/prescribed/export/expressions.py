@@ -24,11 +24,14 @@ class SubsetError(Exception):
 
 
 _BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
-_COMPARE = {ast.Eq: "==", ast.NotEq: "!=", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">",
-            ast.GtE: ">="}  # fmt: skip
-_FOLD = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b,
-         ast.Mult: lambda a, b: a * b, ast.Div: lambda a, b: a / b,
-         ast.Pow: lambda a, b: a**b}  # fmt: skip
+_COMPARE = {ast.Eq: "==", ast.NotEq: "!=", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">="}
+_FOLD = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b,
+    ast.Pow: lambda a, b: a**b,
+}
 _ALLOCATE = (np.empty, np.zeros, np.ones, np.eye)
 _FOLDABLE_MODULES = ("numpy", "math")
 
@@ -80,8 +83,11 @@ class ExpressionMixin:
 
     def python_value(self, value, node) -> Val:
         if isinstance(value, enum.Enum):
-            raise SubsetError(node, f"the enum member {value!r} (compare with its code, "
-                              "prescribed.blocks.layout.enum_code)")  # fmt: skip
+            raise SubsetError(
+                node,
+                f"the enum member {value!r} (compare with its code, "
+                "prescribed.blocks.layout.enum_code)",
+            )
         if isinstance(value, numbers.Real | np.bool_) and not isinstance(value, np.ndarray):
             try:
                 return literal(value)
@@ -121,8 +127,9 @@ class ExpressionMixin:
             try:
                 value = getattr(base.const, node.attr)
             except AttributeError:
-                raise SubsetError(node, f"{describe(base.const)}.{node.attr}, which does not "
-                                  "exist") from None  # fmt: skip
+                raise SubsetError(
+                    node, f"{describe(base.const)}.{node.attr}, which does not exist"
+                ) from None
             return self.python_value(value, node)
         raise SubsetError(node, f"the attribute .{node.attr} of {_kind(base)}")
 
@@ -159,8 +166,9 @@ class ExpressionMixin:
             except (ArithmeticError, ValueError):
                 folded = None
             if isinstance(folded, complex):
-                raise SubsetError(node, f"({a.const!r}) ** ({b.const!r}), a complex number "
-                                  "in Python")  # fmt: skip
+                raise SubsetError(
+                    node, f"({a.const!r}) ** ({b.const!r}), a complex number in Python"
+                )
             if folded is not None:
                 try:
                     return literal(folded)
@@ -182,8 +190,10 @@ class ExpressionMixin:
         if b.type != REAL_T:  # an integer exponent: repeated squaring, as the simulator does
             if a.type != REAL_T:
                 if not (b.known and b.const >= 0):
-                    raise SubsetError(node, "an integer raised to an integer power other than "
-                                      "a constant of at least 0")  # fmt: skip
+                    raise SubsetError(
+                        node,
+                        "an integer raised to an integer power other than a constant of at least 0",
+                    )
                 return Val(INT_T, self.helper_call("ipow", [a.c, b.c]))  # Python: an integer
             self.program.helper("powi")
             return Val(REAL_T, f"pr_powi({a.c}, {b.c})")
@@ -201,8 +211,11 @@ class ExpressionMixin:
             if v.known:
                 return literal(-v.const)
             b = _bounds(v)
-            return Val(INT_T if v.type == BOOL_T else v.type, f"(-{v.c})",
-                       bounds=(-b[1], -b[0]) if b is not None else None)  # fmt: skip
+            return Val(
+                INT_T if v.type == BOOL_T else v.type,
+                f"(-{v.c})",
+                bounds=(-b[1], -b[0]) if b is not None else None,
+            )
         if isinstance(node.op, ast.UAdd):
             return v
         raise SubsetError(node, "the operator ~")
@@ -223,10 +236,15 @@ class ExpressionMixin:
         for v in values[1:]:
             kind = unify(kind, v.type)
         for operand in node.values[:-1]:
-            if any(isinstance(n, ast.Call) and _translated_function(self.expr(n.func).const)
-                   for n in ast.walk(operand)):  # fmt: skip
-                raise SubsetError(operand, "a call of a function as an operand of and / or "
-                                  "whose value is not a boolean (assign it to a name first)")
+            if any(
+                isinstance(n, ast.Call) and _translated_function(self.expr(n.func).const)
+                for n in ast.walk(operand)
+            ):
+                raise SubsetError(
+                    operand,
+                    "a call of a function as an operand of and / or "
+                    "whose value is not a boolean (assign it to a name first)",
+                )
         result = values[-1].c
         for v in reversed(values[:-1]):
             if isinstance(node.op, ast.Or):
@@ -241,10 +259,15 @@ class ExpressionMixin:
         terms = [self.scalar(node.left)]
         parts = []
         for right in node.comparators[:-1]:  # each is read twice: (a < b) && (b < c)
-            if any(isinstance(n, ast.Call) and _translated_function(self.expr(n.func).const)
-                   for n in ast.walk(right)):  # fmt: skip
-                raise SubsetError(right, "a call of a function inside a chained comparison "
-                                  "(Python evaluates it once; assign it to a name first)")
+            if any(
+                isinstance(n, ast.Call) and _translated_function(self.expr(n.func).const)
+                for n in ast.walk(right)
+            ):
+                raise SubsetError(
+                    right,
+                    "a call of a function inside a chained comparison "
+                    "(Python evaluates it once; assign it to a name first)",
+                )
         for op, right in zip(node.ops, node.comparators, strict=True):
             if type(op) not in _COMPARE:
                 raise SubsetError(node, f"the comparison {type(op).__name__}")
@@ -259,11 +282,14 @@ class ExpressionMixin:
         if isinstance(kind, Scalar):
             return Val(kind, f"({test.c} ? {a.c} : {b.c})")
         if isinstance(kind, Tup) and a.items is not None and b.items is not None:
-            items = [Val(unify(x.type, y.type), f"({test.c} ? {x.c} : {y.c})")
-                     for x, y in zip(a.items, b.items, strict=True)]  # fmt: skip
+            items = [
+                Val(unify(x.type, y.type), f"({test.c} ? {x.c} : {y.c})")
+                for x, y in zip(a.items, b.items, strict=True)
+            ]
             return Val(kind, items=items)
-        raise SubsetError(node, f"a conditional expression choosing between {_kind(a)} and "
-                          f"{_kind(b)}")  # fmt: skip
+        raise SubsetError(
+            node, f"a conditional expression choosing between {_kind(a)} and {_kind(b)}"
+        )
 
     # -- indexing ------------------------------------------------------------------------
     def expr_subscript(self, node):
@@ -314,13 +340,16 @@ class ExpressionMixin:
         if b is not None and b[0] >= 0:
             return v.c
         if n is None:
-            raise SubsetError(node, "an index that may be negative into an array whose "
-                              "length is not known here")  # fmt: skip
+            raise SubsetError(
+                node, "an index that may be negative into an array whose length is not known here"
+            )
         if b is not None and b[1] < 0:
             return str(v.const + n) if v.known and isinstance(n, int) else f"({v.c} + {n})"
         if _CALL.search(v.c):
-            raise SubsetError(node, "an index that may be negative, computed by a call "
-                              "(assign it to a name first)")  # fmt: skip
+            raise SubsetError(
+                node,
+                "an index that may be negative, computed by a call (assign it to a name first)",
+            )
         return f"({v.c} < 0 ? {v.c} + {n} : {v.c})"
 
     def tuple_item(self, base, index_node, node):
@@ -365,8 +394,10 @@ class ExpressionMixin:
             return Val(Arr(1, (), writable), c)
         length = self.temp("long")
         end = stop.c if stop is not None else str(n)
-        self.emit(f"{length} = {self.helper_call('slice_length', [start.c, end, str(n)])}; "
-                  f"(void){length};")  # read only by an index that may be negative
+        self.emit(
+            f"{length} = {self.helper_call('slice_length', [start.c, end, str(n)])}; "
+            f"(void){length};"
+        )  # read only by an index that may be negative
         return Val(Arr(1, (), writable), c, dims=(length,))
 
     def element(self, base, index_node, node) -> str:
@@ -414,8 +445,11 @@ class ExpressionMixin:
         name = describe(obj)
         reals = [a.c for a in args]
         if isinstance(obj, np.ufunc) and any(a.type == BOOL_T for a in args):
-            raise SubsetError(node, f"{name} of a boolean (NumPy computes it in reduced "
-                              "precision; write 1.0 if c else 0.0)")  # fmt: skip
+            raise SubsetError(
+                node,
+                f"{name} of a boolean (NumPy computes it in reduced "
+                "precision; write 1.0 if c else 0.0)",
+            )
         if obj in MATH:
             return Val(REAL_T, f"PR_{MATH[obj].upper()}({', '.join(reals)})")
         if obj is abs:
@@ -449,8 +483,11 @@ class ExpressionMixin:
         for a in args[1:]:  # Python's algorithm: the later value replaces if strictly better
             name = f"pr_{'min' if is_min else 'max'}_{'r' if kind == REAL_T else 'i'}"
             ctype = kind.c_type
-            self.program.helper(name, f"static {ctype} {name}({ctype} acc, {ctype} v)\n{{\n"
-                                f"    return v {op} acc ? v : acc;\n}}")  # fmt: skip
+            self.program.helper(
+                name,
+                f"static {ctype} {name}({ctype} acc, {ctype} v)\n{{\n"
+                f"    return v {op} acc ? v : acc;\n}}",
+            )
             acc = f"{name}({acc}, {a.c})"
         return Val(kind, acc)
 
@@ -509,8 +546,10 @@ def _translated_function(obj) -> bool:
     """Whether a call of ``obj`` is translated from its Python source (a user's function,
     which may write into arrays) rather than written as a C function of numbers."""
     return callable(getattr(obj, "py_func", None)) or (
-        hasattr(obj, "__code__") and not hasattr(obj, "__self__")
-        and getattr(obj, "__module__", "") not in _FOLDABLE_MODULES)  # fmt: skip
+        hasattr(obj, "__code__")
+        and not hasattr(obj, "__self__")
+        and getattr(obj, "__module__", "") not in _FOLDABLE_MODULES
+    )
 
 
 def _foldable(obj) -> bool:
@@ -532,12 +571,21 @@ def _kind(v: Val) -> str:
 
 
 _NAMES = {
-    "List": "a list", "Dict": "a dict", "Set": "a set", "ListComp": "a list comprehension",
-    "DictComp": "a dict comprehension", "SetComp": "a set comprehension",
-    "GeneratorExp": "a generator expression", "Lambda": "a lambda", "JoinedStr": "an f-string",
-    "Starred": "a starred expression", "NamedExpr": "an assignment expression (:=)",
-    "Await": "await", "Yield": "yield", "YieldFrom": "yield from",
-}  # fmt: skip
+    "List": "a list",
+    "Dict": "a dict",
+    "Set": "a set",
+    "ListComp": "a list comprehension",
+    "DictComp": "a dict comprehension",
+    "SetComp": "a set comprehension",
+    "GeneratorExp": "a generator expression",
+    "Lambda": "a lambda",
+    "JoinedStr": "an f-string",
+    "Starred": "a starred expression",
+    "NamedExpr": "an assignment expression (:=)",
+    "Await": "await",
+    "Yield": "yield",
+    "YieldFrom": "yield from",
+}
 
 
 def _construct(node) -> str:

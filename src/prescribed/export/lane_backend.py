@@ -68,14 +68,32 @@ from .lanes import WIDTH
 #: unconditionally and in vector form (it changes no result, only errno);
 #: ``-fno-trapping-math`` lets it if-convert the law's branches (no result changes:
 #: exceptions are not trapped). No -ffast-math: the arithmetic is IEEE.
-FLAGS = ("-std=gnu99", "-O3", "-march=native", "-mprefer-vector-width=512", "-fopenmp",
-         "-fno-math-errno", "-fno-trapping-math", "-fdisable-tree-sincos", "-ffp-contract=off",
-         "-Werror=implicit-function-declaration", "-fPIC", "-shared")  # fmt: skip
+FLAGS = (
+    "-std=gnu99",
+    "-O3",
+    "-march=native",
+    "-mprefer-vector-width=512",
+    "-fopenmp",
+    "-fno-math-errno",
+    "-fno-trapping-math",
+    "-fdisable-tree-sincos",
+    "-ffp-contract=off",
+    "-Werror=implicit-function-declaration",
+    "-fPIC",
+    "-shared",
+)
 
 #: What any C99 compiler builds the lanes with when it refuses GCC's flags (clang without
 #: OpenMP, for one): correct, single-threaded, vectorised as far as it manages.
-PORTABLE_FLAGS = ("-std=gnu99", "-O3", "-fno-math-errno", "-ffp-contract=off",
-                  "-Werror=implicit-function-declaration", "-fPIC", "-shared")  # fmt: skip
+PORTABLE_FLAGS = (
+    "-std=gnu99",
+    "-O3",
+    "-fno-math-errno",
+    "-ffp-contract=off",
+    "-Werror=implicit-function-declaration",
+    "-fPIC",
+    "-shared",
+)
 
 _QUATERNION = enum_code(PlantModel.QUATERNION)
 #: The actuator record's scalars the lanes read per run, in the C loop's order.
@@ -83,13 +101,40 @@ ROTOR_FIELDS = ("yaw_low", "time_constant", "hover_thrust", "speed2_min", "speed
 
 
 class _Job(ctypes.Structure):
-    _fields_ = [(name, ctypes.c_void_p) for name in
-                ("x0", "memory", "J", "J_inv", "B", "limit", "tol", "deadline", "steady", "law",
-                 "ref", "dist", "metrics", "final", "status", "delay", "attitude_noise",
-                 "rate_noise", "seeds", "mixer", "mixer_inverse", "rotor")] + [
-        ("dt", ctypes.c_double), ("substeps", ctypes.c_long), ("steps", ctypes.c_long),
-        ("history", ctypes.c_long), ("stop", ctypes.c_void_p),
-        ("fault", ctypes.c_void_p)]  # fmt: skip
+    _fields_ = [
+        (name, ctypes.c_void_p)
+        for name in (
+            "x0",
+            "memory",
+            "J",
+            "J_inv",
+            "B",
+            "limit",
+            "tol",
+            "deadline",
+            "steady",
+            "law",
+            "ref",
+            "dist",
+            "metrics",
+            "final",
+            "status",
+            "delay",
+            "attitude_noise",
+            "rate_noise",
+            "seeds",
+            "mixer",
+            "mixer_inverse",
+            "rotor",
+        )
+    ] + [
+        ("dt", ctypes.c_double),
+        ("substeps", ctypes.c_long),
+        ("steps", ctypes.c_long),
+        ("history", ctypes.c_long),
+        ("stop", ctypes.c_void_p),
+        ("fault", ctypes.c_void_p),
+    ]
 
 
 def compiler() -> str | None:
@@ -155,8 +200,9 @@ def _disagreement(batch, key, rows) -> str | None:
             import warnings
 
             # one line: no source line under it (the reason is the law's, not the caller's)
-            warnings.warn_explicit(_VERDICTS[verdict_key], LaneFallbackWarning,
-                                   "prescribed.lanes", 0)  # fmt: skip
+            warnings.warn_explicit(
+                _VERDICTS[verdict_key], LaneFallbackWarning, "prescribed.lanes", 0
+            )
     return _VERDICTS[verdict_key]
 
 
@@ -184,13 +230,17 @@ def _check(law, lib, cases) -> str | None:
         expected = numba_steps(law, row, t, x, ref, CHECK_STEPS)
         got = lane_steps(lib, law, row, t, x, ref, CHECK_STEPS)
         if len(got) != len(expected):  # a fault (a raise, a write outside) at another call
-            return (f"the lanes' translation of {law.cls.__qualname__} faults at call "
-                    f"{len(got)} of the check where its numba entry faults at call "
-                    f"{len(expected)}; the batch runs on the numba kernel")  # fmt: skip
+            return (
+                f"the lanes' translation of {law.cls.__qualname__} faults at call "
+                f"{len(got)} of the check where its numba entry faults at call "
+                f"{len(expected)}; the batch runs on the numba kernel"
+            )
         why = describe_difference(got, expected, t[: len(got)])
         if why is not None:
-            return (f"the lanes' translation of {law.cls.__qualname__} disagrees with its numba "
-                    f"entry ({why}); the batch runs on the numba kernel")  # fmt: skip
+            return (
+                f"the lanes' translation of {law.cls.__qualname__} disagrees with its numba "
+                f"entry ({why}); the batch runs on the numba kernel"
+            )
     return None
 
 
@@ -203,8 +253,9 @@ def lane_steps(lib, law, row, t, x, ref, every: int) -> np.ndarray:
     records = _c_records(np.repeat(row[None, :], n, axis=0), law.layout)
     out = np.zeros((n, max(m, 1) + 3))
     arrays = [np.ascontiguousarray(a, dtype=float) for a in (t, x, ref)]
-    done = lib.pr_law_steps(n, *(a.ctypes.data for a in arrays), records.ctypes.data, every,
-                            out.ctypes.data)  # fmt: skip
+    done = lib.pr_law_steps(
+        n, *(a.ctypes.data for a in arrays), records.ctypes.data, every, out.ctypes.data
+    )
     return out[:done, : 3 + m]
 
 
@@ -215,8 +266,11 @@ class LaneError(RuntimeError):
 def _sensed(batch) -> bool:
     """Whether any run of ``batch`` has sensor delay or noise."""
     sensors = batch.inputs.sensors
-    return bool(np.any(sensors["delay"] != 0) or np.any(sensors["attitude_noise"] != 0.0)
-                or np.any(sensors["rate_noise"] != 0.0))  # fmt: skip
+    return bool(
+        np.any(sensors["delay"] != 0)
+        or np.any(sensors["attitude_noise"] != 0.0)
+        or np.any(sensors["rate_noise"] != 0.0)
+    )
 
 
 def _partitions(batch):
@@ -239,9 +293,17 @@ def _partitions(batch):
     small = np.abs(values) <= SPECIALISED_RANGE
     keyed = np.where(small, values, SPECIALISED_RANGE + 1)  # every larger value alike
     distinct, group = np.unique(keyed, axis=0, return_inverse=True)
-    return [(tuple((name, int(v)) for name, v in zip(names, row, strict=True)
-                   if abs(v) <= SPECIALISED_RANGE),
-             np.flatnonzero(group.ravel() == k)) for k, row in enumerate(distinct)]  # fmt: skip
+    return [
+        (
+            tuple(
+                (name, int(v))
+                for name, v in zip(names, row, strict=True)
+                if abs(v) <= SPECIALISED_RANGE
+            ),
+            np.flatnonzero(group.ravel() == k),
+        )
+        for k, row in enumerate(distinct)
+    ]
 
 
 #: Integer law fields of at most this magnitude are compiled into the lanes as constants.
@@ -251,19 +313,39 @@ SPECIALISED_RANGE = 8
 def _key(batch, method, constants=()):
     quaternion = int(batch.inputs.plant["model"][0]) == _QUATERNION
     singular = bool(class_spec(batch.law.cls).euler_singular)
-    return (batch.law, batch.reference, batch.disturbance, quaternion, singular, method.tableau,
-            _sensed(batch), bool(batch.inputs.actuator["rotors"][0]), constants)  # fmt: skip
+    return (
+        batch.law,
+        batch.reference,
+        batch.disturbance,
+        quaternion,
+        singular,
+        method.tableau,
+        _sensed(batch),
+        bool(batch.inputs.actuator["rotors"][0]),
+        constants,
+    )
 
 
 @lru_cache(maxsize=64)
-def _library(law, reference, disturbance, quaternion, singular, tableau, sensors, rotors,
-             constants=(), floor=False):  # fmt: skip
+def _library(
+    law,
+    reference,
+    disturbance,
+    quaternion,
+    singular,
+    tableau,
+    sensors,
+    rotors,
+    constants=(),
+    floor=False,
+):
     from .lanes import lane_source
     from .translate import ExportError
 
     try:
-        source = lane_source(law, reference, disturbance, quaternion, singular, tableau,
-                             sensors, rotors, constants)  # fmt: skip
+        source = lane_source(
+            law, reference, disturbance, quaternion, singular, tableau, sensors, rotors, constants
+        )
     except ExportError as exc:
         raise LaneError(f"the law is outside what the lanes translate ({exc})") from None
     return _build(("#define PR_LANES_FLOOR 1\n" if floor else "") + source)
@@ -325,8 +407,12 @@ def _build(source: str):
         raise LaneError(f"the lane library could not be loaded: {exc}") from None
     lib.pr_lanes.argtypes = [ctypes.POINTER(_Job), ctypes.c_long, ctypes.c_int]
     lib.pr_lanes.restype = None
-    lib.pr_law_steps.argtypes = [ctypes.c_long, *(ctypes.c_void_p,) * 4, ctypes.c_long,
-                                 ctypes.c_void_p]
+    lib.pr_law_steps.argtypes = [
+        ctypes.c_long,
+        *(ctypes.c_void_p,) * 4,
+        ctypes.c_long,
+        ctypes.c_void_p,
+    ]
     lib.pr_law_steps.restype = ctypes.c_long
     return lib
 
@@ -334,17 +420,29 @@ def _build(source: str):
 def _c_records(rows, layout):
     """The per-run records of ``layout`` as :func:`prescribed.export.lanes.struct`'s C structs."""
     source = np.ascontiguousarray(rows).view(layout.dtype).reshape(-1)
-    target = np.dtype([(name, {"?": np.int32, "i8": np.int64}.get(fmt, np.float64), shape)
-                       for name, fmt, shape in layout.fields] or [("unused", np.int8)],
-                      align=True)  # fmt: skip
+    target = np.dtype(
+        [
+            (name, {"?": np.int32, "i8": np.int64}.get(fmt, np.float64), shape)
+            for name, fmt, shape in layout.fields
+        ]
+        or [("unused", np.int8)],
+        align=True,
+    )
     out = np.zeros(source.shape[0], target)
     for name, _, _ in layout.fields:
         out[name] = source[name]
     return out
 
 
-def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool = False,
-              control=None, faults=None):  # fmt: skip
+def run_lanes(
+    batch,
+    steps: int,
+    method,
+    threads: int | None = None,
+    floor: bool = False,
+    control=None,
+    faults=None,
+):
     """Run ``batch`` on the lanes for ``steps`` periods of ``method``.
 
     ``control`` (:data:`prescribed.sim.kernel.Control`) is read at every control instant:
@@ -398,8 +496,9 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
         "seeds": np.ascontiguousarray(inputs.seeds, dtype=np.uint64),
         "mixer": np.ascontiguousarray(act["mixer"].reshape(n, 16), dtype=float),
         "mixer_inverse": np.ascontiguousarray(act["mixer_inverse"].reshape(n, 16), dtype=float),
-        "rotor": np.ascontiguousarray(np.column_stack([act[name] for name in ROTOR_FIELDS]),
-                                      dtype=float),
+        "rotor": np.ascontiguousarray(
+            np.column_stack([act[name] for name in ROTOR_FIELDS]), dtype=float
+        ),
         "fault": np.zeros((n, 2)),
     }
     stop = np.zeros(1, dtype=np.int64) if control is None else control.stop
@@ -408,9 +507,14 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
     for constants, rows in partitions:
         lib = _library(*_key(batch, method, constants), floor)
         part = arrays if len(partitions) == 1 else {k: v[rows] for k, v in arrays.items()}
-        job = _Job(**{k: v.ctypes.data for k, v in part.items()}, dt=float(method.dt),
-                   substeps=int(method.substeps), steps=int(steps), history=history,
-                   stop=stop.ctypes.data)  # fmt: skip
+        job = _Job(
+            **{k: v.ctypes.data for k, v in part.items()},
+            dt=float(method.dt),
+            substeps=int(method.substeps),
+            steps=int(steps),
+            history=history,
+            stop=stop.ctypes.data,
+        )
         lib.pr_lanes(ctypes.byref(job), len(rows), int(threads))
         for name in ("metrics", "status", "final", "fault"):
             arrays[name][rows] = part[name]
@@ -421,8 +525,17 @@ def run_lanes(batch, steps: int, method, threads: int | None = None, floor: bool
     return arrays["metrics"], arrays["status"], arrays["final"]
 
 
-__all__ = ["FLAGS", "WIDTH", "LaneError", "LaneFallbackWarning", "cache_folder", "compiler",
-           "lane_steps", "lane_support", "run_lanes"]  # fmt: skip
+__all__ = [
+    "FLAGS",
+    "WIDTH",
+    "LaneError",
+    "LaneFallbackWarning",
+    "cache_folder",
+    "compiler",
+    "lane_steps",
+    "lane_support",
+    "run_lanes",
+]
 
 
 register_backend("lanes", WIDTH, lane_support, run_lanes)

@@ -80,8 +80,22 @@ from .translate import Program
 WIDTH = 8
 
 #: Vector variants glibc's libmvec provides (double, AVX-512 "e" and AVX2 "d" ISAs).
-VECTOR_MATH = ("sin", "cos", "exp", "log", "tan", "atan", "asin", "acos", "atan2", "sinh",
-               "cosh", "tanh", "log10", "pow")  # fmt: skip
+VECTOR_MATH = (
+    "sin",
+    "cos",
+    "exp",
+    "log",
+    "tan",
+    "atan",
+    "asin",
+    "acos",
+    "atan2",
+    "sinh",
+    "cosh",
+    "tanh",
+    "log10",
+    "pow",
+)
 
 
 def struct(prefix: str, fields) -> str:
@@ -117,16 +131,19 @@ def columns(prefix: str, fields, constants=()) -> str:
         members.extend((f"{program.member(name)}{i}", cast, fixed.get(name)) for i in indices)
     count = max(len(members), 1)
     pack = "\n".join(f"    T[{k}][l] = (double)p->{m};" for k, (m, _, _) in enumerate(members))
-    unpack = "\n".join(f"    q->{m} = {cast}T[{k}][l];" if value is None else
-                       f"    q->{m} = {int(value)};"
-                       for k, (m, cast, value) in enumerate(members))  # fmt: skip
+    unpack = "\n".join(
+        f"    q->{m} = {cast}T[{k}][l];" if value is None else f"    q->{m} = {int(value)};"
+        for k, (m, cast, value) in enumerate(members)
+    )
     upper = prefix.upper()
-    return (f"#define PR_{upper}_F {count}\n"
-            f"static void {prefix}_pack(const {prefix}_params *p, double (*T)[PR_W], int l)\n"
-            f"{{\n{pack or '    (void)p; (void)T; (void)l;'}\n}}\n\n"
-            f"static inline __attribute__((always_inline)) void {prefix}_unpack(\n"
-            f"    const double (*restrict T)[PR_W], int l, {prefix}_params *q)\n"
-            f"{{\n{unpack or '    (void)T; (void)l; q->unused = 0;'}\n}}")  # fmt: skip
+    return (
+        f"#define PR_{upper}_F {count}\n"
+        f"static void {prefix}_pack(const {prefix}_params *p, double (*T)[PR_W], int l)\n"
+        f"{{\n{pack or '    (void)p; (void)T; (void)l;'}\n}}\n\n"
+        f"static inline __attribute__((always_inline)) void {prefix}_unpack(\n"
+        f"    const double (*restrict T)[PR_W], int l, {prefix}_params *q)\n"
+        f"{{\n{unpack or '    (void)T; (void)l; q->unused = 0;'}\n}}"
+    )
 
 
 def _vector_math() -> str:
@@ -137,7 +154,7 @@ def _vector_math() -> str:
     for f in VECTOR_MATH:
         if f in MATH_FUNCTIONS:
             args = "double, double" if f in two else "double"
-            lines.append(f"__attribute__((simd(\"notinbranch\"))) double {f}({args});")
+            lines.append(f'__attribute__((simd("notinbranch"))) double {f}({args});')
     lines.append("#endif")
     return "\n".join(lines)
 
@@ -150,8 +167,17 @@ def _signal(prefix, cls, method, layout):
     return program, name
 
 
-def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, tableau,
-                sensors: bool = False, rotors: bool = False, constants=()) -> str:
+def lane_source(
+    law,
+    reference,
+    disturbance,
+    quaternion: bool,
+    singular: bool,
+    tableau,
+    sensors: bool = False,
+    rotors: bool = False,
+    constants=(),
+) -> str:
     """C source of ``pr_lanes`` for compiled blocks ``law``, ``reference``, ``disturbance``.
 
     Parameters
@@ -185,49 +211,73 @@ def lane_source(law, reference, disturbance, quaternion: bool, singular: bool, t
     deferred = law_program.looping(torque)
     vector_program, vector_torque = None, "PR_TORQUE_NO_DEFER"
     if deferred:
-        vector_program = Program("lawv", law.cls.__qualname__, law.layout.fields, "law",
-                                 deferred, lanes=True)  # fmt: skip
+        vector_program = Program(
+            "lawv", law.cls.__qualname__, law.layout.fields, "law", deferred, lanes=True
+        )
         vector_torque = vector_program.translate_torque(torque_function, law.memory_size)
         if any(_WHILE.search(d) for d in vector_program.definitions):
             # a loop still there could wait on what a deferred helper writes: no deferral
             deferred, vector_program, vector_torque = frozenset(), None, "PR_TORQUE_NO_DEFER"
-    ref_program, ref_name = _signal("reference", reference.cls, reference.method,
-                                    reference.layout)  # fmt: skip
-    dist_program, dist_name = _signal("disturbance", disturbance.cls, disturbance.method,
-                                      disturbance.layout)  # fmt: skip
+    ref_program, ref_name = _signal("reference", reference.cls, reference.method, reference.layout)
+    dist_program, dist_name = _signal(
+        "disturbance", disturbance.cls, disturbance.method, disturbance.layout
+    )
     size = 7 if quaternion else 6
     plant = Program("plant", "plant", (), lanes=True)
     nine = Tup((REAL_T,) * 9)
     body = quaternion_body_rhs if quaternion else rigid_body_rhs
-    rhs = plant.translate_entry(body, [Val(Arr(1, (size,)), "x"),
-                                       *(Val(REAL_T, n) for n in "abcdef"),
-                                       Val(nine, "J"), Val(nine, "J_inv"),
-                                       Val(Arr(1, (size,), True), "out")],
-                                "plant_rhs")  # fmt: skip
-    euler = plant.translate_entry(euler_from_quaternion, [Val(REAL_T, n) for n in "wxyz"],
-                                  "plant_euler")  # fmt: skip
-    programs = (law_program, *([vector_program] if deferred else []), ref_program,
-                dist_program, plant)  # fmt: skip
+    rhs = plant.translate_entry(
+        body,
+        [
+            Val(Arr(1, (size,)), "x"),
+            *(Val(REAL_T, n) for n in "abcdef"),
+            Val(nine, "J"),
+            Val(nine, "J_inv"),
+            Val(Arr(1, (size,), True), "out"),
+        ],
+        "plant_rhs",
+    )
+    euler = plant.translate_entry(
+        euler_from_quaternion, [Val(REAL_T, n) for n in "wxyz"], "plant_euler"
+    )
+    programs = (
+        law_program,
+        *([vector_program] if deferred else []),
+        ref_program,
+        dist_program,
+        plant,
+    )
     helpers = {}
     for program in programs:
         helpers.update(program.helpers)
     stages = len(tableau.b)
-    defines = (f"#define PR_W {WIDTH}\n#define PR_NS {size}\n#define PR_S {stages}\n"
-                 f"#define PR_MS {max(law.memory_size, 1)}\n#define PR_MEMORY {law.memory_size}\n"
-                 f"#define PR_QUATERNION {int(quaternion)}\n#define PR_SINGULAR {int(singular)}\n"
-                 f"#define PR_SENSORS {int(sensors)}\n#define PR_ROTORS {int(rotors)}\n"
-                 f"#define PR_TORQUE {torque}\n#define PR_DEFERRED {int(bool(deferred))}\n"
-                 f"#define PR_TORQUE_VECTOR {vector_torque}\n#define PR_REFERENCE {ref_name}\n"
-                 f"#define PR_DISTURBANCE {dist_name}\n#define PR_RHS {rhs}\n"
-                 f"#define PR_EULER {euler}")  # fmt: skip
+    defines = (
+        f"#define PR_W {WIDTH}\n#define PR_NS {size}\n#define PR_S {stages}\n"
+        f"#define PR_MS {max(law.memory_size, 1)}\n#define PR_MEMORY {law.memory_size}\n"
+        f"#define PR_QUATERNION {int(quaternion)}\n#define PR_SINGULAR {int(singular)}\n"
+        f"#define PR_SENSORS {int(sensors)}\n#define PR_ROTORS {int(rotors)}\n"
+        f"#define PR_TORQUE {torque}\n#define PR_DEFERRED {int(bool(deferred))}\n"
+        f"#define PR_TORQUE_VECTOR {vector_torque}\n#define PR_REFERENCE {ref_name}\n"
+        f"#define PR_DISTURBANCE {dist_name}\n#define PR_RHS {rhs}\n"
+        f"#define PR_EULER {euler}"
+    )
     functions = [*helpers.values(), *(d for program in programs for d in program.definitions)]
     blocks = (("law", law), ("reference", reference), ("disturbance", disturbance))
-    parts = ["#define PRESCRIBED_REAL double", precision_block(),
-             "typedef double prescribed_real;", _vector_math(), defines,
-             *(struct(prefix, block.layout.fields) for prefix, block in blocks),
-             *(columns(prefix, block.layout.fields, constants if prefix == "law" else ())
-               for prefix, block in blocks),
-             *(_inlined(f) for f in functions), _codes(), LOOP]
+    parts = [
+        "#define PRESCRIBED_REAL double",
+        precision_block(),
+        "typedef double prescribed_real;",
+        _vector_math(),
+        defines,
+        *(struct(prefix, block.layout.fields) for prefix, block in blocks),
+        *(
+            columns(prefix, block.layout.fields, constants if prefix == "law" else ())
+            for prefix, block in blocks
+        ),
+        *(_inlined(f) for f in functions),
+        _codes(),
+        LOOP,
+    ]
     return "\n\n".join(parts).replace("PR_RK_STEP", _rk_step(tableau, size)) + "\n"
 
 
@@ -237,8 +287,12 @@ _WHILE = re.compile(r"^\s*while \(", flags=re.M)
 def _inlined(text: str) -> str:
     """A translated function made to inline into the lane loops, its loops unrolled (GCC
     vectorises a lane loop only when nothing but straight-line code is left in it)."""
-    text = re.sub(r"^static (void|prescribed_real|double|long|int) ",
-                  r"static inline __attribute__((always_inline)) \1 ", text, flags=re.M)
+    text = re.sub(
+        r"^static (void|prescribed_real|double|long|int) ",
+        r"static inline __attribute__((always_inline)) \1 ",
+        text,
+        flags=re.M,
+    )
     return re.sub(r"^(\s*)for \((?!;;)", r'\1_Pragma("GCC unroll 16") for (', text, flags=re.M)
 
 
@@ -269,8 +323,10 @@ def _rk_step(tableau, size: int) -> str:
         lines.append(f"y[{j}][l] += h * ({total});")
     if size == 7:
         lines.append("{")
-        lines.append("    double n = sqrt(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]"
-                     " + y[3][l] * y[3][l]);")
+        lines.append(
+            "    double n = sqrt(y[0][l] * y[0][l] + y[1][l] * y[1][l] + y[2][l] * y[2][l]"
+            " + y[3][l] * y[3][l]);"
+        )
         lines.extend(f"    y[{j}][l] /= n;" for j in range(4))
         lines.append("}")
     return ("\n" + pad).join(lines)
@@ -281,16 +337,23 @@ def _stage_torque(c: float) -> list[str]:
     ``t_stage − t_k`` after the command (``speeds_at`` and ``rotor_torque`` of
     :mod:`prescribed.model.actuators`, operation for operation)."""
     rows = [" + ".join(f"MT[{4 * r + i}][l] * w[{i}]" for i in range(4)) for r in (1, 2, 3)]
-    return ["#if PR_ROTORS", "{",
-            f"    double elapsed = (t0 + {c!r} * h) - tk, w[4], sp;",
-            "    double decay = tc[l] > 0.0 ? exp(-elapsed / tc[l]) : 0.0;",
-            "    for (j = 0; j < 4; ++j) {",
-            "        sp = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;",
-            "        w[j] = sp * sp;",
-            "    }",
-            *(f"    u{r} = {row};" for r, row in enumerate(rows)),
-            "}", "#else", "u0 = tq[0][l];", "u1 = tq[1][l];", "u2 = tq[2][l];",
-            "#endif"]  # fmt: skip
+    return [
+        "#if PR_ROTORS",
+        "{",
+        f"    double elapsed = (t0 + {c!r} * h) - tk, w[4], sp;",
+        "    double decay = tc[l] > 0.0 ? exp(-elapsed / tc[l]) : 0.0;",
+        "    for (j = 0; j < 4; ++j) {",
+        "        sp = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;",
+        "        w[j] = sp * sp;",
+        "    }",
+        *(f"    u{r} = {row};" for r, row in enumerate(rows)),
+        "}",
+        "#else",
+        "u0 = tq[0][l];",
+        "u1 = tq[1][l];",
+        "u2 = tq[2][l];",
+        "#endif",
+    ]
 
 
 def _codes() -> str:
@@ -298,13 +361,28 @@ def _codes() -> str:
     from ..sim import metrics as m
     from ..sim.result import Status
 
-    slots = {"SETTLING": m.M_SETTLING, "AT_TS": m.M_AT_TS, "STEADY": m.M_STEADY,
-             "PEAK": m.M_PEAK, "PEAK_AXIS": m.M_PEAK_AXIS, "ENERGY": m.M_ENERGY,
-             "SATURATION": m.M_SATURATION,
-             "IAE": m.M_IAE, "END": m.M_END, "CHATTER": m.M_CHATTER, "REACH": m.M_REACH,
-             "AFTER": m.M_AFTER, "LAST_ABOVE": m.ACC_LAST_ABOVE, "PREV_TAU": m.ACC_PREV_TAU,
-             "ACC": m.ACC_SIZE, "N_METRICS": m.N_METRICS, "OK": int(Status.OK),
-             "DIVERGED": int(Status.DIVERGED), "GIMBAL": int(Status.GIMBAL_LOCK),
-             "LAW_SINGULAR": int(Status.LAW_SINGULAR), "LAW_ERROR": int(Status.LAW_ERROR),
-             "TIMEOUT": int(Status.TIMEOUT)}  # fmt: skip
+    slots = {
+        "SETTLING": m.M_SETTLING,
+        "AT_TS": m.M_AT_TS,
+        "STEADY": m.M_STEADY,
+        "PEAK": m.M_PEAK,
+        "PEAK_AXIS": m.M_PEAK_AXIS,
+        "ENERGY": m.M_ENERGY,
+        "SATURATION": m.M_SATURATION,
+        "IAE": m.M_IAE,
+        "END": m.M_END,
+        "CHATTER": m.M_CHATTER,
+        "REACH": m.M_REACH,
+        "AFTER": m.M_AFTER,
+        "LAST_ABOVE": m.ACC_LAST_ABOVE,
+        "PREV_TAU": m.ACC_PREV_TAU,
+        "ACC": m.ACC_SIZE,
+        "N_METRICS": m.N_METRICS,
+        "OK": int(Status.OK),
+        "DIVERGED": int(Status.DIVERGED),
+        "GIMBAL": int(Status.GIMBAL_LOCK),
+        "LAW_SINGULAR": int(Status.LAW_SINGULAR),
+        "LAW_ERROR": int(Status.LAW_ERROR),
+        "TIMEOUT": int(Status.TIMEOUT),
+    }
     return "\n".join(f"#define PR_{k} {v}" for k, v in slots.items())

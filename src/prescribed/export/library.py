@@ -10,16 +10,42 @@ import numpy as np
 #: Python functions of one or two reals and the C ``<math.h>`` function they become
 #: (through a macro that picks the float variant in a float build).
 MATH = {
-    np.sin: "sin", np.cos: "cos", np.tan: "tan", np.exp: "exp", np.log: "log",
-    np.sqrt: "sqrt", np.abs: "fabs", np.absolute: "fabs", np.tanh: "tanh",
-    np.arctan: "atan", np.arcsin: "asin", np.arccos: "acos", np.arctan2: "atan2",
-    np.sinh: "sinh", np.cosh: "cosh", np.log10: "log10", np.floor: "floor", np.ceil: "ceil",
+    np.sin: "sin",
+    np.cos: "cos",
+    np.tan: "tan",
+    np.exp: "exp",
+    np.log: "log",
+    np.sqrt: "sqrt",
+    np.abs: "fabs",
+    np.absolute: "fabs",
+    np.tanh: "tanh",
+    np.arctan: "atan",
+    np.arcsin: "asin",
+    np.arccos: "acos",
+    np.arctan2: "atan2",
+    np.sinh: "sinh",
+    np.cosh: "cosh",
+    np.log10: "log10",
+    np.floor: "floor",
+    np.ceil: "ceil",
     np.power: "pow",
-    math.sin: "sin", math.cos: "cos", math.tan: "tan", math.exp: "exp", math.log: "log",
-    math.sqrt: "sqrt", math.fabs: "fabs", math.tanh: "tanh", math.atan: "atan",
-    math.asin: "asin", math.acos: "acos", math.atan2: "atan2", math.sinh: "sinh",
-    math.cosh: "cosh", math.log10: "log10", math.pow: "pow",
-}  # fmt: skip
+    math.sin: "sin",
+    math.cos: "cos",
+    math.tan: "tan",
+    math.exp: "exp",
+    math.log: "log",
+    math.sqrt: "sqrt",
+    math.fabs: "fabs",
+    math.tanh: "tanh",
+    math.atan: "atan",
+    math.asin: "asin",
+    math.acos: "acos",
+    math.atan2: "atan2",
+    math.sinh: "sinh",
+    math.cosh: "cosh",
+    math.log10: "log10",
+    math.pow: "pow",
+}
 
 #: Functions written as helpers in the generated file (name → C source), emitted when used.
 HELPERS = {
@@ -122,8 +148,11 @@ prescribed_real PRESCRIBED_REAL PRESCRIBED_REAL_DEFINED
 def reserved(name: str) -> bool:
     """Whether C name ``name`` is taken: :data:`RESERVED`, or reserved to the implementation
     (a leading underscore and a capital, or two underscores)."""
-    return name in RESERVED or name.startswith("__") or (
-        len(name) > 1 and name[0] == "_" and name[1].isupper())  # fmt: skip
+    return (
+        name in RESERVED
+        or name.startswith("__")
+        or (len(name) > 1 and name[0] == "_" and name[1].isupper())
+    )
 
 
 PYTHON_BUILTINS = vars(builtins)

@@ -121,9 +121,11 @@ def _signal(program_prefix, block, method):
     function = inspect.getattr_static(type(block), method).__func__
     args = [Val(REAL_T, "t"), Val(Record(layout.fields), "p"), Val(Arr(1, (9,), True), "out")]
     name = program.translate_entry(function, args, f"{program_prefix}_{method}")
-    struct = (f"typedef struct {{\n{_fields(block, layout, program)}\n}} {program_prefix}_params;"
-              f"\nstatic const {program_prefix}_params pr_{program_prefix}_defaults = {{\n"
-              f"{_defaults(block, layout, program)}\n}};")  # fmt: skip
+    struct = (
+        f"typedef struct {{\n{_fields(block, layout, program)}\n}} {program_prefix}_params;"
+        f"\nstatic const {program_prefix}_params pr_{program_prefix}_defaults = {{\n"
+        f"{_defaults(block, layout, program)}\n}};"
+    )
     return program, name, struct
 
 
@@ -145,27 +147,51 @@ def loop_source(prefix: str, scenario) -> str:
         raise ExportError("the C loop models an ideal actuator and perfect sensors only")
     reference, ref_name, ref_struct = _signal("reference", scenario.reference, "evaluate")
     signal = scenario.disturbance.signal
-    method = "value" if isinstance(inspect.getattr_static(type(signal), "value", None),
-                                   staticmethod) else "evaluate"  # fmt: skip
+    method = (
+        "value"
+        if isinstance(inspect.getattr_static(type(signal), "value", None), staticmethod)
+        else "evaluate"
+    )
     disturbance, dist_name, dist_struct = _signal("disturbance", signal, method)
     plant = Program("plant", "rigid_body_rhs", ())
     nine = Tup((REAL_T,) * 9)
-    rhs = plant.translate_entry(rigid_body_rhs, [Val(Arr(1, (6,)), "x"),
-                                                 *(Val(REAL_T, n) for n in "abcdef"),
-                                                 Val(nine, "J"), Val(nine, "J_inv"),
-                                                 Val(Arr(1, (6,), True), "out")],
-                                "plant_rhs")  # fmt: skip
+    rhs = plant.translate_entry(
+        rigid_body_rhs,
+        [
+            Val(Arr(1, (6,)), "x"),
+            *(Val(REAL_T, n) for n in "abcdef"),
+            Val(nine, "J"),
+            Val(nine, "J_inv"),
+            Val(Arr(1, (6,), True), "out"),
+        ],
+        "plant_rhs",
+    )
     helpers = {**reference.helpers, **disturbance.helpers, **plant.helpers}
     inertia = scenario.plant.inertia
-    body = _LOOP.format(a=", ".join("{" + _numbers(r) + "}" for r in RK4.a), b=_numbers(RK4.b),
-                        c=_numbers(RK4.c), J=_numbers(inertia.ravel()),
-                        J_inv=_numbers(scenario.plant.inertia_inverse.ravel()),
-                        B=_numbers(scenario.disturbance.input_matrix(inertia).ravel()),
-                        law=prefix, reference=ref_name, disturbance=dist_name, rhs=rhs,
-                        gimbal=repr(float(scenario.plant.gimbal_limit)))  # fmt: skip
+    body = _LOOP.format(
+        a=", ".join("{" + _numbers(r) + "}" for r in RK4.a),
+        b=_numbers(RK4.b),
+        c=_numbers(RK4.c),
+        J=_numbers(inertia.ravel()),
+        J_inv=_numbers(scenario.plant.inertia_inverse.ravel()),
+        B=_numbers(scenario.disturbance.input_matrix(inertia).ravel()),
+        law=prefix,
+        reference=ref_name,
+        disturbance=dist_name,
+        rhs=rhs,
+        gimbal=repr(float(scenario.plant.gimbal_limit)),
+    )
     from .templates import precision_block
 
-    parts = [f'#include "{prefix}.h"', precision_block(), ref_struct, dist_struct,
-             *helpers.values(), *reference.definitions, *disturbance.definitions,
-             *plant.definitions, body]  # fmt: skip
+    parts = [
+        f'#include "{prefix}.h"',
+        precision_block(),
+        ref_struct,
+        dist_struct,
+        *helpers.values(),
+        *reference.definitions,
+        *disturbance.definitions,
+        *plant.definitions,
+        body,
+    ]
     return "\n\n".join(parts)

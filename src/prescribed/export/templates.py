@@ -3,8 +3,26 @@
 from __future__ import annotations
 
 #: <math.h> functions the translation may call, by their double name.
-MATH_FUNCTIONS = ("sin", "cos", "tan", "exp", "log", "sqrt", "fabs", "tanh", "atan", "asin",
-                  "acos", "atan2", "sinh", "cosh", "log10", "floor", "ceil", "pow")  # fmt: skip
+MATH_FUNCTIONS = (
+    "sin",
+    "cos",
+    "tan",
+    "exp",
+    "log",
+    "sqrt",
+    "fabs",
+    "tanh",
+    "atan",
+    "asin",
+    "acos",
+    "atan2",
+    "sinh",
+    "cosh",
+    "log10",
+    "floor",
+    "ceil",
+    "pow",
+)
 
 PRECISION = """#include <math.h>
 

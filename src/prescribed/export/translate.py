@@ -40,8 +40,15 @@ class _InlineError(Exception):
 class Program:
     """The C functions one law needs, each specialised once per argument types."""
 
-    def __init__(self, prefix: str, law_name: str, fields: tuple, record: str | None = None,
-                 deferred: frozenset = frozenset(), lanes: bool = False):
+    def __init__(
+        self,
+        prefix: str,
+        law_name: str,
+        fields: tuple,
+        record: str | None = None,
+        deferred: frozenset = frozenset(),
+        lanes: bool = False,
+    ):
         self.prefix = prefix
         self.lanes = lanes  # for the lane loops: branch-free forms (the export keeps C's own)
         self.record = record or prefix  # the parameter struct is ``<record>_params``
@@ -53,8 +60,9 @@ class Program:
         self.sources: dict = {}  # C name → (Python function, definition)
         self.helpers: dict[str, str] = {}
         # the interface's own names and the struct's: no translated function takes them
-        self.names: set[str] = {f"{p}_{n}" for p in {prefix, self.record}
-                                for n in _INTERFACE} | {"prescribed_real"}  # fmt: skip
+        self.names: set[str] = {f"{p}_{n}" for p in {prefix, self.record} for n in _INTERFACE} | {
+            "prescribed_real"
+        }
         self.active: list = []
         self.hints: dict = {}  # (function, argument types, Python name) → widest scalar type
         self.members: dict[str, str] = {}
@@ -95,9 +103,14 @@ class Program:
 
     def translate_torque(self, function, memory_size: int) -> str:
         """The static C function of the law's torque; returns its C name."""
-        args = [Val(REAL_T, "t"), Val(Arr(1, (6,)), "x"), Val(Arr(1, (9,)), "ref"),
-                Val(Record(self.fields), "p"), Val(Arr(1, (memory_size,), True), "memory"),
-                Val(Arr(1, (3,), True), "tau")]  # fmt: skip
+        args = [
+            Val(REAL_T, "t"),
+            Val(Arr(1, (6,)), "x"),
+            Val(Arr(1, (9,)), "ref"),
+            Val(Record(self.fields), "p"),
+            Val(Arr(1, (memory_size,), True), "memory"),
+            Val(Arr(1, (3,), True), "tau"),
+        ]
         name, _ = self.specialise(function, args, None, self.unique(f"{self.prefix}_torque"))
         return name
 
@@ -117,8 +130,9 @@ class Program:
             for _ in range(_WIDENINGS):
                 saved = self.snapshot()
                 translator = FunctionTranslator(self, function, args)
-                made = translator.static(name or self.unique(f"{self.prefix}_"
-                                                             f"{function.__name__.strip('_')}"))
+                made = translator.static(
+                    name or self.unique(f"{self.prefix}_{function.__name__.strip('_')}")
+                )
                 if not translator.widened:
                     break
                 self.restore(saved)  # a local widened after it was read: again, typed widest
@@ -132,22 +146,35 @@ class Program:
         return made[:2]
 
     def snapshot(self):
-        return (dict(self.functions), list(self.definitions), dict(self.helpers),
-                set(self.names), dict(self.sources))  # fmt: skip
+        return (
+            dict(self.functions),
+            list(self.definitions),
+            dict(self.helpers),
+            set(self.names),
+            dict(self.sources),
+        )
 
     def restore(self, saved) -> None:
-        (self.functions, self.definitions, self.helpers, self.names,
-         self.sources) = (dict(saved[0]), list(saved[1]), dict(saved[2]), set(saved[3]),
-                          dict(saved[4]))  # fmt: skip
+        (self.functions, self.definitions, self.helpers, self.names, self.sources) = (
+            dict(saved[0]),
+            list(saved[1]),
+            dict(saved[2]),
+            set(saved[3]),
+            dict(saved[4]),
+        )
 
     def looping(self, entry: str) -> frozenset:
         """The Python functions, other than ``entry`` (a C name), translated as C functions
         that return nothing and whose body holds a ``while`` loop (their own, or one of a
         helper expanded into them)."""
         returns = dict(self.functions.values())
-        return frozenset(function for name, (function, text) in self.sources.items()
-                         if name != entry and returns[name] is None
-                         and re.search(r"^\s*while \(", text, flags=re.M))  # fmt: skip
+        return frozenset(
+            function
+            for name, (function, text) in self.sources.items()
+            if name != entry
+            and returns[name] is None
+            and re.search(r"^\s*while \(", text, flags=re.M)
+        )
 
 
 #: Names of the exported interface, after the law's prefix (``<prefix>_step``, …).
@@ -209,8 +236,12 @@ def _store_counts(body) -> dict:
 
 
 def _stored(body) -> set:
-    return {n.id for stmt in body for n in ast.walk(stmt)
-            if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}  # fmt: skip
+    return {
+        n.id
+        for stmt in body
+        for n in ast.walk(stmt)
+        if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)
+    }
 
 
 class FunctionTranslator(ExpressionMixin):
@@ -248,8 +279,11 @@ class FunctionTranslator(ExpressionMixin):
         if self.tree.args.vararg or self.tree.args.kwarg or self.tree.args.kwonlyargs:
             self.fail(self.tree, "a function with *args, **kwargs or keyword-only arguments")
         if len(params) != len(args):
-            self.fail(self.tree, f"{self.function.__qualname__} called with {len(args)} "
-                      f"arguments, it takes {len(params)}")  # fmt: skip
+            self.fail(
+                self.tree,
+                f"{self.function.__qualname__} called with {len(args)} "
+                f"arguments, it takes {len(params)}",
+            )
         self.params = params
 
     # -- output --------------------------------------------------------------------------
@@ -262,8 +296,11 @@ class FunctionTranslator(ExpressionMixin):
         self.program.fail(self.function, node, what)
 
     def cname(self, python_name: str) -> str:
-        base = python_name if self.parent is None else f"{self.function.__name__.strip('_')}_" \
-            f"{python_name}"  # fmt: skip
+        base = (
+            python_name
+            if self.parent is None
+            else f"{self.function.__name__.strip('_')}_{python_name}"
+        )
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", base):
             self.fail(self.node, f"the name {python_name!r} (C names are ASCII)")
         if reserved(base):
@@ -344,8 +381,11 @@ class FunctionTranslator(ExpressionMixin):
                     raise _InlineError
                 const = "" if t.writable else "const "
                 dims = "".join(f"[{d}]" for d in t.shape[1:]) if t.ndim > 1 else ""
-                params.append(f"{const}{REAL} {c}[{t.shape[0]}]{dims}" if t.ndim > 1
-                              else f"{const}{REAL} *{c}")  # fmt: skip
+                params.append(
+                    f"{const}{REAL} {c}[{t.shape[0]}]{dims}"
+                    if t.ndim > 1
+                    else f"{const}{REAL} *{c}"
+                )
                 self.scope[pname] = Val(t, c)
                 if v.dims:  # a slice: its length comes beside it
                     length = self.fresh(f"{c}_n")
@@ -385,8 +425,9 @@ class FunctionTranslator(ExpressionMixin):
             self.emit("*pr_defer = PR_C(1.0);")
             return Val(Py(None), const=None)
         try:
-            bound = inspect.signature(function).bind(*node.args, **{k.arg: k.value
-                                                                  for k in node.keywords})
+            bound = inspect.signature(function).bind(
+                *node.args, **{k.arg: k.value for k in node.keywords}
+            )
         except TypeError as exc:
             self.fail(node, f"the call of {function.__qualname__}: {exc}")
         args = []
@@ -396,14 +437,22 @@ class FunctionTranslator(ExpressionMixin):
             elif p.default is not inspect.Parameter.empty:
                 args.append(self.python_value(p.default, node))
         if not any(isinstance(a.type, Arr) and a.type.local for a in args):
-            saved = (dict(self.program.functions), list(self.program.definitions),
-                     dict(self.program.helpers), set(self.program.names))  # fmt: skip
+            saved = (
+                dict(self.program.functions),
+                list(self.program.definitions),
+                dict(self.program.helpers),
+                set(self.program.names),
+            )
             try:
                 name, ret = self.program.specialise(function, args, node)
                 return self.static_call(name, ret, args)
             except _InlineError:
-                (self.program.functions, self.program.definitions, self.program.helpers,
-                 self.program.names) = saved  # fmt: skip
+                (
+                    self.program.functions,
+                    self.program.definitions,
+                    self.program.helpers,
+                    self.program.names,
+                ) = saved
         return FunctionTranslator(self.program, function, args, self).expand()
 
     def expr_boolop(self, node):
@@ -421,7 +470,8 @@ class FunctionTranslator(ExpressionMixin):
             return self.operand_boolop(node, parts)
         guarded = _always_read(node.values[0])
         eager = all(v.type == BOOL_T for v in parts) and all(
-            _plain(operand, guarded) for operand in node.values[1:])  # fmt: skip
+            _plain(operand, guarded) for operand in node.values[1:]
+        )
         joiner = {ast.And: ("&&", "&"), ast.Or: ("||", "|")}[type(node.op)][eager]
         return Val(BOOL_T, f"({f' {joiner} '.join(v.c for v in parts)})")
 
@@ -471,8 +521,7 @@ class FunctionTranslator(ExpressionMixin):
         for k, stmt in enumerate(self.body):
             if isinstance(stmt, ast.Return):
                 if k != len(self.body) - 1:
-                    self.fail(stmt, "a return before the end of a function that returns an "
-                              "array")  # fmt: skip
+                    self.fail(stmt, "a return before the end of a function that returns an array")
                 self.result = self.expr(stmt.value) if stmt.value else Val(Py(None), const=None)
             else:
                 self.statement(stmt)
@@ -558,9 +607,13 @@ class FunctionTranslator(ExpressionMixin):
 
     def stmt_for(self, stmt):
         call = stmt.iter
-        if not (isinstance(call, ast.Call) and isinstance(call.func, ast.Name)
-                and self.expr(call.func).const is range and not call.keywords
-                and 1 <= len(call.args) <= 3):  # fmt: skip
+        if not (
+            isinstance(call, ast.Call)
+            and isinstance(call.func, ast.Name)
+            and self.expr(call.func).const is range
+            and not call.keywords
+            and 1 <= len(call.args) <= 3
+        ):
             raise SubsetError(stmt, "a for loop over anything but range(...)")
         if stmt.orelse:
             raise SubsetError(stmt, "a for ... else")
@@ -569,8 +622,11 @@ class FunctionTranslator(ExpressionMixin):
         if stmt.target.id in _stored(stmt.body):
             raise SubsetError(stmt, "a for loop whose body assigns its variable")
         bounds = [self.index_bound(a) for a in call.args]
-        start, stop, step = (literal(0), bounds[0], literal(1)) if len(bounds) == 1 else (
-            bounds[0], bounds[1], bounds[2] if len(bounds) == 3 else literal(1))
+        start, stop, step = (
+            (literal(0), bounds[0], literal(1))
+            if len(bounds) == 1
+            else (bounds[0], bounds[1], bounds[2] if len(bounds) == 3 else literal(1))
+        )
         if not step.known or step.const == 0:
             raise SubsetError(stmt, "a range whose step is not a constant other than 0")
         if not _simple(stop.c) or _names(stop.c) & _stored(stmt.body):
@@ -585,8 +641,9 @@ class FunctionTranslator(ExpressionMixin):
         if _read_outside(self.tree, stmt, name):
             # Python's loop variable keeps the last value it took (none: its value before)
             counter = self.temp("long")
-            self.emit(f"for ({counter} = {start.c}; {counter} {cmp} {stop.c}; "
-                      f"{counter} += {step.c}) {{")  # fmt: skip
+            self.emit(
+                f"for ({counter} = {start.c}; {counter} {cmp} {stop.c}; {counter} += {step.c}) {{"
+            )
             self.emit(f"    {var} = {counter};")
         else:
             self.emit(f"for ({var} = {start.c}; {var} {cmp} {stop.c}; {var} += {step.c}) {{")
@@ -603,8 +660,7 @@ class FunctionTranslator(ExpressionMixin):
 
     def stmt_return(self, stmt):
         if self.parent is not None:
-            raise SubsetError(stmt, "a return inside a block of a function that returns an "
-                              "array")  # fmt: skip
+            raise SubsetError(stmt, "a return inside a block of a function that returns an array")
         if stmt.value is None:
             self.check_return(None, stmt)
             self.emit("return;")
@@ -648,8 +704,11 @@ class FunctionTranslator(ExpressionMixin):
             fixed = self.temp(value.type.c_type)
             self.emit(f"{fixed} = {value.c};")
             value = Val(value.type, fixed)
-        self.fresh_ok = len(stmt.targets) == 1 and isinstance(target0, ast.Name) and \
-            isinstance(value_node, ast.Call)  # fmt: skip
+        self.fresh_ok = (
+            len(stmt.targets) == 1
+            and isinstance(target0, ast.Name)
+            and isinstance(value_node, ast.Call)
+        )
         try:
             for target in stmt.targets:
                 self.assign(target, value, stmt)
@@ -689,10 +748,10 @@ class FunctionTranslator(ExpressionMixin):
             self.assign_name(target.id, value, stmt)
         elif isinstance(target, ast.Tuple):
             if not isinstance(value.type, Tup) or len(value.type.items) != len(target.elts):
-                raise SubsetError(stmt, f"unpacking {kind_name(value)} into {len(target.elts)} "
-                                  "names")  # fmt: skip
-            items = [self.tuple_item(value, ast.Constant(k), stmt)
-                     for k in range(len(target.elts))]  # fmt: skip
+                raise SubsetError(
+                    stmt, f"unpacking {kind_name(value)} into {len(target.elts)} names"
+                )
+            items = [self.tuple_item(value, ast.Constant(k), stmt) for k in range(len(target.elts))]
             targets = {n.id for t in target.elts for n in ast.walk(t) if isinstance(n, ast.Name)}
             written = {self.scope[n].c for n in targets if n in self.scope}
             for k, item in enumerate(items):  # read every value before writing any target
@@ -727,8 +786,9 @@ class FunctionTranslator(ExpressionMixin):
         if isinstance(t, Scalar | Tup) and current is not None and name in self.owned:
             joined = unify(current.type, t)
             if joined is None or (isinstance(t, Tup) and t.size != current.type.size):
-                raise SubsetError(stmt, f"{name} given {kind_name(value)} after "
-                                  f"{kind_name(current)}")  # fmt: skip
+                raise SubsetError(
+                    stmt, f"{name} given {kind_name(value)} after {kind_name(current)}"
+                )
             if isinstance(joined, Scalar):
                 self.widen(name, current, t)
             current.bounds = None
@@ -751,8 +811,9 @@ class FunctionTranslator(ExpressionMixin):
             self.owned[name] = list(self.blocks)
         else:  # arrays, the record, Python objects: the name stands for the value
             if name in self.params and name not in self.owned and current is not None:
-                raise SubsetError(stmt, f"an assignment to the parameter {name}, "
-                                  f"{kind_name(current)}")  # fmt: skip
+                raise SubsetError(
+                    stmt, f"an assignment to the parameter {name}, {kind_name(current)}"
+                )
             if name in self.owned or name in self.aliases or self.stores.get(name, 0) > 1:
                 raise SubsetError(stmt, f"{name} bound to {kind_name(value)} more than once")
             self.aliases.add(name)
@@ -815,10 +876,11 @@ class FunctionTranslator(ExpressionMixin):
         k = self.temp("long")
         self.emit(f"for ({k} = 0; {k} < {size}; ++{k}) {{ {c}[{k}] = {fill}; }}")
         if fn is np_eye():
-            self.emit(f"for ({k} = 0; {k} < {dims[0]}; ++{k}) {{ "
-                      f"{c}[{k} * {dims[1]} + {k}] = PR_C(1.0); }}")  # fmt: skip
-        self.scope[name] = Val(Arr(len(dims), (None,) * len(dims), True, True), c,
-                               dims=tuple(dims))  # fmt: skip
+            self.emit(
+                f"for ({k} = 0; {k} < {dims[0]}; ++{k}) {{ "
+                f"{c}[{k} * {dims[1]} + {k}] = PR_C(1.0); }}"
+            )
+        self.scope[name] = Val(Arr(len(dims), (None,) * len(dims), True, True), c, dims=tuple(dims))
         self.owned[name] = list(self.blocks)
 
     def array_assign(self, name, value_node, op):
@@ -829,8 +891,7 @@ class FunctionTranslator(ExpressionMixin):
             if not (isinstance(value.type, Arr) and value.type.local):
                 raise SubsetError(value_node, f"{kind_name(value)} assigned to the array {name}")
             k = self.temp("long")
-            self.emit(f"for ({k} = 0; {k} < {size}; ++{k}) {{ {target.c}[{k}] = "
-                      f"{value.c}[{k}]; }}")  # fmt: skip
+            self.emit(f"for ({k} = 0; {k} < {size}; ++{k}) {{ {target.c}[{k}] = {value.c}[{k}]; }}")
             return
         k = self.temp("long")
         self.elementwise = k
@@ -838,13 +899,31 @@ class FunctionTranslator(ExpressionMixin):
             value = self.scalar(value_node)
         finally:
             self.elementwise = None
-        self.emit(f"for ({k} = 0; {k} < {size}; ++{k}) {{ {target.c}[{k}] {op or ''}= "
-                  f"{value.c}; }}")  # fmt: skip
+        self.emit(
+            f"for ({k} = 0; {k} < {size}; ++{k}) {{ {target.c}[{k}] {op or ''}= {value.c}; }}"
+        )
 
 
-_PLAIN = (ast.Compare, ast.BoolOp, ast.Name, ast.Constant, ast.Attribute, ast.Subscript,
-          ast.expr_context, ast.cmpop, ast.boolop, ast.Not, ast.USub, ast.UAdd, ast.Add,
-          ast.Sub, ast.Mult, ast.Div, ast.UnaryOp, ast.BinOp)  # fmt: skip
+_PLAIN = (
+    ast.Compare,
+    ast.BoolOp,
+    ast.Name,
+    ast.Constant,
+    ast.Attribute,
+    ast.Subscript,
+    ast.expr_context,
+    ast.cmpop,
+    ast.boolop,
+    ast.Not,
+    ast.USub,
+    ast.UAdd,
+    ast.Add,
+    ast.Sub,
+    ast.Mult,
+    ast.Div,
+    ast.UnaryOp,
+    ast.BinOp,
+)
 
 
 def _always_read(node) -> set:
@@ -874,9 +953,10 @@ def _reads(node) -> set:
 def _plain(node, guarded: set) -> bool:
     """Whether evaluating ``node`` unconditionally is safe: names, numbers, attributes,
     + − × /, comparisons and ``not``, and only the array elements in ``guarded``."""
-    return all(isinstance(n, _PLAIN) and (not isinstance(n, ast.Subscript)
-                                          or ast.dump(n) in guarded)
-               for n in ast.walk(node))  # fmt: skip
+    return all(
+        isinstance(n, _PLAIN) and (not isinstance(n, ast.Subscript) or ast.dump(n) in guarded)
+        for n in ast.walk(node)
+    )
 
 
 def _range_bounds(start, stop, step: int):
@@ -894,8 +974,13 @@ def _range_bounds(start, stop, step: int):
 def _read_outside(tree, loop, name: str) -> bool:
     """Whether function ``tree`` reads ``name`` anywhere but in the body of ``loop``."""
     inside = {id(n) for stmt in loop.body for n in ast.walk(stmt)}
-    return any(isinstance(n, ast.Name) and n.id == name and isinstance(n.ctx, ast.Load)
-               and id(n) not in inside for n in ast.walk(tree))  # fmt: skip
+    return any(
+        isinstance(n, ast.Name)
+        and n.id == name
+        and isinstance(n.ctx, ast.Load)
+        and id(n) not in inside
+        for n in ast.walk(tree)
+    )
 
 
 def _unrolled_power(name: str, exponent: int) -> str:
@@ -956,10 +1041,19 @@ def _names(c: str) -> set:
 
 
 def _statement_name(stmt) -> str:
-    names = {"With": "a with statement", "Try": "a try statement", "Raise": "a raise statement",
-             "Assert": "an assert statement", "Global": "a global statement",
-             "Nonlocal": "a nonlocal statement", "FunctionDef": "a nested function",
-             "ClassDef": "a class definition", "Import": "an import", "ImportFrom": "an import",
-             "Delete": "a del statement", "AnnAssign": "an annotated assignment",
-             "Match": "a match statement"}  # fmt: skip
+    names = {
+        "With": "a with statement",
+        "Try": "a try statement",
+        "Raise": "a raise statement",
+        "Assert": "an assert statement",
+        "Global": "a global statement",
+        "Nonlocal": "a nonlocal statement",
+        "FunctionDef": "a nested function",
+        "ClassDef": "a class definition",
+        "Import": "an import",
+        "ImportFrom": "an import",
+        "Delete": "a del statement",
+        "AnnAssign": "an annotated assignment",
+        "Match": "a match statement",
+    }
     return names.get(type(stmt).__name__, f"a Python {type(stmt).__name__} statement")

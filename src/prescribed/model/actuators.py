@@ -102,17 +102,23 @@ class RotorActuator:
 
     def __post_init__(self) -> None:
         positive_scalar(self.time_constant, "time_constant", allow_zero=True)
-        object.__setattr__(self, "yaw_priority",
-                           enum_member(YawPriority, self.yaw_priority, "yaw_priority"))
+        object.__setattr__(
+            self, "yaw_priority", enum_member(YawPriority, self.yaw_priority, "yaw_priority")
+        )
 
     def as_record(self) -> ActuatorRecord:
         """What the loop reads: the mixer of eq. (3), its inverse, limits and lag."""
         m = self.rotors.mixer_matrix()
-        return ActuatorRecord(rotors=True, yaw_low=self.yaw_priority is YawPriority.LOW,
-                              time_constant=self.time_constant,
-                              hover_thrust=self.rotors.hover_thrust, mixer=m,
-                              mixer_inverse=np.linalg.inv(m), speed2_min=self.rotors.speed_min**2,
-                              speed2_max=self.rotors.speed_max**2)  # fmt: skip
+        return ActuatorRecord(
+            rotors=True,
+            yaw_low=self.yaw_priority is YawPriority.LOW,
+            time_constant=self.time_constant,
+            hover_thrust=self.rotors.hover_thrust,
+            mixer=m,
+            mixer_inverse=np.linalg.inv(m),
+            speed2_min=self.rotors.speed_min**2,
+            speed2_max=self.rotors.speed_max**2,
+        )
 
     def authority(self, thrust: float | None = None) -> np.ndarray:
         """The largest torque each axis can have alone, the others zero, at thrust F.
@@ -137,10 +143,16 @@ class RotorActuator:
         out = np.empty(3)
         for axis in range(3):
             column = inverse[:, axis + 1]
-            room = [(hi - b) / c if c > 0 else (b - lo) / -c
-                    for b, c in zip(base, column, strict=True) if c != 0]  # fmt: skip
-            down = [(b - lo) / c if c > 0 else (hi - b) / -c
-                    for b, c in zip(base, column, strict=True) if c != 0]  # fmt: skip
+            room = [
+                (hi - b) / c if c > 0 else (b - lo) / -c
+                for b, c in zip(base, column, strict=True)
+                if c != 0
+            ]
+            down = [
+                (b - lo) / c if c > 0 else (hi - b) / -c
+                for b, c in zip(base, column, strict=True)
+                if c != 0
+            ]
             out[axis] = min(min(room), min(down))
         return out
 
@@ -174,11 +186,17 @@ def allocate(act_p, tau, speed_cmd):
         for axis in range(3):
             scale = 1.0
             for i in range(4):
-                base = _wrench_to_w2(act_p, f, axes[0] if axis > 0 else 0.0,
-                                     axes[1] if axis > 1 else 0.0, 0.0, i)  # fmt: skip
-                part = _wrench_to_w2(act_p, 0.0, axes[0] if axis == 0 else 0.0,
-                                     axes[1] if axis == 1 else 0.0,
-                                     axes[2] if axis == 2 else 0.0, i)  # fmt: skip
+                base = _wrench_to_w2(
+                    act_p, f, axes[0] if axis > 0 else 0.0, axes[1] if axis > 1 else 0.0, 0.0, i
+                )
+                part = _wrench_to_w2(
+                    act_p,
+                    0.0,
+                    axes[0] if axis == 0 else 0.0,
+                    axes[1] if axis == 1 else 0.0,
+                    axes[2] if axis == 2 else 0.0,
+                    i,
+                )
                 if base + part > hi and part > 0.0:
                     scale = min(scale, max(hi - base, 0.0) / part)
                 elif base + part < lo and part < 0.0:

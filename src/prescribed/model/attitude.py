@@ -21,11 +21,13 @@ def rate_matrix_entries(phi, theta):
     s_phi, c_phi = np.sin(phi), np.cos(phi)
     sec_theta = 1.0 / np.cos(theta)
     t_theta = np.sin(theta) * sec_theta
+    # fmt: off
     return (
         1.0, s_phi * t_theta, c_phi * t_theta,
         0.0, c_phi, -s_phi,
         0.0, s_phi * sec_theta, c_phi * sec_theta,
-    )  # fmt: skip
+    )
+    # fmt: on
 
 
 @jit(inline="always")
@@ -33,11 +35,13 @@ def rate_matrix_inverse_entries(phi, theta):
     """Entries of S⁻¹(Θ) in closed form, row-major 9-tuple."""
     s_phi, c_phi = np.sin(phi), np.cos(phi)
     s_theta, c_theta = np.sin(theta), np.cos(theta)
+    # fmt: off
     return (
         1.0, 0.0, -s_theta,
         0.0, c_phi, s_phi * c_theta,
         0.0, -s_phi, c_phi * c_theta,
-    )  # fmt: skip
+    )
+    # fmt: on
 
 
 @jit(inline="always")
@@ -45,11 +49,13 @@ def rate_matrix_inverse_dot_entries(phi, theta, phi_dot, theta_dot):
     """Entries of d/dt S⁻¹(Θ) along Θ̇ = (φ̇, θ̇, ψ̇), row-major 9-tuple (1/s)."""
     s_phi, c_phi = np.sin(phi), np.cos(phi)
     s_theta, c_theta = np.sin(theta), np.cos(theta)
+    # fmt: off
     return (
         0.0, 0.0, -c_theta * theta_dot,
         0.0, -s_phi * phi_dot, c_phi * c_theta * phi_dot - s_phi * s_theta * theta_dot,
         0.0, -c_phi * phi_dot, -s_phi * c_theta * phi_dot - c_phi * s_theta * theta_dot,
-    )  # fmt: skip
+    )
+    # fmt: on
 
 
 @jit(inline="always")

@@ -119,8 +119,9 @@ def snap_cost_matrix(duration: float) -> np.ndarray:
     q = np.zeros((COEFFICIENTS, COEFFICIENTS))
     for n in range(4, COEFFICIENTS):
         for m in range(4, COEFFICIENTS):
-            q[n, m] = (factorial(n) / factorial(n - 4) * factorial(m) / factorial(m - 4)
-                       / (n + m - 7))  # fmt: skip
+            q[n, m] = (
+                factorial(n) / factorial(n - 4) * factorial(m) / factorial(m - 4) / (n + m - 7)
+            )
     return q / duration**7
 
 
@@ -164,8 +165,9 @@ def minimum_snap_coefficients(values: np.ndarray, durations: np.ndarray) -> np.n
         row += 2
     rows = np.repeat([r for r, _, _ in entries], COEFFICIENTS)
     columns = np.concatenate([c + np.arange(COEFFICIENTS) for _, c, _ in entries])
-    a = coo_matrix((np.concatenate([v for _, _, v in entries]), (rows, columns)),
-                   shape=(row, size)).tocsc()  # fmt: skip
+    a = coo_matrix(
+        (np.concatenate([v for _, _, v in entries]), (rows, columns)), shape=(row, size)
+    ).tocsc()
     q = block_diag([2.0 * snap_cost_matrix(s) for s in scaled], format="csc")
     kkt = bmat([[q, a.T], [a, None]], format="csc")
     rhs = np.vstack([np.zeros((size, values.shape[1])), b])
@@ -182,8 +184,9 @@ def _waypoint_rows(value, name: str, columns: int = 3) -> np.ndarray:
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be rows of {columns} numbers, got {value!r}") from None
     if arr.ndim != 2 or arr.shape[1] != columns:
-        raise ValueError(f"{name} must be rows of {columns} numbers (x, y, z in m), got shape "
-                         f"{arr.shape}")  # fmt: skip
+        raise ValueError(
+            f"{name} must be rows of {columns} numbers (x, y, z in m), got shape {arr.shape}"
+        )
     if arr.shape[0] < 2:
         raise ValueError(f"{name} must have at least 2 rows, got {arr.shape[0]}")
     if not np.all(np.isfinite(arr)):
@@ -191,8 +194,10 @@ def _waypoint_rows(value, name: str, columns: int = 3) -> np.ndarray:
     steps = np.linalg.norm(np.diff(arr, axis=0), axis=1)
     if np.any(steps == 0.0):
         k = int(np.argmin(steps))
-        raise ValueError(f"{name} must not repeat one after another: rows {k} and {k + 1} are "
-                         f"both {arr[k].tolist()}")  # fmt: skip
+        raise ValueError(
+            f"{name} must not repeat one after another: rows {k} and {k + 1} are "
+            f"both {arr[k].tolist()}"
+        )
     return arr
 
 
@@ -201,8 +206,9 @@ def _yaws(value, count: int) -> np.ndarray:
     if arr.ndim == 0:
         arr = np.full(count, float(arr))
     if arr.shape != (count,):
-        raise ValueError(f"yaw must be one number or one per waypoint ({count}), got shape "
-                         f"{arr.shape}")  # fmt: skip
+        raise ValueError(
+            f"yaw must be one number or one per waypoint ({count}), got shape {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"yaw must be finite, got {arr.tolist()}")
     return arr
@@ -253,11 +259,18 @@ class MinimumSnap:
         durations = np.linalg.norm(np.diff(points, axis=0), axis=1) / speed
         coefficients = minimum_snap_coefficients(np.column_stack([points, yaws]), durations)
         if not np.all(np.isfinite(coefficients)):
-            raise ValueError("waypoints must be spaced so that the pieces stay finite, got "
-                             f"segments of {durations.min():g} to {durations.max():g} s")
+            raise ValueError(
+                "waypoints must be spaced so that the pieces stay finite, got "
+                f"segments of {durations.min():g} to {durations.max():g} s"
+            )
         object.__setattr__(self, "speed", speed)
-        _frozen(self, waypoints=points, yaw=yaws, knots=np.r_[0.0, np.cumsum(durations)],
-                coefficients=coefficients)  # fmt: skip
+        _frozen(
+            self,
+            waypoints=points,
+            yaw=yaws,
+            knots=np.r_[0.0, np.cumsum(durations)],
+            coefficients=coefficients,
+        )
 
     @property
     def duration(self) -> float:
@@ -291,13 +304,13 @@ def _read_samples(path, max_bytes: int) -> np.ndarray:
     samples = np.zeros((len(rows) - 1, 5))
     for k, (line, row) in enumerate(rows[1:]):
         if len(row) != len(header):
-            raise ValueError(f"{path} line {line}: expected {len(header)} columns, got "
-                             f"{len(row)}")  # fmt: skip
+            raise ValueError(f"{path} line {line}: expected {len(header)} columns, got {len(row)}")
         try:
-            samples[k, :len(row)] = [float(c) for c in row]
+            samples[k, : len(row)] = [float(c) for c in row]
         except ValueError:
-            raise ValueError(f"{path} line {line}: {row} holds a value that is not a "
-                             "number") from None  # fmt: skip
+            raise ValueError(
+                f"{path} line {line}: {row} holds a value that is not a number"
+            ) from None
         if not np.all(np.isfinite(samples[k])):
             raise ValueError(f"{path} line {line}: values must be finite, got {row}")
     if samples.shape[0] < 2:
@@ -305,8 +318,10 @@ def _read_samples(path, max_bytes: int) -> np.ndarray:
     steps = np.diff(samples[:, 0])
     if np.any(steps <= 0.0):
         k = int(np.argmax(steps <= 0.0)) + 1
-        raise ValueError(f"{path} line {rows[k + 1][0]}: t must be strictly increasing, got "
-                         f"{samples[k, 0]:g} s after {samples[k - 1, 0]:g} s")  # fmt: skip
+        raise ValueError(
+            f"{path} line {rows[k + 1][0]}: t must be strictly increasing, got "
+            f"{samples[k, 0]:g} s after {samples[k - 1, 0]:g} s"
+        )
     return samples
 
 
@@ -357,11 +372,14 @@ class CsvTrajectory:
         ends = [(k, np.zeros(4)) for k in range(4, DEGREE)]  # natural: derivatives 4 … 6 vanish
         with np.errstate(all="ignore"):  # an overflow is refused below, not warned about
             spline = make_interp_spline(times, samples[:, 1:], k=DEGREE, bc_type=(ends, ends))
-            taylor = np.array([spline(times[:-1], nu=n) / factorial(n)
-                               for n in range(DEGREE, -1, -1)])  # fmt: skip
+            taylor = np.array(
+                [spline(times[:-1], nu=n) / factorial(n) for n in range(DEGREE, -1, -1)]
+            )
         if not np.all(np.isfinite(taylor)):
-            raise ValueError(f"path: {self.path} has samples too close in time for a finite "
-                             f"spline (steps down to {np.diff(times).min():g} s)")  # fmt: skip
+            raise ValueError(
+                f"path: {self.path} has samples too close in time for a finite "
+                f"spline (steps down to {np.diff(times).min():g} s)"
+            )
         _frozen(self, samples=samples, knots=times, coefficients=taylor)
 
     @property
@@ -375,5 +393,10 @@ class CsvTrajectory:
         piecewise_polynomial(t, p.knots, p.coefficients, out)
 
 
-__all__ = ["MAX_CSV_BYTES", "CsvTrajectory", "MinimumSnap", "minimum_snap_coefficients",
-           "piecewise_polynomial"]  # fmt: skip
+__all__ = [
+    "MAX_CSV_BYTES",
+    "CsvTrajectory",
+    "MinimumSnap",
+    "minimum_snap_coefficients",
+    "piecewise_polynomial",
+]

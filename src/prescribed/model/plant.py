@@ -25,6 +25,7 @@ class PlantModel(enum.Enum):
     EULER = "euler"
     QUATERNION = "quaternion"
 
+
 PAPER_INERTIA = (0.039, 0.039, 0.071)
 """The seed paper's nominal inertia diag(J), Section IV (kg·m²); :class:`Plant`'s default."""
 

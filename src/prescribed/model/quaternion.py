@@ -82,8 +82,11 @@ def reference_on_so3(ref):
     w_d = matvec3(s_inv, ref[3], ref[4], ref[5])
     a = matvec3(s_inv, ref[6], ref[7], ref[8])
     b = matvec3(s_inv_dot, ref[3], ref[4], ref[5])
-    return (quaternion_from_euler(ref[0], ref[1], ref[2]), w_d,
-            (a[0] + b[0], a[1] + b[1], a[2] + b[2]))  # fmt: skip
+    return (
+        quaternion_from_euler(ref[0], ref[1], ref[2]),
+        w_d,
+        (a[0] + b[0], a[1] + b[1], a[2] + b[2]),
+    )
 
 
 @jit(inline="always")
@@ -136,8 +139,15 @@ def euler_to_quaternion(attitude: ArrayLike) -> np.ndarray:
     f, t, s = 0.5 * a[..., 0], 0.5 * a[..., 1], 0.5 * a[..., 2]
     cf, sf, ct, st = np.cos(f), np.sin(f), np.cos(t), np.sin(t)
     cp, sp = np.cos(s), np.sin(s)
-    return np.stack([cp * ct * cf + sp * st * sf, cp * ct * sf - sp * st * cf,
-                     cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf], axis=-1)
+    return np.stack(
+        [
+            cp * ct * cf + sp * st * sf,
+            cp * ct * sf - sp * st * cf,
+            cp * st * cf + sp * ct * sf,
+            sp * ct * cf - cp * st * sf,
+        ],
+        axis=-1,
+    )
 
 
 def quaternion_to_euler(quaternion: ArrayLike) -> np.ndarray:
@@ -176,11 +186,14 @@ def quaternion_rotation(quaternion: ArrayLike) -> np.ndarray:
     """Body-to-inertial rotation matrices R(q), shape (..., 3, 3), of quaternions (..., 4)."""
     q = normalised(quaternion)
     w, x, y, z = (q[..., i] for i in range(4))
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=-2)  # fmt: skip
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=-2,
+    )
 
 
 def uniform_quaternions(rng: np.random.Generator, count: int) -> np.ndarray:
@@ -193,10 +206,23 @@ def uniform_quaternions(rng: np.random.Generator, count: int) -> np.ndarray:
     """
     u1, u2, u3 = rng.random((3, count))
     a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
-    q = np.stack([a * np.sin(2 * np.pi * u2), a * np.cos(2 * np.pi * u2),
-                  b * np.sin(2 * np.pi * u3), b * np.cos(2 * np.pi * u3)], axis=-1)  # fmt: skip
+    q = np.stack(
+        [
+            a * np.sin(2 * np.pi * u2),
+            a * np.cos(2 * np.pi * u2),
+            b * np.sin(2 * np.pi * u3),
+            b * np.cos(2 * np.pi * u3),
+        ],
+        axis=-1,
+    )
     return q * np.where(q[:, :1] < 0, -1.0, 1.0)  # any order of the four is uniform; w ≥ 0
 
 
-__all__ = ["euler_to_quaternion", "normalised", "quaternion_rotation", "quaternion_to_euler",
-           "uniform_quaternions", "wrap_angles"]  # fmt: skip
+__all__ = [
+    "euler_to_quaternion",
+    "normalised",
+    "quaternion_rotation",
+    "quaternion_to_euler",
+    "uniform_quaternions",
+    "wrap_angles",
+]

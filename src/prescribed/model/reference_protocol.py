@@ -70,9 +70,11 @@ def require_reference(obj):
     """Return ``obj`` if it is a registered reference instance, else a TypeError naming the fix."""
     if REFERENCE.is_block(obj):
         return obj
-    raise TypeError("reference must be an instance of a class registered with "
-                    f"@prescribed.reference (Sinusoid, Constant, Waypoints, …), got "
-                    f"{type(obj).__name__}")  # fmt: skip
+    raise TypeError(
+        "reference must be an instance of a class registered with "
+        f"@prescribed.reference (Sinusoid, Constant, Waypoints, …), got "
+        f"{type(obj).__name__}"
+    )
 
 
 def evaluate_function(cls, method="evaluate"):
@@ -103,8 +105,9 @@ def evaluate(obj, t) -> np.ndarray:
     compiled = compiled_reference(obj)
     row = compiled.layout.row(obj)
     out = np.zeros(9)
-    ENTRY_TYPE(compiled.address)(float(t), ctypes.c_void_p(row.ctypes.data),
-                                 ctypes.c_void_p(out.ctypes.data))  # fmt: skip
+    ENTRY_TYPE(compiled.address)(
+        float(t), ctypes.c_void_p(row.ctypes.data), ctypes.c_void_p(out.ctypes.data)
+    )
     compiled.raise_errors()
     return out
 

@@ -33,9 +33,11 @@ P, V, Q, W, ETA = 0, 3, 6, 10, 13
 @jit(inline="always")
 def rotation_entries(w, x, y, z):
     """R(q) body to world, row-major 9-tuple, of a unit quaternion (w, x, y, z)."""
+    # fmt: off
     return (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
             2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x),
             2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
+    # fmt: on
 
 
 @jit(inline="always")
@@ -103,6 +105,12 @@ def renormalise_attitude(y):
 def multirotor_derivative(state, speed_cmd, vehicle, wind=(0.0, 0.0, 0.0), drag=False):
     """ẏ of the module docstring for one state (13 + n,), from Python (tests, checks)."""
     out = np.empty(len(state))
-    multirotor_rhs(np.asarray(state, dtype=float), np.asarray(speed_cmd, dtype=float),
-                   vehicle.as_record(), np.asarray(wind, dtype=float), bool(drag), out)
+    multirotor_rhs(
+        np.asarray(state, dtype=float),
+        np.asarray(speed_cmd, dtype=float),
+        vehicle.as_record(),
+        np.asarray(wind, dtype=float),
+        bool(drag),
+        out,
+    )
     return out

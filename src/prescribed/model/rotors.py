@@ -118,8 +118,9 @@ class RotorParams:
         """Clip squared speeds to [W_min², W_max²]; shape preserved."""
         return np.clip(speed_squared, self.speed_min**2, self.speed_max**2)
 
-    def achieved(self, thrust: ArrayLike, torque: ArrayLike
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    def achieved(
+        self, thrust: ArrayLike, torque: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Allocate, saturate, and report what the rotors actually produce.
 
         Returns
@@ -145,6 +146,12 @@ def _default_rotor(name: str) -> float:
     return float(getattr(RotorParams(), name))
 
 
-for _name in ("arm_length", "lift_coefficient", "drag_coefficient", "speed_min", "speed_max",
-              "mass"):  # fmt: skip
+for _name in (
+    "arm_length",
+    "lift_coefficient",
+    "drag_coefficient",
+    "speed_min",
+    "speed_max",
+    "mass",
+):
     define_default(_name, functools.partial(_default_rotor, _name))

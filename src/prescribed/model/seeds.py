@@ -102,8 +102,10 @@ def seed_states(seed: int, samples: np.ndarray) -> np.ndarray:
     if samples.size:
         numpy_own = np.random.SeedSequence(seed, spawn_key=(int(samples[0]),))
         if not np.array_equal(numpy_own.generate_state(4, np.uint64), states[0]):
-            raise RuntimeError("numpy.random.SeedSequence hashes differently from "
-                               "prescribed.model.seeds: the streams cannot be reproduced")
+            raise RuntimeError(
+                "numpy.random.SeedSequence hashes differently from "
+                "prescribed.model.seeds: the streams cannot be reproduced"
+            )
     return states
 
 
@@ -115,8 +117,12 @@ def pcg64_state(words) -> dict:
     inc = ((initseq << 1) | 1) & _MASK128
     state = (inc + initstate) & _MASK128  # one step from 0, then + initstate
     state = (state * _PCG_MULT + inc) & _MASK128
-    return {"bit_generator": "PCG64", "state": {"state": state, "inc": inc},
-            "has_uint32": 0, "uinteger": 0}  # fmt: skip
+    return {
+        "bit_generator": "PCG64",
+        "state": {"state": state, "inc": inc},
+        "has_uint32": 0,
+        "uinteger": 0,
+    }
 
 
 def generators(seed: int, samples) -> Iterator[np.random.Generator]:
@@ -135,6 +141,8 @@ def generators(seed: int, samples) -> Iterator[np.random.Generator]:
         if k == 0:
             numpy_own = np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(int(samples[0]),)))
             if numpy_own.state != bits.state:
-                raise RuntimeError("numpy.random.SeedSequence or PCG64 seeds differently from "
-                                   "prescribed.model.seeds: sweep draws cannot be reproduced")
+                raise RuntimeError(
+                    "numpy.random.SeedSequence or PCG64 seeds differently from "
+                    "prescribed.model.seeds: sweep draws cannot be reproduced"
+                )
         yield rng

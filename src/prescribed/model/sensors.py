@@ -53,7 +53,6 @@ class Sensors:
         object.__setattr__(self, "seed", int(self.seed))
 
 
-
 PERFECT_SENSORS = Sensors()
 
 

@@ -95,9 +95,11 @@ def require_trajectory(obj):
     """Return ``obj`` if it is a registered trajectory instance, else a TypeError naming the fix."""
     if TRAJECTORY.is_block(obj):
         return obj
-    raise TypeError("trajectory must be an instance of a class registered with @trajectory "
-                    f"(Hover, Circle, Lissajous, MinimumSnap, CsvTrajectory), got "
-                    f"{type(obj).__name__}")  # fmt: skip
+    raise TypeError(
+        "trajectory must be an instance of a class registered with @trajectory "
+        f"(Hover, Circle, Lissajous, MinimumSnap, CsvTrajectory), got "
+        f"{type(obj).__name__}"
+    )
 
 
 def compiled_trajectory(obj) -> CompiledBlock:
@@ -247,5 +249,14 @@ class Lissajous:
         out[17] = 0.0
 
 
-__all__ = ["TRAJECTORY", "Circle", "Hover", "Lissajous", "call_trajectory", "compiled_trajectory",
-           "evaluate", "require_trajectory", "trajectory"]  # fmt: skip
+__all__ = [
+    "TRAJECTORY",
+    "Circle",
+    "Hover",
+    "Lissajous",
+    "call_trajectory",
+    "compiled_trajectory",
+    "evaluate",
+    "require_trajectory",
+    "trajectory",
+]

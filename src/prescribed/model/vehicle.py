@@ -79,19 +79,43 @@ def alternating_directions(rotors: int) -> np.ndarray:
 
 #: The RotorPy presets and the paper's vehicle (see the module docstring).
 PRESETS = {
-    "crazyflie": dict(mass=0.03, inertia=(1.43e-5, 1.43e-5, 2.89e-5), frame="x",
-                      arm_length=0.043, thrust_coefficient=2.3e-08,
-                      moment_coefficient=7.8e-10, motor_time_constant=0.072,
-                      speed_min=0.0, speed_max=2500.0, drag=(0.0, 0.0, 0.0)),
-    "hummingbird": dict(mass=0.5, inertia=(3.65e-3, 3.68e-3, 7.03e-3), frame="x",
-                        arm_length=0.17, thrust_coefficient=5.57e-06,
-                        moment_coefficient=1.36e-07, motor_time_constant=0.005,
-                        speed_min=0.0, speed_max=1500.0, drag=(0.5e-2, 0.5e-2, 1e-2)),
-    "paper": dict(mass=2.0, inertia=(0.039, 0.039, 0.071), frame="+", arm_length=0.25,
-                  thrust_coefficient=2.98e-5, moment_coefficient=1.14e-6,
-                  motor_time_constant=0.02, speed_min=0.0, speed_max=750.0,
-                  drag=(0.0, 0.0, 0.0)),
-}  # fmt: skip
+    "crazyflie": dict(
+        mass=0.03,
+        inertia=(1.43e-5, 1.43e-5, 2.89e-5),
+        frame="x",
+        arm_length=0.043,
+        thrust_coefficient=2.3e-08,
+        moment_coefficient=7.8e-10,
+        motor_time_constant=0.072,
+        speed_min=0.0,
+        speed_max=2500.0,
+        drag=(0.0, 0.0, 0.0),
+    ),
+    "hummingbird": dict(
+        mass=0.5,
+        inertia=(3.65e-3, 3.68e-3, 7.03e-3),
+        frame="x",
+        arm_length=0.17,
+        thrust_coefficient=5.57e-06,
+        moment_coefficient=1.36e-07,
+        motor_time_constant=0.005,
+        speed_min=0.0,
+        speed_max=1500.0,
+        drag=(0.5e-2, 0.5e-2, 1e-2),
+    ),
+    "paper": dict(
+        mass=2.0,
+        inertia=(0.039, 0.039, 0.071),
+        frame="+",
+        arm_length=0.25,
+        thrust_coefficient=2.98e-5,
+        moment_coefficient=1.14e-6,
+        motor_time_constant=0.02,
+        speed_min=0.0,
+        speed_max=750.0,
+        drag=(0.0, 0.0, 0.0),
+    ),
+}
 
 _AXES = ("x", "y", "z")
 
@@ -153,14 +177,14 @@ class Vehicle:
     allocation_inverse: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        for key in ("mass", "arm_length", "thrust_coefficient", "moment_coefficient",
-                    "speed_max"):  # fmt: skip
+        for key in ("mass", "arm_length", "thrust_coefficient", "moment_coefficient", "speed_max"):
             object.__setattr__(self, key, positive_scalar(getattr(self, key), key))
         for key in ("motor_time_constant", "speed_min"):
             object.__setattr__(self, key, positive_scalar(getattr(self, key), key, True))
         if self.speed_min >= self.speed_max:
-            raise ValueError(f"speed_min must be < speed_max ({self.speed_max}), got "
-                             f"{self.speed_min}")  # fmt: skip
+            raise ValueError(
+                f"speed_min must be < speed_max ({self.speed_max}), got {self.speed_min}"
+            )
         object.__setattr__(self, "inertia", inertia_matrix(self.inertia, "inertia"))
         object.__setattr__(self, "frame", enum_member(Frame, self.frame, "frame"))
         self._set_layout()
@@ -171,11 +195,19 @@ class Vehicle:
         self._set_allocation()
         lift = self.rotors * self.thrust_coefficient * self.speed_max**2
         if lift <= self.weight:
-            raise ValueError(f"speed_max cannot hover: {self.rotors} rotors at {self.speed_max:g} "
-                             f"rad/s lift {lift:.4g} N, below the weight m·g = "
-                             f"{self.weight:.4g} N")  # fmt: skip
-        for array in (self.inertia, self.rotor_positions, self.rotor_directions, self.drag,
-                      self.allocation, self.allocation_inverse):  # fmt: skip
+            raise ValueError(
+                f"speed_max cannot hover: {self.rotors} rotors at {self.speed_max:g} "
+                f"rad/s lift {lift:.4g} N, below the weight m·g = "
+                f"{self.weight:.4g} N"
+            )
+        for array in (
+            self.inertia,
+            self.rotor_positions,
+            self.rotor_directions,
+            self.drag,
+            self.allocation,
+            self.allocation_inverse,
+        ):
             array.setflags(write=False)
 
     def _set_layout(self) -> None:
@@ -188,8 +220,10 @@ class Vehicle:
         else:
             positions = np.array(self.rotor_positions, dtype=float)
             if positions.ndim != 2 or positions.shape[1] != 3 or positions.shape[0] < 4:
-                raise ValueError("rotor_positions must be a list of n ≥ 4 positions [x, y, z] "
-                                 f"(m), got shape {positions.shape}")  # fmt: skip
+                raise ValueError(
+                    "rotor_positions must be a list of n ≥ 4 positions [x, y, z] "
+                    f"(m), got shape {positions.shape}"
+                )
             if not np.all(np.isfinite(positions)):
                 raise ValueError("rotor_positions must be finite")
         n = positions.shape[0]
@@ -200,24 +234,36 @@ class Vehicle:
         else:
             directions = np.array(self.rotor_directions, dtype=float)
             if directions.shape != (n,) or not np.all(np.abs(directions) == 1.0):
-                raise ValueError(f"rotor_directions must be {n} entries, each 1 or -1, got "
-                                 f"{self.rotor_directions!r}")  # fmt: skip
+                raise ValueError(
+                    f"rotor_directions must be {n} entries, each 1 or -1, got "
+                    f"{self.rotor_directions!r}"
+                )
         object.__setattr__(self, "rotor_directions", directions)
 
     def _set_allocation(self) -> None:
         r, d = self.rotor_positions, self.rotor_directions
-        a = np.vstack([np.ones(self.rotors), r[:, 1], -r[:, 0],
-                       d * self.moment_coefficient / self.thrust_coefficient])  # fmt: skip
+        a = np.vstack(
+            [
+                np.ones(self.rotors),
+                r[:, 1],
+                -r[:, 0],
+                d * self.moment_coefficient / self.thrust_coefficient,
+            ]
+        )
         inverse = np.linalg.pinv(a)
         reach = a @ inverse  # the identity where A has full row rank
         for axis in range(3):
             if abs(reach[axis + 1, axis + 1] - 1.0) > 1e-9:
                 key = "rotor_directions" if axis == 2 else "rotor_positions"
-                raise ValueError(f"{key} make no torque about body {_AXES[axis]}: the "
-                                 "allocation matrix is rank-deficient")  # fmt: skip
+                raise ValueError(
+                    f"{key} make no torque about body {_AXES[axis]}: the "
+                    "allocation matrix is rank-deficient"
+                )
         if abs(reach[0, 0] - 1.0) > 1e-9:
-            raise ValueError("rotor_positions leave the thrust coupled to the torques: the "
-                             "allocation matrix is rank-deficient")  # fmt: skip
+            raise ValueError(
+                "rotor_positions leave the thrust coupled to the torques: the "
+                "allocation matrix is rank-deficient"
+            )
         object.__setattr__(self, "allocation", a)
         object.__setattr__(self, "allocation_inverse", inverse)
 
@@ -226,8 +272,7 @@ class Vehicle:
         """A preset (:data:`PRESETS`) with fields overridden; a new arm length, frame or
         rotor count rebuilds the layout unless positions are given."""
         if name not in PRESETS:
-            raise ValueError(f"preset must be one of {', '.join(map(repr, PRESETS))}, got "
-                             f"{name!r}")  # fmt: skip
+            raise ValueError(f"preset must be one of {', '.join(map(repr, PRESETS))}, got {name!r}")
         return cls(**{**PRESETS[name], "name": name, **overrides})
 
     @property
@@ -254,21 +299,27 @@ class Vehicle:
     def as_record(self) -> VehicleRecord:
         """What the compiled loop reads (:data:`VehicleRecord`)."""
         return VehicleRecord(
-            mass=float(self.mass), inertia=np.ascontiguousarray(self.inertia),
+            mass=float(self.mass),
+            inertia=np.ascontiguousarray(self.inertia),
             inertia_inverse=np.linalg.inv(self.inertia),
             positions=np.ascontiguousarray(self.rotor_positions),
             directions=np.ascontiguousarray(self.rotor_directions),
-            k_eta=float(self.thrust_coefficient), k_m=float(self.moment_coefficient),
+            k_eta=float(self.thrust_coefficient),
+            k_m=float(self.moment_coefficient),
             tau_m=float(self.motor_time_constant),
             thrust_min=float(self.thrust_coefficient * self.speed_min**2),
             thrust_max=float(self.thrust_coefficient * self.speed_max**2),
             drag=np.ascontiguousarray(self.drag),
-            allocation_inverse=np.ascontiguousarray(self.allocation_inverse))  # fmt: skip
+            allocation_inverse=np.ascontiguousarray(self.allocation_inverse),
+        )
 
 
 #: The vehicle as the compiled loop reads it: scalars and C-contiguous arrays.
-VehicleRecord = namedtuple("VehicleRecord", "mass inertia inertia_inverse positions directions "
-                           "k_eta k_m tau_m thrust_min thrust_max drag allocation_inverse")
+VehicleRecord = namedtuple(
+    "VehicleRecord",
+    "mass inertia inertia_inverse positions directions "
+    "k_eta k_m tau_m thrust_min thrust_max drag allocation_inverse",
+)
 
 
 @jit(inline="always")
@@ -295,10 +346,22 @@ def allocate_thrusts(vehicle, thrust, tau, yaw_low, speed_cmd):
         for axis in range(3):
             scale = 1.0
             for i in range(n):
-                base = _thrust_of(inverse, i, thrust, axes[0] if axis > 0 else 0.0,
-                                  axes[1] if axis > 1 else 0.0, 0.0)  # fmt: skip
-                part = _thrust_of(inverse, i, 0.0, axes[0] if axis == 0 else 0.0,
-                                  axes[1] if axis == 1 else 0.0, axes[2] if axis == 2 else 0.0)
+                base = _thrust_of(
+                    inverse,
+                    i,
+                    thrust,
+                    axes[0] if axis > 0 else 0.0,
+                    axes[1] if axis > 1 else 0.0,
+                    0.0,
+                )
+                part = _thrust_of(
+                    inverse,
+                    i,
+                    0.0,
+                    axes[0] if axis == 0 else 0.0,
+                    axes[1] if axis == 1 else 0.0,
+                    axes[2] if axis == 2 else 0.0,
+                )
                 if base + part > hi and part > 0.0:
                     scale = min(scale, max(hi - base, 0.0) / part)
                 elif base + part < lo and part < 0.0:

@@ -30,13 +30,15 @@ MAX_ANGLE = 1e6
 def _matrix(value, name, columns=3):
     arr = np.array(value, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != columns or arr.shape[0] < 1:
-        raise ValueError(f"{name} must be a list of rows of {columns} numbers, got shape "
-                         f"{arr.shape}")  # fmt: skip
+        raise ValueError(
+            f"{name} must be a list of rows of {columns} numbers, got shape {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite")
     if np.abs(arr).max() > MAX_ANGLE:
-        raise ValueError(f"{name} must be at most {MAX_ANGLE:g} rad in magnitude, got "
-                         f"{np.abs(arr).max():g}")  # fmt: skip
+        raise ValueError(
+            f"{name} must be at most {MAX_ANGLE:g} rad in magnitude, got {np.abs(arr).max():g}"
+        )
     arr.setflags(write=False)
     return arr
 
@@ -44,8 +46,10 @@ def _matrix(value, name, columns=3):
 def _increasing(value, name, size):
     arr = np.array(value, dtype=float).ravel()
     if arr.size != size or not np.all(np.isfinite(arr)) or np.any(np.diff(arr) <= 0):
-        raise ValueError(f"{name} must be strictly increasing finite times in s, one per row "
-                         f"({size}), got {np.array(value, dtype=float).ravel().tolist()}")
+        raise ValueError(
+            f"{name} must be strictly increasing finite times in s, one per row "
+            f"({size}), got {np.array(value, dtype=float).ravel().tolist()}"
+        )
     arr.setflags(write=False)
     return arr
 
@@ -108,8 +112,11 @@ def _quintic(tau):
     if tau >= 1.0:
         return 1.0, 0.0, 0.0
     t2 = tau * tau
-    return (t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2), 30.0 * t2 * (1.0 - tau) ** 2,
-            60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau))  # fmt: skip
+    return (
+        t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2),
+        30.0 * t2 * (1.0 - tau) ** 2,
+        60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau),
+    )
 
 
 @reference
@@ -142,8 +149,10 @@ class Waypoints:
         object.__setattr__(self, "attitudes", attitudes)
         coefficients = np.ascontiguousarray(spline.c)  # (4, K − 1, 3), highest power first
         if not np.all(np.isfinite(coefficients)):
-            raise ValueError("times must be spaced so that the spline through the attitudes "
-                             f"stays finite, got steps down to {np.diff(times).min():g} s")
+            raise ValueError(
+                "times must be spaced so that the spline through the attitudes "
+                f"stays finite, got steps down to {np.diff(times).min():g} s"
+            )
         coefficients.setflags(write=False)
         object.__setattr__(self, "coefficients", coefficients)
 

@@ -116,8 +116,10 @@ def require_wind(obj):
     """Return ``obj`` if it is a registered wind instance, else a TypeError naming the fix."""
     if WIND.is_block(obj):
         return obj
-    raise TypeError("wind must be an instance of a class registered with @wind (ConstantWind, "
-                    f"SinusoidWind, Gust, Dryden), got {type(obj).__name__}")  # fmt: skip
+    raise TypeError(
+        "wind must be an instance of a class registered with @wind (ConstantWind, "
+        f"SinusoidWind, Gust, Dryden), got {type(obj).__name__}"
+    )
 
 
 def compiled_wind(obj) -> CompiledBlock:
@@ -197,7 +199,8 @@ class SinusoidWind:
         """w at ``t`` into ``out`` (3,)."""
         for i in range(3):
             out[i] = p.steady[i] + p.amplitude[i] * np.sin(
-                2.0 * np.pi * p.frequency[i] * t + p.phase[i])
+                2.0 * np.pi * p.frequency[i] * t + p.phase[i]
+            )
 
 
 @wind
@@ -261,8 +264,9 @@ def dryden_fraction(omega, length_scale, airspeed) -> np.ndarray:
     """F_u, F_v, F_w of eq. (3): the fraction of each variance below ``omega`` (rad/s)."""
     x = np.asarray(omega, dtype=float)[..., None] * np.asarray(length_scale) / airspeed
     theta = np.arctan(x)
-    return np.where(np.arange(3) == 0, 2.0 * theta / np.pi,
-                    (2.0 * theta - np.sin(2.0 * theta) / 2.0) / np.pi)  # fmt: skip
+    return np.where(
+        np.arange(3) == 0, 2.0 * theta / np.pi, (2.0 * theta - np.sin(2.0 * theta) / 2.0) / np.pi
+    )
 
 
 def _inverse_fraction(fraction, length_scale, airspeed) -> np.ndarray:
@@ -351,20 +355,22 @@ class Dryden:
             object.__setattr__(self, name, _integer(getattr(self, name), name, low))
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(self.run,)))
         band = self.band_fraction
-        strata = (np.arange(self.components)[:, None] + rng.random((self.components, 3)))
+        strata = np.arange(self.components)[:, None] + rng.random((self.components, 3))
         fractions = band * strata / self.components
         frequencies = _inverse_fraction(fractions, length_scale, self.airspeed)
         phases = rng.uniform(0.0, 2 * np.pi, (self.components, 3))
         amplitude = sigma * np.sqrt(2.0 * band / self.components)
-        for name, arr in (("frequencies", frequencies), ("phases", phases),
-                          ("amplitude", amplitude)):  # fmt: skip
+        for name, arr in (
+            ("frequencies", frequencies),
+            ("phases", phases),
+            ("amplitude", amplitude),
+        ):
             arr = np.ascontiguousarray(arr)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
 
     @classmethod
-    def low_altitude(cls, height: float, wind_at_20ft: float, airspeed: float,
-                     **options) -> Dryden:  # fmt: skip
+    def low_altitude(cls, height: float, wind_at_20ft: float, airspeed: float, **options) -> Dryden:
         """MIL-F-8785C's low-altitude σ and L at ``height`` (m, 3 to 300 m) for a wind of
         ``wind_at_20ft`` (m/s) at 20 ft (6.1 m): light turbulence is 7.7 m/s (15 kn),
         moderate 15.4, severe 23.2.
@@ -374,14 +380,19 @@ class Dryden:
         """
         feet = positive_scalar(height, "height") / 0.3048
         if not 10.0 <= feet <= 1000.0:
-            raise ValueError(f"height must be between 3.048 and 304.8 m (10 to 1000 ft), got "
-                             f"{height!r}")  # fmt: skip
+            raise ValueError(
+                f"height must be between 3.048 and 304.8 m (10 to 1000 ft), got {height!r}"
+            )
         factor = 0.177 + 0.000823 * feet
         sigma_w = 0.1 * positive_scalar(wind_at_20ft, "wind_at_20ft", allow_zero=True)
         sigma_u = sigma_w / factor**0.4
         across = feet / factor**1.2 * 0.3048
-        return cls(sigma=(sigma_u, sigma_u, sigma_w), length_scale=(across, across, height),
-                   airspeed=airspeed, **options)  # fmt: skip
+        return cls(
+            sigma=(sigma_u, sigma_u, sigma_w),
+            length_scale=(across, across, height),
+            airspeed=airspeed,
+            **options,
+        )
 
     @property
     def band_fraction(self) -> np.ndarray:
@@ -411,5 +422,17 @@ class Dryden:
             out[i] = p.steady[i] + p.amplitude[i] * total
 
 
-__all__ = ["WIND", "ConstantWind", "Dryden", "Gust", "SinusoidWind", "call_wind", "compiled_wind",
-           "dryden_fraction", "dryden_psd", "require_wind", "wind", "wind_velocity"]  # fmt: skip
+__all__ = [
+    "WIND",
+    "ConstantWind",
+    "Dryden",
+    "Gust",
+    "SinusoidWind",
+    "call_wind",
+    "compiled_wind",
+    "dryden_fraction",
+    "dryden_psd",
+    "require_wind",
+    "wind",
+    "wind_velocity",
+]

@@ -124,8 +124,10 @@ class FolderBusyError(OSError):
 
     def __init__(self, folder: Path, pid: int | None):
         holder = f"pid {pid}" if pid is not None else "pid unknown"
-        super().__init__(f"{folder} is in use by another prescribed process ({holder}); "
-                         "wait for it to finish or choose another --out")  # fmt: skip
+        super().__init__(
+            f"{folder} is in use by another prescribed process ({holder}); "
+            "wait for it to finish or choose another --out"
+        )
         self.folder = folder
         self.pid = pid
 
@@ -293,5 +295,6 @@ def read_capped(path, limit: int, hint: str = "--max-input MiB raises it") -> by
 
 
 def _too_large(path: Path, limit: int, hint: str) -> ScenarioError:
-    return ScenarioError("", f"{path} is larger than the {limit} byte limit on input files "
-                         f"({hint})")
+    return ScenarioError(
+        "", f"{path} is larger than the {limit} byte limit on input files ({hint})"
+    )

@@ -70,8 +70,10 @@ def claim_folder(out, command: str | None = None, overwrite: bool = False) -> Fo
         raise OutputFolderError(f"--out {out}: is a file, not a folder; choose another --out")
     found = other_output(path, command) if command and path.is_dir() else None
     if found and not overwrite:
-        raise OutputFolderError(f"--out {out}: holds the output of `prescribed {found[0]}` "
-                                f"({found[1]}); choose another --out or pass --overwrite")
+        raise OutputFolderError(
+            f"--out {out}: holds the output of `prescribed {found[0]}` "
+            f"({found[1]}); choose another --out or pass --overwrite"
+        )
     try:
         lock = FolderLock(path)
     except FolderBusyError as exc:

@@ -84,8 +84,15 @@ def plot_torque(result, run=0, deadline=None, axes=None, title=None):
             if bulk > 0 and peak > 20 * bulk:
                 ax.set_ylim(-3 * bulk, 3 * bulk)
                 k = int(np.argmax(np.abs(tau)))
-                ax.text(0.01, 0.95, f"off scale: |τ{i + 1}| = {peak:.3g} N·m at t = {t[k]:.3f} s",
-                        transform=ax.transAxes, va="top", fontsize=8, color="red")  # fmt: skip
+                ax.text(
+                    0.01,
+                    0.95,
+                    f"off scale: |τ{i + 1}| = {peak:.3g} N·m at t = {t[k]:.3f} s",
+                    transform=ax.transAxes,
+                    va="top",
+                    fontsize=8,
+                    color="red",
+                )
         _decorate(ax, result, run, deadline)
     return fig
 

@@ -61,13 +61,17 @@ def case_figures(out, label, scenario, result, first_fig):
 
 
 CASE_COLUMNS = (
-    ("case", "case", None), ("status", "status", None), ("error_at_ts", "max\\|z1\\| at ts", ".2e"),
+    ("case", "case", None),
+    ("status", "status", None),
+    ("error_at_ts", "max\\|z1\\| at ts", ".2e"),
     ("peak_error_before_ts", "peak max\\|z1\\| before ts", ".3g"),
     ("steady_error", "steady max\\|z1\\| (t ≥ ts+5)", ".3g"),
-    ("settling_time", "settling (s)", ".3g"), ("peak_torque", "peak \\|τ\\| (N·m)", ".3g"),
-    ("torque_energy", "∫‖τ‖² dt", ".3g"), ("iae", "IAE (rad·s)", ".3g"),
+    ("settling_time", "settling (s)", ".3g"),
+    ("peak_torque", "peak \\|τ\\| (N·m)", ".3g"),
+    ("torque_energy", "∫‖τ‖² dt", ".3g"),
+    ("iae", "IAE (rad·s)", ".3g"),
     ("end_time", "end (s)", ".4g"),
-)  # fmt: skip
+)
 
 
 def case_table(records) -> str:

@@ -28,13 +28,16 @@ NOISE = (1e-3, 1e-2)
 INERTIA_SCALES = (0.85, 1.15)
 #: The targets' table: (key, title, None); its cells are written by :func:`_cells`.
 TARGET_COLUMNS = (
-    ("case", "case", None), ("status", "status", None),
+    ("case", "case", None),
+    ("status", "status", None),
     ("error_at_ts", "max\\|z1\\| at ts (rad)", None),
     ("error_after_ts", "max\\|z1\\| over [ts, end] (rad)", None),
-    ("peak_torque", "peak \\|τ\\| (N·m)", None), ("saturation_time", "saturated (s)", None),
-    ("target_error", "target error", None), ("target_torque", "target torque", None),
+    ("peak_torque", "peak \\|τ\\| (N·m)", None),
+    ("saturation_time", "saturated (s)", None),
+    ("target_error", "target error", None),
+    ("target_torque", "target torque", None),
     ("met", "verdict", None),
-)  # fmt: skip
+)
 
 
 def _law(scenario):
@@ -69,36 +72,44 @@ def run(out, scenarios, cases, announce, run_tradeoff: bool = True) -> dict:
         first = 2 if sc.controller.ts == 6.0 else 5
         figures.setdefault(reading, []).extend(case_figures(folder, name, sc, res, first))
         if reading == "torque":
-            targets.append(_target(line("keeps_claim", "target_as_printed", case=name), rec,
-                                   1e-5, 1.0))  # fmt: skip
+            targets.append(
+                _target(line("keeps_claim", "target_as_printed", case=name), rec, 1e-5, 1.0)
+            )
     for name, reading in cases:
         if reading != "torque":
             continue
         base = scenarios[name]
         law = _law(base)
         announce(f"{name} with pt-observer, noise and inertia error")
-        noisy = dataclasses.replace(base, controller=law, sensors=Sensors(
-            attitude_noise=NOISE[0], rate_noise=NOISE[1], seed=1))  # fmt: skip
-        label = line("keeps_claim", "target_noise", case=name, attitude_noise=f"{NOISE[0]:g}",
-                     rate_noise=f"{NOISE[1]:g}")  # fmt: skip
-        targets.append(_target(label, case_record(name, noisy, noisy.simulate(), "rk4"), 1e-3,
-                               2.0))  # fmt: skip
+        noisy = dataclasses.replace(
+            base,
+            controller=law,
+            sensors=Sensors(attitude_noise=NOISE[0], rate_noise=NOISE[1], seed=1),
+        )
+        label = line(
+            "keeps_claim",
+            "target_noise",
+            case=name,
+            attitude_noise=f"{NOISE[0]:g}",
+            rate_noise=f"{NOISE[1]:g}",
+        )
+        targets.append(_target(label, case_record(name, noisy, noisy.simulate(), "rk4"), 1e-3, 2.0))
         for scale in INERTIA_SCALES:
             plant = Plant(np.diag(base.plant.inertia) * scale, base.plant.gimbal_margin)
             off = dataclasses.replace(base, controller=law, plant=plant)
             label = line("keeps_claim", "target_inertia", case=name, scale=f"{scale:g}")
-            targets.append(_target(label, case_record(name, off, off.simulate(), "rk4"), 1e-4,
-                                   None))  # fmt: skip
+            targets.append(
+                _target(label, case_record(name, off, off.simulate(), "rk4"), 1e-4, None)
+            )
     rotors = load_scenario(packaged_scenario("pt-observer-ts6-rotors"))
     announce("pt-observer with rotors and a 1 ms delay")
     rec = case_record("rotors", rotors, rotors.simulate(), "rk4")
-    targets.append(_target(line("keeps_claim", "target_rotors"), rec, 1e-2, None,
-                           saturation=True))  # fmt: skip
-    blind = dataclasses.replace(rotors, controller=dataclasses.replace(rotors.controller,
-                                                                       observer_lag=0.0))
+    targets.append(_target(line("keeps_claim", "target_rotors"), rec, 1e-2, None, saturation=True))
+    blind = dataclasses.replace(
+        rotors, controller=dataclasses.replace(rotors.controller, observer_lag=0.0)
+    )
     rec = case_record("rotors, lag unknown", blind, blind.simulate(), "rk4")
-    targets.append(_target(line("keeps_claim", "target_blind"), rec, 1e-2, None,
-                           saturation=True))  # fmt: skip
+    targets.append(_target(line("keeps_claim", "target_blind"), rec, 1e-2, None, saturation=True))
     records = None
     if run_tradeoff:
         announce("the noise trade-off (13 laws × 2 readings × 6 noise levels)")
@@ -113,9 +124,17 @@ def _target(case, rec, tol, torque, saturation=False):
         met = met and rec["peak_torque"] <= torque
     if saturation:
         met = met and rec["saturation_time"] == 0.0
-    return {"case": case, "status": rec["status"], "error_at_ts": at, "error_after_ts": after,
-            "peak_torque": rec["peak_torque"], "saturation_time": rec["saturation_time"],
-            "target_error": tol, "target_torque": torque, "met": bool(met)}  # fmt: skip
+    return {
+        "case": case,
+        "status": rec["status"],
+        "error_at_ts": at,
+        "error_after_ts": after,
+        "peak_torque": rec["peak_torque"],
+        "saturation_time": rec["saturation_time"],
+        "target_error": tol,
+        "target_torque": torque,
+        "met": bool(met),
+    }
 
 
 def _cells(t):
@@ -124,14 +143,17 @@ def _cells(t):
     def at_most(value):
         return "—" if value is None else line("keeps_claim", "at_most", value=f"{value:g}")
 
-    return {"case": t["case"], "status": line("keeps_claim", "status_cell", status=t["status"]),
-            "error_at_ts": format_value(t["error_at_ts"], ".2e"),
-            "error_after_ts": format_value(t["error_after_ts"], ".2e"),
-            "peak_torque": format_value(t["peak_torque"], ".3g"),
-            "saturation_time": format_value(t["saturation_time"], ".3g"),
-            "target_error": at_most(t["target_error"]),
-            "target_torque": at_most(t["target_torque"]),
-            "met": line("keeps_claim", "met" if t["met"] else "missed")}  # fmt: skip
+    return {
+        "case": t["case"],
+        "status": line("keeps_claim", "status_cell", status=t["status"]),
+        "error_at_ts": format_value(t["error_at_ts"], ".2e"),
+        "error_after_ts": format_value(t["error_after_ts"], ".2e"),
+        "peak_torque": format_value(t["peak_torque"], ".3g"),
+        "saturation_time": format_value(t["saturation_time"], ".3g"),
+        "target_error": at_most(t["target_error"]),
+        "target_torque": at_most(t["target_torque"]),
+        "met": line("keeps_claim", "met" if t["met"] else "missed"),
+    }
 
 
 def _find(records, law, reading, sigma):
@@ -143,9 +165,14 @@ def _find(records, law, reading, sigma):
 
 def _versus(rec, other, key, lower, higher, unit):
     """``lower`` or ``higher`` as ``rec[key]`` is below or above ``other[key]``, with both."""
-    return line("keeps_claim", "versus", word=lower if rec[key] < other[key] else higher,
-                value=format_value(rec[key], ".2g"), other=format_value(other[key], ".2g"),
-                unit=unit)  # fmt: skip
+    return line(
+        "keeps_claim",
+        "versus",
+        word=lower if rec[key] < other[key] else higher,
+        value=format_value(rec[key], ".2g"),
+        other=format_value(other[key], ".2g"),
+        unit=unit,
+    )
 
 
 def _unbounded(records, law):
@@ -153,18 +180,34 @@ def _unbounded(records, law):
     clean = _find(records, law, "torque", 0.0)
     if not tradeoff.converged_by_ts(clean, 1e-3):
         after = clean["error_after_ts"]
-        why = (line("keeps_claim", "after_ts", error=format_value(after, ".2g"))
-               if after is not None else tradeoff.status_counts(clean["statuses"]))  # fmt: skip
+        why = (
+            line("keeps_claim", "after_ts", error=format_value(after, ".2g"))
+            if after is not None
+            else tradeoff.status_counts(clean["statuses"])
+        )
         return line("keeps_claim", "never_clean", law=law, why=why)
     sigma = _first_failure(records, law, "torque")
     if sigma is None:
         return line("keeps_claim", "every_level", law=law)
     lost = _find(records, law, "torque", sigma)
-    how = (line("keeps_claim", "lost_how", peak=format_value(lost["peak_torque"], ".2g"),
-                error=format_value(lost["error_after_ts"], ".2g")) if lost["all_ok"]
-           else tradeoff.status_counts(lost["statuses"]))  # fmt: skip
-    return line("keeps_claim", "lost_from", law=law, sigma=f"{sigma:g}", how=how,
-                clean=format_value(clean["error_after_ts"], ".2g"))  # fmt: skip
+    how = (
+        line(
+            "keeps_claim",
+            "lost_how",
+            peak=format_value(lost["peak_torque"], ".2g"),
+            error=format_value(lost["error_after_ts"], ".2g"),
+        )
+        if lost["all_ok"]
+        else tradeoff.status_counts(lost["statuses"])
+    )
+    return line(
+        "keeps_claim",
+        "lost_from",
+        law=law,
+        sigma=f"{sigma:g}",
+        how=how,
+        clean=format_value(clean["error_after_ts"], ".2g"),
+    )
 
 
 def _first_failure(records, law, reading, tol=1e-3):
@@ -177,6 +220,7 @@ def _first_failure(records, law, reading, tol=1e-3):
 
 def answer(records) -> list[str]:
     """The findings of the trade-off, as sentences with their numbers (d as a torque)."""
+
     def pick(law, sigma=0.0):
         return _find(records, law, "torque", sigma)
 
@@ -189,27 +233,47 @@ def answer(records) -> list[str]:
     kept = [r["law"] for r in noisy if tradeoff.converged_by_ts(r, 1e-3)]
     lost = [r["law"] for r in noisy if not tradeoff.converged_by_ts(r, 1e-3)]
     after = [r["error_after_ts"] for r in noisy if r["law"] in kept]
-    unbounded = [_unbounded(records, law)
-                 for law in ("paper-ppt", "pt-scaling", "paper-ppt+eso", "pt-scaling+eso")]
+    unbounded = [
+        _unbounded(records, law)
+        for law in ("paper-ppt", "pt-scaling", "paper-ppt+eso", "pt-scaling+eso")
+    ]
     worst = tradeoff.NOISE_LEVELS[-1]
     pt_noise, ft_noise = pick("pt-observer", worst), pick("fixed-time+eso", worst)
     return [
-        line("keeps_claim", "kept_under_noise", kept=", ".join(kept), lost=", ".join(lost),
-             low=f"{min(after):.2g}", high=f"{max(after):.2g}"),
+        line(
+            "keeps_claim",
+            "kept_under_noise",
+            kept=", ".join(kept),
+            lost=", ".join(lost),
+            low=f"{min(after):.2g}",
+            high=f"{max(after):.2g}",
+        ),
         line("keeps_claim", "unbounded_gains", clauses="; ".join(unbounded)),
-        line("keeps_claim", "without_noise", pt_at=fig(pt, "error_at_ts"),
-             pt_after=fig(pt, "error_after_ts"), pt_peak=fig(pt, "peak_torque"),
-             bs_after=fig(bs, "error_after_ts"), bs_peak=fig(bs, "peak_torque"),
-             bs41_after=fig(bs41, "error_after_ts"), bs41_peak=fig(bs41, "peak_torque"),
-             ft_error=_versus(ft, pt, "error_after_ts", "more accurate", "less accurate",
-                              "rad after ts"),
-             ft_peak=_versus(ft, pt, "peak_torque", "lower", "higher", "N·m"),
-             pd_error=_versus(pd, pt, "error_after_ts", "more accurate", "less accurate", "rad"),
-             pd_peak=_versus(pd, pt, "peak_torque", "lower", "higher", "N·m")),
-        line("keeps_claim", "cost_under_noise", sigma=f"{worst:g}",
-             ft_error=_versus(ft_noise, pt_noise, "error_at_ts", "smaller", "larger", "rad"),
-             ft_peak=_versus(ft_noise, pt_noise, "peak_torque", "smaller", "larger", "N·m")),
-    ]  # fmt: skip
+        line(
+            "keeps_claim",
+            "without_noise",
+            pt_at=fig(pt, "error_at_ts"),
+            pt_after=fig(pt, "error_after_ts"),
+            pt_peak=fig(pt, "peak_torque"),
+            bs_after=fig(bs, "error_after_ts"),
+            bs_peak=fig(bs, "peak_torque"),
+            bs41_after=fig(bs41, "error_after_ts"),
+            bs41_peak=fig(bs41, "peak_torque"),
+            ft_error=_versus(
+                ft, pt, "error_after_ts", "more accurate", "less accurate", "rad after ts"
+            ),
+            ft_peak=_versus(ft, pt, "peak_torque", "lower", "higher", "N·m"),
+            pd_error=_versus(pd, pt, "error_after_ts", "more accurate", "less accurate", "rad"),
+            pd_peak=_versus(pd, pt, "peak_torque", "lower", "higher", "N·m"),
+        ),
+        line(
+            "keeps_claim",
+            "cost_under_noise",
+            sigma=f"{worst:g}",
+            ft_error=_versus(ft_noise, pt_noise, "error_at_ts", "smaller", "larger", "rad"),
+            ft_peak=_versus(ft_noise, pt_noise, "peak_torque", "smaller", "larger", "N·m"),
+        ),
+    ]
 
 
 def _tradeoff_section(records) -> str:
@@ -217,22 +281,34 @@ def _tradeoff_section(records) -> str:
     if records is None:
         return line("keeps_claim", "tradeoff_skipped")
     torque = [r for r in records if r["reading"] == "torque"]
-    return fill("keeps_claim_tradeoff.md", without_noise=tradeoff.markdown(torque, 0.0),
-                with_noise=tradeoff.markdown(torque, 1e-3),
-                findings="\n".join(answer(records))).removesuffix("\n")  # fmt: skip
+    return fill(
+        "keeps_claim_tradeoff.md",
+        without_noise=tradeoff.markdown(torque, 0.0),
+        with_noise=tradeoff.markdown(torque, 1e-3),
+        findings="\n".join(answer(records)),
+    ).removesuffix("\n")
 
 
 def render(section) -> str:
     """The section in Markdown (``templates/keeps_claim.md`` filled in)."""
-    figures = [line("keeps_claim", "figures", reading=reading, links=", ".join(
-                   line("keeps_claim", "figure_link", name=n.split("/")[-1], path=n)
-                   for n in names))
-               for reading, names in section["figures"].items()]  # fmt: skip
-    return fill("keeps_claim.md", main_table=case_table(section["main"]),
-                targets_table=markdown_table([_cells(t) for t in section["targets"]],
-                                             TARGET_COLUMNS),
-                tradeoff=_tradeoff_section(section["tradeoff"]),
-                figures="\n".join(figures))  # fmt: skip
+    figures = [
+        line(
+            "keeps_claim",
+            "figures",
+            reading=reading,
+            links=", ".join(
+                line("keeps_claim", "figure_link", name=n.split("/")[-1], path=n) for n in names
+            ),
+        )
+        for reading, names in section["figures"].items()
+    ]
+    return fill(
+        "keeps_claim.md",
+        main_table=case_table(section["main"]),
+        targets_table=markdown_table([_cells(t) for t in section["targets"]], TARGET_COLUMNS),
+        tradeoff=_tradeoff_section(section["tradeoff"]),
+        figures="\n".join(figures),
+    )
 
 
 __all__ = ["answer", "render", "run"]

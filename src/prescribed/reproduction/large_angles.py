@@ -43,13 +43,18 @@ SET_TITLES = {"so3": "uniform on SO(3)", "pitch80": "|θ| ≤ 80°, |φ|, |ψ| �
 READINGS = {"torque": "paper-ts6", "acceleration": "paper-ts6-accel"}
 OUTCOMES = ("converged", "ok, not converged", "law_singular", "gimbal_lock", "diverged")
 COLUMNS = (
-    ("plant", "plant", None), ("set", "initial attitudes", None), ("reading", "d as", None),
-    ("controller", "controller", None), ("converged", "converged by ts", ".1%"),
-    ("ok", "ok", ".1%"), ("law_singular", "law_singular", ".1%"),
-    ("gimbal_lock", "gimbal_lock", ".1%"), ("diverged", "diverged", ".1%"),
+    ("plant", "plant", None),
+    ("set", "initial attitudes", None),
+    ("reading", "d as", None),
+    ("controller", "controller", None),
+    ("converged", "converged by ts", ".1%"),
+    ("ok", "ok", ".1%"),
+    ("law_singular", "law_singular", ".1%"),
+    ("gimbal_lock", "gimbal_lock", ".1%"),
+    ("diverged", "diverged", ".1%"),
     ("median_error_at_ts", "median max\\|z1\\| at ts (rad)", ".2e"),
     ("p95_peak_torque", "p95 peak \\|τ\\| (N·m)", ".3g"),
-)  # fmt: skip
+)
 
 
 def initial_states(which: str, runs: int, seed: int = 20261214) -> np.ndarray:
@@ -77,13 +82,14 @@ def _summary(result, tol):
     peaks = result.metrics[ok, M_PEAK]
     return {
         "runs": int(status.size),
-        "converged": float(np.mean(converged)), "ok": float(np.mean(ok)),
+        "converged": float(np.mean(converged)),
+        "ok": float(np.mean(ok)),
         "law_singular": float(np.mean(status == int(Status.LAW_SINGULAR))),
         "gimbal_lock": float(np.mean(status == int(Status.GIMBAL_LOCK))),
         "diverged": float(np.mean(status == int(Status.DIVERGED))),
         "median_error_at_ts": float(np.median(finite)) if finite.size else None,
         "p95_peak_torque": float(np.percentile(peaks, 95)) if peaks.size else None,
-    }  # fmt: skip
+    }
 
 
 def run_study(runs: int = 200, laws=None, duration: float = 10.0) -> list[dict]:
@@ -108,13 +114,22 @@ def run_study(runs: int = 200, laws=None, duration: float = 10.0) -> list[dict]:
     for i, (model, reading, law) in enumerate(jobs, 1):
         progress(i, len(jobs), f"{model.value} plant, d as {reading}: {law}")
         base = load_scenario(packaged_scenario(READINGS[reading]))
-        sc = dataclasses.replace(base, plant=dataclasses.replace(base.plant, model=model),
-                                 duration=duration)  # fmt: skip
+        sc = dataclasses.replace(
+            base, plant=dataclasses.replace(base.plant, model=model), duration=duration
+        )
         controller = controller_for(law, sc)
         spec = MetricSpec(tol=sc.tol, deadline=sc.deadline)
         for which in SETS:
-            batch = pack(sc.plant, controller, sc.reference, sc.disturbance, states[which], spec,
-                         sc.actuator, sc.sensors)  # fmt: skip
+            batch = pack(
+                sc.plant,
+                controller,
+                sc.reference,
+                sc.disturbance,
+                states[which],
+                spec,
+                sc.actuator,
+                sc.sensors,
+            )
             rec = {"plant": model.value, "set": which, "reading": reading, "controller": law}
             rec.update(_summary(run_packed(batch, duration, method), sc.tol))
             records.append(rec)
@@ -128,15 +143,27 @@ def plot_outcomes(records, plant: str, reading: str):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(SETS), sharey=True, figsize=(10.0, 4.2),
-                             constrained_layout=True)  # fmt: skip
+    fig, axes = plt.subplots(
+        1, len(SETS), sharey=True, figsize=(10.0, 4.2), constrained_layout=True
+    )
     colours = ("tab:green", "tab:olive", "tab:orange", "tab:purple", "tab:red")
     for ax, which in zip(axes, SETS, strict=True):
-        rows = [r for r in records if (r["plant"], r["reading"], r["set"]) == (plant, reading,
-                                                                                which)]
+        rows = [
+            r for r in records if (r["plant"], r["reading"], r["set"]) == (plant, reading, which)
+        ]
         names = [r["controller"] for r in rows]
-        shares = np.array([[r["converged"], r["ok"] - r["converged"], r["law_singular"],
-                            r["gimbal_lock"], r["diverged"]] for r in rows])  # fmt: skip
+        shares = np.array(
+            [
+                [
+                    r["converged"],
+                    r["ok"] - r["converged"],
+                    r["law_singular"],
+                    r["gimbal_lock"],
+                    r["diverged"],
+                ]
+                for r in rows
+            ]
+        )
         left = np.zeros(len(rows))
         for j, label in enumerate(OUTCOMES):
             ax.barh(names, shares[:, j], left=left, color=colours[j], label=label)
@@ -181,33 +208,59 @@ def findings(records) -> list[str]:
     lines = []
     for which in SETS:
         for reading in READINGS:
+
             def rows(plant, which=which, reading=reading):
-                return {r["controller"]: r for r in records
-                        if (r["plant"], r["set"], r["reading"]) == (plant, which, reading)}
+                return {
+                    r["controller"]: r
+                    for r in records
+                    if (r["plant"], r["set"], r["reading"]) == (plant, which, reading)
+                }
 
             euler, quat = rows("euler"), rows("quaternion")
-            locked = sorted((n for n, r in euler.items() if r["gimbal_lock"] > 0),
-                            key=lambda n: -euler[n]["gimbal_lock"])  # fmt: skip
-            singular = sorted((n for n, r in quat.items() if r["law_singular"] > 0),
-                              key=lambda n: -quat[n]["law_singular"])  # fmt: skip
+            locked = sorted(
+                (n for n, r in euler.items() if r["gimbal_lock"] > 0),
+                key=lambda n: -euler[n]["gimbal_lock"],
+            )
+            singular = sorted(
+                (n for n, r in quat.items() if r["law_singular"] > 0),
+                key=lambda n: -quat[n]["law_singular"],
+            )
             converged = [n for n, r in quat.items() if r["converged"] == 1.0]
 
             def shares(table, names, key):
-                return ", ".join(line("large_angles", "share", law=n, runs=str(table[n]["runs"]),
-                                      count=str(round(table[n][key] * table[n]["runs"])))
-                                 for n in names) or line("large_angles", "no_share")  # fmt: skip
+                return ", ".join(
+                    line(
+                        "large_angles",
+                        "share",
+                        law=n,
+                        runs=str(table[n]["runs"]),
+                        count=str(round(table[n][key] * table[n]["runs"])),
+                    )
+                    for n in names
+                ) or line("large_angles", "no_share")
 
             laws = ", ".join(line("large_angles", "law", law=n) for n in converged)
-            lines.append(line("large_angles", "finding", set=SET_TITLES[which], reading=reading,
-                              locked=shares(euler, locked, "gimbal_lock"),
-                              singular=shares(quat, singular, "law_singular"),
-                              converged=laws or line("large_angles", "no_law")))  # fmt: skip
+            lines.append(
+                line(
+                    "large_angles",
+                    "finding",
+                    set=SET_TITLES[which],
+                    reading=reading,
+                    locked=shares(euler, locked, "gimbal_lock"),
+                    singular=shares(quat, singular, "law_singular"),
+                    converged=laws or line("large_angles", "no_law"),
+                )
+            )
     return lines
 
 
 def render(records, runs: int, figures) -> str:
     """large_angles.md (``templates/large_angles.md`` filled in); ``figures`` as
     :func:`figure_names`."""
-    return fill("large_angles.md", runs=str(runs), findings="\n".join(findings(records)),
-                table=markdown_table(records, COLUMNS),
-                figures=", ".join(line("large_angles", "figure_link", name=f) for f in figures))
+    return fill(
+        "large_angles.md",
+        runs=str(runs),
+        findings="\n".join(findings(records)),
+        table=markdown_table(records, COLUMNS),
+        figures=", ".join(line("large_angles", "figure_link", name=f) for f in figures),
+    )

@@ -35,21 +35,42 @@ SAMPLING_PERIODS = (2e-3, 1e-3, 5e-4, 1e-4)
 
 def _sentence(rec, tol):
     """The one-line account of a main case (``summary.json``'s ``sentences``)."""
-    reading = (line("sentence", "disturbed", enters=rec["enters"]) if rec["disturbance"] == "paper"
-               else line("sentence", "undisturbed"))  # fmt: skip
+    reading = (
+        line("sentence", "disturbed", enters=rec["enters"])
+        if rec["disturbance"] == "paper"
+        else line("sentence", "undisturbed")
+    )
     head = line("sentence", "head", ts=f"{rec['ts']:g}", reading=reading)
-    before = line("sentence", "before", peak_error=f"{rec['peak_error_before_ts']:.3g}",
-                  peak_torque=f"{rec['peak_torque_before_ts']:.3g}")  # fmt: skip
+    before = line(
+        "sentence",
+        "before",
+        peak_error=f"{rec['peak_error_before_ts']:.3g}",
+        peak_torque=f"{rec['peak_torque_before_ts']:.3g}",
+    )
     if rec["status"] != "ok":
-        return line("sentence", "stopped", head=head, before=before, status=rec["status"],
-                    end_time=f"{rec['end_time']:.3f}")  # fmt: skip
+        return line(
+            "sentence",
+            "stopped",
+            head=head,
+            before=before,
+            status=rec["status"],
+            end_time=f"{rec['end_time']:.3f}",
+        )
     at_ts, steady = rec["error_at_ts"], rec["steady_error"]
     meets = at_ts is not None and at_ts <= tol
     stays = steady is not None and steady <= tol
-    return line("sentence", "ran", head=head, before=before, tol=str(tol),
-                at_ts=f"{at_ts:.2g}", steady=f"{steady:.3g}", peak=f"{rec['peak_torque']:.3g}",
-                verdict="meets" if meets else "misses",
-                stays="stays within" if stays else "leaves")  # fmt: skip
+    return line(
+        "sentence",
+        "ran",
+        head=head,
+        before=before,
+        tol=str(tol),
+        at_ts=f"{at_ts:.2g}",
+        steady=f"{steady:.3g}",
+        peak=f"{rec['peak_torque']:.3g}",
+        verdict="meets" if meets else "misses",
+        stays="stays within" if stays else "leaves",
+    )
 
 
 def reproduce(out: Path, adaptive: bool = True, tradeoff: bool = True) -> dict:
@@ -88,8 +109,10 @@ def reproduce(out: Path, adaptive: bool = True, tradeoff: bool = True) -> dict:
         results[name] = res
         main.append(case_record(name, sc, res, "rk4"))
         res.save(out / "runs" / name)
-        atomic_write_text(out / "runs" / name / "scenario.toml",
-                          packaged_scenario(name).read_text(encoding="utf-8"))  # fmt: skip
+        atomic_write_text(
+            out / "runs" / name / "scenario.toml",
+            packaged_scenario(name).read_text(encoding="utf-8"),
+        )
         folder = out / f"{reading}-reading"
         folder.mkdir(exist_ok=True)
         first = 2 if sc.controller.ts == 6.0 else 5
@@ -105,8 +128,9 @@ def reproduce(out: Path, adaptive: bool = True, tradeoff: bool = True) -> dict:
             announce(f"{name} (adaptive continuous-time solve)")
             ad = Adaptive(dt=sc.method.dt)
             rec = case_record(f"{name} adaptive", sc, sc.simulate(method=ad), "adaptive")
-            rec["solver"] = (f"{ad.solver} rtol={ad.rtol:g} atol={ad.atol:g} "
-                             f"guard={ad.switch_guard:g} s")  # fmt: skip
+            rec["solver"] = (
+                f"{ad.solver} rtol={ad.rtol:g} atol={ad.atol:g} guard={ad.switch_guard:g} s"
+            )
             cross.append(rec)
         if sc.controller.ts == 6.0:
             for dt in SAMPLING_PERIODS:
@@ -128,9 +152,11 @@ def reproduce(out: Path, adaptive: bool = True, tradeoff: bool = True) -> dict:
 
     tol = scenarios["paper-ts6"].tol
     fig = plot_error_norms(
-        {f"{n} (d as {r})": results[n] for n, r in MAIN_CASES}, [6.0, 12.0], tol,
+        {f"{n} (d as {r})": results[n] for n, r in MAIN_CASES},
+        [6.0, 12.0],
+        tol,
         title="max |z1| on a log scale, all four cases (RK4, 1 kHz)",
-    )  # fmt: skip
+    )
     save_figure(fig, out / "error_norms")
 
     summary = {
@@ -159,32 +185,57 @@ def render_markdown(summary: dict) -> str:
     keeps = keeps_claim.render(summary["keeps_claim"]) + "\n" if "keeps_claim" in summary else ""
     adaptive = ""
     if summary["adaptive"]:
-        adaptive = (line("section", "adaptive", solver=summary["adaptive"][0]["solver"]) + "\n\n"
-                    + case_table(summary["adaptive"]) + "\n\n")  # fmt: skip
-    figures = [line("section", "figures", reading=reading,
-                    links=", ".join(f"[{Path(n).name}]({n})" for n in names))
-               for reading, names in summary["figures"].items()]  # fmt: skip
-    return fill("summary.md", tolerance=str(tol),
-                happened="\n".join(f"- {s}" for s in summary["sentences"].values()),
-                main_table=case_table(summary["main"]),
-                verdicts="\n".join(_verdicts(summary, by_case, tol, roll_max, yaw_max)),
-                keeps_claim=keeps, no_disturbance_table=case_table(summary["no_disturbance"]),
-                corrected_table=case_table(summary["corrected_after_ts"]), adaptive=adaptive,
-                sampling_table=case_table(summary["sampling"]), eta2_over_ts=f"{2.32 / 6:.2f}",
-                d_over_j=f"{0.5 / 0.039:.1f}", peak_scaling=_peak_scaling(summary["sampling"]),
-                figures="\n".join(figures))  # fmt: skip
+        adaptive = (
+            line("section", "adaptive", solver=summary["adaptive"][0]["solver"])
+            + "\n\n"
+            + case_table(summary["adaptive"])
+            + "\n\n"
+        )
+    figures = [
+        line(
+            "section",
+            "figures",
+            reading=reading,
+            links=", ".join(f"[{Path(n).name}]({n})" for n in names),
+        )
+        for reading, names in summary["figures"].items()
+    ]
+    return fill(
+        "summary.md",
+        tolerance=str(tol),
+        happened="\n".join(f"- {s}" for s in summary["sentences"].values()),
+        main_table=case_table(summary["main"]),
+        verdicts="\n".join(_verdicts(summary, by_case, tol, roll_max, yaw_max)),
+        keeps_claim=keeps,
+        no_disturbance_table=case_table(summary["no_disturbance"]),
+        corrected_table=case_table(summary["corrected_after_ts"]),
+        adaptive=adaptive,
+        sampling_table=case_table(summary["sampling"]),
+        eta2_over_ts=f"{2.32 / 6:.2f}",
+        d_over_j=f"{0.5 / 0.039:.1f}",
+        peak_scaling=_peak_scaling(summary["sampling"]),
+        figures="\n".join(figures),
+    )
 
 
 def _peak_scaling(records) -> str:
     """Fit peak |τ| ∝ dt^p over the acceleration-reading control-period cases."""
-    pts = [(r["dt"], r["peak_torque"]) for r in records
-           if r["enters"] == "acceleration" and r["status"] == "ok"]  # fmt: skip
+    pts = [
+        (r["dt"], r["peak_torque"])
+        for r in records
+        if r["enters"] == "acceleration" and r["status"] == "ok"
+    ]
     if len(pts) < 2:
         return ""
     dt, peak = np.log(np.array(pts)).T
     slope = np.polyfit(dt, peak, 1)[0]
-    return line("section", "peak_scaling", periods=", ".join(f"{np.exp(v) * 1e3:g}" for v in dt),
-                slope=f"{slope:.2f}", asymptotic=f"{records[0]['eta1'] - 2:.2f}")  # fmt: skip
+    return line(
+        "section",
+        "peak_scaling",
+        periods=", ".join(f"{np.exp(v) * 1e3:g}" for v in dt),
+        slope=f"{slope:.2f}",
+        asymptotic=f"{records[0]['eta1'] - 2:.2f}",
+    )
 
 
 def _at_ts(rec):
@@ -198,19 +249,48 @@ def _verdicts(summary, by_case, tol, roll_max, yaw_max):
     for name, reading in MAIN_CASES:
         rec = by_case[name]
         ok = rec["status"] == "ok" and rec["error_at_ts"] is not None and rec["error_at_ts"] <= tol
-        out.append(line("verdict", "convergence", ts=f"{rec['ts']:g}", reading=reading,
-                        holds="holds" if ok else "does not hold", status=rec["status"],
-                        at_ts=_at_ts(rec)))  # fmt: skip
+        out.append(
+            line(
+                "verdict",
+                "convergence",
+                ts=f"{rec['ts']:g}",
+                reading=reading,
+                holds="holds" if ok else "does not hold",
+                status=rec["status"],
+                at_ts=_at_ts(rec),
+            )
+        )
         if rec["status"] == "ok":
             steady_ok = rec["steady_error"] is not None and rec["steady_error"] <= tol
-            out.append(line("verdict", "staying", holds="holds" if steady_ok else "does not hold",
-                            steady=format_value(rec["steady_error"])))  # fmt: skip
+            out.append(
+                line(
+                    "verdict",
+                    "staying",
+                    holds="holds" if steady_ok else "does not hold",
+                    steady=format_value(rec["steady_error"]),
+                )
+            )
     for rec in summary["adaptive"]:
-        out.append(line("verdict", "continuous", case=rec["case"], status=rec["status"],
-                        at_ts=_at_ts(rec), peak=format_value(rec["peak_torque"])))  # fmt: skip
+        out.append(
+            line(
+                "verdict",
+                "continuous",
+                case=rec["case"],
+                status=rec["status"],
+                at_ts=_at_ts(rec),
+                peak=format_value(rec["peak_torque"]),
+            )
+        )
     peaks = [rec["peak_torque"] for rec in summary["main"] if rec["status"] == "ok"]
     if peaks:
-        out.append(line("verdict", "torque", peak=f"{max(peaks):.3g}", roll_max=f"{roll_max:.2f}",
-                        yaw_max=f"{yaw_max:.2f}"))  # fmt: skip
+        out.append(
+            line(
+                "verdict",
+                "torque",
+                peak=f"{max(peaks):.3g}",
+                roll_max=f"{roll_max:.2f}",
+                yaw_max=f"{yaw_max:.2f}",
+            )
+        )
     out.append(line("verdict", "monte_carlo"))
     return out

@@ -53,12 +53,14 @@ READINGS = (("torque", "paper-ts6"), ("acceleration", "paper-ts6-accel"))
 FIGURES = ("error_vs_noise.png", "pareto.png")
 #: The table of :func:`markdown`: (key, title, format).
 COLUMNS = (
-    ("law", "law", None), ("reading", "d as", None), ("status", "status", None),
+    ("law", "law", None),
+    ("reading", "d as", None),
+    ("status", "status", None),
     ("error_at_ts", "max\\|z1\\| at ts (rad)", ".2e"),
     ("error_after_ts", "max\\|z1\\| after ts (rad)", ".2e"),
     ("peak_torque", "peak \\|τ\\| (N·m)", ".3g"),
     ("largest", "largest σ_Θ with max\\|z1\\| ≤ 1e-3 at and after ts", None),
-)  # fmt: skip
+)
 
 
 def _observer_settings():
@@ -105,8 +107,9 @@ def run_tradeoff(realisations: int = 4, levels=NOISE_LEVELS, scenario_path=None)
             step += 1
             progress(step, total, f"trade-off: {label}, d as {reading}")
             for sigma in levels:
-                sensors = Sensors(attitude_noise=sigma, rate_noise=RATE_PER_ATTITUDE_NOISE * sigma,
-                                  seed=1)  # fmt: skip
+                sensors = Sensors(
+                    attitude_noise=sigma, rate_noise=RATE_PER_ATTITUDE_NOISE * sigma, seed=1
+                )
                 sc = dataclasses.replace(base, controller=law, sensors=sensors)
                 frame = sc.simulate(initial=initial, deadline=6.0).metrics_frame()
                 records.append(_record(label, reading, sigma, frame))
@@ -136,14 +139,19 @@ def _record(label, reading, sigma, frame):
 
 def converged_by_ts(rec, tol: float) -> bool:
     """Every realisation ended ``ok`` with max|z1| ≤ tol at ts and over [ts, end]."""
-    return bool(rec["all_ok"] and rec["error_at_ts"] is not None and rec["error_at_ts"] <= tol
-                and rec["error_after_ts"] <= tol)  # fmt: skip
+    return bool(
+        rec["all_ok"]
+        and rec["error_at_ts"] is not None
+        and rec["error_at_ts"] <= tol
+        and rec["error_after_ts"] <= tol
+    )
 
 
 def status_counts(statuses: dict) -> str:
     """``{status: runs}`` as "gimbal_lock 3, ok 1"."""
-    return ", ".join(line("tradeoff", "status_count", status=k, count=str(v))
-                     for k, v in statuses.items())  # fmt: skip
+    return ", ".join(
+        line("tradeoff", "status_count", status=k, count=str(v)) for k, v in statuses.items()
+    )
 
 
 def markdown(records, sigma: float = 1e-3) -> str:
@@ -195,9 +203,14 @@ def figures(records, out: Path) -> list[str]:
         for rec in (r for r in records if r["reading"] == reading and r["attitude_noise"] == 1e-3):
             if rec["error_after_ts"] is None:
                 continue
-            ax.scatter(rec["peak_torque"], rec["error_after_ts"], color=colours[rec["law"]],
-                       marker="o" if "+eso" in rec["law"] or rec["law"] == "pt-observer" else "s",
-                       s=28, label=rec["law"])  # fmt: skip
+            ax.scatter(
+                rec["peak_torque"],
+                rec["error_after_ts"],
+                color=colours[rec["law"]],
+                marker="o" if "+eso" in rec["law"] or rec["law"] == "pt-observer" else "s",
+                s=28,
+                label=rec["law"],
+            )
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.axhline(1e-3, color="0.4", ls=":", lw=0.9)
@@ -217,8 +230,16 @@ def write_tradeoff(out, realisations: int = 4) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     records = run_tradeoff(realisations)
     atomic_write_text(out / "tradeoff.json", json.dumps(records, indent=2) + "\n")
-    keys = ["law", "reading", "attitude_noise", "rate_noise", "all_ok", "error_at_ts",
-            "error_after_ts", "peak_torque"]  # fmt: skip
+    keys = [
+        "law",
+        "reading",
+        "attitude_noise",
+        "rate_noise",
+        "all_ok",
+        "error_at_ts",
+        "error_after_ts",
+        "peak_torque",
+    ]
     atomic_write_text(out / "tradeoff.csv", csv_text(records, keys))
     atomic_write_text(out / "tradeoff.md", render(records, figures(records, out)))
     return records
@@ -228,11 +249,22 @@ def render(records, names=FIGURES) -> str:
     """tradeoff.md (``templates/tradeoff.md`` filled in): the study as this module's docstring
     describes it, the tables without noise and at σ_Θ = 1e-3 rad, links to the figures
     ``names``."""
-    return fill("tradeoff.md", about=__doc__.split("\n\n", 1)[1].strip(),
-                without_noise=markdown(records, 0.0), with_noise=markdown(records),
-                figures=", ".join(line("tradeoff", "figure_link", name=n) for n in names))
+    return fill(
+        "tradeoff.md",
+        about=__doc__.split("\n\n", 1)[1].strip(),
+        without_noise=markdown(records, 0.0),
+        with_noise=markdown(records),
+        figures=", ".join(line("tradeoff", "figure_link", name=n) for n in names),
+    )
 
 
-
-__all__ = ["LAWS", "NOISE_LEVELS", "converged_by_ts", "render", "run_tradeoff", "status_counts",
-           "tradeoff_laws", "write_tradeoff"]
+__all__ = [
+    "LAWS",
+    "NOISE_LEVELS",
+    "converged_by_ts",
+    "render",
+    "run_tradeoff",
+    "status_counts",
+    "tradeoff_laws",
+    "write_tradeoff",
+]

@@ -43,6 +43,7 @@ _TOKENS = re.compile(
     re.DOTALL,
 )
 
+
 def _check_text_nesting(text: str, limit: int) -> None:
     """Refuse arrays or inline tables nested deeper than ``limit`` (before parsing)."""
     if text.count("[") + text.count("{") <= limit:
@@ -54,8 +55,9 @@ def _check_text_nesting(text: str, limit: int) -> None:
             depth += 1
             if depth > limit:
                 line = text.count("\n", 0, match.start()) + 1
-                raise ScenarioError("", f"line {line}: arrays and tables nest deeper than "
-                                        f"{limit} levels")  # fmt: skip
+                raise ScenarioError(
+                    "", f"line {line}: arrays and tables nest deeper than {limit} levels"
+                )
         elif token in "]}":
             depth = max(0, depth - 1)
 

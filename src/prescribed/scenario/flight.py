@@ -72,12 +72,20 @@ from .tables import (
 )
 
 #: Trajectory kinds by name.
-TRAJECTORY_KINDS = {"hover": trajectory_module.Hover, "circle": trajectory_module.Circle,
-                    "lissajous": trajectory_module.Lissajous,
-                    "minimum-snap": min_snap.MinimumSnap, "csv": min_snap.CsvTrajectory}
+TRAJECTORY_KINDS = {
+    "hover": trajectory_module.Hover,
+    "circle": trajectory_module.Circle,
+    "lissajous": trajectory_module.Lissajous,
+    "minimum-snap": min_snap.MinimumSnap,
+    "csv": min_snap.CsvTrajectory,
+}
 #: Wind kinds by name.
-WIND_KINDS = {"constant": wind.ConstantWind, "sinusoid": wind.SinusoidWind, "gust": wind.Gust,
-              "dryden": wind.Dryden}
+WIND_KINDS = {
+    "constant": wind.ConstantWind,
+    "sinusoid": wind.SinusoidWind,
+    "gust": wind.Gust,
+    "dryden": wind.Dryden,
+}
 #: Position-controller kinds by name.
 POSITION_KINDS = {"se3": SE3Position, "px4-position": PX4Position}
 
@@ -107,8 +115,11 @@ class VehicleTable(Table):
     yaw_priority: Literal["low", "normal"] = "low"
 
     def build(self) -> Vehicle:
-        return Vehicle.preset(self.preset, **self.given("preset", "yaw_priority"),
-                              **({"inertia": self.inertia} if self.inertia else {}))
+        return Vehicle.preset(
+            self.preset,
+            **self.given("preset", "yaw_priority"),
+            **({"inertia": self.inertia} if self.inertia else {}),
+        )
 
 
 class FlightInitialTable(Table):
@@ -122,8 +133,10 @@ class FlightInitialTable(Table):
     @model_validator(mode="after")
     def _one_attitude(self):
         if self.attitude is not None and self.quaternion is not None:
-            raise ScenarioError("attitude", "give at most one of attitude (ZYX Euler angles, "
-                                "rad) or quaternion ([w, x, y, z])")  # fmt: skip
+            raise ScenarioError(
+                "attitude",
+                "give at most one of attitude (ZYX Euler angles, rad) or quaternion ([w, x, y, z])",
+            )
         if self.quaternion is not None and math.hypot(*self.quaternion) < 1e-12:
             raise ScenarioError("quaternion", "must be nonzero (it is normalised)")
         return self
@@ -137,8 +150,11 @@ class FlightInitialTable(Table):
         speeds = vehicle.hover_speeds()
         if self.rotor_speeds is not None:
             if len(self.rotor_speeds) != vehicle.rotors:
-                raise ScenarioError("initial.rotor_speeds", f"must have {vehicle.rotors} entries "
-                                    f"(one per rotor), got {len(self.rotor_speeds)}")
+                raise ScenarioError(
+                    "initial.rotor_speeds",
+                    f"must have {vehicle.rotors} entries "
+                    f"(one per rotor), got {len(self.rotor_speeds)}",
+                )
             speeds = np.array(self.rotor_speeds, dtype=float)
         return np.concatenate([self.position, self.velocity, q, self.rate, speeds])
 
@@ -202,8 +218,9 @@ class FlightScenario:
     @property
     def blocks(self) -> list:
         """The blocks the flight runs: law, position controller, trajectory (and wind)."""
-        return [b for b in (self.controller, self.position, self.trajectory, self.wind)
-                if b is not None]  # fmt: skip
+        return [
+            b for b in (self.controller, self.position, self.trajectory, self.wind) if b is not None
+        ]
 
     @property
     def period(self) -> float:
@@ -212,13 +229,25 @@ class FlightScenario:
 
     def simulate(self) -> FlightResult:
         """Fly the scenario."""
-        return simulate_flight(self.vehicle, self.controller, self.position, self.trajectory,
-                               self.initial, self.duration, wind=self.wind,
-                               tableau=TABLEAUS[self.method], dt=self.period,
-                               substeps=self.substeps, position_every=self.position_every,
-                               record_every=self.record_every, drag=self.drag,
-                               yaw_low=self.yaw_low, ground=self.ground, flyaway=self.flyaway,
-                               sensors=self.sensors)  # fmt: skip
+        return simulate_flight(
+            self.vehicle,
+            self.controller,
+            self.position,
+            self.trajectory,
+            self.initial,
+            self.duration,
+            wind=self.wind,
+            tableau=TABLEAUS[self.method],
+            dt=self.period,
+            substeps=self.substeps,
+            position_every=self.position_every,
+            record_every=self.record_every,
+            drag=self.drag,
+            yaw_low=self.yaw_low,
+            ground=self.ground,
+            flyaway=self.flyaway,
+            sensors=self.sensors,
+        )
 
 
 def is_flight(document: dict) -> bool:
@@ -231,12 +260,18 @@ def vehicle_plant(vehicle: Vehicle) -> tuple[Plant, RotorActuator]:
     """The attitude plant and rotor actuator a law's :func:`~prescribed.from_plant` fields
     read for ``vehicle``: its inertia, mass, mean arm, coefficients, limits and lag."""
     arm = float(np.mean(np.hypot(vehicle.rotor_positions[:, 0], vehicle.rotor_positions[:, 1])))
-    rotors = RotorParams(arm_length=arm, lift_coefficient=vehicle.thrust_coefficient,
-                         drag_coefficient=vehicle.moment_coefficient,
-                         speed_min=vehicle.speed_min, speed_max=vehicle.speed_max,
-                         mass=vehicle.mass)  # fmt: skip
-    return (Plant(vehicle.inertia, model="quaternion"),
-            RotorActuator(rotors=rotors, time_constant=vehicle.motor_time_constant))
+    rotors = RotorParams(
+        arm_length=arm,
+        lift_coefficient=vehicle.thrust_coefficient,
+        drag_coefficient=vehicle.moment_coefficient,
+        speed_min=vehicle.speed_min,
+        speed_max=vehicle.speed_max,
+        mass=vehicle.mass,
+    )
+    return (
+        Plant(vehicle.inertia, model="quaternion"),
+        RotorActuator(rotors=rotors, time_constant=vehicle.motor_time_constant),
+    )
 
 
 def _kind_class(table, section: str, kinds: dict, search, marker: str, decorator: str):
@@ -248,8 +283,10 @@ def _kind_class(table, section: str, kinds: dict, search, marker: str, decorator
     if isinstance(kind, str) and kind in kinds:
         return kinds[kind]
     if not isinstance(kind, str) or ":" not in kind:
-        raise ScenarioError(f"{section}.kind", f"unknown kind {kind!r}; use one of "
-                            f"{', '.join(kinds)} or 'module:Class'")  # fmt: skip
+        raise ScenarioError(
+            f"{section}.kind",
+            f"unknown kind {kind!r}; use one of {', '.join(kinds)} or 'module:Class'",
+        )
     try:
         return block_class(kind, search, marker, decorator)
     except UnknownLawError as exc:
@@ -264,8 +301,9 @@ def _wind(table, search):
 
 
 def _trajectory(table, search):
-    cls = _kind_class(table, "trajectory", TRAJECTORY_KINDS, search,
-                      "__prescribed_trajectory__", "trajectory")  # fmt: skip
+    cls = _kind_class(
+        table, "trajectory", TRAJECTORY_KINDS, search, "__prescribed_trajectory__", "trajectory"
+    )
     defaults = {}
     if cls is min_snap.CsvTrajectory:  # a file name, relative to the scenario's folder
         table = dict(table)
@@ -298,58 +336,97 @@ def parse_flight(document: dict, folder=None) -> FlightScenario:
     sim = spec.simulation
     substeps = _whole(sim.period / sim.dt)
     if substeps is None:
-        raise ScenarioError("simulation.control_dt", f"must be a whole multiple of dt ({sim.dt}), "
-                            f"got {sim.control_dt}")  # fmt: skip
+        raise ScenarioError(
+            "simulation.control_dt",
+            f"must be a whole multiple of dt ({sim.dt}), got {sim.control_dt}",
+        )
     steps = _whole(spec.duration / sim.period)
     if steps is None:
-        raise ScenarioError("duration", f"must be a whole number of attitude periods "
-                            f"({sim.period:g} s), got {spec.duration:g}")  # fmt: skip
+        raise ScenarioError(
+            "duration",
+            f"must be a whole number of attitude periods ({sim.period:g} s), got {spec.duration:g}",
+        )
     if steps > 20_000_000:
-        raise ScenarioError("duration", f"needs {steps} periods (at most 20000000): raise "
-                            "simulation.dt or shorten the flight")  # fmt: skip
+        raise ScenarioError(
+            "duration",
+            f"needs {steps} periods (at most 20000000): raise simulation.dt or shorten the flight",
+        )
     table = dict(spec.position) if isinstance(spec.position, dict) else spec.position
     position_every = 1
     if isinstance(table, dict) and "rate" in table:
         rate = table.pop("rate")
-        if isinstance(rate, bool) or not isinstance(rate, int | float) or not (
-                math.isfinite(rate) and rate > 0):
+        if (
+            isinstance(rate, bool)
+            or not isinstance(rate, int | float)
+            or not (math.isfinite(rate) and rate > 0)
+        ):
             raise ScenarioError("position.rate", f"must be a number of Hz > 0, got {rate!r}")
         attitude_rate = 1.0 / sim.period
         if rate > attitude_rate * (1 + 1e-9):
-            raise ScenarioError("position.rate", f"must be at most the attitude rate "
-                                f"({attitude_rate:g} Hz), got {rate:g}")  # fmt: skip
+            raise ScenarioError(
+                "position.rate",
+                f"must be at most the attitude rate ({attitude_rate:g} Hz), got {rate:g}",
+            )
         every = _whole(attitude_rate / rate)
         if every is None:
-            raise ScenarioError("position.rate", f"must divide the attitude rate "
-                                f"({attitude_rate:g} Hz) a whole number of times, got "
-                                f"{rate:g}")  # fmt: skip
+            raise ScenarioError(
+                "position.rate",
+                f"must divide the attitude rate "
+                f"({attitude_rate:g} Hz) a whole number of times, got "
+                f"{rate:g}",
+            )
         position_every = every
-    cls = _kind_class(table, "position", POSITION_KINDS, search, "__prescribed_position__",
-                      "position")  # fmt: skip
-    position = build_block(cls, table, "position", {
-        "mass": vehicle.mass, "max_thrust": vehicle.max_thrust,
-        "MPC_THR_HOVER": vehicle.weight / vehicle.max_thrust})
+    cls = _kind_class(
+        table, "position", POSITION_KINDS, search, "__prescribed_position__", "position"
+    )
+    position = build_block(
+        cls,
+        table,
+        "position",
+        {
+            "mass": vehicle.mass,
+            "max_thrust": vehicle.max_thrust,
+            "MPC_THR_HOVER": vehicle.weight / vehicle.max_thrust,
+        },
+    )
     trajectory = _trajectory(spec.trajectory, search)
     plant, actuator = vehicle_plant(vehicle)
-    controller = build_controller(spec.controller, plant, spec.duration, search=search,
-                                  actuator=actuator)  # fmt: skip
+    controller = build_controller(
+        spec.controller, plant, spec.duration, search=search, actuator=actuator
+    )
     from .._from_plant import bind
 
     controller = bind(controller, plant, actuator)
     wind = _wind(spec.wind, search)
     if wind is not None and not (spec.plant.drag and np.any(np.asarray(vehicle.drag) > 0)):
-        raise ScenarioError("wind", "moves the vehicle only through its parasitic drag, which "
-                            "is off: set [plant] drag = true and a [vehicle] drag > 0 on some "
-                            f"axis (the {spec.vehicle.preset} preset's is "
-                            f"{tuple(float(c) for c in vehicle.drag)} N/(m/s)²)")  # fmt: skip
+        raise ScenarioError(
+            "wind",
+            "moves the vehicle only through its parasitic drag, which "
+            "is off: set [plant] drag = true and a [vehicle] drag > 0 on some "
+            f"axis (the {spec.vehicle.preset} preset's is "
+            f"{tuple(float(c) for c in vehicle.drag)} N/(m/s)²)",
+        )
     scenario = FlightScenario(
-        duration=spec.duration, vehicle=vehicle, initial=initial, trajectory=trajectory,
-        position=position, controller=controller, wind=wind,
-        method=sim.method, dt=sim.dt, substeps=substeps, position_every=position_every,
-        record_every=sim.record_every, drag=spec.plant.drag,
-        yaw_low=spec.vehicle.yaw_priority == "low", ground=spec.plant.ground,
-        flyaway=spec.plant.flyaway, sensors=spec.sensors.build(), title=spec.title,
-        folder=(search or [None])[0])  # fmt: skip
+        duration=spec.duration,
+        vehicle=vehicle,
+        initial=initial,
+        trajectory=trajectory,
+        position=position,
+        controller=controller,
+        wind=wind,
+        method=sim.method,
+        dt=sim.dt,
+        substeps=substeps,
+        position_every=position_every,
+        record_every=sim.record_every,
+        drag=spec.plant.drag,
+        yaw_low=spec.vehicle.yaw_priority == "low",
+        ground=spec.plant.ground,
+        flyaway=spec.plant.flyaway,
+        sensors=spec.sensors.build(),
+        title=spec.title,
+        folder=(search or [None])[0],
+    )
     _compile_blocks(scenario)
     return scenario
 
@@ -367,7 +444,7 @@ def _compile_blocks(scenario: FlightScenario) -> None:
         ("position", lambda: compiled_position(scenario.position)),
         ("trajectory", lambda: compiled_trajectory(scenario.trajectory)),
         ("wind", lambda: scenario.wind is not None and compiled_wind(scenario.wind)),
-    ):  # fmt: skip
+    ):
         try:
             compile_block()
         except (BlockCompileError, TypeError) as exc:

@@ -30,6 +30,7 @@ def _is_number(value) -> bool:
 
 def _numbers(value, key):
     """A nested list of finite numbers, as a float array."""
+
     def check(v):
         if isinstance(v, list | tuple):
             for item in v:
@@ -108,14 +109,17 @@ def build_block(cls, table: dict, section: str, defaults: dict):
             continue
         if key not in fields:
             known = ", ".join(fields) or "none"
-            raise ScenarioError(f"{section}.{key}", f"unknown key for kind {table.get('kind')!r} "
-                                f"(its keys: {known})")  # fmt: skip
+            raise ScenarioError(
+                f"{section}.{key}",
+                f"unknown key for kind {table.get('kind')!r} (its keys: {known})",
+            )
         kwargs[key] = convert(fields[key], value, f"{section}.{key}", shapes.get(key))
     for key, value in defaults.items():
         if key in fields and key not in kwargs:
             kwargs[key] = value
-    missing = [n for n, f in fields.items() if n not in kwargs and default_of(f) is
-               dataclasses.MISSING]  # fmt: skip
+    missing = [
+        n for n, f in fields.items() if n not in kwargs and default_of(f) is dataclasses.MISSING
+    ]
     if missing:
         raise ScenarioError(f"{section}.{missing[0]}", "required key is missing")
     try:
@@ -181,8 +185,7 @@ def option_value(text: str):
 
 def _textual_fields(cls) -> set[str]:
     """Fields of a law class whose values are text (enums, strings)."""
-    return {f.name for f in dataclasses.fields(cls)
-            if isinstance(f.default, enum.Enum | str)}  # fmt: skip
+    return {f.name for f in dataclasses.fields(cls) if isinstance(f.default, enum.Enum | str)}
 
 
 def options_table(kind: str, pairs, search=()) -> dict:

@@ -27,10 +27,18 @@ from ..model.signals import ZERO_SIGNAL, Constant, Sinusoid
 from ..model.waypoints import SmoothSteps, Waypoints
 from .laws import build_block
 
-REFERENCES = {"sinusoid": Sinusoid, "constant": Constant, "steps": SmoothSteps,
-              "waypoints": Waypoints}  # fmt: skip
-DISTURBANCES = {"sinusoid": Sinusoid, "constant": Constant, "steps": SmoothSteps,
-                "noise": BandLimitedNoise}  # fmt: skip
+REFERENCES = {
+    "sinusoid": Sinusoid,
+    "constant": Constant,
+    "steps": SmoothSteps,
+    "waypoints": Waypoints,
+}
+DISTURBANCES = {
+    "sinusoid": Sinusoid,
+    "constant": Constant,
+    "steps": SmoothSteps,
+    "noise": BandLimitedNoise,
+}
 
 
 def _signal_class(kind, section, known, search):
@@ -40,8 +48,9 @@ def _signal_class(kind, section, known, search):
         return block_class(kind, search)
     except UnknownLawError as exc:
         names = ", ".join(known)
-        raise ScenarioError(f"{section}.kind", f"{exc}; use one of {names} or "
-                            "'module:Class'") from None  # fmt: skip
+        raise ScenarioError(
+            f"{section}.kind", f"{exc}; use one of {names} or 'module:Class'"
+        ) from None
 
 
 def build_disturbance(table, search=()):
@@ -58,8 +67,9 @@ def build_disturbance(table, search=()):
     table = dict(table)
     enters = table.pop("enters", "torque")
     if enters not in ("torque", "acceleration"):
-        raise ScenarioError("disturbance.enters", 'must be "torque" or "acceleration", got '
-                            f"{enters!r}")  # fmt: skip
+        raise ScenarioError(
+            "disturbance.enters", f'must be "torque" or "acceleration", got {enters!r}'
+        )
     kind = table.get("kind", "none")
     if kind == "none":
         extra = sorted(set(table) - {"kind"})
@@ -89,8 +99,9 @@ def build_reference(table, search=()):
         try:
             return Waypoints.from_csv(path)
         except OSError as exc:
-            raise ScenarioError("reference.file", f"cannot read {path}: "
-                                f"{exc.strerror or exc}") from None  # fmt: skip
+            raise ScenarioError(
+                "reference.file", f"cannot read {path}: {exc.strerror or exc}"
+            ) from None
         except ValueError as exc:
             raise ScenarioError("reference.file", str(exc)) from None
     if kind in _QUATERNION_KEYS and _QUATERNION_KEYS[kind][0] in table:

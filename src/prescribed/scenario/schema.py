@@ -53,8 +53,9 @@ from .tables import (
 
 class PlantTable(Table):
     inertia: Inertia
-    gimbal_margin: Annotated[float, Field(gt=0, lt=math.pi / 2, allow_inf_nan=False,
-                                          strict=True)] = 0.01
+    gimbal_margin: Annotated[
+        float, Field(gt=0, lt=math.pi / 2, allow_inf_nan=False, strict=True)
+    ] = 0.01
     model: Literal["euler", "quaternion", "rigid-body"] = "euler"
 
     @field_validator("inertia")
@@ -72,8 +73,10 @@ class InitialTable(Table):
     @model_validator(mode="after")
     def _one_attitude(self):
         if (self.attitude is None) == (self.quaternion is None):
-            raise ScenarioError("attitude", "give exactly one of attitude (ZYX Euler angles, "
-                                "rad) or quaternion ([w, x, y, z])")  # fmt: skip
+            raise ScenarioError(
+                "attitude",
+                "give exactly one of attitude (ZYX Euler angles, rad) or quaternion ([w, x, y, z])",
+            )
         if self.quaternion is not None and math.hypot(*self.quaternion) < 1e-12:
             raise ScenarioError("quaternion", "must be nonzero (it is normalised)")
         return self
@@ -126,8 +129,12 @@ class SimulationTable(Table):
                 solver=self.solver or defaults.solver,
             )
         substeps = round(self.period / self.dt)
-        return FixedStep(dt=self.period, tableau=TABLEAUS[self.method], substeps=substeps,
-                         record_every=self.record_every or 1)  # fmt: skip
+        return FixedStep(
+            dt=self.period,
+            tableau=TABLEAUS[self.method],
+            substeps=substeps,
+            record_every=self.record_every or 1,
+        )
 
 
 class MetricsTable(Table):
@@ -159,8 +166,9 @@ class ScenarioFile(Table):
             steps = step_count(self.duration, self.simulation.period)
         except ValueError as exc:
             if self.duration > MAX_DURATION:  # the duration, not the step, is out of range
-                raise ScenarioError("duration", f"must be at most {MAX_DURATION:g} s, got "
-                                    f"{self.duration:g}") from None  # fmt: skip
+                raise ScenarioError(
+                    "duration", f"must be at most {MAX_DURATION:g} s, got {self.duration:g}"
+                ) from None
             key = "control_dt" if self.simulation.control_dt is not None else "dt"
             raise ScenarioError(f"simulation.{key}", str(exc).removeprefix("dt ")) from None
         adaptive = self.simulation.method == "adaptive"
@@ -168,16 +176,23 @@ class ScenarioFile(Table):
         need = trajectory_bytes(1, steps, every)
         if need > TRAJECTORY_LIMIT_BYTES:  # what `run` would refuse, refused here already
             if adaptive:
-                raise ScenarioError("simulation.dt", f"the output grid would take "
-                                    f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} "
-                                    "GB): raise dt")  # fmt: skip
+                raise ScenarioError(
+                    "simulation.dt",
+                    f"the output grid would take "
+                    f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} "
+                    "GB): raise dt",
+                )
             least = -(-steps * RECORD_BYTES // TRAJECTORY_LIMIT_BYTES) + 1
-            raise ScenarioError("simulation.record_every", f"the recorded trajectory would take "
-                                f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} "
-                                f"GB): set record_every ≥ {least}")  # fmt: skip
+            raise ScenarioError(
+                "simulation.record_every",
+                f"the recorded trajectory would take "
+                f"{need / 1e9:.2f} GB (> {TRAJECTORY_LIMIT_BYTES / 1e9:.2f} "
+                f"GB): set record_every ≥ {least}",
+            )
         if adaptive and (self.actuator.model != "ideal" or self.sensors != SensorsTable()):
-            raise ScenarioError("simulation.method", '"adaptive" needs an ideal actuator and '
-                                "perfect sensors")  # fmt: skip
+            raise ScenarioError(
+                "simulation.method", '"adaptive" needs an ideal actuator and perfect sensors'
+            )
         return self
 
 
@@ -291,21 +306,24 @@ def parse_scenario(document: dict, folder=None) -> Scenario:
         raise
     plant = Plant(spec.plant.inertia, spec.plant.gimbal_margin, spec.plant.model)
     actuator = _build("actuator", spec.actuator.build)
-    return _compiled(Scenario(
-        duration=spec.duration,
-        plant=plant,
-        initial=spec.initial.state,
-        reference=build_reference(spec.reference, _folders(folder)),
-        disturbance=build_disturbance(spec.disturbance, _folders(folder)),
-        controller=build_controller(spec.controller, plant, spec.duration,
-                                    search=_folders(folder), actuator=actuator),
-        method=spec.simulation.build(),
-        tol=spec.metrics.tol,
-        title=spec.title,
-        actuator=actuator,
-        sensors=spec.sensors.build(),
-        folder=(_folders(folder) or [None])[0],
-    ))
+    return _compiled(
+        Scenario(
+            duration=spec.duration,
+            plant=plant,
+            initial=spec.initial.state,
+            reference=build_reference(spec.reference, _folders(folder)),
+            disturbance=build_disturbance(spec.disturbance, _folders(folder)),
+            controller=build_controller(
+                spec.controller, plant, spec.duration, search=_folders(folder), actuator=actuator
+            ),
+            method=spec.simulation.build(),
+            tol=spec.metrics.tol,
+            title=spec.title,
+            actuator=actuator,
+            sensors=spec.sensors.build(),
+            folder=(_folders(folder) or [None])[0],
+        )
+    )
 
 
 def _compiled(scenario: Scenario) -> Scenario:
@@ -321,7 +339,7 @@ def _compiled(scenario: Scenario) -> Scenario:
         ("controller", lambda: compiled_law(scenario.controller)),
         ("reference", lambda: compiled_reference(scenario.reference)),
         ("disturbance", lambda: compiled_reference(scenario.disturbance.signal, True)),
-    ):  # fmt: skip
+    ):
         try:
             compile_block()
         except (BlockCompileError, TypeError) as exc:
@@ -331,8 +349,11 @@ def _compiled(scenario: Scenario) -> Scenario:
             raise ScenarioError(f"{section}.{name}", rule) from None
     memory = spec_of(scenario.controller).memory_size
     if isinstance(scenario.method, Adaptive) and memory:
-        raise ScenarioError("simulation.method", f'"adaptive" needs a law without memory; '
-                            f"{type(scenario.controller).__name__} keeps {memory} floats")
+        raise ScenarioError(
+            "simulation.method",
+            f'"adaptive" needs a law without memory; '
+            f"{type(scenario.controller).__name__} keeps {memory} floats",
+        )
     return scenario
 
 

@@ -53,8 +53,14 @@ class ActuatorTable(Table):
                 key = sorted(self.model_fields_set - {"model"})[0]
                 raise ScenarioError(key, 'is only used with model = "rotors"')
             return IDEAL_ACTUATOR
-        rotor_keys = ("arm_length", "lift_coefficient", "drag_coefficient", "speed_min",
-                      "speed_max", "mass")  # fmt: skip
+        rotor_keys = (
+            "arm_length",
+            "lift_coefficient",
+            "drag_coefficient",
+            "speed_min",
+            "speed_max",
+            "mass",
+        )
         given = self.given("model")
         rotors = RotorParams(**{k: given.pop(k) for k in rotor_keys if k in given})
         return RotorActuator(rotors=rotors, **given)

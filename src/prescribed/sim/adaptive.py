@@ -78,8 +78,11 @@ class Adaptive:
 def _metric_spec(record) -> MetricSpec:
     """The :class:`MetricSpec` a packed spec record holds."""
     deadline = float(record["deadline_time"])
-    return MetricSpec(tol=float(record["tol"]), deadline=None if math.isnan(deadline) else deadline,
-                      steady_delay=float(record["steady_delay"]))  # fmt: skip
+    return MetricSpec(
+        tol=float(record["tol"]),
+        deadline=None if math.isnan(deadline) else deadline,
+        steady_delay=float(record["steady_delay"]),
+    )
 
 
 @jit
@@ -127,8 +130,9 @@ def _segments(duration, deadline, guard):
     return [(0.0, duration, np.inf)]
 
 
-def peak_torque(time: np.ndarray, torque: np.ndarray, step_time: np.ndarray,
-                step_torque: np.ndarray) -> tuple[np.ndarray, float]:  # fmt: skip
+def peak_torque(
+    time: np.ndarray, torque: np.ndarray, step_time: np.ndarray, step_torque: np.ndarray
+) -> tuple[np.ndarray, float]:
     """Per-axis max |τ| over the output grid and the solver's accepted steps, and when.
 
     Parameters
@@ -174,8 +178,15 @@ def _solve_one(batch, i, duration, method, time):
     quaternion = batch.quaternion_plant
     size = inputs.initial.shape[1]
     dist = (inputs.disturbance[i], inputs.disturbance_input[i])
-    args = (inputs.plant[i], dist, inputs.reference[i], batch.entries,
-            inputs.law[i], inputs.memory[i].copy(), quaternion)  # fmt: skip
+    args = (
+        inputs.plant[i],
+        dist,
+        inputs.reference[i],
+        batch.entries,
+        inputs.law[i],
+        inputs.memory[i].copy(),
+        quaternion,
+    )
     out = np.empty(size)
 
     def rhs(t, x):
@@ -204,8 +215,16 @@ def _solve_one(batch, i, duration, method, time):
         mask = (time >= t0) & (time < t_next) if np.isfinite(t_next) else (time >= t0)
         if t1 > t0:
             with np.errstate(all="ignore"):
-                sol = solve_ivp(rhs, (t0, t1), x, method=method.solver, rtol=method.rtol,
-                                atol=method.atol, dense_output=True, events=gimbal)  # fmt: skip
+                sol = solve_ivp(
+                    rhs,
+                    (t0, t1),
+                    x,
+                    method=method.solver,
+                    rtol=method.rtol,
+                    atol=method.atol,
+                    dense_output=True,
+                    events=gimbal,
+                )
             finite = np.all(np.isfinite(sol.y), axis=0)
             step_t.append(sol.t[finite])
             step_x.append(sol.y.T[finite])
@@ -239,8 +258,10 @@ def simulate_adaptive(batch, duration: float, method: Adaptive) -> SimResult:
     grid, the metrics read with the batch's (shared) settings."""
     memory = batch.law.memory_size
     if memory:
-        raise ValueError(f"simulation.method: the adaptive method needs a law without memory; "
-                         f"{batch.law.cls.__name__} keeps {memory} floats")
+        raise ValueError(
+            f"simulation.method: the adaptive method needs a law without memory; "
+            f"{batch.law.cls.__name__} keeps {memory} floats"
+        )
     steps = step_count(duration, method.dt)
     time = np.arange(steps + 1) * method.dt
     spec = _metric_spec(batch.inputs.spec[0])
@@ -262,8 +283,13 @@ def simulate_adaptive(batch, duration: float, method: Adaptive) -> SimResult:
         else:
             states[i, :r] = xs[:r]
         inputs = batch.inputs
-        law = (inputs.reference[i], batch.entries, inputs.law[i], inputs.memory[i].copy(),
-               quaternion)  # fmt: skip
+        law = (
+            inputs.reference[i],
+            batch.entries,
+            inputs.law[i],
+            inputs.memory[i].copy(),
+            quaternion,
+        )
         _torques_at(time[:r], xs[:r], *law, refs[i, :r], taus[i, :r])
         step_tau = np.empty((step_t.size, 3))
         _torques_at(step_t, step_x, *law, np.empty((step_t.size, 3)), step_tau)
@@ -276,9 +302,18 @@ def simulate_adaptive(batch, duration: float, method: Adaptive) -> SimResult:
             time[:r], error, taus[i, :r], method.dt, spec, steps=steps, completed=st is Status.OK
         )
         peaks, _ = peak_torque(time[:r], taus[i, :r], step_t, step_tau)
-        metrics[i, M_PEAK_AXIS:M_PEAK_AXIS + 3] = peaks
+        metrics[i, M_PEAK_AXIS : M_PEAK_AXIS + 3] = peaks
         metrics[i, M_PEAK] = peaks.max()
-    return SimResult(time, states, refs, taus, status, rows, metrics, taus.copy(),
-                     np.full((n, time.size, 4), np.nan),
-                     recorded_quaternion=attitudes,
-                     quaternion_plant=quaternion)  # fmt: skip
+    return SimResult(
+        time,
+        states,
+        refs,
+        taus,
+        status,
+        rows,
+        metrics,
+        taus.copy(),
+        np.full((n, time.size, 4), np.nan),
+        recorded_quaternion=attitudes,
+        quaternion_plant=quaternion,
+    )

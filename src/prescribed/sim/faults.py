@@ -54,8 +54,11 @@ def time_limit(seconds: float | None, raise_on_stop: bool = False) -> Iterator[N
     if seconds is not None and not (np.isfinite(seconds) and seconds > 0):
         raise ValueError(f"the time limit must be finite and > 0 s, got {seconds!r}")
     before = dict(_LIMIT)
-    _LIMIT.update(deadline=None if seconds is None else time.monotonic() + seconds,
-                  seconds=seconds, raise_=raise_on_stop)  # fmt: skip
+    _LIMIT.update(
+        deadline=None if seconds is None else time.monotonic() + seconds,
+        seconds=seconds,
+        raise_=raise_on_stop,
+    )
     try:
         yield
     finally:
@@ -89,8 +92,9 @@ def wait_stopped(seconds: float = GRACE_SECONDS) -> bool:
         return not _FLAGS
 
 
-def run_stoppable(run: Callable[[Control], Any],
-                  prepare: Callable[[Control], object] | None = None) -> Any:  # fmt: skip
+def run_stoppable(
+    run: Callable[[Control], Any], prepare: Callable[[Control], object] | None = None
+) -> Any:
     """``run(control)`` on a worker thread, watched from this one; returns its result.
 
     The loop reads ``control.stop`` at every control instant. It is set when the
@@ -138,8 +142,9 @@ def run_stoppable(run: Callable[[Control], Any],
                 stopped_at = time.monotonic()  # the limit: the grace starts once the loop runs
             if stopped_at is not None and time.monotonic() - stopped_at > GRACE_SECONDS:
                 why = "was interrupted" if interrupted is not None else "passed its time limit"
-                raise AbandonedError(f"the law did not return within {GRACE_SECONDS:g} s after "
-                                     f"the batch {why}")  # fmt: skip
+                raise AbandonedError(
+                    f"the law did not return within {GRACE_SECONDS:g} s after the batch {why}"
+                )
         except KeyboardInterrupt as exc:  # wherever it lands in the loop: stop, wait, re-raise
             interrupted = exc
             control.stop[0] = 1
@@ -184,8 +189,10 @@ def fault_messages(batch, outputs, memory: np.ndarray) -> dict[int, str]:
             text = f"{name} wrote {where}outside tau[0:3]"
         elif kind == FAULT_MEMORY:
             where = f"memory[{int(fault[2])}], " if known else ""
-            text = (f"{name} wrote {where}outside its memory of {law.memory_size} floats: "
-                    "declare memory_size in @law")  # fmt: skip
+            text = (
+                f"{name} wrote {where}outside its memory of {law.memory_size} floats: "
+                "declare memory_size in @law"
+            )
         elif kind == FAULT_RAISED and law.python and k < len(python_errors):
             text = f"{name} raised {_one_line(python_errors[k])}"
         elif kind == FAULT_RAISED:
@@ -212,10 +219,20 @@ def _raised_again(batch, i: int, fault: np.ndarray, memory: np.ndarray) -> str:
     if exc is None:
         return "an exception (not raised again from Python, with the memory as it was left)"
     if isinstance(exc, IndexError):  # a user's law is compiled with bounds checks
-        return (f"{_one_line(exc)} (an index outside x[0:6], ref[0:9], tau[0:3] or its memory "
-                f"of {law.memory_size} floats)")  # fmt: skip
+        return (
+            f"{_one_line(exc)} (an index outside x[0:6], ref[0:9], tau[0:3] or its memory "
+            f"of {law.memory_size} floats)"
+        )
     return _one_line(exc)
 
 
-__all__ = ["AbandonedError", "TimeLimitError", "fault_messages", "limit_passed", "run_stoppable",
-           "stop_all", "time_limit", "wait_stopped"]  # fmt: skip
+__all__ = [
+    "AbandonedError",
+    "TimeLimitError",
+    "fault_messages",
+    "limit_passed",
+    "run_stoppable",
+    "stop_all",
+    "time_limit",
+    "wait_stopped",
+]

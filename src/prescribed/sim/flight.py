@@ -49,21 +49,59 @@ _OK, _DIVERGED, _LAW_ERROR = int(Status.OK), int(Status.DIVERGED), int(Status.LA
 _CRASHED, _FLYAWAY = int(Status.CRASHED), int(Status.FLYAWAY)
 
 #: Recorded columns before the n rotor speeds ``eta_1`` … ``eta_n`` (rad/s).
-COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
-           "phi", "theta", "psi", "x_ref", "y_ref", "z_ref", "phi_ref", "theta_ref", "psi_ref",
-           "thrust", "tau_x", "tau_y", "tau_z")  # fmt: skip
+COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "qw",
+    "qx",
+    "qy",
+    "qz",
+    "p",
+    "q",
+    "r",
+    "phi",
+    "theta",
+    "psi",
+    "x_ref",
+    "y_ref",
+    "z_ref",
+    "phi_ref",
+    "theta_ref",
+    "psi_ref",
+    "thrust",
+    "tau_x",
+    "tau_y",
+    "tau_z",
+)
 #: The metrics, in the order of the loop's metric array (see the module docstring).
-METRICS = ("position_rmse", "position_max_error", "attitude_rmse", "attitude_max_error",
-           "thrust_peak", "torque_peak_x", "torque_peak_y", "torque_peak_z",
-           "saturation_time", "energy", "final_position_error")  # fmt: skip
+METRICS = (
+    "position_rmse",
+    "position_max_error",
+    "attitude_rmse",
+    "attitude_max_error",
+    "thrust_peak",
+    "torque_peak_x",
+    "torque_peak_y",
+    "torque_peak_z",
+    "saturation_time",
+    "energy",
+    "final_position_error",
+)
 
 #: Entry-point addresses: attitude law, position controller, trajectory, wind (0: none).
 FlightEntries = namedtuple("FlightEntries", "law position trajectory wind")
 #: Per-run inputs: initial state (13 + n), vehicle record, block records (uint8), the law's
 #: memory, the sensors' record array (1,), the noise seed (1,), the position controller's
 #: memory (at least one float, of which it uses its ``memory_size``).
-FlightInputs = namedtuple("FlightInputs", "initial vehicle law position trajectory wind memory "
-                          "sensors seeds position_memory")  # fmt: skip
+FlightInputs = namedtuple(
+    "FlightInputs",
+    "initial vehicle law position trajectory wind memory sensors seeds position_memory",
+)
 #: Tableau (a, b, c), attitude period dt (s), RK steps per period, periods, instants between
 #: recorded rows, attitude instants per position update.
 FlightGrid = namedtuple("FlightGrid", "a b c dt substeps steps record_every position_every")
@@ -92,8 +130,9 @@ def fly(inputs, entries, grid, options, record, metrics):
     history = np.empty((sensor_p.delay + 1, 6))
     rng_state = np.empty(1, dtype=np.uint64)
     rng_state[0] = inputs.seeds[0]
-    perfect = sensor_p.delay == 0 and sensor_p.attitude_noise == 0.0 and (
-        sensor_p.rate_noise == 0.0)
+    perfect = (
+        sensor_p.delay == 0 and sensor_p.attitude_noise == 0.0 and (sensor_p.rate_noise == 0.0)
+    )
     h = dt / grid.substeps
     thrust = 0.0
     sum_p2, max_p, sum_a2, max_a, peak_f, sat_time, energy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -108,8 +147,7 @@ def fly(inputs, entries, grid, options, record, metrics):
         if not finite:
             status = _DIVERGED
             break
-        x_true[0], x_true[1], x_true[2] = euler_from_quaternion(y[Q], y[Q + 1], y[Q + 2],
-                                                                y[Q + 3])  # fmt: skip
+        x_true[0], x_true[1], x_true[2] = euler_from_quaternion(y[Q], y[Q + 1], y[Q + 2], y[Q + 3])
         x_true[3], x_true[4], x_true[5] = y[Q + 4], y[Q + 5], y[Q + 6]
         if perfect:
             y_meas[:] = x_true
@@ -118,18 +156,26 @@ def fly(inputs, entries, grid, options, record, metrics):
             measure(sensor_p, history, k, rng_state, y_meas)
         call_trajectory(entries.trajectory, t, inputs.trajectory, traj)
         if k % grid.position_every == 0:
-            call_position(entries.position, t, y[:ETA], traj, inputs.position,
-                          inputs.position_memory, cmd)  # fmt: skip
+            call_position(
+                entries.position, t, y[:ETA], traj, inputs.position, inputs.position_memory, cmd
+            )
             thrust = cmd[0]
             for j in range(9):
                 ref[j] = cmd[1 + j]
         raised = call_law(entries.law, t, y_meas, ref, inputs.law, memory, tau) != 0
-        if raised or _breach(tau_buffer, 3) != _NO_BREACH or (
-                _breach(memory_buffer, memory_size) != _NO_BREACH):
+        if (
+            raised
+            or _breach(tau_buffer, 3) != _NO_BREACH
+            or (_breach(memory_buffer, memory_size) != _NO_BREACH)
+        ):
             status = _LAW_ERROR
             break
-        if not (np.isfinite(tau[0]) and np.isfinite(tau[1]) and np.isfinite(tau[2])
-                and np.isfinite(thrust)):
+        if not (
+            np.isfinite(tau[0])
+            and np.isfinite(tau[1])
+            and np.isfinite(tau[2])
+            and np.isfinite(thrust)
+        ):
             status = _DIVERGED
             break
         saturated = allocate_thrusts(vehicle, thrust, tau, options.yaw_low, speed_cmd)
@@ -211,21 +257,41 @@ def fly(inputs, entries, grid, options, record, metrics):
 #: Per-run inputs stacked on a leading axis N: the fields of ``FlightInputs``, with the
 #: vehicle's (``VehicleRecord``) in place of ``vehicle`` (a parallel loop takes no nested
 #: tuple).
-BatchInputs = namedtuple("BatchInputs", ("initial", *VehicleRecord._fields, "law", "position",
-                                         "trajectory", "wind", "memory", "sensors", "seeds",
-                                         "position_memory"))  # fmt: skip
+BatchInputs = namedtuple(
+    "BatchInputs",
+    (
+        "initial",
+        *VehicleRecord._fields,
+        "law",
+        "position",
+        "trajectory",
+        "wind",
+        "memory",
+        "sensors",
+        "seeds",
+        "position_memory",
+    ),
+)
 
 
 def stack_runs(runs) -> BatchInputs:
     """``FlightInputs`` of N runs (same shapes) stacked into one :data:`BatchInputs`."""
+
     def stacked(values):
         return np.ascontiguousarray(np.stack([np.asarray(v) for v in values]))
 
     vehicles = [r.vehicle for r in runs]
-    fields = {name: stacked([getattr(r, name) for r in runs]) for name in FlightInputs._fields
-              if name not in ("vehicle", "sensors", "seeds")}  # fmt: skip
-    fields.update({name: stacked([np.asarray(getattr(v, name), dtype=float) for v in vehicles])
-                   for name in VehicleRecord._fields})  # fmt: skip
+    fields = {
+        name: stacked([getattr(r, name) for r in runs])
+        for name in FlightInputs._fields
+        if name not in ("vehicle", "sensors", "seeds")
+    }
+    fields.update(
+        {
+            name: stacked([np.asarray(getattr(v, name), dtype=float) for v in vehicles])
+            for name in VehicleRecord._fields
+        }
+    )
     fields["sensors"] = np.concatenate([np.asarray(r.sensors) for r in runs])
     fields["seeds"] = np.concatenate([r.seeds for r in runs])
     return BatchInputs(**fields)
@@ -235,13 +301,32 @@ def stack_runs(runs) -> BatchInputs:
 def fly_run(inputs, i, entries, grid, options, metrics, status, records, rows):
     """Fly run ``i`` of a batch with :func:`fly`, its rows into ``records[i]``."""
     v = inputs
-    vehicle = VehicleRecord(v.mass[i], v.inertia[i], v.inertia_inverse[i], v.positions[i],
-                            v.directions[i], v.k_eta[i], v.k_m[i], v.tau_m[i], v.thrust_min[i],
-                            v.thrust_max[i], v.drag[i], v.allocation_inverse[i])  # fmt: skip
-    run = FlightInputs(inputs.initial[i], vehicle, inputs.law[i], inputs.position[i],
-                       inputs.trajectory[i], inputs.wind[i], inputs.memory[i],
-                       inputs.sensors[i:i + 1], inputs.seeds[i:i + 1],
-                       inputs.position_memory[i])  # fmt: skip
+    vehicle = VehicleRecord(
+        v.mass[i],
+        v.inertia[i],
+        v.inertia_inverse[i],
+        v.positions[i],
+        v.directions[i],
+        v.k_eta[i],
+        v.k_m[i],
+        v.tau_m[i],
+        v.thrust_min[i],
+        v.thrust_max[i],
+        v.drag[i],
+        v.allocation_inverse[i],
+    )
+    run = FlightInputs(
+        inputs.initial[i],
+        vehicle,
+        inputs.law[i],
+        inputs.position[i],
+        inputs.trajectory[i],
+        inputs.wind[i],
+        inputs.memory[i],
+        inputs.sensors[i : i + 1],
+        inputs.seeds[i : i + 1],
+        inputs.position_memory[i],
+    )
     status[i], rows[i] = fly(run, entries, grid, options, records[i], metrics[i])
 
 
@@ -339,29 +424,55 @@ class FlightResult:
         with atomic_files(folder, names) as handles:
             self.write_csv(handles["trajectory.csv"])
             handles["metrics.json"].write(json.dumps(self.metrics, indent=2).encode() + b"\n")
-            np.savez(handles["result.npz"], record=self.record,
-                     columns=np.array(self.columns))  # fmt: skip
+            np.savez(handles["result.npz"], record=self.record, columns=np.array(self.columns))
 
 
 def flight_grid(tableau, dt, substeps, steps, record_every, position_every) -> FlightGrid:
     """The loop's grid: ``tableau``'s (a, b, c), period ``dt`` (s), RK ``substeps`` per
     period, ``steps`` periods, a row every ``record_every`` instants (0: none), the
     position loop every ``position_every`` instants."""
-    return FlightGrid(np.ascontiguousarray(tableau.a), np.ascontiguousarray(tableau.b),
-                      np.ascontiguousarray(tableau.c), float(dt), int(substeps), int(steps),
-                      int(record_every), int(position_every))  # fmt: skip
+    return FlightGrid(
+        np.ascontiguousarray(tableau.a),
+        np.ascontiguousarray(tableau.b),
+        np.ascontiguousarray(tableau.c),
+        float(dt),
+        int(substeps),
+        int(steps),
+        int(record_every),
+        int(position_every),
+    )
 
 
 def flight_options(drag, yaw_low, ground, flyaway) -> FlightOptions:
     """The loop's options; ``ground`` and ``flyaway`` None for none (m)."""
-    return FlightOptions(bool(drag), bool(yaw_low), -np.inf if ground is None else float(ground),
-                         np.inf if flyaway is None else float(flyaway))  # fmt: skip
+    return FlightOptions(
+        bool(drag),
+        bool(yaw_low),
+        -np.inf if ground is None else float(ground),
+        np.inf if flyaway is None else float(flyaway),
+    )
 
 
-def simulate_flight(vehicle, law, position, trajectory, initial, duration, *, wind=None,
-                    tableau=None, dt=1e-3, substeps=1, position_every=1, record_every=1,
-                    drag=False, yaw_low=True, ground=None, flyaway=None,
-                    sensors=PERFECT_SENSORS) -> FlightResult:  # fmt: skip
+def simulate_flight(
+    vehicle,
+    law,
+    position,
+    trajectory,
+    initial,
+    duration,
+    *,
+    wind=None,
+    tableau=None,
+    dt=1e-3,
+    substeps=1,
+    position_every=1,
+    record_every=1,
+    drag=False,
+    yaw_low=True,
+    ground=None,
+    flyaway=None,
+    sensors=PERFECT_SENSORS,
+) -> FlightResult:
     """Fly ``vehicle`` along ``trajectory`` with a position controller and an attitude law.
 
     Parameters
@@ -398,8 +509,11 @@ def simulate_flight(vehicle, law, position, trajectory, initial, duration, *, wi
 
     tableau = RK4 if tableau is None else tableau
     steps = round(duration / dt)
-    made_law, made_pos, made_traj = (compiled_law(law), compiled_position(position),
-                                     compiled_trajectory(trajectory))  # fmt: skip
+    made_law, made_pos, made_traj = (
+        compiled_law(law),
+        compiled_position(position),
+        compiled_trajectory(trajectory),
+    )
     wind_address, wind_row = 0, np.zeros(8, dtype=np.uint8)
     blocks = [made_law, made_pos, made_traj]
     if wind is not None:
@@ -409,18 +523,27 @@ def simulate_flight(vehicle, law, position, trajectory, initial, duration, *, wi
     entries = FlightEntries(made_law.address, made_pos.address, made_traj.address, wind_address)
     initial = np.array(initial, dtype=float)
     if initial.shape != (ETA + vehicle.rotors,):
-        raise ValueError(f"initial must have {ETA + vehicle.rotors} entries (p, v, q, ω, η), "
-                         f"got shape {initial.shape}")  # fmt: skip
-    inputs = FlightInputs(initial, vehicle.as_record(), np.array(made_law.layout.row(law)),
-                          np.array(made_pos.layout.row(position)),
-                          np.array(made_traj.layout.row(trajectory)), wind_row,
-                          np.zeros(made_law.memory_size), records([sensors]),
-                          run_seeds(sensors.seed, 1, 0),
-                          np.zeros(max(made_pos.memory_size, 1)))  # fmt: skip
+        raise ValueError(
+            f"initial must have {ETA + vehicle.rotors} entries (p, v, q, ω, η), "
+            f"got shape {initial.shape}"
+        )
+    inputs = FlightInputs(
+        initial,
+        vehicle.as_record(),
+        np.array(made_law.layout.row(law)),
+        np.array(made_pos.layout.row(position)),
+        np.array(made_traj.layout.row(trajectory)),
+        wind_row,
+        np.zeros(made_law.memory_size),
+        records([sensors]),
+        run_seeds(sensors.seed, 1, 0),
+        np.zeros(max(made_pos.memory_size, 1)),
+    )
     grid = flight_grid(tableau, dt, substeps, steps, record_every, position_every)
     options = flight_options(drag, yaw_low, ground, flyaway)
-    metrics, codes, recorded, counts = run_batch(stack_runs([inputs]), entries, grid, options,
-                                                 len(COLUMNS) + vehicle.rotors, threads=1)
+    metrics, codes, recorded, counts = run_batch(
+        stack_runs([inputs]), entries, grid, options, len(COLUMNS) + vehicle.rotors, threads=1
+    )
     metrics, status, record, rows = metrics[0], int(codes[0]), recorded[0], int(counts[0])
     for block in blocks[1:]:
         block.raise_errors()

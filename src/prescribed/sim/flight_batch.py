@@ -67,8 +67,17 @@ class FlightBatch:
 
 
 #: What every scenario of one batch must share (they fix the compiled loop's inputs).
-_SHARED = ("method", "period", "substeps", "position_every", "duration", "drag", "yaw_low",
-           "ground", "flyaway")  # fmt: skip
+_SHARED = (
+    "method",
+    "period",
+    "substeps",
+    "position_every",
+    "duration",
+    "drag",
+    "yaw_low",
+    "ground",
+    "flyaway",
+)
 
 
 def _check_alike(scenarios) -> None:
@@ -76,19 +85,20 @@ def _check_alike(scenarios) -> None:
     for index, s in enumerate(scenarios[1:], start=1):
         for name in _SHARED:
             if getattr(s, name) != getattr(first, name):
-                raise ValueError(f"flight {index} differs from flight 0 in {name}: "
-                                 f"{getattr(s, name)!r} ≠ {getattr(first, name)!r}")  # fmt: skip
+                raise ValueError(
+                    f"flight {index} differs from flight 0 in {name}: "
+                    f"{getattr(s, name)!r} ≠ {getattr(first, name)!r}"
+                )
         for name in ("controller", "position", "trajectory", "wind"):
             if type(getattr(s, name)) is not type(getattr(first, name)):
-                raise ValueError(f"flight {index} differs from flight 0 in the kind of its "
-                                 f"{name}")  # fmt: skip
+                raise ValueError(f"flight {index} differs from flight 0 in the kind of its {name}")
         if s.vehicle.rotors != first.vehicle.rotors:
-            raise ValueError(f"flight {index} has {s.vehicle.rotors} rotors, flight 0 "
-                             f"{first.vehicle.rotors}")  # fmt: skip
+            raise ValueError(
+                f"flight {index} has {s.vehicle.rotors} rotors, flight 0 {first.vehicle.rotors}"
+            )
 
 
-def batch_inputs(scenarios) -> tuple[BatchInputs, FlightEntries, FlightGrid, FlightOptions,
-                                     list]:
+def batch_inputs(scenarios) -> tuple[BatchInputs, FlightEntries, FlightGrid, FlightOptions, list]:
     """The compiled loop's inputs for flight scenarios that share their kinds and grid.
 
     Parameters
@@ -120,24 +130,40 @@ def batch_inputs(scenarios) -> tuple[BatchInputs, FlightEntries, FlightGrid, Fli
     law, pos = compiled_law(first.controller), compiled_position(first.position)
     traj = compiled_trajectory(first.trajectory)
     wind = None if first.wind is None else compiled_wind(first.wind)
-    entries = FlightEntries(law.address, pos.address, traj.address,
-                            0 if wind is None else wind.address)  # fmt: skip
+    entries = FlightEntries(
+        law.address, pos.address, traj.address, 0 if wind is None else wind.address
+    )
 
     def row(made, block) -> np.ndarray:
         return np.array(made.layout.row(block))
 
     no_wind = np.zeros(8, dtype=np.uint8)
-    runs = [FlightInputs(np.asarray(s.initial, dtype=float), s.vehicle.as_record(),
-                         row(law, s.controller), row(pos, s.position), row(traj, s.trajectory),
-                         no_wind if wind is None else row(wind, s.wind),
-                         np.zeros(law.memory_size), records([s.sensors]),
-                         run_seeds(s.sensors.seed, 1, 0), np.zeros(max(pos.memory_size, 1)))
-            for s in scenarios]  # fmt: skip
+    runs = [
+        FlightInputs(
+            np.asarray(s.initial, dtype=float),
+            s.vehicle.as_record(),
+            row(law, s.controller),
+            row(pos, s.position),
+            row(traj, s.trajectory),
+            no_wind if wind is None else row(wind, s.wind),
+            np.zeros(law.memory_size),
+            records([s.sensors]),
+            run_seeds(s.sensors.seed, 1, 0),
+            np.zeros(max(pos.memory_size, 1)),
+        )
+        for s in scenarios
+    ]
     inputs = stack_runs(runs)
     if inputs.initial.shape[1] != ETA + first.vehicle.rotors:
         raise ValueError(f"initial states must have {ETA + first.vehicle.rotors} entries")
-    grid = flight_grid(TABLEAUS[first.method], first.period, first.substeps,
-                       round(first.duration / first.period), 0, first.position_every)
+    grid = flight_grid(
+        TABLEAUS[first.method],
+        first.period,
+        first.substeps,
+        round(first.duration / first.period),
+        0,
+        first.position_every,
+    )
     options = flight_options(first.drag, first.yaw_low, first.ground, first.flyaway)
     return inputs, entries, grid, options, [b for b in (pos, traj, wind) if b is not None]
 

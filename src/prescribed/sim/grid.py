@@ -26,8 +26,10 @@ def step_count(duration: float, dt: float) -> int:
         raise ValueError(f"duration must be finite and ≥ 0, got {duration!r}")
     ratio = duration / dt
     if not math.isfinite(ratio) or ratio > MAX_STEPS:
-        raise ValueError(f"dt must leave at most {MAX_STEPS:.0e} control periods in the "
-                         f"duration: {duration:g} / {dt:g} = {ratio:.3g}")  # fmt: skip
+        raise ValueError(
+            f"dt must leave at most {MAX_STEPS:.0e} control periods in the "
+            f"duration: {duration:g} / {dt:g} = {ratio:.3g}"
+        )
     steps = round(ratio)
     if abs(steps * dt - duration) > 1e-9 * max(1.0, duration):
         raise ValueError(f"dt must divide duration: {duration} / {dt} is not an integer")

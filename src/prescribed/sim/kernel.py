@@ -46,13 +46,21 @@ _LAW_ERROR, _TIMEOUT = int(Status.LAW_ERROR), int(Status.TIMEOUT)
 _QUATERNION = enum_code(PlantModel.QUATERNION)
 
 #: One recorded row, in order: (name, width). The only place this layout is written.
-RECORD_FIELDS = (("state", 6), ("reference", 3), ("torque", 3), ("applied_torque", 3),
-                 ("motor_speed", 4), ("quaternion", 4))  # fmt: skip
-_STARTS = {name: sum(w for _, w in RECORD_FIELDS[:i]) for i, (name, _) in
-           enumerate(RECORD_FIELDS)}  # fmt: skip
+RECORD_FIELDS = (
+    ("state", 6),
+    ("reference", 3),
+    ("torque", 3),
+    ("applied_torque", 3),
+    ("motor_speed", 4),
+    ("quaternion", 4),
+)
+_STARTS = {name: sum(w for _, w in RECORD_FIELDS[:i]) for i, (name, _) in enumerate(RECORD_FIELDS)}
 R_STATE, R_REFERENCE, R_TORQUE = _STARTS["state"], _STARTS["reference"], _STARTS["torque"]
-R_APPLIED, R_SPEED, R_QUATERNION = (_STARTS["applied_torque"], _STARTS["motor_speed"],
-                                    _STARTS["quaternion"])  # fmt: skip
+R_APPLIED, R_SPEED, R_QUATERNION = (
+    _STARTS["applied_torque"],
+    _STARTS["motor_speed"],
+    _STARTS["quaternion"],
+)
 RECORD_WIDTH = sum(w for _, w in RECORD_FIELDS)
 #: Where each field of :data:`RECORD_FIELDS` lies in a row.
 RECORD_SLICES = {name: slice(_STARTS[name], _STARTS[name] + w) for name, w in RECORD_FIELDS}
@@ -63,8 +71,10 @@ RECORD_SLICES = {name: slice(_STARTS[name], _STARTS[name] + w) for name, w in RE
 #: Θd and d as bytes; ``disturbance_input`` is B of ω̇ = … + B d, row-major (N, 9);
 #: ``memory`` is the law's state (N, memory_size). ``plant``, ``actuator``, ``sensors`` and
 #: ``spec`` are structured arrays (N,) whose fields the loop reads by name.
-Inputs = namedtuple("Inputs", "initial plant disturbance disturbance_input reference law "
-                    "memory actuator sensors seeds spec")  # fmt: skip
+Inputs = namedtuple(
+    "Inputs",
+    "initial plant disturbance disturbance_input reference law memory actuator sensors seeds spec",
+)
 #: Addresses of the compiled entry points every run calls: the law, Θd and d; and whether
 #: the law is singular at |θ| = π/2 (1) or not (0).
 Entries = namedtuple("Entries", "law reference disturbance law_singular")
@@ -125,14 +135,25 @@ def observe(y, quaternion, out):
 def plant_rhs(t, y, tau, plant_p, address, dist_p, dist_b, buffer, out):
     """Plant right-hand side with torque ``tau`` and the disturbance at time t."""
     a0, a1, a2 = disturbance_acceleration(t, address, dist_p, dist_b, buffer)
-    body_rhs(y, tau[0], tau[1], tau[2], a0, a1, a2, matrix_entries(plant_p.inertia),
-             matrix_entries(plant_p.inertia_inverse), plant_p.model == _QUATERNION,
-             out)  # fmt: skip
+    body_rhs(
+        y,
+        tau[0],
+        tau[1],
+        tau[2],
+        a0,
+        a1,
+        a2,
+        matrix_entries(plant_p.inertia),
+        matrix_entries(plant_p.inertia_inverse),
+        plant_p.model == _QUATERNION,
+        out,
+    )
 
 
 @jit(inline="always")
-def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, inertia, dist, a, b, c, work,
-             quaternion, n):  # fmt: skip
+def _rk_step(
+    t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, inertia, dist, a, b, c, work, quaternion, n
+):
     """One explicit Runge-Kutta step of size h from (t, y), in place (q renormalised).
 
     ``quaternion`` and the state size ``n`` (6 or 7) are constants of the
@@ -155,15 +176,27 @@ def _rk_step(t, y, h, t_cmd, tau, act_p, speed_cmd, speed0, inertia, dist, a, b,
         t_stage = t + c[s] * h
         if t_stage != d_cache[0]:
             d_cache[0] = t_stage
-            d_cache[1], d_cache[2], d_cache[3] = disturbance_acceleration(t_stage, dist[0], dist[1],
-                                                                          dist[2], dist[3])
+            d_cache[1], d_cache[2], d_cache[3] = disturbance_acceleration(
+                t_stage, dist[0], dist[1], dist[2], dist[3]
+            )
         if rotors:
             speeds_at(act_p, speed_cmd, speed0, t_stage - t_cmd, speed)
             tau_stage[0], tau_stage[1], tau_stage[2] = rotor_torque(act_p, speed)
         else:
             tau_stage[0], tau_stage[1], tau_stage[2] = tau[0], tau[1], tau[2]
-        body_rhs(y_stage, tau_stage[0], tau_stage[1], tau_stage[2], d_cache[1], d_cache[2],
-                 d_cache[3], J, J_inv, quaternion, k[s])  # fmt: skip
+        body_rhs(
+            y_stage,
+            tau_stage[0],
+            tau_stage[1],
+            tau_stage[2],
+            d_cache[1],
+            d_cache[2],
+            d_cache[3],
+            J,
+            J_inv,
+            quaternion,
+            k[s],
+        )
     for j in range(n):
         acc = 0.0
         for s in range(b.shape[0]):
@@ -241,8 +274,8 @@ def _run_one(inputs, i, entries, grid, outputs, control, quaternion, n):
     acc = np.empty(ACC_SIZE)
     metrics_start(acc)
     history = np.empty((sensor_p.delay + 1, 6))
-    perfect = sensor_p.delay == 0 and sensor_p.attitude_noise == 0.0 and (
-        sensor_p.rate_noise == 0.0
+    perfect = (
+        sensor_p.delay == 0 and sensor_p.attitude_noise == 0.0 and (sensor_p.rate_noise == 0.0)
     )
     next_record = 0
     rng_state = np.empty(1, dtype=np.uint64)
@@ -328,8 +361,24 @@ def _run_one(inputs, i, entries, grid, outputs, control, quaternion, n):
         if k == steps:
             break
         for m in range(substeps):
-            _rk_step(t + m * h, y, h, t, tau, act_p, speed_cmd, speed0, inertia, dist,
-                     a, b, c, work, quaternion, n)  # fmt: skip
+            _rk_step(
+                t + m * h,
+                y,
+                h,
+                t,
+                tau,
+                act_p,
+                speed_cmd,
+                speed0,
+                inertia,
+                dist,
+                a,
+                b,
+                c,
+                work,
+                quaternion,
+                n,
+            )
         if rotors:
             speeds_at(act_p, speed_cmd, speed0, dt, speed)
     for j in range(memory_size):

@@ -38,10 +38,21 @@ from .._jit import jit
 from ..blocks.layout import records
 
 METRIC_NAMES = (
-    "settling_time", "error_at_ts", "steady_error", "peak_torque",
-    "peak_torque_1", "peak_torque_2", "peak_torque_3", "torque_energy", "iae", "end_time",
-    "saturation_time", "chattering", "reach_time", "error_after_ts",
-)  # fmt: skip
+    "settling_time",
+    "error_at_ts",
+    "steady_error",
+    "peak_torque",
+    "peak_torque_1",
+    "peak_torque_2",
+    "peak_torque_3",
+    "torque_energy",
+    "iae",
+    "end_time",
+    "saturation_time",
+    "chattering",
+    "reach_time",
+    "error_after_ts",
+)
 """The metrics every run reports, in the order of ``metrics.csv`` and of a sweep's
 ``runs.parquet``; each is defined in :func:`compute_metrics`."""
 M_SETTLING, M_AT_TS, M_STEADY, M_PEAK = 0, 1, 2, 3
@@ -51,6 +62,7 @@ N_METRICS = len(METRIC_NAMES)
 ACC_LAST_ABOVE = N_METRICS  # accumulator only: last k with e_k ≥ tol
 ACC_PREV_TAU = N_METRICS + 1  # accumulator only: τ at the previous instant (3 entries)
 ACC_SIZE = N_METRICS + 4
+
 
 @dataclass(frozen=True)
 class MetricSpec:
@@ -86,10 +98,14 @@ class MetricSpec:
             raise ValueError(f"deadline must be finite and > 0, got {self.deadline!r}")
         object.__setattr__(self, "tol", float(self.tol))
         object.__setattr__(self, "steady_delay", float(self.steady_delay))
-        object.__setattr__(self, "deadline_time",
-                           np.nan if self.deadline is None else float(self.deadline))
-        object.__setattr__(self, "steady_start",
-                           self.steady_delay + (0.0 if self.deadline is None else self.deadline))
+        object.__setattr__(
+            self, "deadline_time", np.nan if self.deadline is None else float(self.deadline)
+        )
+        object.__setattr__(
+            self,
+            "steady_start",
+            self.steady_delay + (0.0 if self.deadline is None else self.deadline),
+        )
 
 
 @jit
@@ -154,7 +170,16 @@ def _metrics_of_rows(time, error, torque, rows, dt, last, completed, spec):
     metrics_start(acc)
     for k in range(rows):
         metrics_update(
-            acc, k, time[k], error[k, 0], error[k, 1], error[k, 2], torque[k], False, dt, last,
+            acc,
+            k,
+            time[k],
+            error[k, 0],
+            error[k, 1],
+            error[k, 2],
+            torque[k],
+            False,
+            dt,
+            last,
             spec,
         )
     out = np.empty(len(METRIC_NAMES))
@@ -162,9 +187,15 @@ def _metrics_of_rows(time, error, torque, rows, dt, last, completed, spec):
     return out
 
 
-def compute_metrics(time: ArrayLike, error: ArrayLike, torque: ArrayLike, dt: float,
-                    spec: MetricSpec, steps: int | None = None,
-                    completed: bool = True) -> np.ndarray:  # fmt: skip
+def compute_metrics(
+    time: ArrayLike,
+    error: ArrayLike,
+    torque: ArrayLike,
+    dt: float,
+    spec: MetricSpec,
+    steps: int | None = None,
+    completed: bool = True,
+) -> np.ndarray:
     """Metrics of one recorded run on the grid t_k = k·dt.
 
     Parameters
@@ -191,8 +222,9 @@ def compute_metrics(time: ArrayLike, error: ArrayLike, torque: ArrayLike, dt: fl
     error = np.ascontiguousarray(error, dtype=float)
     torque = np.ascontiguousarray(torque, dtype=float)
     last = time.shape[0] - 1 if steps is None else int(steps)
-    return _metrics_of_rows(time, error, torque, time.shape[0], dt, last, completed,
-                            records([spec])[0])
+    return _metrics_of_rows(
+        time, error, torque, time.shape[0], dt, last, completed, records([spec])[0]
+    )
 
 
 def metrics_dict(values: Iterable[float]) -> dict[str, float | None]:

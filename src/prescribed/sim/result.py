@@ -20,9 +20,20 @@ if TYPE_CHECKING:
 from .metrics import METRIC_NAMES, metrics_dict
 
 TRAJECTORY_COLUMNS = (
-    "t", "phi", "theta", "psi", "p", "q", "r",
-    "phi_d", "theta_d", "psi_d", "tau_1", "tau_2", "tau_3",
-)  # fmt: skip
+    "t",
+    "phi",
+    "theta",
+    "psi",
+    "p",
+    "q",
+    "r",
+    "phi_d",
+    "theta_d",
+    "psi_d",
+    "tau_1",
+    "tau_2",
+    "tau_3",
+)
 """The columns of ``trajectory.csv`` (s, rad, rad/s, N·m): time, Θ, ω, Θd and the commanded τ;
 the rotors' and the quaternion plant's columns follow them when present."""
 #: Columns added after :data:`TRAJECTORY_COLUMNS` when rotors are in the loop.
@@ -108,10 +119,14 @@ class SimResult:
         n = self.status.shape[0]
         r = self.time.shape[0]
         for name, shape in (
-            ("state", (n, r, 6)), ("reference", (n, r, 3)), ("torque", (n, r, 3)),
-            ("rows", (n,)), ("metrics", (n, len(METRIC_NAMES))),
-            ("applied_torque", (n, r, 3)), ("motor_speed", (n, r, 4)),
-        ):  # fmt: skip
+            ("state", (n, r, 6)),
+            ("reference", (n, r, 3)),
+            ("torque", (n, r, 3)),
+            ("rows", (n,)),
+            ("metrics", (n, len(METRIC_NAMES))),
+            ("applied_torque", (n, r, 3)),
+            ("motor_speed", (n, r, 4)),
+        ):
             if getattr(self, name).shape != shape:
                 raise ValueError(f"{name} must have shape {shape}, got {getattr(self, name).shape}")
         q = self.recorded_quaternion
@@ -136,6 +151,7 @@ class SimResult:
             cached.setflags(write=False)
             self.__dict__["_derived_quaternion"] = cached
         return cached
+
     @property
     def runs(self) -> int:
         """Number of runs N."""
@@ -158,8 +174,10 @@ class SimResult:
             counts[status.label] = counts.get(status.label, 0) + 1
         shown = ", ".join(f"{k} {v}" for k, v in counts.items()) or "none"
         span = f"{self.time[-1]:g} s" if self.time.size else "metrics only"
-        return (f"SimResult({self.runs} run{'s' if self.runs != 1 else ''}, {self.time.size} "
-                f"recorded instants, {span}; status: {shown})")  # fmt: skip
+        return (
+            f"SimResult({self.runs} run{'s' if self.runs != 1 else ''}, {self.time.size} "
+            f"recorded instants, {span}; status: {shown})"
+        )
 
     def metrics_frame(self) -> pd.DataFrame:
         """Metrics of every run as a pandas DataFrame: ``status``, then :data:`METRIC_NAMES`."""
@@ -178,12 +196,20 @@ class SimResult:
         """Run ``i`` as a batch of one."""
         sl = slice(i, i + 1) if i >= 0 else slice(i, (i + 1) or None)
         return SimResult(
-            self.time, self.state[sl], self.reference[sl], self.torque[sl],
-            self.status[sl], self.rows[sl], self.metrics[sl], self.applied_torque[sl],
-            self.motor_speed[sl], self.has_rotors,
+            self.time,
+            self.state[sl],
+            self.reference[sl],
+            self.torque[sl],
+            self.status[sl],
+            self.rows[sl],
+            self.metrics[sl],
+            self.applied_torque[sl],
+            self.motor_speed[sl],
+            self.has_rotors,
             None if self.recorded_quaternion is None else self.recorded_quaternion[sl],
-            self.quaternion_plant, _message_of(self.messages, i % self.runs),
-        )  # fmt: skip
+            self.quaternion_plant,
+            _message_of(self.messages, i % self.runs),
+        )
 
     def metrics_of(self, i: int = 0) -> dict[str, Any]:
         """Metrics of run ``i`` as a JSON-ready dict (``status`` included; NaN → None)."""
@@ -201,8 +227,11 @@ class SimResult:
         """
         from ..output import plots
 
-        drawers = {"attitude": plots.plot_attitude, "errors": plots.plot_errors,
-                   "torque": plots.plot_torque}  # fmt: skip
+        drawers = {
+            "attitude": plots.plot_attitude,
+            "errors": plots.plot_errors,
+            "torque": plots.plot_torque,
+        }
         if what not in drawers:
             raise ValueError(f"what must be one of {sorted(drawers)}, got {what!r}")
         return drawers[what](self, run=run, **kwargs)
@@ -211,13 +240,20 @@ class SimResult:
     def columns(self) -> tuple[str, ...]:
         """Trajectory columns: :data:`TRAJECTORY_COLUMNS`, then :data:`ROTOR_COLUMNS` with
         rotors and :data:`QUATERNION_COLUMNS` on the quaternion plant."""
-        return (TRAJECTORY_COLUMNS + (ROTOR_COLUMNS if self.has_rotors else ())
-                + (QUATERNION_COLUMNS if self.quaternion_plant else ()))  # fmt: skip
+        return (
+            TRAJECTORY_COLUMNS
+            + (ROTOR_COLUMNS if self.has_rotors else ())
+            + (QUATERNION_COLUMNS if self.quaternion_plant else ())
+        )
 
     def _table(self, i: int, start: int, stop: int) -> np.ndarray:
         """Rows start:stop of run ``i`` as one array with :attr:`columns`."""
-        parts = [self.time[start:stop], self.state[i, start:stop], self.reference[i, start:stop],
-                 self.torque[i, start:stop]]  # fmt: skip
+        parts = [
+            self.time[start:stop],
+            self.state[i, start:stop],
+            self.reference[i, start:stop],
+            self.torque[i, start:stop],
+        ]
         if self.has_rotors:
             parts += [self.applied_torque[i, start:stop], self.motor_speed[i, start:stop]]
         if self.quaternion_plant:
@@ -259,10 +295,13 @@ class SimResult:
         with atomic_files(directory, names) as handles:  # the three appear together
             self.write_csv(handles["trajectory.csv"])
             arrays = {name: getattr(self, name) for name in (*_ARRAYS, "quaternion")}
-            np.savez(handles["result.npz"], has_rotors=self.has_rotors,
-                     quaternion_plant=self.quaternion_plant,
-                     messages=json.dumps({str(k): v for k, v in self.messages.items()}),
-                     **arrays)  # fmt: skip
+            np.savez(
+                handles["result.npz"],
+                has_rotors=self.has_rotors,
+                quaternion_plant=self.quaternion_plant,
+                messages=json.dumps({str(k): v for k, v in self.messages.items()}),
+                **arrays,
+            )
             handles["metrics.json"].write((json.dumps(metrics, indent=2) + "\n").encode())
 
     def write_csv(self, handle: IO[bytes]) -> None:
@@ -296,9 +335,13 @@ class SimResult:
             quaternion_plant = "quaternion_plant" in data and bool(data["quaternion_plant"])
             recorded = np.array(data["quaternion"]) if quaternion_plant else None
             messages = json.loads(str(data["messages"])) if "messages" in data else {}
-            return cls(**fields, has_rotors=bool(data["has_rotors"]), recorded_quaternion=recorded,
-                       quaternion_plant=quaternion_plant,
-                       messages={int(k): v for k, v in messages.items()})  # fmt: skip
+            return cls(
+                **fields,
+                has_rotors=bool(data["has_rotors"]),
+                recorded_quaternion=recorded,
+                quaternion_plant=quaternion_plant,
+                messages={int(k): v for k, v in messages.items()},
+            )
 
 
 def _message_of(messages: dict, i: int) -> dict:
@@ -306,5 +349,14 @@ def _message_of(messages: dict, i: int) -> dict:
     return {0: messages[i]} if i in messages else {}
 
 
-_ARRAYS = ("time", "state", "reference", "torque", "status", "rows", "metrics",
-           "applied_torque", "motor_speed")  # fmt: skip
+_ARRAYS = (
+    "time",
+    "state",
+    "reference",
+    "torque",
+    "status",
+    "rows",
+    "metrics",
+    "applied_torque",
+    "motor_speed",
+)

@@ -142,8 +142,7 @@ class PackedBatch:
     def entries(self) -> Entries:
         """The entry-point addresses the kernel calls, and whether the law is singular."""
         singular = int(class_spec(self.law.cls).euler_singular)
-        return Entries(self.law.address, self.reference.address, self.disturbance.address,
-                       singular)  # fmt: skip
+        return Entries(self.law.address, self.reference.address, self.disturbance.address, singular)
 
     @property
     def quaternion_plant(self) -> bool:
@@ -175,8 +174,10 @@ def as_initial_batch(initial: ArrayLike, model: PlantModel = PlantModel.EULER) -
     if x0.ndim == 1:
         x0 = x0[None, :]
     if x0.ndim != 2 or x0.shape[1] not in (6, 7):
-        raise ValueError(f"initial states must have shape (6,) or (N, 6) for (Θ, ω), or (7,) or "
-                         f"(N, 7) for (q, ω), got {x0.shape}")  # fmt: skip
+        raise ValueError(
+            f"initial states must have shape (6,) or (N, 6) for (Θ, ω), or (7,) or "
+            f"(N, 7) for (q, ω), got {x0.shape}"
+        )
     if x0.shape[0] == 0:
         raise ValueError(f"initial states must hold at least one run, got shape {x0.shape}")
     if not np.all(np.isfinite(x0)):
@@ -193,11 +194,18 @@ def as_initial_batch(initial: ArrayLike, model: PlantModel = PlantModel.EULER) -
     return np.ascontiguousarray(np.column_stack([quaternion_to_euler(quaternion), x0[:, -3:]]))
 
 
-def pack(plant: Plant, controller: object, reference: object, disturbance: Disturbance,
-         initial: ArrayLike, spec: MetricSpec,
-         actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR,
-         sensors: Sensors = PERFECT_SENSORS, first_run: int = 0,
-         run_index: ArrayLike | None = None) -> PackedBatch:  # fmt: skip
+def pack(
+    plant: Plant,
+    controller: object,
+    reference: object,
+    disturbance: Disturbance,
+    initial: ArrayLike,
+    spec: MetricSpec,
+    actuator: IdealActuator | RotorActuator = IDEAL_ACTUATOR,
+    sensors: Sensors = PERFECT_SENSORS,
+    first_run: int = 0,
+    run_index: ArrayLike | None = None,
+) -> PackedBatch:
     """Pack parameter objects into a :class:`PackedBatch` sharing them across all runs.
 
     Run i of the batch gets the sensor-noise seed (and the seeded disturbance's stream)
@@ -213,8 +221,9 @@ def pack(plant: Plant, controller: object, reference: object, disturbance: Distu
     else:
         indices = np.asarray(run_index, dtype=np.int64).reshape(-1)
         if indices.shape != (n,):
-            raise ValueError(f"run_index must have one index per run ({n}), got shape "
-                             f"{np.shape(run_index)}")  # fmt: skip
+            raise ValueError(
+                f"run_index must have one index per run ({n}), got shape {np.shape(run_index)}"
+            )
     law = compiled_law(controller)
     signal = compiled_reference(reference)
 
@@ -223,8 +232,7 @@ def pack(plant: Plant, controller: object, reference: object, disturbance: Distu
 
     dist = compiled_reference(disturbance.signal, values_only=True)
     if hasattr(disturbance.signal, "for_run"):  # a seeded signal: each run its own stream
-        dist_rows = stack_rows([disturbance.signal_for_run(int(i)) for i in indices],
-                               dist.layout)  # fmt: skip
+        dist_rows = stack_rows([disturbance.signal_for_run(int(i)) for i in indices], dist.layout)
     else:
         dist_rows = rows(dist.layout.row(disturbance.signal), np.uint8)
     inputs = Inputs(
@@ -248,10 +256,12 @@ def stack(batches: Sequence[PackedBatch]) -> PackedBatch:
     first = batches[0]
     for other in batches[1:]:
         if any(a is not b for a, b in zip(other.blocks, first.blocks, strict=True)):
-            raise ValueError("stacked batches must share one compiled law, reference and "
-                             "disturbance")  # fmt: skip
-    inputs = Inputs(*(np.concatenate(parts) for parts in zip(*(b.inputs for b in batches),
-                                                              strict=True)))  # fmt: skip
+            raise ValueError(
+                "stacked batches must share one compiled law, reference and disturbance"
+            )
+    inputs = Inputs(
+        *(np.concatenate(parts) for parts in zip(*(b.inputs for b in batches), strict=True))
+    )
     law, reference, disturbance = first.blocks
     return PackedBatch(inputs, law, reference, disturbance, any(b.has_rotors for b in batches))
 
@@ -276,21 +286,31 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
         fault=np.zeros((n, FAULT_WIDTH)),
     )
     tab = method.tableau
-    grid = Grid(np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b),
-                np.ascontiguousarray(tab.c), float(method.dt), int(method.substeps), steps,
-                int(method.record_every))  # fmt: skip
+    grid = Grid(
+        np.ascontiguousarray(tab.a),
+        np.ascontiguousarray(tab.b),
+        np.ascontiguousarray(tab.c),
+        float(method.dt),
+        int(method.substeps),
+        steps,
+        int(method.record_every),
+    )
     inputs = batch.inputs._replace(memory=batch.inputs.memory.copy())
     if backend_for(batch, method)[0] == "lanes":
         lanes, faults = _BACKENDS["lanes"].run, np.zeros((n, 2))
-        metrics, status, _ = run_stoppable(lambda control: lanes(batch, steps, method,
-                                                                 control=control, faults=faults))
+        metrics, status, _ = run_stoppable(
+            lambda control: lanes(batch, steps, method, control=control, faults=faults)
+        )
         outputs.metrics[:], outputs.status[:], outputs.rows[:] = metrics, status, 0
-        outputs.fault[:, 0] = np.select([faults[:, 0] == 1, faults[:, 0] == 2],
-                                        [FAULT_TAU, FAULT_MEMORY], 0)
+        outputs.fault[:, 0] = np.select(
+            [faults[:, 0] == 1, faults[:, 0] == 2], [FAULT_TAU, FAULT_MEMORY], 0
+        )
         outputs.fault[:, 1], outputs.fault[:, 2] = faults[:, 1], np.nan  # no index known
     else:
-        run_stoppable(lambda control: _run(inputs, batch, grid, outputs, control),
-                      lambda control: _compile_loop(inputs, batch, grid, outputs, control))
+        run_stoppable(
+            lambda control: _run(inputs, batch, grid, outputs, control),
+            lambda control: _compile_loop(inputs, batch, grid, outputs, control),
+        )
     messages = fault_messages(batch, outputs, inputs.memory)
     out, rows = outputs.record, outputs.rows
     for i in np.flatnonzero(rows < recorded):  # rows after an early stop are NaN
@@ -298,10 +318,17 @@ def run_packed(batch: PackedBatch, duration: float, method: FixedStep) -> SimRes
     time = np.arange(recorded) * max(method.record_every, 1) * method.dt
     parts = {name: out[..., where] for name, where in RECORD_SLICES.items()}
     recorded = parts.pop("quaternion")  # written by the loop on the quaternion plant only
-    return SimResult(time=time, status=outputs.status, rows=rows, metrics=outputs.metrics,
-                     has_rotors=batch.has_rotors, quaternion_plant=batch.quaternion_plant,
-                     recorded_quaternion=recorded if batch.quaternion_plant else None,
-                     messages=messages, **parts)  # fmt: skip
+    return SimResult(
+        time=time,
+        status=outputs.status,
+        rows=rows,
+        metrics=outputs.metrics,
+        has_rotors=batch.has_rotors,
+        quaternion_plant=batch.quaternion_plant,
+        recorded_quaternion=recorded if batch.quaternion_plant else None,
+        messages=messages,
+        **parts,
+    )
 
 
 class BackendError(ValueError):

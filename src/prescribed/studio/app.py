@@ -104,8 +104,9 @@ async def _state(request: Request, body_timeout: float = BODY_TIMEOUT) -> dict:
         with anyio.fail_after(body_timeout):
             body = await _body(request)
     except TimeoutError:
-        raise _RefusedError(408, "", f"the request's body did not arrive within "
-                            f"{body_timeout:g} s") from None  # fmt: skip
+        raise _RefusedError(
+            408, "", f"the request's body did not arrive within {body_timeout:g} s"
+        ) from None
     if json_depth(body) > MAX_JSON_DEPTH:
         raise _RefusedError(400, "", f"the request nests deeper than {MAX_JSON_DEPTH} levels")
     try:
@@ -118,14 +119,23 @@ async def _state(request: Request, body_timeout: float = BODY_TIMEOUT) -> dict:
 
 
 def _error(status: int, field: str, message: str, controller=None) -> JSONResponse:
-    return JSONResponse({"error": {"field": field, "message": message,
-                                   "controller": controller}}, status_code=status)  # fmt: skip
+    return JSONResponse(
+        {"error": {"field": field, "message": message, "controller": controller}},
+        status_code=status,
+    )
 
 
-def create_app(served: dict[str, documents.Base], initial: str, folder: Path | None = None,
-               warm: bool = False, token: str | None = None, bound: str = "127.0.0.1",
-               time_limit: float = TIME_LIMIT, monte_carlo_limit: float = MONTE_CARLO_LIMIT,
-               body_timeout: float = BODY_TIMEOUT) -> Guard:  # fmt: skip
+def create_app(
+    served: dict[str, documents.Base],
+    initial: str,
+    folder: Path | None = None,
+    warm: bool = False,
+    token: str | None = None,
+    bound: str = "127.0.0.1",
+    time_limit: float = TIME_LIMIT,
+    monte_carlo_limit: float = MONTE_CARLO_LIMIT,
+    body_timeout: float = BODY_TIMEOUT,
+) -> Guard:
     """The studio's app serving ``served`` (name → :class:`~.documents.Base`), ``initial`` first.
 
     Parameters
@@ -178,8 +188,11 @@ def create_app(served: dict[str, documents.Base], initial: str, folder: Path | N
             generation = check(state)
             return worker.call(name, state, limit, generation)
         except TimedOutError:
-            raise _RefusedError(504, "", f"the simulation did not finish within {limit:g} s "
-                                "and was stopped (timed out)") from None  # fmt: skip
+            raise _RefusedError(
+                504,
+                "",
+                f"the simulation did not finish within {limit:g} s and was stopped (timed out)",
+            ) from None
         except OverMemoryError as exc:
             raise _RefusedError(503, "", f"the simulation was {exc}") from None
         except StoppedError as exc:
@@ -208,33 +221,51 @@ def create_app(served: dict[str, documents.Base], initial: str, folder: Path | N
         return handle
 
     def toml_answer(text: str) -> Response:
-        return Response(text, media_type="application/toml", headers={
-            "content-disposition": 'attachment; filename="scenario.toml"'})
+        return Response(
+            text,
+            media_type="application/toml",
+            headers={"content-disposition": 'attachment; filename="scenario.toml"'},
+        )
 
     def zip_answer(data: bytes) -> Response:
-        return Response(data, media_type="application/zip", headers={
-            "content-disposition": 'attachment; filename="scenarios.zip"'})
+        return Response(
+            data,
+            media_type="application/zip",
+            headers={"content-disposition": 'attachment; filename="scenarios.zip"'},
+        )
 
     def csv_answer(data: bytes) -> Response:
-        return Response(data, media_type="text/csv", headers={
-            "content-disposition": 'attachment; filename="trajectory.csv"'})
+        return Response(
+            data,
+            media_type="text/csv",
+            headers={"content-disposition": 'attachment; filename="trajectory.csv"'},
+        )
 
     async def index(request: Request) -> Response:
-        return HTMLResponse((STATIC / "index.html").read_text(encoding="utf-8"),
-                            headers={"cache-control": "no-store"})  # fmt: skip
+        return HTMLResponse(
+            (STATIC / "index.html").read_text(encoding="utf-8"),
+            headers={"cache-control": "no-store"},
+        )
 
     async def options(request: Request) -> Response:
         offered = (await run_in_threadpool(current))[0]
-        return JSONResponse({"scenarios": list(served), "initial": initial,
-                             "kinds": list(offered.offered),
-                             "limits": {"duration": documents.MAX_DURATION,
-                                        "controllers": documents.MAX_CONTROLLERS,
-                                        "upload": documents.MAX_UPLOAD_BYTES,
-                                        "monte_carlo": runs.MAX_MONTE_CARLO_RUNS,
-                                        "points": runs.MAX_POINTS,
-                                        "seconds": time_limit,
-                                        "monte_carlo_seconds": monte_carlo_limit}},
-                            headers={"cache-control": "no-store"})  # fmt: skip
+        return JSONResponse(
+            {
+                "scenarios": list(served),
+                "initial": initial,
+                "kinds": list(offered.offered),
+                "limits": {
+                    "duration": documents.MAX_DURATION,
+                    "controllers": documents.MAX_CONTROLLERS,
+                    "upload": documents.MAX_UPLOAD_BYTES,
+                    "monte_carlo": runs.MAX_MONTE_CARLO_RUNS,
+                    "points": runs.MAX_POINTS,
+                    "seconds": time_limit,
+                    "monte_carlo_seconds": monte_carlo_limit,
+                },
+            },
+            headers={"cache-control": "no-store"},
+        )
 
     def warm_up():
         try:
@@ -252,8 +283,11 @@ def create_app(served: dict[str, documents.Base], initial: str, folder: Path | N
         Route("/api/scenario.toml", endpoint("scenario_toml", toml_answer), methods=["POST"]),
         Route("/api/scenarios.zip", endpoint("scenarios_zip", zip_answer), methods=["POST"]),
         Route("/api/trajectory.csv", endpoint("trajectory", csv_answer), methods=["POST"]),
-        Route("/api/monte-carlo", endpoint("monte_carlo", JSONResponse, monte_carlo_limit),
-              methods=["POST"]),
+        Route(
+            "/api/monte-carlo",
+            endpoint("monte_carlo", JSONResponse, monte_carlo_limit),
+            methods=["POST"],
+        ),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
     app = Guard(Starlette(routes=routes), token or new_token(), bound)

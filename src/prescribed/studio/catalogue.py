@@ -39,9 +39,13 @@ def _modules(folder: Path) -> list[Path]:
         entries = sorted(os.scandir(folder), key=lambda e: e.name)
     except OSError:
         return []
-    return [Path(e.path) for e in entries
-            if e.name.endswith(".py") and e.name[:-3].isidentifier() and
-            e.is_file(follow_symlinks=False)][:MAX_MODULES]  # fmt: skip
+    return [
+        Path(e.path)
+        for e in entries
+        if e.name.endswith(".py")
+        and e.name[:-3].isidentifier()
+        and e.is_file(follow_symlinks=False)
+    ][:MAX_MODULES]
 
 
 def signature(folders) -> tuple:
@@ -104,8 +108,7 @@ def find(folders, served: dict[str, Base]) -> Catalogue:
             found_laws += [f"{path.stem}:{c}" for c in sorted(classes.get("law", ()))]
             found_signals += [f"{path.stem}:{c}" for c in sorted(classes.get("reference", ()))]
             for section, decorator in FLIGHT_TABLES.items():
-                blocks[section] += [f"{path.stem}:{c}" for c in sorted(classes.get(decorator,
-                                                                                  ()))]
+                blocks[section] += [f"{path.stem}:{c}" for c in sorted(classes.get(decorator, ()))]
     named_laws, named_signals = [], []
     for base in served.values():
         doc = base.document
@@ -124,8 +127,12 @@ def find(folders, served: dict[str, Base]) -> Catalogue:
     for kind in [*plugins(), *named_laws, *found_laws]:
         if kind not in offered and kind not in BUILTIN:
             offered.append(kind)
-    return Catalogue(frozenset([*BUILTIN, *offered]), frozenset(found_signals + named_signals),
-                     tuple(offered), {k: frozenset(v) for k, v in blocks.items()})  # fmt: skip
+    return Catalogue(
+        frozenset([*BUILTIN, *offered]),
+        frozenset(found_signals + named_signals),
+        tuple(offered),
+        {k: frozenset(v) for k, v in blocks.items()},
+    )
 
 
 def _inner(kind: str) -> str:
@@ -145,9 +152,13 @@ def check_law(kind, catalogue: Catalogue, controller: int | None = None) -> None
 
     if not isinstance(kind, str) or kind in RENAMED or _inner(kind) in catalogue.laws:
         return
-    raise PageError("controller.kind", f"{str(kind)[:80]!r} is not a law this studio offers; "
-                    f"use one of {', '.join(catalogue.offered)} (a module:Class law must be in "
-                    "the served folder when the studio starts)", controller)  # fmt: skip
+    raise PageError(
+        "controller.kind",
+        f"{str(kind)[:80]!r} is not a law this studio offers; "
+        f"use one of {', '.join(catalogue.offered)} (a module:Class law must be in "
+        "the served folder when the studio starts)",
+        controller,
+    )
 
 
 def check_file(section: str, key: str, value, root: Path | None) -> None:
@@ -171,12 +182,15 @@ def check_file(section: str, key: str, value, root: Path | None) -> None:
     if not stat.S_ISREG(info.st_mode):
         raise PageError(field, f"{value[:120]!r} is not a regular file")
     if info.st_size > MAX_UPLOAD_BYTES:
-        raise PageError(field, f"{value[:120]!r} is larger than the {MAX_UPLOAD_BYTES} byte "
-                        "limit on input files")  # fmt: skip
+        raise PageError(
+            field,
+            f"{value[:120]!r} is larger than the {MAX_UPLOAD_BYTES} byte limit on input files",
+        )
 
 
-def check_documents(docs: list[dict], base: Base, catalogue: Catalogue,
-                    folder: Path | None) -> None:  # fmt: skip
+def check_documents(
+    docs: list[dict], base: Base, catalogue: Catalogue, folder: Path | None
+) -> None:
     """Refuse documents naming a law, signal class or file the studio did not find."""
     root = base.folder if base.folder is not None else folder
     for i, doc in enumerate(docs):
@@ -189,8 +203,10 @@ def check_documents(docs: list[dict], base: Base, catalogue: Catalogue,
                 continue
             kind = table.get("kind")
             if isinstance(kind, str) and ":" in kind and kind not in catalogue.signals:
-                raise PageError(f"{section}.kind", f"{kind[:80]!r} is not a signal class this "
-                                "studio found in the served folder")  # fmt: skip
+                raise PageError(
+                    f"{section}.kind",
+                    f"{kind[:80]!r} is not a signal class this studio found in the served folder",
+                )
             for key in FILE_KEYS:
                 if key in table:
                     check_file(section, key, table[key], root)
@@ -206,15 +222,19 @@ def check_flight_tables(doc: dict, catalogue: Catalogue, root: Path | None) -> N
         if not isinstance(table, dict):
             continue
         kind = table.get("kind")
-        if isinstance(kind, str) and ":" in kind and kind not in catalogue.blocks.get(section,
-                                                                                     ()):
-            raise PageError(f"{section}.kind", f"{kind[:80]!r} is not a {section} class this "
-                            "studio found in the served folder")  # fmt: skip
+        if isinstance(kind, str) and ":" in kind and kind not in catalogue.blocks.get(section, ()):
+            raise PageError(
+                f"{section}.kind",
+                f"{kind[:80]!r} is not a {section} class this studio found in the served folder",
+            )
     table = doc.get("trajectory")
     if isinstance(table, dict) and table.get("kind") == "csv":
         limit = table.get("max_bytes")
         if isinstance(limit, int) and not isinstance(limit, bool) and limit > MAX_UPLOAD_BYTES:
-            raise PageError("trajectory.max_bytes", f"the studio reads at most "
-                            f"{MAX_UPLOAD_BYTES} bytes of a trajectory file, got {limit}")
+            raise PageError(
+                "trajectory.max_bytes",
+                f"the studio reads at most "
+                f"{MAX_UPLOAD_BYTES} bytes of a trajectory file, got {limit}",
+            )
         if "path" in table:
             check_file("trajectory", "path", table["path"], root)

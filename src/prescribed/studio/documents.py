@@ -51,12 +51,27 @@ MAX_UPLOAD_BYTES = MAX_DOCUMENT_BYTES
 
 #: The settings the page may send, each a dotted key of the scenario document
 #: (``control_rate`` in Hz sets ``simulation.control_dt`` and ``simulation.dt``).
-SETTINGS = ("duration", "plant.model", "disturbance.enters", "disturbance.amplitude",
-            "disturbance.value", "actuator.model", "control_rate", "sensors.attitude_noise",
-            "sensors.rate_noise", "sensors.delay")  # fmt: skip
+SETTINGS = (
+    "duration",
+    "plant.model",
+    "disturbance.enters",
+    "disturbance.amplitude",
+    "disturbance.value",
+    "actuator.model",
+    "control_rate",
+    "sensors.attitude_noise",
+    "sensors.rate_noise",
+    "sensors.delay",
+)
 #: The settings of a flight (``position.rate`` in Hz, a whole divisor of the control rate).
-FLIGHT_SETTINGS = ("duration", "control_rate", "position.rate", "sensors.attitude_noise",
-                   "sensors.rate_noise", "sensors.delay")  # fmt: skip
+FLIGHT_SETTINGS = (
+    "duration",
+    "control_rate",
+    "position.rate",
+    "sensors.attitude_noise",
+    "sensors.rate_noise",
+    "sensors.delay",
+)
 
 
 class PageError(ScenarioError):
@@ -66,8 +81,9 @@ class PageError(ScenarioError):
     more than ``field: rule`` (an uploaded file's name first).
     """
 
-    def __init__(self, field: str, message: str, controller: int | None = None,
-                 line: str | None = None):  # fmt: skip
+    def __init__(
+        self, field: str, message: str, controller: int | None = None, line: str | None = None
+    ):
         super().__init__(field, message)
         self.controller = controller
         self.line = line
@@ -105,9 +121,11 @@ def base_of(state: dict, served: dict[str, Base], folder: Path | None = None) ->
             raise ScenarioError("upload", "must be the text of a TOML file")
         raw = text.encode("utf-8")
         if len(raw) > MAX_UPLOAD_BYTES:
-            raise PageError("upload", f"{name} is larger than the {MAX_UPLOAD_BYTES} byte limit "
-                            "on input files", line=f"{name} is larger than the "
-                            f"{MAX_UPLOAD_BYTES} byte limit on input files")  # fmt: skip
+            raise PageError(
+                "upload",
+                f"{name} is larger than the {MAX_UPLOAD_BYTES} byte limit on input files",
+                line=f"{name} is larger than the {MAX_UPLOAD_BYTES} byte limit on input files",
+            )
         try:
             return Base(parse_document(raw), name, folder)
         except ScenarioError as exc:
@@ -235,8 +253,9 @@ def documents(state: dict, served: dict[str, Base], folder: Path | None = None):
     if flight:
         common["position"] = position_table(common.get("position"), state.get("position"))
     elif state.get("position") is not None:
-        raise ScenarioError("position", 'only a flight ([plant] model = "rigid-body") has a '
-                            "position controller")  # fmt: skip
+        raise ScenarioError(
+            "position", 'only a flight ([plant] model = "rigid-body") has a position controller'
+        )
     out = []
     for table in controller_tables(state, base):
         doc = copy.deepcopy(common)
@@ -274,32 +293,50 @@ def check_bounds(scenario) -> None:
     if isinstance(scenario, FlightScenario):
         return check_flight_bounds(scenario)
     if isinstance(scenario.method, Adaptive):
-        raise ScenarioError("simulation.method", 'the studio runs fixed-step methods; set '
-                            'method = "rk4" (or rk3, midpoint, euler)')  # fmt: skip
+        raise ScenarioError(
+            "simulation.method",
+            'the studio runs fixed-step methods; set method = "rk4" (or rk3, midpoint, euler)',
+        )
     if scenario.duration > MAX_DURATION:
-        raise ScenarioError("duration", f"the studio simulates at most {MAX_DURATION:g} s, got "
-                            f"{scenario.duration:g}")  # fmt: skip
+        raise ScenarioError(
+            "duration",
+            f"the studio simulates at most {MAX_DURATION:g} s, got {scenario.duration:g}",
+        )
     periods = step_count(scenario.duration, scenario.method.dt)
     if periods > MAX_PERIODS:
-        raise ScenarioError("control_rate", f"{periods} control periods: the studio takes at "
-                            f"most {MAX_PERIODS}; lower the rate or the duration")  # fmt: skip
+        raise ScenarioError(
+            "control_rate",
+            f"{periods} control periods: the studio takes at "
+            f"most {MAX_PERIODS}; lower the rate or the duration",
+        )
     if periods * scenario.method.substeps > MAX_PLANT_STEPS:
-        raise ScenarioError("simulation.dt", f"{periods * scenario.method.substeps} plant "
-                            f"steps: the studio takes at most {MAX_PLANT_STEPS}; raise dt")
+        raise ScenarioError(
+            "simulation.dt",
+            f"{periods * scenario.method.substeps} plant "
+            f"steps: the studio takes at most {MAX_PLANT_STEPS}; raise dt",
+        )
 
 
 def check_flight_bounds(scenario) -> None:
     """Refuse a flight longer, or of more periods or plant steps, than one request may fly."""
     if scenario.duration > MAX_DURATION:
-        raise ScenarioError("duration", f"the studio simulates at most {MAX_DURATION:g} s, got "
-                            f"{scenario.duration:g}")  # fmt: skip
+        raise ScenarioError(
+            "duration",
+            f"the studio simulates at most {MAX_DURATION:g} s, got {scenario.duration:g}",
+        )
     periods = round(scenario.duration / scenario.period)
     if periods > MAX_PERIODS:
-        raise ScenarioError("control_rate", f"{periods} control periods: the studio takes at "
-                            f"most {MAX_PERIODS}; lower the rate or the duration")  # fmt: skip
+        raise ScenarioError(
+            "control_rate",
+            f"{periods} control periods: the studio takes at "
+            f"most {MAX_PERIODS}; lower the rate or the duration",
+        )
     if periods * scenario.substeps > MAX_PLANT_STEPS:
-        raise ScenarioError("simulation.dt", f"{periods * scenario.substeps} plant "
-                            f"steps: the studio takes at most {MAX_PLANT_STEPS}; raise dt")
+        raise ScenarioError(
+            "simulation.dt",
+            f"{periods * scenario.substeps} plant "
+            f"steps: the studio takes at most {MAX_PLANT_STEPS}; raise dt",
+        )
 
 
 def share_deadline(docs: list[dict], deadline: float | None, fields_of) -> None:
@@ -385,5 +422,6 @@ def effective(law) -> dict:
 
     table = controller_table(law)
     table.pop("kind")
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-            for k, v in table.items()}  # fmt: skip
+    return {
+        k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in table.items()
+    }

@@ -18,10 +18,19 @@ import numpy as np
 from ..scenario.flight import POSITION_KINDS, FlightScenario
 
 #: The page's name and unit of each flight metric, in the order the table shows them.
-METRIC_LABELS = {"position_rmse": "m", "position_max_error": "m", "attitude_rmse": "rad",
-                 "attitude_max_error": "rad", "thrust_peak": "N", "torque_peak_x": "N·m",
-                 "torque_peak_y": "N·m", "torque_peak_z": "N·m", "saturation_time": "s",
-                 "energy": "J", "final_position_error": "m"}  # fmt: skip
+METRIC_LABELS = {
+    "position_rmse": "m",
+    "position_max_error": "m",
+    "attitude_rmse": "rad",
+    "attitude_max_error": "rad",
+    "thrust_peak": "N",
+    "torque_peak_x": "N·m",
+    "torque_peak_y": "N·m",
+    "torque_peak_z": "N·m",
+    "saturation_time": "s",
+    "energy": "J",
+    "final_position_error": "m",
+}
 
 
 def _clean(values: np.ndarray) -> list:
@@ -69,8 +78,10 @@ def flight_traces(result) -> dict:
 
 def flight_metrics(result) -> dict:
     """The metrics as JSON holds them (a non-finite number as null)."""
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-            for k, v in result.metrics.items()}  # fmt: skip
+    return {
+        k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+        for k, v in result.metrics.items()
+    }
 
 
 def block_values(block) -> dict:
@@ -118,20 +129,34 @@ def simulate_flights(prepared, points: int) -> dict:
     runs = []
     for scenario in prepared.scenarios:
         result = flown(scenario, points)
-        runs.append({"kind": kind_of(scenario.controller), "metrics": flight_metrics(result),
-                     "verdicts": [], "values": effective(scenario.controller),
-                     "position_values": _finite_values(block_values(scenario.position)),
-                     "traces": flight_traces(result),
-                     "record_every": flight_record_every(scenario, points)})  # fmt: skip
+        runs.append(
+            {
+                "kind": kind_of(scenario.controller),
+                "metrics": flight_metrics(result),
+                "verdicts": [],
+                "values": effective(scenario.controller),
+                "position_values": _finite_values(block_values(scenario.position)),
+                "traces": flight_traces(result),
+                "record_every": flight_record_every(scenario, points),
+            }
+        )
     first = prepared.scenarios[0]
-    return {"flight": True, "runs": runs, "ts": None, "tol": None, "authority": None,
-            "duration": first.duration, "metric_units": METRIC_LABELS,
-            "position_kind": position_kind(first, prepared.documents[0])}  # fmt: skip
+    return {
+        "flight": True,
+        "runs": runs,
+        "ts": None,
+        "tol": None,
+        "authority": None,
+        "duration": first.duration,
+        "metric_units": METRIC_LABELS,
+        "position_kind": position_kind(first, prepared.documents[0]),
+    }
 
 
 def _finite_values(values: dict) -> dict:
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-            for k, v in values.items()}  # fmt: skip
+    return {
+        k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in values.items()
+    }
 
 
 def flight_csv(scenario: FlightScenario) -> bytes:
@@ -143,10 +168,14 @@ def flight_csv(scenario: FlightScenario) -> bytes:
 
 # --------------------------------------------------------------------------- the page's fields
 
-_LABELS = {"duration": "duration (s)", "control_rate": "attitude rate (Hz)",
-           "position.rate": "position rate (Hz)", "sensors.attitude_noise":
-           "attitude noise σΘ (rad)", "sensors.rate_noise": "rate noise σω (rad/s)",
-           "sensors.delay": "sensor delay (periods)"}  # fmt: skip
+_LABELS = {
+    "duration": "duration (s)",
+    "control_rate": "attitude rate (Hz)",
+    "position.rate": "position rate (Hz)",
+    "sensors.attitude_noise": "attitude noise σΘ (rad)",
+    "sensors.rate_noise": "rate noise σω (rad/s)",
+    "sensors.delay": "sensor delay (periods)",
+}
 
 
 def flight_settings_form(scenario: FlightScenario) -> list[dict]:
@@ -156,19 +185,55 @@ def flight_settings_form(scenario: FlightScenario) -> list[dict]:
     rate = 1.0 / scenario.period
     sensors = scenario.sensors
     specs = [
-        {"name": "duration", "type": "number", "value": scenario.duration, "min": 0.0,
-         "max": MAX_DURATION, "step": 0.5},
-        {"name": "control_rate", "type": "number", "value": rate, "min": 50.0,
-         "max": 4000.0, "step": 50.0},
-        {"name": "position.rate", "type": "number", "value": rate / scenario.position_every,
-         "min": 10.0, "max": max(1000.0, rate), "step": 10.0},
-        {"name": "sensors.attitude_noise", "type": "number", "value": sensors.attitude_noise,
-         "min": 0.0, "max": max(0.01, sensors.attitude_noise), "step": 1e-4},
-        {"name": "sensors.rate_noise", "type": "number", "value": sensors.rate_noise,
-         "min": 0.0, "max": max(0.1, sensors.rate_noise), "step": 1e-3},
-        {"name": "sensors.delay", "type": "int", "value": sensors.delay, "min": 0,
-         "max": max(20, sensors.delay), "step": 1},
-    ]  # fmt: skip
+        {
+            "name": "duration",
+            "type": "number",
+            "value": scenario.duration,
+            "min": 0.0,
+            "max": MAX_DURATION,
+            "step": 0.5,
+        },
+        {
+            "name": "control_rate",
+            "type": "number",
+            "value": rate,
+            "min": 50.0,
+            "max": 4000.0,
+            "step": 50.0,
+        },
+        {
+            "name": "position.rate",
+            "type": "number",
+            "value": rate / scenario.position_every,
+            "min": 10.0,
+            "max": max(1000.0, rate),
+            "step": 10.0,
+        },
+        {
+            "name": "sensors.attitude_noise",
+            "type": "number",
+            "value": sensors.attitude_noise,
+            "min": 0.0,
+            "max": max(0.01, sensors.attitude_noise),
+            "step": 1e-4,
+        },
+        {
+            "name": "sensors.rate_noise",
+            "type": "number",
+            "value": sensors.rate_noise,
+            "min": 0.0,
+            "max": max(0.1, sensors.rate_noise),
+            "step": 1e-3,
+        },
+        {
+            "name": "sensors.delay",
+            "type": "int",
+            "value": sensors.delay,
+            "min": 0,
+            "max": max(20, sensors.delay),
+            "step": 1,
+        },
+    ]
     for spec in specs:
         spec["label"], spec["doc"] = _LABELS[spec["name"]], ""
     return specs

@@ -77,26 +77,35 @@ def _spec(name: str, default, value, doc: str = "", diagonal: bool = False) -> d
     spec = {"name": name, "label": name, "doc": doc}
     member = value if isinstance(value, enum.Enum) else default
     if isinstance(member, enum.Enum):
-        return {**spec, "type": "enum", "choices": [m.value for m in type(member)],
-                "value": (value.value if isinstance(value, enum.Enum) else value)}  # fmt: skip
+        return {
+            **spec,
+            "type": "enum",
+            "choices": [m.value for m in type(member)],
+            "value": (value.value if isinstance(value, enum.Enum) else value),
+        }
     if isinstance(default, bool | np.bool_) or isinstance(value, bool | np.bool_):
         return {**spec, "type": "bool", "value": bool(value)}
     if isinstance(default, numbers.Integral) and not isinstance(default, bool):
-        return {**spec, "type": "int", "value": int(value),
-                **number_range(default, value, integer=True)}  # fmt: skip
+        return {
+            **spec,
+            "type": "int",
+            "value": int(value),
+            **number_range(default, value, integer=True),
+        }
     if isinstance(default, numbers.Real) or isinstance(value, numbers.Real):
-        return {**spec, "type": "number", "value": _number(value),
-                **number_range(default, value)}  # fmt: skip
+        return {**spec, "type": "number", "value": _number(value), **number_range(default, value)}
     arr = np.asarray(value if value is not None else default, dtype=float)
-    if arr.shape == (3, 3) and diagonal and np.allclose(arr, np.diag(np.diag(arr)), rtol=0,
-                                                             atol=0):  # fmt: skip
+    if arr.shape == (3, 3) and diagonal and np.allclose(arr, np.diag(np.diag(arr)), rtol=0, atol=0):
         arr = np.diag(arr)  # shown as the diagonal the scenario file gives
     if arr.shape == (3,):
         ref = np.asarray(default, dtype=float) if default is not dataclasses.MISSING else arr
         ref = ref if ref.shape == (3,) else arr
-        return {**spec, "type": "vector", "value": [_number(v) for v in arr],
-                "ranges": [number_range(float(r), float(v)) for r, v in zip(ref, arr,
-                                                                            strict=True)]}
+        return {
+            **spec,
+            "type": "vector",
+            "value": [_number(v) for v in arr],
+            "ranges": [number_range(float(r), float(v)) for r, v in zip(ref, arr, strict=True)],
+        }
     return {**spec, "type": "json", "value": arr.tolist()}
 
 
@@ -112,53 +121,108 @@ def law_form(cls, law=None) -> list[dict]:
         if value is dataclasses.MISSING:
             value = None
         marker = plant_default(f)
-        specs.append(_spec(f.name, default, value, docs.get(f.name, ""),
-                           diagonal=marker is not None and marker.quantity == "inertia"))
+        specs.append(
+            _spec(
+                f.name,
+                default,
+                value,
+                docs.get(f.name, ""),
+                diagonal=marker is not None and marker.quantity == "inertia",
+            )
+        )
     return specs
 
 
 _LABELS = {
-    "duration": "duration (s)", "plant.model": "plant model",
-    "disturbance.enters": "disturbance enters as", "disturbance.amplitude": "disturbance amplitude",
-    "disturbance.value": "disturbance value", "actuator.model": "actuator",
-    "control_rate": "control rate (Hz)", "sensors.attitude_noise": "attitude noise σΘ (rad)",
-    "sensors.rate_noise": "rate noise σω (rad/s)", "sensors.delay": "sensor delay (periods)",
-}  # fmt: skip
+    "duration": "duration (s)",
+    "plant.model": "plant model",
+    "disturbance.enters": "disturbance enters as",
+    "disturbance.amplitude": "disturbance amplitude",
+    "disturbance.value": "disturbance value",
+    "actuator.model": "actuator",
+    "control_rate": "control rate (Hz)",
+    "sensors.attitude_noise": "attitude noise σΘ (rad)",
+    "sensors.rate_noise": "rate noise σω (rad/s)",
+    "sensors.delay": "sensor delay (periods)",
+}
 
 
 def settings_form(document: dict, scenario) -> list[dict]:
     """The scenario-wide fields, valued from the base file (``document``) and its scenario."""
     from .documents import MAX_DURATION
 
-    disturbance = document.get("disturbance") if isinstance(document.get("disturbance"),
-                                                            dict) else {}  # fmt: skip
+    disturbance = (
+        document.get("disturbance") if isinstance(document.get("disturbance"), dict) else {}
+    )
     period = scenario.method.dt
     sensors = scenario.sensors
     specs = [
-        {"name": "duration", "type": "number", "value": scenario.duration, "min": 0.0,
-         "max": MAX_DURATION, "step": 0.5},
-        {"name": "plant.model", "type": "enum", "choices": ["euler", "quaternion"],
-         "value": scenario.plant.model.value},
-        {"name": "disturbance.enters", "type": "enum", "choices": ["torque", "acceleration"],
-         "value": disturbance.get("enters", "torque")},
-    ]  # fmt: skip
+        {
+            "name": "duration",
+            "type": "number",
+            "value": scenario.duration,
+            "min": 0.0,
+            "max": MAX_DURATION,
+            "step": 0.5,
+        },
+        {
+            "name": "plant.model",
+            "type": "enum",
+            "choices": ["euler", "quaternion"],
+            "value": scenario.plant.model.value,
+        },
+        {
+            "name": "disturbance.enters",
+            "type": "enum",
+            "choices": ["torque", "acceleration"],
+            "value": disturbance.get("enters", "torque"),
+        },
+    ]
     for key in ("amplitude", "value"):
         vector = disturbance.get(key)
         if isinstance(vector, list) and len(vector) == 3 and all(map(_finite, vector)):
             spec = _spec(f"disturbance.{key}", [float(v) for v in vector], np.array(vector))
             specs.append(spec)
     specs += [
-        {"name": "actuator.model", "type": "enum", "choices": ["ideal", "rotors"],
-         "value": "rotors" if scenario.actuator.has_rotors else "ideal"},
-        {"name": "control_rate", "type": "number", "value": 1.0 / period, "min": 50.0,
-         "max": 4000.0, "step": 50.0},
-        {"name": "sensors.attitude_noise", "type": "number", "value": sensors.attitude_noise,
-         "min": 0.0, "max": max(0.01, sensors.attitude_noise), "step": 1e-4},
-        {"name": "sensors.rate_noise", "type": "number", "value": sensors.rate_noise,
-         "min": 0.0, "max": max(0.1, sensors.rate_noise), "step": 1e-3},
-        {"name": "sensors.delay", "type": "int", "value": sensors.delay, "min": 0,
-         "max": max(20, sensors.delay), "step": 1},
-    ]  # fmt: skip
+        {
+            "name": "actuator.model",
+            "type": "enum",
+            "choices": ["ideal", "rotors"],
+            "value": "rotors" if scenario.actuator.has_rotors else "ideal",
+        },
+        {
+            "name": "control_rate",
+            "type": "number",
+            "value": 1.0 / period,
+            "min": 50.0,
+            "max": 4000.0,
+            "step": 50.0,
+        },
+        {
+            "name": "sensors.attitude_noise",
+            "type": "number",
+            "value": sensors.attitude_noise,
+            "min": 0.0,
+            "max": max(0.01, sensors.attitude_noise),
+            "step": 1e-4,
+        },
+        {
+            "name": "sensors.rate_noise",
+            "type": "number",
+            "value": sensors.rate_noise,
+            "min": 0.0,
+            "max": max(0.1, sensors.rate_noise),
+            "step": 1e-3,
+        },
+        {
+            "name": "sensors.delay",
+            "type": "int",
+            "value": sensors.delay,
+            "min": 0,
+            "max": max(20, sensors.delay),
+            "step": 1,
+        },
+    ]
     for spec in specs:
         spec.setdefault("label", _LABELS.get(spec["name"], spec["name"]))
         spec["label"] = _LABELS.get(spec["name"], spec["label"])
@@ -176,8 +240,7 @@ def page_form(state: dict, served: dict, folder=None) -> dict:
     from .documents import PageError
     from .runs import prepare
 
-    kinds = [{"kind": c.get("kind")} for c in state.get("controllers") or []
-             if isinstance(c, dict)]  # fmt: skip
+    kinds = [{"kind": c.get("kind")} for c in state.get("controllers") or [] if isinstance(c, dict)]
     base = state.get("base")
     asked = {"base": base, "controllers": kinds}
     position = state.get("position")
@@ -199,9 +262,10 @@ def page_form(state: dict, served: dict, folder=None) -> dict:
         "title": first.title,
         "flight": False,
         "settings": settings_form(prepared.documents[0], first),
-        "controllers": [{"kind": kind_of(sc.controller),
-                         "fields": law_form(type(sc.controller), sc.controller)}
-                        for sc in prepared.scenarios],
+        "controllers": [
+            {"kind": kind_of(sc.controller), "fields": law_form(type(sc.controller), sc.controller)}
+            for sc in prepared.scenarios
+        ],
         "ts": prepared.deadline,
     }
 
@@ -219,9 +283,10 @@ def flight_form(prepared, served: dict, folder=None) -> dict:
         "title": first.title,
         "flight": True,
         "settings": flight_settings_form(first),
-        "controllers": [{"kind": kind_of(sc.controller),
-                         "fields": law_form(type(sc.controller), sc.controller)}
-                        for sc in prepared.scenarios],
+        "controllers": [
+            {"kind": kind_of(sc.controller), "fields": law_form(type(sc.controller), sc.controller)}
+            for sc in prepared.scenarios
+        ],
         "position": position_form(first, prepared.documents[0], found),
         "ts": None,
     }

@@ -37,10 +37,12 @@ SECURITY_HEADERS = {
     "x-frame-options": "DENY",
     "referrer-policy": "no-referrer",
     "cross-origin-resource-policy": "same-origin",
-    "content-security-policy": ("default-src 'self'; script-src 'self'; style-src 'self'; "
-                                "img-src 'self' data: blob:; "
-                                "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; "
-                                "form-action 'none'"),
+    "content-security-policy": (
+        "default-src 'self'; script-src 'self'; style-src 'self'; "
+        "img-src 'self' data: blob:; "
+        "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; "
+        "form-action 'none'"
+    ),
 }
 
 
@@ -66,7 +68,7 @@ def split_host(value: str) -> tuple[str, int | None]:
     name, port = value, None
     if value.startswith("["):
         end = value.find("]")
-        name, rest = value[: end + 1], value[end + 1:]
+        name, rest = value[: end + 1], value[end + 1 :]
         if rest.startswith(":") and rest[1:].isdigit():
             port = int(rest[1:])
         elif rest:
@@ -113,8 +115,11 @@ class Guard:
             if message["type"] == "http.response.start":
                 headers = list(message.get("headers", []))
                 have = {k.lower() for k, _ in headers}
-                headers += [(k.encode(), v.encode()) for k, v in SECURITY_HEADERS.items()
-                            if k.encode() not in have]  # fmt: skip
+                headers += [
+                    (k.encode(), v.encode())
+                    for k, v in SECURITY_HEADERS.items()
+                    if k.encode() not in have
+                ]
                 message = {**message, "headers": headers}
             await send(message)
 
@@ -143,25 +148,30 @@ class Guard:
             given = (query.get("token") or [None])[0]
             if self._token_ok(given):
                 answer = RedirectResponse("/", status_code=303)
-                answer.set_cookie(cookie_name(port), self.token, httponly=True,
-                                  samesite="strict", path="/")  # fmt: skip
+                answer.set_cookie(
+                    cookie_name(port), self.token, httponly=True, samesite="strict", path="/"
+                )
                 return answer
             if not self._token_ok(cookie):
                 return HTMLResponse(
                     "<!doctype html><title>prescribed studio</title><p>Open the address that "
                     "<code>prescribed studio</code> printed: it carries this launch's "
-                    "<code>?token=</code>.</p>", status_code=403)  # fmt: skip
+                    "<code>?token=</code>.</p>",
+                    status_code=403,
+                )
             return None
         if not path.startswith("/api/"):
             return None
         if not (self._token_ok(cookie) or self._token_ok(headers.get(TOKEN_HEADER))):
-            return _refuse(403, "token", "missing or wrong token: open the address "
-                           "`prescribed studio` printed")  # fmt: skip
+            return _refuse(
+                403, "token", "missing or wrong token: open the address `prescribed studio` printed"
+            )
         if scope["method"] == "POST":
             media = headers.get("content-type", "").split(";")[0].strip().lower()
             if media != JSON_TYPE:
-                return _refuse(415, "content-type", f"the API takes {JSON_TYPE} only, got "
-                               f"{media[:60]!r}")  # fmt: skip
+                return _refuse(
+                    415, "content-type", f"the API takes {JSON_TYPE} only, got {media[:60]!r}"
+                )
         return None
 
 
@@ -174,5 +184,8 @@ def _cookie(header: str, name: str) -> str | None:
 
 
 def _refuse(status: int, field: str, message: str):
-    return JSONResponse({"error": {"field": field, "message": message, "controller": None}},
-                        status_code=status, headers={"cache-control": "no-store"})  # fmt: skip
+    return JSONResponse(
+        {"error": {"field": field, "message": message, "controller": None}},
+        status_code=status,
+        headers={"cache-control": "no-store"},
+    )

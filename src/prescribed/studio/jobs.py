@@ -12,9 +12,11 @@ import time
 from . import documents, forms, runs
 
 #: Header of the downloaded scenario file.
-TOML_HEADER = ("Written by `prescribed studio`: every parameter of the law (and of a flight's "
-               "position controller) as the page ran it; "
-               "`prescribed run` on this file gives the metrics the page showed.")  # fmt: skip
+TOML_HEADER = (
+    "Written by `prescribed studio`: every parameter of the law (and of a flight's "
+    "position controller) as the page ran it; "
+    "`prescribed run` on this file gives the metrics the page showed."
+)
 
 
 def form(state, served, folder) -> dict:
@@ -38,17 +40,20 @@ def _toml_of(prepared, i: int) -> str:
     given = {f.name for f in dataclasses.fields(law) if f.init}
     table = controller_table(law)
     document = dict(prepared.documents[i])
-    document["controller"] = {k: v for k, v in table.items()
-                              if k == "kind" or (k in given and v is not None)}  # fmt: skip
+    document["controller"] = {
+        k: v for k, v in table.items() if k == "kind" or (k in given and v is not None)
+    }
     if prepared.flight:
         from .flights import position_document
 
         document["position"] = position_document(prepared.scenarios[i], document)
     header = TOML_HEADER
     if i and prepared.deadline is not None and prepared.scenarios[i].deadline is None:
-        header += (f"\nThe page read this law's error_at_ts and error_after_ts at "
-                   f"t = {prepared.deadline:g} s, the first controller's ts; this law has no ts "
-                   "of its own.")  # fmt: skip
+        header += (
+            f"\nThe page read this law's error_at_ts and error_after_ts at "
+            f"t = {prepared.deadline:g} s, the first controller's ts; this law has no ts "
+            "of its own."
+        )
     return documents.toml_text(document, header)
 
 

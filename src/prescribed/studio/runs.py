@@ -67,8 +67,9 @@ def prepare(state: dict, served: dict, folder=None) -> Prepared:
             scenario = parse_scenario(doc, folder=search)
             check_bounds(scenario)
         except ScenarioError as exc:
-            raise PageError(exc.field, exc.message, i if exc.field.startswith("controller")
-                            else None) from None  # fmt: skip
+            raise PageError(
+                exc.field, exc.message, i if exc.field.startswith("controller") else None
+            ) from None
         if i == 0 and not is_flight(doc):
             deadline = scenario.deadline
         scenarios.append(scenario)
@@ -118,8 +119,10 @@ def verdicts(metrics: dict, scenario: Scenario, deadline: float | None) -> list[
     """The claims of the report, each with ``holds`` (True, False or None) and a detail line."""
     tol, ok = scenario.tol, metrics["status"] == "ok"
     out = []
-    for claim, key, what in (("converged by ts", "error_at_ts", "max|z1| at ts"),
-                             ("stays after ts", "error_after_ts", "max|z1| after ts")):  # fmt: skip
+    for claim, key, what in (
+        ("converged by ts", "error_at_ts", "max|z1| at ts"),
+        ("stays after ts", "error_after_ts", "max|z1| after ts"),
+    ):
         value = metrics[key]
         if deadline is None:
             out.append({"claim": claim, "holds": None, "detail": "no ts"})
@@ -127,23 +130,39 @@ def verdicts(metrics: dict, scenario: Scenario, deadline: float | None) -> list[
         holds = ok and value is not None and value <= tol
         shown = "not reached" if value is None else f"{value:.3g} rad"
         sign = "≤" if holds else ">" if value is not None else "vs"
-        out.append({"claim": claim, "holds": holds,
-                    "detail": f"{what} {shown} {sign} tol {tol:g} rad"})  # fmt: skip
+        out.append(
+            {"claim": claim, "holds": holds, "detail": f"{what} {shown} {sign} tol {tol:g} rad"}
+        )
     if scenario.actuator.has_rotors:
         authority = scenario.actuator.authority()
         peaks = [metrics[f"peak_torque_{i}"] for i in (1, 2, 3)]
-        over = [axis for axis, p, a in zip(("roll", "pitch", "yaw"), peaks, authority,
-                                           strict=True) if p is None or p > a]  # fmt: skip
-        detail = ", ".join(f"{p:.3g}/{a:.3g}" if p is not None else "—"
-                           for p, a in zip(peaks, authority, strict=True))  # fmt: skip
-        out.append({"claim": "peak torque within authority", "holds": not over,
-                    "detail": f"peak/authority per axis {detail} N·m"
-                    + (f"; exceeds on {', '.join(over)}" if over else "")})  # fmt: skip
+        over = [
+            axis
+            for axis, p, a in zip(("roll", "pitch", "yaw"), peaks, authority, strict=True)
+            if p is None or p > a
+        ]
+        detail = ", ".join(
+            f"{p:.3g}/{a:.3g}" if p is not None else "—"
+            for p, a in zip(peaks, authority, strict=True)
+        )
+        out.append(
+            {
+                "claim": "peak torque within authority",
+                "holds": not over,
+                "detail": f"peak/authority per axis {detail} N·m"
+                + (f"; exceeds on {', '.join(over)}" if over else ""),
+            }
+        )
     else:
         peak = metrics["peak_torque"]
         shown = "—" if peak is None else f"{peak:.3g} N·m"
-        out.append({"claim": "peak torque within authority", "holds": None,
-                    "detail": f"peak {shown}; ideal actuator: no limit"})  # fmt: skip
+        out.append(
+            {
+                "claim": "peak torque within authority",
+                "holds": None,
+                "detail": f"peak {shown}; ideal actuator: no limit",
+            }
+        )
     return out
 
 
@@ -159,14 +178,25 @@ def simulate_page(prepared: Prepared) -> dict:
     for i, scenario in enumerate(prepared.scenarios):
         result = plotted(scenario, None if i == 0 else prepared.deadline)
         metrics = result.metrics_of(0)
-        runs.append({"kind": kind_of(scenario.controller), "metrics": metrics,
-                     "verdicts": verdicts(metrics, scenario, prepared.deadline),
-                     "values": effective(scenario.controller), "traces": traces(result),
-                     "record_every": record_every(scenario)})  # fmt: skip
+        runs.append(
+            {
+                "kind": kind_of(scenario.controller),
+                "metrics": metrics,
+                "verdicts": verdicts(metrics, scenario, prepared.deadline),
+                "values": effective(scenario.controller),
+                "traces": traces(result),
+                "record_every": record_every(scenario),
+            }
+        )
     first = prepared.scenarios[0]
     authority = first.actuator.authority().tolist() if first.actuator.has_rotors else None
-    return {"runs": runs, "ts": prepared.deadline, "tol": first.tol, "authority": authority,
-            "duration": first.duration}  # fmt: skip
+    return {
+        "runs": runs,
+        "ts": prepared.deadline,
+        "tol": first.tol,
+        "authority": authority,
+        "duration": first.duration,
+    }
 
 
 def initial_states(runs: int, seed: int = 0) -> np.ndarray:
@@ -183,24 +213,41 @@ def monte_carlo(scenario: Scenario, runs: int = MONTE_CARLO_RUNS, seed: int = 0)
     Success is status ``ok`` with max|z1| ≤ tol at ts (the steady error for a law without ts).
     """
     if not isinstance(scenario, Scenario):
-        raise PageError("plant.model", "the Monte-Carlo draws initial attitudes of an attitude "
-                        "scenario; a flight starts from its [initial] table")  # fmt: skip
-    if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= \
-            MAX_MONTE_CARLO_RUNS:  # fmt: skip
+        raise PageError(
+            "plant.model",
+            "the Monte-Carlo draws initial attitudes of an attitude "
+            "scenario; a flight starts from its [initial] table",
+        )
+    if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= MAX_MONTE_CARLO_RUNS:
         raise PageError("runs", f"must be an integer in [1, {MAX_MONTE_CARLO_RUNS}], got {runs!r}")
     spec = MetricSpec(tol=scenario.tol, deadline=scenario.deadline)
-    batch = pack(scenario.plant, scenario.controller, scenario.reference, scenario.disturbance,
-                 initial_states(runs, seed), spec, scenario.actuator, scenario.sensors)  # fmt: skip
-    result = run_packed(batch, scenario.duration, dataclasses.replace(scenario.method,
-                                                                      record_every=0))
+    batch = pack(
+        scenario.plant,
+        scenario.controller,
+        scenario.reference,
+        scenario.disturbance,
+        initial_states(runs, seed),
+        spec,
+        scenario.actuator,
+        scenario.sensors,
+    )
+    result = run_packed(
+        batch, scenario.duration, dataclasses.replace(scenario.method, record_every=0)
+    )
     frame = result.metrics_frame()
     key = "error_at_ts" if scenario.deadline is not None else "steady_error"
     errors = frame[key].to_numpy(dtype=float)
     ok = (frame["status"] == "ok").to_numpy() & (errors <= scenario.tol)
     counts = frame["status"].value_counts().to_dict()
-    return {"runs": runs, "success": int(ok.sum()), "fraction": float(ok.mean()),
-            "statuses": {str(k): int(v) for k, v in counts.items()}, "metric": key,
-            "errors": _clean(errors), "tol": scenario.tol}  # fmt: skip
+    return {
+        "runs": runs,
+        "success": int(ok.sum()),
+        "fraction": float(ok.mean()),
+        "statuses": {str(k): int(v) for k, v in counts.items()},
+        "metric": key,
+        "errors": _clean(errors),
+        "tol": scenario.tol,
+    }
 
 
 def trajectory_csv(scenario: Scenario) -> bytes:

@@ -37,8 +37,9 @@ def served_files(path=None) -> tuple[dict[str, Base], str]:
     if path is None:
         return served, FIRST_SCENARIO
     base = read_base(path)
-    name = base.name if base.name.removesuffix(".toml") in served else \
-        base.name.removesuffix(".toml")  # fmt: skip
+    name = (
+        base.name if base.name.removesuffix(".toml") in served else base.name.removesuffix(".toml")
+    )
     return {name: base, **served}, name
 
 
@@ -123,8 +124,15 @@ def _protocol_class(header_timeout: float):
     return Protocol
 
 
-def serve(served: dict[str, Base], initial: str, sock: socket.socket, folder: Path | None = None,
-          warm: bool = True, header_timeout: float = HEADER_TIMEOUT, **limits) -> None:  # fmt: skip
+def serve(
+    served: dict[str, Base],
+    initial: str,
+    sock: socket.socket,
+    folder: Path | None = None,
+    warm: bool = True,
+    header_timeout: float = HEADER_TIMEOUT,
+    **limits,
+) -> None:
     """Serve the studio on the bound ``sock`` until SIGINT or SIGTERM (uvicorn's handlers).
 
     Prints the address with this launch's token first (open it to use the
@@ -142,11 +150,19 @@ def serve(served: dict[str, Base], initial: str, sock: socket.socket, folder: Pa
     shown = f"[{host}]" if ":" in host else host
     if ipaddress.ip_address(host).is_unspecified:
         shown = "127.0.0.1" if ":" not in host else "[::1]"
-    print(f"prescribed studio: serving http://{shown}:{port}/?token={app.token} "
-          "(Ctrl-C stops it)", flush=True)  # fmt: skip
-    config = uvicorn.Config(app, http=_protocol_class(header_timeout), log_level="warning",
-                            lifespan="off", limit_concurrency=64,
-                            timeout_keep_alive=5, timeout_graceful_shutdown=1)  # fmt: skip
+    print(
+        f"prescribed studio: serving http://{shown}:{port}/?token={app.token} (Ctrl-C stops it)",
+        flush=True,
+    )
+    config = uvicorn.Config(
+        app,
+        http=_protocol_class(header_timeout),
+        log_level="warning",
+        lifespan="off",
+        limit_concurrency=64,
+        timeout_keep_alive=5,
+        timeout_graceful_shutdown=1,
+    )
     server = _server_class()(config)
     server.on_exit = app.close
     try:

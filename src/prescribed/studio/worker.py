@@ -107,8 +107,13 @@ class Worker:
     Calls must not overlap (the app holds a lock around them).
     """
 
-    def __init__(self, served: dict, folder, max_bytes: int = MAX_WORKER_BYTES,
-                 hard_bytes: int = HARD_WORKER_BYTES):  # fmt: skip
+    def __init__(
+        self,
+        served: dict,
+        folder,
+        max_bytes: int = MAX_WORKER_BYTES,
+        hard_bytes: int = HARD_WORKER_BYTES,
+    ):
         self.served, self.folder = served, folder
         self.max_bytes, self.hard_bytes = max_bytes, hard_bytes
         self.process = self.conn = None
@@ -122,9 +127,12 @@ class Worker:
         ours, theirs = socket.socketpair()
         code = f"from prescribed.studio.worker import main; main({theirs.fileno()})"
         try:
-            process = self._starter.submit(subprocess.Popen, [sys.executable, "-c", code],
-                                           pass_fds=[theirs.fileno()],
-                                           stdin=subprocess.DEVNULL).result()  # fmt: skip
+            process = self._starter.submit(
+                subprocess.Popen,
+                [sys.executable, "-c", code],
+                pass_fds=[theirs.fileno()],
+                stdin=subprocess.DEVNULL,
+            ).result()
         finally:
             theirs.close()
         conn = Connection(ours.detach())
@@ -167,8 +175,9 @@ class Worker:
         """
         if self.stopping.is_set():
             raise StoppedError("the studio is stopping")
-        if self.process is not None and (generation != self.generation or
-                                         self.process.poll() is not None):  # fmt: skip
+        if self.process is not None and (
+            generation != self.generation or self.process.poll() is not None
+        ):
             self.end()
         if self.process is None:
             self._start(generation)
@@ -188,8 +197,11 @@ class Worker:
             reply = conn.recv()
         except (EOFError, OSError) as exc:
             self.end()
-            raise StoppedError("the simulation process ended" if not self.stopping.is_set() else
-                          "the studio is stopping") from exc  # fmt: skip
+            raise StoppedError(
+                "the simulation process ended"
+                if not self.stopping.is_set()
+                else "the studio is stopping"
+            ) from exc
         if _resident_bytes(self.process.pid) > self.max_bytes:
             self.end()
         if reply[0] == "ok":

@@ -61,8 +61,12 @@ def run_estimate(scenario, runs: int = 1) -> Estimate:
     arrays = trajectory_bytes(runs, steps, every)
     rows = runs * (steps // every + 1)
     quaternion = scenario.plant.model is PlantModel.QUATERNION
-    columns = (len(TRAJECTORY_COLUMNS) + (len(ROTOR_COLUMNS) if scenario.actuator.has_rotors
-               else 0) + (len(QUATERNION_COLUMNS) if quaternion else 0) + (runs > 1))  # fmt: skip
+    columns = (
+        len(TRAJECTORY_COLUMNS)
+        + (len(ROTOR_COLUMNS) if scenario.actuator.has_rotors else 0)
+        + (len(QUATERNION_COLUMNS) if quaternion else 0)
+        + (runs > 1)
+    )
     csv = rows * columns * CSV_NUMBER_BYTES
     chunk = min(rows, CSV_CHUNK_ROWS) * columns * (8 + 2 * CSV_NUMBER_BYTES)
     metrics = runs * len(METRIC_NAMES) * 8 * 4
@@ -77,8 +81,9 @@ def flight_estimate(scenario) -> Estimate:
     rows = round(scenario.duration / scenario.period) // scenario.record_every + 1
     numbers = rows * (len(COLUMNS) + scenario.vehicle.rotors)
     metrics = len(METRICS) * 8 * 4
-    return Estimate(memory=2 * numbers * 8 + metrics,
-                    output=numbers * (CSV_NUMBER_BYTES + 8) + metrics)  # fmt: skip
+    return Estimate(
+        memory=2 * numbers * 8 + metrics, output=numbers * (CSV_NUMBER_BYTES + 8) + metrics
+    )
 
 
 def sweep_estimate(sweep) -> Estimate:
@@ -109,17 +114,26 @@ def sweep_estimate(sweep) -> Estimate:
 RUN_ADVICE = "shorten the run or raise simulation.record_every"
 
 
-def check(estimate: Estimate, max_memory_gb: float, max_output_gb: float, what: str,
-          advice: str = RUN_ADVICE) -> None:  # fmt: skip
+def check(
+    estimate: Estimate,
+    max_memory_gb: float,
+    max_output_gb: float,
+    what: str,
+    advice: str = RUN_ADVICE,
+) -> None:
     """Raise :class:`BudgetError` if ``estimate`` exceeds either budget (GB)."""
     if estimate.memory > max_memory_gb * 1e9:
-        raise BudgetError(f"{what} would need about {estimate.memory / 1e9:.2f} GB of memory "
-                          f"(> --max-memory {max_memory_gb:g} GB); raise --max-memory, or "
-                          f"{advice}")  # fmt: skip
+        raise BudgetError(
+            f"{what} would need about {estimate.memory / 1e9:.2f} GB of memory "
+            f"(> --max-memory {max_memory_gb:g} GB); raise --max-memory, or "
+            f"{advice}"
+        )
     if estimate.output > max_output_gb * 1e9:
-        raise BudgetError(f"{what} would write about {estimate.output / 1e9:.2f} GB "
-                          f"(> --max-output {max_output_gb:g} GB); raise --max-output, or "
-                          f"{advice}")  # fmt: skip
+        raise BudgetError(
+            f"{what} would write about {estimate.output / 1e9:.2f} GB "
+            f"(> --max-output {max_output_gb:g} GB); raise --max-output, or "
+            f"{advice}"
+        )
 
 
 def budget_value(text_or_number, option: str) -> float:
@@ -135,5 +149,14 @@ def human(n: int) -> str:
     return f"{n / 1e9:.2f} GB" if n >= 1e9 else f"{n / 1e6:.1f} MB"
 
 
-__all__ = ["DEFAULT_MAX_MEMORY_GB", "DEFAULT_MAX_OUTPUT_GB", "BudgetError", "Estimate", "check",
-           "flight_estimate", "human", "run_estimate", "sweep_estimate"]
+__all__ = [
+    "DEFAULT_MAX_MEMORY_GB",
+    "DEFAULT_MAX_OUTPUT_GB",
+    "BudgetError",
+    "Estimate",
+    "check",
+    "flight_estimate",
+    "human",
+    "run_estimate",
+    "sweep_estimate",
+]

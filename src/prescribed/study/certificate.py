@@ -83,8 +83,10 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
         reached = group["reach_time"][ok]
         # a varied ts is a column of its own; otherwise every run of the cell has the same one
         cell_deadline = _cell_deadline(sweep, int(cell), deadline)
-        ts = group["controller.ts"][ok] if "controller.ts" in group else (
-            cell_deadline if cell_deadline is not None else np.nan
+        ts = (
+            group["controller.ts"][ok]
+            if "controller.ts" in group
+            else (cell_deadline if cell_deadline is not None else np.nan)
         )
         if "controller.ts" in group:  # the ts the valid runs had (all runs' if none was valid)
             tested = group["status"] != "invalid"
@@ -136,8 +138,11 @@ def render(records, sweep, tol, deadline) -> str:
     shown = {str(r["ts"]) for r in records}
     tols = {r["tol"] for r in records}
     tol_text = f"{tols.pop()} rad" if len(tols) == 1 else "each cell's metrics.tol"
-    at = (f"at ts = {deadline} s" if len(shown) <= 1 and deadline is not None
-          else "at each cell's ts (column ts)")  # fmt: skip
+    at = (
+        f"at ts = {deadline} s"
+        if len(shown) <= 1 and deadline is not None
+        else "at each cell's ts (column ts)"
+    )
     lines = [
         f"# Certificate: {sweep.title or 'sweep'}",
         "",
@@ -173,8 +178,11 @@ def render(records, sweep, tol, deadline) -> str:
     lines += ["", "## What this says", ""]
     for r in records:
         failures, valid = r["failures"], r["valid"]
-        apart = (f" {r['invalid']} runs had an invalid sampled scenario and are not counted."
-                 if r["invalid"] else "")  # fmt: skip
+        apart = (
+            f" {r['invalid']} runs had an invalid sampled scenario and are not counted."
+            if r["invalid"]
+            else ""
+        )
         if valid == 0:
             lines.append(f"- {r['label']}: no valid run, so the claim was not tested.{apart}")
             continue
@@ -185,10 +193,14 @@ def render(records, sweep, tol, deadline) -> str:
             f"failure probability is at most {_fmt(r['failure_upper_bound_95'], '.2g')} "
             f"at 95 % confidence.{apart}"
         )
-    lines += ["", "Figures: [reach_time.png](reach_time.png), [settling.png](settling.png), "
-              "[error_at_ts.png](error_at_ts.png), "
-              "[peak_torque.png](peak_torque.png), "
-              "[settling_vs_initial_error.png](settling_vs_initial_error.png).", ""]  # fmt: skip
+    lines += [
+        "",
+        "Figures: [reach_time.png](reach_time.png), [settling.png](settling.png), "
+        "[error_at_ts.png](error_at_ts.png), "
+        "[peak_torque.png](peak_torque.png), "
+        "[settling_vs_initial_error.png](settling_vs_initial_error.png).",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -237,8 +249,16 @@ def _figures(table, sweep, tol, deadline, out: Path):
         for ax, column in zip(axes, ("reach_time", "settling_time"), strict=True):
             # markers of one line, drawn from one cached stamp (a scatter draws each point's
             # path); thousands of points: an image inside the PDF
-            ax.plot(g["initial_error_norm"], g[column], "o", ms=2.2, alpha=0.6, mew=0,
-                    label=label, rasterized=True)  # fmt: skip
+            ax.plot(
+                g["initial_error_norm"],
+                g[column],
+                "o",
+                ms=2.2,
+                alpha=0.6,
+                mew=0,
+                label=label,
+                rasterized=True,
+            )
     for ax, what in zip(axes, ("reach time (s)", "settling time (s)"), strict=True):
         if deadline is not None:
             ax.axhline(deadline, color="k", ls="--", lw=1, label="ts")

@@ -139,8 +139,9 @@ def prepare(sweep, start: int, stop: int) -> PreparedChunk:
     sampled = set() if "initial" in sweep.grid else {k for k in drawn.numbers if initial_key(k)}
     # a run's variant: its choices, its other drawn numbers (by their bits) and its cell
     labels = [(by_sample, drawn.chosen[k]) for k in drawn.chosen]
-    labels += [(by_sample, _bit_codes(drawn.numbers[k])) for k in drawn.numbers
-               if not initial_key(k)]  # fmt: skip
+    labels += [
+        (by_sample, _bit_codes(drawn.numbers[k])) for k in drawn.numbers if not initial_key(k)
+    ]
     labels.append((by_cell, _codes([repr(v) for v in cell_values])))
     structure = _ids(n, labels)
     odd = _near_zero(drawn, sampled, len(samples))[by_sample]
@@ -178,22 +179,48 @@ def prepare(sweep, start: int, stop: int) -> PreparedChunk:
         error = initial_errors(sc, states)  # |e| by the dot product numpy.linalg.norm takes
         errors[positions] = np.sqrt(np.matmul(error[:, None, :], error[:, :, None])[:, 0, 0])
         deadline = sc.deadline if sc.deadline is not None else sweep.base_deadline()
-        batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, states,
-                     MetricSpec(tol=sc.tol, deadline=deadline), sc.actuator, sc.sensors,
-                     run_index=index[positions])  # fmt: skip
+        batch = pack(
+            sc.plant,
+            sc.controller,
+            sc.reference,
+            sc.disturbance,
+            states,
+            MetricSpec(tol=sc.tol, deadline=deadline),
+            sc.actuator,
+            sc.sensors,
+            run_index=index[positions],
+        )
         method = sc.method
-        key = (*batch.blocks, method.dt, method.substeps, method.tableau.name, sc.duration,
-               sc.plant.model)  # fmt: skip
+        key = (
+            *batch.blocks,
+            method.dt,
+            method.substeps,
+            method.tableau.name,
+            sc.duration,
+            sc.plant.model,
+        )
         members.setdefault(key, []).append((batch, positions, sc))
     groups = []
     for parts in members.values():
         sc = parts[0][2]
-        method = FixedStep(dt=sc.method.dt, tableau=sc.method.tableau,
-                           substeps=sc.method.substeps, record_every=0, backend=sweep.backend)
-        groups.append(Group(stack([b for b, _, _ in parts]),
-                            np.concatenate([p for _, p, _ in parts]), sc.duration, method))
-    columns, order, gaps = _value_columns(sweep, n, index, cell, sample, vary, drawn,
-                                          by_sample, cell_values, by_cell, valid)  # fmt: skip
+        method = FixedStep(
+            dt=sc.method.dt,
+            tableau=sc.method.tableau,
+            substeps=sc.method.substeps,
+            record_every=0,
+            backend=sweep.backend,
+        )
+        groups.append(
+            Group(
+                stack([b for b, _, _ in parts]),
+                np.concatenate([p for _, p, _ in parts]),
+                sc.duration,
+                method,
+            )
+        )
+    columns, order, gaps = _value_columns(
+        sweep, n, index, cell, sample, vary, drawn, by_sample, cell_values, by_cell, valid
+    )
     columns["status"] = np.where(valid, "", Status.INVALID.label).astype(object)
     columns["message"] = message
     columns["initial_error_norm"] = errors
@@ -243,7 +270,7 @@ def _with_representative(positions, odd):
     """A variant's runs as one part, or, when every run's sampled quaternion is near zero
     (no run stands for the others), one part per run."""
     if odd[positions].all():
-        return [positions[i:i + 1] for i in range(len(positions))]
+        return [positions[i : i + 1] for i in range(len(positions))]
     return [positions]
 
 
@@ -258,13 +285,14 @@ def _initial_states(sc, positions, sampled, drawn, by_sample):
             column = drawn.numbers[key]
             part = column.reshape(len(column), -1)[by_sample[positions]]
         else:
-            part = np.broadcast_to(sc.initial[offset:offset + width], (len(positions), width))
+            part = np.broadcast_to(sc.initial[offset : offset + width], (len(positions), width))
         parts.append(part)
     return np.ascontiguousarray(np.concatenate(parts, axis=1))
 
 
-def _value_columns(sweep, n, index, cell, sample, vary, drawn, by_sample, cell_values, by_cell,
-                   valid):  # fmt: skip
+def _value_columns(
+    sweep, n, index, cell, sample, vary, drawn, by_sample, cell_values, by_cell, valid
+):
     """The table's first columns (run, cell, sample, the values) and the order of all of
     them, as a table of one dict per run would order them (first appearance)."""
     columns: dict = {"run": index.copy(), "cell": cell, "sample": sample}
@@ -311,8 +339,9 @@ def _value_columns(sweep, n, index, cell, sample, vary, drawn, by_sample, cell_v
 
 def simulate(prepared: PreparedChunk):
     """Run the prepared groups; return the chunk's rows as a pandas DataFrame."""
-    outcomes = [(group, run_packed(group.batch, group.duration, group.method))
-                for group in prepared.groups]  # fmt: skip
+    outcomes = [
+        (group, run_packed(group.batch, group.duration, group.method)) for group in prepared.groups
+    ]
     return table(prepared, outcomes)
 
 

@@ -25,15 +25,19 @@ from ..output.text import format_value, progress
 from ..sim.simulate import FixedStep
 
 COLUMNS = (
-    ("controller", "controller", None), ("status", "status", None),
-    ("settling_time", "settling (s)", ".3g"), ("settling_bound", "bound (s)", ".3g"),
+    ("controller", "controller", None),
+    ("status", "status", None),
+    ("settling_time", "settling (s)", ".3g"),
+    ("settling_bound", "bound (s)", ".3g"),
     ("error_at_ts", "max\\|z1\\| at ts (rad)", ".2e"),
     ("error_after_ts", "max\\|z1\\| after ts (rad)", ".2e"),
     ("steady_error", "steady max\\|z1\\| (rad)", ".3g"),
-    ("peak_torque", "peak \\|τ\\| (N·m)", ".3g"), ("torque_energy", "∫‖τ‖² dt", ".3g"),
-    ("iae", "IAE (rad·s)", ".3g"), ("saturation_time", "saturated (s)", ".3g"),
+    ("peak_torque", "peak \\|τ\\| (N·m)", ".3g"),
+    ("torque_energy", "∫‖τ‖² dt", ".3g"),
+    ("iae", "IAE (rad·s)", ".3g"),
+    ("saturation_time", "saturated (s)", ".3g"),
     ("chattering", "chattering (N·m/s)", ".3g"),
-)  # fmt: skip
+)
 
 
 def controller_for(name: str, scenario):
@@ -71,8 +75,10 @@ def _record(name, controller, result):
 
 def markdown_table(records, columns=COLUMNS) -> str:
     """A Markdown table of ``records`` (dicts) with the given (key, title, format) columns."""
-    lines = ["| " + " | ".join(title for _, title, _ in columns) + " |",
-             "|" + "---|" * len(columns)]  # fmt: skip
+    lines = [
+        "| " + " | ".join(title for _, title, _ in columns) + " |",
+        "|" + "---|" * len(columns),
+    ]
     for rec in records:
         cells = (format_value(rec.get(k), spec) for k, _, spec in columns)
         lines.append("| " + " | ".join(cells) + " |")
@@ -116,12 +122,32 @@ def _figures(out, results, scenario, subtitle):
     from ..output.plots import plot_error_norms
 
     deadline = scenario.deadline
-    save_figure(_overlay(results, deadline, "error", ("z1,φ (rad)", "z1,θ (rad)", "z1,ψ (rad)"),
-                   f"tracking errors — {subtitle}"), out / "errors")  # fmt: skip
-    save_figure(_overlay(results, deadline, "torque", ("τ1 (N·m)", "τ2 (N·m)", "τ3 (N·m)"),
-                   f"commanded torque — {subtitle}"), out / "torques")  # fmt: skip
-    norms = plot_error_norms(results, [deadline] if deadline else [], scenario.tol,
-                             title=f"max |z1|, log scale — {subtitle}")  # fmt: skip
+    save_figure(
+        _overlay(
+            results,
+            deadline,
+            "error",
+            ("z1,φ (rad)", "z1,θ (rad)", "z1,ψ (rad)"),
+            f"tracking errors — {subtitle}",
+        ),
+        out / "errors",
+    )
+    save_figure(
+        _overlay(
+            results,
+            deadline,
+            "torque",
+            ("τ1 (N·m)", "τ2 (N·m)", "τ3 (N·m)"),
+            f"commanded torque — {subtitle}",
+        ),
+        out / "torques",
+    )
+    norms = plot_error_norms(
+        results,
+        [deadline] if deadline else [],
+        scenario.tol,
+        title=f"max |z1|, log scale — {subtitle}",
+    )
     save_figure(norms, out / "error_norms")
 
 
@@ -152,33 +178,37 @@ def render(records, scenario) -> str:
     """comparison.md: the table and what each column means."""
     actuator = "rotors (eq. 3, limits, lag)" if scenario.actuator.has_rotors else "ideal"
     dt = scenario.method.dt
-    return "\n".join([
-        f"# Controller comparison: {scenario.title or 'scenario'}",
-        "",
-        f"Actuator: {actuator}. Control period {dt * 1e3:g} ms, {scenario.duration:g} s. "
-        f"Tolerance {scenario.tol} rad. {_read_at(scenario.deadline)}; "
-        "`bound` is a law's own settling-time "
-        "bound where it has one, which holds only for the disturbance-free double integrator "
-        "with an exact inertia model (so a disturbed run's settling time does not test it; "
-        "for `fixed-time` it is Polyakov's conservative estimate); `saturated` is the time "
-        "the rotors could not meet the command; `chattering` is the total variation of τ "
-        "per second.",
-        "",
-        markdown_table(records),
-        "",
-        "Figures: [errors.png](errors.png), [torques.png](torques.png), "
-        "[error_norms.png](error_norms.png).",
-        "",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            f"# Controller comparison: {scenario.title or 'scenario'}",
+            "",
+            f"Actuator: {actuator}. Control period {dt * 1e3:g} ms, {scenario.duration:g} s. "
+            f"Tolerance {scenario.tol} rad. {_read_at(scenario.deadline)}; "
+            "`bound` is a law's own settling-time "
+            "bound where it has one, which holds only for the disturbance-free double integrator "
+            "with an exact inertia model (so a disturbed run's settling time does not test it; "
+            "for `fixed-time` it is Polyakov's conservative estimate); `saturated` is the time "
+            "the rotors could not meet the command; `chattering` is the total variation of τ "
+            "per second.",
+            "",
+            markdown_table(records),
+            "",
+            "Figures: [errors.png](errors.png), [torques.png](torques.png), "
+            "[error_norms.png](error_norms.png).",
+            "",
+        ]
+    )
 
 
 def _read_at(deadline) -> str:
     """Where ``max|z1| at ts`` is read: the scenario law's ts, or each law's own."""
     if deadline is not None:
         return f"`max|z1| at ts` is read at t = {deadline:g} s for every law"
-    return ("`max|z1| at ts` and `after ts` are read at each law's own ts (the scenario's law "
-            "has none, so these columns do not compare like with like; — for a law "
-            "without a ts)")
+    return (
+        "`max|z1| at ts` and `after ts` are read at each law's own ts (the scenario's law "
+        "has none, so these columns do not compare like with like; — for a law "
+        "without a ts)"
+    )
 
 
 RATE_COLUMNS = (("rate_hz", "rate (Hz)", "g"), *COLUMNS[1:])
@@ -205,20 +235,34 @@ def compare_rates(scenario, name: str, rates, out: Path, max_step=5e-4) -> list[
     from ..output.plots import plot_error_norms
 
     deadline = scenario.deadline
-    save_figure(plot_error_norms(results, [deadline] if deadline else [], scenario.tol,
-                           title=f"{name}: max |z1| against control rate"),
-          out / "rate_error_norms")  # fmt: skip
+    save_figure(
+        plot_error_norms(
+            results,
+            [deadline] if deadline else [],
+            scenario.tol,
+            title=f"{name}: max |z1| against control rate",
+        ),
+        out / "rate_error_norms",
+    )
     keys = [k for k, _, _ in RATE_COLUMNS]
     atomic_write_text(out / "rates.csv", csv_text(records, keys))
-    atomic_write_text(out / "rates.md", "\n".join([
-        f"# Control-rate sweep: {name}, {scenario.title or 'scenario'}", "",
-        f"Plant integration step at most {max_step * 1e3:g} ms; torque held over each "
-        "control period.", "",
-        markdown_table(records, RATE_COLUMNS), "",
-        "Figure: [rate_error_norms.png](rate_error_norms.png)", "",
-    ]))  # fmt: skip
+    atomic_write_text(
+        out / "rates.md",
+        "\n".join(
+            [
+                f"# Control-rate sweep: {name}, {scenario.title or 'scenario'}",
+                "",
+                f"Plant integration step at most {max_step * 1e3:g} ms; torque held over each "
+                "control period.",
+                "",
+                markdown_table(records, RATE_COLUMNS),
+                "",
+                "Figure: [rate_error_norms.png](rate_error_norms.png)",
+                "",
+            ]
+        ),
+    )
     return records
-
 
 
 #: The files a run writes into its folder (:meth:`~prescribed.sim.result.SimResult.save`).
@@ -248,8 +292,7 @@ def remove_stale_folders(out: Path, written: set[str]) -> list[str]:
         if not pattern.fullmatch(entry.name):
             continue
         files = list(entry.iterdir())
-        if all(f.is_file() and (f.name in RUN_FILES or is_temporary_name(f.name))
-               for f in files):  # fmt: skip
+        if all(f.is_file() and (f.name in RUN_FILES or is_temporary_name(f.name)) for f in files):
             shutil.rmtree(entry)
             removed.append(entry.name)
     return removed
@@ -277,8 +320,7 @@ def compare_into(scenario, names, out, rates=None, source=None) -> dict:
     out = Path(out)
     folders = [scenario.folder] if scenario.folder else []
     record = scenario_provenance(scenario, source, [law_class(n, folders) for n in names])
-    written = ({f"{name}-{rate:g}Hz" for name in names for rate in rates} if rates
-               else set(names))  # fmt: skip
+    written = {f"{name}-{rate:g}Hz" for name in names for rate in rates} if rates else set(names)
     out.mkdir(parents=True, exist_ok=True)
     removed, tables = remove_stale_folders(out, written), []
     if rates:  # several controllers: one folder each, so that no table overwrites another

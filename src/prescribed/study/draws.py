@@ -93,8 +93,9 @@ def draw_columns(vary: dict, seed: int, samples) -> DrawnColumns:
             steps.append((kind, len(blocks) - 1))
         width = sum(stop - start for *_, start, stop in blocks[-1][2])
         blocks[-1][2].append((key, offset, scale, width, width + offset.size))
-    raws = [np.zeros((count, sum(stop - start for *_, start, stop in parts)))
-            for _, _, parts in blocks]  # fmt: skip
+    raws = [
+        np.zeros((count, sum(stop - start for *_, start, stop in parts))) for _, _, parts in blocks
+    ]
     if steps:
         _fill(steps, raws, seed, samples)
     for raw, (_, _, parts) in zip(raws, blocks, strict=True):

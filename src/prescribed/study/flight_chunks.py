@@ -57,8 +57,10 @@ def batch_key(scenario) -> tuple:
     share: their blocks' kinds, grid, options and rotor count."""
     from ..sim.flight_batch import _SHARED
 
-    kinds = tuple(type(b).__qualname__ + "@" + type(b).__module__ for b in
-                  (scenario.controller, scenario.position, scenario.trajectory, scenario.wind))
+    kinds = tuple(
+        type(b).__qualname__ + "@" + type(b).__module__
+        for b in (scenario.controller, scenario.position, scenario.trajectory, scenario.wind)
+    )
     return (*kinds, *(getattr(scenario, name) for name in _SHARED), scenario.vehicle.rotors)
 
 
@@ -92,8 +94,10 @@ def prepare_flights(sweep, start: int, stop: int) -> FlightChunk:
             continue
         messages.append(None)
         members.setdefault(batch_key(scenario), []).append((k, scenario))
-    groups = tuple((np.array([k for k, _ in parts], dtype=np.int64),
-                    tuple(s for _, s in parts)) for parts in members.values())  # fmt: skip
+    groups = tuple(
+        (np.array([k for k, _ in parts], dtype=np.int64), tuple(s for _, s in parts))
+        for parts in members.values()
+    )
     return FlightChunk(start, stop, tuple(rows), tuple(messages), groups)
 
 
@@ -113,8 +117,9 @@ def simulate_flight_chunk(chunk: FlightChunk):
         for k, scenario, label in zip(positions, scenarios, batch.status, strict=True):
             status[k] = label
             if label == Status.LAW_ERROR.label:  # as the single flight words it
-                message[k] = f"{type(scenario.controller).__name__}.torque raised or wrote " \
-                             "outside tau"
+                message[k] = (
+                    f"{type(scenario.controller).__name__}.torque raised or wrote outside tau"
+                )
     order = list(dict.fromkeys(name for row in chunk.rows for name in row))
     frame = pd.DataFrame(list(chunk.rows), columns=order)
     frame["status"], frame["message"] = status, message
@@ -150,5 +155,13 @@ def keep_flight_trajectories(sweep, out) -> list[Path]:
     return written
 
 
-__all__ = ["FlightChunk", "batch_key", "flight_document", "keep_flight_trajectories",
-           "prepare_flights", "simulate_flight_chunk", "warm_up_flights", "wind_of_run"]
+__all__ = [
+    "FlightChunk",
+    "batch_key",
+    "flight_document",
+    "keep_flight_trajectories",
+    "prepare_flights",
+    "simulate_flight_chunk",
+    "warm_up_flights",
+    "wind_of_run",
+]

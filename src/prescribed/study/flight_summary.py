@@ -22,8 +22,12 @@ from ..output.text import format_value as _fmt
 from .certificate import _MARGINS
 
 #: The metrics summarised per cell, with their units.
-SUMMARISED = {"position_rmse": "m", "position_max_error": "m", "attitude_rmse": "rad",
-              "saturation_time": "s"}  # fmt: skip
+SUMMARISED = {
+    "position_rmse": "m",
+    "position_max_error": "m",
+    "attitude_rmse": "rad",
+    "saturation_time": "s",
+}
 
 
 def _quantiles(values) -> dict:
@@ -32,8 +36,11 @@ def _quantiles(values) -> dict:
     v = v[np.isfinite(v)]
     if v.size == 0:
         return {"p50": None, "p95": None, "max": None}
-    return {"p50": float(np.percentile(v, 50)), "p95": float(np.percentile(v, 95)),
-            "max": float(v.max())}  # fmt: skip
+    return {
+        "p50": float(np.percentile(v, 50)),
+        "p95": float(np.percentile(v, 95)),
+        "max": float(v.max()),
+    }
 
 
 def _label_parts(key: str, value, options: list) -> list[str]:
@@ -42,8 +49,11 @@ def _label_parts(key: str, value, options: list) -> list[str]:
     if not all(isinstance(o, dict) for o in options):
         return [f"{key} = {value}"]
     names = dict.fromkeys(name for o in options for name in o)
-    return [f"{key}.{name} = {value.get(name)}" for name in names
-            if any(o.get(name) != options[0].get(name) for o in options)]
+    return [
+        f"{key}.{name} = {value.get(name)}"
+        for name in names
+        if any(o.get(name) != options[0].get(name) for o in options)
+    ]
 
 
 def cell_label(sweep, cell: int) -> str:
@@ -76,8 +86,14 @@ def summarise(table, sweep) -> list[dict]:
         group = table[table["cell"] == cell]
         ok = group["status"] == "ok"
         statuses = {str(k): int(v) for k, v in group["status"].value_counts().sort_index().items()}
-        record = {"cell": cell, "label": cell_label(sweep, cell), "values": sweep.cell(cell),
-                  "runs": len(group), "ok": int(ok.sum()), "statuses": statuses}  # fmt: skip
+        record = {
+            "cell": cell,
+            "label": cell_label(sweep, cell),
+            "values": sweep.cell(cell),
+            "runs": len(group),
+            "ok": int(ok.sum()),
+            "statuses": statuses,
+        }
         for name in SUMMARISED:
             record[name] = _quantiles(group.loc[ok, name])
         records.append(record)
@@ -101,11 +117,14 @@ def render(records, sweep) -> str:
     ]
     for r in records:
         statuses = ", ".join(f"{k} {v}" for k, v in r["statuses"].items())
-        parts = [" / ".join(_fmt(r[name][q]) for q in ("p50", "p95", "max"))
-                 for name in SUMMARISED]  # fmt: skip
+        parts = [" / ".join(_fmt(r[name][q]) for q in ("p50", "p95", "max")) for name in SUMMARISED]
         lines.append(f"| {r['label']} | {r['runs']} | {statuses} | {' | '.join(parts)} |")
-    lines += ["", "Figures: [position_rmse.png](position_rmse.png), "
-              "[position_max_error.png](position_max_error.png).", ""]  # fmt: skip
+    lines += [
+        "",
+        "Figures: [position_rmse.png](position_rmse.png), "
+        "[position_max_error.png](position_max_error.png).",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -115,8 +134,10 @@ def _figures(table, sweep, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    for column, xlabel in (("position_rmse", "position RMSE (m)"),
-                           ("position_max_error", "max position error (m)")):  # fmt: skip
+    for column, xlabel in (
+        ("position_rmse", "position RMSE (m)"),
+        ("position_max_error", "max position error (m)"),
+    ):
         fig, ax = plt.subplots(figsize=(7, 4))
         fig.subplots_adjust(**_MARGINS)
         for cell in range(sweep.cell_count):

@@ -149,8 +149,9 @@ class SweepFile(BaseModel):
             raise ScenarioError(f"grid.{sorted(both)[0]}", "is also in [vary]")
         total = self.runs * math.prod(len(v) for v in self.grid.values())
         if total > MAX_RUNS:
-            raise ScenarioError("runs", f"runs × grid cells = {total:.3g} exceeds the limit of "
-                                f"{MAX_RUNS:.0e} runs")  # fmt: skip
+            raise ScenarioError(
+                "runs", f"runs × grid cells = {total:.3g} exceeds the limit of {MAX_RUNS:.0e} runs"
+            )
         return self
 
 
@@ -196,8 +197,11 @@ class Sweep:
 
         if is_flight(document) != self.flight:
             kind = "flight" if self.flight else "attitude"
-            raise ScenarioError("plant.model", f"every run of a {kind} sweep is a {kind} "
-                                'scenario (model = "rigid-body" flies a vehicle)')  # fmt: skip
+            raise ScenarioError(
+                "plant.model",
+                f"every run of a {kind} sweep is a {kind} "
+                'scenario (model = "rigid-body" flies a vehicle)',
+            )
         if self.flight:
             return parse_flight(document, folder=self.folders)
         return parse_scenario(document, folder=self.folders)
@@ -231,9 +235,14 @@ class Sweep:
     def fingerprint(self) -> str:
         """Hash of everything that determines the rows (not the chunk size): the documents
         and their :meth:`provenance`."""
-        payload = {"base": self.base, "runs": self.runs, "seed": self.seed,
-                   "vary": {k: v.model_dump() for k, v in sorted(self.vary.items())},
-                   "grid": self.grid, "provenance": self.provenance()}  # fmt: skip
+        payload = {
+            "base": self.base,
+            "runs": self.runs,
+            "seed": self.seed,
+            "vary": {k: v.model_dump() for k, v in sorted(self.vary.items())},
+            "grid": self.grid,
+            "provenance": self.provenance(),
+        }
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
     def provenance(self) -> dict[str, str]:
@@ -396,10 +405,18 @@ def load_sweep(path, max_bytes: int = MAX_DOCUMENT_BYTES) -> Sweep:
             raise ScenarioError("scenario", exc.message) from None
     else:
         base = copy.deepcopy(spec.scenario)
-    sweep = Sweep(base=base, runs=spec.runs, seed=spec.seed, chunk=spec.chunk, vary=spec.vary,
-                  grid=spec.grid, trajectories=spec.trajectories, title=spec.title,
-                  backend=spec.backend,
-                  folders=tuple(dict.fromkeys(folders)))  # fmt: skip
+    sweep = Sweep(
+        base=base,
+        runs=spec.runs,
+        seed=spec.seed,
+        chunk=spec.chunk,
+        vary=spec.vary,
+        grid=spec.grid,
+        trajectories=spec.trajectories,
+        title=spec.title,
+        backend=spec.backend,
+        folders=tuple(dict.fromkeys(folders)),
+    )
     try:
         sweep.parse(base)
     except ScenarioError as exc:
@@ -416,8 +433,9 @@ def load_sweep(path, max_bytes: int = MAX_DOCUMENT_BYTES) -> Sweep:
             # not exist is a mistake in the file, in any cell
             if index in (0, sweep.total - 1) or exc.message.startswith(_STRUCTURAL):
                 if sweep.flight:
-                    raise ScenarioError(_blame_flight(exc.field, values, sweep.grid),
-                                        f"run {index}: {exc.message}") from None  # fmt: skip
+                    raise ScenarioError(
+                        _blame_flight(exc.field, values, sweep.grid), f"run {index}: {exc.message}"
+                    ) from None
                 raise ScenarioError(_blame(exc.field, values, sweep.grid), exc.message) from None
             continue
         adaptive = isinstance(getattr(scenario, "method", None), Adaptive)  # flights: fixed
@@ -428,8 +446,15 @@ def load_sweep(path, max_bytes: int = MAX_DOCUMENT_BYTES) -> Sweep:
 
 #: load_sweep checks one run of each of at most this many grid cells.
 MAX_CHECKED_CELLS = 1000
-_STRUCTURAL = ("unknown key", "required key is missing", "unknown kind", "cannot import",
-               "module ", "is not used with", "importing ")
+_STRUCTURAL = (
+    "unknown key",
+    "required key is missing",
+    "unknown kind",
+    "cannot import",
+    "module ",
+    "is not used with",
+    "importing ",
+)
 
 
 def _blame(field: str, values: dict, grid: dict) -> str:

@@ -44,9 +44,11 @@ def _parquet_bytes(frame) -> bytes:
 
 
 def _damaged(path: Path, out: Path, what: str) -> SweepError:
-    return SweepError(f"{path} is damaged ({what}); it identifies the sweep, so the chunks in "
-                      f"{out} cannot be checked: remove {out} or choose another --out, and run "
-                      "the sweep again")  # fmt: skip
+    return SweepError(
+        f"{path} is damaged ({what}); it identifies the sweep, so the chunks in "
+        f"{out} cannot be checked: remove {out} or choose another --out, and run "
+        "the sweep again"
+    )
 
 
 def _read_manifest(path: Path, out: Path) -> dict:
@@ -65,8 +67,11 @@ def _read_manifest(path: Path, out: Path) -> dict:
         raise _damaged(path, out, f"not JSON: {exc}") from None
     if not isinstance(theirs, dict):
         raise _damaged(path, out, f"not a JSON object but {type(theirs).__name__}")
-    rules = {"fingerprint": (str, "a string"), "runs": (int, "a positive integer"),
-             "chunk": (int, "a positive integer")}  # fmt: skip
+    rules = {
+        "fingerprint": (str, "a string"),
+        "runs": (int, "a positive integer"),
+        "chunk": (int, "a positive integer"),
+    }
     for key, (kind, rule) in rules.items():
         value = theirs.get(key)
         bad = not isinstance(value, kind) or isinstance(value, bool)
@@ -79,21 +84,31 @@ def _read_manifest(path: Path, out: Path) -> dict:
 def _manifest(out: Path, sweep: Sweep, resume: bool) -> int:
     """Check or write ``sweep.json``; returns the chunk size to use."""
     path = out / "sweep.json"
-    mine = {"fingerprint": sweep.fingerprint(), "runs": sweep.total, "chunk": sweep.chunk,
-            "provenance": sweep.provenance()}  # fmt: skip
+    mine = {
+        "fingerprint": sweep.fingerprint(),
+        "runs": sweep.total,
+        "chunk": sweep.chunk,
+        "provenance": sweep.provenance(),
+    }
     if path.exists() or path.is_symlink():
         theirs = _read_manifest(path, out)
         if not resume:
-            raise SweepError(f"{out} already holds a sweep: pass --resume to continue it, "
-                             "or choose another --out")  # fmt: skip
+            raise SweepError(
+                f"{out} already holds a sweep: pass --resume to continue it, "
+                "or choose another --out"
+            )
         recorded = theirs.get("provenance")
         if not isinstance(recorded, dict):
-            raise SweepError(f"cannot resume: {path} records no provenance (the code the sweep "
-                             "ran is unknown); choose another --out")  # fmt: skip
+            raise SweepError(
+                f"cannot resume: {path} records no provenance (the code the sweep "
+                "ran is unknown); choose another --out"
+            )
         difference = changed(recorded, mine["provenance"])
         if difference is not None:
-            raise SweepError(f"cannot resume: {difference} since the sweep started; choose "
-                             "another --out, or undo the change")  # fmt: skip
+            raise SweepError(
+                f"cannot resume: {difference} since the sweep started; choose "
+                "another --out, or undo the change"
+            )
         if theirs["fingerprint"] != mine["fingerprint"] or theirs["runs"] != sweep.total:
             raise SweepError(f"{out} holds a different sweep: --resume needs the same sweep file")
         return theirs["chunk"]
@@ -133,11 +148,15 @@ def _drop_damaged_chunks(out: Path, bounds) -> None:
         try:
             path.unlink()
         except OSError as exc:
-            raise SweepError(f"{path} is damaged ({problem}) and cannot be removed "
-                             f"({exc.strerror or exc}): remove it and run again with --resume"
-                             ) from None  # fmt: skip
-        print(f"prescribed: warning: {path} was damaged ({problem}); removed, its runs are "
-              "computed again", file=sys.stderr)  # fmt: skip
+            raise SweepError(
+                f"{path} is damaged ({problem}) and cannot be removed "
+                f"({exc.strerror or exc}): remove it and run again with --resume"
+            ) from None
+        print(
+            f"prescribed: warning: {path} was damaged ({problem}); removed, its runs are "
+            "computed again",
+            file=sys.stderr,
+        )
 
 
 def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress=True):
@@ -170,8 +189,14 @@ def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress
         _drop_damaged_chunks(out, bounds)
     pending = [b for b in bounds if not _chunk_path(out, *b).exists()]
     done = sweep.total - sum(b - a for a, b in pending)
-    bar = tqdm(total=sweep.total, initial=done, unit="run", desc="sweep", smoothing=0.1,
-               disable=None if progress else True)  # fmt: skip
+    bar = tqdm(
+        total=sweep.total,
+        initial=done,
+        unit="run",
+        desc="sweep",
+        smoothing=0.1,
+        disable=None if progress else True,
+    )
     chunks = _execute(sweep, pending, workers, dask)
     try:
         for (start, stop), frame in chunks:
@@ -186,8 +211,10 @@ def run_sweep(sweep: Sweep, out, resume=False, workers=None, dask=None, progress
         try:
             frames.append(pd.read_parquet(path))
         except Exception as exc:  # damaged after it was written or checked
-            raise SweepError(f"{path} cannot be read ({type(exc).__name__}): remove it and run "
-                             "again with --resume to compute it again") from None  # fmt: skip
+            raise SweepError(
+                f"{path} cannot be read ({type(exc).__name__}): remove it and run "
+                "again with --resume to compute it again"
+            ) from None
     table = pd.concat(frames, ignore_index=True)
     atomic_write_bytes(out / "runs.parquet", _parquet_bytes(table))
     keep_trajectories(sweep, out)
@@ -216,8 +243,16 @@ def warm_up(sweep: Sweep) -> None:
         return
     if isinstance(sc.method, Adaptive):
         return
-    batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial,
-                 MetricSpec(tol=sc.tol), sc.actuator, sc.sensors)  # fmt: skip
+    batch = pack(
+        sc.plant,
+        sc.controller,
+        sc.reference,
+        sc.disturbance,
+        sc.initial,
+        MetricSpec(tol=sc.tol),
+        sc.actuator,
+        sc.sensors,
+    )
     run_packed(batch, sc.method.dt, dataclasses.replace(sc.method, record_every=0))
 
 
@@ -242,8 +277,17 @@ def keep_trajectories(sweep: Sweep, out) -> list[Path]:
         except ScenarioError:
             continue
         spec = MetricSpec(tol=sc.tol, deadline=sc.deadline)
-        batch = pack(sc.plant, sc.controller, sc.reference, sc.disturbance, sc.initial, spec,
-                     sc.actuator, sc.sensors, first_run=index)  # fmt: skip
+        batch = pack(
+            sc.plant,
+            sc.controller,
+            sc.reference,
+            sc.disturbance,
+            sc.initial,
+            spec,
+            sc.actuator,
+            sc.sensors,
+            first_run=index,
+        )
         folder = Path(out) / "trajectories" / f"run-{index:06d}"
         run_packed(batch, sc.duration, sc.method).save(folder)
         written.append(folder)
@@ -290,16 +334,22 @@ def _execute(sweep, pending, workers, dask):
         return
     from distributed import Client, LocalCluster, as_completed
 
-    cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
-                           dashboard_address=None) if dask == "local" else None  # fmt: skip
+    cluster = (
+        LocalCluster(
+            n_workers=workers or 2, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        if dask == "local"
+        else None
+    )
     try:
         client = Client(cluster if cluster is not None else dask, timeout=DASK_CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
         if cluster is not None:
             cluster.close()
-        raise SweepError(f"--dask {dask}: cannot connect to the scheduler "
-                         f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
-                         ) from None  # fmt: skip
+        raise SweepError(
+            f"--dask {dask}: cannot connect to the scheduler "
+            f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
+        ) from None
     try:
         futures = {client.submit(run_chunk, sweep, a, b, pure=False): (a, b) for a, b in pending}
         for future in as_completed(futures):

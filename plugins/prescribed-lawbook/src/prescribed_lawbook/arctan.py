@@ -99,8 +99,10 @@ class ArctanPredefined:
         positive(self, "t1", "t2", "p", "epsilon")
         freeze_inertia(self)
         if self.p > 0.5:
-            raise ValueError(f"p must be in (0, 1/2], got p={self.p}: on the surface z = 0 the "
-                             "ideal torque grows like |e|^(1 − 2p), unbounded for p > 1/2")
+            raise ValueError(
+                f"p must be in (0, 1/2], got p={self.p}: on the surface z = 0 the "
+                "ideal torque grows like |e|^(1 − 2p), unbounded for p > 1/2"
+            )
 
     @property
     def settling_bound(self) -> float:
@@ -130,5 +132,6 @@ def shaping_slope(x, t_c, pw, epsilon):
 @njit(inline="always", error_model="numpy")
 def _axis(t, e, e_dot, accel_ref, p):
     z = e_dot + shaping(e, p.t1, p.p)
-    return cascade_acceleration(accel_ref, e_dot, shaping_slope(e, p.t1, p.p, p.epsilon),
-                                shaping(z, p.t2, p.p))  # fmt: skip
+    return cascade_acceleration(
+        accel_ref, e_dot, shaping_slope(e, p.t1, p.p, p.epsilon), shaping(z, p.t2, p.p)
+    )

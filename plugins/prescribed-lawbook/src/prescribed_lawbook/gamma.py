@@ -94,8 +94,12 @@ def gamma_constant(alpha: float, beta: float, p: float, q: float, k: float) -> f
         raise ValueError(f"the exponents must satisfy kp < 1 < kq, got kp={k * p}, kq={k * q}")
     m_p = (1.0 - k * p) / (q - p)
     m_q = (k * q - 1.0) / (q - p)
-    return (math.gamma(m_p) * math.gamma(m_q) / (alpha**k * math.gamma(k) * (q - p))
-            * (alpha / beta) ** m_p)  # fmt: skip
+    return (
+        math.gamma(m_p)
+        * math.gamma(m_q)
+        / (alpha**k * math.gamma(k) * (q - p))
+        * (alpha / beta) ** m_p
+    )
 
 
 @ps.law(euler_singular=True)
@@ -139,10 +143,13 @@ class GammaPredefined:
         positive(self, "t1", "t2", "alpha", "beta", "p", "q", "k", "epsilon")
         freeze_inertia(self)
         if self.k * self.p < 0.5:
-            raise ValueError(f"k·p must be ≥ 1/2, got {self.k * self.p}: on the surface z = 0 "
-                             "the ideal torque grows like |e|^(2kp − 1), unbounded for kp < 1/2")
-        object.__setattr__(self, "gamma",
-                           gamma_constant(self.alpha, self.beta, self.p, self.q, self.k))
+            raise ValueError(
+                f"k·p must be ≥ 1/2, got {self.k * self.p}: on the surface z = 0 "
+                "the ideal torque grows like |e|^(2kp − 1), unbounded for kp < 1/2"
+            )
+        object.__setattr__(
+            self, "gamma", gamma_constant(self.alpha, self.beta, self.p, self.q, self.k)
+        )
 
     @property
     def settling_bound(self) -> float:
@@ -167,8 +174,13 @@ def shaping_slope(x, t_c, gamma, alpha, beta, pw, qw, kw):
     """dΦ_T/dx, 1/s, at |x| (the caller adds ε where Φ′ is infinite)."""
     a = np.abs(x)
     inner = alpha * a**pw + beta * a**qw
-    return (gamma / t_c * kw * inner ** (kw - 1.0)
-            * (alpha * pw * a ** (pw - 1.0) + beta * qw * a ** (qw - 1.0)))  # fmt: skip
+    return (
+        gamma
+        / t_c
+        * kw
+        * inner ** (kw - 1.0)
+        * (alpha * pw * a ** (pw - 1.0) + beta * qw * a ** (qw - 1.0))
+    )
 
 
 @njit(inline="always", error_model="numpy")

@@ -148,5 +148,8 @@ def time_scale(t, ts, min_time_to_go):
 def _axis(t, e, e_dot, accel_ref, p):
     rate, growth = time_scale(t, p.ts, p.min_time_to_go)
     a1 = p.a2 / (2.0 - p.a2)
-    return (accel_ref + growth * e_dot
-            - rate * rate * (p.k1 * sig(e, a1) + p.k2 * sig(e_dot / rate, p.a2)))  # fmt: skip
+    return (
+        accel_ref
+        + growth * e_dot
+        - rate * rate * (p.k1 * sig(e, a1) + p.k2 * sig(e_dot / rate, p.a2))
+    )
