@@ -30,8 +30,8 @@ KINDS = (*(kind for kind in BUILTIN if kind != "none"), "backstepping+eso", "smc
 def _vectorised(batch, method) -> bool:
     """Whether GCC reports the law's lane loop (``pr_law_lanes_vector``'s loop over lanes,
     not a loop inside it) as vectorised, in the library of the batch's first run."""
-    from prescribed.export.lane_backend import FLAGS, _key, _partitions, compiler
-    from prescribed.export.lanes import lane_source
+    from prescribed.sim.backends.lanes import FLAGS, _key, _partitions, compiler
+    from prescribed.sim.backends.lanes_source import lane_source
 
     key = _key(batch, method, _partitions(batch)[0][0])
     source = lane_source(*key)
@@ -79,9 +79,9 @@ def main(argv=None):
     import numpy as np
 
     import prescribed as ps
-    from prescribed.export.lane_backend import compiler
     from prescribed.scenario import load_scenario, packaged_scenario
     from prescribed.scenario.laws import build_controller
+    from prescribed.sim.backends.lanes import compiler
     from prescribed.sim.simulate import pack, run_packed
 
     if compiler() is None:

@@ -454,8 +454,8 @@ def main(argv=None):
     import numpy as np
 
     import prescribed as ps
-    from prescribed.export.lane_backend import run_lanes
     from prescribed.scenario import load_scenario, packaged_scenario
+    from prescribed.sim.backends.lanes import run_lanes
     from prescribed.sim.metrics import METRIC_NAMES
     from prescribed.sim.simulate import pack
 

@@ -8,7 +8,7 @@ Run: ``python benchmarks/bench_simulate.py`` (``--json FILE`` to save the figure
 
 The batch is timed on both loops in the same run: ``FixedStep(backend="numba")``, the
 scalar kernel, and the default ``"auto"``, which runs it on the lanes
-(:mod:`prescribed.export.lane_backend`: blocks of 8 runs in vectorised C). Targets for the
+(:mod:`prescribed.sim.backends.lanes`: blocks of 8 runs in vectorised C). Targets for the
 lanes on 2 cores: ≥ 30 M drone-steps/s, and ≥ 0.75× the SIMD C floor below.
 
 Targets: one 30 s, 1 kHz RK4 paper run in ≤ 15 ms after compilation and ≥ 300× the plain
@@ -17,7 +17,7 @@ loop; a batch of 1,000 at ≥ 5 M drone-steps/s; first result in a fresh process
 
 The C floor: the paper law exported to C (``prescribed export c``) inside a plain C RK4 +
 zero-order-hold loop of the same plant, reference and disturbance
-(:mod:`prescribed.export.loop`), built with ``-O3 -march=native``, timed in this same run:
+(``tests/support/c_loop.py``), built with ``-O3 -march=native``, timed in this same run:
 one run recording the trajectory, and the same 1,000-run batch with OpenMP over runs on all
 cores (``-fopenmp``; it computes max|z1| after ts per run, the simulator its full metrics).
 Targets: the simulator's single run ≤ 1.5× the C loop's time, its batch ≥ 1.0× the C batch's
@@ -96,7 +96,9 @@ def _c_floor(sc, x0, steps, repeat):
     from prescribed.control.registry import kind_of
     from prescribed.export import export_law
     from prescribed.export.build import CompileError, build
-    from prescribed.export.loop import loop_source
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository's tests/
+    from tests.support.c_loop import loop_source
 
     folder = Path(tempfile.mkdtemp(prefix="prescribed-c-floor-"))
     exported = export_law(sc.controller, kind_of(sc.controller))
@@ -161,7 +163,7 @@ def _c_floor(sc, x0, steps, repeat):
 def _simd_floor(sc, x0, steps):
     """Best of 3 times of the batch on the SIMD C floor (the lanes without checks/metrics)."""
     import prescribed as ps
-    from prescribed.export.lane_backend import run_lanes
+    from prescribed.sim.backends.lanes import run_lanes
     from prescribed.sim.simulate import pack
 
     batch = pack(
@@ -226,7 +228,7 @@ def main(argv=None):
     batch_result = batch()
     best_batch, _ = _best(batch, 3)
     lanes = simd_floor = None
-    from prescribed.export.lane_backend import compiler
+    from prescribed.sim.backends.lanes import compiler
 
     if compiler() is not None:
         lane_result = batch("lanes")  # builds the lane library, or loads it from the cache

@@ -147,7 +147,7 @@ def main(argv=None):
 def _simd_floor(sc, x0, steps):
     """Seconds of one call of the SIMD C floor on ``x0`` (None without a C compiler)."""
     import prescribed as ps
-    from prescribed.export.lane_backend import LaneError, compiler, run_lanes
+    from prescribed.sim.backends.lanes import LaneError, compiler, run_lanes
     from prescribed.sim.simulate import pack
 
     if compiler() is None:

@@ -13,7 +13,7 @@ namespace per page, in a fresh working folder, with ``MPLBACKEND=Agg``:
   before it printed; this tool rewrites it, the test does not compare it.
 
 Figures the page shows as ``![...](figures/NAME.png)`` must be written by its
-code into ``figures/`` of the working folder. ``tests/docs/test_tutorials.py``
+code into ``figures/`` of the working folder. ``tests/integration/test_tutorials.py``
 runs every page this way and checks its outcome; this tool does the same and
 then copies the figures into ``docs/tutorials/figures/`` and the output into the
 page (``docs/make_docs.sh`` calls it)::

@@ -5,8 +5,6 @@ prescribed-time backstepping law (eqs. 17, 21), a fast compiled simulator, and
 tools to reproduce and test the paper's Section IV claims.
 """
 
-from importlib import metadata as _metadata
-
 from ._from_plant import from_plant
 from .control import (
     CONTROLLERS,
@@ -33,7 +31,6 @@ from .control import (
     law,
     with_observer,
 )
-from .export import lane_backend as _lane_backend  # noqa: F401  (registers backend "lanes")
 from .model.actuators import IdealActuator, RotorActuator
 from .model.disturbances import NO_DISTURBANCE, BandLimitedNoise, Disturbance, DisturbanceInput
 from .model.plant import PAPER_INERTIA, Plant, PlantModel
@@ -43,15 +40,14 @@ from .model.rotors import RotorParams
 from .model.sensors import Sensors
 from .model.signals import Constant, Sinusoid
 from .model.waypoints import SmoothSteps, Waypoints
+from .provenance import package_version
+from .sim.backends import lanes as _lanes  # noqa: F401  (registers backend "lanes")
 from .sim.integrators import RK4, TABLEAUS, Tableau
 from .sim.metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .sim.result import TRAJECTORY_COLUMNS, SimResult, Status
 from .sim.simulate import Adaptive, FixedStep, simulate
 
-try:  # the version lives in pyproject.toml only
-    __version__ = _metadata.version("prescribed")
-except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0+unknown"
+__version__ = package_version()  # the version lives in pyproject.toml only
 
 __all__ = [
     "CONTROLLERS",

@@ -232,7 +232,7 @@ def _lanes_agree(law: object, plant: Plant) -> None:
     """The law's lane translation computes what its numba entry computes (the check run
     before a batch goes on the lanes); skipped without a C compiler, or when the law is
     outside what the lanes translate (its batches then run on the numba kernel)."""
-    from .export import lane_backend
+    from .sim.backends import lanes as lane_backend
     from .sim.metrics import MetricSpec
     from .sim.simulate import FixedStep, pack
 
@@ -316,4 +316,50 @@ def check_law(
     _lanes_agree(law, plant or Plant())
 
 
-__all__ = ["LawCheckError", "check_law", "describe", "evaluate"]
+def sample_driver(prefix: str, memory_size: int) -> str:
+    """C source of ``pr_samples``, for checking an exported law against the Python law.
+
+    Compiled beside the files of :func:`prescribed.export.export_law` (prefix
+    ``prefix``), it steps the law over n samples with its memory carried along,
+    so that a test calls it through :mod:`ctypes` and compares τ with
+    :func:`evaluate` at the same samples (as the package's own export tests do).
+
+    ``pr_samples(n, t, x, ref, tau, memory)`` reads t (n), x (n × 6), ref (n × 9) as
+    doubles and writes τ (n × 3) and the memory after each call (n × memory_size).
+    """
+    copy = (
+        f"        for (j = 0; j < {memory_size}; ++j) {{\n"
+        f"            memory[{memory_size} * k + j] = s.memory[j];\n        }}\n"
+        if memory_size
+        else "        (void)memory;\n"
+    )
+    return f"""#include "{prefix}.h"
+
+void pr_samples(long n, const double *t, const double *x, const double *ref, double *tau,
+                double *memory);
+
+void pr_samples(long n, const double *t, const double *x, const double *ref, double *tau,
+                double *memory)
+{{
+    {prefix}_state s;
+    long k;
+    int j;
+    {prefix}_init(&s, &{prefix}_defaults);
+    for (k = 0; k < n; ++k) {{
+        prescribed_real xr[6], rr[9], tr[3];
+        for (j = 0; j < 6; ++j) {{
+            xr[j] = (prescribed_real)x[6 * k + j];
+        }}
+        for (j = 0; j < 9; ++j) {{
+            rr[j] = (prescribed_real)ref[9 * k + j];
+        }}
+        {prefix}_step(&s, &{prefix}_defaults, (prescribed_real)t[k], xr, rr, tr);
+        for (j = 0; j < 3; ++j) {{
+            tau[3 * k + j] = tr[j];
+        }}
+{copy}    }}
+}}
+"""
+
+
+__all__ = ["LawCheckError", "check_law", "describe", "evaluate", "sample_driver"]

@@ -8,7 +8,7 @@ import pytest
 import scipy.linalg
 from scipy.integrate import solve_ivp
 
-from prescribed.control.observers import (
+from prescribed.control.disturbance_observers import (
     OBSERVER_MEMORY,
     ObserverKind,
     eso_gains,

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from prescribed.control.law import ENTRY_TYPE, compiled_law, deadline_of
 from prescribed.export import export_law
-from prescribed.export.build import build, compiler, sample_driver
+from prescribed.export.build import build, compiler
+from prescribed.testing import sample_driver
 
 from prescribed_lawbook import ArctanPredefined, GammaPredefined, TimeScaledFiniteTime
 

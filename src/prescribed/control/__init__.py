@@ -6,11 +6,11 @@
 
 from .backstepping import Backstepping
 from .cascade_pid import CascadePID
+from .disturbance_observers import ObserverKind
 from .finite_time import FiniteTime
 from .fixed_time import FixedTime
 from .law import LawError, deadline_of, is_law, law, require_law
-from .observed import with_observer
-from .observers import ObserverKind
+from .observer_attachment import with_observer
 from .open_loop import ZeroTorque
 from .paper_ppt import AfterTs, PaperPPT
 from .predefined_time import PredefinedTime

@@ -149,11 +149,13 @@ def require_law(obj: _Obj, what: str = "controller") -> _Obj:
 
 def spec_of(obj: object) -> LawSpec:
     """The :class:`LawSpec` of a law instance."""
-    return class_spec(type(require_law(obj)))
+    return spec_of_class(type(require_law(obj)))
 
 
-def class_spec(cls: type) -> LawSpec:
-    """The :class:`LawSpec` of a class registered with :func:`law` (KeyError otherwise)."""
+def spec_of_class(cls: type) -> LawSpec:
+    """The :class:`LawSpec` of a class registered with :func:`law` (TypeError otherwise)."""
+    if not (isinstance(cls, type) and "__prescribed_law__" in cls.__dict__):
+        raise TypeError(f"expected a class registered with @prescribed.law, got {cls!r}")
     return cast(LawSpec, LAW.spec_of(cls))
 
 
@@ -289,7 +291,6 @@ __all__ = [
     "LawError",
     "LawSpec",
     "call_law",
-    "class_spec",
     "compiled_law",
     "deadline_of",
     "describe",
@@ -297,5 +298,6 @@ __all__ = [
     "law",
     "require_law",
     "spec_of",
+    "spec_of_class",
     "where",
 ]

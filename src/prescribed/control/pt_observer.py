@@ -1,8 +1,8 @@
 """A prescribed-time law that keeps its promise under the printed disturbance.
 
 ``PTObserver`` is the bounded-gain time-varying scaling law of
-:mod:`.pt_scaling` with the extended state observer of :mod:`.observers`
-attached (:func:`.observed.with_observer`)::
+:mod:`.pt_scaling` with the extended state observer of :mod:`.disturbance_observers`
+attached (:func:`.observer_attachment.with_observer`)::
 
     f̂   = ESO of order 3 on h = Jω, bandwidth a        (f: every unmodelled torque)
     κ    = h / max(ts − t, δ) before ts, h/δ after       (bounded: κ ≤ h/δ)
@@ -44,7 +44,7 @@ Defaults, for the paper's vehicle (J = diag(0.039, 0.039, 0.071) kg·m²,
 
 from __future__ import annotations
 
-from .observed import with_observer
+from .observer_attachment import with_observer
 from .pt_scaling import AfterDeadline, PTScaling
 
 PTObserver = with_observer(

@@ -5,7 +5,7 @@ name registered by an installed package under the entry-point group
 ``prescribed.controllers`` (``name = "package.module:Class"``), or
 ``"module:Class"``, imported from the scenario file's folder, then the
 working directory. Any of these with ``+eso`` or ``+ndo`` appended names the
-same law with a disturbance observer attached (:mod:`.observed`).
+same law with a disturbance observer attached (:mod:`.observer_attachment`).
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ from typing import Any
 from .._messages import one_line
 from .backstepping import Backstepping
 from .cascade_pid import CascadePID
+from .disturbance_observers import ObserverKind
 from .finite_time import FiniteTime
 from .fixed_time import FixedTime
 from .law import require_law
-from .observed import inner_law, with_observer
-from .observers import ObserverKind
+from .observer_attachment import inner_law, with_observer
 from .open_loop import ZeroTorque
 from .paper_ppt import PaperPPT
 from .predefined_time import PredefinedTime

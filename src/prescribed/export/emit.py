@@ -55,7 +55,7 @@ def export_law(law, kind: str) -> Exported:
         If the law's ``torque`` uses a construct outside the translated subset; the
         message names the law, the file and line, and the construct.
     """
-    from .. import __version__
+    from ..provenance import package_version
 
     cls = type(law)
     spec = spec_of(law)
@@ -71,14 +71,14 @@ def export_law(law, kind: str) -> Exported:
         "cls": cls.__name__,
         "qualname": cls.__qualname__,
         "kind": kind,
-        "version": __version__,
+        "version": package_version(),
         "guard": f"{upper}_H",
         "upper": upper,
         "memory": spec.memory_size,
         "pad": " " * len(f"void {prefix}_step("),
     }
     header = HEADER.format(
-        codes=_codes(law, prefix, program),
+        codes=_enum_codes(law, prefix, program),
         fields=_fields(law, layout, program),
         state=_state(spec.memory_size),
         **values,
@@ -142,7 +142,7 @@ def _fields(law, layout, program) -> str:
     return "\n".join(lines)
 
 
-def _codes(law, prefix, program) -> str:
+def _enum_codes(law, prefix, program) -> str:
     out = []
     for f in dataclasses.fields(law):
         value = getattr(law, f.name)

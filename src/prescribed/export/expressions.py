@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 
-from .kinds import BOOL_T, INT_T, REAL, REAL_T, Arr, Py, Record, Scalar, Tup, Val, unify
+from .c_types import BOOL_T, INT_T, REAL, REAL_T, Arr, Py, Record, Scalar, Tup, Val, unify
 from .library import HELPERS, MATH, PYTHON_BUILTINS
 
 
@@ -57,7 +57,7 @@ def literal(value) -> Val:
     return Val(REAL_T, text, const=v)
 
 
-def describe(obj) -> str:
+def object_name(obj) -> str:
     """A short name for a Python object in a message."""
     module = getattr(obj, "__module__", None) or ""
     name = getattr(obj, "__qualname__", None) or getattr(obj, "__name__", None)
@@ -128,7 +128,7 @@ class ExpressionMixin:
                 value = getattr(base.const, node.attr)
             except AttributeError:
                 raise SubsetError(
-                    node, f"{describe(base.const)}.{node.attr}, which does not exist"
+                    node, f"{object_name(base.const)}.{node.attr}, which does not exist"
                 ) from None
             return self.python_value(value, node)
         raise SubsetError(node, f"the attribute .{node.attr} of {_kind(base)}")
@@ -425,11 +425,13 @@ class ExpressionMixin:
             raise SubsetError(node, f"a call of {_kind(fn)}")
         obj = fn.const
         if obj in _ALLOCATE:
-            raise SubsetError(node, f"{describe(obj)}() other than as the value of an assignment")
+            raise SubsetError(
+                node, f"{object_name(obj)}() other than as the value of an assignment"
+            )
         if _translated_function(obj):
             return self.call_function(obj, node)
         if node.keywords:
-            raise SubsetError(node, f"keyword arguments to {describe(obj)}")
+            raise SubsetError(node, f"keyword arguments to {object_name(obj)}")
         args = [self.expr(a) for a in node.args]
         if all(a.known for a in args) and _foldable(obj):
             try:
@@ -441,8 +443,8 @@ class ExpressionMixin:
     def builtin_call(self, obj, args, node):
         for a, n in zip(args, node.args, strict=True):
             if not isinstance(a.type, Scalar):
-                raise SubsetError(n, f"{_kind(a)} passed to {describe(obj)}")
-        name = describe(obj)
+                raise SubsetError(n, f"{_kind(a)} passed to {object_name(obj)}")
+        name = object_name(obj)
         reals = [a.c for a in args]
         if isinstance(obj, np.ufunc) and any(a.type == BOOL_T for a in args):
             raise SubsetError(
@@ -567,7 +569,7 @@ def _kind(v: Val) -> str:
         return f"a {t.ndim}-d array"
     if isinstance(t, Record):
         return "the parameter record"
-    return describe(v.const)
+    return object_name(v.const)
 
 
 _NAMES = {

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from ..blocks.layout import enum_code
-from ..control.observed import inner_law
+from ..control.observer_attachment import inner_law
 
 
 def _doc(obj) -> str:
@@ -25,7 +25,7 @@ def _equations(cls) -> str:
             + _block(_doc(sys.modules[cls.__module__]) or _doc(cls))
         )
         parts.append(f"### The law: {inner.__name__}\n\n" + _block(_law_text(inner)))
-        from ..control import observers
+        from ..control import disturbance_observers as observers
 
         parts.append("### The observer\n\n" + _block(_doc(observers)))
     else:

@@ -22,8 +22,8 @@ import math
 import re
 import textwrap
 
+from .c_types import BOOL_T, INT_T, REAL, REAL_T, Arr, Py, Record, Scalar, Tup, Val, tuple_of, unify
 from .expressions import ExpressionMixin, SubsetError, kind_name, literal
-from .kinds import BOOL_T, INT_T, REAL, REAL_T, Arr, Py, Record, Scalar, Tup, Val, tuple_of, unify
 from .library import reserved
 
 _ALLOC_NAMES = ("empty", "zeros", "ones", "eye")

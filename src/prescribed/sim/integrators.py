@@ -1,7 +1,7 @@
 """Explicit Runge-Kutta methods as Butcher tableaus (data only).
 
-The loop's stepper (:func:`prescribed.sim.kernel._rk_step`, and the lanes' C
-loop) integrates with any tableau here; tests check each method's observed
+The stepper that uses them lives with the loop (:func:`prescribed.sim.kernel._rk_step`,
+and the lanes' C loop); it integrates with any tableau here; tests check each method's observed
 order on a problem with a known solution.
 """
 

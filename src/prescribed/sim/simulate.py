@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike
 
 from .._from_plant import bind
 from ..blocks.layout import enum_code, records, stack_rows
-from ..control.law import CompiledLaw, class_spec, compiled_law, deadline_of, require_law
+from ..control.law import CompiledLaw, compiled_law, deadline_of, require_law, spec_of_class
 from ..model.actuators import IDEAL_ACTUATOR, IdealActuator, RotorActuator
 from ..model.disturbances import NO_DISTURBANCE, Disturbance
 from ..model.plant import Plant, PlantModel
@@ -80,9 +80,10 @@ class FixedStep:
     backend : {"auto", "numba", "lanes"}
         Which loop runs a batch. ``"auto"`` (the default): the lanes when they
         cover the batch, else the kernel. ``"lanes"``: blocks of 8 runs in lock
-        step in vectorised C (:mod:`prescribed.export.lane_backend`), for
-        metrics-only runs of an ideal actuator and perfect sensors; raises when
-        the batch is outside what it covers. ``"numba"``: the compiled scalar
+        step in vectorised C (:mod:`prescribed.sim.backends.lanes`), for
+        metrics-only runs (ideal actuator or rotors, sensor delay and noise:
+        :func:`~prescribed.sim.backends.lanes.lane_support` says what they
+        cover); raises when the batch is outside what it covers. ``"numba"``: the compiled scalar
         kernel (:mod:`prescribed.sim.kernel`). Recorded runs always run on the
         kernel. A run's result does not depend on the batch it is in, on either
         loop; the two loops agree to about 1e-12 relative, not bit for bit
@@ -141,7 +142,7 @@ class PackedBatch:
     @property
     def entries(self) -> Entries:
         """The entry-point addresses the kernel calls, and whether the law is singular."""
-        singular = int(class_spec(self.law.cls).euler_singular)
+        singular = int(spec_of_class(self.law.cls).euler_singular)
         return Entries(self.law.address, self.reference.address, self.disturbance.address, singular)
 
     @property
@@ -345,7 +346,7 @@ def register_backend(name: str, width: int, support, run) -> None:
     """Make a batch loop available to :func:`run_packed` under ``name``.
 
     The simulator knows no backend but its own kernel: a module above it (the lanes,
-    :mod:`prescribed.export.lane_backend`, imported with the package) registers itself.
+    :mod:`prescribed.sim.backends.lanes`, imported with the package) registers itself.
     """
     _BACKENDS[name] = BatchBackend(int(width), support, run)
 
@@ -360,7 +361,7 @@ def backend_for(batch: PackedBatch, method: FixedStep) -> tuple[str, str | None]
         return "numba", None
     lanes = _BACKENDS.get("lanes")
     if lanes is None:
-        reason = "the lane backend is not loaded (prescribed.export.lane_backend registers it)"
+        reason = "the lane backend is not loaded (prescribed.sim.backends.lanes registers it)"
     else:
         reason = lanes.support(batch, method)
     if reason is None:

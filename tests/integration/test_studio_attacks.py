@@ -17,7 +17,7 @@ import time
 
 import pytest
 
-from .conftest import have, require
+from tests.requirements import have, require
 
 TIME_LIMIT = 15.0
 BODY_TIMEOUT = 1.0

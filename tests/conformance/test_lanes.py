@@ -19,8 +19,8 @@ import pytest
 import prescribed as ps
 from prescribed._jit import jit
 from prescribed.control.registry import BUILTIN
-from prescribed.export.lane_backend import compiler, lane_support, run_lanes
 from prescribed.scenario import load_scenario, packaged_scenario
+from prescribed.sim.backends.lanes import compiler, lane_support, run_lanes
 from prescribed.sim.metrics import METRIC_NAMES
 from prescribed.sim.simulate import backend_for, pack, run_packed
 from tests.requirements import require
@@ -261,7 +261,7 @@ def _listy_law(tmp_path, monkeypatch):
 
 
 def test_no_compiler_falls_back(monkeypatch):
-    import prescribed.export.lane_backend as lanes
+    import prescribed.sim.backends.lanes as lanes
 
     monkeypatch.setattr(lanes, "compiler", lambda: None)
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
@@ -348,7 +348,7 @@ def test_a_compiler_that_refuses_gccs_flags_builds_the_portable_lanes(tmp_path, 
     as clang refuses -fdisable-tree-sincos) still builds the lanes, with the same results."""
     import shutil
 
-    import prescribed.export.lane_backend as lanes
+    import prescribed.sim.backends.lanes as lanes
 
     gcc = shutil.which("gcc")
     require(gcc is not None, "the wrapper needs gcc: apt-get install gcc")
@@ -401,7 +401,7 @@ def _observer_variants():
     batch, but four integer-field values and so four lane libraries."""
     import dataclasses
 
-    from prescribed.control.observers import ObserverKind
+    from prescribed.control.disturbance_observers import ObserverKind
     from prescribed.scenario.laws import build_controller
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
@@ -436,7 +436,7 @@ def test_lanes_that_must_recompute_the_observer_agree_with_the_kernel_beside_tho
     whose memory holds them for 0.5 ms (zeros otherwise) recompute them at the first
     period: in one block, the lanes that leave the vector pass for that step and those
     that stay in it each match the kernel, and the bits each has alone."""
-    from prescribed.control import observers as obs
+    from prescribed.control import disturbance_observers as obs
 
     variants = _observer_variants()
     x0 = _states(rng, 16)
@@ -476,7 +476,7 @@ def _cubed(x):
 
 
 def _translated(lanes: bool) -> list[str]:
-    from prescribed.export.kinds import INT_T, REAL_T, Arr, Val
+    from prescribed.export.c_types import INT_T, REAL_T, Arr, Val
     from prescribed.export.translate import Program
 
     program = Program("t", "t", (), lanes=lanes)
@@ -530,7 +530,7 @@ def test_small_integer_fields_are_compiled_in_and_large_ones_read_whatever_the_b
     ±SPECIALISED_RANGE are compiled in, larger ones share the library that reads them
     as columns. So a run has the same bits alone as in any batch, and agrees with the
     kernel either way."""
-    from prescribed.export.lane_backend import SPECIALISED_RANGE, _partitions
+    from prescribed.sim.backends.lanes import SPECIALISED_RANGE, _partitions
     from prescribed.sim.simulate import stack
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
@@ -589,8 +589,8 @@ def _advance(memory, step):
 def test_a_loop_waiting_on_a_deferred_helper_keeps_the_helper_in_the_vector_pass():
     """Deferring ``_advance`` would leave ``while (memory[0] < t)`` spinning in the vector
     pass (the flag is raised, memory never moves): nothing is deferred then."""
-    from prescribed.export.lane_backend import _key, _partitions
-    from prescribed.export.lanes import lane_source
+    from prescribed.sim.backends.lanes import _key, _partitions
+    from prescribed.sim.backends.lanes_source import lane_source
 
     sc = load_scenario(packaged_scenario("paper-ts6-accel"))
     batch = pack(

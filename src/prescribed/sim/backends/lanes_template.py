@@ -1,8 +1,9 @@
-"""The fixed C text of the lane loop (see :mod:`prescribed.export.lanes`).
+"""The fixed C text of the lane loop (see :mod:`.lanes_source`).
 
-It mirrors :func:`prescribed.sim.kernel.run_one` for an ideal actuator, perfect
-sensors and no recorded rows, and :mod:`prescribed.sim.metrics` operation for
-operation; the ``PR_*`` macros are defined by the generated part above it.
+It mirrors :func:`prescribed.sim.kernel.run_one` without recorded rows (the
+ideal actuator or rotors, sensor delay and noise, as :mod:`.lanes` says), and
+:mod:`prescribed.sim.metrics`, operation for operation; the ``PR_*`` macros are
+defined by the generated part above it.
 """
 
 LOOP = r"""

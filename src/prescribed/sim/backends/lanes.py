@@ -5,7 +5,7 @@ vectorises neither the calls to sin, cos and exp nor a loop with the law's
 branches in it, and a polynomial sin/cos/exp of our own would be a second
 implementation of the math library to keep accurate. The export translator
 already turns a law's ``torque`` and its helpers into C99 (one source of
-truth); GCC vectorises the lane loops around them (:mod:`.lanes` says what
+truth); GCC vectorises the lane loops around them (:mod:`.lanes_source` says what
 that takes), if-converting the law's branches and calling glibc's vector math
 library (libmvec, within 4 ulp) for sin, cos and exp: AVX-512 where the CPU
 has it, AVX2 or SSE otherwise, and plain scalar code with any other compiler
@@ -26,14 +26,14 @@ Before a batch runs on the lanes, the law's lane translation is checked against 
 numba entry (:func:`lane_support`): the same calls, through ``pr_law_steps`` of the
 library the batch would run, for a few of the batch's parameter records, on random
 states and times both sides of the deadline, memory carried over a few steps
-(:mod:`.agreement`). Where they disagree the batch runs on the numba kernel and a
+(:mod:`prescribed.export.agreement`). Where they disagree the batch runs on the numba kernel and a
 :class:`LaneFallbackWarning` says why, in one line naming the law and the worst
 difference. The verdict is kept per library and records, so the check runs once.
 
 Accuracy: the arithmetic is the kernel's, operation for operation; only the
 vector math differs from the scalar libm by a few ulp, so results are not
 bit-identical to the Numba kernel. Over the paper scenario and 1,000 random
-initial states (``tests/sim/test_lanes.py``) the largest relative difference
+initial states (``tests/conformance/test_lanes.py``) the largest relative difference
 of the final states and of the continuous metrics is below 1e-9 (measured
 about 1e-12); statuses are equal. Metrics that are thresholds of the error
 (``settling_time``, ``reach_time``) are equal except where e_k lies within
@@ -58,11 +58,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..blocks.layout import enum_code
-from ..control.law import class_spec
-from ..model.plant import PlantModel
-from ..sim.simulate import register_backend
-from .lanes import WIDTH
+from ...blocks.layout import enum_code
+from ...control.law import spec_of_class
+from ...model.plant import PlantModel
+from ..simulate import register_backend
+from .lanes_source import WIDTH
 
 #: Flags of the lane library. ``-fno-math-errno`` lets GCC call sin, cos and exp
 #: unconditionally and in vector form (it changes no result, only errno);
@@ -139,7 +139,7 @@ class _Job(ctypes.Structure):
 
 def compiler() -> str | None:
     """The C compiler the lanes are built with (``$CC``, else ``cc``), or None."""
-    from .build import compiler as find
+    from ...export.build import compiler as find
 
     return find()
 
@@ -221,7 +221,7 @@ def _deadline(batch, i: int) -> float:
 
 
 def _check(law, lib, cases) -> str | None:
-    from .agreement import check_inputs, describe_difference, numba_steps
+    from ...export.agreement import check_inputs, describe_difference, numba_steps
 
     rng = np.random.default_rng(20261220)
     for record, deadline in cases:
@@ -312,7 +312,7 @@ SPECIALISED_RANGE = 8
 
 def _key(batch, method, constants=()):
     quaternion = int(batch.inputs.plant["model"][0]) == _QUATERNION
-    singular = bool(class_spec(batch.law.cls).euler_singular)
+    singular = bool(spec_of_class(batch.law.cls).euler_singular)
     return (
         batch.law,
         batch.reference,
@@ -339,8 +339,8 @@ def _library(
     constants=(),
     floor=False,
 ):
-    from .lanes import lane_source
-    from .translate import ExportError
+    from ...export.translate import ExportError
+    from .lanes_source import lane_source
 
     try:
         source = lane_source(
@@ -366,9 +366,9 @@ def _machine() -> str:
     return f"{cc}\n{version}\n{platform.machine()}\n{cpu}"
 
 
-def cache_folder() -> Path:
+def library_folder() -> Path:
     """Where built lane libraries are kept (beside the compiled-code cache)."""
-    from .._jit import cache_folder as numba_folder
+    from ..._jit import cache_folder as numba_folder
 
     return numba_folder().parent / "lanes"
 
@@ -379,7 +379,7 @@ def _build(source: str):
     Each flag set has its own cached file, so a portable build left by a failed GCC
     build does not stand in for GCC's next time.
     """
-    folder = cache_folder()
+    folder = library_folder()
     machine = _machine()
     failure = None  # the first compiler error, GCC's flags'
     for flags in (FLAGS, PORTABLE_FLAGS):
@@ -418,7 +418,7 @@ def _build(source: str):
 
 
 def _c_records(rows, layout):
-    """The per-run records of ``layout`` as :func:`prescribed.export.lanes.struct`'s C structs."""
+    """The per-run records of ``layout`` as the C structs of :func:`.lanes_source.struct`."""
     source = np.ascontiguousarray(rows).view(layout.dtype).reshape(-1)
     target = np.dtype(
         [
@@ -465,7 +465,7 @@ def run_lanes(
         by one (NaN or inf after a non-finite state; the kernel's last row is the
         instant before).
     """
-    from ..sim.metrics import METRIC_NAMES
+    from ..metrics import METRIC_NAMES
 
     if threads is None:
         import numba
@@ -530,10 +530,10 @@ __all__ = [
     "WIDTH",
     "LaneError",
     "LaneFallbackWarning",
-    "cache_folder",
     "compiler",
     "lane_steps",
     "lane_support",
+    "library_folder",
     "run_lanes",
 ]
 

@@ -12,8 +12,7 @@ from prescribed.studio import catalogue  # noqa: E402
 from prescribed.studio.app import json_depth  # noqa: E402
 from prescribed.studio.documents import PageError  # noqa: E402
 from prescribed.studio.worker import StoppedError, Worker, _resident_bytes  # noqa: E402
-
-from .conftest import have, require  # noqa: E402
+from tests.requirements import have, require  # noqa: E402
 
 STATE = {"base": {"scenario": "paper-ts6-accel"}}
 

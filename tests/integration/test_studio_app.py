@@ -14,8 +14,7 @@ import prescribed
 from prescribed import cli
 from prescribed.scenario import load_scenario, parse_scenario, shipped_scenarios
 from prescribed.studio.runs import MAX_POINTS, initial_states
-
-from .conftest import have, require
+from tests.requirements import have, require
 
 BASE = {"scenario": "paper-ts6-accel"}
 

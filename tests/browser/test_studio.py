@@ -29,8 +29,7 @@ from prescribed.errors import ScenarioError
 from prescribed.scenario import load_scenario, parse_scenario, read_document, shipped_scenarios
 from prescribed.sim.simulate import step_count
 from prescribed.studio.runs import MAX_POINTS
-
-from .conftest import have, require
+from tests.requirements import have, require
 
 CHROMIUM = os.environ.get("PRESCRIBED_CHROMIUM", "/usr/bin/chromium")
 ARGS = [

@@ -14,13 +14,13 @@ import prescribed as ps
 from prescribed.control.law import compiled_law
 from prescribed.export import ExportError, export_law
 from prescribed.export.agreement import check_inputs, describe_difference, numba_steps
-from prescribed.export.build import build, compiler, sample_driver
-from prescribed.export.lane_backend import _key, _library, lane_steps, lane_support
+from prescribed.export.build import build, compiler
 from prescribed.scenario import load_scenario, packaged_scenario
+from prescribed.sim.backends.lanes import _key, _library, lane_steps, lane_support
 from prescribed.sim.simulate import pack
+from prescribed.testing import sample_driver
 from tests.requirements import require
-
-from . import semantics_laws
+from tests.support import semantics_laws
 
 
 @pytest.fixture(autouse=True)
@@ -153,9 +153,9 @@ def test_a_power_python_makes_complex_is_refused_in_one_line(tmp_path, monkeypat
 def test_a_lane_translation_that_disagrees_runs_the_batch_on_numba_and_says_why(monkeypatch):
     """The check before a batch: were ``p.kp or 1.0`` written ``p->kp || 1.0`` again, the
     batch would run on the numba kernel, with one line naming the law and the difference."""
-    from prescribed.export import lane_backend
+    from prescribed.export.c_types import BOOL_T, Val
     from prescribed.export.expressions import ExpressionMixin
-    from prescribed.export.kinds import BOOL_T, Val
+    from prescribed.sim.backends import lanes as lane_backend
     from prescribed.sim.simulate import backend_for, run_packed
 
     def as_c(self, node, values):  # C's || and &&: 1 or 0, not an operand
@@ -183,9 +183,9 @@ def test_a_lane_translation_that_disagrees_runs_the_batch_on_numba_and_says_why(
 
 
 def test_check_law_holds_the_lane_translation_against_numba(monkeypatch):
-    from prescribed.export import lane_backend
+    from prescribed.export.c_types import BOOL_T, Val
     from prescribed.export.expressions import ExpressionMixin
-    from prescribed.export.kinds import BOOL_T, Val
+    from prescribed.sim.backends import lanes as lane_backend
     from prescribed.testing import LawCheckError, check_law
 
     law = semantics_laws.OrGain()

@@ -1,4 +1,4 @@
-"""A flight in the studio page, in headless Chromium (as tests/studio/test_studio_browser.py):
+"""A flight in the studio page, in headless Chromium (as tests/browser/test_studio.py):
 the 3-D path is drawn on its canvas and dragging turns it; a position gain re-flies; the
 downloaded TOML flies to the page's metrics.
 
@@ -18,9 +18,7 @@ import numpy as np
 import pytest
 
 from prescribed.scenario import parse_scenario, shipped_scenarios
-
-from .conftest import have, require
-from .test_studio_browser import (
+from tests.browser.test_studio import (
     ARGS,
     CHROMIUM,
     FIRST_DRAW_TIMEOUT_MS,
@@ -28,6 +26,7 @@ from .test_studio_browser import (
     wait_redraw,
     wait_until,
 )
+from tests.requirements import have, require
 
 SCENARIO = shipped_scenarios()["flight-circle-crazyflie"]
 # Pixels of the path canvas that are not white, and a checksum of them all.

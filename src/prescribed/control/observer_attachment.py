@@ -1,4 +1,4 @@
-"""A law with a disturbance observer attached: τ = τ_law − f̂ (see :mod:`.observers`).
+"""A law with a disturbance observer attached: τ = τ_law − f̂ (see :mod:`.disturbance_observers`).
 
 Any law accepts this compensation term, because every law's torque enters
 eq. (1) beside the disturbance: with J ω̇ = −ω×Jω + τ + f, subtracting the
@@ -30,8 +30,8 @@ import numpy as np
 from .._checks import enum_member, inertia_matrix, positive_scalar
 from .._from_plant import from_plant, is_from_plant
 from ..blocks.entry import jit_options
-from .law import class_spec, law, torque_function
-from .observers import ESO_ORDERS, OBSERVER_MEMORY, ObserverKind, estimate, record
+from .disturbance_observers import ESO_ORDERS, OBSERVER_MEMORY, ObserverKind, estimate, record
+from .law import law, spec_of_class, torque_function
 
 #: The observer's parameters, as fields of every observed law.
 OBSERVER_FIELDS = ("observer", "observer_order", "observer_bandwidth", "observer_lag")
@@ -136,7 +136,7 @@ def with_observer(
         "__post_init__": post_init,
         "__reduce__": reduce,
         "__doc__": doc
-        or f"{law_cls.__name__} with a disturbance observer (see prescribed.control.observed).",
+        or f"{law_cls.__name__} with a disturbance observer (see prescribed.with_observer).",
     }
     made = dataclasses.make_dataclass(
         title, extra, bases=(law_cls,), frozen=True, eq=False, namespace=namespace
@@ -198,13 +198,6 @@ def _torque(law_cls, compiled: bool, shared_inertia: bool):
 
 def _rebuild(law_cls, kind, name, defaults, values):
     return with_observer(law_cls, kind, name=name, defaults=defaults)(**values)
-
-
-def spec_of_class(cls):
-    """The LawSpec of a law class (TypeError if it is not one)."""
-    if not (isinstance(cls, type) and "__prescribed_law__" in cls.__dict__):
-        raise TypeError(f"with_observer needs a class registered with @prescribed.law, got {cls!r}")
-    return class_spec(cls)
 
 
 def _place(made, law_cls, name, kind, defaults_key):

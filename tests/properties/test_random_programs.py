@@ -20,9 +20,8 @@ from hypothesis import strategies as st
 from prescribed.control.law import compiled_law
 from prescribed.export.agreement import check_inputs, describe_difference, numba_steps
 from prescribed.export.build import compiler
+from tests.conformance.test_c_translation import exported_steps
 from tests.requirements import require
-
-from .test_translation_semantics import exported_steps
 
 
 @pytest.fixture(autouse=True)

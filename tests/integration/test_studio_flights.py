@@ -13,9 +13,8 @@ from prescribed import cli
 from prescribed.scenario import parse_scenario, read_document, shipped_scenarios
 from prescribed.studio.documents import MAX_UPLOAD_BYTES, toml_text
 from prescribed.studio.runs import MAX_POINTS
-
-from .conftest import have, require
-from .test_app import client  # noqa: F401  (the module's own test client)
+from tests.integration.test_studio_app import client  # noqa: F401  (the module's own test client)
+from tests.requirements import have, require
 
 CIRCLE, PX4 = {"scenario": "flight-circle-crazyflie"}, {"scenario": "flight-circle-px4"}
 

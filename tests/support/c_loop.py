@@ -4,18 +4,18 @@ It integrates the Euler-angle plant of eqs. (1)-(2) exactly as the simulator's
 fixed-step loop does (same tableau, same order of operations): the plant's
 right-hand side, the reference and the disturbance are translated from their
 Python source like the law. Used to check the exported law in closed loop and
-to time it (``benchmarks/bench_simulate.py``); not part of an exported library.
+to time it (``benchmarks/bench_simulate.py``); not part of the package.
 """
 
 from __future__ import annotations
 
 import inspect
 
-from ..blocks.layout import layout_of
-from ..model.attitude import rigid_body_rhs
-from .emit import _defaults, _fields
-from .kinds import REAL_T, Arr, Record, Tup, Val
-from .translate import ExportError, Program
+from prescribed.blocks.layout import layout_of
+from prescribed.export.c_types import REAL_T, Arr, Record, Tup, Val
+from prescribed.export.emit import _defaults, _fields
+from prescribed.export.translate import ExportError, Program
+from prescribed.model.attitude import rigid_body_rhs
 
 _LOOP = """
 /* The loop: RK4 with the torque held over each control period, as prescribed.sim.kernel. */

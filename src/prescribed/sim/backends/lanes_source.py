@@ -1,7 +1,7 @@
 """C source of the lane loop: a block of runs advanced in lock step, runs innermost.
 
 The law, the reference, the disturbance and the plant's right-hand side are
-translated from their Python source (:mod:`.translate`), as for an exported law;
+translated from their Python source (:mod:`prescribed.export.translate`), as for an exported law;
 this module only writes the loop around them. Runs are grouped in blocks of
 :data:`WIDTH`; every state, torque, memory slot and parameter of a block is
 stored struct-of-arrays (``y[j][lane]``), and the heavy part of each control
@@ -27,19 +27,19 @@ the plant with the disturbance (``pr_rk_lanes``). What GCC 12 needs for that:
   makes only under -ffast-math;
 - loop trip counts, array sizes and memory offsets known to the compiler: the
   law's integer, enum and boolean fields of magnitude at most
-  :data:`.lane_backend.SPECIALISED_RANGE` are written into the source as
+  :data:`.lanes.SPECIALISED_RANGE` are written into the source as
   constants (a batch runs each group of rows sharing those values on the
   library made for them; larger values are read from their columns), and an
   integer power with a literal exponent is squared out in straight-line code;
 - no boolean selects: ``and`` / ``or`` of conditions that are safe to evaluate
-  whole are written ``&`` / ``|`` (:mod:`.translate`), and the law's lane loop
+  whole are written ``&`` / ``|`` (:mod:`prescribed.export.translate`), and the law's lane loop
   is compiled without partial redundancy elimination (``no-tree-pre``), which
   would make one of ``x = c ? a : b; if (x > 0)``;
 - no ``while`` loop left in the lane loop. The rule: a translated law function
   (other than ``torque``) that returns nothing and whose C body holds a
   ``while`` loop, its own or one of a helper expanded into it, is deferred.
   The vector pass runs a second translation of the law in which each call of a
-  deferred function only raises the lane's flag (:mod:`.translate`); after it,
+  deferred function only raises the lane's flag (:mod:`prescribed.export.translate`); after it,
   each flagged lane gets its memory back as it was before the step and runs the
   whole step again with the full scalar code, alone. Which lanes are flagged
   depends only on their own data, and a flagged lane's step is exactly the
@@ -69,12 +69,12 @@ from __future__ import annotations
 import inspect
 import re
 
-from ..model.attitude import rigid_body_rhs
-from ..model.quaternion import euler_from_quaternion, quaternion_body_rhs
-from .kinds import REAL_T, Arr, Record, Tup, Val
-from .lanes_loop import LOOP
-from .templates import MATH_FUNCTIONS, precision_block
-from .translate import Program
+from ...export.c_types import REAL_T, Arr, Record, Tup, Val
+from ...export.templates import MATH_FUNCTIONS, precision_block
+from ...export.translate import Program
+from ...model.attitude import rigid_body_rhs
+from ...model.quaternion import euler_from_quaternion, quaternion_body_rhs
+from .lanes_template import LOOP
 
 #: Runs per block (lanes): one AVX-512 register of doubles.
 WIDTH = 8
@@ -198,7 +198,7 @@ def lane_source(
         Whether the runs fly the rotor actuator (allocation, speed limits, motor lag).
     constants : tuple of (str, int)
         Integer, enum and boolean law fields written into the source as constants
-        (chosen per run by :func:`.lane_backend.run_lanes`).
+        (chosen per run by :func:`.lanes.run_lanes`).
 
     Raises
     ------
@@ -275,7 +275,7 @@ def lane_source(
             for prefix, block in blocks
         ),
         *(_inlined(f) for f in functions),
-        _codes(),
+        _metric_and_status_codes(),
         LOOP,
     ]
     return "\n\n".join(parts).replace("PR_RK_STEP", _rk_step(tableau, size)) + "\n"
@@ -356,10 +356,10 @@ def _stage_torque(c: float) -> list[str]:
     ]
 
 
-def _codes() -> str:
+def _metric_and_status_codes() -> str:
     """The metric slots and status codes, from the Python modules that define them."""
-    from ..sim import metrics as m
-    from ..sim.result import Status
+    from .. import metrics as m
+    from ..result import Status
 
     slots = {
         "SETTLING": m.M_SETTLING,

@@ -1,0 +1,1 @@
+"""Tests that drive the studio page in a headless browser."""

@@ -1,0 +1,1 @@
+"""Code the tests and benchmarks share that is not part of the package."""
