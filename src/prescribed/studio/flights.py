@@ -209,6 +209,16 @@ def flight_settings_form(scenario: FlightScenario) -> list[dict]:
             "max": max(1000.0, rate),
             "step": 10.0,
         },
+    ]
+    specs += sensor_fields(sensors)
+    for spec in specs:
+        spec["label"], spec["doc"] = _LABELS[spec["name"]], ""
+    return specs
+
+
+def sensor_fields(sensors) -> list[dict]:
+    """Form fields of a :class:`~prescribed.model.sensors.Sensors`: noise (rad, rad/s), delay."""
+    return [
         {
             "name": "sensors.attitude_noise",
             "type": "number",
@@ -234,6 +244,3 @@ def flight_settings_form(scenario: FlightScenario) -> list[dict]:
             "step": 1,
         },
     ]
-    for spec in specs:
-        spec["label"], spec["doc"] = _LABELS[spec["name"]], ""
-    return specs

@@ -198,31 +198,10 @@ def settings_form(document: dict, scenario) -> list[dict]:
             "max": 4000.0,
             "step": 50.0,
         },
-        {
-            "name": "sensors.attitude_noise",
-            "type": "number",
-            "value": sensors.attitude_noise,
-            "min": 0.0,
-            "max": max(0.01, sensors.attitude_noise),
-            "step": 1e-4,
-        },
-        {
-            "name": "sensors.rate_noise",
-            "type": "number",
-            "value": sensors.rate_noise,
-            "min": 0.0,
-            "max": max(0.1, sensors.rate_noise),
-            "step": 1e-3,
-        },
-        {
-            "name": "sensors.delay",
-            "type": "int",
-            "value": sensors.delay,
-            "min": 0,
-            "max": max(20, sensors.delay),
-            "step": 1,
-        },
     ]
+    from .flights import sensor_fields
+
+    specs += sensor_fields(sensors)
     for spec in specs:
         spec.setdefault("label", _LABELS.get(spec["name"], spec["name"]))
         spec["label"] = _LABELS.get(spec["name"], spec["label"])
