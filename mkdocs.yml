@@ -47,11 +47,14 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions: [tools/griffe_public_api.py:PublicAPI]
             docstring_style: numpy
             show_source: false
             members_order: source
             show_root_full_path: false
             show_attribute_values: false
+            show_root_heading: true
+            heading_level: 3
 exclude_docs: |
   make_docs.sh
 markdown_extensions:
