@@ -52,13 +52,24 @@ class CascadePID:
 
     Parameters
     ----------
-    attitude_p : (3,) 1/s
-    rate_p : (3,) 1/s;  rate_i : (3,) 1/s²;  rate_d : (3,) dimensionless (s·1/s)
-    rate_ff : (3,) 1/s, feed-forward on the rate set-point.
-    integrator_limit : (3,) rad/s²
-    rate_max : (3,) rad/s
-    torque_limit : (3,) N·m, assumed actuator limit used for clipping and anti-windup.
-    inertia : the controller's model of J, kg·m²; default the plant's (see
+    attitude_p : array_like, shape (3,)
+        Attitude P gain K_att, 1/s.
+    rate_p : array_like, shape (3,)
+        Rate P gain K_p, 1/s.
+    rate_i : array_like, shape (3,)
+        Rate I gain K_i, 1/s².
+    rate_d : array_like, shape (3,)
+        Rate D gain K_d, dimensionless (s · 1/s).
+    rate_ff : array_like, shape (3,)
+        Feed-forward K_ff on the rate set-point, 1/s.
+    integrator_limit : array_like, shape (3,)
+        Bound of the rate integral I, rad/s².
+    rate_max : array_like, shape (3,)
+        Bound of the rate set-point ω_sp, rad/s.
+    torque_limit : array_like, shape (3,)
+        Assumed actuator limit used for clipping and anti-windup, N·m.
+    inertia : array_like, shape (3,) or (3, 3)
+        The controller's model of J, kg·m²; default the plant's (see
         :func:`~prescribed.from_plant`).
     """
 

@@ -40,7 +40,8 @@ class FiniteTime:
         Gain on sig(ė)^a2, (rad/s)^(1−a2)/s.
     a2 : float
         Rate exponent in (0, 1); a1 = a2 / (2 − a2).
-    inertia : the controller's model of J, kg·m²; default the plant's (see
+    inertia : array_like, shape (3,) or (3, 3)
+        The controller's model of J, kg·m²; default the plant's (see
         :func:`~prescribed.from_plant`).
     """
 

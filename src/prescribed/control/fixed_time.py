@@ -77,7 +77,8 @@ class FixedTime:
         Exponents, 1/2 ≤ p < 1 < q (p < 1/2 makes the ideal torque unbounded on z = 0).
     epsilon : float
         Regulariser of |e|^(p−1) in φ′, rad.
-    inertia : the controller's model of J, kg·m²; default the plant's (see
+    inertia : array_like, shape (3,) or (3, 3)
+        The controller's model of J, kg·m²; default the plant's (see
         :func:`~prescribed.from_plant`).
     """
 

@@ -135,8 +135,10 @@ def with_observer(
         "torque": staticmethod(torque),
         "__post_init__": post_init,
         "__reduce__": reduce,
-        "__doc__": doc
-        or f"{law_cls.__name__} with a disturbance observer (see prescribed.with_observer).",
+        "__doc__": (
+            doc or f"{law_cls.__name__} with a disturbance observer (see prescribed.with_observer)."
+        )
+        + _observer_parameters(law_cls, added),
     }
     made = dataclasses.make_dataclass(
         title, extra, bases=(law_cls,), frozen=True, eq=False, namespace=namespace
@@ -198,6 +200,26 @@ def _torque(law_cls, compiled: bool, shared_inertia: bool):
 
 def _rebuild(law_cls, kind, name, defaults, values):
     return with_observer(law_cls, kind, name=name, defaults=defaults)(**values)
+
+
+def _observer_parameters(law_cls, added: str | None) -> str:
+    """The numpydoc section of the fields an observer adds to ``law_cls``'s."""
+    rows = [
+        ("observer : ObserverKind", 'The disturbance observer, ``"eso"`` or ``"ndo"``.'),
+        ("observer_order : int", "Order of the extended state observer, 2 to 4."),
+        ("observer_bandwidth : float", "Bandwidth of the observer, rad/s."),
+        (
+            "observer_lag : float",
+            "The actuator lag the observer models, s; default the actuator's.",
+        ),
+    ]
+    if added:
+        rows.append((f"{added} : array_like, shape (3, 3)", "The observer's model of J, kg·m²."))
+    body = "\n".join(f"{head}\n    {text}" for head, text in rows)
+    return (
+        f"\n\nOther Parameters\n----------------\n{body}\n\n"
+        f"The law's own fields are those of :class:`{law_cls.__module__}.{law_cls.__qualname__}`."
+    )
 
 
 def _place(made, law_cls, name, kind, defaults_key):

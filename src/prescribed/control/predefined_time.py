@@ -61,7 +61,8 @@ class PredefinedTime:
         Exponent in (0, 1/2] (p > 1/2 makes the ideal torque unbounded on z = 0).
     epsilon : float
         Regulariser in φ′, rad.
-    inertia : the controller's model of J, kg·m²; default the plant's (see
+    inertia : array_like, shape (3,) or (3, 3)
+        The controller's model of J, kg·m²; default the plant's (see
         :func:`~prescribed.from_plant`).
     """
 

@@ -51,10 +51,8 @@ PTObserver = with_observer(
     PTScaling,
     name="PTObserver",
     doc=__doc__.split("\n\n", 1)[1].split("Sources:", 1)[0].strip() + "\n\n"
-    "Parameters: those of :class:`~prescribed.PTScaling` (ts, h, k1, k2, min_time_to_go, "
-    "after_ts, inertia) and of the observer (observer, observer_order, observer_bandwidth "
-    "in rad/s, observer_lag in s); see :mod:`prescribed.control.pt_observer` for the "
-    "sources and the reasoning behind the defaults.",
+    "See :mod:`prescribed.control.pt_observer` for the sources and the reasoning behind "
+    "the defaults.",
     defaults={
         "k1": 1.0,
         "k2": 1.0,

@@ -92,7 +92,8 @@ class PTScaling:
         exceeds h/δ. 0 (the default) is the published, unbounded law.
     after_ts : AfterDeadline or str
         ``"switch"`` to k1, k2 at ts, or ``"keep"`` the final gain (needs δ > 0).
-    inertia : the controller's model of J, kg·m²; default the plant's (see
+    inertia : array_like, shape (3,) or (3, 3)
+        The controller's model of J, kg·m²; default the plant's (see
         :func:`~prescribed.from_plant`).
     """
 

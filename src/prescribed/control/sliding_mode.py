@@ -58,7 +58,8 @@ class SlidingMode:
         Boundary-layer width w, rad/s.
     boundary : Boundary or str
         ``"sat"`` or ``"tanh"``.
-    inertia : the controller's model of J, kg·m²; default the plant's (see
+    inertia : array_like, shape (3,) or (3, 3)
+        The controller's model of J, kg·m²; default the plant's (see
         :func:`~prescribed.from_plant`).
     """
 
