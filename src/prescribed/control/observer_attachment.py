@@ -217,8 +217,9 @@ def _observer_parameters(law_cls, added: str | None) -> str:
         rows.append((f"{added} : array_like, shape (3, 3)", "The observer's model of J, kg·m²."))
     body = "\n".join(f"{head}\n    {text}" for head, text in rows)
     return (
-        f"\n\nOther Parameters\n----------------\n{body}\n\n"
-        f"The law's own fields are those of :class:`{law_cls.__module__}.{law_cls.__qualname__}`."
+        f"\n\nThe law's own fields are those of "
+        f":class:`{law_cls.__module__}.{law_cls.__qualname__}`; the observer adds these.\n\n"
+        f"Other Parameters\n----------------\n{body}\n"
     )
 
 
