@@ -1,4 +1,8 @@
-"""Figures of a leaderboard: a Pareto plot per track, a strip of track results per law."""
+"""Figures of a leaderboard: a Pareto plot per track, a strip of track results per law.
+
+A flight track's plot sets the p95 position RMSE (m) against the p95 peak torque, and a
+law's strip gives its flight tracks' p95 position RMSE in a panel of their own.
+"""
 
 from __future__ import annotations
 
@@ -21,8 +25,9 @@ def _png(fig) -> bytes:
 
 
 def pareto_figure(board: dict, track: str):
-    """Accuracy (p95 max|z1| at the deadline) against effort (p95 peak torque) of every law
-    on ``track``, the front joined; a law whose accuracy is infinite sits on the right edge."""
+    """Accuracy (p95 max|z1| at the deadline, or a flight track's p95 position RMSE)
+    against effort (p95 peak torque) of every law on ``track``, the front joined; a law
+    whose accuracy is infinite sits on the right edge."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -61,15 +66,21 @@ def pareto_figure(board: dict, track: str):
     ax.set_xscale("log")
     if any(y is not None and y > 0 for _, y in points.values()):
         ax.set_yscale("log")
-    ax.set_xlabel("p95 max|z1| at the deadline (rad); ▶ = more than 5 % of runs not ok")
+    accuracy = (
+        "p95 position RMSE (m)"
+        if entry.get("kind") == "flight"
+        else "p95 max|z1| at the deadline (rad)"
+    )
+    ax.set_xlabel(f"{accuracy}; ▶ = more than 5 % of runs not ok")
     ax.set_ylabel("p95 peak |τ| (N·m)")
     ax.set_title(f"{track}: Pareto layers in brackets, front in red", fontsize=9)
     return fig
 
 
 def strip_figure(board: dict, law: str):
-    """``law``'s success rate (with its Clopper-Pearson 95 % lower bound) and p95 error at
-    the deadline on every track."""
+    """``law``'s success rate (with its Clopper-Pearson 95 % lower bound) on every track,
+    its p95 error at the deadline on the attitude tracks and its p95 position RMSE on the
+    flight tracks (a panel for each kind present)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -77,9 +88,16 @@ def strip_figure(board: dict, law: str):
 
     tracks = [t for t in board["tracks"] if law in board["tracks"][t]["laws"]]
     summaries = [board["tracks"][t]["laws"][law] for t in tracks]
-    fig, (left, right) = plt.subplots(
-        1, 2, figsize=(9, 0.35 * len(tracks) + 1.2), layout="constrained", sharey=True
+    flight = [s.get("kind") == "flight" for s in summaries]
+    panels = int(not all(flight)) + int(any(flight))
+    fig, axes = plt.subplots(
+        1,
+        1 + panels,
+        figsize=(4.5 * (1 + panels), 0.35 * len(tracks) + 1.2),
+        layout="constrained",
+        sharey=True,
     )
+    left = axes[0]
     rows = range(len(tracks))
     rate = [s["success_rate"] or 0.0 for s in summaries]
     lower = [s["success_lower_bound_95"] or 0.0 for s in summaries]
@@ -90,14 +108,32 @@ def strip_figure(board: dict, law: str):
     left.invert_yaxis()
     left.set_xlabel("success rate")
     left.legend(fontsize=7, loc="lower right")
-    p95 = [s["error_at_deadline"]["p95"] for s in summaries]
-    right.scatter([math.nan if v is None else max(v, 1e-16) for v in p95], rows, color="C1")
-    right.axvline(board["suite"]["tol"], color="k", lw=0.8, ls="--")
-    right.set_xscale("log")
-    right.set_xlim(left=1e-16 if any(v is not None and v <= 1e-16 for v in p95) else None)
-    right.set_xlabel("p95 max|z1| at deadline, ok runs (rad); --: tol")
+    if not all(flight):
+        right = axes[1]
+        p95 = [
+            None if f else s["error_at_deadline"]["p95"]
+            for s, f in zip(summaries, flight, strict=True)
+        ]
+        right.scatter([math.nan if v is None else max(v, 1e-16) for v in p95], rows, color="C1")
+        right.axvline(board["suite"]["tol"], color="k", lw=0.8, ls="--")
+        right.set_xscale("log")
+        right.set_xlim(left=1e-16 if any(v is not None and v <= 1e-16 for v in p95) else None)
+        right.set_xlabel("p95 max|z1| at deadline, ok runs (rad); --: tol")
+    if any(flight):
+        _position_panel(axes[-1], summaries, flight)
     fig.suptitle(law, fontsize=10)
     return fig
+
+
+def _position_panel(ax, summaries, flight) -> None:
+    """The p95 position RMSE of the ``ok`` runs of each flight track (m), its tolerance |."""
+    rows = [k for k, f in enumerate(flight) if f]
+    p95 = [summaries[k]["position_rmse"]["p95"] for k in rows]
+    ax.scatter([math.nan if v is None else max(v, 1e-16) for v in p95], rows, color="C2")
+    tols = [summaries[k]["position_tol"] for k in rows]
+    ax.scatter(tols, rows, marker="|", color="k", s=120)
+    ax.set_xscale("log")
+    ax.set_xlabel("p95 position RMSE, ok runs (m); |: position_tol")
 
 
 def write_figures(board: dict, out) -> tuple[dict, dict]:

@@ -5,8 +5,10 @@ which laws succeed on every track, each track's front and the laws that fail the
 (with how: the statuses other than ``ok``, or the p95 error at the deadline against
 the tolerance). :func:`tuned_findings` sets a board of tuned laws beside the board of
 the same laws at their defaults: the rank each law moves, the tracks where its
-success rises or falls, and its p95 peak torque. Nothing here is written by hand, so
-the text stays true when a number moves.
+success rises or falls, and its p95 peak torque. On a flight track the accuracy is the
+p95 position RMSE (m) and a failure is a status other than ``ok`` or a position RMSE
+above the track's tolerance. Nothing here is written by hand, so the text stays true
+when a number moves.
 """
 
 from __future__ import annotations
@@ -27,13 +29,36 @@ def _how_it_fails(entry: dict, tol: float) -> str:
     """The reason runs of one law on one track are not successes, from its figures."""
     lost = {k: v for k, v in entry["statuses"].items() if k != "ok" and v}
     parts = [f"{v} {k}" for k, v in sorted(lost.items(), key=lambda kv: -kv[1])]
-    p95 = entry["error_at_deadline"]["p95"]
+    flight = entry.get("kind") == "flight"
+    if flight:
+        p95, tol, what = entry["position_rmse"]["p95"], entry["position_tol"], "position RMSE"
+        unit, above = "m", "position_tol"
+    else:
+        p95, what, unit, above = (
+            entry["error_at_deadline"]["p95"],
+            "error at the deadline",
+            "rad",
+            "tol at the deadline",
+        )
     ok = entry["statuses"].get("ok", 0)
     if ok > entry["success"] and p95 is not None and math.isfinite(p95) and p95 > tol:
-        parts.append(f"p95 error at the deadline {p95:.2g} rad")
+        parts.append(f"p95 {what} {p95:.2g} {unit}")
     elif ok > entry["success"]:
-        parts.append(f"{ok - entry['success']} ok runs above tol at the deadline")
+        parts.append(f"{ok - entry['success']} ok runs above {above}")
     return ", ".join(parts)
+
+
+def _most_accurate(entry: dict, flight: bool) -> str:
+    """What the most accurate law's figures are, as a clause."""
+    if flight:
+        return (
+            f"p95 position RMSE {entry['accuracy']:.2g} m, p95 peak torque "
+            f"{_value(entry['effort']):.3g} N·m"
+        )
+    return (
+        f"p95 {entry['accuracy']:.2g} rad at the deadline, p95 peak torque "
+        f"{_value(entry['effort']):.3g} N·m"
+    )
 
 
 def board_findings(board: dict) -> list[str]:
@@ -68,14 +93,12 @@ def board_findings(board: dict) -> list[str]:
             ),
             key=lambda k: order.index(k),
         )
+        flight = track.get("kind") == "flight"
         text = f"- `{name}`: front {', '.join(f'`{k}`' for k in front)}"
         best = min(track["laws"], key=lambda k: (_value(track["laws"][k]["accuracy"]), k))
         entry = track["laws"][best]
         if math.isfinite(_value(entry["accuracy"])):
-            text += (
-                f"; most accurate `{best}` (p95 {entry['accuracy']:.2g} rad at the "
-                f"deadline, p95 peak torque {_value(entry['effort']):.3g} N·m)"
-            )
+            text += f"; most accurate `{best}` ({_most_accurate(entry, flight)})"
         if failing:
             text += "; below half the runs: " + "; ".join(
                 f"`{k}` {_share(track['laws'][k])} ({_how_it_fails(track['laws'][k], tol)})"
@@ -84,7 +107,8 @@ def board_findings(board: dict) -> list[str]:
         late = [
             k
             for k in order
-            if _value(track["laws"][k]["error_at_deadline"]["p95"])
+            if not flight
+            and _value(track["laws"][k]["error_at_deadline"]["p95"])
             <= tol
             < _value(track["laws"][k]["error_after_deadline"]["p95"])
         ]

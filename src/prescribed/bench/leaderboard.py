@@ -6,6 +6,10 @@ infinite; p95 of the peak torque, N·m), both to be minimised. Its Pareto layer 
 1 when no other law is at least as good on both and better on one, 2 when only
 layer-1 laws beat it, and so on. The summary rank orders the laws by their mean
 layer over the tracks (:data:`SUMMARY_FORMULA`), printed beside the rank.
+
+A flight track (:mod:`.flight_track`) has its own plane, (p95 of the position RMSE, m,
+a run not ending ``ok`` counted as infinite; p95 of the peak torque, N·m), and its own
+columns (:data:`FLIGHT_COLUMNS`); its layers count in the summary rank as any track's.
 """
 
 from __future__ import annotations
@@ -17,12 +21,36 @@ from pathlib import Path
 
 from ..output.files import atomic_write_text
 from .findings import board_findings
+from .flight_track import FLIGHT_PARETO
 
 SUMMARY_FORMULA = (
     "mean Pareto layer over the tracks (1 = on the track's front of p95 error "
     "at the deadline vs p95 peak torque); lower is better, equal means share a "
     "rank"
 )
+#: The formula of a suite of flight tracks only, and of a suite of both kinds.
+FLIGHT_SUMMARY_FORMULA = (
+    "mean Pareto layer over the tracks (1 = on the track's front of p95 position RMSE "
+    "vs p95 peak torque); lower is better, equal means share a rank"
+)
+MIXED_SUMMARY_FORMULA = (
+    "mean Pareto layer over the tracks (1 = on the track's front of p95 error at the "
+    "deadline, on a flight track p95 position RMSE, vs p95 peak torque); lower is "
+    "better, equal means share a rank"
+)
+
+
+def is_flight_track(entry: dict) -> bool:
+    """Whether a board's track entry (or a track summary) is a flight track's."""
+    return entry.get("kind") == "flight"
+
+
+def formula(board: dict) -> str:
+    """The summary rank's formula for the kinds of track on ``board``."""
+    flights = [is_flight_track(t) for t in board["tracks"].values()]
+    if flights and all(flights):
+        return FLIGHT_SUMMARY_FORMULA
+    return MIXED_SUMMARY_FORMULA if any(flights) else SUMMARY_FORMULA
 
 
 def _key(value) -> float:
@@ -85,9 +113,11 @@ def build(cards: list[dict]) -> dict:
         name: pareto_layers({law: (s["accuracy"], s["effort"]) for law, s in laws.items()})
         for name, laws in tracks.items()
     }
+    flights = {name for name, laws in tracks.items() if any(map(is_flight_track, laws.values()))}
     first = cards[0]["suite"] if cards else {}
-    return {
-        "suite": {k: first.get(k) for k in ("title", "version", "deadline", "tol", "runs", "seed")},
+    keys = ("title", "version", "deadline", "tol", "runs", "seed")
+    board = {
+        "suite": {k: first.get(k) for k in (*keys, *(["position_tol"] if flights else []))},
         "package": cards[0]["package"] if cards else None,
         "laws": [card["law"] for card in cards],
         "settings": {card["law"]: setting(card) for card in cards},
@@ -95,11 +125,18 @@ def build(cards: list[dict]) -> dict:
             "x": "accuracy: p95 of max|z1| at the deadline (rad), a run not ok = inf",
             "y": "effort: p95 of peak |tau| over the ok runs (N·m)",
         },
+        **({"pareto_flight": dict(FLIGHT_PARETO)} if flights else {}),
         "tracks": {
-            name: {"laws": laws, "pareto_layer": layers[name]} for name, laws in tracks.items()
+            name: {
+                **({"kind": "flight"} if name in flights else {}),
+                "laws": laws,
+                "pareto_layer": layers[name],
+            }
+            for name, laws in tracks.items()
         },
-        "summary_rank": {"formula": SUMMARY_FORMULA, "laws": summary_ranks(layers)},
     }
+    board["summary_rank"] = {"formula": formula(board), "laws": summary_ranks(layers)}
+    return board
 
 
 def _g(value, spec=".3g") -> str:
@@ -133,6 +170,27 @@ COLUMNS = [
     ("saturated p50 / p95 / max (s)", lambda s: _triple(s["saturation_time"])),
     ("statuses (others 0)", lambda s: ", ".join(f"{k} {v}" for k, v in s["statuses"].items() if v)),
 ]
+#: The columns of a flight track (:mod:`.flight_track`), as :data:`COLUMNS`.
+FLIGHT_COLUMNS = [
+    *COLUMNS[:4],
+    ("position RMSE p50 / p95 / max (m)", lambda s: _triple(s["position_rmse"])),
+    ("max position error p50 / p95 / max (m)", lambda s: _triple(s["position_max_error"])),
+    ("attitude RMSE p50 / p95 / max (rad)", lambda s: _triple(s["attitude_rmse"])),
+    COLUMNS[8],
+    (
+        "peak thrust p95 / max (N)",
+        lambda s: f"{_g(s['thrust_peak']['p95'])} / {_g(s['thrust_peak']['max'])}",
+    ),
+    ("saturated p50 / p95 / max (s)", lambda s: _triple(s["saturation_time"])),
+    ("runs saturated", lambda s: f"{s['saturated_runs']} / {s['statuses'].get('ok', 0)}"),
+    ("rotor energy p50 / p95 / max (J)", lambda s: _triple(s["energy"])),
+    COLUMNS[-1],
+]
+
+
+def columns(entry: dict) -> list:
+    """The columns of a board's track entry: :data:`FLIGHT_COLUMNS` or :data:`COLUMNS`."""
+    return FLIGHT_COLUMNS if is_flight_track(entry) else COLUMNS
 
 
 def _rows(board: dict, track: str) -> list[list[str]]:
@@ -141,8 +199,47 @@ def _rows(board: dict, track: str) -> list[list[str]]:
     rows = []
     for law in laws:
         s = entry["laws"][law]
-        rows.append([law, str(entry["pareto_layer"][law]), *(fn(s) for _, fn in COLUMNS[1:])])
+        cells = (fn(s) for _, fn in columns(entry)[1:])
+        rows.append([law, str(entry["pareto_layer"][law]), *cells])
     return rows
+
+
+def _heads(board: dict, track: str) -> list[str]:
+    return ["law", *(h for h, _ in columns(board["tracks"][track]))]
+
+
+def criteria(board: dict) -> tuple[str, str]:
+    """(how a run succeeds, what each track's front sets against what): one sentence each,
+    for the kinds of track on ``board``."""
+    suite = board["suite"]
+    flights = [is_flight_track(t) for t in board["tracks"].values()]
+    attitude = (
+        f"status ok and max|z1| ≤ {suite['tol']:g} rad at the deadline {suite['deadline']:g} s"
+    )
+    front = f"{board['pareto']['x']} against {board['pareto']['y']}"
+    if not any(flights):
+        return f"success = {attitude}", front
+    flight = (
+        "status ok (not crashed, flyaway, diverged or law_error) and position RMSE ≤ the "
+        "track's position_tol (m, under its heading), the law flying as the inner loop of "
+        f"the track's position loop (a law with ts given ts = {suite['deadline']:g} s)"
+    )
+    flight_front = f"{board['pareto_flight']['x']} against {board['pareto_flight']['y']}"
+    if all(flights):
+        return f"success = {flight}", flight_front
+    return (
+        f"success = {attitude}; on a flight track, {flight}",
+        f"{front}; on a flight track {flight_front}",
+    )
+
+
+def track_note(board: dict, track: str) -> str | None:
+    """A flight track's tolerance, in a sentence (None for an attitude track)."""
+    entry = board["tracks"][track]
+    if not is_flight_track(entry):
+        return None
+    tol = next(iter(entry["laws"].values()))["position_tol"]
+    return f"Flight track: success = status ok and position RMSE ≤ {tol:g} m."
 
 
 def _md_cell(text: str) -> str:
@@ -152,22 +249,18 @@ def _md_cell(text: str) -> str:
 def markdown(board: dict, figures: dict | None = None) -> str:
     """The leaderboard as Markdown (``figures``: {name: relative path} of PNG files)."""
     suite = board["suite"]
+    success, front = criteria(board)
     lines = [
         f"# Leaderboard: suite {suite['title']} (version {suite['version']})",
         "",
-        f"{suite['runs']} runs per track, seed {suite['seed']}; success = status ok and "
-        f"max|z1| ≤ {suite['tol']:g} rad at the deadline {suite['deadline']:g} s; "
+        f"{suite['runs']} runs per track, seed {suite['seed']}; {success}; "
         f"prescribed {board['package']}.",
         "",
-        "Each track's front: "
-        + board["pareto"]["x"]
-        + " against "
-        + board["pareto"]["y"]
-        + ", both minimised; layer 1 is the Pareto front.",
+        f"Each track's front: {front}, both minimised; layer 1 is the Pareto front.",
         "",
         "## Summary rank",
         "",
-        f"Formula: {SUMMARY_FORMULA}.",
+        f"Formula: {board['summary_rank']['formula']}.",
         "",
         "| rank | law | mean layer | parameters |",
         "|---|---|---|---|",
@@ -180,9 +273,12 @@ def markdown(board: dict, figures: dict | None = None) -> str:
             f"{ranks[law]['mean_layer']:.3g} | {settings.get(law, 'defaults')} |"
         )
     lines += ["", "## Findings", "", *board_findings(board)]
-    heads = ["law", *(h for h, _ in COLUMNS)]
     for track in board["tracks"]:
+        heads = _heads(board, track)
         lines += ["", f"## {track}", ""]
+        note = track_note(board, track)
+        if note:
+            lines += [note, ""]
         if figures and track in figures:
             lines += [f"![Pareto plot of {track}]({figures[track]})", ""]
         lines += ["| " + " | ".join(_md_cell(h) for h in heads) + " |", "|" + "---|" * len(heads)]
@@ -216,16 +312,15 @@ def html_page(board: dict, images: dict | None = None) -> str:
     images = images or {}
     suite = board["suite"]
     ranks = board["summary_rank"]["laws"]
+    success, front = criteria(board)
     parts = [
         f"<h1>Leaderboard: suite {html.escape(str(suite['title']))} "
         f"(version {suite['version']})</h1>",
-        f"<p>{suite['runs']} runs per track, seed {suite['seed']}; success = status ok and "
-        f"max|z1| ≤ {suite['tol']:g} rad at the deadline {suite['deadline']:g} s; "
+        f"<p>{suite['runs']} runs per track, seed {suite['seed']}; {html.escape(success)}; "
         f"prescribed {html.escape(str(board['package']))}. Click a heading to sort.</p>",
-        f"<p>Fronts: {html.escape(board['pareto']['x'])} against "
-        f"{html.escape(board['pareto']['y'])}, both minimised.</p>",
+        f"<p>Fronts: {html.escape(front)}, both minimised.</p>",
         "<h2>Summary rank</h2>",
-        f"<p>Formula: {html.escape(SUMMARY_FORMULA)}.</p>",
+        f"<p>Formula: {html.escape(board['summary_rank']['formula'])}.</p>",
         _html_table(
             ["rank", "law", "mean layer", "parameters"],
             [
@@ -239,15 +334,17 @@ def html_page(board: dict, images: dict | None = None) -> str:
             ],
         ),
     ]
-    heads = ["law", *(h for h, _ in COLUMNS)]
     for track in board["tracks"]:
         parts.append(f"<h2>{html.escape(track)}</h2>")
+        note = track_note(board, track)
+        if note:
+            parts.append(f"<p>{html.escape(note)}</p>")
         if track in images:
             parts.append(
                 f'<img alt="Pareto plot of {html.escape(track)}" '
                 f'src="data:image/png;base64,{images[track]}">'
             )
-        parts.append(_html_table(heads, _rows(board, track)))
+        parts.append(_html_table(_heads(board, track), _rows(board, track)))
     for law in board["laws"]:
         key = f"law:{law}"
         if key in images:

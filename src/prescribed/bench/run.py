@@ -1,12 +1,14 @@
 """Running a suite for each law: per law and track ``runs.parquet``, a scorecard per law.
 
 ``DIR/<law>/<track>/runs.parquet`` holds one row per run (status and every metric of
-:data:`prescribed.sim.metrics.METRIC_NAMES`), and ``track.json`` beside it the track's
-summary with the fingerprint and provenance of its sweep. Both are written atomically,
-the table first, so an interrupted bench leaves only finished pairs; run again into
-the same folder, it skips every pair whose ``track.json`` records the same fingerprint
-(the documents, seeds, runs and :func:`prescribed.provenance.provenance`) and whose
-table holds exactly its runs, and computes the others from scratch.
+:data:`prescribed.sim.metrics.METRIC_NAMES`, or of :data:`prescribed.sim.flight.METRICS`
+on a flight track: the flight sweep's rows, :mod:`.flight_track`), and ``track.json``
+beside it the track's summary with the fingerprint and provenance of its sweep. Both
+are written atomically, the table first, so an interrupted bench leaves only finished
+pairs; run again into the same folder, it skips every pair whose ``track.json``
+records the same fingerprint (the documents, seeds, runs and
+:func:`prescribed.provenance.provenance`) and whose table holds exactly its runs, and
+computes the others from scratch.
 ``DIR/<law>/card.json`` is the scorecard: every track's summary with what it was made
 from (suite, package version, law parameters and source hash, seeds, backend, CPU).
 """
@@ -29,6 +31,7 @@ from ..output.files import atomic_write_bytes, atomic_write_text
 from ..provenance import closure_digest, package_version
 from ..study.certificate import failure_upper_bound
 from ..study.sweep import chunk_bounds, run_chunk
+from .flight_track import summarise_flight_track
 from .suite import Suite, suite_from_document
 
 CARD_VERSION = 1
@@ -219,7 +222,12 @@ def bench_law(suite: Suite, law: str, out, progress=True, tracks=None, tuning=No
         summary = _finished(folder, fingerprint, sweep.total)
         if summary is None:
             frame = run_track(sweep, progress, label=f"{law} {track.name}")
-            summary = summarise_track(frame, suite.tol, sweep.base_deadline())
+            if track.flight:
+                summary = summarise_flight_track(
+                    frame, sweep, track.position_tol, sweep.base_deadline()
+                )
+            else:
+                summary = summarise_track(frame, suite.tol, sweep.base_deadline())
             folder.mkdir(parents=True, exist_ok=True)
             atomic_write_bytes(folder / "runs.parquet", _parquet_bytes(frame))
             record = {
@@ -233,6 +241,7 @@ def bench_law(suite: Suite, law: str, out, progress=True, tracks=None, tuning=No
         else:
             reused.append(track.name)
         summaries[track.name] = summary
+    flights = any(t.flight for t in suite.tracks)
     card = {
         "card_version": CARD_VERSION,
         "law": law,
@@ -244,6 +253,7 @@ def bench_law(suite: Suite, law: str, out, progress=True, tracks=None, tuning=No
             "runs": suite.runs,
             "seed": suite.seed,
             "document": suite.document,
+            **({"position_tol": suite.position_tol} if flights else {}),
         },
         "package": package_version(),
         "law_parameters": parameters,
@@ -252,6 +262,7 @@ def bench_law(suite: Suite, law: str, out, progress=True, tracks=None, tuning=No
             "root": suite.seed,
             "runs": "initial states and draws of run j: SeedSequence(root, spawn_key=(j,))",
             "sensor noise and random disturbances": "their own seed, stream of run j",
+            **({"dryden wind": "its own seed, run = j (a flight track)"} if flights else {}),
             "tuning": "runs j ≥ 100,000,000 of the same sweeps (prescribed.bench."
             "objective), none of them scored",
         },

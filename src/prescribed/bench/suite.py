@@ -6,6 +6,7 @@ A suite file (``version = 1``; the shipped ones are in ``prescribed/suites/``)::
     title = "standard"
     deadline = 6.0          # s: every law is judged here (a law with a ts field gets ts = deadline)
     tol = 0.01              # rad: success = status ok and max|z1| at the deadline ≤ tol
+    position_tol = 0.2      # m: a flight track's success tolerance (see below)
     runs = 200              # per track
     seed = 20261222
     [scenario]              # the base scenario of every track (a scenario file's tables)
@@ -15,6 +16,16 @@ A suite file (``version = 1``; the shipped ones are in ``prescribed/suites/``)::
     scenario = { ... }      # tables replacing the base's tables of the same name
     vary = { ... }          # draws added to (or replacing) the suite's; a drawn
                             # initial.quaternion replaces a drawn initial.attitude
+    position_tol = 0.2      # m: a flight track's own tolerance (else the suite's)
+
+A track whose scenario has ``[plant] model = "rigid-body"`` is a flight track: the law
+under test is the inner loop of the scenario's position loop (``[position]``) flying
+its ``[trajectory]``, and the track's sweep is a flight sweep
+(:mod:`prescribed.study.flight_chunks`). A run of a flight track succeeds when its
+status is ``ok`` (not ``crashed``, ``flyaway``, ``diverged`` or ``law_error``) and its
+position RMSE over the flight, √(mean‖p − r_d‖²), is ≤ ``position_tol`` (m; the
+track's, else the suite's top-level ``position_tol``, which a suite with a flight track
+must give). A law with a ``ts`` field flies ``ts = deadline`` there too.
 
 Each track becomes a :class:`~prescribed.study.sweep.Sweep` over its runs, whose
 controller table is the law under test; the sweep's sampling, validation,
@@ -47,6 +58,7 @@ class TrackTable(BaseModel):
     description: str = ""
     scenario: dict[str, dict[str, Any]] = {}
     vary: dict[str, Distribution] = {}
+    position_tol: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
 
 
 class SuiteFile(BaseModel):
@@ -57,6 +69,7 @@ class SuiteFile(BaseModel):
     title: str = ""
     deadline: Annotated[float, Field(gt=0, allow_inf_nan=False)]
     tol: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 0.01
+    position_tol: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
     runs: Annotated[int, Field(ge=1, le=MAX_RUNS, strict=True)] = 200
     seed: Annotated[int, Field(ge=0, lt=2**63, strict=True)] = 0
     scenario: dict[str, Any]
@@ -66,12 +79,21 @@ class SuiteFile(BaseModel):
 
 @dataclass(frozen=True)
 class Track:
-    """One track: its name, what it tests, its base scenario document and its draws."""
+    """One track: its name, what it tests, its base scenario document and its draws;
+    ``position_tol`` (m) is a flight track's success tolerance on the position RMSE."""
 
     name: str
     description: str
     scenario: dict
     vary: dict
+    position_tol: float | None = None
+
+    @property
+    def flight(self) -> bool:
+        """Whether the track flies a vehicle (``[plant] model = "rigid-body"``)."""
+        from ..scenario.flight import is_flight
+
+        return is_flight(self.scenario)
 
 
 @dataclass(frozen=True)
@@ -93,6 +115,7 @@ class Suite:
     tracks: tuple[Track, ...]
     document: dict
     folders: tuple = ()
+    position_tol: float | None = None
 
     def track(self, name: str) -> Track:
         """The track called ``name``; a ScenarioError naming it if there is none."""
@@ -114,13 +137,14 @@ class Suite:
         """The sweep of ``track`` flown by ``law`` (a kind): its controller table is
         ``{kind = law}`` with ``parameters`` (a tuned law's fields, by name) and
         ``ts = deadline`` if the law has a ``ts`` field, and its metrics read at the
-        suite's deadline and tolerance."""
+        suite's deadline and tolerance (a flight's metrics have neither)."""
         base = copy.deepcopy(track.scenario)
         controller = {"kind": law, **(parameters or {})}
         if "ts" in law_fields:
             controller["ts"] = self.deadline
         base["controller"] = controller
-        base["metrics"] = {"tol": self.tol}
+        if not track.flight:
+            base["metrics"] = {"tol": self.tol}
         return BenchSweep(
             base=base,
             runs=self.runs,
@@ -142,7 +166,15 @@ class BenchSweep(Sweep):
 
     def base_deadline(self):
         """The law's ts (s), else the suite's deadline."""
-        own = super().base_deadline()
+        if self.flight:  # a flight's metrics are read over the whole flight
+            from ..control.law import deadline_of
+
+            cache = self.__dict__.setdefault("_base", {})
+            if "deadline" not in cache:
+                cache["deadline"] = deadline_of(self.parse(self.base).controller)
+            own = cache["deadline"]
+        else:
+            own = super().base_deadline()
         return own if own is not None else self.deadline
 
     def fingerprint(self) -> str:
@@ -211,14 +243,27 @@ def suite_from_document(document: dict, folders=()) -> Suite:
         ):
             if given in table.vary:  # a track's attitude draw replaces the other form
                 inherited.pop(other, None)
-        tracks.append(
-            Track(
-                name=name,
-                description=table.description,
-                scenario=scenario,
-                vary={**inherited, **table.vary},
-            )
+        track = Track(
+            name=name,
+            description=table.description,
+            scenario=scenario,
+            vary={**inherited, **table.vary},
+            position_tol=table.position_tol
+            if table.position_tol is not None
+            else spec.position_tol,
         )
+        if track.flight and track.position_tol is None:
+            raise ScenarioError(
+                f"tracks.{name}.position_tol",
+                "a flight track needs a tolerance on the position RMSE (m): set position_tol "
+                "in the track or at the top of the suite",
+            )
+        if not track.flight and table.position_tol is not None:
+            raise ScenarioError(
+                f"tracks.{name}.position_tol",
+                'is for flight tracks ([plant] model = "rigid-body") only',
+            )
+        tracks.append(track)
     suite = Suite(
         version=spec.version,
         title=spec.title,
@@ -229,6 +274,7 @@ def suite_from_document(document: dict, folders=()) -> Suite:
         tracks=tuple(tracks),
         document=copy.deepcopy(document),
         folders=tuple(folders),
+        position_tol=spec.position_tol,
     )
     for track in suite.tracks:  # each track's scenario must hold with a law in it
         sweep = suite.sweep(track, "paper-ppt", ("ts",))

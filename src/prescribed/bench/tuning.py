@@ -126,6 +126,12 @@ def check_tuning(
         raise TuneError(f"budget: must be a whole number of evaluations ≥ 1, got {budget!r}")
     if not (isinstance(limit, int | float) and math.isfinite(limit) and limit > 0):
         raise TuneError(f"peak torque limit: must be a finite number of N·m > 0, got {limit!r}")
+    flights = [t.name for t in suite.tracks if t.flight]
+    if flights:
+        raise TuneError(
+            f"tracks.{flights[0]}: a flight track is scored, never tuned on; tuning flies "
+            "attitude tracks only (choose them with --tracks)"
+        )
     cls = law_class(kind, suite.folders)
     return cls, tune_space(cls, ranges, max_bytes)
 

@@ -77,6 +77,12 @@ def bench(args) -> int:
     if args.tuned:
         _needs_cma()
     suite = _suite(args, args.runs, args.seed)
+    flights = [t.name for t in suite.tracks if t.flight]
+    if args.tuned and flights:
+        raise InputError(
+            f"--tuned: track {flights[0]} is a flight track, scored but never tuned on; "
+            "tune on attitude tracks (--tracks)"
+        )
     laws = law_names(args.laws, "--laws", None)
     out = Path(args.out)
     with claim(args.out, "bench", args.overwrite):
