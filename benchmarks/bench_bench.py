@@ -7,13 +7,18 @@ run simulated, every table, card, figure and the leaderboard written. The drone-
 per second count the plant's control periods of every run. A second timed call
 into the same folder reads every pair back (the cost of resuming a finished bench).
 
-Run: ``python benchmarks/bench_bench.py [--law paper-ppt] [--runs 200]``.
-Target on 2 cores: the suite at 200 runs per track in ≤ 60 s.
+``--suite flight`` times the shipped flight suite instead (four 10 s flights at 1 kHz
+per run index, the law the inner loop of each track's position loop); its drone-steps
+are the attitude periods of every flight.
+
+Run: ``python benchmarks/bench_bench.py [--law paper-ppt] [--runs 200] [--suite flight]``.
+Target on 2 cores: the standard suite at 200 runs per track in ≤ 60 s.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -23,7 +28,7 @@ import time
 from pathlib import Path
 
 
-def _bench(law: str, runs: int, out: Path) -> float:
+def _bench(law: str, runs: int, out: Path, suite: str = "standard") -> float:
     t0 = time.perf_counter()
     subprocess.run(
         [
@@ -31,6 +36,8 @@ def _bench(law: str, runs: int, out: Path) -> float:
             "-m",
             "prescribed.cli",
             "bench",
+            "--suite",
+            suite,
             "--laws",
             law,
             "--runs",
@@ -49,23 +56,29 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--law", default="paper-ppt")
     parser.add_argument("--runs", type=int, default=200)
+    parser.add_argument("--suite", default="standard", help="a shipped suite or a suite file")
     parser.add_argument("--json", help="write the figures to this file")
     args = parser.parse_args(argv)
 
     from prescribed.bench import load_suite
+    from prescribed.bench.run import cpu
+    from prescribed.control.registry import law_class
 
-    suite = load_suite("standard").with_runs(args.runs)
+    suite = load_suite(args.suite).with_runs(args.runs)
+    fields = {f.name for f in dataclasses.fields(law_class(args.law, suite.folders))}
     steps = 0
     for track in suite.tracks:
-        sweep = suite.sweep(track, args.law, ("ts",))
+        sweep = suite.sweep(track, args.law, fields)
         scenario = sweep.parse(sweep.document(0)[0])
-        steps += round(scenario.duration / scenario.method.dt) * suite.runs
+        step = scenario.period if sweep.flight else scenario.method.dt
+        steps += round(scenario.duration / step) * suite.runs
     with tempfile.TemporaryDirectory() as tmp:
-        warm = _bench(args.law, 2, Path(tmp) / "warm")  # compile or load outside the timing
-        wall = _bench(args.law, args.runs, Path(tmp) / "out")
-        resumed = _bench(args.law, args.runs, Path(tmp) / "out")
+        warm = _bench(args.law, 2, Path(tmp) / "warm", args.suite)  # compile or load first
+        wall = _bench(args.law, args.runs, Path(tmp) / "out", args.suite)
+        resumed = _bench(args.law, args.runs, Path(tmp) / "out", args.suite)
         card = json.loads((Path(tmp) / "out" / args.law / "card.json").read_text())
     figures = {
+        "suite": args.suite,
         "law": args.law,
         "runs_per_track": args.runs,
         "tracks": len(suite.tracks),
@@ -75,15 +88,19 @@ def main(argv=None):
         "drone_steps_per_s": steps / wall,
         "resume_all_finished_s": resumed,
         "cores": os.cpu_count(),
+        "cpu": cpu(),
         "success": {t: s["success"] for t, s in card["tracks"].items()},
     }
+    target = " (target ≤ 60 s on 2 cores)" if args.suite == "standard" else ""
     print(
-        f"bench of {args.law}, {len(suite.tracks)} tracks × {args.runs} runs (CLI, fresh "
-        f"process): {wall:.1f} s → {figures['runs_per_s']:.0f} runs/s, "
-        f"{steps / wall / 1e6:.2f} M drone-steps/s (target ≤ 60 s on 2 cores)"
+        f"bench of {args.law} on suite {args.suite}, {len(suite.tracks)} tracks × {args.runs} "
+        f"runs (CLI, fresh process): {wall:.1f} s → {figures['runs_per_s']:.0f} runs/s, "
+        f"{steps / wall / 1e6:.2f} M drone-steps/s{target}"
     )
     print(f"  warm-up (2 runs per track, compiling or loading the code): {warm:.1f} s")
     print(f"  the same bench again, every pair read back: {resumed:.1f} s")
+    machine = figures["cpu"]
+    print(f"  CPU: {machine['model']}, {machine['cores']} cores, {' '.join(machine['simd'])}")
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2))
     return figures
