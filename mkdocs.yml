@@ -37,6 +37,7 @@ nav:
       - The bench: bench.md
       - Every law at its defaults: bench/standard/leaderboard.md
       - Every law tuned alike: bench/tuned/leaderboard.md
+      - Attitude laws flying a vehicle: bench/flight/leaderboard.md
       - What the suite says: bench/findings.md
   - Tuning in the browser: studio.md
   - API reference: api.md

@@ -38,7 +38,10 @@ python -c "import prescribed_lawbook, cma" || {
 laws="$all,pt-observer,se3-attitude,lawbook-gamma,lawbook-arctan,lawbook-time-scaled,my_laws:PD"
 (cd examples && prescribed bench --laws "$laws" --out "$tmp/bench")
 (cd examples && prescribed bench --laws "$laws" --tuned --budget 30 --out "$tmp/bench-tuned")
-for board in standard:bench tuned:bench-tuned; do
+# the flight suite: attitude laws as the inner loop of a position loop
+prescribed bench --suite flight --out "$tmp/bench-flight" \
+  --laws se3-attitude,px4,backstepping,cascade-pid,paper-ppt,pt-observer,none
+for board in standard:bench tuned:bench-tuned flight:bench-flight; do
   mkdir -p "docs/bench/${board%%:*}/figures"
   cp "$tmp/${board#*:}"/leaderboard.md "$tmp/${board#*:}"/leaderboard.json "docs/bench/${board%%:*}/"
   cp "$tmp/${board#*:}"/figures/*.png "docs/bench/${board%%:*}/figures/"

@@ -113,20 +113,37 @@ def test_the_pareto_front_of_constructed_points():
         "g": (1.0, 3.0),
     }
     layers = pareto_layers(points)
-    # a, b, c, f (best torque, infinite error) and g (equal to a) are on the front
-    assert {n for n, k in layers.items() if k == 1} == {"a", "b", "c", "f", "g"}
-    assert layers["d"] == 2 and layers["e"] == 3
+    # a, b, c and g (equal to a) are on the front; f (least torque, but infinite error:
+    # it fails the claim) comes after every law that keeps it
+    assert {n for n, k in layers.items() if k == 1} == {"a", "b", "c", "g"}
+    assert layers["d"] == 2 and layers["e"] == 3 and layers["f"] == 4
+    # with the track's tolerance, the laws within it (a, b, d, g) are layered first
+    within = pareto_layers(points, tol=2.0)
+    assert within == {"a": 1, "g": 1, "b": 1, "d": 2, "c": 3, "f": 3, "e": 4}
 
 
-def test_pareto_layers_peel_fronts_on_random_points():
+def test_pareto_layers_peel_fronts_on_random_points_laws_outside_the_claim_last():
     rng = np.random.default_rng(5)
-    points = {str(i): tuple(rng.integers(0, 6, 2).astype(float)) for i in range(40)}
-    layers = pareto_layers(points)
-    for name, layer in layers.items():
-        same_or_later = [q for n, q in points.items() if layers[n] >= layer]
-        assert not any(dominates(q, points[name]) for q in same_or_later)
-        if layer > 1:
-            assert any(dominates(points[n], points[name]) for n in points if layers[n] == layer - 1)
+    points = {
+        str(i): (
+            None if rng.random() < 0.3 else float(rng.integers(0, 6)),
+            float(rng.integers(0, 6)),
+        )
+        for i in range(40)
+    }
+    layers = pareto_layers(points, tol=3.0)
+    finite = {n for n, p in points.items() if p[0] is not None and p[0] <= 3.0}
+    assert max(layers[n] for n in finite) < min(layers[n] for n in points if n not in finite)
+    for tier in (finite, set(points) - finite):
+        for name in tier:
+            layer = layers[name]
+            same_or_later = [points[n] for n in tier if layers[n] >= layer]
+            assert not any(dominates(q, points[name]) for q in same_or_later)
+            earlier = [points[n] for n in tier if layers[n] == layer - 1]
+            if earlier:
+                assert any(dominates(q, points[name]) for q in earlier)
+            else:  # the first layer of its tier
+                assert layer == 1 or name not in finite
 
 
 def test_check_passes_untouched_and_names_an_edited_figure(benched, tmp_path, capsys):

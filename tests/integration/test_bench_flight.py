@@ -152,7 +152,7 @@ def test_the_fronts_and_the_summary_rank_follow_from_the_rows(benched):
             assert (entry["laws"][law]["accuracy"], entry["laws"][law]["effort"]) == pytest.approx(
                 points[law]
             )
-        assert entry["pareto_layer"] == pareto_layers(points)
+        assert entry["pareto_layer"] == pareto_layers(points, POSITION_TOL)
     ranks = board["summary_rank"]["laws"]
     for law in LAWS:
         layers = [board["tracks"][t]["pareto_layer"][law] for t in board["tracks"]]

@@ -4,7 +4,10 @@ There is no single score. On each track a law is placed on the plane (accuracy,
 effort) = (p95 of max|z1| at the deadline, a run not ending ``ok`` counted as
 infinite; p95 of the peak torque, N·m), both to be minimised. Its Pareto layer is
 1 when no other law is at least as good on both and better on one, 2 when only
-layer-1 laws beat it, and so on. The summary rank orders the laws by their mean
+layer-1 laws beat it, and so on, first among the laws that keep the track's claim
+(p95 accuracy within its tolerance: at least 95 % of their runs succeed), then among
+the others, whose layers all come after. The
+summary rank orders the laws by their mean
 layer over the tracks (:data:`SUMMARY_FORMULA`), printed beside the rank.
 
 A flight track (:mod:`.flight_track`) has its own plane, (p95 of the position RMSE, m,
@@ -25,18 +28,20 @@ from .flight_track import FLIGHT_PARETO
 
 SUMMARY_FORMULA = (
     "mean Pareto layer over the tracks (1 = on the track's front of p95 error "
-    "at the deadline vs p95 peak torque); lower is better, equal means share a "
-    "rank"
+    "at the deadline vs p95 peak torque, first among the laws whose p95 is within the "
+    "tolerance, then the others); lower is better, equal means share a rank"
 )
 #: The formula of a suite of flight tracks only, and of a suite of both kinds.
 FLIGHT_SUMMARY_FORMULA = (
     "mean Pareto layer over the tracks (1 = on the track's front of p95 position RMSE "
-    "vs p95 peak torque); lower is better, equal means share a rank"
+    "vs p95 peak torque, first among the laws whose p95 is within the tolerance, then the "
+    "others); lower is better, equal means share a rank"
 )
 MIXED_SUMMARY_FORMULA = (
     "mean Pareto layer over the tracks (1 = on the track's front of p95 error at the "
-    "deadline, on a flight track p95 position RMSE, vs p95 peak torque); lower is "
-    "better, equal means share a rank"
+    "deadline, on a flight track p95 position RMSE, vs p95 peak torque, first among the "
+    "laws whose p95 is within the tolerance, then the others); lower is better, equal "
+    "means share a rank"
 )
 
 
@@ -63,12 +68,26 @@ def dominates(a, b) -> bool:
     return ax <= bx and ay <= by and (ax < bx or ay < by)
 
 
-def pareto_layers(points: dict) -> dict:
+def pareto_layers(points: dict, tol: float | None = None) -> dict:
     """{name: layer} for ``points`` = {name: (x, y)}, both minimised; layer 1 is the front.
 
     Peeling: the front of what is left is the next layer. Equal points share a layer.
+    The laws that keep the track's claim (accuracy x ≤ ``tol``: at least 95 % of their
+    runs succeed) are layered first, the others after all of them, each group peeled
+    among itself: a law that does not keep the claim is never placed beside one that
+    does because it spends less torque. Without ``tol`` the first group is every point
+    whose x is finite.
     """
-    left, layers, layer = dict(points), {}, 1
+    bound = math.inf if tol is None else tol
+    keep = {n: p for n, p in points.items() if _key(p[0]) < math.inf and _key(p[0]) <= bound}
+    rest = {n: p for n, p in points.items() if n not in keep}
+    layers = _peel(keep, 1)
+    return {**layers, **_peel(rest, 1 + max(layers.values(), default=0))}
+
+
+def _peel(points: dict, first: int) -> dict:
+    """:func:`pareto_layers` of one tier, its layers numbered from ``first``."""
+    left, layers, layer = dict(points), {}, first
     while left:
         front = [n for n, p in left.items() if not any(dominates(q, p) for q in left.values())]
         for name in front:
@@ -76,6 +95,16 @@ def pareto_layers(points: dict) -> dict:
             del left[name]
         layer += 1
     return layers
+
+
+def claim_tol(summaries: dict) -> float | None:
+    """The tolerance of a track's claim from its laws' summaries (rad, or m on a flight
+    track), None when they give none."""
+    for summary in summaries.values():
+        tol = summary.get("position_tol", summary.get("tol"))
+        if tol is not None:
+            return float(tol)
+    return None
 
 
 def summary_ranks(layers_by_track: dict) -> dict:
@@ -110,7 +139,9 @@ def build(cards: list[dict]) -> dict:
         for name, summary in card["tracks"].items():
             tracks.setdefault(name, {})[card["law"]] = summary
     layers = {
-        name: pareto_layers({law: (s["accuracy"], s["effort"]) for law, s in laws.items()})
+        name: pareto_layers(
+            {law: (s["accuracy"], s["effort"]) for law, s in laws.items()}, claim_tol(laws)
+        )
         for name, laws in tracks.items()
     }
     flights = {name for name, laws in tracks.items() if any(map(is_flight_track, laws.values()))}
