@@ -237,6 +237,28 @@ def test_each_run_meets_its_own_dryden_field(tmp_path):
     assert run_chunk(fixed, 0, 3)["position_rmse"].nunique() == 1
 
 
+def test_each_run_draws_its_own_sensor_noise_unless_the_sweep_sets_its_run(tmp_path):
+    """One start, mass, gain and wind: noisy runs differ by their noise stream alone, each
+    row is the flight of its document (sensors.run = the run index), and a sweep that
+    fixes sensors.run flies one stream; noiseless documents get no sensors.run."""
+    noisy = '"vehicle.mass" = { choice = [0.03] }\n"sensors.rate_noise" = { choice = [0.02] }\n'
+    sweep = load_sweep(_sweep_file(tmp_path, vary=noisy, grid='"wind.run" = [4]\n'))
+    documents = [sweep.document(i)[0] for i in range(3)]
+    assert [d["sensors"]["run"] for d in documents] == [0, 1, 2]
+    table = run_chunk(sweep, 0, 3)
+    assert table["attitude_rmse"].nunique() == 3
+    for i, document in enumerate(documents):
+        single = parse_scenario(document).simulate().metrics
+        for name in METRICS:
+            assert table[name][i] == single[name], (i, name)
+    fixed = load_sweep(
+        _sweep_file(tmp_path, vary=noisy, grid='"wind.run" = [4]\n"sensors.run" = [7]\n')
+    )
+    assert run_chunk(fixed, 0, 3)["attitude_rmse"].nunique() == 1
+    quiet = load_sweep(_sweep_file(tmp_path))
+    assert "sensors" not in quiet.document(0)[0]
+
+
 def test_the_budget_costs_each_kept_flight_at_its_own_record(tmp_path):
     from prescribed.study.budget import flight_estimate, sweep_estimate
 

@@ -120,7 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench.add_argument("--out", help="output folder")
     bench.add_argument(
-        "--suite", default="standard", help="a shipped suite's name (standard) or a suite TOML file"
+        "--suite",
+        default="standard",
+        help="a shipped suite's name (standard, or flight: laws as the inner loop of a "
+        "position loop) or a suite TOML file",
     )
     bench.add_argument("--tracks", help="comma-separated tracks of the suite (default: all)")
     bench.add_argument("--runs", type=int, help="runs per track (default: the suite's, 200)")
@@ -147,7 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--budget", type=int, required=True, help="evaluations, the defaults' one included"
     )
     tune.add_argument(
-        "--suite", default="standard", help="a shipped suite's name (standard) or a suite TOML file"
+        "--suite",
+        default="standard",
+        help="a shipped suite's name (standard) or a suite TOML file, of attitude tracks",
     )
     tune.add_argument("--tracks", help="comma-separated tracks of the suite (default: all)")
     tune.add_argument("--runs", type=int, help="tuning runs per track (default 20)")

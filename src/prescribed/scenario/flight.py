@@ -27,7 +27,10 @@ Tables (unknown keys are errors; each error names its field):
 - ``[wind]`` (optional): ``kind`` and its fields. The wind acts only through the
   parasitic drag, so a wind needs ``[plant] drag = true`` and a ``[vehicle] drag`` > 0
   on some axis; without them it is refused (it would change nothing).
-- ``[sensors]``: as in every scenario (they measure (Θ, ω) for the law).
+- ``[sensors]``: as in every scenario (they measure (Θ, ω) for the law), and ``run``
+  (default 0): the noise is the stream of (``seed``, ``run``), run ``run`` of a batch
+  seeded ``seed`` (:func:`~prescribed.model.sensors.run_seeds`); a flight sweep sets
+  it to the run index.
 - ``[simulation]``: ``method`` (``"rk4"``, ``"rk3"``, ``"midpoint"``, ``"euler"``),
   ``dt`` (integration step, s), ``control_dt`` (attitude period, a whole multiple
   of ``dt``), ``record_every``.
@@ -171,6 +174,10 @@ class FlightSimulationTable(Table):
         return self.dt if self.control_dt is None else self.control_dt
 
 
+class FlightSensorsTable(SensorsTable):
+    run: Annotated[int, Field(ge=0, lt=2**32, strict=True)] = 0
+
+
 class FlightScenarioFile(Table):
     title: str | None = None
     duration: Annotated[float, Field(gt=0, le=1e5, allow_inf_nan=False, strict=True)]
@@ -181,7 +188,7 @@ class FlightScenarioFile(Table):
     position: dict[str, Any]
     controller: dict[str, Any]
     wind: dict[str, Any] | None = None
-    sensors: SensorsTable = SensorsTable()
+    sensors: FlightSensorsTable = FlightSensorsTable()
     simulation: FlightSimulationTable = FlightSimulationTable()
 
 
@@ -214,6 +221,7 @@ class FlightScenario:
     sensors: Sensors
     title: str | None = None
     folder: Path | None = None
+    noise_run: int = 0
 
     @property
     def blocks(self) -> list:
@@ -247,6 +255,7 @@ class FlightScenario:
             ground=self.ground,
             flyaway=self.flyaway,
             sensors=self.sensors,
+            noise_run=self.noise_run,
         )
 
 
@@ -426,6 +435,7 @@ def parse_flight(document: dict, folder=None) -> FlightScenario:
         sensors=spec.sensors.build(),
         title=spec.title,
         folder=(search or [None])[0],
+        noise_run=spec.sensors.run,
     )
     _compile_blocks(scenario)
     return scenario

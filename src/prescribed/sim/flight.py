@@ -472,6 +472,7 @@ def simulate_flight(
     ground=None,
     flyaway=None,
     sensors=PERFECT_SENSORS,
+    noise_run=0,
 ) -> FlightResult:
     """Fly ``vehicle`` along ``trajectory`` with a position controller and an attitude law.
 
@@ -504,6 +505,9 @@ def simulate_flight(
         Ground plane z (m) below which the run ends ``crashed``; position error (m) beyond
         which it ends ``flyaway``.
     sensors : prescribed.model.sensors.Sensors
+    noise_run : int
+        The sensors' noise is run ``noise_run``'s stream of ``sensors.seed``
+        (:func:`~prescribed.model.sensors.run_seeds`).
     """
     from .integrators import RK4
 
@@ -536,7 +540,7 @@ def simulate_flight(
         wind_row,
         np.zeros(made_law.memory_size),
         records([sensors]),
-        run_seeds(sensors.seed, 1, 0),
+        run_seeds(sensors.seed, 1, noise_run),
         np.zeros(max(made_pos.memory_size, 1)),
     )
     grid = flight_grid(tableau, dt, substeps, steps, record_every, position_every)

@@ -148,7 +148,7 @@ def batch_inputs(scenarios) -> tuple[BatchInputs, FlightEntries, FlightGrid, Fli
             no_wind if wind is None else row(wind, s.wind),
             np.zeros(law.memory_size),
             records([s.sensors]),
-            run_seeds(s.sensors.seed, 1, 0),
+            run_seeds(s.sensors.seed, 1, s.noise_run),
             np.zeros(max(pos.memory_size, 1)),
         )
         for s in scenarios

@@ -13,8 +13,10 @@ one batch: :func:`batch_key`) fly as one batch, in parallel on the cores; a vari
 another duration or kind is a batch of its own. A run's metrics and status are thus
 those of its own ``FlightScenario.simulate()``, bit for bit.
 
-Sensor noise is the stream of the run's ``sensors.seed``, as ``prescribed run`` flies
-it: the same for every run unless the sweep varies ``sensors.seed``.
+Sensor noise: where the run's sensors are noisy and the sweep sets no ``sensors.run``
+of its own, ``sensors.run = i`` (:func:`noise_of_run`), so run i's noise is stream i of
+``sensors.seed``, as run i of an attitude sweep draws its noise: the runs see
+independent noise, each the same whatever the chunking.
 
 The rows: ``run``, ``cell``, ``sample``, the values (a vector ``key`` as ``key[0]``,
 ``key[1]``, …; a table ``key`` as ``key.field``), ``status``, ``message`` and the
@@ -47,9 +49,24 @@ def wind_of_run(document: dict, values: dict, index: int) -> dict:
     return {**document, "wind": {**table, "run": index}}
 
 
+def noise_of_run(document: dict, values: dict, index: int) -> dict:
+    """``document`` with ``sensors.run = index`` where its sensors are noisy and ``values``
+    set neither ``sensors.run`` nor a whole ``sensors`` table that has a ``run``."""
+    table = document.get("sensors")
+    if not isinstance(table, dict) or not any(
+        isinstance(table.get(k), int | float) and table[k] > 0
+        for k in ("attitude_noise", "rate_noise")
+    ):
+        return document
+    whole = values.get("sensors")
+    if "sensors.run" in values or (isinstance(whole, dict) and "run" in whole):
+        return document
+    return {**document, "sensors": {**table, "run": index}}
+
+
 def flight_document(sweep, values: dict, index: int) -> dict:
     """Run ``index``'s flight document given its ``values`` (see the module docstring)."""
-    return wind_of_run(sweep.document_of(values), values, index)
+    return noise_of_run(wind_of_run(sweep.document_of(values), values, index), values, index)
 
 
 def batch_key(scenario) -> tuple:
@@ -160,6 +177,7 @@ __all__ = [
     "batch_key",
     "flight_document",
     "keep_flight_trajectories",
+    "noise_of_run",
     "prepare_flights",
     "simulate_flight_chunk",
     "warm_up_flights",
