@@ -15,6 +15,7 @@ import numpy as np
 
 from ..study.certificate import failure_upper_bound
 from ..study.flight_summary import SUMMARISED, summarise
+from ..study.quantiles import percentiles, status_counts
 
 #: The Pareto plane of a flight track, as the leaderboard states it.
 FLIGHT_PARETO = {
@@ -23,19 +24,6 @@ FLIGHT_PARETO = {
 }
 #: Per-axis torque peaks of a flight's metrics (N·m).
 TORQUE_PEAKS = ("torque_peak_x", "torque_peak_y", "torque_peak_z")
-
-
-def _percentiles(values) -> dict:
-    """p50, p95 and max of the finite ``values`` (None each when there are none)."""
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    if v.size == 0:
-        return {"p50": None, "p95": None, "max": None}
-    return {
-        "p50": float(np.percentile(v, 50)),
-        "p95": float(np.percentile(v, 95)),
-        "max": float(v.max()),
-    }
 
 
 def summarise_flight_track(frame, sweep, position_tol: float, deadline: float) -> dict:
@@ -64,7 +52,6 @@ def summarise_flight_track(frame, sweep, position_tol: float, deadline: float) -
         (N·m), peak thrust (N) and rotor energy (J); ``saturated_runs``, the ``ok`` runs
         that touched a rotor limit; ``accuracy`` and ``effort``, the Pareto plane.
     """
-    from .run import _status_counts
 
     status = frame["status"].astype(str)
     ok = (status == "ok").to_numpy()
@@ -84,18 +71,18 @@ def summarise_flight_track(frame, sweep, position_tol: float, deadline: float) -
         "runs": len(frame),
         "valid": valid,
         "invalid": invalid,
-        "statuses": _status_counts(status),
+        "statuses": status_counts(status),
         "success": success,
         "success_rate": success / valid if valid else None,
         "success_lower_bound_95": None if bound is None else 1.0 - bound,
         "deadline": deadline,
         "position_tol": position_tol,
         **{name: cell[name] for name in SUMMARISED},
-        "final_position_error": _percentiles(frame["final_position_error"].to_numpy(float)[ok]),
-        "attitude_max_error": _percentiles(frame["attitude_max_error"].to_numpy(float)[ok]),
-        "peak_torque": _percentiles(torque),
-        "thrust_peak": _percentiles(frame["thrust_peak"].to_numpy(float)[ok]),
-        "energy": _percentiles(frame["energy"].to_numpy(float)[ok]),
+        "final_position_error": percentiles(frame["final_position_error"].to_numpy(float)[ok]),
+        "attitude_max_error": percentiles(frame["attitude_max_error"].to_numpy(float)[ok]),
+        "peak_torque": percentiles(torque),
+        "thrust_peak": percentiles(frame["thrust_peak"].to_numpy(float)[ok]),
+        "energy": percentiles(frame["energy"].to_numpy(float)[ok]),
         "saturated_runs": int((frame["saturation_time"].to_numpy(float)[ok] > 0).sum()),
         "accuracy": None if accuracy is None or not np.isfinite(accuracy) else accuracy,
         "effort": float(np.percentile(torque, 95)) if torque.size else None,

@@ -30,6 +30,7 @@ from ..control.registry import law_class
 from ..output.files import atomic_write_bytes, atomic_write_text
 from ..provenance import closure_digest, package_version
 from ..study.certificate import failure_upper_bound
+from ..study.quantiles import percentiles, status_counts
 from ..study.sweep import chunk_bounds, run_chunk
 from .flight_track import summarise_flight_track
 from .suite import Suite, suite_from_document
@@ -44,25 +45,6 @@ CHECK_RTOL, CHECK_ATOL = 1e-9, 1e-12
 def folder_name(law: str) -> str:
     """``law`` with every character outside [A-Za-z0-9_.+-] written ``_``."""
     return re.sub(r"[^A-Za-z0-9_.+-]", "_", law)
-
-
-def _percentiles(values, qs=(50, 95)) -> dict:
-    """p50, p95 and max of the finite ``values`` (None each when there are none)."""
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    if v.size == 0:
-        return {**{f"p{q}": None for q in qs}, "max": None}
-    return {**{f"p{q}": float(np.percentile(v, q)) for q in qs}, "max": float(v.max())}
-
-
-def _status_counts(status) -> dict:
-    """{label: runs} of every status (zeros included, in the order of the enum), then any
-    other label found."""
-    from ..sim.result import Status
-
-    counts = {str(k): int(v) for k, v in status.value_counts().items()}
-    out = {s.label: counts.pop(s.label, 0) for s in Status}
-    return {**out, **dict(sorted(counts.items()))}
 
 
 def summarise_track(frame, tol: float, deadline: float) -> dict:
@@ -100,20 +82,20 @@ def summarise_track(frame, tol: float, deadline: float) -> dict:
         "runs": len(frame),
         "valid": valid,
         "invalid": invalid,
-        "statuses": _status_counts(status),
+        "statuses": status_counts(status),
         "success": success,
         "success_rate": success / valid if valid else None,
         "success_lower_bound_95": None if bound is None else 1.0 - bound,
         "deadline": deadline,
         "tol": tol,
-        "error_at_deadline": _percentiles(error[ok]),
-        "error_after_deadline": _percentiles(frame["error_after_ts"].to_numpy(float)[ok]),
-        "settling_time": _percentiles(settling),
+        "error_at_deadline": percentiles(error[ok]),
+        "error_after_deadline": percentiles(frame["error_after_ts"].to_numpy(float)[ok]),
+        "settling_time": percentiles(settling),
         "never_settled": int(ok.sum() - np.isfinite(settling).sum()),
-        "peak_torque": _percentiles(peaks),
-        "torque_energy": _percentiles(frame["torque_energy"].to_numpy(float)[ok]),
-        "torque_variation": _percentiles(variation[ok]),
-        "saturation_time": _percentiles(frame["saturation_time"].to_numpy(float)[ok]),
+        "peak_torque": percentiles(peaks),
+        "torque_energy": percentiles(frame["torque_energy"].to_numpy(float)[ok]),
+        "torque_variation": percentiles(variation[ok]),
+        "saturation_time": percentiles(frame["saturation_time"].to_numpy(float)[ok]),
         "accuracy": None if accuracy is None or not np.isfinite(accuracy) else accuracy,
         "effort": effort,
     }

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..output.files import atomic_write_text, save_figure
 from ..output.text import format_value as _fmt
+from .quantiles import percentiles
 
 
 def failure_upper_bound(failures: int, runs: int, confidence: float = 0.95) -> float:
@@ -33,16 +34,6 @@ def failure_upper_bound(failures: int, runs: int, confidence: float = 0.95) -> f
     if failures >= runs:
         return 1.0
     return float(betaincinv(failures + 1, runs - failures, confidence))
-
-
-def _percentiles(values, qs=(50, 95, 99)):
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    if v.size == 0:
-        return {f"p{q}": None for q in qs} | {"max": None}
-    out = {f"p{q}": float(np.percentile(v, q)) for q in qs}
-    out["max"] = float(v.max())
-    return out
 
 
 def _percent(fraction: float | None) -> str:
@@ -115,11 +106,11 @@ def summarise(table, sweep, tol: float, deadline) -> list[dict]:
             "never_settled": int(ok.sum() - np.isfinite(settled).sum()),
             "settled_by_ts": int((settled <= ts).sum()) if np.all(np.isfinite(ts)) else None,
             "reached_by_ts": int((reached <= ts).sum()) if np.all(np.isfinite(ts)) else None,
-            "settling_time": _percentiles(settled),
-            "reach_time": _percentiles(reached),
-            "error_at_ts": _percentiles(group["error_at_ts"][ok]),
-            "steady_error": _percentiles(group["steady_error"][ok]),
-            "peak_torque": _percentiles(group["peak_torque"][ok]),
+            "settling_time": percentiles(settled, (50, 95, 99)),
+            "reach_time": percentiles(reached, (50, 95, 99)),
+            "error_at_ts": percentiles(group["error_at_ts"][ok], (50, 95, 99)),
+            "steady_error": percentiles(group["steady_error"][ok], (50, 95, 99)),
+            "peak_torque": percentiles(group["peak_torque"][ok], (50, 95, 99)),
         }
         records.append(rec)
     return records

@@ -20,6 +20,7 @@ import numpy as np
 from ..output.files import atomic_write_text, save_figure
 from ..output.text import format_value as _fmt
 from .certificate import _MARGINS
+from .quantiles import percentiles
 
 #: The metrics summarised per cell, with their units.
 SUMMARISED = {
@@ -28,19 +29,6 @@ SUMMARISED = {
     "attitude_rmse": "rad",
     "saturation_time": "s",
 }
-
-
-def _quantiles(values) -> dict:
-    """p50, p95 and max of the finite ``values`` (None for each when there is none)."""
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    if v.size == 0:
-        return {"p50": None, "p95": None, "max": None}
-    return {
-        "p50": float(np.percentile(v, 50)),
-        "p95": float(np.percentile(v, 95)),
-        "max": float(v.max()),
-    }
 
 
 def _label_parts(key: str, value, options: list) -> list[str]:
@@ -95,7 +83,7 @@ def summarise(table, sweep) -> list[dict]:
             "statuses": statuses,
         }
         for name in SUMMARISED:
-            record[name] = _quantiles(group.loc[ok, name])
+            record[name] = percentiles(group.loc[ok, name])
         records.append(record)
     return records
 
