@@ -19,14 +19,6 @@ from prescribed.studio.runs import prepare
 BASE = {"scenario": "paper-ts6-accel"}
 
 
-@pytest.fixture
-def served():
-    """The studio's base files, as the server holds them."""
-    from prescribed.studio.server import served_files
-
-    return served_files()[0]
-
-
 @pytest.mark.parametrize("name", sorted(shipped_scenarios()))
 def test_toml_text_reads_back_to_the_same_document(name):
     document = read_document(shipped_scenarios()[name])

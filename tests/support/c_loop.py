@@ -139,7 +139,7 @@ def loop_source(prefix: str, scenario) -> str:
     Only the ideal actuator and perfect sensors are modelled; the disturbance is the
     scenario's, mapped by its input matrix (torque: J⁻¹, acceleration: I).
     """
-    from ..sim.integrators import RK4
+    from prescribed.sim.integrators import RK4
 
     sensors = scenario.sensors
     ideal = type(scenario.actuator).__name__ == "IdealActuator" or scenario.actuator is None
