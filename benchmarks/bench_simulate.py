@@ -17,7 +17,7 @@ loop; a batch of 1,000 at ≥ 5 M drone-steps/s; first result in a fresh process
 
 The C floor: the paper law exported to C (``prescribed export c``) inside a plain C RK4 +
 zero-order-hold loop of the same plant, reference and disturbance
-(``tests/support/c_loop.py``), built with ``-O3 -march=native``, timed in this same run:
+(:mod:`prescribed.export.closed_loop`), built with ``-O3 -march=native``, timed in this same run:
 one run recording the trajectory, and the same 1,000-run batch with OpenMP over runs on all
 cores (``-fopenmp``; it computes max|z1| after ts per run, the simulator its full metrics).
 Targets: the simulator's single run ≤ 1.5× the C loop's time, its batch ≥ 1.0× the C batch's
@@ -96,9 +96,7 @@ def _c_floor(sc, x0, steps, repeat):
     from prescribed.control.registry import kind_of
     from prescribed.export import export_law
     from prescribed.export.build import CompileError, build
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository's tests/
-    from tests.support.c_loop import loop_source
+    from prescribed.export.closed_loop import loop_source
 
     folder = Path(tempfile.mkdtemp(prefix="prescribed-c-floor-"))
     exported = export_law(sc.controller, kind_of(sc.controller))

@@ -17,10 +17,10 @@ from prescribed.control.law import ENTRY_TYPE, compiled_law, deadline_of
 from prescribed.control.registry import BUILTIN, kind_of, law_class
 from prescribed.export import ExportError, export_law
 from prescribed.export.build import build, compiler
+from prescribed.export.closed_loop import loop_source
 from prescribed.scenario import load_scenario, packaged_scenario
 from prescribed.testing import sample_driver
 from tests.requirements import require
-from tests.support.c_loop import loop_source
 
 #: Every built-in kind (discovered, so new laws are checked too) and two observed laws.
 KINDS = [*BUILTIN, "backstepping+eso", "smc+ndo"]

@@ -1,21 +1,24 @@
-"""A plain C simulation loop around an exported law: RK4 with the torque held (ZOH).
+"""A C closed loop around an exported law, for software-in-the-loop checks: RK4, τ held.
 
-It integrates the Euler-angle plant of eqs. (1)-(2) exactly as the simulator's
-fixed-step loop does (same tableau, same order of operations): the plant's
-right-hand side, the reference and the disturbance are translated from their
-Python source like the law. Used to check the exported law in closed loop and
-to time it (``benchmarks/bench_simulate.py``); not part of the package.
+:func:`loop_source` writes ``pr_run``, which integrates the Euler-angle plant of
+eqs. (1)-(2) exactly as the simulator's fixed-step loop does (same tableau, same
+order of operations) around the exported law's C, with the torque held over each
+control period (ZOH); the plant's right-hand side, the reference and the
+disturbance are translated from their Python source like the law. A law author
+flies the C law against ``simulate`` with it before taking it to a flight
+controller (tutorial 5); the tests assert the two agree, and
+``benchmarks/bench_simulate.py`` times it. It is not part of an exported library.
 """
 
 from __future__ import annotations
 
 import inspect
 
-from prescribed.blocks.layout import layout_of
-from prescribed.export.c_types import REAL_T, Arr, Record, Tup, Val
-from prescribed.export.emit import _defaults, _fields
-from prescribed.export.translate import ExportError, Program
-from prescribed.model.attitude import rigid_body_rhs
+from ..blocks.layout import layout_of
+from ..model.attitude import rigid_body_rhs
+from .c_types import REAL_T, Arr, Record, Tup, Val
+from .emit import _defaults, _fields
+from .translate import ExportError, Program
 
 _LOOP = """
 /* The loop: RK4 with the torque held over each control period, as prescribed.sim.kernel. */
@@ -137,10 +140,12 @@ def loop_source(prefix: str, scenario) -> str:
     """C source of the loop for an exported law ``prefix`` and a scenario's plant and signals.
 
     Only the ideal actuator and perfect sensors are modelled; the disturbance is the
-    scenario's, mapped by its input matrix (torque: J⁻¹, acceleration: I).
+    scenario's, mapped by its input matrix (torque: J⁻¹, acceleration: I); the
+    scenario's method must be fixed-step with a four-stage tableau (RK4, the default).
     """
-    from prescribed.sim.integrators import RK4
-
+    tableau = getattr(scenario.method, "tableau", None)
+    if tableau is None or len(tableau.b) != 4 or getattr(scenario.method, "substeps", 1) != 1:
+        raise ExportError("the C loop integrates with one four-stage (RK4) step per period")
     sensors = scenario.sensors
     ideal = type(scenario.actuator).__name__ == "IdealActuator" or scenario.actuator is None
     if not ideal or sensors.delay or sensors.attitude_noise or sensors.rate_noise:
@@ -169,9 +174,9 @@ def loop_source(prefix: str, scenario) -> str:
     helpers = {**reference.helpers, **disturbance.helpers, **plant.helpers}
     inertia = scenario.plant.inertia
     body = _LOOP.format(
-        a=", ".join("{" + _numbers(r) + "}" for r in RK4.a),
-        b=_numbers(RK4.b),
-        c=_numbers(RK4.c),
+        a=", ".join("{" + _numbers(r) + "}" for r in tableau.a),
+        b=_numbers(tableau.b),
+        c=_numbers(tableau.c),
         J=_numbers(inertia.ravel()),
         J_inv=_numbers(scenario.plant.inertia_inverse.ravel()),
         B=_numbers(scenario.disturbance.input_matrix(inertia).ravel()),
