@@ -265,27 +265,27 @@ def test_a_law_that_never_returns_is_stopped_by_timeout_and_by_ctrl_c(laws):
     assert run.returncode == 3, run.stderr
     assert "did not return" in run.stderr
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    child = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "prescribed.cli",
-            "run",
-            str(scenario),
-            "--out",
-            str(folder / "never-2"),
-        ],
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
+    errors = folder / "never-2.stderr"
+    with errors.open("w") as stderr:  # a file, not a pipe: the child never blocks writing
+        child = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "prescribed.cli",
+                "run",
+                str(scenario),
+                "--out",
+                str(folder / "never-2"),
+            ],
+            stderr=stderr,
+            env=env,
+        )
     try:
         time.sleep(8.0)  # caches are warm: by now the law spins (or the loop is compiling)
         child.send_signal(signal.SIGINT)
         code = child.wait(timeout=120)  # the grace for a law that never returns, under load
-        stderr = child.stderr.read()
-        assert code == 130, stderr
-        assert "interrupted" in stderr
+        assert code == 130, errors.read_text()
+        assert "interrupted" in errors.read_text()
     finally:
         if child.poll() is None:  # never leave a spinning process behind
             child.kill()
