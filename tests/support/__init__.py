@@ -1,1 +1,1 @@
-"""Code the tests and benchmarks share that is not part of the package."""
+"""Code shared by the tests that is not part of the package (the translator's semantics laws)."""

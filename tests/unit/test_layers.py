@@ -1,7 +1,8 @@
 """The package's layers are a contract: a module imports only from its own layer or below.
 
 model ← control ← export (the Python-to-C translator) ← output ← sim (and its C lanes, built
-with the translator) ← scenario ← study ← reproduction ← (cli, testing, the package root).
+with the translator) ← scenario ← study ← reproduction ← (cli, bench, studio, testing,
+the package root).
 ``reproduction``, the seed paper's study, is a client of the engine: no engine module
 imports it.
 ``_jit``, ``_checks``, ``_compile``, ``_from_plant``, ``_messages``, ``errors``,

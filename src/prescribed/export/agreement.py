@@ -4,7 +4,8 @@ The calls come in segments of a few consecutive control instants (1 ms apart), e
 starting from zero memory, at random states, references and times on both sides of
 the law's deadline (and within a millisecond of it). :func:`numba_steps` makes them
 through the entry point the simulator calls; the translation under test makes the same
-calls (``pr_law_steps`` of the lanes, ``pr_samples`` of an exported library) and
+calls (``pr_law_steps`` of the lanes, ``pr_samples`` of
+:func:`prescribed.testing.sample_driver` beside an exported library) and
 :func:`worst_difference` says how far apart the two are.
 """
 

@@ -140,9 +140,12 @@ def loop_source(prefix: str, scenario) -> str:
     """C source of the loop for an exported law ``prefix`` and a scenario's plant and signals.
 
     Only the ideal actuator and perfect sensors are modelled; the disturbance is the
-    scenario's, mapped by its input matrix (torque: J⁻¹, acceleration: I); the
-    scenario's method must be fixed-step with a four-stage tableau (RK4, the default).
+    scenario's, mapped by its input matrix (torque: J⁻¹, acceleration: I); the plant
+    must be the Euler-angle one and the method fixed-step, one four-stage (RK4, the
+    default) step per control period.
     """
+    if getattr(scenario.plant.model, "value", scenario.plant.model) != "euler":
+        raise ExportError("the C loop integrates the Euler-angle plant only")
     tableau = getattr(scenario.method, "tableau", None)
     if tableau is None or len(tableau.b) != 4 or getattr(scenario.method, "substeps", 1) != 1:
         raise ExportError("the C loop integrates with one four-stage (RK4) step per period")

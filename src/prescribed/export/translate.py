@@ -11,7 +11,8 @@ the subset raises :class:`ExportError` naming the file, line and construct.
 A program made with ``deferred`` functions is a copy that leaves them out: every
 function of it takes one more argument, ``prescribed_real *pr_defer``, and each call
 of a deferred function (which returns nothing) is written as ``*pr_defer = 1.0``
-instead, so that the caller knows the step needs the full code (:mod:`.lanes`).
+instead, so that the caller knows the step needs the full code
+(:mod:`prescribed.sim.backends.lanes_source`).
 """
 
 from __future__ import annotations

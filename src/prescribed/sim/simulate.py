@@ -86,7 +86,7 @@ class FixedStep:
         cover); raises when the batch is outside what it covers. ``"numba"``: the compiled scalar
         kernel (:mod:`prescribed.sim.kernel`). Recorded runs always run on the
         kernel. A run's result does not depend on the batch it is in, on either
-        loop; the two loops agree to about 1e-12 relative, not bit for bit
+        loop; the two loops agree to below 1e-9 relative (tested), not bit for bit
         (vector sin, cos and exp differ from the scalar ones by a few ulp).
     """
 

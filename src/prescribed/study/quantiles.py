@@ -1,4 +1,4 @@
-"""Percentiles and status counts of a batch (the certificate, flight summary and bench)."""
+"""Percentiles (certificate, flight summary, bench) and the bench's status counts."""
 
 from __future__ import annotations
 

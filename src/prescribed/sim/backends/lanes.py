@@ -34,8 +34,8 @@ Accuracy: the arithmetic is the kernel's, operation for operation; only the
 vector math differs from the scalar libm by a few ulp, so results are not
 bit-identical to the Numba kernel. Over the paper scenario and 1,000 random
 initial states (``tests/conformance/test_lanes.py``) the largest relative difference
-of the final states and of the continuous metrics is below 1e-9 (measured
-about 1e-12); statuses are equal. Metrics that are thresholds of the error
+of the final states and of the continuous metrics is below 1e-9 (the
+README gives the measured figures); statuses are equal. Metrics that are thresholds of the error
 (``settling_time``, ``reach_time``) are equal except where e_k lies within
 rounding of ``tol``, where they may move by one control period. Each lane's
 result depends only on its own run: a run gives the same bits in any batch,

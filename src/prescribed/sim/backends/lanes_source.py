@@ -16,7 +16,7 @@ the plant with the disturbance (``pr_rk_lanes``). What GCC 12 needs for that:
 - no ``#pragma omp simd``: its lane-private copies of arrays whose address is
   taken (every translated helper's out-array) stop the vectoriser;
 - no unrolling of the lane loop before the vectoriser sees it, and every loop
-  inside it unrolled whole (the copies of a law's memory, 18 floats for
+  inside it unrolled whole (the copies of a law's memory, 31 floats for
   ``px4``, carry ``GCC unroll 128``: GCC unrolls up to 16 iterations by itself,
   and a loop left inside the lane loop makes a loop nest it does not vectorise);
 - ``-fno-math-errno`` and ``-fno-trapping-math`` (no result changes) so that
