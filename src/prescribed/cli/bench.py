@@ -74,8 +74,6 @@ def bench(args) -> int:
     _check_budget_option(args)
     if args.tuned != (args.budget is not None):
         raise InputError("--tuned and --budget N go together")
-    if args.tuned:
-        _needs_cma()
     suite = _suite(args, args.runs, args.seed)
     flights = [t.name for t in suite.tracks if t.flight]
     if args.tuned and flights:
@@ -83,6 +81,8 @@ def bench(args) -> int:
             f"--tuned: track {flights[0]} is a flight track, scored but never tuned on; "
             "tune on attitude tracks (--tracks)"
         )
+    if args.tuned:  # after the input's own errors, as for tune
+        _needs_cma()
     laws = law_names(args.laws, "--laws", None)
     out = Path(args.out)
     with claim(args.out, "bench", args.overwrite):
