@@ -139,17 +139,26 @@ def test_the_flight_is_drawn_in_3d_and_dragging_turns_it(tab):
 def test_a_position_gain_reflies_and_the_download_reproduces_the_page(tab, tmp_path):
     before = page_metrics(tab, "se3-attitude")
     gain = tab.locator('[data-field="position.kp"] input[aria-label="kp[0]"]')
-    seq = tab.evaluate("window.studio.seq")
-    gain.fill("9")
-    gain.press("Tab")
-    wait_redraw(tab, seq)
-    shown = page_metrics(tab, "se3-attitude")
-    assert shown["position_rmse"] != before["position_rmse"]
-    with tab.expect_download() as download:
-        tab.click("#download-toml")
-    path = tmp_path / "scenario.toml"
-    download.value.save_as(path)
-    scenario = parse_scenario(tomllib.loads(path.read_text()))
-    assert scenario.position.kp[0] == 9.0
-    assert shown == json.loads(json.dumps(scenario.simulate().metrics))
-    assert not tab.locator('[data-error-for="position.kp"]').is_visible()
+    original = gain.input_value()
+
+    def set_gain(value: str) -> None:
+        seq = tab.evaluate("window.studio.seq")
+        gain.fill(value)
+        gain.press("Tab")
+        wait_redraw(tab, seq)
+
+    set_gain("9")
+    try:
+        shown = page_metrics(tab, "se3-attitude")
+        assert shown["position_rmse"] != before["position_rmse"]
+        with tab.expect_download() as download:
+            tab.click("#download-toml")
+        path = tmp_path / "scenario.toml"
+        download.value.save_as(path)
+        scenario = parse_scenario(tomllib.loads(path.read_text()))
+        assert scenario.position.kp[0] == 9.0
+        assert shown == json.loads(json.dumps(scenario.simulate().metrics))
+        assert not tab.locator('[data-error-for="position.kp"]').is_visible()
+    finally:  # the page as the other tests of this module expect it, in any order
+        set_gain(original)
+    assert page_metrics(tab, "se3-attitude") == before
