@@ -11,11 +11,9 @@ infinite, m; p95 of the peak torque max_i |τ_i| over the ``ok`` runs, N·m).
 
 from __future__ import annotations
 
-import numpy as np
-
-from ..study.certificate import failure_upper_bound
 from ..study.flight_summary import SUMMARISED, summarise
-from ..study.quantiles import percentiles, status_counts
+from ..study.quantiles import percentiles
+from .claims import track_claim
 
 #: The Pareto plane of a flight track, as the leaderboard states it.
 FLIGHT_PARETO = {
@@ -53,28 +51,14 @@ def summarise_flight_track(frame, sweep, position_tol: float, deadline: float) -
         that touched a rotor limit; ``accuracy`` and ``effort``, the Pareto plane.
     """
 
-    status = frame["status"].astype(str)
-    ok = (status == "ok").to_numpy()
-    invalid = int((status == "invalid").sum())
-    valid = len(frame) - invalid
     rmse = frame["position_rmse"].to_numpy(dtype=float)
-    success = int((ok & (rmse <= position_tol)).sum())
-    bound = failure_upper_bound(valid - success, valid) if valid else None
-    penalised = np.where(ok, rmse, np.inf)[(status != "invalid").to_numpy()]
-    accuracy = (
-        float(np.percentile(penalised, 95, method="inverted_cdf")) if penalised.size else None
-    )
-    torque = frame[list(TORQUE_PEAKS)].to_numpy(dtype=float).max(axis=1)[ok]
+    peaks = frame[list(TORQUE_PEAKS)].to_numpy(dtype=float).max(axis=1)
+    ok, counts, plane = track_claim(frame, rmse, position_tol, peaks)
+    torque = peaks[ok]
     cell = summarise(frame, sweep)[0]  # the flight sweep's own summary of the rows
     return {
         "kind": "flight",
-        "runs": len(frame),
-        "valid": valid,
-        "invalid": invalid,
-        "statuses": status_counts(status),
-        "success": success,
-        "success_rate": success / valid if valid else None,
-        "success_lower_bound_95": None if bound is None else 1.0 - bound,
+        **counts,
         "deadline": deadline,
         "position_tol": position_tol,
         **{name: cell[name] for name in SUMMARISED},
@@ -84,8 +68,7 @@ def summarise_flight_track(frame, sweep, position_tol: float, deadline: float) -
         "thrust_peak": percentiles(frame["thrust_peak"].to_numpy(float)[ok]),
         "energy": percentiles(frame["energy"].to_numpy(float)[ok]),
         "saturated_runs": int((frame["saturation_time"].to_numpy(float)[ok] > 0).sum()),
-        "accuracy": None if accuracy is None or not np.isfinite(accuracy) else accuracy,
-        "effort": float(np.percentile(torque, 95)) if torque.size else None,
+        **plane,
     }
 
 

@@ -29,9 +29,9 @@ import numpy as np
 from ..control.registry import law_class
 from ..output.files import atomic_write_bytes, atomic_write_text
 from ..provenance import closure_digest, package_version
-from ..study.certificate import failure_upper_bound
-from ..study.quantiles import percentiles, status_counts
+from ..study.quantiles import percentiles
 from ..study.sweep import chunk_bounds, run_chunk
+from .claims import track_claim
 from .flight_track import summarise_flight_track
 from .suite import Suite, suite_from_document
 
@@ -60,32 +60,14 @@ def summarise_track(frame, tol: float, deadline: float) -> dict:
     percentile of the peak torque of the ``ok`` runs. ``torque_variation`` is
     ∫|τ̇| dt = chattering × end_time (N·m).
     """
-    status = frame["status"].astype(str)
-    ok = (status == "ok").to_numpy()
-    invalid = int((status == "invalid").sum())
-    valid = len(frame) - invalid
     error = frame["error_at_ts"].to_numpy(dtype=float)
-    success = int((ok & (error <= tol)).sum())
-    failures = valid - success
-    bound = failure_upper_bound(failures, valid) if valid else None
-    tested = (status != "invalid").to_numpy()
-    penalised = np.where(ok, error, np.inf)[tested]
-    # a sample, not an interpolation (which ∞ beside ∞ would make NaN)
-    accuracy = (
-        float(np.percentile(penalised, 95, method="inverted_cdf")) if penalised.size else None
-    )
-    peaks = frame["peak_torque"].to_numpy(dtype=float)[ok]
-    effort = float(np.percentile(peaks, 95)) if peaks.size else None
+    torque = frame["peak_torque"].to_numpy(dtype=float)
+    ok, counts, plane = track_claim(frame, error, tol, torque)
+    peaks = torque[ok]
     variation = (frame["chattering"] * frame["end_time"]).to_numpy(dtype=float)
     settling = frame["settling_time"].to_numpy(dtype=float)[ok]
     return {
-        "runs": len(frame),
-        "valid": valid,
-        "invalid": invalid,
-        "statuses": status_counts(status),
-        "success": success,
-        "success_rate": success / valid if valid else None,
-        "success_lower_bound_95": None if bound is None else 1.0 - bound,
+        **counts,
         "deadline": deadline,
         "tol": tol,
         "error_at_deadline": percentiles(error[ok]),
@@ -96,8 +78,7 @@ def summarise_track(frame, tol: float, deadline: float) -> dict:
         "torque_energy": percentiles(frame["torque_energy"].to_numpy(float)[ok]),
         "torque_variation": percentiles(variation[ok]),
         "saturation_time": percentiles(frame["saturation_time"].to_numpy(float)[ok]),
-        "accuracy": None if accuracy is None or not np.isfinite(accuracy) else accuracy,
-        "effort": effort,
+        **plane,
     }
 
 
