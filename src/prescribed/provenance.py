@@ -222,7 +222,11 @@ def _label(path: Path, roots: Iterable) -> str:
 
 
 def provenance(
-    blocks: Iterable = (), files: Iterable = (), backend: str | None = None, roots: Iterable = ()
+    blocks: Iterable = (),
+    files: Iterable = (),
+    backend: str | None = None,
+    roots: Iterable = (),
+    lanes: str | None = None,
 ) -> dict[str, str]:
     """What a result depends on besides its documents: ``{what: digest or version}``.
 
@@ -236,6 +240,11 @@ def provenance(
         The loop backend asked for (``"auto"``, ``"numba"``, ``"lanes"``).
     roots : iterable of path
         Folders that file names are given relative to (the first holding a file).
+    lanes : str, optional
+        What the lanes are built for on this machine
+        (:func:`prescribed.sim.backends.lanes.lane_target`), recorded as ``lanes``
+        and not compared by :func:`changed`: a sweep resumed, or a chunk run, on
+        another CPU computes each run with that CPU's vector math.
 
     Returns
     -------
@@ -259,6 +268,8 @@ def provenance(
     }
     if backend is not None:
         out["backend"] = str(backend)
+    if lanes is not None:
+        out["lanes"] = lanes
     out["prescribed sources"] = source_digest()
     for path in sorted({*block_files(blocks), *(Path(f).resolve() for f in files)}):
         out[_label(path, roots)] = file_digest(path)
@@ -288,6 +299,10 @@ def write_provenance(folder, record: dict) -> None:
 PROVENANCE_FILE = "provenance.json"
 
 
+#: Entries of a provenance record that describe the machine, not the code: kept, not compared.
+NOT_COMPARED = frozenset({"lanes"})
+
+
 def changed(recorded: dict, now: dict) -> str | None:
     """The first difference between two :func:`provenance` records, as a phrase; None if equal.
 
@@ -297,7 +312,7 @@ def changed(recorded: dict, now: dict) -> str | None:
     versions = ("prescribed", "numba", "numpy", "python", "backend")
     for key in dict.fromkeys([*recorded, *now]):
         before, after = recorded.get(key), now.get(key)
-        if before == after:
+        if before == after or key in NOT_COMPARED:
             continue
         if before is None:
             return f"{key} is reached now but was not"

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from prescribed.cli import main
+from prescribed.sim.backends.lanes import lane_target
 
 LAW = """
 from dataclasses import dataclass
@@ -157,6 +158,7 @@ def test_the_sweep_records_every_file_it_reaches(project):
         "points.csv",
     }
     assert recorded["backend"] == "auto" and {"prescribed", "numba"} <= set(recorded)
+    assert recorded["lanes"] == lane_target()  # what the batches were built for here
     assert set(rows["status"]) == {"ok"}
 
 

@@ -98,3 +98,44 @@ def test_numba_cache_dir_moves_the_cache_but_keeps_the_package_hash(tmp_path):
         timeout=120,
     ).stdout.split()
     assert out == [str(tmp_path / f"numba-{source_digest()}")] * 2
+
+
+def test_the_lane_target_is_recorded_but_a_resume_on_another_cpu_is_not_refused():
+    here = provenance(lanes="8 runs per block, avx2, cc (GCC) 12.2.0")
+    there = {**here, "lanes": "8 runs per block, avx512f, cc (GCC) 12.2.0"}
+    assert here["lanes"].startswith("8 runs per block")
+    assert changed(here, there) is None
+    assert changed(here, {**there, "numba": "0.1"}) == f"numba changed ({here['numba']} → 0.1)"
+
+
+@pytest.mark.parametrize(
+    ("flags", "named"),
+    [
+        ({"sse2", "avx", "avx2", "fma"}, "avx2"),
+        ({"sse2", "avx", "avx2", "avx512f"}, "avx512f"),
+        ({"sse2"}, "sse2"),
+        ({"asimd", "fp"}, "asimd"),
+    ],
+)
+def test_the_lane_target_names_the_widest_vector_extension(monkeypatch, flags, named):
+    from prescribed.sim.backends import lanes
+
+    monkeypatch.setattr(lanes, "_cpu_flags", lambda: flags)
+    monkeypatch.setattr(lanes, "compiler", lambda: sys.executable)  # answers --version
+    lanes.lane_target.cache_clear()
+    try:
+        target = lanes.lane_target()
+    finally:
+        lanes.lane_target.cache_clear()
+    assert target.startswith(f"{lanes.WIDTH} runs per block, {named}, ")
+
+
+def test_without_a_compiler_the_lane_target_says_where_batches_run(monkeypatch):
+    from prescribed.sim.backends import lanes
+
+    monkeypatch.setattr(lanes, "compiler", lambda: None)
+    lanes.lane_target.cache_clear()
+    try:
+        assert lanes.lane_target() == "no C compiler: batches run on the numba kernel"
+    finally:
+        lanes.lane_target.cache_clear()

@@ -29,6 +29,7 @@ MATH = {
     np.floor: "floor",
     np.ceil: "ceil",
     np.power: "pow",
+    np.fmod: "fmod",
     math.sin: "sin",
     math.cos: "cos",
     math.tan: "tan",
@@ -45,6 +46,7 @@ MATH = {
     math.cosh: "cosh",
     math.log10: "log10",
     math.pow: "pow",
+    math.fmod: "fmod",
 }
 
 #: Functions written as helpers in the generated file (name → C source), emitted when used.

@@ -22,6 +22,7 @@ MATH_FUNCTIONS = (
     "floor",
     "ceil",
     "pow",
+    "fmod",
 )
 
 PRECISION = """#include <math.h>

@@ -180,21 +180,21 @@ def allocate(act_p, tau, speed_cmd):
     """
     lo, hi = act_p.speed2_min, act_p.speed2_max
     f = act_p.hover_thrust
-    axes = [tau[0], tau[1], tau[2]]
+    roll, pitch, yaw = tau[0], tau[1], tau[2]
     saturated = False
     if act_p.yaw_low:  # thrust, then roll, pitch, yaw: each the largest share s ∈ [0, 1] that fits
         for axis in range(3):
             scale = 1.0
             for i in range(4):
                 base = _wrench_to_w2(
-                    act_p, f, axes[0] if axis > 0 else 0.0, axes[1] if axis > 1 else 0.0, 0.0, i
+                    act_p, f, roll if axis > 0 else 0.0, pitch if axis > 1 else 0.0, 0.0, i
                 )
                 part = _wrench_to_w2(
                     act_p,
                     0.0,
-                    axes[0] if axis == 0 else 0.0,
-                    axes[1] if axis == 1 else 0.0,
-                    axes[2] if axis == 2 else 0.0,
+                    roll if axis == 0 else 0.0,
+                    pitch if axis == 1 else 0.0,
+                    yaw if axis == 2 else 0.0,
                     i,
                 )
                 if base + part > hi and part > 0.0:
@@ -203,9 +203,14 @@ def allocate(act_p, tau, speed_cmd):
                     scale = min(scale, max(base - lo, 0.0) / -part)
             if scale < 1.0:
                 saturated = True
-                axes[axis] *= scale
+                if axis == 0:
+                    roll *= scale
+                elif axis == 1:
+                    pitch *= scale
+                else:
+                    yaw *= scale
     for i in range(4):
-        w2 = _wrench_to_w2(act_p, f, axes[0], axes[1], axes[2], i)
+        w2 = _wrench_to_w2(act_p, f, roll, pitch, yaw, i)
         if w2 > hi:
             w2, saturated = hi, True
         elif w2 < lo:

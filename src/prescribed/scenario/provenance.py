@@ -19,4 +19,13 @@ def scenario_provenance(scenario, path, controllers=()) -> dict[str, str]:
         files = []
     blocks = scenario_blocks(scenario)[1:] + list(controllers or [scenario.controller])
     backend = getattr(scenario.method, "backend", "adaptive")
-    return provenance(blocks, files, backend=backend, roots=[folder])
+    return provenance(blocks, files, backend=backend, roots=[folder], lanes=lanes_of(backend))
+
+
+def lanes_of(backend: str) -> str | None:
+    """What the lanes are built for here when ``backend`` may run on them, else None."""
+    if backend not in ("auto", "lanes"):
+        return None
+    from ..sim.backends.lanes import lane_target
+
+    return lane_target()

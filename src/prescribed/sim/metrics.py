@@ -111,7 +111,8 @@ class MetricSpec:
 @jit
 def metrics_start(acc):
     """Reset an accumulator (shape (ACC_SIZE,))."""
-    acc[:] = 0.0
+    for i in range(ACC_SIZE):
+        acc[i] = 0.0
     acc[M_AT_TS] = np.nan
     acc[M_STEADY] = np.nan
     acc[M_REACH] = np.nan

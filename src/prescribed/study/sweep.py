@@ -257,6 +257,7 @@ class Sweep:
         if cached is not None:
             return cached
         from ..provenance import provenance, scenario_blocks, scenario_files
+        from ..scenario.provenance import lanes_of
 
         cells = range(0, min(self.cell_count, MAX_CHECKED_CELLS) * self.runs, self.runs)
         runs = [self.values(i) for i in dict.fromkeys([0, self.total - 1, *cells])]
@@ -275,7 +276,9 @@ class Sweep:
             except ScenarioError:
                 continue
         backend = "numba" if self.flight else self.backend  # flights run one loop
-        made = provenance(blocks, files, backend=backend, roots=self.folders)
+        made = provenance(
+            blocks, files, backend=backend, roots=self.folders, lanes=lanes_of(backend)
+        )
         self.__dict__["_provenance"] = made
         return made
 

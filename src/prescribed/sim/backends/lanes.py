@@ -62,7 +62,7 @@ from ...blocks.layout import enum_code
 from ...control.law import spec_of_class
 from ...model.plant import PlantModel
 from ..simulate import register_backend
-from .lanes_source import WIDTH
+from .lanes_source import ACTUATOR_LAYOUT, METRICS_LAYOUT, WIDTH
 
 #: Flags of the lane library. ``-fno-math-errno`` lets GCC call sin, cos and exp
 #: unconditionally and in vector form (it changes no result, only errno);
@@ -96,8 +96,6 @@ PORTABLE_FLAGS = (
 )
 
 _QUATERNION = enum_code(PlantModel.QUATERNION)
-#: The actuator record's scalars the lanes read per run, in the C loop's order.
-ROTOR_FIELDS = ("yaw_low", "time_constant", "hover_thrust", "speed2_min", "speed2_max")
 
 
 class _Job(ctypes.Structure):
@@ -110,9 +108,7 @@ class _Job(ctypes.Structure):
             "J_inv",
             "B",
             "limit",
-            "tol",
-            "deadline",
-            "steady",
+            "spec",
             "law",
             "ref",
             "dist",
@@ -123,9 +119,7 @@ class _Job(ctypes.Structure):
             "attitude_noise",
             "rate_noise",
             "seeds",
-            "mixer",
-            "mixer_inverse",
-            "rotor",
+            "actuator",
         )
     ] + [
         ("dt", ctypes.c_double),
@@ -142,6 +136,40 @@ def compiler() -> str | None:
     from ...export.build import compiler as find
 
     return find()
+
+
+#: Vector extensions, widest first, by the names /proc/cpuinfo gives them.
+_VECTOR_EXTENSIONS = ("avx512f", "avx2", "avx", "sse2", "asimd")
+
+
+def _cpu_flags() -> set[str]:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith(("flags", "Features")):
+                return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+@lru_cache(maxsize=1)
+def lane_target() -> str:
+    """What the lanes are built for on this machine, one line for a result's provenance.
+
+    The block is :data:`WIDTH` runs on every CPU: on AVX-512 one register of doubles,
+    on AVX2 two (measured 5 % faster than blocks of 4 on a 2-core AMD EPYC with AVX2);
+    the instructions are the CPU's own (``-march=native``, at first use), so the
+    extension named is the widest the CPU reports. Each run's result depends on the
+    CPU's vector math, not on its batch.
+    """
+    cc = compiler()
+    if cc is None:
+        return "no C compiler: batches run on the numba kernel"
+    flags = _cpu_flags()
+    isa = next((name for name in _VECTOR_EXTENSIONS if name in flags), platform.machine())
+    version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
+    first = (version.splitlines() or [cc])[0]
+    return f"{WIDTH} runs per block, {isa}, {first}"
 
 
 def lane_support(batch, method) -> str | None:
@@ -355,14 +383,7 @@ def _machine() -> str:
     """What -march=native depends on: the compiler's version and the CPU's flags."""
     cc = compiler()
     version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
-    cpu = ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("flags"):
-                cpu = line
-                break
-    except OSError:
-        cpu = platform.processor()
+    cpu = " ".join(sorted(_cpu_flags())) or platform.processor()
     return f"{cc}\n{version}\n{platform.machine()}\n{cpu}"
 
 
@@ -481,9 +502,7 @@ def run_lanes(
         "J_inv": np.ascontiguousarray(plant["inertia_inverse"].reshape(n, 9), dtype=float),
         "B": np.ascontiguousarray(inputs.disturbance_input, dtype=float),
         "limit": np.ascontiguousarray(plant["gimbal_limit"], dtype=float),
-        "tol": np.ascontiguousarray(spec["tol"], dtype=float),
-        "deadline": np.ascontiguousarray(spec["deadline_time"], dtype=float),
-        "steady": np.ascontiguousarray(spec["steady_start"], dtype=float),
+        "spec": _c_records(spec, METRICS_LAYOUT),
         "law": _c_records(inputs.law, batch.law.layout),
         "ref": _c_records(inputs.reference, batch.reference.layout),
         "dist": _c_records(inputs.disturbance, batch.disturbance.layout),
@@ -494,11 +513,7 @@ def run_lanes(
         "attitude_noise": np.ascontiguousarray(sensors["attitude_noise"], dtype=float),
         "rate_noise": np.ascontiguousarray(sensors["rate_noise"], dtype=float),
         "seeds": np.ascontiguousarray(inputs.seeds, dtype=np.uint64),
-        "mixer": np.ascontiguousarray(act["mixer"].reshape(n, 16), dtype=float),
-        "mixer_inverse": np.ascontiguousarray(act["mixer_inverse"].reshape(n, 16), dtype=float),
-        "rotor": np.ascontiguousarray(
-            np.column_stack([act[name] for name in ROTOR_FIELDS]), dtype=float
-        ),
+        "actuator": _c_records(act, ACTUATOR_LAYOUT),
         "fault": np.zeros((n, 2)),
     }
     stop = np.zeros(1, dtype=np.int64) if control is None else control.stop
@@ -533,6 +548,7 @@ __all__ = [
     "compiler",
     "lane_steps",
     "lane_support",
+    "lane_target",
     "library_folder",
     "run_lanes",
 ]

@@ -1,8 +1,11 @@
 """C source of the lane loop: a block of runs advanced in lock step, runs innermost.
 
-The law, the reference, the disturbance and the plant's right-hand side are
-translated from their Python source (:mod:`prescribed.export.translate`), as for an exported law;
-this module only writes the loop around them. Runs are grouped in blocks of
+The law, the reference, the disturbance, the plant's right-hand side, the angle
+wrap, the rotors (allocation with its limits, motor lag and the torque of eq. (3),
+:mod:`prescribed.model.actuators`) and the metric accumulator
+(:mod:`prescribed.sim.metrics`) are translated from the Python source the kernel
+runs (:mod:`prescribed.export.translate`), as for an exported law; this module only
+writes the loop around them. Runs are grouped in blocks of
 :data:`WIDTH`; every state, torque, memory slot and parameter of a block is
 stored struct-of-arrays (``y[j][lane]``), and the heavy part of each control
 period is two lane loops that GCC vectorises (AVX-512 on this kind of
@@ -53,11 +56,11 @@ the plant with the disturbance (``pr_rk_lanes``). What GCC 12 needs for that:
 These branch-free forms (``&`` / ``|``, squared-out powers) are the lanes' only:
 the exported C keeps ``&&`` / ``||`` and ``pr_powi``.
 
-What is not vectorised is kept out of those loops: the checks that end a run
-(non-finite state or torque, gimbal lock, a law's singularity) and the metric
-updates run in a plain loop over the lanes after the law, with the same
-branches and the same order of operations as :mod:`prescribed.sim.kernel` and
-:mod:`prescribed.sim.metrics`. A lane whose run has stopped is reset to a
+The checks that end a run (non-finite state or torque, gimbal lock, a law's
+singularity) and the metric updates run in lane loops of their own after the law
+(GCC vectorises both; the metric loop calls the translated ``metrics_update`` for
+each live lane), the checks with the same branches in the same order as
+:mod:`prescribed.sim.kernel`. A lane whose run has stopped is reset to a
 benign state (zero rates, identity attitude) and computes on, unread, so it
 never slows or corrupts the other lanes; a block stops when all its lanes have.
 With ``PR_LANES_FLOOR`` defined the checks and metrics are left out: the SIMD C
@@ -69,11 +72,14 @@ from __future__ import annotations
 import inspect
 import re
 
-from ...export.c_types import REAL_T, Arr, Record, Tup, Val
+from ...blocks.layout import layout_of
+from ...export.c_types import BOOL_T, INT_T, REAL_T, Arr, Record, Tup, Val
 from ...export.templates import MATH_FUNCTIONS, precision_block
 from ...export.translate import Program
+from ...model.actuators import ActuatorRecord, allocate, rotor_torque, speeds_at
 from ...model.attitude import rigid_body_rhs
-from ...model.quaternion import euler_from_quaternion, quaternion_body_rhs
+from ...model.quaternion import euler_from_quaternion, quaternion_body_rhs, wrap_angle
+from .. import metrics
 from .lanes_template import LOOP
 
 #: Runs per block (lanes): one AVX-512 register of doubles.
@@ -240,12 +246,17 @@ def lane_source(
     euler = plant.translate_entry(
         euler_from_quaternion, [Val(REAL_T, n) for n in "wxyz"], "plant_euler"
     )
+    wrap = plant.translate_entry(wrap_angle, [Val(REAL_T, "a")], "plant_wrap")
+    metric_program, metric_names = _metric_functions()
+    actuator_program, actuator_names = _actuator_functions()
     programs = (
         law_program,
         *([vector_program] if deferred else []),
         ref_program,
         dist_program,
         plant,
+        metric_program,
+        actuator_program,
     )
     helpers = {}
     for program in programs:
@@ -259,20 +270,30 @@ def lane_source(
         f"#define PR_TORQUE {torque}\n#define PR_DEFERRED {int(bool(deferred))}\n"
         f"#define PR_TORQUE_VECTOR {vector_torque}\n#define PR_REFERENCE {ref_name}\n"
         f"#define PR_DISTURBANCE {dist_name}\n#define PR_RHS {rhs}\n"
-        f"#define PR_EULER {euler}"
+        f"#define PR_EULER {euler}\n#define PR_WRAP {wrap}\n"
+        + "\n".join(
+            f"#define PR_{key.upper()} {name}"
+            for key, name in {**metric_names, **actuator_names}.items()
+        )
     )
     functions = [*helpers.values(), *(d for program in programs for d in program.definitions)]
-    blocks = (("law", law), ("reference", reference), ("disturbance", disturbance))
+    blocks = (
+        ("law", law.layout.fields),
+        ("reference", reference.layout.fields),
+        ("disturbance", disturbance.layout.fields),
+        ("metrics", METRICS_LAYOUT.fields),
+        ("actuator", ACTUATOR_LAYOUT.fields),
+    )
     parts = [
         "#define PRESCRIBED_REAL double",
         precision_block(),
         "typedef double prescribed_real;",
         _vector_math(),
         defines,
-        *(struct(prefix, block.layout.fields) for prefix, block in blocks),
+        *(struct(prefix, fields) for prefix, fields in blocks),
         *(
-            columns(prefix, block.layout.fields, constants if prefix == "law" else ())
-            for prefix, block in blocks
+            columns(prefix, fields, constants if prefix == "law" else ())
+            for prefix, fields in blocks
         ),
         *(_inlined(f) for f in functions),
         _metric_and_status_codes(),
@@ -282,6 +303,78 @@ def lane_source(
 
 
 _WHILE = re.compile(r"^\s*while \(", flags=re.M)
+
+
+#: The record layouts of the metric settings and of the actuator, as the kernel reads them.
+METRICS_LAYOUT = layout_of(metrics.MetricSpec())
+ACTUATOR_LAYOUT = layout_of(ActuatorRecord())
+
+
+def _metric_functions():
+    """The accumulator of :mod:`prescribed.sim.metrics` translated from its source:
+    the program and the C names of ``metrics_start``, ``metrics_update`` and
+    ``metrics_finish``."""
+    fields = METRICS_LAYOUT.fields
+    program = Program("metrics", "metrics", fields, lanes=True)
+    acc = Arr(1, (metrics.ACC_SIZE,), True)
+    real = [Val(REAL_T, "dt"), Val(INT_T, "last")]
+    names = {
+        "metrics_start": program.translate_entry(
+            metrics.metrics_start, [Val(acc, "acc")], "metrics_start"
+        ),
+        "metrics_update": program.translate_entry(
+            metrics.metrics_update,
+            [
+                Val(acc, "acc"),
+                Val(INT_T, "k"),
+                *(Val(REAL_T, n) for n in ("t", "z0", "z1", "z2")),
+                Val(Arr(1, (3,)), "tau"),
+                Val(BOOL_T, "saturated"),
+                *real,
+                Val(Record(fields), "spec"),
+            ],
+            "metrics_update",
+        ),
+        "metrics_finish": program.translate_entry(
+            metrics.metrics_finish,
+            [
+                Val(Arr(1, (metrics.ACC_SIZE,)), "acc"),
+                Val(BOOL_T, "completed"),
+                *real,
+                Val(Arr(1, (metrics.N_METRICS,), True), "out"),
+            ],
+            "metrics_finish",
+        ),
+    }
+    return program, names
+
+
+def _actuator_functions():
+    """The rotors of :mod:`prescribed.model.actuators` translated from their source: the
+    program and the C names of ``allocate``, ``speeds_at`` and ``rotor_torque``."""
+    record = Val(Record(ACTUATOR_LAYOUT.fields), "act_p")
+    program = Program("actuator", "actuator", ACTUATOR_LAYOUT.fields, lanes=True)
+    four, four_out = Arr(1, (4,)), Arr(1, (4,), True)
+    names = {
+        "allocate": program.translate_entry(
+            allocate, [record, Val(Arr(1, (3,)), "tau"), Val(four_out, "cmd")], "actuator_allocate"
+        ),
+        "speeds_at": program.translate_entry(
+            speeds_at,
+            [
+                record,
+                Val(four, "cmd"),
+                Val(four, "s0"),
+                Val(REAL_T, "elapsed"),
+                Val(four_out, "out"),
+            ],
+            "actuator_speeds_at",
+        ),
+        "rotor_torque": program.translate_entry(
+            rotor_torque, [record, Val(four, "speed")], "actuator_rotor_torque"
+        ),
+    }
+    return program, names
 
 
 def _inlined(text: str) -> str:
@@ -335,18 +428,16 @@ def _rk_step(tableau, size: int) -> str:
 def _stage_torque(c: float) -> list[str]:
     """The torque of one stage: held, or with rotors eq. (3) at the speeds the motors reach
     ``t_stage − t_k`` after the command (``speeds_at`` and ``rotor_torque`` of
-    :mod:`prescribed.model.actuators`, operation for operation)."""
-    rows = [" + ".join(f"MT[{4 * r + i}][l] * w[{i}]" for i in range(4)) for r in (1, 2, 3)]
+    :mod:`prescribed.model.actuators`, translated)."""
     return [
         "#if PR_ROTORS",
         "{",
-        f"    double elapsed = (t0 + {c!r} * h) - tk, w[4], sp;",
-        "    double decay = tc[l] > 0.0 ? exp(-elapsed / tc[l]) : 0.0;",
-        "    for (j = 0; j < 4; ++j) {",
-        "        sp = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;",
-        "        w[j] = sp * sp;",
-        "    }",
-        *(f"    u{r} = {row};" for r, row in enumerate(rows)),
+        "    double w[4], u3[3];",
+        f"    PR_SPEEDS_AT(&aq, cm, sp0, (t0 + {c!r} * h) - tk, w);",
+        "    PR_ROTOR_TORQUE(&aq, w, u3);",
+        "    u0 = u3[0];",
+        "    u1 = u3[1];",
+        "    u2 = u3[2];",
         "}",
         "#else",
         "u0 = tq[0][l];",
@@ -357,27 +448,12 @@ def _stage_torque(c: float) -> list[str]:
 
 
 def _metric_and_status_codes() -> str:
-    """The metric slots and status codes, from the Python modules that define them."""
-    from .. import metrics as m
+    """The accumulator's size and the status codes, from the Python modules that define them."""
     from ..result import Status
 
     slots = {
-        "SETTLING": m.M_SETTLING,
-        "AT_TS": m.M_AT_TS,
-        "STEADY": m.M_STEADY,
-        "PEAK": m.M_PEAK,
-        "PEAK_AXIS": m.M_PEAK_AXIS,
-        "ENERGY": m.M_ENERGY,
-        "SATURATION": m.M_SATURATION,
-        "IAE": m.M_IAE,
-        "END": m.M_END,
-        "CHATTER": m.M_CHATTER,
-        "REACH": m.M_REACH,
-        "AFTER": m.M_AFTER,
-        "LAST_ABOVE": m.ACC_LAST_ABOVE,
-        "PREV_TAU": m.ACC_PREV_TAU,
-        "ACC": m.ACC_SIZE,
-        "N_METRICS": m.N_METRICS,
+        "ACC": metrics.ACC_SIZE,
+        "N_METRICS": metrics.N_METRICS,
         "OK": int(Status.OK),
         "DIVERGED": int(Status.DIVERGED),
         "GIMBAL": int(Status.GIMBAL_LOCK),

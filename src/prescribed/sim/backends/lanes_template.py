@@ -1,9 +1,12 @@
 """The fixed C text of the lane loop (see :mod:`.lanes_source`).
 
-It mirrors :func:`prescribed.sim.kernel.run_one` without recorded rows (the
-ideal actuator or rotors, sensor delay and noise, as :mod:`.lanes` says), and
-:mod:`prescribed.sim.metrics`, operation for operation; the ``PR_*`` macros are
-defined by the generated part above it.
+It is the driver of :func:`prescribed.sim.kernel.run_one` without recorded rows
+(the ideal actuator or rotors, sensor delay and noise, as :mod:`.lanes` says): the
+order of the steps, the checks that end a run, parking a stopped lane, the sensors'
+ring buffer and their random stream (SplitMix64 and Box-Muller as
+:mod:`prescribed.model.sensors` draws them). What the steps compute (law, reference,
+disturbance, plant, rotors, metrics) is translated from Python and named by the
+``PR_*`` macros defined in the generated part above it.
 """
 
 LOOP = r"""
@@ -14,7 +17,8 @@ LOOP = r"""
 #endif
 
 typedef struct {
-    const double *x0, *memory, *J, *J_inv, *B, *limit, *tol, *deadline, *steady;
+    const double *x0, *memory, *J, *J_inv, *B, *limit;
+    const metrics_params *spec;
     const law_params *law;
     const reference_params *ref;
     const disturbance_params *dist;
@@ -23,9 +27,7 @@ typedef struct {
     const long *delay;
     const double *attitude_noise, *rate_noise;
     const unsigned long long *seeds;
-    /* rotors: M and M^-1 of eq. (3) row-major (16 each), then yaw_low, T_m, m g, W_min^2,
-     * W_max^2 (5) per run */
-    const double *mixer, *mixer_inverse, *rotor;
+    const actuator_params *actuator;
     double dt;
     long substeps, steps, history;
     /* set non-zero by the caller: every run still going ends PR_TIMEOUT at its next instant */
@@ -59,20 +61,6 @@ static inline __attribute__((always_inline)) double pr_gaussian(unsigned long lo
 }
 #endif
 
-static double pr_wrap(double a)
-{
-    double b = fmod(a + PR_PI, 2.0 * PR_PI);
-    if (b <= 0.0) {
-        b += 2.0 * PR_PI;
-    }
-    return b - PR_PI;
-}
-
-static double pr_max(double a, double b)
-{
-    return b > a ? b : a;
-}
-
 /* The checks that end a run, for every lane (vectorised): the status each lane would stop
  * with at this instant, in the kernel's order (non-finite state, the law's singularity on
  * the quaternion plant, non-finite torque), or PR_OK. */
@@ -97,134 +85,38 @@ static __attribute__((noinline)) void pr_check_lanes(const double (*restrict y)[
     }
 }
 
-/* metrics_update of prescribed.sim.metrics for every live lane (vectorised): each branch
- * of the kernel's is a selection here, with the same operations in the same order. */
+/* metrics_update of prescribed.sim.metrics (translated) for every live lane. */
 static __attribute__((noinline)) void pr_metrics_lanes(
     double (*restrict acc)[PR_W], const long *restrict alive, long k, double t,
     const double (*restrict err)[PR_W], const double (*restrict tq)[PR_W],
-    const long *restrict saturated, double dt, long last, const double *restrict tol,
-    const double *restrict deadline, const double *restrict steady)
+    const long *restrict saturated, double dt, long last, const double (*restrict mT)[PR_W])
 {
-    /* masks are longs, as wide as the doubles they select (GCC 12 vectorises no mix) */
-    const double kd = (double)k;
-    const long moved = k > 0, going = k < last;
     int l;
 #pragma GCC unroll 1
 #pragma GCC ivdep
     for (l = 0; l < PR_W; ++l) {
-        const long on = alive[l];
-        const double z0 = err[0][l], z1 = err[1][l], z2 = err[2][l];
-        const double t0 = tq[0][l], t1 = tq[1][l], t2 = tq[2][l];
-        const double e = pr_max(pr_max(fabs(z0), fabs(z1)), fabs(z2));
-        const long above = e >= tol[l], late = on & (t >= deadline[l]);
-        const long settled = on & (t >= steady[l]);
-        double v, c;
-        v = acc[PR_LAST_ABOVE][l];
-        acc[PR_LAST_ABOVE][l] = (on & above) ? kd : v;
-        v = acc[PR_REACH][l];
-        acc[PR_REACH][l] = (on & !above & (isnan(v) != 0)) ? t : v;
-        v = acc[PR_AT_TS][l];
-        acc[PR_AT_TS][l] = (late & (isnan(v) != 0)) ? e : v;
-        v = acc[PR_AFTER][l];
-        acc[PR_AFTER][l] = late ? (isnan(v) ? e : pr_max(v, e)) : v;
-        v = acc[PR_STEADY][l];
-        acc[PR_STEADY][l] = settled ? (isnan(v) ? e : pr_max(v, e)) : v;
-        v = acc[PR_PEAK_AXIS][l];
-        acc[PR_PEAK_AXIS][l] = on ? pr_max(v, fabs(t0)) : v;
-        v = acc[PR_PEAK_AXIS + 1][l];
-        acc[PR_PEAK_AXIS + 1][l] = on ? pr_max(v, fabs(t1)) : v;
-        v = acc[PR_PEAK_AXIS + 2][l];
-        acc[PR_PEAK_AXIS + 2][l] = on ? pr_max(v, fabs(t2)) : v;
-        acc[PR_END][l] = on ? t : acc[PR_END][l];
-        c = acc[PR_CHATTER][l];
-        c = c + fabs(t0 - acc[PR_PREV_TAU][l]);
-        c = c + fabs(t1 - acc[PR_PREV_TAU + 1][l]);
-        c = c + fabs(t2 - acc[PR_PREV_TAU + 2][l]);
-        acc[PR_CHATTER][l] = (on & moved) ? c : acc[PR_CHATTER][l];
-        acc[PR_PREV_TAU][l] = on ? t0 : acc[PR_PREV_TAU][l];
-        acc[PR_PREV_TAU + 1][l] = on ? t1 : acc[PR_PREV_TAU + 1][l];
-        acc[PR_PREV_TAU + 2][l] = on ? t2 : acc[PR_PREV_TAU + 2][l];
-        v = acc[PR_SATURATION][l];
-        acc[PR_SATURATION][l] = (on & going & saturated[l]) ? v + dt : v;
-        v = acc[PR_ENERGY][l];
-        acc[PR_ENERGY][l] = (on & going) ? v + (t0 * t0 + t1 * t1 + t2 * t2) * dt : v;
-        v = acc[PR_IAE][l];
-        acc[PR_IAE][l] = (on & going) ? v + (fabs(z0) + fabs(z1) + fabs(z2)) * dt : v;
-    }
-}
-
-/* metrics_finish of prescribed.sim.metrics, one lane. */
-static void pr_finish(const double *acc, int completed, double dt, long last, double *out)
-{
-    int i;
-    double k_above = acc[PR_LAST_ABOVE];
-    for (i = 0; i < PR_N_METRICS; ++i) {
-        out[i] = acc[i];
-    }
-    out[PR_PEAK] = pr_max(pr_max(acc[PR_PEAK_AXIS], acc[PR_PEAK_AXIS + 1]),
-                          acc[PR_PEAK_AXIS + 2]);
-    out[PR_CHATTER] = acc[PR_CHATTER] / (acc[PR_END] > 0.0 ? acc[PR_END] : 1.0);
-    if (!completed || k_above >= (double)last) {
-        out[PR_SETTLING] = NAN;
-    } else if (k_above < 0.0) {
-        out[PR_SETTLING] = 0.0;
-    } else {
-        out[PR_SETTLING] = (k_above + 1.0) * dt;
-    }
-}
-
-#if PR_ROTORS
-/* prescribed.model.actuators, one lane: M^-1 (f, tau) row i, the allocation with limits
- * (returns whether it saturated), the motor lag and the torque of eq. (3). */
-static double pr_w2(const double *mi, double f, double t0, double t1, double t2, int i)
-{
-    return mi[4 * i] * f + mi[4 * i + 1] * t0 + mi[4 * i + 2] * t1 + mi[4 * i + 3] * t2;
-}
-
-static int pr_allocate(const double *mi, const double *rotor, const double *tau, double *cmd)
-{
-    const double lo = rotor[3], hi = rotor[4], f = rotor[2];
-    double axes[3];
-    int saturated = 0, axis, i;
-    axes[0] = tau[0];
-    axes[1] = tau[1];
-    axes[2] = tau[2];
-    if (rotor[0] != 0.0) { /* thrust, then roll, pitch, yaw: each the largest share that fits */
-        for (axis = 0; axis < 3; ++axis) {
-            double scale = 1.0;
-            for (i = 0; i < 4; ++i) {
-                double base = pr_w2(mi, f, axis > 0 ? axes[0] : 0.0, axis > 1 ? axes[1] : 0.0,
-                                    0.0, i);
-                double part = pr_w2(mi, 0.0, axis == 0 ? axes[0] : 0.0,
-                                    axis == 1 ? axes[1] : 0.0, axis == 2 ? axes[2] : 0.0, i);
-                if (base + part > hi && part > 0.0) {
-                    double v = (0.0 > hi - base ? 0.0 : hi - base) / part; /* max(x, 0.0) */
-                    scale = v < scale ? v : scale;
-                } else if (base + part < lo && part < 0.0) {
-                    double v = (0.0 > base - lo ? 0.0 : base - lo) / -part;
-                    scale = v < scale ? v : scale;
-                }
-            }
-            if (scale < 1.0) {
-                saturated = 1;
-                axes[axis] *= scale;
-            }
+        double a[PR_ACC], tau[3];
+        metrics_params q;
+        int j;
+        if (!alive[l]) {
+            continue;
+        }
+        metrics_unpack(mT, l, &q);
+#pragma GCC unroll 128
+        for (j = 0; j < PR_ACC; ++j) {
+            a[j] = acc[j][l];
+        }
+        tau[0] = tq[0][l];
+        tau[1] = tq[1][l];
+        tau[2] = tq[2][l];
+        PR_METRICS_UPDATE(a, k, t, err[0][l], err[1][l], err[2][l], tau, (int)saturated[l], dt,
+                          last, &q);
+#pragma GCC unroll 128
+        for (j = 0; j < PR_ACC; ++j) {
+            acc[j][l] = a[j];
         }
     }
-    for (i = 0; i < 4; ++i) {
-        double w2 = pr_w2(mi, f, axes[0], axes[1], axes[2], i);
-        if (w2 > hi) {
-            w2 = hi;
-            saturated = 1;
-        } else if (w2 < lo) {
-            w2 = lo;
-            saturated = 1;
-        }
-        cmd[i] = sqrt(w2);
-    }
-    return saturated;
 }
-#endif
 
 /* Keep a stopped lane's last state, then park it on a benign state that it computes on. */
 static void pr_park(double y[PR_NS][PR_W], double tq[3][PR_W], double mem[PR_MS][PR_W],
@@ -456,7 +348,7 @@ static __attribute__((noinline)) void pr_rk_lanes(
     const double (*restrict dT)[PR_W], const double (*restrict BT)[PR_W],
     const double (*restrict JT)[PR_W], const double (*restrict IT)[PR_W], double tk,
     const double (*restrict cmd)[PR_W], const double (*restrict s0)[PR_W],
-    const double (*restrict MT)[PR_W], const double *restrict tc)
+    const double (*restrict aT)[PR_W])
 {
     int l;
 #pragma GCC unroll 1
@@ -471,11 +363,20 @@ static __attribute__((noinline)) void pr_rk_lanes(
             Il[j] = IT[j][l];
             Bl[j] = BT[j][l];
         }
+#if PR_ROTORS
+        actuator_params aq;
+        double cm[4], sp0[4];
+        actuator_unpack(aT, l, &aq);
+        for (j = 0; j < 4; ++j) {
+            cm[j] = cmd[j][l];
+            sp0[j] = s0[j][l];
+        }
+#else
         (void)tk;
         (void)cmd;
         (void)s0;
-        (void)MT;
-        (void)tc;
+        (void)aT;
+#endif
         PR_RK_STEP
     }
 }
@@ -484,14 +385,15 @@ static void pr_block(const pr_job *job, long first, int used)
 {
     double y[PR_NS][PR_W], xt[6][PR_W], rf[3][PR_W], tq[3][PR_W];
     double acc[PR_ACC][PR_W], mem[PR_MS][PR_W], err[3][PR_W];
-    double limit[PR_W], tol[PR_W], deadline[PR_W], steady[PR_W];
+    double limit[PR_W];
     /* the block's parameters as columns, one per scalar field */
     double lT[PR_LAW_F][PR_W], rT[PR_REFERENCE_F][PR_W], dT[PR_DISTURBANCE_F][PR_W];
     double JT[9][PR_W], IT[9][PR_W], BT[9][PR_W];
     double xm[6][PR_W];
     double (*obs)[PR_W] = PR_SENSORS ? xm : xt; /* what the law sees */
     /* rotors: commanded speeds, speeds at the command, speeds now (rad/s), M, T_m */
-    double cmd[4][PR_W], s0[4][PR_W], speed[4][PR_W], MT[16][PR_W], tc[PR_W];
+    double cmd[4][PR_W], s0[4][PR_W], speed[4][PR_W], aT[PR_ACTUATOR_F][PR_W];
+    double mT[PR_METRICS_F][PR_W];
     long idx[PR_W], status[PR_W], stop[PR_W], alive[PR_W], saturated[PR_W];
     double fault[PR_W];
     int l, j, live = used;
@@ -528,10 +430,8 @@ static void pr_block(const pr_job *job, long first, int used)
         for (j = 0; j < PR_NS; ++j) {
             y[j][l] = job->x0[PR_NS * i + j];
         }
-        for (j = 0; j < 16; ++j) {
-            MT[j][l] = PR_ROTORS ? job->mixer[16 * i + j] : 0.0;
-        }
-        tc[l] = PR_ROTORS ? job->rotor[5 * i + 1] : 0.0;
+        actuator_pack(&job->actuator[i], aT, l);
+        metrics_pack(&job->spec[i], mT, l);
         for (j = 0; j < 4; ++j) {
             cmd[j][l] = s0[j][l] = speed[j][l] = 0.0;
         }
@@ -539,7 +439,7 @@ static void pr_block(const pr_job *job, long first, int used)
         { /* start at hover: the speeds that give m g and no torque */
             const double zero[3] = {0.0, 0.0, 0.0};
             double c4[4];
-            pr_allocate(job->mixer_inverse + 16 * i, job->rotor + 5 * i, zero, c4);
+            PR_ALLOCATE(&job->actuator[i], zero, c4);
             for (j = 0; j < 4; ++j) {
                 speed[j][l] = c4[j];
             }
@@ -554,18 +454,14 @@ static void pr_block(const pr_job *job, long first, int used)
         for (j = 0; j < PR_MS; ++j) {
             mem[j][l] = j < PR_MEMORY ? job->memory[PR_MEMORY * i + j] : 0.0;
         }
-        for (j = 0; j < PR_ACC; ++j) {
-            acc[j][l] = 0.0;
+        {
+            double a[PR_ACC];
+            PR_METRICS_START(a);
+            for (j = 0; j < PR_ACC; ++j) {
+                acc[j][l] = a[j];
+            }
         }
-        acc[PR_AT_TS][l] = NAN;
-        acc[PR_STEADY][l] = NAN;
-        acc[PR_REACH][l] = NAN;
-        acc[PR_AFTER][l] = NAN;
-        acc[PR_LAST_ABOVE][l] = -1.0;
         limit[l] = job->limit[i];
-        tol[l] = job->tol[i];
-        deadline[l] = job->deadline[i];
-        steady[l] = job->steady[i];
         saturated[l] = 0;
     }
     for (l = used; l < PR_W; ++l) { /* padding lanes compute on a benign state, unread */
@@ -629,30 +525,33 @@ static void pr_block(const pr_job *job, long first, int used)
         }
         for (l = 0; l < PR_W; ++l) { /* z1, wrapped into (-pi, pi] on the quaternion plant */
             for (j = 0; j < 3; ++j) {
-                err[j][l] = PR_QUATERNION ? pr_wrap(xt[j][l] - rf[j][l]) : xt[j][l] - rf[j][l];
+                err[j][l] = PR_QUATERNION ? PR_WRAP(xt[j][l] - rf[j][l]) : xt[j][l] - rf[j][l];
             }
         }
 #if PR_ROTORS
         for (l = 0; l < PR_W; ++l) { /* allocate; a lag-free motor jumps to its command */
-            double c4[4], tau[3], decay;
+            const actuator_params *act = &job->actuator[idx[l]];
+            double c4[4], tau[3], before[4], now[4];
             if (!alive[l]) {
                 continue;
             }
             tau[0] = tq[0][l];
             tau[1] = tq[1][l];
             tau[2] = tq[2][l];
-            saturated[l] = pr_allocate(job->mixer_inverse + 16 * idx[l], job->rotor + 5 * idx[l],
-                                       tau, c4);
-            decay = tc[l] > 0.0 ? exp(-0.0 / tc[l]) : 0.0;
+            saturated[l] = PR_ALLOCATE(act, tau, c4);
             for (j = 0; j < 4; ++j) {
                 cmd[j][l] = c4[j];
-                s0[j][l] = speed[j][l];
-                speed[j][l] = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;
+                s0[j][l] = before[j] = speed[j][l];
+            }
+            PR_SPEEDS_AT(act, c4, before, 0.0, now);
+            for (j = 0; j < 4; ++j) {
+                speed[j][l] = now[j];
             }
         }
 #endif
         pr_metrics_lanes(acc, alive, k, t, (const double (*)[PR_W])err,
-                         (const double (*)[PR_W])tq, saturated, dt, steps, tol, deadline, steady);
+                         (const double (*)[PR_W])tq, saturated, dt, steps,
+                         (const double (*)[PR_W])mT);
         for (l = 0; l < PR_W; ++l) { /* gimbal lock ends an Euler-plant run after its metrics */
             if (!PR_QUATERNION && alive[l] && fabs(y[1][l]) > limit[l]) {
                 status[l] = PR_GIMBAL;
@@ -670,13 +569,18 @@ static void pr_block(const pr_job *job, long first, int used)
                         (const double (*)[PR_W])dT, (const double (*)[PR_W])BT,
                         (const double (*)[PR_W])JT, (const double (*)[PR_W])IT, t,
                         (const double (*)[PR_W])cmd, (const double (*)[PR_W])s0,
-                        (const double (*)[PR_W])MT, tc);
+                        (const double (*)[PR_W])aT);
         }
 #if PR_ROTORS
         for (l = 0; l < PR_W; ++l) { /* the speeds one period after the command */
-            double decay = tc[l] > 0.0 ? exp(-dt / tc[l]) : 0.0;
+            double c4[4], before[4], now[4];
             for (j = 0; j < 4; ++j) {
-                speed[j][l] = cmd[j][l] + (s0[j][l] - cmd[j][l]) * decay;
+                c4[j] = cmd[j][l];
+                before[j] = s0[j][l];
+            }
+            PR_SPEEDS_AT(&job->actuator[idx[l]], c4, before, dt, now);
+            for (j = 0; j < 4; ++j) {
+                speed[j][l] = now[j];
             }
         }
 #endif
@@ -690,7 +594,7 @@ static void pr_block(const pr_job *job, long first, int used)
         for (j = 0; j < PR_ACC; ++j) {
             lane[j] = acc[j][l];
         }
-        pr_finish(lane, status[l] == PR_OK, dt, steps, job->metrics + PR_N_METRICS * i);
+        PR_METRICS_FINISH(lane, status[l] == PR_OK, dt, steps, job->metrics + PR_N_METRICS * i);
         job->status[i] = status[l];
         if (status[l] == PR_OK) {
             for (j = 0; j < PR_NS; ++j) {
