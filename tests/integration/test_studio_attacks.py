@@ -8,16 +8,14 @@ after a few seconds, bodies after one.
 import http.client
 import json
 import os
-import signal
 import socket
-import subprocess
 import sys
 import threading
 import time
 
 import pytest
 
-from tests.requirements import have, require
+from tests.support.studio_process import running_studio
 
 TIME_LIMIT = 15.0
 BODY_TIMEOUT = 1.0
@@ -89,63 +87,34 @@ def write_laws(folder, gain: float) -> None:
 
 
 def _serve(folder):
-    """Start a studio serving ``folder`` (with the files the attacks need); its handles."""
-    require(
-        have("starlette", "uvicorn"),
-        'the studio extra is not installed: pip install -e ".[studio]"',
-    )
+    """A studio serving ``folder`` (with the files the attacks need), to enter."""
     (folder / "evil.py").write_text(EVIL)
     write_laws(folder, 0.5)
     (folder / "points.csv").write_text("t,phi,theta,psi\n0,0,0,0\n1,0.1,0,0\n2,0.1,0,0\n")
-    process = subprocess.Popen(
-        [sys.executable, "-c", LAUNCH, str(folder), str(TIME_LIMIT), str(BODY_TIMEOUT)],
-        cwd=folder,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    lines: list[str] = []
-    first = threading.Event()
-
-    def read():
-        for line in process.stdout:
-            lines.append(line)
-            first.set()
-
-    threading.Thread(target=read, daemon=True).start()
-    if not first.wait(120) or "serving http://" not in lines[0]:
-        process.kill()
-        pytest.fail(f"the studio did not start: {''.join(lines)}")
-    address = lines[0].split("serving ")[1].split()[0]
-    url, _, token = address.partition("?token=")
-    port = int(url.rsplit(":", 1)[1].strip("/"))
-    return {"port": port, "token": token, "folder": folder, "process": process, "lines": lines}
+    launch = (sys.executable, "-c", LAUNCH, str(folder), str(TIME_LIMIT), str(BODY_TIMEOUT))
+    return running_studio(folder=folder, command=launch)
 
 
 @pytest.fixture(scope="module")
 def studio(tmp_path_factory):
     """One studio for the attacks that leave it serving."""
-    served = _serve(tmp_path_factory.mktemp("served"))
-    yield served
-    if served["process"].poll() is None:
-        served["process"].kill()
+    with _serve(tmp_path_factory.mktemp("served")) as served:
+        yield served
 
 
 @pytest.fixture
 def own_studio(tmp_path_factory):
     """A studio of the test's own, for a test that stops it."""
-    served = _serve(tmp_path_factory.mktemp("own"))
-    yield served
-    if served["process"].poll() is None:
-        served["process"].kill()
+    with _serve(tmp_path_factory.mktemp("own")) as served:
+        yield served
 
 
 def ask(studio, method, path, body=None, headers=None, token=True):
     """(status, headers, body) of one request; ``headers`` override the browser-like defaults."""
-    connection = http.client.HTTPConnection("127.0.0.1", studio["port"], timeout=60)
-    sent = {"Host": f"127.0.0.1:{studio['port']}"}
+    connection = http.client.HTTPConnection("127.0.0.1", studio.port, timeout=60)
+    sent = {"Host": f"127.0.0.1:{studio.port}"}
     if token:
-        sent["X-Studio-Token"] = studio["token"]
+        sent["X-Studio-Token"] = studio.token
     if body is not None:
         sent["Content-Type"] = "application/json"
         body = body if isinstance(body, bytes) else json.dumps(body).encode()
@@ -178,13 +147,12 @@ def upload(text: str) -> dict:
     ],
 )
 def test_a_foreign_host_is_refused(studio, host):
-    host = host.format(port=studio["port"])
-    for path in ("/api/options", f"/?token={studio['token']}"):
+    host = host.format(port=studio.port)
+    for path in ("/api/options", f"/?token={studio.token}"):
         status, _, data = ask(studio, "GET", path, headers={"Host": host})
         assert status == 403 and error_of(data)["field"] == "host"
     assert (
-        ask(studio, "GET", "/api/options", headers={"Host": f"localhost:{studio['port']}"})[0]
-        == 200
+        ask(studio, "GET", "/api/options", headers={"Host": f"localhost:{studio.port}"})[0] == 200
     )
 
 
@@ -217,11 +185,11 @@ def test_the_token_is_required_and_kept_in_a_strict_cookie(studio):
     body = {"base": {"scenario": "paper-ts6-accel"}}
     assert ask(studio, "GET", "/api/options", token=False)[0] == 403
     assert ask(studio, "POST", "/api/form", body, token=False)[0] == 403
-    wrong = {"X-Studio-Token": studio["token"][:-1] + "x"}
+    wrong = {"X-Studio-Token": studio.token[:-1] + "x"}
     assert ask(studio, "GET", "/api/options", headers=wrong)[0] == 403
     assert ask(studio, "GET", "/", token=False)[0] == 403
     assert ask(studio, "GET", "/?token=nope", token=False)[0] == 403
-    status, headers, _ = ask(studio, "GET", f"/?token={studio['token']}", token=False)
+    status, headers, _ = ask(studio, "GET", f"/?token={studio.token}", token=False)
     cookie = headers["set-cookie"]
     assert status == 303 and headers["location"] == "/"
     assert {"httponly", "samesite=strict"} <= {p.strip().lower() for p in cookie.split(";")}
@@ -238,7 +206,7 @@ def test_the_token_is_required_and_kept_in_a_strict_cookie(studio):
     "kind", ["evil:X", "venv.__main__:X", "prescribed.__main__:X", "evil:X+eso", "os:system"]
 )
 def test_a_module_named_in_a_request_is_not_imported(studio, kind):
-    folder = studio["folder"]
+    folder = studio.folder
     for body in (
         {"base": {"scenario": "paper-ts6-accel"}, "controllers": [{"kind": kind}]},
         upload(SCENARIO.format(reference=CONSTANT, kind=kind)),
@@ -254,7 +222,7 @@ def test_a_module_named_in_a_request_is_not_imported(studio, kind):
 
 @pytest.mark.parametrize("name", ["/dev/zero", "../outside.csv", "zero", "fifo", "folder"])
 def test_an_upload_names_only_regular_small_files_in_the_served_folder(studio, name):
-    folder = studio["folder"]
+    folder = studio.folder
     if name == "zero" and not (folder / "zero").exists():
         (folder / "zero").symlink_to("/dev/zero")
     if name == "fifo" and not (folder / "fifo").exists():
@@ -301,7 +269,7 @@ kind = "se3-attitude"
     ],
 )
 def test_a_flight_naming_a_module_does_not_import_it(studio, trajectory, position, wind, field):
-    folder = studio["folder"]
+    folder = studio.folder
     body = upload(FLIGHT.format(trajectory=trajectory, position=position, wind=wind))
     for path in ("/api/form", "/api/simulate", "/api/scenario.toml", "/api/trajectory.csv"):
         status, _, data = ask(studio, "POST", path, body)
@@ -311,7 +279,7 @@ def test_a_flight_naming_a_module_does_not_import_it(studio, trajectory, positio
 
 @pytest.mark.parametrize("name", ["/dev/zero", "../outside.csv", "zero", "fifo", "folder"])
 def test_a_flight_reads_only_regular_small_trajectory_files_in_the_served_folder(studio, name):
-    folder = studio["folder"]
+    folder = studio.folder
     if name == "zero" and not (folder / "zero").exists():
         (folder / "zero").symlink_to("/dev/zero")
     if name == "fifo" and not (folder / "fifo").exists():
@@ -341,10 +309,10 @@ def test_deep_json_is_a_400_not_a_crash(studio, body):
 
 
 def test_a_partial_body_is_dropped_after_the_read_timeout(studio):
-    with socket.create_connection(("127.0.0.1", studio["port"]), timeout=30) as held:
+    with socket.create_connection(("127.0.0.1", studio.port), timeout=30) as held:
         held.sendall(
-            f"POST /api/simulate HTTP/1.1\r\nHost: 127.0.0.1:{studio['port']}\r\n"
-            f"X-Studio-Token: {studio['token']}\r\nContent-Type: application/json\r\n"
+            f"POST /api/simulate HTTP/1.1\r\nHost: 127.0.0.1:{studio.port}\r\n"
+            f"X-Studio-Token: {studio.token}\r\nContent-Type: application/json\r\n"
             'Content-Length: 1000\r\n\r\n{"base": '.encode()
         )
         started = time.monotonic()
@@ -357,7 +325,7 @@ def test_a_partial_body_is_dropped_after_the_read_timeout(studio):
 def test_slowly_sent_headers_and_idle_connections_are_closed(studio):
     """Connections that never finish their headers are closed after the header timeout,
     more of them than the studio serves at once, and the studio still answers."""
-    held = [socket.create_connection(("127.0.0.1", studio["port"]), timeout=30) for _ in range(70)]
+    held = [socket.create_connection(("127.0.0.1", studio.port), timeout=30) for _ in range(70)]
     started = time.monotonic()
     for i, sock in enumerate(held):
         if i % 2:  # half send part of a request line, half send nothing at all
@@ -398,7 +366,7 @@ def test_an_edited_law_is_served_fresh_and_the_download_reproduces_the_page(
 ):
     from prescribed import cli
 
-    folder = studio["folder"]
+    folder = studio.folder
     state = run_state("userlaws:Gain", kd=0.2)
 
     def page():
@@ -426,7 +394,7 @@ def test_an_edited_law_is_served_fresh_and_the_download_reproduces_the_page(
 
 def test_sigterm_stops_the_studio_within_2_s_while_a_law_never_returns(own_studio):
     studio = own_studio
-    process, port = studio["process"], studio["port"]
+    port = studio.port
     stuck = threading.Thread(
         target=ask,
         args=(studio, "POST", "/api/simulate", run_state("userlaws:Forever")),
@@ -439,60 +407,31 @@ def test_sigterm_stops_the_studio_within_2_s_while_a_law_never_returns(own_studi
         "Content-Length: 100\r\n\r\n{".encode()
     )
     time.sleep(1.0)
-    started = time.monotonic()
-    process.send_signal(signal.SIGTERM)
-    code = process.wait(timeout=30)
-    stopped = time.monotonic() - started
+    code, stopped = studio.terminate()
     held.close()
-    assert code == 0 and stopped < 2.0, "".join(studio["lines"])
-    assert "stopped" in studio["lines"][-1]
+    assert code == 0 and stopped < 2.0, "".join(studio.lines)
+    assert "stopped" in studio.lines[-1]
     with pytest.raises(ConnectionRefusedError):
         socket.create_connection(("127.0.0.1", port), timeout=5).close()
 
 
 def test_sigterm_stops_the_command_within_2_s_while_it_warms_up(tmp_path):
-    require(have("starlette", "uvicorn"), "the studio extra is not installed")
-    process = subprocess.Popen(
-        [sys.executable, "-m", "prescribed", "studio", "--port", "0"],
-        cwd=tmp_path,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    first = process.stdout.readline()
-    assert "serving http://127.0.0.1:" in first and "/?token=" in first
-    time.sleep(0.5)  # the worker process is starting, then compiling or loading the loop
-    started = time.monotonic()
-    process.send_signal(signal.SIGTERM)
-    try:
-        code = process.wait(timeout=30)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        raise
-    assert code == 0 and time.monotonic() - started < 2.0
-    assert process.stdout.read().strip().endswith("prescribed studio: stopped")
+    with running_studio(folder=tmp_path) as studio:
+        first = studio.lines[0]
+        assert "serving http://127.0.0.1:" in first and "/?token=" in first
+        time.sleep(0.5)  # the worker process is starting, then compiling or loading the loop
+        code, stopped = studio.terminate()
+        assert code == 0 and stopped < 2.0
+        assert "".join(studio.lines).strip().endswith("prescribed studio: stopped")
 
 
 def test_beyond_loopback_the_token_stays_and_a_warning_is_printed(tmp_path):
-    require(have("starlette", "uvicorn"), "the studio extra is not installed")
-    process = subprocess.Popen(
-        [sys.executable, "-m", "prescribed", "studio", "--port", "0", "--host", "0.0.0.0"],
-        cwd=tmp_path,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        first = process.stdout.readline()
-        url, _, token = first.split("serving ")[1].split()[0].partition("?token=")
-        port = int(url.rsplit(":", 1)[1].strip("/"))
-        studio = {"port": port, "token": token}
+    with running_studio("--host", "0.0.0.0", folder=tmp_path, merge_stderr=False) as studio:
+        port = studio.port
         assert ask(studio, "GET", "/api/options", token=False)[0] == 403
         assert (
             ask(studio, "GET", "/api/options", headers={"Host": f"evil.example:{port}"})[0] == 403
         )
         assert ask(studio, "GET", "/api/options")[0] == 200
-    finally:
-        process.send_signal(signal.SIGTERM)
-        _, err = process.communicate(timeout=30)
-    assert "warning: --host 0.0.0.0 is not a loopback address" in err
+        studio.terminate()
+    assert "warning: --host 0.0.0.0 is not a loopback address" in "".join(studio.error_lines)
