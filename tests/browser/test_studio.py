@@ -11,15 +11,15 @@ import json
 import math
 import os
 import shutil
-import signal
 import socket
 import statistics
 import subprocess
-import sys
-import threading
 import time
 import tomllib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -30,6 +30,7 @@ from prescribed.scenario import load_scenario, parse_scenario, read_document, sh
 from prescribed.sim.simulate import step_count
 from prescribed.studio.runs import MAX_POINTS
 from tests.requirements import have, require
+from tests.support.studio_process import running_studio
 
 CHROMIUM = os.environ.get("PRESCRIBED_CHROMIUM", "/usr/bin/chromium")
 ARGS = [
@@ -47,78 +48,67 @@ REDRAW_TIMEOUT_MS = 60_000
 
 @pytest.fixture(scope="module")
 def server():
-    require(
-        have("starlette", "uvicorn"),
-        'the studio extra is not installed: pip install -e ".[studio]"',
-    )
-    process = subprocess.Popen(
-        [sys.executable, "-m", "prescribed", "studio", "--port", "0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    lines: list[str] = []
-    first = threading.Event()
-
-    def read():
-        for line in process.stdout:
-            lines.append(line)
-            first.set()
-
-    threading.Thread(target=read, daemon=True).start()
-    if not first.wait(120) or "serving http://" not in lines[0]:
-        process.kill()
-        pytest.fail(f"the studio did not start: {''.join(lines)}")
-    address = lines[0].split("serving ")[1].split()[0]  # http://127.0.0.1:PORT/?token=…
-    url, _, token = address.partition("?token=")
-    port = int(url.rsplit(":", 1)[1].strip("/"))
-    assert len(token) >= 32
-    yield url, port, address
-    started = time.monotonic()
-    process.send_signal(signal.SIGTERM)
-    try:
-        code = process.wait(timeout=30)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        pytest.fail("the studio did not stop within 30 s of SIGTERM")
-    assert code == 0, "".join(lines)
-    assert time.monotonic() - started < 2.0
-    with pytest.raises(ConnectionRefusedError):  # nothing is left listening
-        socket.create_connection(("127.0.0.1", port), timeout=5).close()
-    with socket.socket() as probe:  # and the port can be taken again (past TIME_WAIT)
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        probe.bind(("127.0.0.1", port))
+    with running_studio() as studio:
+        assert len(studio.token) >= 32
+        yield studio.url, studio.port, studio.address
+        try:
+            code, stopped = studio.terminate()
+        except subprocess.TimeoutExpired:
+            pytest.fail("the studio did not stop within 30 s of SIGTERM")
+        assert code == 0, "".join(studio.lines)
+        assert stopped < 2.0
+        with pytest.raises(ConnectionRefusedError):  # nothing is left listening
+            socket.create_connection(("127.0.0.1", studio.port), timeout=5).close()
+        with socket.socket() as probe:  # and the port can be taken again (past TIME_WAIT)
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            probe.bind(("127.0.0.1", studio.port))
 
 
-@pytest.fixture(scope="module")
-def page(server, tmp_path_factory):
+def require_chromium() -> None:
+    """Require Playwright for Python and a Chromium at :data:`CHROMIUM`."""
     require(have("playwright"), 'Playwright for Python is not installed: pip install -e ".[test]"')
     require(
         Path(CHROMIUM).is_file() or shutil.which(CHROMIUM) is not None,
         f"no Chromium at {CHROMIUM} (Debian: apt-get install chromium)",
     )
+
+
+@contextmanager
+def chromium_tab(profile: Path) -> Iterator[tuple[Any, list[str]]]:
+    """A tab of a headless Chromium with its profile in ``profile``, and the list its
+    page errors and refusals by the page's Content-Security-Policy are appended to."""
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as playwright:
         context = playwright.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
+            str(profile),
             executable_path=CHROMIUM,
             headless=True,
             args=ARGS,
             viewport={"width": 1500, "height": 1000},
             accept_downloads=True,
         )
-        tab = context.new_page()
-        errors: list[str] = []
-        tab.on("pageerror", lambda e: errors.append(str(e)))
-        tab.on(
-            "console",
-            lambda m: (
-                errors.append(m.text)  # what the page's policy refused
-                if "Content Security Policy" in m.text
-                else None
-            ),
-        )
+        try:
+            tab = context.new_page()
+            errors: list[str] = []
+            tab.on("pageerror", lambda e: errors.append(str(e)))
+            tab.on(
+                "console",
+                lambda m: (
+                    errors.append(m.text)  # what the page's policy refused
+                    if "Content Security Policy" in m.text
+                    else None
+                ),
+            )
+            yield tab, errors
+        finally:
+            context.close()
+
+
+@pytest.fixture(scope="module")
+def page(server, tmp_path_factory):
+    require_chromium()
+    with chromium_tab(tmp_path_factory.mktemp("chromium-profile")) as (tab, errors):
         tab.on(
             "request",
             lambda r: (
@@ -131,8 +121,7 @@ def page(server, tmp_path_factory):
         tab.goto(server[2])
         wait_until(tab, "window.studio && window.studio.drawnSeq > 0", FIRST_DRAW_TIMEOUT_MS)
         yield tab
-        context.close()
-        assert errors == []
+    assert errors == []
 
 
 def wait_until(tab, expression: str, timeout_ms: float) -> None:

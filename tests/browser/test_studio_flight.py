@@ -6,27 +6,21 @@ The studio serves the shipped ``flight-circle-crazyflie.toml`` first.
 """
 
 import json
-import shutil
-import signal
-import subprocess
-import sys
-import threading
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from prescribed.scenario import parse_scenario, shipped_scenarios
 from tests.browser.test_studio import (
-    ARGS,
-    CHROMIUM,
     FIRST_DRAW_TIMEOUT_MS,
+    chromium_tab,
     page_metrics,
+    require_chromium,
     wait_redraw,
     wait_until,
 )
-from tests.requirements import have, require
+from tests.support.studio_process import running_studio
 
 SCENARIO = shipped_scenarios()["flight-circle-crazyflie"]
 # Pixels of the path canvas that are not white, and a checksum of them all.
@@ -44,68 +38,20 @@ PIXELS = """(() => {
 
 @pytest.fixture(scope="module")
 def tab(tmp_path_factory):
-    require(
-        have("starlette", "uvicorn"),
-        'the studio extra is not installed: pip install -e ".[studio]"',
-    )
-    require(have("playwright"), 'Playwright for Python is not installed: pip install -e ".[test]"')
-    require(
-        Path(CHROMIUM).is_file() or shutil.which(CHROMIUM) is not None,
-        f"no Chromium at {CHROMIUM} (Debian: apt-get install chromium)",
-    )
-    from playwright.sync_api import sync_playwright
-
-    process = subprocess.Popen(
-        [sys.executable, "-m", "prescribed", "studio", str(SCENARIO), "--port", "0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    lines: list[str] = []
-    first = threading.Event()
-
-    def read():
-        for line in process.stdout:
-            lines.append(line)
-            first.set()
-
-    threading.Thread(target=read, daemon=True).start()
-    try:
-        if not first.wait(120) or "serving http://" not in lines[0]:
-            pytest.fail(f"the studio did not start: {''.join(lines)}")
-        address = lines[0].split("serving ")[1].split()[0]
-        with sync_playwright() as playwright:
-            context = playwright.chromium.launch_persistent_context(
-                str(tmp_path_factory.mktemp("chromium-flight")),
-                executable_path=CHROMIUM,
-                headless=True,
-                args=ARGS,
-                viewport={"width": 1500, "height": 1000},
-                accept_downloads=True,
-            )
-            page = context.new_page()
-            errors: list[str] = []
-            page.on("pageerror", lambda e: errors.append(str(e)))
-            page.on(
-                "console",
-                lambda m: errors.append(m.text) if "Content Security Policy" in m.text else None,
-            )
-            page.goto(address)
-            wait_until(
-                page,
-                "window.studio && window.studio.drawnSeq > 0 && "
-                "window.studio.last && window.studio.last.flight",
-                FIRST_DRAW_TIMEOUT_MS,
-            )
-            yield page
-            context.close()
-            assert errors == []
-    finally:
-        process.send_signal(signal.SIGTERM)
-        try:
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            process.kill()
+    require_chromium()
+    with (
+        running_studio(str(SCENARIO)) as studio,
+        chromium_tab(tmp_path_factory.mktemp("chromium-flight")) as (page, errors),
+    ):
+        page.goto(studio.address)
+        wait_until(
+            page,
+            "window.studio && window.studio.drawnSeq > 0 && "
+            "window.studio.last && window.studio.last.flight",
+            FIRST_DRAW_TIMEOUT_MS,
+        )
+        yield page
+    assert errors == []
 
 
 def test_the_flight_is_drawn_in_3d_and_dragging_turns_it(tab):
