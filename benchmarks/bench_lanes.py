@@ -38,10 +38,9 @@ def _vectorised(batch, method) -> bool:
     with tempfile.TemporaryDirectory() as tmp:
         c_file = Path(tmp) / "lanes.c"
         c_file.write_text(source)
-        flags = [f for f in FLAGS if f not in ("-shared", "-fPIC")]
         command = [
             compiler(),
-            *flags,
+            *FLAGS,
             "-c",
             str(c_file),
             "-o",

@@ -39,7 +39,8 @@ STATS = {"compiled": 0, "loaded": 0}
 _PREFIX = "_prescribed_entry_"
 
 
-def _cap(name: str, default: float) -> float:
+def cap_from_env(name: str, default: float) -> float:
+    """The non-negative number in environment variable ``name``, else ``default``."""
     try:
         return max(float(os.environ.get(name, default)), 0.0)
     except ValueError:
@@ -47,9 +48,9 @@ def _cap(name: str, default: float) -> float:
 
 
 #: How many entry points the cache keeps (``PRESCRIBED_CACHE_ENTRIES``).
-MAX_ENTRIES = int(_cap("PRESCRIBED_CACHE_ENTRIES", 256))
+MAX_ENTRIES = int(cap_from_env("PRESCRIBED_CACHE_ENTRIES", 256))
 #: After how many days unused an entry point is dropped (``PRESCRIBED_CACHE_DAYS``).
-MAX_AGE_DAYS = _cap("PRESCRIBED_CACHE_DAYS", 30)
+MAX_AGE_DAYS = cap_from_env("PRESCRIBED_CACHE_DAYS", 30)
 
 
 def entries_folder() -> Path:

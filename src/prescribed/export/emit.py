@@ -101,13 +101,9 @@ def export_law(law, kind: str) -> Exported:
         functions="\n\n".join(program.definitions),
         init=init,
         torque=torque,
+        unused_state="" if spec.memory_size else "    (void)s;\n",
         **{**values, "memory": step_memory},
     )
-    if not spec.memory_size:
-        source = source.replace(
-            f"    {torque}(t, x, ref, p, (prescribed_real *)0, tau);",
-            f"    (void)s;\n    {torque}(t, x, ref, p, (prescribed_real *)0, tau);",
-        )
     from .readme import readme
 
     return Exported(

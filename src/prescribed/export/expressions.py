@@ -487,14 +487,13 @@ class ExpressionMixin:
             ctype = kind.c_type
             self.program.helper(
                 name,
-                f"static {ctype} {name}({ctype} acc, {ctype} v)\n{{\n"
-                f"    return v {op} acc ? v : acc;\n}}",
+                f"{ctype} {name}({ctype} acc, {ctype} v)\n{{\n    return v {op} acc ? v : acc;\n}}",
             )
             acc = f"{name}({acc}, {a.c})"
         return Val(kind, acc)
 
     def helper_call(self, name, args):
-        self.program.helper(name, HELPERS[name].replace("PR_PREFIX_", "pr_"))
+        self.program.helper(name, HELPERS[name])
         return f"pr_{name}({', '.join(args)})"
 
     def tuple_pointer(self, v: Val) -> str:

@@ -49,14 +49,15 @@ MATH = {
     math.fmod: "fmod",
 }
 
-#: Functions written as helpers in the generated file (name → C source), emitted when used.
+#: Functions written as helpers in the generated file (name → C definition without its
+#: storage class, which the program's profile gives), emitted when used.
 HELPERS = {
-    "sign": """static prescribed_real PR_PREFIX_sign(prescribed_real x)
+    "sign": """prescribed_real pr_sign(prescribed_real x)
 {
     /* numpy.sign: -1, 0 or 1, NaN for NaN */
     return x > PR_C(0.0) ? PR_C(1.0) : (x < PR_C(0.0) ? PR_C(-1.0) : x);
 }""",
-    "powi": """static prescribed_real PR_PREFIX_powi(prescribed_real x, long n)
+    "powi": """prescribed_real pr_powi(prescribed_real x, long n)
 {
     /* x ** n for an integer n, by repeated squaring (as the simulator computes it) */
     prescribed_real r = PR_C(1.0);
@@ -73,7 +74,7 @@ HELPERS = {
     }
     return n < 0 ? PR_C(1.0) / r : r;
 }""",
-    "slice_length": """static long PR_PREFIX_slice_length(long start, long stop, long n)
+    "slice_length": """long pr_slice_length(long start, long stop, long n)
 {
     /* len(a[start:stop]) of an array of n, start >= 0 (Python's clamping) */
     stop = stop < 0 ? stop + n : stop;
@@ -81,7 +82,7 @@ HELPERS = {
     start = start > n ? n : start;
     return stop > start ? stop - start : 0;
 }""",
-    "ipow": """static long PR_PREFIX_ipow(long x, long n)
+    "ipow": """long pr_ipow(long x, long n)
 {
     /* x ** n for integers, n >= 0 (an integer, as in Python) */
     long r = 1;
@@ -97,16 +98,16 @@ HELPERS = {
     }
     return r;
 }""",
-    "iabs": """static long PR_PREFIX_iabs(long x)
+    "iabs": """long pr_iabs(long x)
 {
     return x < 0 ? -x : x;
 }""",
-    "minimum": """static prescribed_real PR_PREFIX_minimum(prescribed_real a, prescribed_real b)
+    "minimum": """prescribed_real pr_minimum(prescribed_real a, prescribed_real b)
 {
     /* numpy.minimum: NaN if either is NaN */
     return a != a ? a : (b != b ? b : (b < a ? b : a));
 }""",
-    "maximum": """static prescribed_real PR_PREFIX_maximum(prescribed_real a, prescribed_real b)
+    "maximum": """prescribed_real pr_maximum(prescribed_real a, prescribed_real b)
 {
     /* numpy.maximum: NaN if either is NaN */
     return a != a ? a : (b != b ? b : (b > a ? b : a));

@@ -115,7 +115,7 @@ void {prefix}_init({prefix}_state *s, const {prefix}_params *p)
 void {prefix}_step({prefix}_state *s, const {prefix}_params *p, prescribed_real t,
 {pad}const prescribed_real x[6], const prescribed_real ref[9], prescribed_real tau[3])
 {{
-    {torque}(t, x, ref, p, {memory}, tau);
+{unused_state}    {torque}(t, x, ref, p, {memory}, tau);
 }}
 """
 

@@ -57,6 +57,7 @@ class Program:
         self.fields = fields
         self.deferred = deferred
         self.functions: dict = {}  # key → (C name, return type)
+        self.loops: dict[str, bool] = {}  # C name → whether its body holds a while loop
         self.definitions: list[str] = []  # in dependency order
         self.sources: dict = {}  # C name → (Python function, definition)
         self.helpers: dict[str, str] = {}
@@ -84,11 +85,20 @@ class Program:
         (``pr_``, ``tmp``) and those of this program's functions and types."""
         return ("pr_", "PR_", "tmp", f"{self.prefix}_", f"{self.record}_")
 
+    @property
+    def storage(self) -> str:
+        """How every function of the program is declared: ``static``, and in the lanes
+        ``always_inline`` too (GCC vectorises a lane loop only when nothing but
+        straight-line code is left in it)."""
+        return "static inline __attribute__((always_inline)) " if self.lanes else "static "
+
     def helper(self, name: str, source: str | None = None) -> None:
+        """Emit library helper ``name`` (or ``source``, a definition without its storage
+        class) once."""
         from .library import HELPERS
 
         if name not in self.helpers:
-            self.helpers[name] = source or HELPERS[name].replace("PR_PREFIX_", "pr_")
+            self.helpers[name] = self.storage + (source or HELPERS[name])
 
     def unique(self, base: str) -> str:
         name, k = base, 2
@@ -142,6 +152,7 @@ class Program:
         finally:
             self.active.pop()
         self.functions[key] = made[:2]
+        self.loops[made[0]] = translator.has_while
         self.definitions.append(made[2])
         self.sources[made[0]] = (function, made[2])
         return made[:2]
@@ -171,11 +182,13 @@ class Program:
         returns = dict(self.functions.values())
         return frozenset(
             function
-            for name, (function, text) in self.sources.items()
-            if name != entry
-            and returns[name] is None
-            and re.search(r"^\s*while \(", text, flags=re.M)
+            for name, (function, _) in self.sources.items()
+            if name != entry and returns[name] is None and self.loops[name]
         )
+
+    def has_while(self) -> bool:
+        """Whether any function of the program holds a ``while`` loop."""
+        return any(self.loops[name] for name in self.sources)
 
 
 #: Names of the exported interface, after the law's prefix (``<prefix>_step``, …).
@@ -266,6 +279,7 @@ class FunctionTranslator(ExpressionMixin):
         self.hint_key = (self.function, tuple(_key(a) for a in args))
         if parent is None:
             self.widened = False
+            self.has_while = False  # a while loop in the body, its own or an expanded one's
             self.lines: list = []
             self.decls: dict[str, str] = {}
             self.reads: set[str] = set()
@@ -288,6 +302,12 @@ class FunctionTranslator(ExpressionMixin):
         self.params = params
 
     # -- output --------------------------------------------------------------------------
+    @property
+    def unroll(self) -> str:
+        """What precedes a ``for`` loop: in the lanes, GCC's pragma to unroll it (a loop
+        left inside a lane loop makes a loop nest, which GCC 12 does not vectorise)."""
+        return '_Pragma("GCC unroll 16") ' if self.program.lanes else ""
+
     def emit(self, text: str) -> list:
         line = [len(self.blocks) - 1, text]
         self.root.lines.append(line)
@@ -415,7 +435,7 @@ class FunctionTranslator(ExpressionMixin):
             if array not in self.reads:
                 line[1] += f" (void){array};"
         body += ["    " * (depth + 1) + text for depth, text in self.lines]
-        signature = _wrap(f"static {ctype} {name}(", params or ["void"])
+        signature = _wrap(f"{self.program.storage}{ctype} {name}(", params or ["void"])
         origin = f"/* {self.function.__module__}.{self.function.__qualname__} */"
         return name, ret, f"{origin}\n{signature}\n{{\n" + "\n".join(body) + "\n}"
 
@@ -602,6 +622,7 @@ class FunctionTranslator(ExpressionMixin):
         if stmt.orelse:
             raise SubsetError(stmt, "a while ... else")
         test = self.scalar(stmt.test, "a condition")
+        self.root.has_while = True
         self.emit(f"while ({test.c}) {{")
         self.block(stmt.body)
         self.emit("}")
@@ -643,11 +664,14 @@ class FunctionTranslator(ExpressionMixin):
             # Python's loop variable keeps the last value it took (none: its value before)
             counter = self.temp("long")
             self.emit(
-                f"for ({counter} = {start.c}; {counter} {cmp} {stop.c}; {counter} += {step.c}) {{"
+                f"{self.unroll}for ({counter} = {start.c}; {counter} {cmp} {stop.c}; "
+                f"{counter} += {step.c}) {{"
             )
             self.emit(f"    {var} = {counter};")
         else:
-            self.emit(f"for ({var} = {start.c}; {var} {cmp} {stop.c}; {var} += {step.c}) {{")
+            self.emit(
+                f"{self.unroll}for ({var} = {start.c}; {var} {cmp} {stop.c}; {var} += {step.c}) {{"
+            )
         self.block(stmt.body)
         self.emit("}")
         if self.stores.get(name) != 1 or name in self.params:  # after: maybe an older value
@@ -875,10 +899,10 @@ class FunctionTranslator(ExpressionMixin):
         self.root.arrays.append((line, c))
         fill = "PR_C(1.0)" if fn.__name__ == "ones" else "PR_C(0.0)"
         k = self.temp("long")
-        self.emit(f"for ({k} = 0; {k} < {size}; ++{k}) {{ {c}[{k}] = {fill}; }}")
+        self.emit(f"{self.unroll}for ({k} = 0; {k} < {size}; ++{k}) {{ {c}[{k}] = {fill}; }}")
         if fn is np_eye():
             self.emit(
-                f"for ({k} = 0; {k} < {dims[0]}; ++{k}) {{ "
+                f"{self.unroll}for ({k} = 0; {k} < {dims[0]}; ++{k}) {{ "
                 f"{c}[{k} * {dims[1]} + {k}] = PR_C(1.0); }}"
             )
         self.scope[name] = Val(Arr(len(dims), (None,) * len(dims), True, True), c, dims=tuple(dims))
@@ -892,7 +916,10 @@ class FunctionTranslator(ExpressionMixin):
             if not (isinstance(value.type, Arr) and value.type.local):
                 raise SubsetError(value_node, f"{kind_name(value)} assigned to the array {name}")
             k = self.temp("long")
-            self.emit(f"for ({k} = 0; {k} < {size}; ++{k}) {{ {target.c}[{k}] = {value.c}[{k}]; }}")
+            self.emit(
+                f"{self.unroll}for ({k} = 0; {k} < {size}; ++{k}) {{ "
+                f"{target.c}[{k}] = {value.c}[{k}]; }}"
+            )
             return
         k = self.temp("long")
         self.elementwise = k
@@ -901,7 +928,8 @@ class FunctionTranslator(ExpressionMixin):
         finally:
             self.elementwise = None
         self.emit(
-            f"for ({k} = 0; {k} < {size}; ++{k}) {{ {target.c}[{k}] {op or ''}= {value.c}; }}"
+            f"{self.unroll}for ({k} = 0; {k} < {size}; ++{k}) {{ "
+            f"{target.c}[{k}] {op or ''}= {value.c}; }}"
         )
 
 
@@ -998,7 +1026,7 @@ def _unrolled_power(name: str, exponent: int) -> str:
         lines.append("    x *= x;")
     lines.append(f"    return {'PR_C(1.0) / r' if exponent < 0 else 'r'};")
     body = "\n".join(lines)
-    return f"static {REAL} {name}({REAL} x)\n{{\n{body}\n}}"
+    return f"{REAL} {name}({REAL} x)\n{{\n{body}\n}}"
 
 
 def _wrap(head: str, params: list, width: int = 100) -> str:

@@ -47,19 +47,23 @@ columns), so a run always runs the same code.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import os
 import platform
 import subprocess
 import tempfile
+import time
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from ...blocks.cache import MAX_AGE_DAYS, cap_from_env
 from ...blocks.layout import enum_code
 from ...control.law import spec_of_class
+from ...export.build import CompileError, build
 from ...model.plant import PlantModel
 from ..simulate import register_backend
 from .lanes_source import ACTUATOR_LAYOUT, METRICS_LAYOUT, WIDTH
@@ -79,8 +83,6 @@ FLAGS = (
     "-fdisable-tree-sincos",
     "-ffp-contract=off",
     "-Werror=implicit-function-declaration",
-    "-fPIC",
-    "-shared",
 )
 
 #: What any C99 compiler builds the lanes with when it refuses GCC's flags (clang without
@@ -91,8 +93,6 @@ PORTABLE_FLAGS = (
     "-fno-math-errno",
     "-ffp-contract=off",
     "-Werror=implicit-function-declaration",
-    "-fPIC",
-    "-shared",
 )
 
 _QUATERNION = enum_code(PlantModel.QUATERNION)
@@ -394,6 +394,35 @@ def library_folder() -> Path:
     return numba_folder().parent / "lanes"
 
 
+#: How many lane libraries the cache keeps (``PRESCRIBED_LANE_LIBRARIES``, default 64).
+MAX_LIBRARIES = int(cap_from_env("PRESCRIBED_LANE_LIBRARIES", 64))
+#: A library loaded this recently (s) is never dropped: another process may be loading it.
+RECENT_S = 3600.0
+
+
+def evict_libraries(now: float | None = None) -> list[str]:
+    """Drop lane libraries beyond :data:`MAX_LIBRARIES` (least recently used first) and
+    those unused for :data:`~prescribed.blocks.cache.MAX_AGE_DAYS` days, never one used
+    within :data:`RECENT_S`; returns the file names dropped. Each load touches its file,
+    so its modification time is its last use."""
+    now = time.time() if now is None else now
+    try:
+        used = {path: path.stat().st_mtime for path in library_folder().glob("lanes-*.so")}
+    except OSError:
+        return []
+    ranked = sorted(used, key=used.get, reverse=True)
+    oldest = now - MAX_AGE_DAYS * 86400
+    dropped = [
+        path
+        for i, path in enumerate(ranked)
+        if (i >= MAX_LIBRARIES or used[path] < oldest) and used[path] < now - RECENT_S
+    ]
+    for path in dropped:
+        with contextlib.suppress(OSError):
+            path.unlink()
+    return [path.name for path in dropped]
+
+
 def _build(source: str):
     """Compile ``source`` (GCC's flags, else the portable ones) into the cache; load it.
 
@@ -413,15 +442,20 @@ def _build(source: str):
             c_file = Path(tmp) / "lanes.c"
             c_file.write_text(source, encoding="utf-8")
             out = Path(tmp) / "lanes.so"
-            command = [compiler(), *flags, str(c_file), "-o", str(out), "-lm"]
-            done = subprocess.run(command, capture_output=True, text=True)
-            if done.returncode == 0:
-                os.replace(out, so)
-                break
-            lines = done.stderr.strip().splitlines() or ["no message"]
-            failure = failure or next((line for line in lines if "error" in line), lines[0])
+            try:
+                build([c_file], out, flags=flags, strict=False)
+            except CompileError as exc:
+                text = str(exc).splitlines()  # the command line, then its diagnostics
+                lines = text[1:] or text[:1]
+                failure = failure or next((line for line in lines if "error" in line), lines[0])
+                continue
+            os.replace(out, so)
+            evict_libraries()
+            break
     else:
         raise LaneError(f"the C compiler could not build the lanes: {failure}")
+    with contextlib.suppress(OSError):
+        os.utime(so)  # its last use, for evict_libraries
     try:
         lib = ctypes.CDLL(str(so))
     except OSError as exc:
@@ -546,6 +580,7 @@ __all__ = [
     "LaneError",
     "LaneFallbackWarning",
     "compiler",
+    "evict_libraries",
     "lane_steps",
     "lane_support",
     "lane_target",

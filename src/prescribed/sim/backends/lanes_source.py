@@ -70,7 +70,6 @@ floor of the benchmarks.
 from __future__ import annotations
 
 import inspect
-import re
 
 from ...blocks.layout import layout_of
 from ...export.c_types import BOOL_T, INT_T, REAL_T, Arr, Record, Tup, Val
@@ -221,7 +220,7 @@ def lane_source(
             "lawv", law.cls.__qualname__, law.layout.fields, "law", deferred, lanes=True
         )
         vector_torque = vector_program.translate_torque(torque_function, law.memory_size)
-        if any(_WHILE.search(d) for d in vector_program.definitions):
+        if vector_program.has_while():
             # a loop still there could wait on what a deferred helper writes: no deferral
             deferred, vector_program, vector_torque = frozenset(), None, "PR_TORQUE_NO_DEFER"
     ref_program, ref_name = _signal("reference", reference.cls, reference.method, reference.layout)
@@ -271,6 +270,7 @@ def lane_source(
         f"#define PR_TORQUE_VECTOR {vector_torque}\n#define PR_REFERENCE {ref_name}\n"
         f"#define PR_DISTURBANCE {dist_name}\n#define PR_RHS {rhs}\n"
         f"#define PR_EULER {euler}\n#define PR_WRAP {wrap}\n"
+        f"{_rk_step(tableau, size, rotors)}\n"
         + "\n".join(
             f"#define PR_{key.upper()} {name}"
             for key, name in {**metric_names, **actuator_names}.items()
@@ -295,14 +295,11 @@ def lane_source(
             columns(prefix, fields, constants if prefix == "law" else ())
             for prefix, fields in blocks
         ),
-        *(_inlined(f) for f in functions),
+        *functions,
         _metric_and_status_codes(),
         LOOP,
     ]
-    return "\n\n".join(parts).replace("PR_RK_STEP", _rk_step(tableau, size)) + "\n"
-
-
-_WHILE = re.compile(r"^\s*while \(", flags=re.M)
+    return "\n\n".join(parts) + "\n"
 
 
 #: The record layouts of the metric settings and of the actuator, as the kernel reads them.
@@ -377,25 +374,13 @@ def _actuator_functions():
     return program, names
 
 
-def _inlined(text: str) -> str:
-    """A translated function made to inline into the lane loops, its loops unrolled (GCC
-    vectorises a lane loop only when nothing but straight-line code is left in it)."""
-    text = re.sub(
-        r"^static (void|prescribed_real|double|long|int) ",
-        r"static inline __attribute__((always_inline)) \1 ",
-        text,
-        flags=re.M,
-    )
-    return re.sub(r"^(\s*)for \((?!;;)", r'\1_Pragma("GCC unroll 16") for (', text, flags=re.M)
-
-
-def _rk_step(tableau, size: int) -> str:
-    """One Runge-Kutta step of one lane written out stage by stage (straight-line code,
-    which GCC vectorises; a loop over stages with a stage-dependent inner loop it does not).
+def _rk_step(tableau, size: int, rotors: bool) -> str:
+    """``PR_RK_STEP``: one Runge-Kutta step of lane ``l`` written out stage by stage
+    (straight-line code, which GCC vectorises; a loop over stages with a stage-dependent
+    inner loop it does not), as a macro the lane loop expands.
 
     The order of operations is :func:`prescribed.sim.kernel._rk_step`'s.
     """
-    pad = " " * 16
     stages = len(tableau.b)
     lines = [f"double k{s}[PR_NS];" for s in range(stages)]
     held = None  # the stage time whose B d is in d0, d1, d2 (the kernel's one-entry cache)
@@ -409,7 +394,7 @@ def _rk_step(tableau, size: int) -> str:
             for i in range(3):
                 row = " + ".join(f"Bl[{3 * i + m}] * out[{m}]" for m in range(3))
                 lines.append(f"d{i} = {row};")
-        lines.extend(_stage_torque(float(tableau.c[s])))
+        lines.extend(_stage_torque(float(tableau.c[s]), rotors))
         lines.append(f"PR_RHS(ys, u0, u1, u2, d0, d1, d2, Jl, Il, k{s});")
     for j in range(size):
         total = "0.0" + "".join(f" + {float(tableau.b[s])!r} * k{s}[{j}]" for s in range(stages))
@@ -422,15 +407,16 @@ def _rk_step(tableau, size: int) -> str:
         )
         lines.extend(f"    y[{j}][l] /= n;" for j in range(4))
         lines.append("}")
-    return ("\n" + pad).join(lines)
+    return "#define PR_RK_STEP \\\n" + " \\\n".join(f"    {line}" for line in lines)
 
 
-def _stage_torque(c: float) -> list[str]:
+def _stage_torque(c: float, rotors: bool) -> list[str]:
     """The torque of one stage: held, or with rotors eq. (3) at the speeds the motors reach
     ``t_stage − t_k`` after the command (``speeds_at`` and ``rotor_torque`` of
     :mod:`prescribed.model.actuators`, translated)."""
+    if not rotors:
+        return ["u0 = tq[0][l];", "u1 = tq[1][l];", "u2 = tq[2][l];"]
     return [
-        "#if PR_ROTORS",
         "{",
         "    double w[4], u3[3];",
         f"    PR_SPEEDS_AT(&aq, cm, sp0, (t0 + {c!r} * h) - tk, w);",
@@ -439,11 +425,6 @@ def _stage_torque(c: float) -> list[str]:
         "    u1 = u3[1];",
         "    u2 = u3[2];",
         "}",
-        "#else",
-        "u0 = tq[0][l];",
-        "u1 = tq[1][l];",
-        "u2 = tq[2][l];",
-        "#endif",
     ]
 
 
