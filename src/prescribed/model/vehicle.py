@@ -340,37 +340,33 @@ def allocate_thrusts(vehicle, thrust, tau, yaw_low, speed_cmd):
     inverse = vehicle.allocation_inverse
     lo, hi = vehicle.thrust_min, vehicle.thrust_max
     n = inverse.shape[0]
-    axes = [tau[0], tau[1], tau[2]]
+    roll, pitch, yaw = tau[0], tau[1], tau[2]  # scalars: no list to allocate per call
     saturated = False
     if yaw_low:
         for axis in range(3):
+            held_roll = roll if axis > 0 else 0.0  # the axes added before this one
+            held_pitch = pitch if axis > 1 else 0.0
+            added_roll = roll if axis == 0 else 0.0
+            added_pitch = pitch if axis == 1 else 0.0
+            added_yaw = yaw if axis == 2 else 0.0
             scale = 1.0
             for i in range(n):
-                base = _thrust_of(
-                    inverse,
-                    i,
-                    thrust,
-                    axes[0] if axis > 0 else 0.0,
-                    axes[1] if axis > 1 else 0.0,
-                    0.0,
-                )
-                part = _thrust_of(
-                    inverse,
-                    i,
-                    0.0,
-                    axes[0] if axis == 0 else 0.0,
-                    axes[1] if axis == 1 else 0.0,
-                    axes[2] if axis == 2 else 0.0,
-                )
+                base = _thrust_of(inverse, i, thrust, held_roll, held_pitch, 0.0)
+                part = _thrust_of(inverse, i, 0.0, added_roll, added_pitch, added_yaw)
                 if base + part > hi and part > 0.0:
                     scale = min(scale, max(hi - base, 0.0) / part)
                 elif base + part < lo and part < 0.0:
                     scale = min(scale, max(base - lo, 0.0) / -part)
             if scale < 1.0:
                 saturated = True
-                axes[axis] *= scale
+                if axis == 0:
+                    roll *= scale
+                elif axis == 1:
+                    pitch *= scale
+                else:
+                    yaw *= scale
     for i in range(n):
-        f = _thrust_of(inverse, i, thrust, axes[0], axes[1], axes[2])
+        f = _thrust_of(inverse, i, thrust, roll, pitch, yaw)
         if f > hi:
             f, saturated = hi, True
         elif f < lo:

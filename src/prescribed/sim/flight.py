@@ -119,7 +119,7 @@ def fly(inputs, entries, grid, options, record, metrics):
     y = inputs.initial.copy()
     stages = b.shape[0]
     k_stage = np.empty((stages, size))
-    y_stage = np.empty(size)
+    y_stage, increment = np.empty(size), np.empty(size)
     x_true, y_meas = np.empty(6), np.empty(6)
     traj, cmd, ref, wind = np.zeros(18), np.zeros(13), np.zeros(9), np.zeros(3)
     speed_cmd = np.empty(n)
@@ -137,7 +137,9 @@ def fly(inputs, entries, grid, options, record, metrics):
     thrust = 0.0
     sum_p2, max_p, sum_a2, max_a, peak_f, sat_time, energy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     peak_t = np.zeros(3)
+    rd = rotation_entries_euler(ref[0], ref[1], ref[2])  # R_d of the held ref
     status, rows, count, err_p = _OK, 0, 0, 0.0
+    position_phase, record_phase = 0, 0  # k mod position_every, k mod record_every
     for k in range(grid.steps + 1):
         t = k * dt
         finite = True
@@ -155,13 +157,18 @@ def fly(inputs, entries, grid, options, record, metrics):
             history[k % history.shape[0]] = x_true
             measure(sensor_p, history, k, rng_state, y_meas)
         call_trajectory(entries.trajectory, t, inputs.trajectory, traj)
-        if k % grid.position_every == 0:
+        if position_phase == 0:
+            # the entry reads (p, v, q, ω), the first ETA entries of y
             call_position(
-                entries.position, t, y[:ETA], traj, inputs.position, inputs.position_memory, cmd
+                entries.position, t, y, traj, inputs.position, inputs.position_memory, cmd
             )
             thrust = cmd[0]
             for j in range(9):
                 ref[j] = cmd[1 + j]
+            rd = rotation_entries_euler(ref[0], ref[1], ref[2])
+        position_phase += 1
+        if position_phase == grid.position_every:
+            position_phase = 0
         raised = call_law(entries.law, t, y_meas, ref, inputs.law, memory, tau) != 0
         if (
             raised
@@ -186,7 +193,6 @@ def fly(inputs, entries, grid, options, record, metrics):
         e0, e1, e2 = y[0] - traj[0], y[1] - traj[1], y[2] - traj[2]
         err_p = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
         r = rotation_entries(y[Q], y[Q + 1], y[Q + 2], y[Q + 3])
-        rd = rotation_entries_euler(ref[0], ref[1], ref[2])
         trace = 0.0
         for j in range(9):
             trace += rd[j] * r[j]
@@ -205,20 +211,22 @@ def fly(inputs, entries, grid, options, record, metrics):
             energy += power * dt
             if saturated:
                 sat_time += dt
-        if grid.record_every > 0 and k % grid.record_every == 0:
-            row = record[rows]
-            row[0] = t
+        if grid.record_every > 0 and record_phase == 0:
+            record[rows, 0] = t
             for j in range(13):
-                row[1 + j] = y[j]
+                record[rows, 1 + j] = y[j]
             for j in range(3):
-                row[14 + j] = x_true[j]
-                row[17 + j] = traj[j]
-                row[20 + j] = ref[j]
-                row[24 + j] = tau[j]
-            row[23] = thrust
+                record[rows, 14 + j] = x_true[j]
+                record[rows, 17 + j] = traj[j]
+                record[rows, 20 + j] = ref[j]
+                record[rows, 24 + j] = tau[j]
+            record[rows, 23] = thrust
             for i in range(n):
-                row[27 + i] = y[ETA + i]
+                record[rows, 27 + i] = y[ETA + i]
             rows += 1
+        record_phase += 1
+        if record_phase == grid.record_every:
+            record_phase = 0
         if y[2] < options.ground:
             status = _CRASHED
             break
@@ -229,20 +237,25 @@ def fly(inputs, entries, grid, options, record, metrics):
             break
         for m in range(grid.substeps):
             t0 = t + m * h
+            # y + h Σ_q a_sq k_q and then Σ_s b_s k_s, the terms added in the order of q and
+            # of s, a whole row of the state at a time
             for s in range(stages):
                 for j in range(size):
-                    acc = y[j]
-                    for q in range(s):
-                        acc += h * a[s, q] * k_stage[q, j]
-                    y_stage[j] = acc
+                    y_stage[j] = y[j]
+                for q in range(s):
+                    weight = h * a[s, q]
+                    for j in range(size):
+                        y_stage[j] += weight * k_stage[q, j]
                 if entries.wind != 0:
                     call_wind(entries.wind, t0 + c[s] * h, inputs.wind, wind)
                 multirotor_rhs(y_stage, speed_cmd, vehicle, wind, options.drag, k_stage[s])
             for j in range(size):
-                acc = 0.0
-                for s in range(stages):
-                    acc += b[s] * k_stage[s, j]
-                y[j] += h * acc
+                increment[j] = 0.0
+            for s in range(stages):
+                for j in range(size):
+                    increment[j] += b[s] * k_stage[s, j]
+            for j in range(size):
+                y[j] += h * increment[j]
             renormalise_attitude(y)
     for j in range(memory_size):
         inputs.memory[j] = memory[j]
@@ -351,7 +364,7 @@ def run_batch(inputs, entries, grid, options, columns: int, threads: int | None 
     n = inputs.initial.shape[0]
     kept = grid.steps // grid.record_every + 1 if grid.record_every > 0 else 1
     metrics, status = np.zeros((n, len(METRICS))), np.zeros(n, dtype=np.int64)
-    records, rows = np.full((n, kept, columns), np.nan), np.zeros(n, dtype=np.int64)
+    records, rows = np.empty((n, kept, columns)), np.zeros(n, dtype=np.int64)
     before = numba.get_num_threads()
     most = numba.config.NUMBA_NUM_THREADS
     numba.set_num_threads(before if threads is None else max(1, min(int(threads), most)))
@@ -359,6 +372,8 @@ def run_batch(inputs, entries, grid, options, columns: int, threads: int | None 
         fly_batch(inputs, entries, grid, options, metrics, status, records, rows)
     finally:
         numba.set_num_threads(before)
+    for i in range(n):
+        records[i, rows[i] :] = np.nan
     return metrics, status, records, rows
 
 
@@ -425,6 +440,14 @@ class FlightResult:
             self.write_csv(handles["trajectory.csv"])
             handles["metrics.json"].write(json.dumps(self.metrics, indent=2).encode() + b"\n")
             np.savez(handles["result.npz"], record=self.record, columns=np.array(self.columns))
+
+
+def noise_seeds(sensors, run: int) -> np.ndarray:
+    """The sensors' noise seed of run ``run`` (:func:`~prescribed.model.sensors.run_seeds`),
+    shape (1,) of uint64; zero for noise-free sensors, which draw nothing."""
+    if sensors.attitude_noise == 0.0 and sensors.rate_noise == 0.0:
+        return np.zeros(1, dtype=np.uint64)
+    return run_seeds(sensors.seed, 1, run)
 
 
 def flight_grid(tableau, dt, substeps, steps, record_every, position_every) -> FlightGrid:
@@ -540,7 +563,7 @@ def simulate_flight(
         wind_row,
         np.zeros(made_law.memory_size),
         records([sensors]),
-        run_seeds(sensors.seed, 1, noise_run),
+        noise_seeds(sensors, noise_run),
         np.zeros(max(made_pos.memory_size, 1)),
     )
     grid = flight_grid(tableau, dt, substeps, steps, record_every, position_every)
@@ -556,4 +579,5 @@ def simulate_flight(
     values["status"] = label
     if status == _LAW_ERROR:
         values["message"] = f"{type(law).__name__}.torque raised or wrote outside tau"
-    return FlightResult(record[:rows].copy(), values, label, vehicle.rotors)
+    record = record if rows == record.shape[0] else record[:rows].copy()
+    return FlightResult(record, values, label, vehicle.rotors)

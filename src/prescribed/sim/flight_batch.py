@@ -19,7 +19,6 @@ import numpy as np
 
 from ..blocks.layout import records
 from ..model.rigid_body import ETA
-from ..model.sensors import run_seeds
 from .flight import (
     COLUMNS,
     METRICS,
@@ -30,6 +29,7 @@ from .flight import (
     FlightOptions,
     flight_grid,
     flight_options,
+    noise_seeds,
     run_batch,
     stack_runs,
 )
@@ -148,7 +148,7 @@ def batch_inputs(scenarios) -> tuple[BatchInputs, FlightEntries, FlightGrid, Fli
             no_wind if wind is None else row(wind, s.wind),
             np.zeros(law.memory_size),
             records([s.sensors]),
-            run_seeds(s.sensors.seed, 1, s.noise_run),
+            noise_seeds(s.sensors, s.noise_run),
             np.zeros(max(pos.memory_size, 1)),
         )
         for s in scenarios
