@@ -104,6 +104,8 @@ class ExpressionMixin:
 
     def scalar(self, node, what="a number") -> Val:
         v = self.expr(node)
+        if isinstance(v.type, Py) and isinstance(v.const, bool | int | float):
+            return self.python_value(v.const, node)  # a number known here, as a C literal
         if not isinstance(v.type, Scalar):
             raise SubsetError(node, f"{_kind(v)} where {what} is needed")
         return v

@@ -611,6 +611,13 @@ class FunctionTranslator(ExpressionMixin):
 
     def stmt_if(self, stmt):
         test = self.scalar(stmt.test, "a condition")
+        if test.known:  # decided here, as Numba prunes it: only the branch taken is written
+            taken = stmt.body if test.const else stmt.orelse
+            if taken:
+                self.emit("{")
+                self.block(taken)
+                self.emit("}")
+            return
         self.emit(f"if ({test.c}) {{")
         self.block(stmt.body)
         if stmt.orelse:

@@ -72,13 +72,14 @@ from __future__ import annotations
 import inspect
 
 from ...blocks.layout import layout_of
-from ...export.c_types import BOOL_T, INT_T, REAL_T, Arr, Record, Tup, Val
+from ...export.c_types import BOOL_T, INT_T, REAL_T, Arr, Py, Record, Tup, Val
 from ...export.templates import MATH_FUNCTIONS, precision_block
 from ...export.translate import Program
 from ...model.actuators import ActuatorRecord, allocate, rotor_torque, speeds_at
 from ...model.attitude import rigid_body_rhs
-from ...model.quaternion import euler_from_quaternion, quaternion_body_rhs, wrap_angle
+from ...model.quaternion import quaternion_body_rhs, wrap_angle
 from .. import metrics
+from ..kernel import observe
 from .lanes_template import LOOP
 
 #: Runs per block (lanes): one AVX-512 register of doubles.
@@ -242,8 +243,14 @@ def lane_source(
         ],
         "plant_rhs",
     )
-    euler = plant.translate_entry(
-        euler_from_quaternion, [Val(REAL_T, n) for n in "wxyz"], "plant_euler"
+    observe_state = plant.translate_entry(
+        observe,
+        [
+            Val(Arr(1, (size,)), "y"),
+            Val(Py(quaternion), const=quaternion),  # a constant: one branch is written
+            Val(Arr(1, (6,), True), "out"),
+        ],
+        "plant_observe",
     )
     wrap = plant.translate_entry(wrap_angle, [Val(REAL_T, "a")], "plant_wrap")
     metric_program, metric_names = _metric_functions()
@@ -269,7 +276,7 @@ def lane_source(
         f"#define PR_TORQUE {torque}\n#define PR_DEFERRED {int(bool(deferred))}\n"
         f"#define PR_TORQUE_VECTOR {vector_torque}\n#define PR_REFERENCE {ref_name}\n"
         f"#define PR_DISTURBANCE {dist_name}\n#define PR_RHS {rhs}\n"
-        f"#define PR_EULER {euler}\n#define PR_WRAP {wrap}\n"
+        f"#define PR_OBSERVE {observe_state}\n#define PR_WRAP {wrap}\n"
         f"{_rk_step(tableau, size, rotors)}\n"
         + "\n".join(
             f"#define PR_{key.upper()} {name}"

@@ -144,7 +144,7 @@ static void pr_park(double y[PR_NS][PR_W], double tq[3][PR_W], double mem[PR_MS]
     }
 }
 
-/* The true (Θ, ω) of every lane of a block: Θ from q on the quaternion plant. */
+/* The true (Θ, ω) of every lane of a block: observe of prescribed.sim.kernel (translated). */
 static __attribute__((noinline)) void pr_observe_lanes(const double (*restrict y)[PR_W],
                                                       double (*restrict xt)[PR_W])
 {
@@ -152,20 +152,15 @@ static __attribute__((noinline)) void pr_observe_lanes(const double (*restrict y
 #pragma GCC unroll 1
 #pragma GCC ivdep
     for (l = 0; l < PR_W; ++l) {
-        if (PR_QUATERNION) {
-            double e3[3];
-            PR_EULER(y[0][l], y[1][l], y[2][l], y[3][l], e3);
-            xt[0][l] = e3[0];
-            xt[1][l] = e3[1];
-            xt[2][l] = e3[2];
-        } else {
-            xt[0][l] = y[0][l];
-            xt[1][l] = y[1][l];
-            xt[2][l] = y[2][l];
+        double ys[PR_NS], out[6];
+        int j;
+        for (j = 0; j < PR_NS; ++j) {
+            ys[j] = y[j][l];
         }
-        xt[3][l] = y[PR_NS - 3][l];
-        xt[4][l] = y[PR_NS - 2][l];
-        xt[5][l] = y[PR_NS - 1][l];
+        PR_OBSERVE(ys, out);
+        for (j = 0; j < 6; ++j) {
+            xt[j][l] = out[j];
+        }
     }
 }
 
