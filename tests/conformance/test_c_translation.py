@@ -36,6 +36,7 @@ LAWS = [
     "GeneratedName",
     "NegativeRange",
     "CNames",
+    "KnownBranches",
 ]
 LANES = ps.FixedStep(record_every=0, backend="lanes")
 
@@ -260,6 +261,15 @@ class BoolTanh:
     def torque(t, x, ref, p, memory, tau):
         for i in range(3):
             tau[i] = np.tanh(x[i] > 0.0) - x[i]
+
+
+@ps.law
+@dataclass(frozen=True)
+class IntegerFmod:
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        for i in range(3):
+            tau[i] = np.fmod(i - 7, 3) - x[i]
 """
 
 
@@ -270,6 +280,7 @@ class BoolTanh:
         ("TwiceChain", 31, "a call of a function inside a chained comparison"),
         ("PastTheEnd", 40, "an index from 6 to 8 into an axis of length 6"),
         ("BoolTanh", 52, "numpy.tanh of a boolean (NumPy computes it in reduced precision"),
+        ("IntegerFmod", 61, "numpy.fmod of an integer (write it with reals"),
     ],
 )
 def test_what_c_would_evaluate_otherwise_is_refused_in_one_line(

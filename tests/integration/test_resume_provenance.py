@@ -162,6 +162,18 @@ def test_the_sweep_records_every_file_it_reaches(project):
     assert set(rows["status"]) == {"ok"}
 
 
+def test_a_resume_on_another_cpu_names_both_lane_targets(project, tmp_path):
+    sweep, out, rows = _interrupted(project, tmp_path)
+    manifest = json.loads((out / "sweep.json").read_text())
+    manifest["provenance"]["lanes"] = "8 runs per block, avx512f, cc (GCC) 14.2.0"
+    (out / "sweep.json").write_text(json.dumps(manifest))
+    assert main(["sweep", str(sweep), "--out", str(out), "--resume"]) == 0
+    both = f"8 runs per block, avx512f, cc (GCC) 14.2.0; then {lane_target()}"
+    assert json.loads((out / "provenance.json").read_text())["lanes"] == both
+    assert json.loads((out / "sweep.json").read_text())["provenance"]["lanes"] == both
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), rows)
+
+
 def test_a_manifest_without_provenance_is_refused(project, tmp_path, capsys):
     sweep, out, _ = _interrupted(project, tmp_path)
     manifest = json.loads((out / "sweep.json").read_text())

@@ -7,6 +7,7 @@ full campaign (10,000 documents) and prints its count.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from prescribed.cli import main
+from prescribed.control.pt_scaling import UnboundedTorqueWarning
 
 finite = st.floats(-5, 5, allow_nan=False, allow_infinity=False)
 vec3 = st.lists(finite, min_size=3, max_size=3)
@@ -231,6 +233,15 @@ COUNT = {"valid": 0, "invalid": 0, "bytes": 0}
 
 
 def _one_document(tmp_path_factory, capsys, doc, data):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _check_document(tmp_path_factory, capsys, doc, data)
+    for warning in caught:  # drawn on purpose: a pt-scaling h whose ideal torque is unbounded
+        assert issubclass(warning.category, UnboundedTorqueWarning), warning
+        assert str(warning.message).startswith("h="), warning
+
+
+def _check_document(tmp_path_factory, capsys, doc, data):
     assert _validate(tmp_path_factory, to_toml(doc).encode()) == 0, capsys.readouterr().err
     COUNT["valid"] += 1
     capsys.readouterr()

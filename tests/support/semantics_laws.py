@@ -156,3 +156,30 @@ class OrGain:
         h = p.kd or 0.5
         for i in range(3):
             tau[i] = -g * (x[i] - ref[i]) - h * (x[3 + i] - ref[3 + i])
+
+
+MODE = 2  # module constants: Numba compiles them in, and prunes the branches they decide
+VERBOSE = False
+
+
+@ps.law
+@dataclass(frozen=True)
+class KnownBranches:
+    """Branches decided by module constants: only the one taken is Python's meaning (a
+    local made a real only in a pruned branch stays an integer, as Numba types it, so it
+    can index), and ``numpy.fmod`` of reals keeps the dividend's sign."""
+
+    kp: float = 2.0
+
+    @staticmethod
+    def torque(t, x, ref, p, memory, tau):
+        n = 2
+        if MODE == 1:
+            n = 0.5  # pruned: n stays an integer
+        if VERBOSE:
+            n = n + 0.25
+        elif MODE >= 2 and not VERBOSE:
+            n = n - 1
+        for i in range(3):
+            wrapped = np.fmod(x[i] - ref[i] + 3.5, 2.0)  # keeps the sign of x - ref + 3.5
+            tau[i] = -p.kp * wrapped * x[3 + n] - x[3 + i]

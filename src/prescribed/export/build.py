@@ -16,7 +16,12 @@ STRICT = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 
 
 class CompileError(RuntimeError):
-    """The C compiler refused a file; the message holds its diagnostics."""
+    """The C compiler refused a file; the message holds its diagnostics (the last 4,000
+    characters), ``diagnostics`` all of them."""
+
+    def __init__(self, message: str, diagnostics: str = ""):
+        super().__init__(message)
+        self.diagnostics = diagnostics
 
 
 def compiler() -> str | None:
@@ -50,5 +55,5 @@ def build(
     ]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
-        raise CompileError(f"{' '.join(command)} failed:\n{done.stderr[-4000:]}")
+        raise CompileError(f"{' '.join(command)} failed:\n{done.stderr[-4000:]}", done.stderr)
     return Path(output)

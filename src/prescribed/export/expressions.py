@@ -6,6 +6,7 @@ import ast
 import enum
 import math
 import numbers
+import operator
 import re
 
 import numpy as np
@@ -25,6 +26,14 @@ class SubsetError(Exception):
 
 _BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
 _COMPARE = {ast.Eq: "==", ast.NotEq: "!=", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">="}
+_PYTHON_COMPARE = {
+    ast.Eq: operator.eq,
+    ast.NotEq: operator.ne,
+    ast.Lt: operator.lt,
+    ast.LtE: operator.le,
+    ast.Gt: operator.gt,
+    ast.GtE: operator.ge,
+}
 _FOLD = {
     ast.Add: lambda a, b: a + b,
     ast.Sub: lambda a, b: a - b,
@@ -104,7 +113,7 @@ class ExpressionMixin:
 
     def scalar(self, node, what="a number") -> Val:
         v = self.expr(node)
-        if isinstance(v.type, Py) and isinstance(v.const, bool | int | float):
+        if isinstance(v.type, Py) and isinstance(v.const, numbers.Real | np.bool_):
             return self.python_value(v.const, node)  # a number known here, as a C literal
         if not isinstance(v.type, Scalar):
             raise SubsetError(node, f"{_kind(v)} where {what} is needed")
@@ -275,6 +284,13 @@ class ExpressionMixin:
                 raise SubsetError(node, f"the comparison {type(op).__name__}")
             terms.append(self.scalar(right))
             parts.append(f"({terms[-2].c} {_COMPARE[type(op)]} {terms[-1].c})")
+        if all(t.known for t in terms):  # decided here, as Numba decides it when compiling
+            return literal(
+                all(
+                    _PYTHON_COMPARE[type(op)](a.const, b.const)
+                    for op, a, b in zip(node.ops, terms, terms[1:], strict=False)
+                )
+            )
         return Val(BOOL_T, parts[0] if len(parts) == 1 else f"({' && '.join(parts)})")
 
     def expr_ifexp(self, node):
@@ -453,6 +469,10 @@ class ExpressionMixin:
                 node,
                 f"{name} of a boolean (NumPy computes it in reduced "
                 "precision; write 1.0 if c else 0.0)",
+            )
+        if obj is np.fmod and any(a.type != REAL_T for a in args):
+            raise SubsetError(  # Numba's integer fmod is an integer, C's fmod a double
+                node, "numpy.fmod of an integer (write it with reals, e.g. fmod(a, 3.0))"
             )
         if obj in MATH:
             return Val(REAL_T, f"PR_{MATH[obj].upper()}({', '.join(reals)})")

@@ -46,7 +46,6 @@ MATH = {
     math.cosh: "cosh",
     math.log10: "log10",
     math.pow: "pow",
-    math.fmod: "fmod",
 }
 
 #: Functions written as helpers in the generated file (name → C definition without its

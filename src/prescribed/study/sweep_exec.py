@@ -111,6 +111,12 @@ def _manifest(out: Path, sweep: Sweep, resume: bool) -> int:
             )
         if theirs["fingerprint"] != mine["fingerprint"] or theirs["runs"] != sweep.total:
             raise SweepError(f"{out} holds a different sweep: --resume needs the same sweep file")
+        before, now = recorded.get("lanes"), mine["provenance"].get("lanes")
+        if before and now and now not in str(before).split("; then "):
+            # chunks from two machines: name both (the record is the sweep's cached one)
+            mine["provenance"]["lanes"] = f"{before}; then {now}"
+            record = {**theirs, "provenance": mine["provenance"]}
+            atomic_write_text(path, json.dumps(record, indent=2) + "\n")
         return theirs["chunk"]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, json.dumps(mine, indent=2) + "\n")

@@ -159,8 +159,9 @@ def lane_target() -> str:
     The block is :data:`WIDTH` runs on every CPU: on AVX-512 one register of doubles,
     on AVX2 two (measured 5 % faster than blocks of 4 on a 2-core AMD EPYC with AVX2);
     the instructions are the CPU's own (``-march=native``, at first use), so the
-    extension named is the widest the CPU reports. Each run's result depends on the
-    CPU's vector math, not on its batch.
+    extension named is the widest the CPU reports (a compiler that refuses GCC's flags
+    builds generic code, :data:`PORTABLE_FLAGS`, whatever the CPU). Each run's result
+    depends on the CPU's vector math, not on its batch.
     """
     cc = compiler()
     if cc is None:
@@ -417,25 +418,47 @@ def evict_libraries(now: float | None = None) -> list[str]:
         for i, path in enumerate(ranked)
         if (i >= MAX_LIBRARIES or used[path] < oldest) and used[path] < now - RECENT_S
     ]
+    gone = []
     for path in dropped:
         with contextlib.suppress(OSError):
-            path.unlink()
-    return [path.name for path in dropped]
+            if path.stat().st_mtime < time.time() - RECENT_S:  # not loaded meanwhile
+                path.unlink()
+                gone.append(path.name)
+    return gone
 
 
 def _build(source: str):
     """Compile ``source`` (GCC's flags, else the portable ones) into the cache; load it.
 
     Each flag set has its own cached file, so a portable build left by a failed GCC
-    build does not stand in for GCC's next time.
+    build does not stand in for GCC's next time. A library that another process evicts
+    between finding it and loading it is built again.
     """
+    try:
+        return _load(_cached_or_built(source))
+    except FileNotFoundError:
+        return _load(_cached_or_built(source))
+
+
+def _touched(path: Path) -> bool:
+    """Mark ``path`` used now (for :func:`evict_libraries`); whether it exists."""
+    try:
+        os.utime(path)
+    except FileNotFoundError:
+        return False
+    except OSError:  # a cache this user may read but not write
+        return path.exists()
+    return True
+
+
+def _cached_or_built(source: str) -> Path:
     folder = library_folder()
     machine = _machine()
     failure = None  # the first compiler error, GCC's flags'
     for flags in (FLAGS, PORTABLE_FLAGS):
         digest = hashlib.sha256("\0".join((source, *flags, machine)).encode()).hexdigest()[:24]
         so = folder / f"lanes-{digest}.so"
-        if so.exists():
+        if _touched(so):
             break
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=folder) as tmp:
@@ -445,8 +468,7 @@ def _build(source: str):
             try:
                 build([c_file], out, flags=flags, strict=False)
             except CompileError as exc:
-                text = str(exc).splitlines()  # the command line, then its diagnostics
-                lines = text[1:] or text[:1]
+                lines = exc.diagnostics.splitlines() or [str(exc)]
                 failure = failure or next((line for line in lines if "error" in line), lines[0])
                 continue
             os.replace(out, so)
@@ -454,11 +476,15 @@ def _build(source: str):
             break
     else:
         raise LaneError(f"the C compiler could not build the lanes: {failure}")
-    with contextlib.suppress(OSError):
-        os.utime(so)  # its last use, for evict_libraries
+    return so
+
+
+def _load(so: Path):
     try:
         lib = ctypes.CDLL(str(so))
     except OSError as exc:
+        if not so.exists():  # evicted by another process since it was found
+            raise FileNotFoundError(so) from None
         raise LaneError(f"the lane library could not be loaded: {exc}") from None
     lib.pr_lanes.argtypes = [ctypes.POINTER(_Job), ctypes.c_long, ctypes.c_int]
     lib.pr_lanes.restype = None

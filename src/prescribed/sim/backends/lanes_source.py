@@ -321,7 +321,7 @@ def _metric_functions():
     fields = METRICS_LAYOUT.fields
     program = Program("metrics", "metrics", fields, lanes=True)
     acc = Arr(1, (metrics.ACC_SIZE,), True)
-    real = [Val(REAL_T, "dt"), Val(INT_T, "last")]
+    period = [Val(REAL_T, "dt"), Val(INT_T, "last")]  # dt (s) and the last step N
     names = {
         "metrics_start": program.translate_entry(
             metrics.metrics_start, [Val(acc, "acc")], "metrics_start"
@@ -334,7 +334,7 @@ def _metric_functions():
                 *(Val(REAL_T, n) for n in ("t", "z0", "z1", "z2")),
                 Val(Arr(1, (3,)), "tau"),
                 Val(BOOL_T, "saturated"),
-                *real,
+                *period,
                 Val(Record(fields), "spec"),
             ],
             "metrics_update",
@@ -344,7 +344,7 @@ def _metric_functions():
             [
                 Val(Arr(1, (metrics.ACC_SIZE,)), "acc"),
                 Val(BOOL_T, "completed"),
-                *real,
+                *period,
                 Val(Arr(1, (metrics.N_METRICS,), True), "out"),
             ],
             "metrics_finish",

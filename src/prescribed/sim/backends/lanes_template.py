@@ -366,6 +366,7 @@ static __attribute__((noinline)) void pr_rk_lanes(
             cm[j] = cmd[j][l];
             sp0[j] = s0[j][l];
         }
+        (void)tq; /* the torque is the rotors' */
 #else
         (void)tk;
         (void)cmd;
@@ -386,7 +387,8 @@ static void pr_block(const pr_job *job, long first, int used)
     double JT[9][PR_W], IT[9][PR_W], BT[9][PR_W];
     double xm[6][PR_W];
     double (*obs)[PR_W] = PR_SENSORS ? xm : xt; /* what the law sees */
-    /* rotors: commanded speeds, speeds at the command, speeds now (rad/s), M, T_m */
+    /* rotors: commanded speeds, speeds at the command, speeds now (rad/s); the actuator
+     * record and the metric settings as columns */
     double cmd[4][PR_W], s0[4][PR_W], speed[4][PR_W], aT[PR_ACTUATOR_F][PR_W];
     double mT[PR_METRICS_F][PR_W];
     long idx[PR_W], status[PR_W], stop[PR_W], alive[PR_W], saturated[PR_W];
