@@ -421,7 +421,7 @@ def evict_libraries(now: float | None = None) -> list[str]:
     gone = []
     for path in dropped:
         with contextlib.suppress(OSError):
-            if path.stat().st_mtime < time.time() - RECENT_S:  # not loaded meanwhile
+            if path.stat().st_mtime < now - RECENT_S:  # not loaded meanwhile
                 path.unlink()
                 gone.append(path.name)
     return gone
