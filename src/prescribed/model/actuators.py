@@ -29,6 +29,7 @@ import numpy as np
 
 from .._checks import enum_member, positive_scalar
 from .._jit import jit
+from .allocation import fit_wrench
 from .rotors import RotorParams
 
 
@@ -165,57 +166,26 @@ Actuator = IdealActuator | RotorActuator
 IDEAL_ACTUATOR = IdealActuator()
 
 
-@jit(inline="always")
-def _wrench_to_w2(act_p, f, t0, t1, t2, i):
-    m = act_p.mixer_inverse
-    return m[i, 0] * f + m[i, 1] * t0 + m[i, 2] * t1 + m[i, 3] * t2
-
-
 @jit
 def allocate(act_p, tau, speed_cmd):
     """Inverse allocation with limits; writes commanded speeds W_c (rad/s, shape (4,)).
 
-    Returns True when the command had to be changed to respect the limits
-    (yaw reduced or speeds clipped).
+    The squared speeds M⁻¹ (m g, τ) are kept within [W_min², W_max²] by
+    :func:`prescribed.model.allocation.fit_wrench` (with ``yaw_priority = "low"``, thrust,
+    then roll, pitch, yaw). Returns True when the command had to be changed to respect
+    the limits (yaw reduced or speeds clipped).
     """
-    lo, hi = act_p.speed2_min, act_p.speed2_max
-    f = act_p.hover_thrust
-    roll, pitch, yaw = tau[0], tau[1], tau[2]
-    saturated = False
-    if act_p.yaw_low:  # thrust, then roll, pitch, yaw: each the largest share s ∈ [0, 1] that fits
-        for axis in range(3):
-            scale = 1.0
-            for i in range(4):
-                base = _wrench_to_w2(
-                    act_p, f, roll if axis > 0 else 0.0, pitch if axis > 1 else 0.0, 0.0, i
-                )
-                part = _wrench_to_w2(
-                    act_p,
-                    0.0,
-                    roll if axis == 0 else 0.0,
-                    pitch if axis == 1 else 0.0,
-                    yaw if axis == 2 else 0.0,
-                    i,
-                )
-                if base + part > hi and part > 0.0:
-                    scale = min(scale, max(hi - base, 0.0) / part)
-                elif base + part < lo and part < 0.0:
-                    scale = min(scale, max(base - lo, 0.0) / -part)
-            if scale < 1.0:
-                saturated = True
-                if axis == 0:
-                    roll *= scale
-                elif axis == 1:
-                    pitch *= scale
-                else:
-                    yaw *= scale
+    saturated = fit_wrench(
+        act_p.mixer_inverse,
+        act_p.hover_thrust,
+        tau,
+        act_p.speed2_min,
+        act_p.speed2_max,
+        act_p.yaw_low,
+        speed_cmd,
+    )
     for i in range(4):
-        w2 = _wrench_to_w2(act_p, f, roll, pitch, yaw, i)
-        if w2 > hi:
-            w2, saturated = hi, True
-        elif w2 < lo:
-            w2, saturated = lo, True
-        speed_cmd[i] = np.sqrt(w2)
+        speed_cmd[i] = np.sqrt(speed_cmd[i])
     return saturated
 
 

@@ -46,6 +46,7 @@ from numpy.typing import ArrayLike
 
 from .._checks import enum_member, inertia_matrix, positive_scalar
 from .._jit import jit
+from .allocation import fit_wrench
 from .rotors import GRAVITY
 
 
@@ -322,54 +323,26 @@ VehicleRecord = namedtuple(
 )
 
 
-@jit(inline="always")
-def _thrust_of(inverse, i, f, t0, t1, t2):
-    return inverse[i, 0] * f + inverse[i, 1] * t0 + inverse[i, 2] * t1 + inverse[i, 3] * t2
-
-
 @jit
 def allocate_thrusts(vehicle, thrust, tau, yaw_low, speed_cmd):
     """Rotor speed commands η_c (rad/s, shape (n,)) for thrust F (N) and torque τ (N·m).
 
-    The rotor thrusts A⁺ (F, τ) are kept within [k_η η_min², k_η η_max²] in the
-    order of :func:`prescribed.model.actuators.allocate`: with ``yaw_low`` the
-    thrust is held, then roll, pitch and yaw are added one after another, each
-    scaled down as far as needed to fit; then every rotor is clipped. Returns
-    True when the command was changed to fit.
+    The rotor thrusts A⁺ (F, τ) are kept within [k_η η_min², k_η η_max²] by
+    :func:`prescribed.model.allocation.fit_wrench`, the order of
+    :func:`prescribed.model.actuators.allocate`: with ``yaw_low`` the thrust is held,
+    then roll, pitch and yaw are added one after another, each scaled down as far as
+    needed to fit; then every rotor is clipped. Returns True when the command was
+    changed to fit.
     """
-    inverse = vehicle.allocation_inverse
-    lo, hi = vehicle.thrust_min, vehicle.thrust_max
-    n = inverse.shape[0]
-    roll, pitch, yaw = tau[0], tau[1], tau[2]  # scalars: no list to allocate per call
-    saturated = False
-    if yaw_low:
-        for axis in range(3):
-            held_roll = roll if axis > 0 else 0.0  # the axes added before this one
-            held_pitch = pitch if axis > 1 else 0.0
-            added_roll = roll if axis == 0 else 0.0
-            added_pitch = pitch if axis == 1 else 0.0
-            added_yaw = yaw if axis == 2 else 0.0
-            scale = 1.0
-            for i in range(n):
-                base = _thrust_of(inverse, i, thrust, held_roll, held_pitch, 0.0)
-                part = _thrust_of(inverse, i, 0.0, added_roll, added_pitch, added_yaw)
-                if base + part > hi and part > 0.0:
-                    scale = min(scale, max(hi - base, 0.0) / part)
-                elif base + part < lo and part < 0.0:
-                    scale = min(scale, max(base - lo, 0.0) / -part)
-            if scale < 1.0:
-                saturated = True
-                if axis == 0:
-                    roll *= scale
-                elif axis == 1:
-                    pitch *= scale
-                else:
-                    yaw *= scale
-    for i in range(n):
-        f = _thrust_of(inverse, i, thrust, roll, pitch, yaw)
-        if f > hi:
-            f, saturated = hi, True
-        elif f < lo:
-            f, saturated = lo, True
-        speed_cmd[i] = np.sqrt(f / vehicle.k_eta)
+    saturated = fit_wrench(
+        vehicle.allocation_inverse,
+        thrust,
+        tau,
+        vehicle.thrust_min,
+        vehicle.thrust_max,
+        yaw_low,
+        speed_cmd,
+    )
+    for i in range(vehicle.allocation_inverse.shape[0]):
+        speed_cmd[i] = np.sqrt(speed_cmd[i] / vehicle.k_eta)
     return saturated
