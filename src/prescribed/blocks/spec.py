@@ -22,9 +22,12 @@ loop (or through ctypes under ``NUMBA_DISABLE_JIT=1``).
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import inspect
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from .compile import BlockError, CompiledBlock, compiled_block
 from .entry import MEMORY, RECORD, entry_type, make_caller
@@ -145,6 +148,21 @@ class Protocol:
     def spec_of(self, cls: type) -> BlockSpec:
         """The spec of a class registered on this protocol (KeyError otherwise)."""
         return cls.__dict__[self.marker]
+
+    def sample(self, compiled: CompiledBlock, obj, t) -> np.ndarray:
+        """Block ``obj``'s output at times ``t`` (s) through its entry point ``compiled``,
+        shape ``np.shape(t) + (n,)``, for a kind called ``method(t, p, out)`` with ``out``
+        of n floats (a trajectory, a wind). Raises what a Python block raised."""
+        (_, record_kind), (_, n) = self.arguments
+        if record_kind is not RECORD or not isinstance(n, int):
+            raise TypeError(f"{self.name} blocks are not sampled as method(t, p, out)")
+        t = np.asarray(t, dtype=float)
+        entry, row = self.entry_type(compiled.address), compiled.layout.row(obj)
+        record, out = ctypes.c_void_p(row.ctypes.data), np.zeros((t.size, n))
+        for k, s in enumerate(t.ravel()):
+            entry(float(s), record, ctypes.c_void_p(out[k].ctypes.data))
+        compiled.raise_errors()
+        return out.reshape(*t.shape, n)
 
     def compile(
         self, obj, *, method: str | None = None, check=None, error_type: type = BlockError

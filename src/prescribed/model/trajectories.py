@@ -32,7 +32,6 @@ Built-in trajectories: :class:`Hover`, :class:`Circle`, :class:`Lissajous`,
 
 from __future__ import annotations
 
-import ctypes
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,14 +80,7 @@ def trajectory(cls=None, *, compiled: bool = True):
 
 def _samples(self, t):
     """The 18 outputs at times ``t`` (s), shape ``np.shape(t) + (18,)``."""
-    t = np.asarray(t, dtype=float)
-    compiled = compiled_trajectory(self)
-    entry, row = ENTRY_TYPE(compiled.address), compiled.layout.row(self)
-    record, out = ctypes.c_void_p(row.ctypes.data), np.zeros((t.size, 18))
-    for k, s in enumerate(t.ravel()):
-        entry(float(s), record, ctypes.c_void_p(out[k].ctypes.data))
-    compiled.raise_errors()
-    return out.reshape(*t.shape, 18)
+    return TRAJECTORY.sample(compiled_trajectory(self), self, t)
 
 
 def require_trajectory(obj):

@@ -56,7 +56,6 @@ along the world x, y, z axes.
 
 from __future__ import annotations
 
-import ctypes
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -101,15 +100,7 @@ def wind(cls=None, *, compiled: bool = True):
 
 def _samples(self, t):
     """The wind velocity at times ``t`` (s), shape ``np.shape(t) + (3,)``, m/s."""
-    t = np.asarray(t, dtype=float)
-    compiled = compiled_wind(self)
-    entry, row = ENTRY_TYPE(compiled.address), compiled.layout.row(self)
-    out = np.zeros((t.size, 3))
-    record = ctypes.c_void_p(row.ctypes.data)
-    for k, s in enumerate(t.ravel()):
-        entry(float(s), record, ctypes.c_void_p(out[k].ctypes.data))
-    compiled.raise_errors()
-    return out.reshape(*t.shape, 3)
+    return WIND.sample(compiled_wind(self), self, t)
 
 
 def require_wind(obj):
