@@ -110,7 +110,13 @@ def measure(sensor_p, history, k, rng_state, out):
     the caller has stored x_k at row ``k % (delay + 1)``.
     """
     delay = sensor_p.delay
-    row = (k - min(delay, k)) % (delay + 1)
+    measure_row(sensor_p, history, (k - min(delay, k)) % (delay + 1), rng_state, out)
+
+
+@jit(inline="always")
+def measure_row(sensor_p, history, row, rng_state, out):
+    """:func:`measure` with the ring buffer's row of the delayed state given: x_{k−delay}
+    (x_0 while k < delay) plus the noise, written into ``out`` (shape (6,))."""
     for j in range(6):
         out[j] = history[row, j]
     sa, sr = sensor_p.attitude_noise, sensor_p.rate_noise

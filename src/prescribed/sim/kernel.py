@@ -36,7 +36,7 @@ from ..model.quaternion import (
     wrap_angle,
 )
 from ..model.reference_protocol import call_reference
-from ..model.sensors import measure
+from ..model.sensors import measure_row
 from .metrics import ACC_SIZE, metrics_finish, metrics_start, metrics_update
 from .result import Status
 
@@ -217,6 +217,17 @@ def _guarded(values, size):
 
 
 @jit(inline="always")
+def _intact(buffer, size):
+    """Whether every guard value around the middle of ``buffer`` is still
+    :data:`SENTINEL` (no branch per guard: the check of every control instant)."""
+    intact = True
+    for j in range(GUARD):
+        intact &= buffer[j] == SENTINEL
+        intact &= buffer[GUARD + size + j] == SENTINEL
+    return intact
+
+
+@jit(inline="always")
 def _breach(buffer, size):
     """The index (relative to the middle's start) of the first guard value overwritten, or
     :data:`_NO_BREACH`."""
@@ -273,7 +284,9 @@ def _run_one(inputs, i, entries, grid, outputs, control, quaternion, n):
     work = (np.empty((b.shape[0], n)), np.empty(n), np.full(4, np.nan), np.empty(4), np.empty(3))
     acc = np.empty(ACC_SIZE)
     metrics_start(acc)
-    history = np.empty((sensor_p.delay + 1, 6))
+    delay = sensor_p.delay
+    history = np.empty((delay + 1, 6))
+    slot = 0  # the row of the ring buffer that x_k goes into: k mod (delay + 1)
     perfect = (
         sensor_p.delay == 0 and sensor_p.attitude_noise == 0.0 and (sensor_p.rate_noise == 0.0)
     )
@@ -307,17 +320,23 @@ def _run_one(inputs, i, entries, grid, outputs, control, quaternion, n):
             break
         observe(y, quaternion, x_true)
         if perfect:
-            y_meas[:] = x_true
-        else:
-            history[k % history.shape[0]] = x_true
-            measure(sensor_p, history, k, rng_state, y_meas)
+            for j in range(6):
+                y_meas[j] = x_true[j]
+        else:  # x_k into row k mod (delay + 1); x_{k−delay} is the next row (x_0 until k = delay)
+            for j in range(6):
+                history[slot, j] = x_true[j]
+            read = 0 if k < delay else (slot + 1 if slot < delay else 0)
+            measure_row(sensor_p, history, read, rng_state, y_meas)
+            slot = slot + 1 if slot < delay else 0
         if quaternion and singular_law and abs(y_meas[1]) > limit:
             status = _SINGULAR  # the law cannot be evaluated here; the plant could go on
             break
         call_reference(entries.reference, t, ref_p, ref)
         raised = call_law(entries.law, t, y_meas, ref, law_p, memory, tau) != 0
-        outside_tau, outside_memory = _breach(tau_buffer, 3), _breach(memory_buffer, memory_size)
-        if raised or outside_tau != _NO_BREACH or outside_memory != _NO_BREACH:
+        intact = _intact(tau_buffer, 3) & _intact(memory_buffer, memory_size)
+        if raised or not intact:
+            outside_tau = _breach(tau_buffer, 3)
+            outside_memory = _breach(memory_buffer, memory_size)
             kind, index = FAULT_RAISED, 0
             if outside_tau != _NO_BREACH:
                 kind, index = FAULT_TAU, outside_tau
@@ -332,11 +351,13 @@ def _run_one(inputs, i, entries, grid, outputs, control, quaternion, n):
         saturated = False
         if rotors:
             saturated = allocate(act_p, tau, speed_cmd)
-            speed0[:] = speed
+            for j in range(4):
+                speed0[j] = speed[j]
             speeds_at(act_p, speed_cmd, speed0, 0.0, speed)  # at t_k⁺: a lag-free motor jumps
             tau_applied[0], tau_applied[1], tau_applied[2] = rotor_torque(act_p, speed)
         else:
-            tau_applied[:] = tau
+            for j in range(3):
+                tau_applied[j] = tau[j]
         if record_every > 0 and k == next_record:
             next_record += record_every
             for j in range(6):
@@ -392,4 +413,11 @@ def _run_one(inputs, i, entries, grid, outputs, control, quaternion, n):
 def run_batch(inputs, entries, grid, outputs, control):
     """Run every row of the batch (leading axis N) in parallel; see :func:`run_one`."""
     for i in prange(inputs.initial.shape[0]):
+        run_one(inputs, i, entries, grid, outputs, control)
+
+
+@jit(nogil=True)
+def run_serial(inputs, entries, grid, outputs, control):
+    """:func:`run_batch` on the calling thread alone (a single run starts no thread team)."""
+    for i in range(inputs.initial.shape[0]):
         run_one(inputs, i, entries, grid, outputs, control)

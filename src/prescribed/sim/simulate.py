@@ -50,6 +50,7 @@ from .kernel import (
     Inputs,
     Outputs,
     run_batch,
+    run_serial,
 )
 from .metrics import METRIC_NAMES, MetricSpec, compute_metrics
 from .result import SimResult
@@ -246,10 +247,18 @@ def pack(
         memory=np.zeros((n, law.memory_size)),
         actuator=np.repeat(records([actuator.as_record()]), n),
         sensors=np.repeat(records([sensors]), n),
-        seeds=index_seeds(sensors.seed, indices),
+        seeds=_seeds(sensors, indices),
         spec=np.repeat(records([spec]), n),
     )
     return PackedBatch(inputs, law, signal, dist, actuator.has_rotors)
+
+
+def _seeds(sensors: Sensors, indices: np.ndarray) -> np.ndarray:
+    """Each run's noise seed (:func:`~prescribed.model.sensors.index_seeds`), or zeros for
+    noise-free sensors, which draw nothing (shape (N,) of uint64)."""
+    if sensors.attitude_noise == 0.0 and sensors.rate_noise == 0.0:
+        return np.zeros(indices.shape[0], dtype=np.uint64)
+    return index_seeds(sensors.seed, indices)
 
 
 def stack(batches: Sequence[PackedBatch]) -> PackedBatch:
@@ -371,14 +380,49 @@ def backend_for(batch: PackedBatch, method: FixedStep) -> tuple[str, str | None]
     return "numba", reason
 
 
+def _loop(batch: PackedBatch):
+    """The kernel entry for ``batch``: the serial loop for one run (no thread team to start
+    and stop), else the parallel one."""
+    return run_serial if batch.runs == 1 else run_batch
+
+
+#: The kernel entries and argument kinds (:func:`_kind`) already compiled or loaded.
+_PREPARED: set = set()
+
+
+def _kind(value) -> object:
+    """What Numba types ``value`` by (an array's dtype, dimensions, layout, flags; a tuple's
+    class and items; any other value's class), without typing it (``numba.typeof`` of the
+    kernel's structured arrays takes far longer than a short run's overhead should)."""
+    if isinstance(value, np.ndarray):
+        flags = value.flags
+        return (
+            value.dtype,
+            value.ndim,
+            flags.c_contiguous,
+            flags.f_contiguous,
+            flags.writeable,
+            flags.aligned,
+        )
+    if isinstance(value, tuple):
+        return (type(value), *(_kind(item) for item in value))
+    return type(value)
+
+
 def _compile_loop(inputs, batch: PackedBatch, grid, outputs, control) -> None:
     """Compile (or load) the kernel for these arguments' types, and the blocks' entry points."""
     import numba
 
     entries = batch.entries
-    if not hasattr(run_batch, "compile"):  # NUMBA_DISABLE_JIT: nothing to compile
+    loop = _loop(batch)
+    if not hasattr(loop, "compile"):  # NUMBA_DISABLE_JIT: nothing to compile
         return
-    run_batch.compile(tuple(numba.typeof(a) for a in (inputs, entries, grid, outputs, control)))
+    arguments = (inputs, entries, grid, outputs, control)
+    key = (loop.py_func.__name__, _kind(arguments))
+    if key in _PREPARED:
+        return
+    loop.compile(tuple(numba.typeof(a) for a in arguments))
+    _PREPARED.add(key)
 
 
 def _run(inputs, batch: PackedBatch, grid, outputs, control):
@@ -387,15 +431,16 @@ def _run(inputs, batch: PackedBatch, grid, outputs, control):
     A law's exceptions end its runs ``law_error`` (:func:`.faults.fault_messages` reads
     them); a reference's or disturbance's are raised once the batch is done.
     """
+    loop = _loop(batch)
     if not any(block.python for block in batch.blocks):
-        run_batch(inputs, batch.entries, grid, outputs, control)
+        loop(inputs, batch.entries, grid, outputs, control)
         return
     import numba
 
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        run_batch(inputs, batch.entries, grid, outputs, control)
+        loop(inputs, batch.entries, grid, outputs, control)
     finally:
         numba.set_num_threads(threads)
     for block in batch.blocks[1:]:
