@@ -1,11 +1,13 @@
-"""Random programs inside the translated subset: the exported C computes what Numba does.
+"""Random programs inside the translated subset: the exported C and the lanes compute what
+Numba does.
 
 Each example is a law whose ``torque`` is a short random sequence of statements
 (assignments, augmented assignments, ``if``/``else``, ``for`` loops over ranges that may
 start below zero, writes into ``tau``) over random expressions (arithmetic on integers,
 reals and booleans mixed, comparisons, ``and``/``or``, conditional expressions,
 ``min``/``max``/``abs``, negative indices), all inside the translated subset: the exported
-C computes, in double, what the law's numba entry computes on random states.
+C, and the lanes' profile of the same translation, compute in double what the law's numba
+entry computes on random states.
 """
 
 import importlib
@@ -20,7 +22,7 @@ from hypothesis import strategies as st
 from prescribed.control.law import compiled_law
 from prescribed.export.agreement import check_inputs, describe_difference, numba_steps
 from prescribed.export.build import compiler
-from tests.conformance.test_c_translation import exported_steps
+from tests.conformance.test_c_translation import exported_steps, lanes_steps
 from tests.requirements import require
 
 
@@ -70,7 +72,7 @@ def _expression(loop: bool, depth: int = 3):
         ),
         sub.map(lambda e: f"abs({e})"),
         sub.map(lambda e: f"(-{e})"),
-        sub.map(lambda e: f"np.tanh({e})"),
+        sub.map(lambda e: f"np.tanh(1.0 * {e})"),  # of a real: a boolean is refused
     )
 
 
@@ -163,3 +165,6 @@ def test_a_random_program_computes_in_c_what_numba_computes(body, tmp_path):
     got = exported_steps(law, t, x, ref, folder)  # every construct here is in the subset
     why = describe_difference(got, expected, t)
     assert why is None, "\n".join([why, *body])
+    # the lanes' profile of the same translation (branch-free and / or, powers squared out)
+    why = describe_difference(lanes_steps(law, t, x, ref, len(t)), expected, t)
+    assert why is None, "\n".join([f"lanes: {why}", *body])
