@@ -57,9 +57,9 @@ class Program:
         self.fields = fields
         self.deferred = deferred
         self.functions: dict = {}  # key → (C name, return type)
-        self.loops: dict[str, bool] = {}  # C name → whether its body holds a while loop
         self.definitions: list[str] = []  # in dependency order
-        self.sources: dict = {}  # C name → (Python function, definition)
+        # C name → (Python function, definition, whether its body holds a while loop)
+        self.sources: dict = {}
         self.helpers: dict[str, str] = {}
         # the interface's own names and the struct's: no translated function takes them
         self.names: set[str] = {f"{p}_{n}" for p in {prefix, self.record} for n in _INTERFACE} | {
@@ -152,9 +152,8 @@ class Program:
         finally:
             self.active.pop()
         self.functions[key] = made[:2]
-        self.loops[made[0]] = translator.has_while
         self.definitions.append(made[2])
-        self.sources[made[0]] = (function, made[2])
+        self.sources[made[0]] = (function, made[2], translator.has_while)
         return made[:2]
 
     def snapshot(self):
@@ -182,13 +181,13 @@ class Program:
         returns = dict(self.functions.values())
         return frozenset(
             function
-            for name, (function, _) in self.sources.items()
-            if name != entry and returns[name] is None and self.loops[name]
+            for name, (function, _, has_while) in self.sources.items()
+            if name != entry and returns[name] is None and has_while
         )
 
     def has_while(self) -> bool:
         """Whether any function of the program holds a ``while`` loop."""
-        return any(self.loops[name] for name in self.sources)
+        return any(has_while for _, _, has_while in self.sources.values())
 
 
 #: Names of the exported interface, after the law's prefix (``<prefix>_step``, …).

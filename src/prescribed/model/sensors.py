@@ -52,6 +52,13 @@ class Sensors:
             raise ValueError(f"seed must be an integer in [0, 2**63), got {self.seed!r}")
         object.__setattr__(self, "seed", int(self.seed))
 
+    def seeds_of(self, indices) -> np.ndarray:
+        """The noise seed of each run index in ``indices`` (:func:`index_seeds`), shape (N,)
+        of uint64; zeros when neither noise is drawn (the seeds are never read then)."""
+        if self.attitude_noise == 0.0 and self.rate_noise == 0.0:
+            return np.zeros(np.asarray(indices).reshape(-1).shape[0], dtype=np.uint64)
+        return index_seeds(self.seed, indices)
+
 
 PERFECT_SENSORS = Sensors()
 

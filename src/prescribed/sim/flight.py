@@ -38,7 +38,7 @@ from ..control.position import call_position, compiled_position
 from ..control.se3_attitude import rotation_entries_euler
 from ..model.quaternion import euler_from_quaternion
 from ..model.rigid_body import ETA, Q, multirotor_rhs, renormalise_attitude, rotation_entries
-from ..model.sensors import PERFECT_SENSORS, measure, run_seeds
+from ..model.sensors import PERFECT_SENSORS, measure
 from ..model.trajectories import call_trajectory, compiled_trajectory
 from ..model.vehicle import VehicleRecord, allocate_thrusts
 from ..model.wind import call_wind, compiled_wind
@@ -442,14 +442,6 @@ class FlightResult:
             np.savez(handles["result.npz"], record=self.record, columns=np.array(self.columns))
 
 
-def noise_seeds(sensors, run: int) -> np.ndarray:
-    """The sensors' noise seed of run ``run`` (:func:`~prescribed.model.sensors.run_seeds`),
-    shape (1,) of uint64; zero for noise-free sensors, which draw nothing."""
-    if sensors.attitude_noise == 0.0 and sensors.rate_noise == 0.0:
-        return np.zeros(1, dtype=np.uint64)
-    return run_seeds(sensors.seed, 1, run)
-
-
 def flight_grid(tableau, dt, substeps, steps, record_every, position_every) -> FlightGrid:
     """The loop's grid: ``tableau``'s (a, b, c), period ``dt`` (s), RK ``substeps`` per
     period, ``steps`` periods, a row every ``record_every`` instants (0: none), the
@@ -563,7 +555,7 @@ def simulate_flight(
         wind_row,
         np.zeros(made_law.memory_size),
         records([sensors]),
-        noise_seeds(sensors, noise_run),
+        sensors.seeds_of([noise_run]),
         np.zeros(max(made_pos.memory_size, 1)),
     )
     grid = flight_grid(tableau, dt, substeps, steps, record_every, position_every)

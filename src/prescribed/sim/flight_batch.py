@@ -29,7 +29,6 @@ from .flight import (
     FlightOptions,
     flight_grid,
     flight_options,
-    noise_seeds,
     run_batch,
     stack_runs,
 )
@@ -148,7 +147,7 @@ def batch_inputs(scenarios) -> tuple[BatchInputs, FlightEntries, FlightGrid, Fli
             no_wind if wind is None else row(wind, s.wind),
             np.zeros(law.memory_size),
             records([s.sensors]),
-            noise_seeds(s.sensors, s.noise_run),
+            s.sensors.seeds_of([s.noise_run]),
             np.zeros(max(pos.memory_size, 1)),
         )
         for s in scenarios

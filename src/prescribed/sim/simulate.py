@@ -34,7 +34,7 @@ from ..model.reference_protocol import (
     compiled_reference,
     require_reference,
 )
-from ..model.sensors import PERFECT_SENSORS, Sensors, index_seeds
+from ..model.sensors import PERFECT_SENSORS, Sensors
 from .adaptive import Adaptive
 from .faults import fault_messages, run_stoppable
 from .grid import check_dt, step_count
@@ -247,18 +247,10 @@ def pack(
         memory=np.zeros((n, law.memory_size)),
         actuator=np.repeat(records([actuator.as_record()]), n),
         sensors=np.repeat(records([sensors]), n),
-        seeds=_seeds(sensors, indices),
+        seeds=sensors.seeds_of(indices),
         spec=np.repeat(records([spec]), n),
     )
     return PackedBatch(inputs, law, signal, dist, actuator.has_rotors)
-
-
-def _seeds(sensors: Sensors, indices: np.ndarray) -> np.ndarray:
-    """Each run's noise seed (:func:`~prescribed.model.sensors.index_seeds`), or zeros for
-    noise-free sensors, which draw nothing (shape (N,) of uint64)."""
-    if sensors.attitude_noise == 0.0 and sensors.rate_noise == 0.0:
-        return np.zeros(indices.shape[0], dtype=np.uint64)
-    return index_seeds(sensors.seed, indices)
 
 
 def stack(batches: Sequence[PackedBatch]) -> PackedBatch:

@@ -138,6 +138,12 @@ def compiler() -> str | None:
     return find()
 
 
+@lru_cache(maxsize=4)
+def _compiler_version(cc: str) -> str:
+    """What ``cc --version`` prints (asked once per compiler and process)."""
+    return subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
+
+
 #: Vector extensions, widest first, by the names /proc/cpuinfo gives them.
 _VECTOR_EXTENSIONS = ("avx512f", "avx2", "avx", "sse2", "asimd")
 
@@ -168,8 +174,7 @@ def lane_target() -> str:
         return "no C compiler: batches run on the numba kernel"
     flags = _cpu_flags()
     isa = next((name for name in _VECTOR_EXTENSIONS if name in flags), platform.machine())
-    version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
-    first = (version.splitlines() or [cc])[0]
+    first = (_compiler_version(cc).splitlines() or [cc])[0]
     return f"{WIDTH} runs per block, {isa}, {first}"
 
 
@@ -383,7 +388,7 @@ def _library(
 def _machine() -> str:
     """What -march=native depends on: the compiler's version and the CPU's flags."""
     cc = compiler()
-    version = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout
+    version = _compiler_version(cc)
     cpu = " ".join(sorted(_cpu_flags())) or platform.processor()
     return f"{cc}\n{version}\n{platform.machine()}\n{cpu}"
 
